@@ -1,0 +1,432 @@
+"""TOML configuration: schema, defaults, units, ranges and validation.
+
+Every physical and numerical choice of a run lives here, with its unit, default and allowed range.  The
+loader turns a TOML file (plus ``--set`` overrides) into a nested, read-only :class:`Section` tree, or raises
+:class:`ConfigError` whose message names the TOML key path, the value given and what is allowed.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """A config problem, reported as one line naming the key path."""
+
+    def __init__(self, key: str, message: str):
+        self.key = key
+        super().__init__(f"{key}: {message}" if key else message)
+
+
+@dataclass(frozen=True)
+class Field:
+    default: Any
+    kind: type | tuple  # float, int, str, bool, "vec2", "floatlist"
+    units: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple = ()
+    doc: str = ""
+    lo_open: bool = False  # lo excluded
+
+    def allowed(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.lo is not None and self.hi is not None:
+            lb = "(" if self.lo_open else "["
+            return f"a {self._tname()} in {lb}{self.lo:g}, {self.hi:g}]" + (f" {self.units}" if self.units else "")
+        if self.lo is not None:
+            op = ">" if self.lo_open else ">="
+            return f"a {self._tname()} {op} {self.lo:g}" + (f" {self.units}" if self.units else "")
+        return f"a {self._tname()}"
+
+    def _tname(self) -> str:
+        return {float: "number", int: "integer", str: "string", bool: "boolean"}.get(self.kind, str(self.kind))
+
+
+def F(default, lo=None, hi=None, units="", doc="", lo_open=False):
+    return Field(default, float, units, lo, hi, doc=doc, lo_open=lo_open)
+
+
+def I(default, lo=None, hi=None, units="", doc=""):  # noqa: E743
+    return Field(default, int, units, lo, hi, doc=doc)
+
+
+def S(default, choices=(), doc=""):
+    return Field(default, str, choices=tuple(choices), doc=doc)
+
+
+def B(default, doc=""):
+    return Field(default, bool, doc=doc)
+
+
+VEC = "vec2"
+FLIST = "floatlist"
+SLIST = "strlist"
+
+TIMBER_SCHEMA = {
+    "x": F(None, units="m", doc="centroid x"),
+    "y": F(None, units="m", doc="centroid y (bed-aligned frame)"),
+    "length": F(2.0, 0.0, 100.0, "m", "timber length", lo_open=True),
+    "thickness": F(0.4, 0.0, 10.0, "m", "timber thickness", lo_open=True),
+    "angle": F(0.0, -math.pi, math.pi, "rad", "initial angle, counter-clockwise from the bed direction"),
+    "specific_gravity": F(0.7, 0.05, 2.0, "", "sigma / rho"),
+    "u": F(None, units="m/s", doc="initial x velocity (default: the channel's initial velocity)"),
+    "v": F(0.0, units="m/s", doc="initial y velocity"),
+}
+
+TRAP_SCHEMA = {
+    "timbers": Field(None, SLIST, doc="1-based timber numbers fixed by this rule"),
+    "time": F(None, 0.0, 1e6, "s", "time from which the timbers are held fixed"),
+}
+
+SCHEMA: dict[str, Any] = {
+    "title": S("mpsflood run", doc="free text"),
+    "particles": {
+        "l0": F(0.01, 1e-5, 10.0, "m", "initial particle spacing", lo_open=True),
+        "wall_layers": I(1, 1, 3, "", "wall particle layers that enter the pressure solve"),
+        "dummy_layers": I(3, 1, 8, "", "dummy layers behind the wall (number density only)"),
+    },
+    "physics": {
+        "rho": F(1000.0, 1.0, 1e5, "kg/m^3", "fluid density"),
+        "nu": F(1.0e-6, 0.0, 10.0, "m^2/s", "kinematic viscosity"),
+        "g": F(9.81, 0.0, 100.0, "m/s^2", "magnitude of gravity"),
+        "slope": F(0.0, 0.0, 0.5, "", "bed slope tan(theta); gravity is tilted into the bed-aligned frame"),
+    },
+    "kernel": {
+        "re_n": F(2.1, 1.5, 5.0, "l0", "number density radius"),
+        "re_grad": F(2.1, 1.5, 5.0, "l0", "pressure gradient radius"),
+        "re_lap": F(3.1, 1.5, 5.0, "l0", "Laplacian radius (viscosity and pressure Poisson)"),
+    },
+    "free_surface": {
+        "beta": F(0.97, 0.5, 0.999, "", "surface when n* < beta n0 (seed eq. 9)"),
+        "criterion": S("number_density", ("number_density", "neighbour_count"),
+                       "add a neighbour-count test to the number-density one"),
+        "count_ratio": F(0.85, 0.3, 1.0, "", "neighbour-count test: surface when N_i < ratio N0"),
+    },
+    "collision": {
+        "enabled": B(True, "pairwise collision model"),
+        "distance": F(0.5, 0.1, 1.0, "l0", "collision distance"),
+        "restitution": F(0.2, 0.0, 1.0, "", "restitution coefficient"),
+    },
+    "pressure": {
+        "relaxation": F(0.2, 0.01, 1.0, "", "relaxation gamma on the PPE source"),
+        "compressibility": F(0.45e-9, 0.0, 1e-5, "1/Pa", "quasi-compressibility on the PPE diagonal"),
+        "solver": S("rs_cg", ("rs_cg", "sa_cg", "direct"), "Ruge-Stuben or smoothed-aggregation AMG-CG, or SuperLU"),
+        "tol": F(1e-8, 1e-14, 1e-2, "", "relative residual tolerance", lo_open=True),
+        "maxiter": I(200, 1, 10000, "", "Krylov iteration limit"),
+        "amg_reuse": I(1, 1, 1000, "steps", "rebuild the AMG hierarchy at most every this many steps"),
+        "clamp_negative": B(True, "clamp negative pressure to zero after the solve"),
+    },
+    "time": {
+        "end": F(1.0, 0.0, 1e6, "s", "end time", lo_open=True),
+        "cfl": F(0.2, 0.01, 0.5, "", "Courant number u_max dt / l0"),
+        "dt_max": F(1e-3, 1e-9, 1.0, "s", "largest time step", lo_open=True),
+        "dt_min": F(1e-7, 1e-12, 1.0, "s", "smallest time step; a run driven below it stops", lo_open=True),
+        "gravity_number": F(0.1, 0.001, 1.0, "", "dt <= gravity_number * sqrt(l0 / g)"),
+        "output_interval": F(0.05, 0.0, 1e6, "s", "simulated time between output records", lo_open=True),
+    },
+    "output": {
+        "station_dx": F(0.5, 0.0, 1e3, "m", "spacing of depth stations along the channel", lo_open=True),
+        "particles": B(True, "write per-particle fields"),
+    },
+    "scene": {
+        "type": S("tank", ("tank", "channel"), "scene builder"),
+        "tank": {
+            "width": F(0.584, 0.0, 1e4, "m", "inner tank width", lo_open=True),
+            "height": F(0.584, 0.0, 1e4, "m", "inner tank height", lo_open=True),
+            "fluid_width": F(0.146, 0.0, 1e4, "m", "fluid column width (from the left wall)", lo_open=True),
+            "fluid_height": F(0.292, 0.0, 1e4, "m", "fluid column height", lo_open=True),
+        },
+        "channel": {
+            "length": F(60.0, 1.0, 1e4, "m", "channel length from the inflow line to the weir"),
+            "depth": F(1.0, 0.05, 100.0, "m", "initial and inflow depth"),
+            "velocity": F(3.6, 0.0, 50.0, "m/s", "initial and inflow velocity"),
+            "wall_height": F(3.0, 0.1, 100.0, "m", "height of the inflow end wall above the bed"),
+        },
+        "inflow": {
+            "enabled": B(True, "soluble moving wall inflow at x = 0"),
+            "block_length": F(40.0, 0.0, 1e4, "m", "initial length of the soluble wall block", lo_open=True),
+        },
+        "bridge": {
+            "enabled": B(True, "bridge deck"),
+            "x": F(40.0, 0.0, 1e4, "m", "upstream edge of the deck"),
+            "clearance": F(1.1, 0.0, 100.0, "m", "underside of the deck above the bed", lo_open=True),
+            "length": F(2.0, 0.0, 100.0, "m", "deck length along the stream", lo_open=True),
+            "thickness": F(0.4, 0.0, 10.0, "m", "deck thickness", lo_open=True),
+        },
+        "outflow": {
+            "enabled": B(True, "weir and tank at the downstream end"),
+            "weir_height": F(0.2, 0.0, 10.0, "m", "weir height above the channel bed"),
+            "tank_length": F(30.0, 1.0, 1e4, "m", "tank length"),
+            "tank_depth": F(2.0, 0.2, 100.0, "m", "tank floor below the channel bed"),
+        },
+        "friction": {
+            "enabled": B(True, "Manning bed resistance as a depth-distributed body force"),
+            "manning_n": F(0.051, 0.0, 0.5, "s/m^(1/3)", "Manning coefficient"),
+            "bin": F(0.5, 0.0, 100.0, "m", "width of the columns used for the local depth", lo_open=True),
+            "min_depth": F(0.1, 0.0, 100.0, "m", "floor on the local depth", lo_open=True),
+        },
+        "timbers": [TIMBER_SCHEMA],
+        "trap": [TRAP_SCHEMA],
+    },
+}
+
+
+class Section:
+    """Read-only attribute view of one config table."""
+
+    def __init__(self, data: dict, path: str = ""):
+        object.__setattr__(self, "_data", data)
+        object.__setattr__(self, "_path", path)
+
+    def __getattr__(self, name):
+        try:
+            v = self._data[name]
+        except KeyError:
+            raise AttributeError(f"{self._path}.{name}") from None
+        return v
+
+    def __setattr__(self, name, value):
+        raise AttributeError("config sections are read-only")
+
+    def __getitem__(self, name):
+        return self._data[name]
+
+    def to_dict(self) -> dict:
+        def conv(v):
+            if isinstance(v, Section):
+                return v.to_dict()
+            if isinstance(v, list):
+                return [conv(x) for x in v]
+            return v
+
+        return {k: conv(v) for k, v in self._data.items()}
+
+
+def _suggest(name: str, options) -> str:
+    m = difflib.get_close_matches(name, list(options), n=1, cutoff=0.5)
+    return f" (did you mean {m[0]!r}?)" if m else ""
+
+
+def _check_value(path: str, f: Field, v):
+    if f.kind is bool:
+        if not isinstance(v, bool):
+            raise ConfigError(path, f"got {v!r}; allowed: true or false")
+        return v
+    if f.kind is int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+    elif f.kind is float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+        v = float(v)
+        if not math.isfinite(v):
+            raise ConfigError(path, f"got {v!r}; allowed: a finite {f.allowed()}")
+    elif f.kind is str:
+        if not isinstance(v, str):
+            raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+        if f.choices and v not in f.choices:
+            raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+        return v
+    elif f.kind == SLIST:
+        if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v) or not v:
+            raise ConfigError(path, f"got {v!r}; allowed: a non-empty list of timber numbers (integers from 1)")
+        return list(v)
+    if f.lo is not None and (v < f.lo or (f.lo_open and v == f.lo)):
+        raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+    if f.hi is not None and v > f.hi:
+        raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+    return v
+
+
+def _validate_table(raw: dict, schema: dict, path: str) -> dict:
+    if not isinstance(raw, dict):
+        raise ConfigError(path, f"got {raw!r}; allowed: a table")
+    out = {}
+    for k in raw:
+        if k not in schema:
+            where = f"{path}.{k}" if path else k
+            raise ConfigError(where, "unknown key" + _suggest(k, schema.keys()))
+    for k, spec in schema.items():
+        p = f"{path}.{k}" if path else k
+        if isinstance(spec, dict):
+            out[k] = Section(_validate_table(raw.get(k, {}), spec, p), p)
+        elif isinstance(spec, list):
+            items = raw.get(k, [])
+            if not isinstance(items, list):
+                raise ConfigError(p, f"got {items!r}; allowed: an array of tables ([[{p}]])")
+            out[k] = [Section(_validate_table(it, spec[0], f"{p}[{i}]"), f"{p}[{i}]") for i, it in enumerate(items)]
+        else:
+            if k in raw:
+                out[k] = _check_value(p, spec, raw[k])
+            else:
+                out[k] = spec.default
+    return out
+
+
+def _parse_override(item: str) -> tuple[list[str], Any]:
+    if "=" not in item:
+        raise ConfigError("--set", f"got {item!r}; allowed: dotted.key=value")
+    key, text = item.split("=", 1)
+    key = key.strip()
+    try:
+        value = tomllib.loads(f"v = {text.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text.strip()  # bare string
+    return key.split("."), value
+
+
+def _apply_override(raw: dict, parts: list[str], value, full: str):
+    schema: Any = SCHEMA
+    node = raw
+    for i, part in enumerate(parts):
+        path = ".".join(parts[: i + 1])
+        if not isinstance(schema, dict) or part not in schema:
+            opts = schema.keys() if isinstance(schema, dict) else []
+            raise ConfigError(path, "unknown key in --set" + _suggest(part, opts))
+        schema = schema[part]
+        if i == len(parts) - 1:
+            if isinstance(schema, (dict, list)):
+                raise ConfigError(path, "is a table; --set needs a value key")
+            node[part] = value
+        else:
+            if isinstance(schema, list):
+                raise ConfigError(path, "arrays of tables cannot be set with --set")
+            nxt = node.setdefault(part, {})
+            if not isinstance(nxt, dict):
+                raise ConfigError(path, f"got {nxt!r}; allowed: a table")
+            node = nxt
+
+
+@dataclass
+class Config:
+    """A validated run configuration."""
+
+    root: Section
+    text: str  # the TOML text, with overrides appended as comments
+    source: str
+
+    def __getattr__(self, name):
+        return getattr(self.root, name)
+
+
+def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = "<string>") -> Config:
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError("", f"{source}: invalid TOML: {e}") from None
+    for item in overrides:
+        parts, value = _parse_override(item)
+        _apply_override(raw, parts, value, item)
+    root = Section(_validate_table(raw, SCHEMA, ""), "")
+    _cross_check(root)
+    full = text
+    if overrides:
+        full += "\n# --set overrides\n" + "\n".join(f"# {o}" for o in overrides) + "\n"
+    return Config(root, full, source)
+
+
+def load(path: str | Path, overrides=()) -> Config:
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("", f"config file not found: {path}")
+    try:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError("", f"cannot read {path}: {e}") from None
+    return loads(text, overrides, source=str(path))
+
+
+def _cross_check(c: Section):
+    """Checks that need several keys at once."""
+    l0 = c.particles.l0
+    t = c.time
+    if t.dt_min > t.dt_max:
+        raise ConfigError("time.dt_min", f"got {t.dt_min:g}; allowed: <= time.dt_max = {t.dt_max:g}")
+    k = c.kernel
+    depth_layers = c.particles.wall_layers + c.particles.dummy_layers
+    if depth_layers + 0.01 < max(k.re_n, k.re_grad, k.re_lap):
+        raise ConfigError(
+            "particles.dummy_layers",
+            f"got {c.particles.dummy_layers}; allowed: wall_layers + dummy_layers >= the largest radius "
+            f"({max(k.re_n, k.re_grad, k.re_lap):g} l0), so n0 is recovered at walls",
+        )
+    s = c.scene
+    if s.type == "tank":
+        tk = s.tank
+        if tk.fluid_width > tk.width + 1e-12:
+            raise ConfigError("scene.tank.fluid_width", f"got {tk.fluid_width:g}; allowed: <= scene.tank.width "
+                              f"= {tk.width:g} m")
+        if tk.fluid_height > tk.height + 1e-12:
+            raise ConfigError("scene.tank.fluid_height", f"got {tk.fluid_height:g}; allowed: <= "
+                              f"scene.tank.height = {tk.height:g} m")
+        for key, val in (("fluid_width", tk.fluid_width), ("fluid_height", tk.fluid_height)):
+            if val < l0 * 2:
+                raise ConfigError(f"scene.tank.{key}", f"got {val:g}; allowed: at least 2 l0 = {2 * l0:g} m "
+                                  "(no fluid at all otherwise)")
+        n = round(tk.fluid_width / l0) * round(tk.fluid_height / l0) + 2 * (round(tk.width / l0) + round(
+            tk.height / l0)) * depth_layers
+        if n > 5_000_000:
+            raise ConfigError("particles.l0", f"got {l0:g}; this scene would need {n} particles; allowed: "
+                              "at most 5,000,000")
+    else:
+        ch = s.channel
+        if ch.depth < 2 * l0:
+            raise ConfigError("scene.channel.depth", f"got {ch.depth:g}; allowed: >= 2 l0 = {2 * l0:g} m")
+        if ch.wall_height < ch.depth:
+            raise ConfigError("scene.channel.wall_height", f"got {ch.wall_height:g}; allowed: >= "
+                              f"scene.channel.depth = {ch.depth:g} m")
+        b = s.bridge
+        if b.enabled:
+            if b.x <= 0 or b.x + b.length >= ch.length:
+                raise ConfigError("scene.bridge.x", f"got {b.x:g}; allowed: the deck inside the channel, "
+                                  f"0 < x and x + length < scene.channel.length = {ch.length:g} m")
+            if b.thickness < 2 * l0:
+                raise ConfigError("scene.bridge.thickness", f"got {b.thickness:g}; allowed: >= 2 l0 = "
+                                  f"{2 * l0:g} m")
+            if b.clearance < 2 * l0:
+                raise ConfigError("scene.bridge.clearance", f"got {b.clearance:g}; allowed: >= 2 l0 = "
+                                  f"{2 * l0:g} m (a deck on or below the bed)")
+        o = s.outflow
+        if o.enabled and o.weir_height >= ch.depth:
+            raise ConfigError("scene.outflow.weir_height", f"got {o.weir_height:g}; allowed: < "
+                              f"scene.channel.depth = {ch.depth:g} m")
+        n_water = round(ch.length / l0) * round(ch.depth / l0)
+        if n_water > 5_000_000:
+            raise ConfigError("particles.l0", f"got {l0:g}; this scene would need {n_water} fluid particles; "
+                              "allowed: at most 5,000,000")
+        for i, tb in enumerate(s.timbers):
+            p = f"scene.timbers[{i}]"
+            for key in ("x", "y"):
+                if tb[key] is None:
+                    raise ConfigError(f"{p}.{key}", "missing; allowed: a number in m")
+            if tb.thickness < 2 * l0 - 1e-12:
+                raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most half the thickness of "
+                                  f"{p} ({tb.thickness:g} m)")
+            half = 0.5 * math.hypot(tb.length, tb.thickness)
+            if tb.x - half < 0 or tb.x + half > ch.length:
+                raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: the timber inside the channel, "
+                                  f"{half:g} <= x <= {ch.length - half:g} m")
+            ymin = 0.5 * abs(math.sin(tb.angle)) * tb.length + 0.5 * abs(math.cos(tb.angle)) * tb.thickness
+            if tb.y - ymin < 0.5 * l0 - 1e-9:
+                raise ConfigError(f"{p}.y", f"got {tb.y:g}; allowed: the timber above the bed, y >= "
+                                  f"{ymin + 0.5 * l0:g} m")
+            if b.enabled and (tb.x + half > b.x - 0.5 * l0 and tb.x - half < b.x + b.length + 0.5 * l0
+                              and tb.y + ymin > b.clearance - 0.5 * l0):
+                raise ConfigError(f"{p}.y", f"got {tb.y:g}; the timber overlaps the bridge deck")
+        nt = len(s.timbers)
+        for i, tr in enumerate(s.trap):
+            p = f"scene.trap[{i}]"
+            if tr.timbers is None or tr.time is None:
+                raise ConfigError(p, "needs both 'timbers' (a list of timber numbers) and 'time' (s)")
+            for n in tr.timbers:
+                if not 1 <= n <= nt:
+                    raise ConfigError(f"{p}.timbers", f"got {n}; allowed: timber numbers 1 to {nt}")
+    if s.type == "tank" and (s.timbers or s.trap):
+        raise ConfigError("scene.timbers", "timbers and traps need scene.type = 'channel'")

@@ -1,0 +1,63 @@
+"""What users read from a run: depth profiles, bridge force, discharge, bottom pressure, surge front."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import kinds as K
+
+
+def depth_profile(pos, kind, stations, dx, l0, bed_y=0.0):
+    """Water depth normal to the bed at each station (m): fluid area in [x - dx/2, x + dx/2) over dx.
+
+    The area form is robust to spray (a few airborne particles barely change it) and counts every layer of
+    water in the column, over a bridge deck included.
+    """
+    fl = kind == K.FLUID
+    x = pos[fl, 0]
+    edges = np.concatenate([stations - 0.5 * dx, [stations[-1] + 0.5 * dx]])
+    cnt, _ = np.histogram(x, bins=edges)
+    return cnt * l0 * l0 / dx
+
+
+def depth_mean_velocity(pos, vel, kind, stations, dx):
+    """Depth-mean streamwise velocity at each station (m/s); NaN where dry."""
+    fl = kind == K.FLUID
+    x = pos[fl, 0]
+    edges = np.concatenate([stations - 0.5 * dx, [stations[-1] + 0.5 * dx]])
+    cnt, _ = np.histogram(x, bins=edges)
+    su, _ = np.histogram(x, bins=edges, weights=vel[fl, 0])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(cnt > 0, su / np.maximum(cnt, 1), np.nan)
+
+
+def bridge_force(p, index, normal, l0):
+    """Pressure force on the deck per metre of width (N/m): F = -sum p_i n_i l0 over the face particles.
+
+    ``normal`` is each face particle's outward normal; the fluid pushes the deck against it. Viscous shear is
+    neglected (it is tiny at nu = 1e-6 m^2/s).
+    """
+    if index is None or len(index) == 0:
+        return 0.0, 0.0
+    pp = p[index]
+    f = -(pp[:, None] * normal).sum(axis=0) * l0
+    return float(f[0]), float(f[1])
+
+
+def surge_front(pos, kind, l0, y_max=None):
+    """x of the leading fluid particle (m): the largest x among fluid particles with a neighbour behind them.
+
+    An isolated droplet ahead of the surge is ignored by asking for at least two particles within 2 l0.
+    """
+    fl = pos[kind == K.FLUID]
+    if y_max is not None:
+        fl = fl[fl[:, 1] < y_max]
+    if len(fl) == 0:
+        return float("nan")
+    order = np.argsort(fl[:, 0])[::-1]
+    xs = fl[order]
+    for k in range(min(len(xs) - 1, 50)):
+        d = np.hypot(*(xs[k + 1:k + 20] - xs[k]).T) if k + 1 < len(xs) else np.array([])
+        if np.sum(d < 2.0 * l0) >= 2:
+            return float(xs[k, 0] + 0.5 * l0)
+    return float(xs[0, 0] + 0.5 * l0)

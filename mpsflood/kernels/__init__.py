@@ -1,0 +1,1 @@
+"""Numba kernels: pure functions of arrays and scalars, outputs passed last, nothing compiled at import."""

@@ -1,0 +1,304 @@
+"""MPS particle interaction kernels (Koshizuka & Oka 1996; seed paper eqs. 3-9).
+
+Conventions: r_ij = r_j - r_i, r = |r_ij|; kernel w(r) = re/r - 1 for r < re, else 0 (seed eq. 6), written
+branch-free as max(re/r - 1, 0). Arrays are (N, d) float64 positions and velocities, int8 kinds, and the CSR
+neighbour list (start, nbr) of :mod:`mpsflood.kernels.neighbours`. Outputs come last; nothing is allocated in a
+pair loop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
+from .jit import jit, pjit, prange
+
+_TINY = 1e-24
+
+
+@pjit
+def number_density(pos, start, nbr, re, n_out, count_out):
+    """n_i = sum_j w(r_ij) over every neighbour (seed eq. 7), and the count of neighbours within re."""
+    npart = pos.shape[0]
+    for i in prange(npart):
+        s = 0.0
+        c = 0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r = np.sqrt(max(rx * rx + ry * ry, _TINY))
+            s += max(re / r - 1.0, 0.0)
+            c += r < re
+        n_out[i] = s
+        count_out[i] = c
+
+
+@pjit
+def viscosity_gravity(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, dt, vel_out):
+    """Explicit predictor u* = u + dt (nu lap u + g) for fluid and timber particles (seed eq. 4).
+
+    ``coef`` = 2 d nu / (lambda n0). Walls and dummies keep their velocity; dummies do not enter the sum.
+    """
+    npart = pos.shape[0]
+    for i in prange(npart):
+        ki = kind[i]
+        if ki != FLUID and ki != TIMBER:
+            vel_out[i, 0] = vel[i, 0]
+            vel_out[i, 1] = vel[i, 1]
+            continue
+        lx = 0.0
+        ly = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if kind[j] == DUMMY:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r = np.sqrt(max(rx * rx + ry * ry, _TINY))
+            w = max(re_lap / r - 1.0, 0.0)
+            lx += (vel[j, 0] - vel[i, 0]) * w
+            ly += (vel[j, 1] - vel[i, 1]) * w
+        vel_out[i, 0] = vel[i, 0] + dt * (coef * lx + gx)
+        vel_out[i, 1] = vel[i, 1] + dt * (coef * ly + gy)
+
+
+@pjit
+def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out):
+    """Pairwise collision impulses (Koshizuka-lab textbook model, mass weighted).
+
+    For mobile i and any neighbour j closer than ``dist`` and approaching, i receives
+    (1 + e) m_j / (m_i + m_j) (u_ij . n) n, with m_j infinite for fixed particles; particles of the same body
+    are skipped. Writes the velocity change of each particle to ``dv_out``.
+    """
+    npart = pos.shape[0]
+    d2 = dist * dist
+    for i in prange(npart):
+        dv_out[i, 0] = 0.0
+        dv_out[i, 1] = 0.0
+        ki = kind[i]
+        if ki != FLUID and ki != TIMBER:
+            continue
+        bx = 0.0
+        by = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r2 = rx * rx + ry * ry
+            if r2 >= d2:
+                continue
+            if body[i] >= 0 and body[i] == body[j]:
+                continue
+            r = np.sqrt(max(r2, _TINY))
+            nx = rx / r
+            ny = ry / r
+            vn = (vel[j, 0] - vel[i, 0]) * nx + (vel[j, 1] - vel[i, 1]) * ny
+            if vn >= 0.0:
+                continue
+            kj = kind[j]
+            if kj == FLUID or kj == TIMBER:
+                f = rho_i[j] / (rho_i[i] + rho_i[j])
+            else:
+                f = 1.0
+            bx += (1.0 + restitution) * f * vn * nx
+            by += (1.0 + restitution) * f * vn * ny
+        dv_out[i, 0] = bx
+        dv_out[i, 1] = by
+
+
+@pjit
+def surface_flags(kind, n_star, count, n0, beta, count0, ratio, use_count, surface_out):
+    """Free surface: n*_i < beta n0 (seed eq. 9); with ``use_count`` also N_i < ratio N0 must hold."""
+    npart = kind.shape[0]
+    for i in prange(npart):
+        s = n_star[i] < beta * n0
+        if use_count:
+            s = s and (count[i] < ratio * count0)
+        surface_out[i] = s
+
+
+@jit
+def ppe_unknowns(pos, kind, surface, start, nbr, re_lap, idx_out):
+    """Number the pressure unknowns; returns their count.
+
+    Unknowns are the non-surface fluid and timber particles, and the non-surface wall and inflow-wall particles
+    that have a fluid or timber neighbour within ``re_lap`` (walls no fluid can reach stay out of the solve).
+    ``idx_out[i]`` is the row of particle i, or -1.
+    """
+    npart = pos.shape[0]
+    m = 0
+    re2 = re_lap * re_lap
+    for i in range(npart):
+        idx_out[i] = -1
+        ki = kind[i]
+        if surface[i]:
+            continue
+        if ki == FLUID or ki == TIMBER:
+            idx_out[i] = m
+            m += 1
+        elif ki == WALL or ki == INFLOW:
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == FLUID or kj == TIMBER:
+                    rx = pos[j, 0] - pos[i, 0]
+                    ry = pos[j, 1] - pos[i, 1]
+                    if rx * rx + ry * ry < re2:
+                        idx_out[i] = m
+                        m += 1
+                        break
+    return m
+
+
+@pjit
+def ppe_row_counts(pos, kind, idx, start, nbr, re_lap, counts):
+    """Entries per matrix row: the diagonal plus the unknown neighbours inside re_lap."""
+    npart = pos.shape[0]
+    re2 = re_lap * re_lap
+    for i in prange(npart):
+        row = idx[i]
+        if row < 0:
+            continue
+        c = 1
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if idx[j] < 0:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            c += rx * rx + ry * ry < re2
+        counts[row] = c
+
+
+@pjit
+def ppe_fill(pos, kind, idx, start, nbr, re_lap, a, diag_add, indptr, indices, data):
+    """Fill the CSR matrix of the pressure Poisson equation (seed eq. 8), rows sorted by column.
+
+    Row i: sum_j a w_ij (p_i - p_j) + diag_add p_i, with a = 2 d / (lambda n0 rho). Surface neighbours enter the
+    diagonal only (p = 0 there); dummy particles are left out.
+    """
+    npart = pos.shape[0]
+    for i in prange(npart):
+        row = idx[i]
+        if row < 0:
+            continue
+        p0 = indptr[row]
+        q = p0 + 1
+        diag = diag_add
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if kind[j] == DUMMY or kind[j] == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r = np.sqrt(max(rx * rx + ry * ry, _TINY))
+            w = max(re_lap / r - 1.0, 0.0)
+            if w <= 0.0:
+                continue
+            c = a * w
+            diag += c
+            col = idx[j]
+            if col >= 0:
+                indices[q] = col
+                data[q] = -c
+                q += 1
+        indices[p0] = row
+        data[p0] = diag
+        # insertion sort of the row by column index (rows are short)
+        for s in range(p0 + 1, q):
+            cj = indices[s]
+            dj = data[s]
+            t = s - 1
+            while t >= p0 and indices[t] > cj:
+                indices[t + 1] = indices[t]
+                data[t + 1] = data[t]
+                t -= 1
+            indices[t + 1] = cj
+            data[t + 1] = dj
+
+
+@pjit
+def pressure_gradient(pos, kind, p, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+    """Velocity correction du_i = -(dt / rho_i) <grad p>_i with the neighbourhood minimum (seed eq. 3).
+
+    <grad p>_i = (d / n0) sum_j (p_j - p^_i) r_ij w(r) / r^2, p^_i = min of p over i and its non-dummy
+    neighbours within ``re_grad``; ``coef`` = d / n0. Only fluid and timber particles move.
+    """
+    npart = pos.shape[0]
+    re2 = re_grad * re_grad
+    for i in prange(npart):
+        du_out[i, 0] = 0.0
+        du_out[i, 1] = 0.0
+        ki = kind[i]
+        if ki != FLUID and ki != TIMBER:
+            continue
+        pmin = p[i]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            if rx * rx + ry * ry < re2:
+                pmin = min(pmin, p[j])
+        gx = 0.0
+        gy = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r2 = max(rx * rx + ry * ry, _TINY)
+            r = np.sqrt(r2)
+            w = max(re_grad / r - 1.0, 0.0)
+            f = (p[j] - pmin) * w / r2
+            gx += f * rx
+            gy += f * ry
+        du_out[i, 0] = -dt * inv_rho[i] * coef * gx
+        du_out[i, 1] = -dt * inv_rho[i] * coef * gy
+
+
+@pjit
+def max_speed(vel, kind):
+    """Largest speed of the fluid and timber particles."""
+    m = 0.0
+    for i in prange(vel.shape[0]):
+        ki = kind[i]
+        s = 0.0
+        if ki == FLUID or ki == TIMBER:
+            s = vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1]
+        m = max(m, s)
+    return np.sqrt(m)
+
+
+@jit
+def lattice_constants(re_n, re_lap, re_grad):
+    """n0 for each radius and lambda for the Laplacian, on the initial square lattice with spacing 1.
+
+    Returns (n0_n, n0_lap, lambda_lap, n0_grad, count0_n), lambda in units of l0^2 (seed eq. 5, 7).
+    """
+    m = int(max(re_n, re_lap, re_grad)) + 2
+    n0n = 0.0
+    n0l = 0.0
+    n0g = 0.0
+    lam = 0.0
+    cnt = 0
+    for ix in range(-m, m + 1):
+        for iy in range(-m, m + 1):
+            if ix == 0 and iy == 0:
+                continue
+            r = np.sqrt(ix * ix + iy * iy)
+            if r < re_n:
+                n0n += re_n / r - 1.0
+                cnt += 1
+            if r < re_lap:
+                w = re_lap / r - 1.0
+                n0l += w
+                lam += w * r * r
+            if r < re_grad:
+                n0g += re_grad / r - 1.0
+    return n0n, n0l, lam / n0l, n0g, cnt

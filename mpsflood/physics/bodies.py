@@ -1,0 +1,64 @@
+"""Passively moving solids: drift timbers as rigid bodies (Koshizuka, Nobe & Oka 1998; seed eqs. 10-14).
+
+Timber particles go through the predictor and the pressure solve as fluid particles do; their pressure-gradient
+correction uses the timber density sigma (du = -(dt / sigma) grad p), while the PPE matrix uses the water
+density rho (a modelling choice, see mps_methods.md section 3; Archimedes is tested). Then, per body k,
+T = mean u_i (eq. 10), omega = sum (q_i x u_i) / sum |q_i|^2 (eqs. 11, 13), and the body moves rigidly:
+centre += dt T, angle += dt omega, r_i = centre + R(angle) q0_i, u_i = T + omega x q_i (eq. 14). The shape
+never drifts because positions are rebuilt from the body-frame offsets q0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Timbers:
+    def __init__(self, bodies, model):
+        self.bodies = bodies
+        self.model = model
+        self.traps: list[tuple[float, list[int]]] = []
+        for b in bodies:
+            model.rho_i[b.index] = b.sg * model.rho
+
+    def add_trap(self, time: float, numbers: list[int]):
+        self.traps.append((time, [n - 1 for n in numbers]))
+
+    def update(self, dt: float) -> None:
+        m = self.model
+        for t_trap, ids in self.traps:
+            if m.t + dt >= t_trap - 1e-12:
+                for k in ids:
+                    self.bodies[k].trapped = True
+        pos, vel = m.pos, m.vel
+        for b in self.bodies:
+            idx = b.index
+            if b.trapped:
+                b.vel[:] = 0.0
+                b.omega = 0.0
+            else:
+                u = vel[idx]
+                c, s = np.cos(b.angle), np.sin(b.angle)
+                q = b.q0 @ np.array([[c, s], [-s, c]])  # R(angle) q0
+                b.vel = u.mean(axis=0)
+                b.omega = float(np.sum(q[:, 0] * u[:, 1] - q[:, 1] * u[:, 0]) / np.sum(q * q))
+                b.centre = b.centre + dt * b.vel
+                b.angle = float(b.angle + dt * b.omega)
+            c, s = np.cos(b.angle), np.sin(b.angle)
+            q = b.q0 @ np.array([[c, s], [-s, c]])
+            pos[idx] = b.centre + q
+            vel[idx, 0] = b.vel[0] - b.omega * q[:, 1]
+            vel[idx, 1] = b.vel[1] + b.omega * q[:, 0]
+
+    def state(self):
+        """Arrays (n_timber,) of x, y, angle, u, v, omega, trapped."""
+        bs = self.bodies
+        return {
+            "timber_x": np.array([b.centre[0] for b in bs]),
+            "timber_y": np.array([b.centre[1] for b in bs]),
+            "timber_angle": np.array([b.angle for b in bs]),
+            "timber_u": np.array([b.vel[0] for b in bs]),
+            "timber_v": np.array([b.vel[1] for b in bs]),
+            "timber_omega": np.array([b.omega for b in bs]),
+            "timber_trapped": np.array([int(b.trapped) for b in bs], np.int8),
+        }

@@ -1,0 +1,210 @@
+"""One MPS time step as a recipe (Koshizuka & Oka 1996; seed paper, "Procedure of computation").
+
+explicit viscosity + gravity (+ bed resistance) -> collision -> number density n* and free surface ->
+pressure Poisson equation -> pressure gradient correction -> rigid timbers -> inflow / outflow / traps.
+
+Optional parts (bed resistance, timbers, inflow, outflow, traps, viscosity) are present or absent objects, so a
+scene pays only for what it has.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import defaultdict
+
+import numpy as np
+import scipy.sparse as sp
+
+from .. import kinds as K
+from ..kernels import mps as km
+from ..kernels import neighbours as kn
+from .bodies import Timbers
+from .boundaries import BedResistance, Inflow, Outflow
+from .pressure import PressureSolver
+
+PHASES = ("neighbours", "number_density", "explicit", "collision", "assembly", "amg_setup", "solve",
+          "correction", "bodies", "boundaries", "output")
+
+
+class PhaseTimer:
+    def __init__(self):
+        self.total = defaultdict(float)
+        self._t = 0.0
+
+    def start(self):
+        self._t = time.perf_counter()
+
+    def lap(self, name):
+        t = time.perf_counter()
+        self.total[name] += t - self._t
+        self._t = t
+
+
+class Model:
+    """Particle state plus the method's constants; ``step(dt)`` advances it."""
+
+    def __init__(self, cfg, scene):
+        self.cfg = cfg
+        l0 = cfg.particles.l0
+        self.l0 = l0
+        self.dim = 2
+        k = cfg.kernel
+        self.re_n, self.re_grad, self.re_lap = k.re_n * l0, k.re_grad * l0, k.re_lap * l0
+        n0n, n0l, lam, n0g, cnt = km.lattice_constants(k.re_n, k.re_lap, k.re_grad)
+        self.n0 = n0n
+        self.n0_lap = n0l
+        self.lam = lam * l0 * l0
+        self.n0_grad = n0g
+        self.count0 = cnt
+        ph = cfg.physics
+        self.rho = ph.rho
+        self.nu = ph.nu
+        from ..scene import gravity_vector
+
+        self.g = gravity_vector(ph.g, ph.slope)
+        self.pos = scene.pos.astype(np.float64).copy()
+        self.vel = scene.vel.astype(np.float64).copy()
+        self.kind = scene.kind.astype(np.int8).copy()
+        self.body = scene.body.astype(np.int32).copy()
+        n = len(self.pos)
+        self.n = n
+        self.p = np.zeros(n)
+        self.n_star = np.zeros(n)
+        self.count = np.zeros(n, np.int64)
+        self.surface = np.zeros(n, np.bool_)
+        self.idx = np.full(n, -1, np.int64)
+        self.rho_i = np.full(n, self.rho)
+        self._vstar = np.zeros((n, 2))
+        self._dv = np.zeros((n, 2))
+        self.t = 0.0
+        self.steps = 0
+        self.timers = PhaseTimer()
+        pr = cfg.pressure
+        self.solver = PressureSolver(pr.solver, pr.tol, pr.maxiter, pr.amg_reuse)
+        self.last_iters = 0
+        self.last_residual = 0.0
+        self.last_converged = True
+        self.scene = scene
+        self.skin = 0.0
+        self.timbers = Timbers(scene.bodies, self) if scene.bodies else None
+        self.inflow = Inflow(scene.inflow, self) if scene.inflow else None
+        self.outflow = Outflow(scene.bounds, self) if scene.open_domain else None
+        self.friction = BedResistance(scene.friction, self) if scene.friction else None
+        self._visc_coef = 2 * self.dim * self.nu / (self.lam * self.n0_lap)
+        self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
+        self.ppe_unknowns = 0
+
+    # --- helpers -------------------------------------------------------------------------------------------
+    def active(self) -> np.ndarray:
+        a = self.kind != K.REMOVED
+        if self.inflow is not None:
+            a &= self.inflow.active_mask()
+        return a
+
+    def max_speed(self) -> float:
+        return float(km.max_speed(self.vel, self.kind))
+
+    def stable_dt(self) -> float:
+        """Largest dt allowed by Courant, gravity and viscous limits and the configured bounds."""
+        t = self.cfg.time
+        u = self.max_speed()
+        dt = t.dt_max
+        if u > 0:
+            dt = min(dt, t.cfl * self.l0 / u)
+        gmag = math.hypot(*self.g)
+        if gmag > 0:
+            dt = min(dt, t.gravity_number * math.sqrt(self.l0 / gmag))
+        if self.nu > 0:
+            dt = min(dt, 0.2 * self.l0 ** 2 / self.nu)
+        return dt
+
+    # --- the step ------------------------------------------------------------------------------------------
+    def step(self, dt: float) -> None:
+        cfg = self.cfg
+        tm = self.timers
+        tm.start()
+        pos, vel, kind = self.pos, self.vel, self.kind
+        active = self.active()
+        rmax = max(self.re_n, self.re_grad, self.re_lap)
+        # the list is built at the start of the step; margin covers the predictor and corrections
+        margin = 2.0 * self.max_speed() * dt + 0.25 * self.l0
+        start, nbr = kn.build(pos, active, rmax + margin)
+        tm.lap("neighbours")
+
+        # 1. explicit: viscosity and gravity (seed eq. 2 without pressure), bed resistance
+        gx, gy = self.g
+        km.viscosity_gravity(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, dt, self._vstar)
+        vstar = self._vstar
+        if self.friction is not None:
+            self.friction.apply(vstar, dt)
+        mobile = (kind == K.FLUID) | (kind == K.TIMBER)
+        pos[mobile] += dt * vstar[mobile]
+        tm.lap("explicit")
+
+        # 2. collision
+        if cfg.collision.enabled:
+            km.collision(pos, vstar, kind, self.body, self.rho_i, start, nbr, cfg.collision.distance * self.l0,
+                         cfg.collision.restitution, self._dv)
+            vstar += self._dv
+            pos += dt * self._dv
+            tm.lap("collision")
+
+        # 3. number density n* and free surface
+        km.number_density(pos, start, nbr, self.re_n, self.n_star, self.count)
+        fs = cfg.free_surface
+        km.surface_flags(kind, self.n_star, self.count, self.n0, fs.beta, self.count0, fs.count_ratio,
+                         fs.criterion == "neighbour_count", self.surface)
+        tm.lap("number_density")
+
+        # 4. pressure Poisson equation
+        m = km.ppe_unknowns(pos, kind, self.surface, start, nbr, self.re_lap, self.idx)
+        counts = np.zeros(m, np.int64)
+        km.ppe_row_counts(pos, kind, self.idx, start, nbr, self.re_lap, counts)
+        indptr = np.zeros(m + 1, np.int64)
+        np.cumsum(counts, out=indptr[1:])
+        indices = np.empty(indptr[-1], np.int64)
+        data = np.empty(indptr[-1], np.float64)
+        pr = cfg.pressure
+        km.ppe_fill(pos, kind, self.idx, start, nbr, self.re_lap, self._lap_a, pr.compressibility / dt ** 2,
+                    indptr, indices, data)
+        A = sp.csr_matrix((data, indices.astype(np.int32), indptr.astype(np.int32)), shape=(m, m))
+        A.has_sorted_indices = True
+        rows = np.flatnonzero(self.idx >= 0)
+        b = pr.relaxation / dt ** 2 * (self.n_star[rows] - self.n0) / self.n0
+        x0 = self.p[rows]
+        tm.lap("assembly")
+        s0, v0 = self.solver.setup_time, self.solver.solve_time
+        x, its, res, ok = self.solver.solve(A, b, x0)
+        self.p[:] = 0.0
+        self.p[rows] = x
+        if pr.clamp_negative:
+            np.maximum(self.p, 0.0, out=self.p)
+        self.last_iters, self.last_residual, self.last_converged = its, res, ok
+        self.ppe_unknowns = m
+        tm.total["amg_setup"] += self.solver.setup_time - s0
+        tm.total["solve"] += self.solver.solve_time - v0
+        tm.start()
+
+        # 5. pressure gradient correction
+        km.pressure_gradient(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
+                             1.0 / self.rho_i, self._dv)
+        vel[:] = vstar
+        vel += self._dv
+        pos += dt * self._dv
+        tm.lap("correction")
+
+        # 6. rigid timbers (seed eqs. 10-14)
+        if self.timbers is not None:
+            self.timbers.update(dt)
+            tm.lap("bodies")
+
+        # 7. boundaries: soluble wall, outflow
+        if self.inflow is not None:
+            self.inflow.advance(dt)
+        if self.outflow is not None:
+            self.outflow.remove()
+        if self.inflow is not None or self.outflow is not None:
+            tm.lap("boundaries")
+        self.t += dt
+        self.steps += 1

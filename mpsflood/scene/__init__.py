@@ -1,0 +1,273 @@
+"""Scene builders: particle lattices for tanks, columns, the sloped channel, bridge, weir, tank and timbers.
+
+All scenes use one square lattice of spacing l0 whose cell centres sit at ((i + 1/2) l0, (j + 1/2) l0), so
+solid faces lie on lattice lines (the bed at y = 0) and fluid starts at number density n0 everywhere. Solids are
+unions of rectangles; a solid lattice point is a wall particle when it lies within ``wall_layers`` lattice steps
+(Chebyshev distance) of the open space, a dummy particle within ``wall_layers + dummy_layers`` steps, and is
+left out deeper inside.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from ..kinds import DUMMY, FLUID, INFLOW, TIMBER, WALL
+
+
+@dataclass
+class Body:
+    """A rigid timber: particle indices, body-frame offsets, centroid, angle and velocities."""
+
+    index: np.ndarray  # int64 particle indices
+    q0: np.ndarray  # (n, 2) body-frame offsets from the centroid, m
+    centre: np.ndarray  # (2,) m
+    angle: float  # rad, counter-clockwise from the bed direction
+    sg: float  # specific gravity sigma / rho
+    vel: np.ndarray = field(default_factory=lambda: np.zeros(2))  # m/s
+    omega: float = 0.0  # rad/s
+    trapped: bool = False
+
+
+@dataclass
+class Scene:
+    pos: np.ndarray
+    vel: np.ndarray
+    kind: np.ndarray
+    body: np.ndarray  # int32 body number per particle, -1 for none
+    bodies: list
+    bounds: tuple  # (xmin, xmax, ymin, ymax): particles leaving it are removed (channel) or flagged (tank)
+    open_domain: bool  # True when particles may leave (outflow); False for closed tanks
+    stations: np.ndarray  # x of depth stations, m
+    depth_range: tuple  # (x0, x1) of the reach that stations cover
+    bed_y: float = 0.0
+    inflow: dict | None = None  # {"x": line, "u": speed, "h": depth}
+    friction: dict | None = None  # {"x0", "x1", "n", "bin", "min_depth"}
+    bridge_index: np.ndarray | None = None  # wall particles on the deck faces
+    bridge_normal: np.ndarray | None = None  # (nb, 2) outward face normal per deck wall particle
+    info: dict = field(default_factory=dict)
+
+
+def _lattice(x0, x1, y0, y1, l0):
+    """Cell centres of the global lattice inside [x0, x1) x [y0, y1)."""
+    i0 = math.floor(x0 / l0 + 1e-9)
+    i1 = math.ceil(x1 / l0 - 1e-9)
+    j0 = math.floor(y0 / l0 + 1e-9)
+    j1 = math.ceil(y1 / l0 - 1e-9)
+    xs = (np.arange(i0, i1) + 0.5) * l0
+    ys = (np.arange(j0, j1) + 0.5) * l0
+    return xs, ys
+
+
+def solid_particles(rects, l0, wall_layers, dummy_layers, open_rects=()):
+    """Wall and dummy particles for a union of solid rectangles (x0, x1, y0, y1), m.
+
+    ``open_rects`` are solid too but count as open space for layering (used for the soluble wall block).
+    Returns (pos (n, 2), kind (n,) int8).
+    """
+    nl = wall_layers + dummy_layers
+    xa = min(r[0] for r in rects) - (nl + 2) * l0
+    xb = max(r[1] for r in rects) + (nl + 2) * l0
+    ya = min(r[2] for r in rects) - (nl + 2) * l0
+    yb = max(r[3] for r in rects) + (nl + 2) * l0
+    xs, ys = _lattice(xa, xb, ya, yb, l0)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    solid = np.zeros(X.shape, bool)
+    for x0, x1, y0, y1 in rects:
+        solid |= (X > x0) & (X < x1) & (Y > y0) & (Y < y1)
+    depth = np.zeros(X.shape, np.int64)
+    cur = solid.copy()
+    st = np.ones((3, 3), bool)
+    for layer in range(1, nl + 1):
+        nxt = ndimage.binary_erosion(cur, structure=st, border_value=1)
+        depth[cur & ~nxt] = layer
+        cur = nxt
+    keep = solid & (depth > 0)
+    kind = np.where(depth[keep] <= wall_layers, WALL, DUMMY).astype(np.int8)
+    pos = np.column_stack([X[keep], Y[keep]])
+    return pos, kind
+
+
+def fluid_block(x0, x1, y0, y1, l0):
+    xs, ys = _lattice(x0, x1, y0, y1, l0)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    return np.column_stack([X.ravel(), Y.ravel()])
+
+
+def gravity_vector(g: float, slope: float) -> tuple[float, float]:
+    """Gravity in the bed-aligned frame: x down the bed, y normal to it (mps_methods.md section 5)."""
+    th = math.atan(slope)
+    return g * math.sin(th), -g * math.cos(th)
+
+
+def build(cfg) -> Scene:
+    if cfg.scene.type == "tank":
+        return build_tank(cfg)
+    return build_channel(cfg)
+
+
+def build_tank(cfg) -> Scene:
+    """A tank with a fluid column at its left wall: the still tank (full width) or a dam break."""
+    l0 = cfg.particles.l0
+    t = cfg.scene.tank
+    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
+    th = (nl + 1) * l0
+    rects = [(-th, 0.0, -th, t.height), (t.width, t.width + th, -th, t.height), (-th, t.width + th, -th, 0.0)]
+    wpos, wkind = solid_particles(rects, l0, cfg.particles.wall_layers, cfg.particles.dummy_layers)
+    fpos = fluid_block(0.0, t.fluid_width, 0.0, t.fluid_height, l0)
+    pos = np.vstack([fpos, wpos])
+    kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind])
+    # only particles within wall_layers of the inner faces are walls; the outer faces become dummies
+    wl = cfg.particles.wall_layers * l0
+    outer = (pos[:, 0] < -wl) | (pos[:, 0] > t.width + wl) | (pos[:, 1] < -wl)
+    kind[(kind == WALL) & outer] = DUMMY
+    n = len(pos)
+    margin = 0.5 * l0
+    stations = np.arange(0.5 * l0, t.width, max(cfg.output.station_dx, l0))
+    return Scene(
+        pos=pos, vel=np.zeros((n, 2)), kind=kind, body=np.full(n, -1, np.int32), bodies=[],
+        bounds=(-margin, t.width + margin, -margin, math.inf), open_domain=False,
+        stations=stations, depth_range=(0.0, t.width),
+        info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": t.width},
+    )
+
+
+def _timber(tb, l0, u0):
+    nx = max(int(round(tb.length / l0)), 1)
+    ny = max(int(round(tb.thickness / l0)), 1)
+    xi = (np.arange(nx) - (nx - 1) / 2) * l0
+    eta = (np.arange(ny) - (ny - 1) / 2) * l0
+    XI, ETA = np.meshgrid(xi, eta, indexing="ij")
+    q0 = np.column_stack([XI.ravel(), ETA.ravel()])
+    c, s = math.cos(tb.angle), math.sin(tb.angle)
+    rot = np.array([[c, -s], [s, c]])
+    centre = np.array([tb.x, tb.y], float)
+    pos = centre + q0 @ rot.T
+    u = u0 if tb.u is None else tb.u
+    return pos, q0, centre, np.array([u, tb.v], float)
+
+
+def build_channel(cfg) -> Scene:
+    """The paper's sloped channel (bed-aligned frame), soluble-wall inflow, bridge deck, weir, tank, timbers."""
+    l0 = cfg.particles.l0
+    wl, dl = cfg.particles.wall_layers, cfg.particles.dummy_layers
+    nl = wl + dl
+    s = cfg.scene
+    ch = s.channel
+    L, h, U = ch.length, ch.depth, ch.velocity
+    th = (nl + 1) * l0
+    reach = (max(cfg.kernel.re_n, cfg.kernel.re_lap, cfg.kernel.re_grad) + 2.0) * l0
+    x_up = -(reach + 2 * l0) if s.inflow.enabled else 0.0
+    rects = []
+    if not s.inflow.enabled:  # a closed upstream end wall instead of the soluble wall
+        rects.append((-th, 0.0, -th, ch.wall_height))
+        x_up = -th
+    o = s.outflow
+    weir_len = max(5 * l0, 0.5)
+    if o.enabled:
+        x_tank0 = L + weir_len
+        x_tank1 = x_tank0 + o.tank_length
+        rects += [
+            (x_up, L, -th, 0.0),  # channel bed
+            (L, x_tank0, -o.tank_depth - th, o.weir_height),  # weir and the tank's upstream wall
+            (x_tank0, x_tank1, -o.tank_depth - th, -o.tank_depth),  # tank floor
+            (x_tank1, x_tank1 + th, -o.tank_depth - th, o.weir_height + 1.0),  # tank end wall
+        ]
+        x_end = x_tank1 + th
+        ymin = -o.tank_depth - th
+    else:
+        rects += [(x_up, L, -th, 0.0), (L, L + th, -th, ch.wall_height)]
+        x_end = L + th
+        ymin = -th
+    bridge_rect = None
+    if s.bridge.enabled:
+        b = s.bridge
+        bridge_rect = (b.x, b.x + b.length, b.clearance, b.clearance + b.thickness)
+        rects.append(bridge_rect)
+    wpos, wkind = solid_particles(rects, l0, wl, dl)
+    # faces no fluid can reach (under the bed, outside the tank) become dummies
+    under = wpos[:, 1] < -nl * l0
+    if o.enabled:
+        under &= ~((wpos[:, 0] > L + weir_len) & (wpos[:, 0] < L + weir_len + o.tank_length)
+                   & (wpos[:, 1] > -o.tank_depth - 0.01 * l0 - wl * l0))
+        under |= wpos[:, 1] < -o.tank_depth - wl * l0
+        under |= wpos[:, 0] > L + weir_len + o.tank_length + wl * l0
+    wkind[(wkind == WALL) & under] = DUMMY
+    # fluid: the channel full at depth h, moving at U
+    fpos = fluid_block(0.0, L, 0.0, h, l0)
+    # timbers replace the fluid they occupy
+    tpos_list, bodies_raw = [], []
+    keep = np.ones(len(fpos), bool)
+    for tb in s.timbers:
+        tp, q0, centre, tv = _timber(tb, l0, U)
+        c, sn = math.cos(tb.angle), math.sin(tb.angle)
+        d = fpos - centre
+        xi = d[:, 0] * c + d[:, 1] * sn
+        eta = -d[:, 0] * sn + d[:, 1] * c
+        keep &= ~((np.abs(xi) < 0.5 * tb.length) & (np.abs(eta) < 0.5 * tb.thickness))
+        tpos_list.append(tp)
+        bodies_raw.append((q0, centre, tb, tv))
+    fpos = fpos[keep]
+    if bridge_rect is not None:
+        x0, x1, y0, y1 = bridge_rect
+        fpos = fpos[~((fpos[:, 0] > x0) & (fpos[:, 0] < x1) & (fpos[:, 1] > y0) & (fpos[:, 1] < y1))]
+    parts_pos = [fpos, wpos]
+    parts_kind = [np.full(len(fpos), FLUID, np.int8), wkind]
+    parts_vel = [np.tile([U, 0.0], (len(fpos), 1)), np.zeros((len(wpos), 2))]
+    parts_body = [np.full(len(fpos), -1, np.int32), np.full(len(wpos), -1, np.int32)]
+    n_before = len(fpos) + len(wpos)
+    inflow = None
+    if s.inflow.enabled:
+        bpos = fluid_block(-s.inflow.block_length, 0.0, 0.0, h, l0)
+        parts_pos.append(bpos)
+        parts_kind.append(np.full(len(bpos), INFLOW, np.int8))
+        parts_vel.append(np.tile([U, 0.0], (len(bpos), 1)))
+        parts_body.append(np.full(len(bpos), -1, np.int32))
+        inflow = {"x": 0.0, "u": U, "h": h, "reach": reach}
+        n_before += len(bpos)
+    bodies = []
+    for k, (tp, (q0, centre, tb, tv)) in enumerate(zip(tpos_list, bodies_raw)):
+        idx = np.arange(n_before, n_before + len(tp))
+        n_before += len(tp)
+        parts_pos.append(tp)
+        parts_kind.append(np.full(len(tp), TIMBER, np.int8))
+        parts_vel.append(np.tile(tv, (len(tp), 1)))
+        parts_body.append(np.full(len(tp), k, np.int32))
+        bodies.append(Body(index=idx, q0=q0, centre=centre.copy(), angle=float(tb.angle),
+                           sg=float(tb.specific_gravity), vel=tv.copy()))
+    pos = np.vstack(parts_pos)
+    kind = np.concatenate(parts_kind)
+    vel = np.vstack(parts_vel)
+    body = np.concatenate(parts_body)
+    bridge_index = bridge_normal = None
+    if bridge_rect is not None:
+        x0, x1, y0, y1 = bridge_rect
+        inside = (pos[:, 0] > x0) & (pos[:, 0] < x1) & (pos[:, 1] > y0) & (pos[:, 1] < y1) & (kind == WALL)
+        bi = np.flatnonzero(inside)
+        normals = np.zeros((len(bi), 2))
+        p = pos[bi]
+        normals[p[:, 1] < y0 + wl * l0, 1] -= 1.0
+        normals[p[:, 1] > y1 - wl * l0, 1] += 1.0
+        normals[p[:, 0] < x0 + wl * l0, 0] -= 1.0
+        normals[p[:, 0] > x1 - wl * l0, 0] += 1.0
+        # the outermost layer carries the face: l0 of face length per particle
+        outer = (p[:, 1] < y0 + l0) | (p[:, 1] > y1 - l0) | (p[:, 0] < x0 + l0) | (p[:, 0] > x1 - l0)
+        bridge_index = bi[outer]
+        bridge_normal = normals[outer]
+    fr = None
+    if s.friction.enabled and s.friction.manning_n > 0:
+        fr = {"x0": 0.0, "x1": L, "n": s.friction.manning_n, "bin": s.friction.bin,
+              "min_depth": s.friction.min_depth}
+    stations = np.arange(0.5 * cfg.output.station_dx, L, cfg.output.station_dx)
+    bounds = (x_up - s.inflow.block_length - 1.0 if s.inflow.enabled else x_up - l0, x_end + 0.5 * l0,
+              ymin - 0.5 * l0, max(ch.wall_height, 10.0 * h))
+    return Scene(
+        pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
+        stations=stations, depth_range=(0.0, L), inflow=inflow, friction=fr,
+        bridge_index=bridge_index, bridge_normal=bridge_normal,
+        info={"channel_length": L, "depth": h, "velocity": U,
+              "bridge": bridge_rect, "weir_x": L if o.enabled else None},
+    )

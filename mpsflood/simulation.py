@@ -1,0 +1,222 @@
+"""The time loop: adaptive dt, output schedule, progress, stop and blow-up criteria."""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import diagnostics as dg
+from . import kinds as K
+
+
+class SimulationError(RuntimeError):
+    """A run that blew up: ``check`` names the detector, the message says when, where and which particles."""
+
+    def __init__(self, check: str, message: str):
+        self.check = check
+        super().__init__(message)
+
+
+@dataclass
+class Summary:
+    steps: int = 0
+    wall: float = 0.0
+    particle_steps: float = 0.0
+    records: int = 0
+    t: float = 0.0
+    path: str = ""
+    status: str = "completed"
+    phases: dict = field(default_factory=dict)
+    compile_wall: float = 0.0
+
+    @property
+    def rate(self) -> float:
+        w = self.wall - self.compile_wall
+        return self.particle_steps / w if w > 0 else float("nan")
+
+
+def configure_threads():
+    """Pin BLAS to one thread: numba threads and a multi-threaded BLAS fight (performance_notes.md)."""
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+    except ImportError:  # pragma: no cover
+        pass
+
+
+class Simulation:
+    def __init__(self, cfg, progress: bool = False, log=None):
+        from .physics.step import Model
+        from .scene import build
+
+        self.cfg = cfg
+        self.scene = build(cfg)
+        self.model = Model(cfg, self.scene)
+        if self.model.timbers is not None:
+            for tr in cfg.scene.trap:
+                self.model.timbers.add_trap(tr.time, list(tr.timbers))
+        self.progress = progress
+        self.log = log or (lambda s: print(s, file=sys.stderr))
+        self._stop_signal = None
+        self._converted_last = 0
+        self._t_last_record = 0.0
+        st = self.scene.stations
+        self.station_dx = float(st[1] - st[0]) if len(st) > 1 else cfg.output.station_dx
+
+    # --- records -------------------------------------------------------------------------------------------
+    def record(self) -> dict:
+        m = self.model
+        rec = {
+            "time": m.t,
+            "dt": getattr(self, "_dt", 0.0),
+            "ppe_iterations": m.last_iters,
+            "ppe_residual": m.last_residual,
+            "n_fluid": int(np.count_nonzero(m.kind == K.FLUID)),
+            "steps": m.steps,
+            "x": m.pos[:, 0],
+            "y": m.pos[:, 1],
+            "u": m.vel[:, 0],
+            "v": m.vel[:, 1],
+            "p": m.p,
+            "kind": m.kind,
+        }
+        rec["depth"] = dg.depth_profile(m.pos, m.kind, self.scene.stations, self.station_dx, m.l0)
+        rec["depth_mean_u"] = dg.depth_mean_velocity(m.pos, m.vel, m.kind, self.scene.stations, self.station_dx)
+        if self.scene.open_domain:
+            fx, fy = dg.bridge_force(m.p, self.scene.bridge_index, self.scene.bridge_normal, m.l0)
+            rec["bridge_force_x"], rec["bridge_force_y"] = fx, fy
+            conv = m.inflow.converted if m.inflow is not None else 0
+            span = m.t - self._t_last_record
+            rec["discharge_in"] = (conv - self._converted_last) * m.l0 ** 2 / span if span > 0 else float("nan")
+            self._converted_last = conv
+            rec["n_removed"] = m.outflow.removed if m.outflow is not None else 0
+        if m.timbers is not None:
+            rec.update(m.timbers.state())
+        self._t_last_record = m.t
+        return rec
+
+    # --- checks --------------------------------------------------------------------------------------------
+    def check(self, step_dt: float) -> None:
+        m = self.model
+        mob = (m.kind == K.FLUID) | (m.kind == K.TIMBER)
+        bad = ~np.isfinite(m.pos[mob]).all(axis=1) | ~np.isfinite(m.vel[mob]).all(axis=1)
+        if bad.any():
+            ids = np.flatnonzero(mob)[bad][:5]
+            raise SimulationError("nan", f"non-finite position or velocity at t = {m.t:.6g} s, step {m.steps}, "
+                                  f"particles {ids.tolist()}")
+        if not m.last_converged:
+            raise SimulationError("ppe", f"pressure solve did not converge at t = {m.t:.6g} s, step {m.steps}: "
+                                  f"{m.last_iters} iterations, relative residual {m.last_residual:.3g} "
+                                  f"(pressure.tol = {self.cfg.pressure.tol:g}, maxiter = {self.cfg.pressure.maxiter})")
+        if not self.scene.open_domain:
+            x0, x1, y0, _ = self.scene.bounds
+            p = m.pos[mob]
+            out = (p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0)
+            if out.any():
+                ids = np.flatnonzero(mob)[out][:5]
+                raise SimulationError("wall", f"particles through a wall at t = {m.t:.6g} s, step {m.steps}: "
+                                      f"{ids.tolist()} at {np.round(m.pos[ids], 4).tolist()}")
+        if step_dt < self.cfg.time.dt_min:
+            raise SimulationError("dt", f"time step {step_dt:.3g} s fell below time.dt_min = "
+                                  f"{self.cfg.time.dt_min:g} s at t = {m.t:.6g} s (max speed {m.max_speed():.3g} m/s)")
+        nmax = float(m.n_star[mob].max()) if mob.any() else 0.0
+        if nmax > 5.0 * m.n0:
+            i = int(np.flatnonzero(mob)[np.argmax(m.n_star[mob])])
+            raise SimulationError("density", f"number density blow-up at t = {m.t:.6g} s: n* = {nmax:.3g} "
+                                  f"(n0 = {m.n0:.3g}) at particle {i}, {np.round(m.pos[i], 4).tolist()}")
+
+    # --- loop ----------------------------------------------------------------------------------------------
+    def _on_signal(self, signum, frame):
+        self._stop_signal = signum
+
+    def run(self, writer=None, t_end: float | None = None, on_record=None) -> Summary:
+        configure_threads()
+        cfg = self.cfg
+        m = self.model
+        t_end = cfg.time.end if t_end is None else t_end
+        interval = cfg.time.output_interval
+        summ = Summary(path=getattr(writer, "path", ""))
+        old = {}
+        for s in (signal.SIGINT, signal.SIGTERM):
+            try:
+                old[s] = signal.signal(s, self._on_signal)
+            except ValueError:  # not the main thread
+                pass
+        t_wall0 = time.perf_counter()
+        next_out = (math.floor(m.t / interval + 1e-9) + 1) * interval
+        if writer is not None and writer.n == 0:
+            writer.write(self.record())
+            summ.records += 1
+        bar = _Progress(t_end, m.n) if self.progress else None
+        n_part = lambda: int(np.count_nonzero(m.active()))  # noqa: E731
+        try:
+            while m.t < t_end - 1e-12:
+                dt = m.stable_dt()
+                target = min(next_out, t_end)
+                remaining = target - m.t
+                nsub = max(math.ceil(remaining / dt - 1e-9), 1)
+                dt = remaining / nsub
+                self._dt = dt
+                ts = time.perf_counter()
+                npart = n_part()
+                m.step(dt)
+                if m.steps == 1:
+                    summ.compile_wall = time.perf_counter() - ts
+                summ.particle_steps += npart if m.steps > 1 else 0
+                self.check(dt)
+                if m.t >= target - 1e-12:
+                    m.t = target
+                    if writer is not None:
+                        tw = time.perf_counter()
+                        writer.write(self.record())
+                        m.timers.total["output"] += time.perf_counter() - tw
+                    summ.records += 1
+                    if on_record is not None:
+                        on_record(self)
+                    next_out = target + interval
+                if bar is not None:
+                    bar.update(m.t, m.steps, time.perf_counter() - t_wall0)
+                if self._stop_signal is not None:
+                    summ.status = "interrupted"
+                    break
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+            if bar is not None:
+                bar.close()
+        summ.steps = m.steps
+        summ.t = m.t
+        summ.wall = time.perf_counter() - t_wall0
+        summ.phases = dict(m.timers.total)
+        return summ
+
+
+class _Progress:
+    """A one-line progress bar on a terminal: simulated time, steps/s, ETA."""
+
+    def __init__(self, t_end, npart):
+        self.t_end = t_end
+        self.last = 0.0
+        self.stream = sys.stderr
+
+    def update(self, t, steps, wall):
+        if wall - self.last < 0.5:
+            return
+        self.last = wall
+        frac = min(t / self.t_end, 1.0) if self.t_end > 0 else 1.0
+        rate = steps / wall if wall > 0 else 0.0
+        eta = wall * (1 - frac) / frac if frac > 0 else float("inf")
+        n = int(30 * frac)
+        self.stream.write(f"\r[{'#' * n}{'.' * (30 - n)}] t = {t:8.4f} / {self.t_end:g} s  "
+                          f"{rate:6.1f} steps/s  ETA {eta:6.0f} s ")
+        self.stream.flush()
+
+    def close(self):
+        self.stream.write("\n")
+        self.stream.flush()
