@@ -89,8 +89,8 @@ SCHEMA: dict[str, Any] = {
     "title": S("mpsflood run", doc="free text"),
     "particles": {
         "l0": F(0.01, 1e-5, 10.0, "m", "initial particle spacing", lo_open=True),
-        "wall_layers": I(1, 1, 3, "", "wall particle layers that enter the pressure solve"),
-        "dummy_layers": I(3, 1, 8, "", "dummy layers behind the wall (number density only)"),
+        "wall_layers": I(2, 1, 3, "", "wall particle layers that enter the pressure solve"),
+        "dummy_layers": I(2, 1, 8, "", "dummy layers behind the wall (number density only)"),
     },
     "physics": {
         "rho": F(1000.0, 1.0, 1e5, "kg/m^3", "fluid density"),
@@ -99,8 +99,8 @@ SCHEMA: dict[str, Any] = {
         "slope": F(0.0, 0.0, 0.5, "", "bed slope tan(theta); gravity is tilted into the bed-aligned frame"),
     },
     "kernel": {
-        "re_n": F(2.1, 1.5, 5.0, "l0", "number density radius"),
-        "re_grad": F(2.1, 1.5, 5.0, "l0", "pressure gradient radius"),
+        "re_n": F(3.1, 1.5, 5.0, "l0", "number density radius"),
+        "re_grad": F(3.1, 1.5, 5.0, "l0", "pressure gradient radius"),
         "re_lap": F(3.1, 1.5, 5.0, "l0", "Laplacian radius (viscosity and pressure Poisson)"),
     },
     "free_surface": {
@@ -115,6 +115,11 @@ SCHEMA: dict[str, Any] = {
         "restitution": F(0.2, 0.0, 1.0, "", "restitution coefficient"),
     },
     "pressure": {
+        "source": S("standard", ("standard", "mixed"),
+                    "PPE source: 'standard' (seed eq. 8, Koshizuka & Oka 1996) or 'mixed' (Tanaka & Masunaga 2010)"),
+        "gradient": S("standard", ("standard", "cmps"),
+                      "pressure gradient: 'standard' (seed eq. 3 with the minimum) or 'cmps' (Khayyer & Gotoh 2008)"),
+        "mixed_gamma": F(0.01, 0.0, 1.0, "", "density-deviation weight of the mixed source"),
         "relaxation": F(0.2, 0.01, 1.0, "", "relaxation gamma on the PPE source"),
         "compressibility": F(0.45e-9, 0.0, 1e-5, "1/Pa", "quasi-compressibility on the PPE diagonal"),
         "solver": S("rs_cg", ("rs_cg", "sa_cg", "direct"), "Ruge-Stuben or smoothed-aggregation AMG-CG, or SuperLU"),

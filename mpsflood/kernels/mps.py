@@ -302,3 +302,72 @@ def lattice_constants(re_n, re_lap, re_grad):
             if r < re_grad:
                 n0g += re_grad / r - 1.0
     return n0n, n0l, lam / n0l, n0g, cnt
+
+
+@pjit
+def divergence(pos, vel, kind, start, nbr, re, coef, out):
+    """Velocity divergence (div u)_i = (d / n0) sum_j (u_ij . r_ij / r^2) w(r), dummies left out."""
+    npart = pos.shape[0]
+    for i in prange(npart):
+        s = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r2 = max(rx * rx + ry * ry, _TINY)
+            w = max(re / np.sqrt(r2) - 1.0, 0.0)
+            s += ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry) * w / r2
+        out[i] = coef * s
+
+
+@pjit
+def neighbour_min_pressure(pos, kind, p, start, nbr, re_grad, pmin_out):
+    """p^_i = min of p over i and its non-dummy neighbours within ``re_grad``."""
+    npart = pos.shape[0]
+    re2 = re_grad * re_grad
+    for i in prange(npart):
+        pm = p[i]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            if rx * rx + ry * ry < re2:
+                pm = min(pm, p[j])
+        pmin_out[i] = pm
+
+
+@pjit
+def pressure_gradient_cmps(pos, kind, p, pmin, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+    """CMPS gradient (Khayyer & Gotoh 2008): (d/n0) sum_j [(p_i + p_j) - (p^_i + p^_j)] r_ij w / r^2.
+
+    Pair terms are antisymmetric, so the pressure forces conserve linear momentum exactly.
+    """
+    npart = pos.shape[0]
+    for i in prange(npart):
+        du_out[i, 0] = 0.0
+        du_out[i, 1] = 0.0
+        ki = kind[i]
+        if ki != FLUID and ki != TIMBER:
+            continue
+        gx = 0.0
+        gy = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r2 = max(rx * rx + ry * ry, _TINY)
+            w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
+            f = ((p[i] + p[j]) - (pmin[i] + pmin[j])) * w / r2
+            gx += f * rx
+            gy += f * ry
+        du_out[i, 0] = -dt * inv_rho[i] * coef * gx
+        du_out[i, 1] = -dt * inv_rho[i] * coef * gy

@@ -76,6 +76,9 @@ class Model:
         self.idx = np.full(n, -1, np.int64)
         self.rho_i = np.full(n, self.rho)
         self._vstar = np.zeros((n, 2))
+        self.n_k = np.zeros(n)
+        self._pmin = np.zeros(n)
+        self.div = np.zeros(n)
         self._dv = np.zeros((n, 2))
         self.t = 0.0
         self.steps = 0
@@ -94,6 +97,7 @@ class Model:
         self._visc_coef = 2 * self.dim * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
         self.ppe_unknowns = 0
+        self._inv_rho = 1.0 / self.rho_i
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
@@ -132,6 +136,8 @@ class Model:
         start, nbr = kn.build(pos, active, rmax + margin)
         tm.lap("neighbours")
 
+        if cfg.pressure.source == "mixed":
+            km.number_density(pos, start, nbr, self.re_n, self.n_k, self.count)
         # 1. explicit: viscosity and gravity (seed eq. 2 without pressure), bed resistance
         gx, gy = self.g
         km.viscosity_gravity(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, dt, self._vstar)
@@ -171,7 +177,11 @@ class Model:
         A = sp.csr_matrix((data, indices.astype(np.int32), indptr.astype(np.int32)), shape=(m, m))
         A.has_sorted_indices = True
         rows = np.flatnonzero(self.idx >= 0)
-        b = pr.relaxation / dt ** 2 * (self.n_star[rows] - self.n0) / self.n0
+        if pr.source == "mixed":
+            km.divergence(pos, vstar, kind, start, nbr, self.re_n, self.dim / self.n0, self.div)
+            b = -self.div[rows] / dt + pr.mixed_gamma / dt ** 2 * (self.n_k[rows] - self.n0) / self.n0
+        else:
+            b = pr.relaxation / dt ** 2 * (self.n_star[rows] - self.n0) / self.n0
         x0 = self.p[rows]
         tm.lap("assembly")
         s0, v0 = self.solver.setup_time, self.solver.solve_time
@@ -187,8 +197,13 @@ class Model:
         tm.start()
 
         # 5. pressure gradient correction
-        km.pressure_gradient(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
-                             1.0 / self.rho_i, self._dv)
+        if pr.gradient == "cmps":
+            km.neighbour_min_pressure(pos, kind, self.p, start, nbr, self.re_grad, self._pmin)
+            km.pressure_gradient_cmps(pos, kind, self.p, self._pmin, start, nbr, self.re_grad,
+                                      self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
+        else:
+            km.pressure_gradient(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
+                                 self._inv_rho, self._dv)
         vel[:] = vstar
         vel += self._dv
         pos += dt * self._dv

@@ -1,0 +1,41 @@
+# mpsflood developer targets. `make setup-run` is the one command that sets up and runs the main job.
+PY ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+export OPENBLAS_NUM_THREADS ?= 1
+
+.PHONY: install test test-all bench bench-full lint setup-run run-main regen-reference clean
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+
+install: $(BIN)/python
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e ".[dev]"
+
+test: install
+	$(BIN)/python -m pytest -q -m "not slow" tests
+
+test-all: install
+	$(BIN)/python -m pytest -q tests
+
+lint: install
+	$(BIN)/ruff check mpsflood tests benchmarks
+
+bench: install
+	$(BIN)/mpsflood bench
+
+bench-full: install
+	$(BIN)/mpsflood bench --full
+
+run-main: install
+	$(BIN)/mpsflood run configs/sg07.toml -o out/sg07.nc --overwrite
+	$(BIN)/mpsflood plot out/sg07.nc -o out/sg07_plots
+
+setup-run: run-main
+
+regen-reference: install
+	$(BIN)/python -m tests.regen_reference
+
+clean:
+	rm -rf out plots .pytest_cache

@@ -1,0 +1,167 @@
+"""Command-line interface: ``mpsflood run | check | plot | bench``.
+
+Heavy imports (numpy, numba, netCDF4, matplotlib) live inside the commands so ``mpsflood --help`` is instant.
+Exit codes: 0 success, 2 bad config or option, 3 the run blew up (diagnosis printed, file kept), 130 / 143
+interrupted by SIGINT / SIGTERM (file closed cleanly).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import click
+
+EXIT_CONFIG = 2
+EXIT_BLOWUP = 3
+
+
+def _fail(msg: str, code: int = EXIT_CONFIG):
+    click.echo(f"mpsflood: error: {msg}", err=True)
+    sys.exit(code)
+
+
+def _load(config_path, overrides):
+    from .config import ConfigError, load
+
+    try:
+        return load(config_path, list(overrides))
+    except ConfigError as e:
+        _fail(str(e))
+
+
+class _Group(click.Group):
+    def main(self, *args, **kwargs):
+        kwargs.setdefault("standalone_mode", True)
+        try:
+            return super().main(*args, **kwargs)
+        except click.exceptions.Exit:
+            raise
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="mpsflood")
+def main():
+    """mpsflood: MPS particle simulation of drift-timber floods at bridges (Gotoh, Sakai & Hayashi 2002)."""
+
+
+@main.command()
+@click.argument("config_path", metavar="CONFIG", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+              help="output NetCDF file (default: out/<config name>.nc)")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help="override a config value, e.g. --set time.end=0.5 (repeatable)")
+@click.option("--overwrite", is_flag=True, help="replace an existing output file")
+@click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
+def run(config_path, output, overrides, overwrite, progress):
+    """Run the scene in CONFIG and write a NetCDF time series."""
+    cfg = _load(config_path, overrides)
+    out = Path(output) if output else Path("out") / (Path(config_path).stem + ".nc")
+    if out.exists() and not overwrite:
+        _fail(f"output {out} exists; pass --overwrite to replace it, or -o to choose another file")
+    if not out.parent.exists():
+        out.parent.mkdir(parents=True, exist_ok=True)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    import signal
+
+    from .output.netcdf import Writer
+    from .simulation import Simulation, SimulationError
+
+    sim = Simulation(cfg, progress=progress)
+    m = sim.model
+    writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles)
+    code = 0
+    try:
+        summ = sim.run(writer)
+        status = summ.status
+    except SimulationError as e:
+        writer.set_attrs(status="failed", failure_check=e.check, failure=str(e))
+        writer.close()
+        click.echo(f"mpsflood: run failed ({e.check}): {e}", err=True)
+        click.echo(f"mpsflood: {writer.n} records up to the last good one kept in {out}", err=True)
+        sys.exit(EXIT_BLOWUP)
+    if status == "interrupted":
+        sig = sim._stop_signal
+        writer.set_attrs(status="interrupted", interrupted_at=m.t)
+        code = 130 if sig == signal.SIGINT else 143
+    else:
+        writer.set_attrs(status="completed")
+    writer.close()
+    rate = summ.rate
+    click.echo(
+        f"{summ.status}: t = {m.t:.4g} s, {summ.steps} steps, {summ.records} records, wall {summ.wall:.1f} s "
+        f"(first step incl. compile {summ.compile_wall:.1f} s), {rate / 1e6:.3f} M particle-steps/s -> {out}",
+        err=True,
+    )
+    sys.exit(code)
+
+
+@main.command()
+@click.argument("config_path", metavar="CONFIG", type=click.Path(dir_okay=False))
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="override a config value")
+def check(config_path, overrides):
+    """Validate CONFIG and print the scene: particle counts by kind and the first dt."""
+    cfg = _load(config_path, overrides)
+    import numpy as np
+
+    from . import kinds as K
+    from .scene import build
+
+    scene = build(cfg)
+    click.echo(f"{config_path}: valid ({cfg.title})")
+    click.echo(f"  l0 = {cfg.particles.l0:g} m, particles = {len(scene.pos)}")
+    for code, name in enumerate(K.NAMES):
+        c = int(np.count_nonzero(scene.kind == code))
+        if c:
+            click.echo(f"  {name:12s} {c}")
+    if scene.bodies:
+        click.echo(f"  timbers      {len(scene.bodies)} ({', '.join(str(len(b.index)) for b in scene.bodies)} particles)")
+    from .physics.step import Model
+
+    m = Model(cfg, scene)
+    click.echo(f"  n0 = {m.n0:.4f}, lambda = {m.lam / m.l0 ** 2:.4f} l0^2, first dt = {m.stable_dt():.4g} s, "
+               f"end = {cfg.time.end:g} s")
+
+
+@main.command()
+@click.argument("path", type=click.Path(exists=True, dir_okay=False))
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), default="plots", help="output folder")
+@click.option("--times", default=None, help="comma-separated times (s) of the snapshots")
+@click.option("--window", default=None, help="x0,x1 of the snapshot window (m)")
+def plot(path, outdir, times, window):
+    """Plot snapshots, depth profiles and timber tracks from a run's NetCDF file."""
+    try:
+        from .plotting import plot_all
+    except ImportError as e:  # pragma: no cover
+        _fail(f"plotting needs matplotlib ({e}); pip install matplotlib")
+    try:
+        tl = [float(t) for t in times.split(",")] if times else None
+        win = tuple(float(v) for v in window.split(",")) if window else None
+        if win is not None and (len(win) != 2 or win[0] >= win[1]):
+            raise ValueError("window must be x0,x1 with x0 < x1")
+    except ValueError as e:
+        _fail(f"--times/--window: {e}")
+    files = plot_all(path, outdir, tl, win)
+    for f in files:
+        click.echo(f)
+
+
+@main.command()
+@click.option("--full", is_flag=True, help="the long suite (larger sizes, more points)")
+@click.option("--smoke", is_flag=True, help="a two-minute slice (used in CI)")
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), default="benchmarks/results",
+              help="results folder")
+@click.option("--threads", default=None, help="comma-separated thread counts (default 1,2)")
+def bench(full, smoke, outdir, threads):
+    """Benchmarks: throughput by phase, work-precision and the stability map."""
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    from .bench import run_bench
+
+    tl = [int(t) for t in threads.split(",")] if threads else None
+    run_bench(outdir, full=full, smoke=smoke, threads=tl)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,115 @@
+"""PNG figures from a run's NetCDF file: particle snapshots, depth profiles, timber tracks (matplotlib)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+PAPER_TIMES = (1.7, 2.2, 2.7, 3.2, 4.2, 5.2, 6.2)
+KIND_COLOURS = {0: "#3a7bd5", 1: "#444444", 2: "#bbbbbb", 4: "#8c6d46"}
+TIMBER_COLOURS = ("#d62728", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
+
+
+def _nearest(times, t):
+    return int(np.argmin(np.abs(times - t)))
+
+
+def plot_all(path, outdir, times=None, window=None) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import netCDF4
+
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    with netCDF4.Dataset(path) as ds:
+        tt = ds["time"][:].filled(np.nan) if hasattr(ds["time"][:], "filled") else ds["time"][:]
+        tt = np.asarray(tt, float)
+        ok = np.isfinite(tt)
+        tt = tt[ok]
+        if len(tt) == 0:
+            raise ValueError(f"{path} holds no records")
+        if times is None:
+            times = [t for t in PAPER_TIMES if t <= tt[-1] + 1e-9] or list(np.linspace(tt[0], tt[-1], 4))
+        bridge = None
+        if "bridge_force_x" in ds.variables:
+            import tomllib
+
+            cfg = tomllib.loads(ds.config_toml)
+            b = cfg.get("scene", {}).get("bridge", {})
+            bx = b.get("x", 40.0)
+            bridge = bx
+        if window is None:
+            if bridge is not None:
+                window = (bridge - 10.0, bridge + 6.0)
+            else:
+                window = (float(np.nanmin(ds["x"][0])), float(np.nanmax(ds["x"][0])))
+        has_particles = "x" in ds.variables
+        body = ds["body"][:] if "body" in ds.variables else None
+        if has_particles:
+            ks = [_nearest(tt, t) for t in times]
+            fig, axes = plt.subplots(len(ks), 1, figsize=(10, 1.6 * len(ks) + 0.6), sharex=True, squeeze=False)
+            for ax, k in zip(axes[:, 0], ks):
+                x = np.asarray(ds["x"][k], float)
+                y = np.asarray(ds["y"][k], float)
+                kind = np.asarray(ds["kind"][k])
+                sel = (x >= window[0]) & (x <= window[1])
+                for code, col in KIND_COLOURS.items():
+                    m = sel & (kind == code)
+                    ax.scatter(x[m], y[m], s=1.5, c=col, linewidths=0)
+                if body is not None:
+                    for b in range(int(body.max()) + 1):
+                        m = sel & (body == b) & (kind == 3)
+                        ax.scatter(x[m], y[m], s=2.5, c=TIMBER_COLOURS[b % len(TIMBER_COLOURS)], linewidths=0)
+                ax.set_aspect("equal")
+                ax.set_xlim(*window)
+                ax.text(0.01, 0.85, f"t = {tt[k]:.2f} s", transform=ax.transAxes, fontsize=8)
+                ax.set_ylabel("y (m)")
+            axes[-1, 0].set_xlabel("x along the bed (m)")
+            fig.tight_layout()
+            f = out / "snapshots.png"
+            fig.savefig(f, dpi=150)
+            plt.close(fig)
+            files.append(str(f))
+        if "depth" in ds.variables:
+            xs = ds["x_station"][:]
+            fig, ax = plt.subplots(figsize=(9, 3.5))
+            for t in times:
+                k = _nearest(tt, t)
+                ax.plot(xs, ds["depth"][k], label=f"t = {tt[k]:.2f} s")
+            if bridge is not None:
+                ax.axvline(bridge, color="k", lw=0.8, ls="--", label="bridge edge")
+            ax.set_xlabel("x along the bed (m)")
+            ax.set_ylabel("depth normal to the bed (m)")
+            ax.legend(fontsize=7, ncol=2)
+            fig.tight_layout()
+            f = out / "depth_profiles.png"
+            fig.savefig(f, dpi=150)
+            plt.close(fig)
+            files.append(str(f))
+        if "timber_x" in ds.variables:
+            tx = np.asarray(ds["timber_x"][:], float)[ok]
+            ty = np.asarray(ds["timber_y"][:], float)[ok]
+            ta = np.asarray(ds["timber_angle"][:], float)[ok]
+            fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+            for b in range(tx.shape[1]):
+                c = TIMBER_COLOURS[b % len(TIMBER_COLOURS)]
+                axes[0].plot(tt, tx[:, b], c=c, label=f"timber {b + 1}")
+                axes[1].plot(tt, ty[:, b], c=c)
+                axes[2].plot(tt, np.degrees(ta[:, b]), c=c)
+            if bridge is not None:
+                axes[0].axhline(bridge, color="k", lw=0.8, ls="--")
+            axes[0].set_ylabel("centroid x (m)")
+            axes[1].set_ylabel("centroid y (m)")
+            axes[2].set_ylabel("angle (deg)")
+            axes[2].set_xlabel("t (s)")
+            axes[0].legend(fontsize=7)
+            fig.tight_layout()
+            f = out / "timber_tracks.png"
+            fig.savefig(f, dpi=150)
+            plt.close(fig)
+            files.append(str(f))
+    return files
