@@ -102,6 +102,7 @@ SCHEMA: dict[str, Any] = {
         "re_n": F(3.1, 1.5, 5.0, "l0", "number density radius"),
         "re_grad": F(3.1, 1.5, 5.0, "l0", "pressure gradient radius"),
         "re_lap": F(3.1, 1.5, 5.0, "l0", "Laplacian radius (viscosity and pressure Poisson)"),
+        "skin": F(0.6, 0.05, 3.0, "l0", "neighbour-list skin: the list is rebuilt when a particle moves skin/2"),
     },
     "free_surface": {
         "beta": F(0.97, 0.5, 0.999, "", "surface when n* < beta n0 (seed eq. 9)"),
@@ -125,6 +126,7 @@ SCHEMA: dict[str, Any] = {
         "solver": S("rs_cg", ("rs_cg", "sa_cg", "direct"), "Ruge-Stuben or smoothed-aggregation AMG-CG, or SuperLU"),
         "tol": F(1e-8, 1e-14, 1e-2, "", "relative residual tolerance", lo_open=True),
         "maxiter": I(200, 1, 10000, "", "Krylov iteration limit"),
+        "amg_theta": F(0.5, 0.0, 0.99, "", "strength-of-connection threshold of the Ruge-Stuben coarsening"),
         "amg_reuse": I(1, 1, 1000, "steps", "rebuild the AMG hierarchy at most every this many steps"),
         "clamp_negative": B(True, "clamp negative pressure to zero after the solve"),
     },

@@ -46,7 +46,8 @@ def bin_particles(pos, active, cell, xmin, ymin, nx, ny, cell_of, order, cell_st
 
 
 @pjit
-def count_neighbours(pos, cell_of, order, cell_start, nx, ny, r2max, counts):
+def count_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2max, counts):
+    """Neighbours of each particle; candidates come from three contiguous runs of cell-sorted particles."""
     n = pos.shape[0]
     for i in prange(n):
         c = cell_of[i]
@@ -55,29 +56,21 @@ def count_neighbours(pos, cell_of, order, cell_start, nx, ny, r2max, counts):
             continue
         cx = c % nx
         cy = c // nx
+        x0 = max(cx - 1, 0)
+        x1 = min(cx + 1, nx - 1)
+        xi = pos[i, 0]
+        yi = pos[i, 1]
         k = 0
-        for dy in range(-1, 2):
-            yy = cy + dy
-            if yy < 0 or yy >= ny:
-                continue
-            for dx in range(-1, 2):
-                xx = cx + dx
-                if xx < 0 or xx >= nx:
-                    continue
-                cc = yy * nx + xx
-                for s in range(cell_start[cc], cell_start[cc + 1]):
-                    j = order[s]
-                    if j == i:
-                        continue
-                    rx = pos[j, 0] - pos[i, 0]
-                    ry = pos[j, 1] - pos[i, 1]
-                    if rx * rx + ry * ry < r2max:
-                        k += 1
-        counts[i] = k
+        for yy in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
+            for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
+                rx = spos[s, 0] - xi
+                ry = spos[s, 1] - yi
+                k += rx * rx + ry * ry < r2max
+        counts[i] = k - 1  # itself
 
 
 @pjit
-def fill_neighbours(pos, cell_of, order, cell_start, nx, ny, r2max, start, nbr):
+def fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2max, start, nbr):
     n = pos.shape[0]
     for i in prange(n):
         c = cell_of[i]
@@ -85,25 +78,19 @@ def fill_neighbours(pos, cell_of, order, cell_start, nx, ny, r2max, start, nbr):
             continue
         cx = c % nx
         cy = c // nx
+        x0 = max(cx - 1, 0)
+        x1 = min(cx + 1, nx - 1)
+        xi = pos[i, 0]
+        yi = pos[i, 1]
         k = start[i]
-        for dy in range(-1, 2):
-            yy = cy + dy
-            if yy < 0 or yy >= ny:
-                continue
-            for dx in range(-1, 2):
-                xx = cx + dx
-                if xx < 0 or xx >= nx:
-                    continue
-                cc = yy * nx + xx
-                for s in range(cell_start[cc], cell_start[cc + 1]):
-                    j = order[s]
-                    if j == i:
-                        continue
-                    rx = pos[j, 0] - pos[i, 0]
-                    ry = pos[j, 1] - pos[i, 1]
-                    if rx * rx + ry * ry < r2max:
-                        nbr[k] = j
-                        k += 1
+        for yy in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
+            for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
+                j = order[s]
+                rx = spos[s, 0] - xi
+                ry = spos[s, 1] - yi
+                if rx * rx + ry * ry < r2max and j != i:
+                    nbr[k] = j
+                    k += 1
 
 
 def build(pos: np.ndarray, active: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
@@ -128,8 +115,52 @@ def build(pos: np.ndarray, active: np.ndarray, radius: float) -> tuple[np.ndarra
     bin_particles(pos, active, cell, xmin, ymin, nx, ny, cell_of, order, cell_start)
     counts = np.empty(n, np.int64)
     r2 = radius * radius
-    count_neighbours(pos, cell_of, order, cell_start, nx, ny, r2, counts)
+    spos = pos[order[: idx.size]]
+    count_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2, counts)
     np.cumsum(counts, out=start[1:])
     nbr = np.empty(start[-1], np.int64)
-    fill_neighbours(pos, cell_of, order, cell_start, nx, ny, r2, start, nbr)
+    fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2, start, nbr)
     return start, nbr
+
+
+@pjit
+def max_displacement(pos, ref, active):
+    """Largest |pos_i - ref_i| over the active particles (m)."""
+    m = 0.0
+    for i in prange(pos.shape[0]):
+        d = 0.0
+        if active[i]:
+            dx = pos[i, 0] - ref[i, 0]
+            dy = pos[i, 1] - ref[i, 1]
+            d = dx * dx + dy * dy
+        m = max(m, d)
+    return np.sqrt(m)
+
+
+class VerletList:
+    """A neighbour list with a skin, rebuilt only when needed.
+
+    Built with radius ``rmax + skin``; valid while every particle stays within ``skin / 2`` of where it was at
+    the build, so the caller passes a bound on the motion still to come in the step (``ahead``). The active set
+    changing (inflow particles switching on, particles removed) forces a rebuild.
+    """
+
+    def __init__(self, rmax: float, skin: float):
+        self.rmax = rmax
+        self.skin = skin
+        self.start = None
+        self.nbr = None
+        self._ref = None
+        self._active = None
+        self.builds = 0
+
+    def update(self, pos, active, ahead: float):
+        if self.start is not None and np.array_equal(active, self._active):
+            d = max_displacement(pos, self._ref, active)
+            if d + ahead < 0.5 * self.skin:
+                return self.start, self.nbr
+        self.start, self.nbr = build(pos, active, self.rmax + self.skin)
+        self._ref = pos.copy()
+        self._active = active.copy()
+        self.builds += 1
+        return self.start, self.nbr

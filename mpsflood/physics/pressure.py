@@ -16,7 +16,9 @@ import scipy.sparse.linalg as spla
 
 
 class PressureSolver:
-    def __init__(self, method: str = "rs_cg", tol: float = 1e-8, maxiter: int = 200, reuse: int = 1):
+    def __init__(self, method: str = "rs_cg", tol: float = 1e-8, maxiter: int = 200, reuse: int = 1,
+                 theta: float = 0.5):
+        self.theta = theta
         self.method = method
         self.tol = tol
         self.maxiter = maxiter
@@ -33,9 +35,9 @@ class PressureSolver:
         import pyamg
 
         if self.method == "rs_cg":
-            self._ml = pyamg.ruge_stuben_solver(A, max_coarse=50)
+            self._ml = pyamg.ruge_stuben_solver(A, max_coarse=200, strength=("classical", {"theta": self.theta}))
         else:
-            self._ml = pyamg.smoothed_aggregation_solver(A, max_coarse=50)
+            self._ml = pyamg.smoothed_aggregation_solver(A, max_coarse=200)
         self._age = 0
         self._size = A.shape[0]
         self.setups += 1

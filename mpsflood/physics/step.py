@@ -84,12 +84,12 @@ class Model:
         self.steps = 0
         self.timers = PhaseTimer()
         pr = cfg.pressure
-        self.solver = PressureSolver(pr.solver, pr.tol, pr.maxiter, pr.amg_reuse)
+        self.solver = PressureSolver(pr.solver, pr.tol, pr.maxiter, pr.amg_reuse, pr.amg_theta)
         self.last_iters = 0
         self.last_residual = 0.0
         self.last_converged = True
         self.scene = scene
-        self.skin = 0.0
+        self.nlist = kn.VerletList(max(self.re_n, self.re_grad, self.re_lap), cfg.kernel.skin * l0)
         self.timbers = Timbers(scene.bodies, self) if scene.bodies else None
         self.inflow = Inflow(scene.inflow, self) if scene.inflow else None
         self.outflow = Outflow(scene.bounds, self) if scene.open_domain else None
@@ -130,10 +130,9 @@ class Model:
         tm.start()
         pos, vel, kind = self.pos, self.vel, self.kind
         active = self.active()
-        rmax = max(self.re_n, self.re_grad, self.re_lap)
-        # the list is built at the start of the step; margin covers the predictor and corrections
-        margin = 2.0 * self.max_speed() * dt + 0.25 * self.l0
-        start, nbr = kn.build(pos, active, rmax + margin)
+        # motion still to come in this step: predictor plus corrections, bounded by twice the fastest particle
+        ahead = 2.0 * max(self.max_speed(), self.inflow.u if self.inflow is not None else 0.0) * dt
+        start, nbr = self.nlist.update(pos, active, ahead)
         tm.lap("neighbours")
 
         if cfg.pressure.source == "mixed":
