@@ -117,7 +117,8 @@ def check(config_path, overrides):
         if c:
             click.echo(f"  {name:12s} {c}")
     if scene.bodies:
-        click.echo(f"  timbers      {len(scene.bodies)} ({', '.join(str(len(b.index)) for b in scene.bodies)} particles)")
+        sizes = ", ".join(str(len(b.index)) for b in scene.bodies)
+        click.echo(f"  timbers      {len(scene.bodies)} ({sizes} particles)")
     from .physics.step import Model
 
     m = Model(cfg, scene)

@@ -408,25 +408,12 @@ def _cross_check(c: Section):
         if n_water > 5_000_000:
             raise ConfigError("particles.l0", f"got {l0:g}; this scene would need {n_water} fluid particles; "
                               "allowed: at most 5,000,000")
-        for i, tb in enumerate(s.timbers):
-            p = f"scene.timbers[{i}]"
-            for key in ("x", "y"):
-                if tb[key] is None:
-                    raise ConfigError(f"{p}.{key}", "missing; allowed: a number in m")
-            if tb.thickness < 2 * l0 - 1e-12:
-                raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most half the thickness of "
-                                  f"{p} ({tb.thickness:g} m)")
-            half = 0.5 * math.hypot(tb.length, tb.thickness)
-            if tb.x - half < 0 or tb.x + half > ch.length:
-                raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: the timber inside the channel, "
-                                  f"{half:g} <= x <= {ch.length - half:g} m")
-            ymin = 0.5 * abs(math.sin(tb.angle)) * tb.length + 0.5 * abs(math.cos(tb.angle)) * tb.thickness
-            if tb.y - ymin < 0.5 * l0 - 1e-9:
-                raise ConfigError(f"{p}.y", f"got {tb.y:g}; allowed: the timber above the bed, y >= "
-                                  f"{ymin + 0.5 * l0:g} m")
-            if b.enabled and (tb.x + half > b.x - 0.5 * l0 and tb.x - half < b.x + b.length + 0.5 * l0
-                              and tb.y + ymin > b.clearance - 0.5 * l0):
-                raise ConfigError(f"{p}.y", f"got {tb.y:g}; the timber overlaps the bridge deck")
+    if s.type == "tank":
+        x_lo, x_hi, bridge = 0.0, s.tank.width, None
+    else:
+        x_lo, x_hi, bridge = 0.0, s.channel.length, s.bridge
+    _check_timbers(s, l0, x_lo, x_hi, bridge)
+    if True:
         nt = len(s.timbers)
         for i, tr in enumerate(s.trap):
             p = f"scene.trap[{i}]"
@@ -435,5 +422,29 @@ def _cross_check(c: Section):
             for n in tr.timbers:
                 if not 1 <= n <= nt:
                     raise ConfigError(f"{p}.timbers", f"got {n}; allowed: timber numbers 1 to {nt}")
-    if s.type == "tank" and (s.timbers or s.trap):
-        raise ConfigError("scene.timbers", "timbers and traps need scene.type = 'channel'")
+
+
+def _check_timbers(s, l0, x_lo, x_hi, b):
+    for i, tb in enumerate(s.timbers):
+        p = f"scene.timbers[{i}]"
+        for key in ("x", "y"):
+            if tb[key] is None:
+                raise ConfigError(f"{p}.{key}", "missing; allowed: a number in m")
+        if tb.thickness < 2 * l0 - 1e-12:
+            raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most half the thickness of "
+                              f"{p} ({tb.thickness:g} m)")
+        half = 0.5 * math.hypot(tb.length, tb.thickness)
+        if tb.x - half < x_lo or tb.x + half > x_hi:
+            raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: the timber inside the domain, "
+                              f"{x_lo + half:g} <= x <= {x_hi - half:g} m")
+        ymin = 0.5 * abs(math.sin(tb.angle)) * tb.length + 0.5 * abs(math.cos(tb.angle)) * tb.thickness
+        if tb.y - ymin < 0.5 * l0 - 1e-9:
+            raise ConfigError(f"{p}.y", f"got {tb.y:g}; allowed: the timber above the bed, y >= "
+                              f"{ymin + 0.5 * l0:g} m")
+        if b is not None and b.enabled and (tb.x + half > b.x - 0.5 * l0 and tb.x - half < b.x + b.length + 0.5 * l0
+                                            and tb.y + ymin > b.clearance - 0.5 * l0):
+            raise ConfigError(f"{p}.y", f"got {tb.y:g}; the timber overlaps the bridge deck")
+        for k in range(i):
+            o = s.timbers[k]
+            if abs(o.x - tb.x) < 0.5 * (o.length + tb.length) and abs(o.y - tb.y) < 0.5 * (o.thickness + tb.thickness):
+                raise ConfigError(f"{p}.x", f"got {tb.x:g}; the timber overlaps scene.timbers[{k}]")

@@ -61,3 +61,12 @@ def surge_front(pos, kind, l0, y_max=None):
         if np.sum(d < 2.0 * l0) >= 2:
             return float(xs[k, 0] + 0.5 * l0)
     return float(xs[0, 0] + 0.5 * l0)
+
+
+def discharge(pos, vel, kind, x0, x1, l0, y0=-np.inf, y1=np.inf):
+    """Discharge per metre width (m^2/s) through the column x0 <= x < x1, y0 <= y < y1.
+
+    The fluid momentum in the column over its width: q = sum_i u_i l0^2 / (x1 - x0).
+    """
+    sel = (kind == K.FLUID) & (pos[:, 0] >= x0) & (pos[:, 0] < x1) & (pos[:, 1] >= y0) & (pos[:, 1] < y1)
+    return float(vel[sel, 0].sum() * l0 * l0 / (x1 - x0))

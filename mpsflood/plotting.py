@@ -52,7 +52,7 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
         if has_particles:
             ks = [_nearest(tt, t) for t in times]
             fig, axes = plt.subplots(len(ks), 1, figsize=(10, 1.6 * len(ks) + 0.6), sharex=True, squeeze=False)
-            for ax, k in zip(axes[:, 0], ks):
+            for ax, k in zip(axes[:, 0], ks, strict=True):
                 x = np.asarray(ds["x"][k], float)
                 y = np.asarray(ds["y"][k], float)
                 kind = np.asarray(ds["kind"][k])

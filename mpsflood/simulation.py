@@ -64,8 +64,6 @@ class Simulation:
         self.progress = progress
         self.log = log or (lambda s: print(s, file=sys.stderr))
         self._stop_signal = None
-        self._converted_last = 0
-        self._t_last_record = 0.0
         st = self.scene.stations
         self.station_dx = float(st[1] - st[0]) if len(st) > 1 else cfg.output.station_dx
 
@@ -91,14 +89,17 @@ class Simulation:
         if self.scene.open_domain:
             fx, fy = dg.bridge_force(m.p, self.scene.bridge_index, self.scene.bridge_normal, m.l0)
             rec["bridge_force_x"], rec["bridge_force_y"] = fx, fy
-            conv = m.inflow.converted if m.inflow is not None else 0
-            span = m.t - self._t_last_record
-            rec["discharge_in"] = (conv - self._converted_last) * m.l0 ** 2 / span if span > 0 else float("nan")
-            self._converted_last = conv
+            if m.inflow is not None:
+                rec["discharge_in"] = dg.discharge(m.pos, m.vel, m.kind, m.inflow.x + 0.5, m.inflow.x + 1.5, m.l0)
+            br = self.scene.info.get("bridge")
+            if br is not None:
+                x0, x1, y0, y1 = br
+                xm = 0.5 * (x0 + x1)
+                rec["discharge_under"] = dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y1=y0)
+                rec["discharge_over"] = dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y0=y1)
             rec["n_removed"] = m.outflow.removed if m.outflow is not None else 0
         if m.timbers is not None:
             rec.update(m.timbers.state())
-        self._t_last_record = m.t
         return rec
 
     # --- checks --------------------------------------------------------------------------------------------

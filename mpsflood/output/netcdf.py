@@ -8,6 +8,10 @@ in the global attribute ``config_toml``. Each record is flushed to disk as soon 
 from __future__ import annotations
 
 import datetime as _dt
+import os
+
+# readers (a plot, xarray) can open the file while the run still writes it
+os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 
 import numpy as np
 
@@ -33,7 +37,9 @@ SERIES_VARS = {
 CHANNEL_SERIES = {
     "bridge_force_x": ("N m-1", "pressure force on the bridge deck per metre of width, x"),
     "bridge_force_y": ("N m-1", "pressure force on the bridge deck per metre of width, y"),
-    "discharge_in": ("m2 s-1", "discharge delivered by the soluble wall since the previous record"),
+    "discharge_in": ("m2 s-1", "discharge per metre width measured 0.5-1.5 m below the inflow line"),
+    "discharge_under": ("m2 s-1", "discharge per metre width under the bridge deck, at its middle (1 m column)"),
+    "discharge_over": ("m2 s-1", "discharge per metre width over the bridge deck, at its middle (1 m column)"),
     "n_removed": ("1", "particles removed through the outflow"),
 }
 
@@ -64,7 +70,7 @@ class Writer:
         ds.Conventions = "CF-1.8"
         ds.title = cfg.title
         ds.source = f"mpsflood {__version__} (MPS, Koshizuka & Oka 1996; Gotoh, Sakai & Hayashi 2002)"
-        ds.history = f"{_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')} created"
+        ds.history = f"{_dt.datetime.now(_dt.UTC).isoformat(timespec='seconds')} created"
         ds.config_toml = cfg.text
         ds.config_source = cfg.source
         ds.l0 = cfg.particles.l0

@@ -118,17 +118,22 @@ def build_tank(cfg) -> Scene:
     rects = [(-th, 0.0, -th, t.height), (t.width, t.width + th, -th, t.height), (-th, t.width + th, -th, 0.0)]
     wpos, wkind = solid_particles(rects, l0, cfg.particles.wall_layers, cfg.particles.dummy_layers)
     fpos = fluid_block(0.0, t.fluid_width, 0.0, t.fluid_height, l0)
-    pos = np.vstack([fpos, wpos])
-    kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind])
+    fpos, timbers = _add_timbers(cfg, fpos, 0.0)
+    parts_pos = [fpos, wpos]
+    parts_kind = [np.full(len(fpos), FLUID, np.int8), wkind]
+    parts_vel = [np.zeros((len(fpos), 2)), np.zeros((len(wpos), 2))]
+    parts_body = [np.full(len(fpos), -1, np.int32), np.full(len(wpos), -1, np.int32)]
+    bodies = _append_timbers(parts_pos, parts_kind, parts_vel, parts_body, timbers, len(fpos) + len(wpos))
+    pos = np.vstack(parts_pos)
+    kind = np.concatenate(parts_kind)
     # only particles within wall_layers of the inner faces are walls; the outer faces become dummies
     wl = cfg.particles.wall_layers * l0
     outer = (pos[:, 0] < -wl) | (pos[:, 0] > t.width + wl) | (pos[:, 1] < -wl)
     kind[(kind == WALL) & outer] = DUMMY
-    n = len(pos)
     margin = 0.5 * l0
     stations = np.arange(0.5 * l0, t.width, max(cfg.output.station_dx, l0))
     return Scene(
-        pos=pos, vel=np.zeros((n, 2)), kind=kind, body=np.full(n, -1, np.int32), bodies=[],
+        pos=pos, vel=np.vstack(parts_vel), kind=kind, body=np.concatenate(parts_body), bodies=bodies,
         bounds=(-margin, t.width + margin, -margin, math.inf), open_domain=False,
         stations=stations, depth_range=(0.0, t.width),
         info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": t.width},
@@ -148,6 +153,36 @@ def _timber(tb, l0, u0):
     pos = centre + q0 @ rot.T
     u = u0 if tb.u is None else tb.u
     return pos, q0, centre, np.array([u, tb.v], float)
+
+
+def _add_timbers(cfg, fpos, u0):
+    """Timber particles and bodies; removes the fluid they occupy. Returns (fpos, [(pos, q0, centre, tb, vel)])."""
+    l0 = cfg.particles.l0
+    out = []
+    keep = np.ones(len(fpos), bool)
+    for tb in cfg.scene.timbers:
+        tp, q0, centre, tv = _timber(tb, l0, u0)
+        c, sn = math.cos(tb.angle), math.sin(tb.angle)
+        d = fpos - centre
+        xi = d[:, 0] * c + d[:, 1] * sn
+        eta = -d[:, 0] * sn + d[:, 1] * c
+        keep &= ~((np.abs(xi) < 0.5 * tb.length) & (np.abs(eta) < 0.5 * tb.thickness))
+        out.append((tp, q0, centre, tb, tv))
+    return fpos[keep], out
+
+
+def _append_timbers(parts_pos, parts_kind, parts_vel, parts_body, timbers, n_before):
+    bodies = []
+    for k, (tp, q0, centre, tb, tv) in enumerate(timbers):
+        idx = np.arange(n_before, n_before + len(tp))
+        n_before += len(tp)
+        parts_pos.append(tp)
+        parts_kind.append(np.full(len(tp), TIMBER, np.int8))
+        parts_vel.append(np.tile(tv, (len(tp), 1)))
+        parts_body.append(np.full(len(tp), k, np.int32))
+        bodies.append(Body(index=idx, q0=q0, centre=centre.copy(), angle=float(tb.angle),
+                           sg=float(tb.specific_gravity), vel=tv.copy()))
+    return bodies
 
 
 def build_channel(cfg) -> Scene:
@@ -199,18 +234,7 @@ def build_channel(cfg) -> Scene:
     # fluid: the channel full at depth h, moving at U
     fpos = fluid_block(0.0, L, 0.0, h, l0)
     # timbers replace the fluid they occupy
-    tpos_list, bodies_raw = [], []
-    keep = np.ones(len(fpos), bool)
-    for tb in s.timbers:
-        tp, q0, centre, tv = _timber(tb, l0, U)
-        c, sn = math.cos(tb.angle), math.sin(tb.angle)
-        d = fpos - centre
-        xi = d[:, 0] * c + d[:, 1] * sn
-        eta = -d[:, 0] * sn + d[:, 1] * c
-        keep &= ~((np.abs(xi) < 0.5 * tb.length) & (np.abs(eta) < 0.5 * tb.thickness))
-        tpos_list.append(tp)
-        bodies_raw.append((q0, centre, tb, tv))
-    fpos = fpos[keep]
+    fpos, timbers = _add_timbers(cfg, fpos, U)
     if bridge_rect is not None:
         x0, x1, y0, y1 = bridge_rect
         fpos = fpos[~((fpos[:, 0] > x0) & (fpos[:, 0] < x1) & (fpos[:, 1] > y0) & (fpos[:, 1] < y1))]
@@ -228,16 +252,7 @@ def build_channel(cfg) -> Scene:
         parts_body.append(np.full(len(bpos), -1, np.int32))
         inflow = {"x": 0.0, "u": U, "h": h, "reach": reach}
         n_before += len(bpos)
-    bodies = []
-    for k, (tp, (q0, centre, tb, tv)) in enumerate(zip(tpos_list, bodies_raw)):
-        idx = np.arange(n_before, n_before + len(tp))
-        n_before += len(tp)
-        parts_pos.append(tp)
-        parts_kind.append(np.full(len(tp), TIMBER, np.int8))
-        parts_vel.append(np.tile(tv, (len(tp), 1)))
-        parts_body.append(np.full(len(tp), k, np.int32))
-        bodies.append(Body(index=idx, q0=q0, centre=centre.copy(), angle=float(tb.angle),
-                           sg=float(tb.specific_gravity), vel=tv.copy()))
+    bodies = _append_timbers(parts_pos, parts_kind, parts_vel, parts_body, timbers, n_before)
     pos = np.vstack(parts_pos)
     kind = np.concatenate(parts_kind)
     vel = np.vstack(parts_vel)

@@ -1,0 +1,106 @@
+"""Tier 3-5: invariants and validation. Each test asserts a physical result with a stated tolerance."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mpsflood import diagnostics as dg
+from mpsflood import kinds as K
+from mpsflood import validation as V
+
+from .helpers import column_top, run
+
+
+def test_hydrostatic_tank():
+    """20 x 40 particles: after 1 s of settling, the 1 s mean bottom pressure is within 5 % of rho g h;
+    no particle leaves the tank (the run's own wall detector would raise); the surface drifts < 0.5 l0.
+
+    Reference: p = rho g (y_top - y) with y_top the centre of the top particle layer (mps_methods.md 6); at the
+    wall row (y = -l0/2) under a fluid of height H that is rho g H.
+    """
+    recs = []
+
+    def rec(sim):
+        m = sim.model
+        if m.t >= 1.0 - 1e-9:
+            l0 = m.l0
+            W = sim.cfg.scene.tank.width
+            bot = (m.kind == K.WALL) & (np.abs(m.pos[:, 1] + 0.5 * l0) < 1e-9) & (m.pos[:, 0] > 0.25 * W) & (
+                m.pos[:, 0] < 0.75 * W)
+            recs.append((m.p[bot].mean(), column_top(m.pos, m.kind, l0)))
+
+    sim, _ = run("hydrostatic.toml", "time.end=2.0", "time.output_interval=0.01", on_record=rec)
+    cfg = sim.cfg
+    H = cfg.scene.tank.fluid_height
+    l0 = cfg.particles.l0
+    p, top = np.array(recs).T
+    p_ref = cfg.physics.rho * cfg.physics.g * H
+    assert abs(p.mean() / p_ref - 1) < 0.05
+    assert np.abs(top - (H - 0.5 * l0)).max() < 0.5 * l0
+    assert np.count_nonzero(sim.model.kind == K.FLUID) == round(H / l0) * round(cfg.scene.tank.width / l0)
+
+
+def _front(name, *overrides):
+    ts, xs = [], []
+
+    def rec(sim):
+        m = sim.model
+        ts.append(m.t)
+        xs.append(dg.surge_front(m.pos, m.kind, m.l0))
+
+    sim, _ = run(name, *overrides, on_record=rec)
+    return sim, np.array(ts), np.array(xs)
+
+
+@pytest.fixture(scope="module")
+def dambreak():
+    return _front("dambreak.toml", "time.end=0.27")
+
+
+def test_dambreak_matches_koshizuka_oka_mps(dambreak):
+    """Same method, same answer: mean relative front error up to T = 3 below 3 % (K & O 1996's own MPS)."""
+    sim, t, x = dambreak
+    L = sim.cfg.scene.tank.fluid_width
+    err = V.front_error(t, x, L, 9.81, V.load_front("koshizuka_oka_1996_mps_front"))
+    assert err < 0.03
+
+
+def test_dambreak_against_experiment_leads_as_expected(dambreak):
+    """Instant release leads the experiment (mps_methods.md 6): 5-20 % mean error, front ahead, not behind."""
+    sim, t, x = dambreak
+    L = sim.cfg.scene.tank.fluid_width
+    Tr, Zr = V.load_front("koshizuka_1995_dambreak_front")
+    err = V.front_error(t, x, L, 9.81, (Tr, Zr))
+    assert 0.03 < err < 0.20
+    T = t * math.sqrt(2 * 9.81 / L)
+    sel = (Tr > 1.0) & (Tr <= 3.0)
+    assert np.all(np.interp(Tr[sel], T, x / L) > Zr[sel])
+
+
+def test_dambreak_error_holds_as_l0_is_halved(dambreak):
+    """Against K & O's MPS curve, 40 x 80 particles do no worse than 20 x 40 (+ 1 % scatter allowance)."""
+    sim, t, x = dambreak
+    L = sim.cfg.scene.tank.fluid_width
+    ref = V.load_front("koshizuka_oka_1996_mps_front")
+    fine = V.front_error(t, x, L, 9.81, ref)
+    sim2, t2, x2 = _front("dambreak.toml", "time.end=0.27", "particles.l0=0.0073", "time.dt_max=0.002")
+    coarse = V.front_error(t2, x2, L, 9.81, ref)
+    assert fine <= coarse + 0.01
+
+
+def test_timber_floats_at_archimedes_draft():
+    """One timber (sg 0.7, 0.4 m thick) in still water: time-mean draft 0.28 m within 5 %, and level."""
+    out = []
+
+    def rec(sim):
+        m = sim.model
+        if m.t >= 1.0:
+            b = m.timbers.bodies[0]
+            surf = column_top(m.pos, m.kind, m.l0, 0.0, 1.5) + 0.5 * m.l0  # physical surface, far from the timber
+            out.append((surf - (b.centre[1] - 0.5 * 0.4), b.angle))
+
+    run("archimedes.toml", "time.end=3.0", on_record=rec)
+    draft, angle = np.array(out).T
+    assert abs(draft.mean() / (0.7 * 0.4) - 1) < 0.05
+    assert np.degrees(np.abs(angle)).max() < 2.0
