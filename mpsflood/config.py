@@ -7,8 +7,10 @@ loader turns a TOML file (plus ``--set`` overrides) into a nested, read-only :cl
 
 from __future__ import annotations
 
+import datetime
 import difflib
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +22,8 @@ class ConfigError(ValueError):
 
     def __init__(self, key: str, message: str):
         self.key = key
-        super().__init__(f"{key}: {message}" if key else message)
+        text = f"{key}: {message}" if key else message
+        super().__init__(text.replace("\r", "\\r").replace("\n", "\\n"))  # always one line
 
 
 @dataclass(frozen=True)
@@ -37,13 +40,16 @@ class Field:
     def allowed(self) -> str:
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        units = f" {self.units}" if self.units else ""
+        tname = self._tname()
+        a = "an" if tname[:1] in "aeiou" else "a"
         if self.lo is not None and self.hi is not None:
             lb = "(" if self.lo_open else "["
-            return f"a {self._tname()} in {lb}{self.lo:g}, {self.hi:g}]" + (f" {self.units}" if self.units else "")
+            return f"{a} {tname} in {lb}{self.lo:g}, {self.hi:g}]{units}"
         if self.lo is not None:
             op = ">" if self.lo_open else ">="
-            return f"a {self._tname()} {op} {self.lo:g}" + (f" {self.units}" if self.units else "")
-        return f"a {self._tname()}"
+            return f"{a} {tname} {op} {self.lo:g}{units}"
+        return f"{a} {tname}{units}"
 
     def _tname(self) -> str:
         return {float: "number", int: "integer", str: "string", bool: "boolean"}.get(self.kind, str(self.kind))
@@ -193,11 +199,11 @@ class Section:
         object.__setattr__(self, "_path", path)
 
     def __getattr__(self, name):
-        try:
-            v = self._data[name]
-        except KeyError:
-            raise AttributeError(f"{self._path}.{name}") from None
-        return v
+        data = self.__dict__.get("_data")
+        if data is None or name not in data:  # also while copy / pickle rebuild the object
+            path = self.__dict__.get("_path", "")
+            raise AttributeError(f"{path}.{name}" if path else name)
+        return data[name]
 
     def __setattr__(self, name, value):
         raise AttributeError("config sections are read-only")
@@ -216,58 +222,102 @@ class Section:
         return {k: conv(v) for k, v in self._data.items()}
 
 
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _show(v, depth: int = 0) -> str:
+    """A short, one-line, TOML-like rendering of a value for error messages."""
+    if isinstance(v, bool):
+        out = "true" if v else "false"
+    elif isinstance(v, int):
+        out = str(v) if v.bit_length() <= 128 else f"<an integer of {v.bit_length()} bits>"
+    elif isinstance(v, float):
+        out = repr(v)
+    elif isinstance(v, str):
+        out = repr(v[:60] + "..." if len(v) > 60 else v)
+    elif isinstance(v, (datetime.date, datetime.time)):  # datetime is a subclass of date
+        out = v.isoformat()
+    elif isinstance(v, list):
+        if depth > 3:
+            return "[...]"
+        out = "[" + ", ".join(_show(x, depth + 1) for x in v[:6]) + (", ..." if len(v) > 6 else "") + "]"
+    elif isinstance(v, dict):
+        if depth > 3:
+            return "{...}"
+        items = [f"{_key(str(k))} = {_show(x, depth + 1)}" for k, x in list(v.items())[:6]]
+        out = "a table {" + ", ".join(items) + (", ..." if len(v) > 6 else "") + "}"
+    else:
+        out = repr(v)
+    return out if len(out) <= 100 else out[:97] + "..."
+
+
+def _key(k: str) -> str:
+    """One key as TOML writes it: bare, or quoted when it has other characters."""
+    return k if _BARE_KEY.fullmatch(k) else _show(k)
+
+
+def _join(path: str, k: str) -> str:
+    return f"{path}.{_key(k)}" if path else _key(k)
+
+
 def _suggest(name: str, options) -> str:
-    m = difflib.get_close_matches(name, list(options), n=1, cutoff=0.5)
-    return f" (did you mean {m[0]!r}?)" if m else ""
+    options = list(options)
+    m = difflib.get_close_matches(name[:100], options, n=1, cutoff=0.5)
+    hint = f" (did you mean {m[0]!r}?)" if m else ""
+    return hint + ("; allowed: " + ", ".join(options) if options else "")
 
 
 def _check_value(path: str, f: Field, v):
+    def bad(allowed: str | None = None):
+        return ConfigError(path, f"got {_show(v)}; allowed: {allowed or f.allowed()}")
+
     if f.kind is bool:
         if not isinstance(v, bool):
-            raise ConfigError(path, f"got {v!r}; allowed: true or false")
+            raise bad("true or false")
         return v
     if f.kind is int:
         if isinstance(v, bool) or not isinstance(v, int):
-            raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+            raise bad()
     elif f.kind is float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
-        v = float(v)
-        if not math.isfinite(v):
-            raise ConfigError(path, f"got {v!r}; allowed: a finite {f.allowed()}")
+            raise bad()
+        try:
+            x = float(v)
+        except OverflowError:  # an integer beyond the float range
+            raise bad() from None
+        if not math.isfinite(x):
+            raise bad("a finite" + f.allowed()[1:])
+        v = x
     elif f.kind is str:
-        if not isinstance(v, str):
-            raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
-        if f.choices and v not in f.choices:
-            raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+        if not isinstance(v, str) or (f.choices and v not in f.choices):
+            raise bad()
         return v
     elif f.kind == SLIST:
         if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v) or not v:
-            raise ConfigError(path, f"got {v!r}; allowed: a non-empty list of timber numbers (integers from 1)")
+            raise bad("a non-empty list of timber numbers (integers from 1)")
         return list(v)
     if f.lo is not None and (v < f.lo or (f.lo_open and v == f.lo)):
-        raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+        raise bad()
     if f.hi is not None and v > f.hi:
-        raise ConfigError(path, f"got {v!r}; allowed: {f.allowed()}")
+        raise bad()
     return v
 
 
 def _validate_table(raw: dict, schema: dict, path: str) -> dict:
     if not isinstance(raw, dict):
-        raise ConfigError(path, f"got {raw!r}; allowed: a table")
+        raise ConfigError(path, f"got {_show(raw)}; allowed: a table")
     out = {}
     for k in raw:
         if k not in schema:
-            where = f"{path}.{k}" if path else k
-            raise ConfigError(where, "unknown key" + _suggest(k, schema.keys()))
+            raise ConfigError(_join(path, k), "unknown key" + _suggest(k, schema.keys()))
     for k, spec in schema.items():
-        p = f"{path}.{k}" if path else k
+        p = _join(path, k)
         if isinstance(spec, dict):
             out[k] = Section(_validate_table(raw.get(k, {}), spec, p), p)
         elif isinstance(spec, list):
             items = raw.get(k, [])
             if not isinstance(items, list):
-                raise ConfigError(p, f"got {items!r}; allowed: an array of tables ([[{p}]])")
+                raise ConfigError(p, f"got {_show(items)}; allowed: an array of tables ([[{p}]])")
             out[k] = [Section(_validate_table(it, spec[0], f"{p}[{i}]"), f"{p}[{i}]") for i, it in enumerate(items)]
         else:
             if k in raw:
@@ -278,36 +328,45 @@ def _validate_table(raw: dict, schema: dict, path: str) -> dict:
 
 
 def _parse_override(item: str) -> tuple[list[str], Any]:
-    if "=" not in item:
-        raise ConfigError("--set", f"got {item!r}; allowed: dotted.key=value")
+    if not isinstance(item, str) or "=" not in item:
+        raise ConfigError("--set", f"got {_show(item)}; allowed: dotted.key=value, e.g. time.end=0.5")
     key, text = item.split("=", 1)
-    key = key.strip()
+    parts = [part.strip() for part in key.split(".")]
+    if not all(parts):
+        raise ConfigError("--set", f"got {_show(item)}; allowed: dotted.key=value with a key such as time.end "
+                          "before the '='")
+    text = text.strip()
     try:
-        value = tomllib.loads(f"v = {text.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = text.strip()  # bare string
-    return key.split("."), value
+        value = tomllib.loads(f"v = {text}")["v"]
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError):
+        value = text  # bare string
+    return parts, value
 
 
 def _apply_override(raw: dict, parts: list[str], value, full: str):
     schema: Any = SCHEMA
     node = raw
     for i, part in enumerate(parts):
-        path = ".".join(parts[: i + 1])
-        if not isinstance(schema, dict) or part not in schema:
-            opts = schema.keys() if isinstance(schema, dict) else []
-            raise ConfigError(path, "unknown key in --set" + _suggest(part, opts))
+        path = ".".join(_key(q) for q in parts[: i + 1])
+        if not isinstance(schema, dict):
+            parent = ".".join(_key(q) for q in parts[:i])
+            raise ConfigError(path, f"unknown key in --set {_show(full)}: {parent} is a value, not a table; "
+                              f"allowed: --set {parent}=VALUE")
+        if part not in schema:
+            raise ConfigError(path, "unknown key in --set" + _suggest(part, schema.keys()))
         schema = schema[part]
         if i == len(parts) - 1:
             if isinstance(schema, (dict, list)):
-                raise ConfigError(path, "is a table; --set needs a value key")
+                sub = ", ".join(schema if isinstance(schema, dict) else schema[0])
+                raise ConfigError(path, f"is a table, not a value; allowed: --set {path}.KEY=VALUE, KEY one of {sub}")
             node[part] = value
         else:
             if isinstance(schema, list):
-                raise ConfigError(path, "arrays of tables cannot be set with --set")
+                raise ConfigError(path, f"is an array of tables ([[{path}]]) and --set cannot change it; "
+                                  "allowed: edit the config file")
             nxt = node.setdefault(part, {})
             if not isinstance(nxt, dict):
-                raise ConfigError(path, f"got {nxt!r}; allowed: a table")
+                raise ConfigError(path, f"got {_show(nxt)}; allowed: a table")
             node = nxt
 
 
@@ -320,14 +379,44 @@ class Config:
     source: str
 
     def __getattr__(self, name):
-        return getattr(self.root, name)
+        root = self.__dict__.get("root")
+        if root is None:  # while copy / pickle rebuild the object
+            raise AttributeError(name)
+        return getattr(root, name)
+
+
+def _where(text: str, message: str) -> str:
+    """tomllib's message, with the line and column of the end where it says 'at end of document', and the
+    offending line's text."""
+    if "(at end of document)" in message:
+        line = text.count("\n") + 1
+        col = len(text) - (text.rfind("\n") + 1) + 1
+        message = message.replace("(at end of document)", f"(at end of document, line {line}, column {col})")
+    m = re.search(r"line (\d+), column \d+\)", message)
+    lines = text.splitlines()
+    if m and 1 <= int(m.group(1)) <= len(lines) and lines[int(m.group(1)) - 1].strip():
+        message += f": {_show(lines[int(m.group(1)) - 1].strip())}"
+    return message
 
 
 def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = "<string>") -> Config:
+    if isinstance(text, (bytes, bytearray)):
+        try:
+            text = bytes(text).decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise ConfigError("", f"{source}: not UTF-8 text: {e}") from None
+    if not isinstance(text, str):
+        raise ConfigError("", f"{source}: got {type(text).__name__}; allowed: TOML text (str)")
+    if isinstance(overrides, str):
+        overrides = [overrides]
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
+        raise ConfigError("", f"{source}: invalid TOML: {_where(text, str(e))}") from None
+    except ValueError as e:  # e.g. an integer literal beyond Python's digit limit
         raise ConfigError("", f"{source}: invalid TOML: {e}") from None
+    except RecursionError:
+        raise ConfigError("", f"{source}: invalid TOML: arrays or inline tables nested too deeply") from None
     for item in overrides:
         parts, value = _parse_override(item)
         _apply_override(raw, parts, value, item)
@@ -335,16 +424,18 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
     _cross_check(root)
     full = text
     if overrides:
-        full += "\n# --set overrides\n" + "\n".join(f"# {o}" for o in overrides) + "\n"
+        full += "\n# --set overrides\n" + "\n".join("# " + o.replace("\n", "\\n") for o in overrides) + "\n"
     return Config(root, full, source)
 
 
 def load(path: str | Path, overrides=()) -> Config:
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise ConfigError("", f"config file not found: {path}")
+    if not p.is_file():
+        raise ConfigError("", f"config path is not a file: {path}")
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise ConfigError("", f"cannot read {path}: {e}") from None
     return loads(text, overrides, source=str(path))
@@ -413,38 +504,69 @@ def _cross_check(c: Section):
     else:
         x_lo, x_hi, bridge = 0.0, s.channel.length, s.bridge
     _check_timbers(s, l0, x_lo, x_hi, bridge)
-    if True:
-        nt = len(s.timbers)
-        for i, tr in enumerate(s.trap):
-            p = f"scene.trap[{i}]"
-            if tr.timbers is None or tr.time is None:
-                raise ConfigError(p, "needs both 'timbers' (a list of timber numbers) and 'time' (s)")
-            for n in tr.timbers:
-                if not 1 <= n <= nt:
-                    raise ConfigError(f"{p}.timbers", f"got {n}; allowed: timber numbers 1 to {nt}")
+    nt = len(s.timbers)
+    for i, tr in enumerate(s.trap):
+        p = f"scene.trap[{i}]"
+        for key, what in (("timbers", f"a list of timber numbers 1 to {nt}"), ("time", "a time in s")):
+            if tr[key] is None:
+                raise ConfigError(f"{p}.{key}", f"missing; allowed: {what} (a trap rule needs both 'timbers' "
+                                  "and 'time')")
+        for n in tr.timbers:
+            if not 1 <= n <= nt:
+                allowed = f"timber numbers 1 to {nt}" if nt else "none: the scene has no [[scene.timbers]]"
+                raise ConfigError(f"{p}.timbers", f"got {_show(n)} in {_show(tr.timbers)}; allowed: {allowed}")
+
+
+def _corners(cx, cy, hx, hy, angle):
+    c, sn = math.cos(angle), math.sin(angle)
+    return [(cx + a * c - b * sn, cy + a * sn + b * c) for a, b in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
+
+
+def _overlap(r1, r2, gap=0.0) -> bool:
+    """Whether two rectangles (corner lists) come closer than ``gap`` (separating-axis test)."""
+    for r in (r1, r2):
+        for k in range(2):
+            ex, ey = r[k + 1][0] - r[k][0], r[k + 1][1] - r[k][1]
+            norm = math.hypot(ex, ey)
+            ax, ay = ex / norm, ey / norm
+            p1 = [x * ax + y * ay for x, y in r1]
+            p2 = [x * ax + y * ay for x, y in r2]
+            if min(p2) - max(p1) >= gap - 1e-9 or min(p1) - max(p2) >= gap - 1e-9:
+                return False
+    return True
 
 
 def _check_timbers(s, l0, x_lo, x_hi, b):
+    rects = []
     for i, tb in enumerate(s.timbers):
         p = f"scene.timbers[{i}]"
         for key in ("x", "y"):
             if tb[key] is None:
-                raise ConfigError(f"{p}.{key}", "missing; allowed: a number in m")
-        if tb.thickness < 2 * l0 - 1e-12:
-            raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most half the thickness of "
-                              f"{p} ({tb.thickness:g} m)")
-        half = 0.5 * math.hypot(tb.length, tb.thickness)
-        if tb.x - half < x_lo or tb.x + half > x_hi:
+                raise ConfigError(f"{p}.{key}", "missing; allowed: a number in m (every timber needs x and y)")
+        for key in ("thickness", "length"):
+            if tb[key] < 2 * l0 - 1e-12:
+                raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most half the {key} of "
+                                  f"{p} ({tb[key]:g} m), so the timber is at least two particles across")
+        ca, sa = abs(math.cos(tb.angle)), abs(math.sin(tb.angle))
+        hx = 0.5 * (ca * tb.length + sa * tb.thickness)  # half extents of the rotated timber
+        hy = 0.5 * (sa * tb.length + ca * tb.thickness)
+        if tb.x - hx < x_lo - 1e-9 or tb.x + hx > x_hi + 1e-9:
             raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: the timber inside the domain, "
-                              f"{x_lo + half:g} <= x <= {x_hi - half:g} m")
-        ymin = 0.5 * abs(math.sin(tb.angle)) * tb.length + 0.5 * abs(math.cos(tb.angle)) * tb.thickness
-        if tb.y - ymin < 0.5 * l0 - 1e-9:
+                              f"{x_lo + hx:g} <= x <= {x_hi - hx:g} m")
+        if tb.y - hy < 0.5 * l0 - 1e-9:
             raise ConfigError(f"{p}.y", f"got {tb.y:g}; allowed: the timber above the bed, y >= "
-                              f"{ymin + 0.5 * l0:g} m")
-        if b is not None and b.enabled and (tb.x + half > b.x - 0.5 * l0 and tb.x - half < b.x + b.length + 0.5 * l0
-                                            and tb.y + ymin > b.clearance - 0.5 * l0):
-            raise ConfigError(f"{p}.y", f"got {tb.y:g}; the timber overlaps the bridge deck")
-        for k in range(i):
-            o = s.timbers[k]
-            if abs(o.x - tb.x) < 0.5 * (o.length + tb.length) and abs(o.y - tb.y) < 0.5 * (o.thickness + tb.thickness):
-                raise ConfigError(f"{p}.x", f"got {tb.x:g}; the timber overlaps scene.timbers[{k}]")
+                              f"{hy + 0.5 * l0:g} m")
+        rect = _corners(tb.x, tb.y, 0.5 * tb.length, 0.5 * tb.thickness, tb.angle)
+        if b is not None and b.enabled:
+            deck = _corners(b.x + 0.5 * b.length, b.clearance + 0.5 * b.thickness, 0.5 * b.length,
+                            0.5 * b.thickness, 0.0)
+            if _overlap(rect, deck, 0.5 * l0):
+                raise ConfigError(f"{p}.y", f"got {tb.y:g} (x = {tb.x:g}); allowed: a timber clear of the "
+                                  f"bridge deck (x {b.x:g} to {b.x + b.length:g} m, y {b.clearance:g} to "
+                                  f"{b.clearance + b.thickness:g} m, with a gap of l0 / 2)")
+        for k, other in enumerate(rects):
+            if _overlap(rect, other):
+                o = s.timbers[k]
+                raise ConfigError(f"{p}.x", f"got {tb.x:g} (y = {tb.y:g}); allowed: a timber clear of "
+                                  f"scene.timbers[{k}] (x = {o.x:g}, y = {o.y:g}); the two overlap")
+        rects.append(rect)

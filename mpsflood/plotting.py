@@ -51,7 +51,18 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
         body = ds["body"][:] if "body" in ds.variables else None
         if has_particles:
             ks = [_nearest(tt, t) for t in times]
-            fig, axes = plt.subplots(len(ks), 1, figsize=(10, 1.6 * len(ks) + 0.6), sharex=True, squeeze=False)
+            ylo, yhi = np.inf, -np.inf
+            for k in ks:  # one y range for every panel, so the panels line up
+                x = np.asarray(ds["x"][k], float)
+                y = np.asarray(ds["y"][k], float)
+                kk = np.asarray(ds["kind"][k])
+                sel = (x >= window[0]) & (x <= window[1]) & (kk != 5)
+                if sel.any():
+                    ylo = min(ylo, float(np.percentile(y[sel], 0.1)))
+                    yhi = max(yhi, float(np.percentile(y[sel], 99.9)))
+            ylo, yhi = (ylo - 0.1, yhi + 0.2) if np.isfinite(ylo) else (0.0, 1.0)
+            panel_h = 1.0 + 10 * (yhi - ylo) / (window[1] - window[0])
+            fig, axes = plt.subplots(len(ks), 1, figsize=(10, panel_h * len(ks) + 0.6), sharex=True, squeeze=False)
             for ax, k in zip(axes[:, 0], ks, strict=True):
                 x = np.asarray(ds["x"][k], float)
                 y = np.asarray(ds["y"][k], float)
@@ -64,8 +75,9 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
                     for b in range(int(body.max()) + 1):
                         m = sel & (body == b) & (kind == 3)
                         ax.scatter(x[m], y[m], s=2.5, c=TIMBER_COLOURS[b % len(TIMBER_COLOURS)], linewidths=0)
-                ax.set_aspect("equal")
                 ax.set_xlim(*window)
+                ax.set_ylim(ylo, yhi)
+                ax.set_aspect("equal", adjustable="box")
                 ax.text(0.01, 0.85, f"t = {tt[k]:.2f} s", transform=ax.transAxes, fontsize=8)
                 ax.set_ylabel("y (m)")
             axes[-1, 0].set_xlabel("x along the bed (m)")

@@ -1,0 +1,329 @@
+"""``mpsflood bench``: throughput by phase, work-precision, and the stability map.
+
+Results go to ``outdir`` as JSON (machine, versions, config hash per point) and CSV, with PNG plots. Wall
+times exclude compilation: the first step of each run (which compiles or loads the numba cache) is timed apart.
+Thread counts are set per subprocess (numba reads NUMBA_NUM_THREADS at start-up).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+
+ROOT_CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+
+
+def _machine():
+    import numba
+    import pyamg
+    import scipy
+
+    return {"python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count(),
+            "processor": platform.processor(), "numpy": np.__version__, "numba": numba.__version__,
+            "scipy": scipy.__version__, "pyamg": pyamg.__version__, "mpsflood": __version__,
+            "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+
+
+def _config(name, overrides, replace=()):
+    """Load a stored config with overrides; ``replace`` is a list of (old, new) text edits (for arrays of
+    tables, which --set cannot reach)."""
+    from ..config import loads
+
+    text = (ROOT_CONFIGS / name).read_text()
+    for old, new in replace:
+        text = text.replace(old, new)
+    cfg = loads(text, overrides, source=str(ROOT_CONFIGS / name))
+    return cfg, hashlib.sha256(cfg.text.encode()).hexdigest()[:12]
+
+
+# --- one throughput measurement (runs in a subprocess with a fixed thread count) ------------------------------
+def throughput_point(name: str, overrides: list[str], steps: int) -> dict:
+    from ..physics.step import Model
+    from ..scene import build
+    from ..simulation import configure_threads
+
+    configure_threads()
+    cfg, h = _config(name, overrides)
+    t0 = time.perf_counter()
+    m = Model(cfg, build(cfg))
+    t_build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    m.step(m.stable_dt())
+    t_first = time.perf_counter() - t0
+    for _ in range(3):  # warm-up: AMG and caches
+        m.step(m.stable_dt())
+    m.timers.total.clear()
+    npart = int(np.count_nonzero(m.active()))
+    t0 = time.perf_counter()
+    its = []
+    for _ in range(steps):
+        m.step(m.stable_dt())
+        its.append(m.last_iters)
+    wall = time.perf_counter() - t0
+    phases = {k: 1e3 * v / steps for k, v in m.timers.total.items()}
+    return {"case": name, "overrides": overrides, "config_hash": h, "particles": npart,
+            "ppe_unknowns": m.ppe_unknowns, "ppe_iterations_mean": float(np.mean(its)),
+            "threads": int(os.environ.get("NUMBA_NUM_THREADS", os.cpu_count() or 1)),
+            "scene_build_s": t_build, "first_step_s": t_first, "step_ms": 1e3 * wall / steps,
+            "particle_steps_per_s": npart * steps / wall, "phase_ms": phases}
+
+
+def _sub_throughput(name, overrides, steps, threads):
+    env = dict(os.environ, NUMBA_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS="1")
+    code = ("import json,sys; from mpsflood.bench import throughput_point as f; "
+            f"print(json.dumps(f({name!r}, {overrides!r}, {steps})))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=3600)
+    if r.returncode != 0:
+        raise RuntimeError(r.stderr[-2000:])
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def dambreak_l0(n_particles: int) -> float:
+    """l0 of the Koshizuka & Oka dam break with about ``n_particles`` in all (fluid is ~0.62 of them)."""
+    nf = 0.62 * n_particles
+    return 0.146 / math.sqrt(nf / 2.0)
+
+
+def run_throughput(sizes, threads, steps):
+    rows = []
+    for n in sizes:
+        for th in threads:
+            ov = [f"particles.l0={dambreak_l0(n):.6g}"]
+            r = _sub_throughput("dambreak.toml", ov, steps, th)
+            r["target_particles"] = n
+            rows.append(r)
+            print(f"  throughput N={r['particles']:7d} threads={th}: {r['step_ms']:8.2f} ms/step "
+                  f"{r['particle_steps_per_s'] / 1e6:6.3f} M particle-steps/s (first step {r['first_step_s']:.2f} s)")
+    return rows
+
+
+def growth_exponents(rows):
+    """Fit time ~ N^k per phase (log-log least squares), per thread count."""
+    out = {}
+    for th in sorted({r["threads"] for r in rows}):
+        rs = [r for r in rows if r["threads"] == th]
+        if len(rs) < 2:
+            continue
+        n = np.log([r["particles"] for r in rs])
+        ex = {}
+        for ph in rs[0]["phase_ms"]:
+            t = np.array([r["phase_ms"].get(ph, 0.0) for r in rs])
+            if np.all(t > 0):
+                ex[ph] = float(np.polyfit(n, np.log(t), 1)[0])
+        ex["step"] = float(np.polyfit(n, np.log([r["step_ms"] for r in rs]), 1)[0])
+        out[str(th)] = ex
+    return out
+
+
+# --- work-precision -----------------------------------------------------------------------------------------
+def _timed_run(name, overrides, on_record):
+    from ..simulation import Simulation
+
+    cfg, h = _config(name, overrides)
+    sim = Simulation(cfg)
+    summ = sim.run(None, on_record=on_record)
+    return sim, summ, h
+
+
+def dambreak_point(overrides):
+    from .. import diagnostics as dg
+    from .. import validation as V
+
+    ts, xs = [], []
+
+    def rec(sim):
+        ts.append(sim.model.t)
+        xs.append(dg.surge_front(sim.model.pos, sim.model.kind, sim.model.l0))
+
+    sim, summ, h = _timed_run("dambreak.toml", ["time.end=0.27"] + overrides, rec)
+    L = sim.cfg.scene.tank.fluid_width
+    t, x = np.array(ts), np.array(xs)
+    return {"case": "dambreak", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
+            "wall_s": summ.wall - summ.compile_wall, "compile_s": summ.compile_wall, "steps": summ.steps,
+            "err_ko_mps": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_oka_1996_mps_front")),
+            "err_experiment": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_1995_dambreak_front"))}
+
+
+def hydrostatic_point(overrides, t_end=1.5):
+    from .. import kinds as K
+
+    ps = []
+
+    def rec(sim):
+        m = sim.model
+        if m.t >= 0.5:
+            W = sim.cfg.scene.tank.width
+            bot = (m.kind == K.WALL) & (np.abs(m.pos[:, 1] + 0.5 * m.l0) < 1e-9) & (m.pos[:, 0] > 0.25 * W) & (
+                m.pos[:, 0] < 0.75 * W)
+            ps.append(m.p[bot].mean())
+
+    sim, summ, h = _timed_run("hydrostatic.toml", [f"time.end={t_end}", "time.output_interval=0.01"] + overrides,
+                              rec)
+    c = sim.cfg
+    pref = c.physics.rho * c.physics.g * c.scene.tank.fluid_height
+    p = np.array(ps) / pref
+    return {"case": "hydrostatic", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
+            "wall_s": summ.wall - summ.compile_wall, "compile_s": summ.compile_wall, "steps": summ.steps,
+            "mean_error": float(abs(p.mean() - 1)), "rms_fluctuation": float(p.std())}
+
+
+def pareto(points, err_key):
+    pts = sorted(points, key=lambda r: r["wall_s"])
+    best = math.inf
+    front = []
+    for r in pts:
+        if r[err_key] < best:
+            best = r[err_key]
+            front.append(r)
+    return front
+
+
+def plot_work_precision(points, err_key, path, title):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for r in points:
+        ax.loglog(r["wall_s"], max(r[err_key], 1e-5), "o", c="#3a7bd5")
+        label = " ".join(o.split(".")[-1] for o in r["overrides"]) or "default"
+        ax.annotate(label, (r["wall_s"], max(r[err_key], 1e-5)), fontsize=6)
+    fr = pareto(points, err_key)
+    ax.loglog([r["wall_s"] for r in fr], [max(r[err_key], 1e-5) for r in fr], "-", c="#d62728", label="Pareto front")
+    ax.set_xlabel("wall time (s, compile excluded)")
+    ax.set_ylabel(err_key.replace("_", " "))
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+# --- stability map ------------------------------------------------------------------------------------------
+def stability_case(label, name, overrides, perturb=0.0, replace=()):
+    from ..simulation import Simulation, SimulationError
+
+    cfg, h = _config(name, overrides, replace)
+    sim = Simulation(cfg)
+    if perturb > 0:  # hard start: overlapping particles at t = 0
+        from .. import kinds as K
+
+        rng = np.random.default_rng(0)
+        fl = sim.model.kind == K.FLUID
+        sim.model.pos[fl] += rng.uniform(-perturb, perturb, size=(int(fl.sum()), 2)) * sim.model.l0
+    t0 = time.perf_counter()
+    try:
+        summ = sim.run(None)
+        status, detail = "stable", f"t = {summ.t:.3g} s, {summ.steps} steps"
+    except SimulationError as e:
+        status, detail = f"failed ({e.check})", str(e)
+    return {"label": label, "case": name, "overrides": overrides, "config_hash": h, "status": status,
+            "detail": detail, "wall_s": time.perf_counter() - t0, "max_speed": sim.model.max_speed()}
+
+
+def stability_cases(smoke: bool, full: bool):
+    db = ["particles.l0=0.0073", "time.end=0.2", "time.dt_max=0.002"]
+    cases = [("dam break, CFL 0.5", "dambreak.toml", db + ["time.cfl=0.5"], 0.0, ()),
+             ("overlapping start (+-0.45 l0)", "dambreak.toml", db + ["time.end=0.1"], 0.45, ())]
+    if smoke:
+        return cases
+    cases += [(f"dam break, CFL {c}", "dambreak.toml", db + [f"time.cfl={c}"], 0.0, ()) for c in (0.1, 0.3, 0.4)]
+    # a column released 0.5 m above the floor of a tall tank (fluid block lifted by editing the builder input)
+    cases += [("tall drop: 1 m column in a 0.584 m tank", "dambreak.toml",
+               ["particles.l0=0.0073", "scene.tank.height=1.2", "scene.tank.fluid_height=1.0", "time.end=0.4",
+                "time.dt_max=0.002"], 0.0, ())]
+    arch = ["time.end=1.5"]
+    for sg in (0.3, 0.5, 0.95):
+        cases.append((f"timber sg {sg}", "archimedes.toml", arch, 0.0,
+                      [("specific_gravity = 0.7", f"specific_gravity = {sg}")]))
+    cases.append(("timber touching the side wall", "archimedes.toml", arch, 0.0, [("x = 3.0", "x = 1.05")]))
+    ch = ["time.end=1.0", "scene.channel.length=30", "scene.bridge.x=20", "scene.inflow.block_length=10"]
+    for f in (1.0, 1.5, 2.0):
+        cases.append((f"channel inflow {f:g}x", "channel.toml", ch + [f"scene.channel.velocity={3.6 * f:g}"],
+                      0.0, ()))
+    if full:
+        cases += [(f"channel l0 {l0}", "channel.toml", ch + [f"particles.l0={l0}"], 0.0, ()) for l0 in (0.05, 0.2)]
+    return cases
+
+
+# --- the suite ----------------------------------------------------------------------------------------------
+def run_bench(outdir, full=False, smoke=False, threads=None):
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    res = {"machine": _machine(), "mode": "smoke" if smoke else ("full" if full else "quick")}
+    threads = threads or [1, 2]
+    if smoke:
+        sizes, steps = [5000], 5
+    elif full:
+        sizes, steps = [5000, 10000, 20000, 40000, 80000, 160000], 20
+    else:
+        sizes, steps = [10000, 20000, 40000], 15
+    print("throughput (dam break, Koshizuka & Oka 1996 geometry):")
+    res["throughput"] = run_throughput(sizes, threads, steps)
+    res["growth_exponents"] = growth_exponents(res["throughput"])
+    with (out / "throughput.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        phases = sorted({p for r in res["throughput"] for p in r["phase_ms"]})
+        w.writerow(["particles", "threads", "step_ms", "particle_steps_per_s", "first_step_s", "ppe_iterations"]
+                   + [f"{p}_ms" for p in phases])
+        for r in res["throughput"]:
+            w.writerow([r["particles"], r["threads"], f"{r['step_ms']:.3f}", f"{r['particle_steps_per_s']:.0f}",
+                        f"{r['first_step_s']:.3f}", f"{r['ppe_iterations_mean']:.1f}"]
+                       + [f"{r['phase_ms'].get(p, 0.0):.3f}" for p in phases])
+
+    print("work-precision:")
+    if smoke:
+        db_sets = [["particles.l0=0.0146", "time.dt_max=0.003"]]
+        hs_sets = [["particles.l0=0.04"]]
+    else:
+        db_sets = [["particles.l0=0.0073", "time.dt_max=0.002"], ["particles.l0=0.00487", "time.dt_max=0.0015"],
+                   [], ["time.cfl=0.1"], ["time.cfl=0.3"], ["pressure.tol=1e-6"], ["kernel.re_lap=2.1"],
+                   ["pressure.source=mixed"]]
+        hs_sets = [["particles.l0=0.04"], ["particles.l0=0.0267"], [], ["kernel.re_lap=2.1"],
+                   ["pressure.tol=1e-6"], ["time.dt_max=0.002"]]
+        if full:
+            db_sets += [["particles.l0=0.002433", "time.dt_max=0.0008"], ["kernel.re_lap=4.0"]]
+    res["dambreak"] = []
+    for ov in db_sets:
+        r = dambreak_point(ov)
+        res["dambreak"].append(r)
+        print(f"  dam break {' '.join(ov) or 'default':45s} wall {r['wall_s']:7.1f} s  err vs K&O MPS "
+              f"{100 * r['err_ko_mps']:5.2f} %  vs experiment {100 * r['err_experiment']:5.2f} %")
+    res["hydrostatic"] = []
+    for ov in hs_sets:
+        r = hydrostatic_point(ov, t_end=1.0 if smoke else 1.5)
+        res["hydrostatic"].append(r)
+        print(f"  hydrostatic {' '.join(ov) or 'default':43s} wall {r['wall_s']:7.1f} s  mean error "
+              f"{100 * r['mean_error']:5.2f} %  rms {100 * r['rms_fluctuation']:5.2f} %")
+    try:
+        plot_work_precision(res["dambreak"], "err_ko_mps", out / "work_precision_dambreak.png",
+                            "dam break: front error vs Koshizuka & Oka 1996 MPS")
+        plot_work_precision(res["hydrostatic"], "rms_fluctuation", out / "work_precision_hydrostatic.png",
+                            "hydrostatic tank: bottom-pressure RMS fluctuation")
+    except ImportError:  # pragma: no cover
+        print("  (matplotlib missing: no plots)")
+
+    print("stability map:")
+    res["stability"] = []
+    for label, name, ov, pert, rep in stability_cases(smoke, full):
+        r = stability_case(label, name, ov, pert, rep)
+        res["stability"].append(r)
+        print(f"  {label:34s} {r['status']:14s} {r['detail'][:70]}")
+    res["total_wall_s"] = time.perf_counter() - t_start
+    (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
+    print(f"results in {out} ({res['total_wall_s']:.0f} s)")
+    return res

@@ -1,0 +1,103 @@
+"""The paper's channel: uniform approach flow, conservation of particles and water, sg07 depth regression."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mpsflood import diagnostics as dg
+from mpsflood import kinds as K
+
+from .helpers import run
+
+DATA = Path(__file__).parent / "data"
+
+
+def test_uniform_approach_flow_without_timbers():
+    """Bed resistance (Manning n = 0.051) holds the flow uniform: from 10 m below the inflow to the bridge,
+    depth 1.0 +- 0.05 m and depth-mean velocity 3.6 +- 0.2 m/s at every 0.5 m station, for the whole run.
+
+    Stations are averaged over 2 m (four 0.5 m stations) to filter the lattice quantum of the area depth
+    (one particle per 0.5 m station is 0.02 m of depth)."""
+    worst = {"h": 0.0, "u": 0.0}
+
+    def rec(sim):
+        m = sim.model
+        st = sim.scene.stations
+        sel = (st >= 10.0) & (st <= sim.cfg.scene.bridge.x)
+        h = dg.depth_profile(m.pos, m.kind, st, sim.station_dx, m.l0)[sel]
+        u = dg.depth_mean_velocity(m.pos, m.vel, m.kind, st, sim.station_dx)[sel]
+        k = len(h) // 4 * 4
+        h = h[:k].reshape(-1, 4).mean(axis=1)
+        u = u[:k].reshape(-1, 4).mean(axis=1)
+        worst["h"] = max(worst["h"], float(np.abs(h - 1.0).max()))
+        worst["u"] = max(worst["u"], float(np.abs(u - 3.6).max()))
+
+    run("channel.toml", "time.output_interval=0.2", on_record=rec)
+    assert worst["h"] < 0.05, worst
+    assert worst["u"] < 0.2, worst
+
+
+def test_particles_and_water_are_conserved_with_inflow_and_outflow():
+    """No particle is dropped: fluid + inflow wall + removed stays constant; the fluid gained equals the
+    particles the soluble wall dissolved; the measured inflow discharge is U h = 3.6 m^2/s within 3 %."""
+    q = []
+
+    def rec(sim):
+        m = sim.model
+        if m.t > 0:
+            q.append(dg.discharge(m.pos, m.vel, m.kind, 0.5, 1.5, m.l0))
+
+    sim, _ = run("channel.toml", "time.end=1.0", "time.output_interval=0.1", on_record=rec)
+    m = sim.model
+    k0 = sim.scene.kind
+    mov0 = np.count_nonzero(np.isin(k0, [K.FLUID, K.INFLOW]))
+    mov1 = np.count_nonzero(np.isin(m.kind, [K.FLUID, K.INFLOW, K.REMOVED]))
+    assert mov0 == mov1
+    gained = np.count_nonzero(m.kind == K.FLUID) + np.count_nonzero(m.kind == K.REMOVED) - np.count_nonzero(
+        k0 == K.FLUID)
+    assert gained == m.inflow.converted
+    assert abs(np.mean(q) / 3.6 - 1) < 0.03
+
+
+def _load_reference():
+    rows = [line for line in (DATA / "sg07_depth_1p5s.csv").read_text().splitlines() if not line.startswith("#")]
+    head = rows[0].split(",")
+    st = np.array([float(v) for v in head[1:]])
+    a = np.array([[float(v) for v in r.split(",")] for r in rows[1:]])
+    return st, a
+
+
+def test_sg07_depth_profiles_match_stored_reference():
+    """A short sg07 run (to t = 1.5 s) against stored profiles (tests/data, `make regen-reference`).
+
+    Tolerance: 0.12 m at any station and record, 0.01 m RMS: twice and three times the scatter measured against
+    a run with a tighter pressure tolerance (max 0.06 m, RMS 0.0029 m; in the data file's header). The area
+    depth moves in steps of 0.02 m (one particle in a 0.5 m station), so single stations scatter by a few
+    particles, while a real change of the flow (a 5 % depth change is 0.05 m over many stations) fails the
+    RMS bound.
+    """
+    st_ref, ref = _load_reference()
+    got = []
+
+    def rec(sim):
+        m = sim.model
+        got.append(dg.depth_profile(m.pos, m.kind, sim.scene.stations, sim.station_dx, m.l0))
+
+    sim, _ = run("sg07.toml", "time.end=1.5", "time.output_interval=0.1", on_record=rec)
+    got = np.array(got)
+    assert np.allclose(sim.scene.stations, st_ref)
+    assert got.shape == ref[:, 1:].shape
+    diff = got - ref[:, 1:]
+    assert np.abs(diff).max() <= 0.12
+    assert np.sqrt(np.mean(diff ** 2)) <= 0.01
+
+
+@pytest.mark.slow
+def test_sg07_all_timbers_pass_under_the_bridge():
+    """Paper, Fig. 2: with specific gravity 0.7 all four timbers slide through under the deck; no jam."""
+    sim, _ = run("sg07.toml")
+    deck_end = sim.cfg.scene.bridge.x + sim.cfg.scene.bridge.length
+    for b in sim.model.timbers.bodies:
+        assert b.centre[0] > deck_end
+        assert b.centre[1] < sim.cfg.scene.bridge.clearance

@@ -1,0 +1,462 @@
+"""Config validation: a corpus of broken configs, the CLI's error path, and a fuzz test of ``config.loads``.
+
+Every bad input must raise :class:`mpsflood.config.ConfigError` (never TypeError, KeyError, ...) with a one-line
+message that names the TOML key path; the CLI turns it into ``mpsflood: error: ...`` and exit code 2.
+"""
+
+from __future__ import annotations
+
+import copy
+import datetime
+import math
+import pickle
+import re
+import subprocess
+import sys
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mpsflood import config
+from mpsflood.config import SCHEMA, ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "configs"
+HYDRO = (CONFIGS / "hydrostatic.toml").read_text()  # tank, l0 = 0.02, 0.4 x 1.0 tank full width 0.8 deep
+SG07 = (CONFIGS / "sg07.toml").read_text()  # channel, l0 = 0.1, bridge at x = 40, four timbers
+JAM = (CONFIGS / "sg07_jam.toml").read_text()  # sg07 with a trap rule
+ARCH = (CONFIGS / "archimedes.toml").read_text()  # tank with one timber
+
+
+def edit(text: str, old: str, new: str) -> str:
+    """Replace ``old`` (which must occur exactly once) by ``new``."""
+    assert text.count(old) == 1, f"{old!r} occurs {text.count(old)} times"
+    return text.replace(old, new)
+
+
+@dataclass(frozen=True)
+class Case:
+    id: str
+    text: str
+    key: str  # must appear in the message
+    overrides: tuple = ()
+    extra: tuple = ()  # further substrings the message must contain
+
+
+T0 = "x = 31.3\ny = 0.9"  # the first timber of sg07
+T1 = "x = 29.1\ny = 0.9"  # the second
+
+CORPUS = [
+    # unknown keys, top level and nested: the message suggests the nearest valid key
+    Case("unknown-top-key", "titel = 'x'\n" + HYDRO, "titel", extra=("did you mean 'title'?",)),
+    Case("unknown-top-table", HYDRO + "\n[physic]\nrho = 1000.0\n", "physic", extra=("did you mean 'physics'?",)),
+    Case("unknown-nested", edit(HYDRO, "[particles]\n", "[particles]\nlo = 0.02\n"), "particles.lo",
+         extra=("did you mean 'l0'?",)),
+    Case("unknown-deep", edit(HYDRO, "\nwidth = 0.4\n", "\nwidht = 0.4\n"), "scene.tank.widht",
+         extra=("did you mean 'width'?",)),
+    Case("unknown-timber-key", edit(SG07, T0, T0 + "\nlenght = 2.0"), "scene.timbers[0].lenght",
+         extra=("did you mean 'length'?",)),
+    Case("unknown-pressure-key", HYDRO + "\n[pressure]\nsolvr = 'rs_cg'\n", "pressure.solvr",
+         extra=("did you mean 'solver'?",)),
+    Case("unknown-trap-key", edit(JAM, "time = 2.2\n", "time = 2.2\ntimber = [1]\n"), "scene.trap[0].timber",
+         extra=("did you mean 'timbers'?",)),
+    # wrong types
+    Case("string-for-number", edit(HYDRO, "l0 = 0.02\n", "l0 = \"0.02\"\n"), "particles.l0", extra=("'0.02'",)),
+    Case("bool-for-number", HYDRO + "\n[physics]\nrho = true\n", "physics.rho", extra=("got true",)),
+    Case("number-for-string", edit(HYDRO, 'title = "hydrostatic tank"', "title = 5"), "title",
+         extra=("got 5", "a string")),
+    Case("number-for-choice", edit(HYDRO, 'type = "tank"', "type = 1"), "scene.type", extra=("'tank'",)),
+    Case("table-for-value", edit(HYDRO, "end = 3.0\n", "end = {value = 3.0}\n"), "time.end",
+         extra=("a table",)),
+    Case("value-for-table", "physics = 3\n" + HYDRO, "physics", extra=("got 3", "a table")),
+    Case("value-for-array-of-tables", edit(HYDRO, 'type = "tank"', 'type = "tank"\ntimbers = 3'),
+         "scene.timbers", extra=("array of tables",)),
+    Case("value-in-array-of-tables", edit(HYDRO, 'type = "tank"', 'type = "tank"\ntimbers = [1, 2]'),
+         "scene.timbers[0]", extra=("a table",)),
+    Case("float-for-int", edit(HYDRO, "l0 = 0.02\n", "l0 = 0.02\nwall_layers = 2.5\n"), "particles.wall_layers",
+         extra=("integer",)),
+    Case("int-for-bool", HYDRO + "\n[collision]\nenabled = 1\n", "collision.enabled", extra=("true or false",)),
+    Case("date-for-number", edit(HYDRO, "end = 3.0\n", "end = 1979-05-27\n"), "time.end", extra=("1979-05-27",)),
+    Case("nan", edit(HYDRO, "end = 3.0\n", "end = nan\n"), "time.end", extra=("finite",)),
+    Case("inf", HYDRO + "\n[physics]\ng = inf\n", "physics.g", extra=("finite",)),
+    Case("huge-int-for-float", HYDRO + "\n[physics]\nrho = 0x" + "f" * 400 + "\n", "physics.rho",
+         extra=("bits",)),
+    Case("string-for-trap-list", edit(JAM, "timbers = [1, 2]", 'timbers = "1, 2"'), "scene.trap[0].timbers"),
+    Case("empty-trap-list", edit(JAM, "timbers = [1, 2]", "timbers = []"), "scene.trap[0].timbers"),
+    # values out of range
+    Case("negative-density", HYDRO + "\n[physics]\nrho = -1000.0\n", "physics.rho", extra=("-1000.0",)),
+    Case("slope-too-steep", edit(SG07, "slope = 0.0333333333333333", "slope = 0.8"), "physics.slope",
+         extra=("0.8", "[0, 0.5]")),
+    Case("cfl-above-half", edit(HYDRO, "end = 3.0\n", "end = 3.0\ncfl = 0.6\n"), "time.cfl", extra=("0.6",)),
+    Case("dt-min-above-dt-max", edit(SG07, "dt_max = 0.01\n", "dt_max = 0.01\ndt_min = 0.1\n"), "time.dt_min",
+         extra=("time.dt_max",)),
+    Case("zero-end-time", edit(HYDRO, "end = 3.0\n", "end = 0.0\n"), "time.end", extra=("(0, 1e+06]",)),
+    Case("l0-above-half-timber-thickness", edit(ARCH, "l0 = 0.05\n", "l0 = 0.25\n"), "particles.l0",
+         extra=("0.25", "scene.timbers[0]")),
+    Case("timber-thinner-than-2-l0", edit(SG07, T0 + "\nlength = 2.0\nthickness = 0.4", T0 + "\nlength = 2.0\n"
+                                          "thickness = 0.15"), "particles.l0", extra=("scene.timbers[0]",)),
+    Case("unknown-solver", HYDRO + "\n[pressure]\nsolver = 'gmres'\n", "pressure.solver",
+         extra=("'gmres'", "'rs_cg'", "'sa_cg'", "'direct'")),
+    Case("unknown-criterion", HYDRO + "\n[free_surface]\ncriterion = 'count'\n", "free_surface.criterion"),
+    Case("kernel-radius", HYDRO + "\n[kernel]\nre_n = 6.0\n", "kernel.re_n", extra=("[1.5, 5] l0",)),
+    Case("too-few-wall-layers", edit(HYDRO, "l0 = 0.02\n", "l0 = 0.02\nwall_layers = 1\ndummy_layers = 1\n"),
+         "particles.dummy_layers"),
+    Case("timber-angle", edit(SG07, T0, T0 + "\nangle = 4.0"), "scene.timbers[0].angle"),
+    Case("too-many-particles", edit(HYDRO, "l0 = 0.02\n", "l0 = 0.00002\n"), "particles.l0",
+         extra=("5,000,000",)),
+    # geometry that cannot be built
+    Case("timber-outside-channel", edit(SG07, T0, "x = 59.5\ny = 0.9"), "scene.timbers[0].x", extra=("59.5",)),
+    Case("timber-upstream-of-inflow", edit(SG07, T0, "x = 0.5\ny = 0.9"), "scene.timbers[0].x"),
+    Case("timber-outside-tank", edit(ARCH, "x = 3.0\n", "x = 5.5\n"), "scene.timbers[0].x"),
+    Case("timber-below-bed", edit(SG07, T0, "x = 31.3\ny = 0.1"), "scene.timbers[0].y", extra=("0.1",)),
+    Case("timber-in-bridge", edit(SG07, T0, "x = 41.0\ny = 1.2"), "scene.timbers[0].y", extra=("bridge deck",)),
+    Case("timber-touching-bridge", edit(SG07, T0, "x = 40.5\ny = 0.9"), "scene.timbers[0].y",
+         extra=("bridge deck",)),
+    Case("timbers-overlap", edit(SG07, T1, "x = 30.5\ny = 0.9"), "scene.timbers[1].x",
+         extra=("scene.timbers[0]",)),
+    Case("rotated-timbers-overlap", edit(SG07, T1, "x = 32.4\ny = 1.5\nangle = 1.5707963"), "scene.timbers[1].x",
+         extra=("scene.timbers[0]",)),
+    Case("timber-missing-x", edit(SG07, T0, "y = 0.9"), "scene.timbers[0].x", extra=("missing",)),
+    Case("bridge-below-bed", edit(SG07, "clearance = 1.1", "clearance = -0.5"), "scene.bridge.clearance",
+         extra=("-0.5",)),
+    Case("bridge-on-bed", edit(SG07, "clearance = 1.1", "clearance = 0.05"), "scene.bridge.clearance",
+         extra=("0.05",)),
+    Case("bridge-outside-channel", edit(SG07, "[scene.bridge]\nx = 40.0", "[scene.bridge]\nx = 59.0"),
+         "scene.bridge.x", extra=("59",)),
+    Case("bridge-at-inflow", edit(SG07, "[scene.bridge]\nx = 40.0", "[scene.bridge]\nx = 0.0"), "scene.bridge.x"),
+    Case("bridge-too-thin", edit(SG07, "thickness = 0.4\n\n[scene.outflow]", "thickness = 0.1\n\n[scene.outflow]"),
+         "scene.bridge.thickness"),
+    Case("no-fluid-width", edit(HYDRO, "fluid_width = 0.4", "fluid_width = 0.01"), "scene.tank.fluid_width",
+         extra=("no fluid",)),
+    Case("no-fluid-height", edit(HYDRO, "fluid_height = 0.8\n", "fluid_height = 0.0\n"),
+         "scene.tank.fluid_height"),
+    Case("fluid-wider-than-tank", edit(HYDRO, "fluid_width = 0.4", "fluid_width = 0.5"),
+         "scene.tank.fluid_width", extra=("scene.tank.width",)),
+    Case("fluid-higher-than-tank", edit(HYDRO, "fluid_height = 0.8\n", "fluid_height = 1.2\n"),
+         "scene.tank.fluid_height", extra=("scene.tank.height",)),
+    Case("weir-above-water", edit(SG07, "weir_height = 0.2", "weir_height = 1.5"), "scene.outflow.weir_height",
+         extra=("scene.channel.depth",)),
+    Case("channel-too-shallow", edit(SG07, "depth = 1.0", "depth = 0.15"), "scene.channel.depth"),
+    Case("unknown-scene-type", edit(SG07, 'type = "channel"', 'type = "river"'), "scene.type",
+         extra=("'river'",)),
+    # trap rules
+    Case("trap-unknown-timber", edit(JAM, "timbers = [1, 2]", "timbers = [1, 5]"), "scene.trap[0].timbers",
+         extra=("got 5", "1 to 4")),
+    Case("trap-timber-zero", edit(JAM, "timbers = [1, 2]", "timbers = [0]"), "scene.trap[0].timbers"),
+    Case("trap-without-timbers", HYDRO + "\n[[scene.trap]]\ntimbers = [1]\ntime = 1.0\n", "scene.trap[0].timbers",
+         extra=("no [[scene.timbers]]",)),
+    Case("trap-missing-time", edit(JAM, "time = 2.2\n", ""), "scene.trap[0].time", extra=("missing",)),
+    # --set problems
+    Case("set-unknown-key", HYDRO, "physics.rhoo", ("physics.rhoo=1000",), ("did you mean 'rho'?",)),
+    Case("set-unknown-section", HYDRO, "physic", ("physic.rho=1000",), ("did you mean 'physics'?",)),
+    Case("set-table", HYDRO, "physics", ("physics=1",), ("is a table",)),
+    Case("set-array-of-tables", SG07, "scene.timbers", ("scene.timbers.x=3",), ("array of tables",)),
+    Case("set-below-a-value", HYDRO, "physics.rho.x", ("physics.rho.x=1",), ("physics.rho is a value",)),
+    Case("set-no-equals", HYDRO, "--set", ("time.end",), ("'time.end'",)),
+    Case("set-no-key", HYDRO, "--set", ("=1",), ("'=1'",)),
+    Case("set-empty-part", HYDRO, "--set", ("time..end=1",)),
+    Case("set-bad-value", HYDRO, "physics.rho", ("physics.rho=heavy",), ("'heavy'",)),
+    Case("set-out-of-range", HYDRO, "time.cfl", ("time.cfl=0.9",), ("0.9",)),
+    Case("set-empty-value", HYDRO, "time.end", ("time.end=",)),
+    Case("set-makes-cross-check-fail", SG07, "scene.bridge.x", ("scene.bridge.x=70",)),
+]
+
+
+def test_corpus_size():
+    assert len(CORPUS) >= 35
+    assert len({c.id for c in CORPUS}) == len(CORPUS)
+
+
+def check_message(e: ConfigError, *needles: str):
+    msg = str(e)
+    assert "\n" not in msg and msg.strip() == msg, msg
+    for n in needles:
+        assert n in msg, f"{n!r} not in {msg!r}"
+
+
+@pytest.mark.parametrize("case", CORPUS, ids=[c.id for c in CORPUS])
+def test_bad_config(case: Case):
+    with pytest.raises(ConfigError) as info:  # any other exception fails the test
+        config.loads(case.text, list(case.overrides), source="bad.toml")
+    assert type(info.value) is ConfigError
+    check_message(info.value, case.key, *case.extra)
+    assert "allowed" in str(info.value), str(info.value)
+    assert info.value.key == case.key
+
+
+# invalid TOML: (id, text, line of the error); tomllib's message gives line and column and ``loads`` keeps it
+SYNTAX = [
+    ("missing-value", edit(HYDRO, "l0 = 0.02\n", "l0 = \n"), 7),
+    ("two-values", edit(HYDRO, "l0 = 0.02\n", "l0 = 0.02 0.03\n"), 7),
+    ("bare-string", HYDRO + "\n[pressure]\nsolver = rs_cg\n", HYDRO.count("\n") + 3),
+    ("unclosed-header", edit(HYDRO, "[time]\n", "[time\n"), 9),
+    ("duplicate-table", HYDRO + "\n[time]\ncfl = 0.1\n", HYDRO.count("\n") + 2),
+    ("duplicate-key", edit(HYDRO, "end = 3.0\n", "end = 3.0\nend = 2.0\n"), 11),
+    ("unterminated-string", HYDRO + 'title2 = "abc', HYDRO.count("\n") + 1),  # tomllib: "at end of document"
+    ("control-character", edit(HYDRO, 'title = "hydrostatic tank"', 'title = "a\x01b"'), 4),
+]
+
+
+@pytest.mark.parametrize("case_id, text, line", SYNTAX, ids=[s[0] for s in SYNTAX])
+def test_invalid_toml(case_id, text, line):
+    with pytest.raises(tomllib.TOMLDecodeError) as raw:
+        tomllib.loads(text)
+    tmsg = str(raw.value)
+    with pytest.raises(ConfigError) as info:
+        config.loads(text, source="bad.toml")
+    check_message(info.value, "bad.toml", "invalid TOML", f"line {line}, column ")
+    m = re.search(r"line (\d+), column (\d+)", tmsg)
+    if m:  # tomllib's own position is passed on unchanged
+        assert int(m.group(1)) == line
+        assert tmsg in str(info.value)
+    else:
+        assert "end of document" in tmsg
+
+
+def test_missing_file(tmp_path):
+    missing = tmp_path / "nope.toml"
+    with pytest.raises(ConfigError) as info:
+        config.load(missing)
+    check_message(info.value, str(missing), "not found")
+    with pytest.raises(ConfigError) as info:
+        config.load(tmp_path)
+    check_message(info.value, str(tmp_path), "not a file")
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes(b'title = "caf\xe9"\n')
+    with pytest.raises(ConfigError) as info:
+        config.load(bad)
+    check_message(info.value, str(bad))
+
+
+def test_deep_nesting_and_huge_literals():
+    for text in ["v = " + "[" * 3000 + "]" * 3000, "title = " + "1" * 5000, "a = {" * 2000]:
+        with pytest.raises(ConfigError) as info:
+            config.loads(text)
+        check_message(info.value, "invalid TOML")
+
+
+# valid edge cases that the checks must not reject
+GOOD = [
+    ("timber-above-deck", edit(SG07, T0, "x = 41.0\ny = 2.0")),
+    ("vertical-timber-near-wall", edit(ARCH, "x = 3.0\n", "x = 0.25\nangle = 1.5707963\n").replace(
+        "y = 0.9 ", "y = 1.1 ")),
+    ("rotated-timbers-apart", edit(SG07, T1, "x = 32.6\ny = 1.5\nangle = 1.5707963")),
+]
+
+
+@pytest.mark.parametrize("case_id, text", GOOD, ids=[g[0] for g in GOOD])
+def test_good_edge_cases(case_id, text):
+    config.loads(text)
+
+
+@pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.toml")), ids=lambda p: p.stem)
+def test_shipped_configs_load(path):
+    cfg = config.load(path, ["time.end=0.5"])
+    assert cfg.time.end == 0.5
+    assert "# time.end=0.5" in cfg.text
+
+
+def test_config_copy_and_pickle():
+    cfg = config.load(CONFIGS / "sg07_jam.toml")
+    for clone in (copy.copy(cfg), copy.deepcopy(cfg), pickle.loads(pickle.dumps(cfg))):
+        assert clone.scene.trap[0].timbers == [1, 2]
+        assert clone.root.to_dict() == cfg.root.to_dict()
+    with pytest.raises(AttributeError, match="physics.nope"):
+        cfg.physics.nope  # noqa: B018
+
+
+# ---------------------------------------------------------------------------------------------- the CLI
+
+
+def cli(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "mpsflood.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=120)
+
+
+CLI_BAD = [
+    ("unknown-key", edit(HYDRO, "[particles]\n", "[particles]\nlo = 0.02\n"), (), "particles.lo"),
+    ("wrong-type", edit(HYDRO, "l0 = 0.02\n", "l0 = \"fine\"\n"), (), "particles.l0"),
+    ("timber-outside", edit(SG07, T0, "x = 59.5\ny = 0.9"), (), "scene.timbers[0].x"),
+    ("syntax", edit(HYDRO, "l0 = 0.02\n", "l0 = \n"), (), "line 7, column"),
+    ("set-unknown", HYDRO, ("--set", "time.ends=1"), "time.ends"),
+]
+
+
+@pytest.mark.parametrize("case_id, text, extra, key", CLI_BAD, ids=[c[0] for c in CLI_BAD])
+def test_cli_bad_config(tmp_path, case_id, text, extra, key):
+    path = tmp_path / f"{case_id}.toml"
+    path.write_text(text)
+    r = cli("check", path, *extra)
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith("mpsflood: error:")
+    assert key in lines[0]
+
+
+def test_cli_missing_file(tmp_path):
+    r = cli("check", tmp_path / "nope.toml")
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert r.stderr.startswith("mpsflood: error:") and "nope.toml" in r.stderr
+
+
+def test_cli_valid_config(tmp_path):
+    path = tmp_path / "hydro.toml"
+    path.write_text(HYDRO)
+    r = cli("check", path, "--set", "time.end=0.1")
+    assert r.returncode == 0, r.stderr
+    assert "valid" in r.stdout
+    assert re.search(r"particles = \d+", r.stdout)
+    assert re.search(r"fluid\s+800\b", r.stdout)  # 20 x 40 at l0 = 0.02 m
+
+
+# ---------------------------------------------------------------------------------------------- fuzzing
+
+
+def _toml_str(s: str) -> str:
+    out = []
+    for ch in s:
+        if ch in '"\\':
+            out.append("\\" + ch)
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_key(k: str) -> str:
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else _toml_str(k)
+
+
+def render(v) -> str:
+    """A value as inline TOML."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v == math.inf else "-inf" if v == -math.inf else repr(v))
+    if isinstance(v, str):
+        return _toml_str(v)
+    if isinstance(v, (datetime.date, datetime.time)):
+        return v.isoformat()
+    if isinstance(v, list):
+        return "[" + ", ".join(render(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_toml_key(k)} = {render(x)}" for k, x in v.items()) + "}"
+    raise AssertionError(type(v))
+
+
+def render_doc(d: dict) -> str:
+    return "".join(f"{_toml_key(k)} = {render(v)}\n" for k, v in d.items())
+
+
+scalars = st.one_of(
+    st.integers(min_value=-(2**63), max_value=2**63 - 1),
+    st.integers(min_value=-(2**70), max_value=2**70).map(lambda x: x * 2**300),  # beyond float range
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.booleans(),
+    st.text(max_size=12),
+    st.dates(),
+    st.times(),
+)
+anything = st.recursive(scalars, lambda kids: st.lists(kids, max_size=3)
+                        | st.dictionaries(st.text(max_size=6), kids, max_size=3), max_leaves=6)
+
+
+def _plausible(f: config.Field):
+    if f.choices:
+        return st.sampled_from(f.choices)
+    if f.kind is bool:
+        return st.booleans()
+    if f.kind is int:
+        return st.integers(int(f.lo if f.lo is not None else -5) - 1, int(f.hi if f.hi is not None else 10) + 1)
+    if f.kind is float:
+        lo = f.lo if f.lo is not None else -5.0
+        hi = f.hi if f.hi is not None else 70.0
+        return st.floats(lo - abs(lo) * 0.1 - 0.01, min(hi * 1.1 + 0.01, 1e6))
+    if f.kind == config.SLIST:
+        return st.lists(st.integers(-1, 6), max_size=4)
+    return anything
+
+
+@st.composite
+def table(draw, schema: dict, depth: int = 0):
+    keys = draw(st.lists(st.sampled_from(sorted(schema)), unique=True, max_size=len(schema)))
+    out = {}
+    for k in keys:
+        spec = schema[k]
+        if isinstance(spec, dict):
+            out[k] = draw(st.one_of(table(spec, depth + 1), table(spec, depth + 1), anything))
+        elif isinstance(spec, list):
+            out[k] = draw(st.one_of(st.lists(table(spec[0], depth + 1), max_size=3), anything))
+        else:
+            out[k] = draw(st.one_of(_plausible(spec), _plausible(spec), _plausible(spec), anything))
+    if draw(st.integers(0, 9)) == 0:  # now and then a key the schema does not have
+        out[draw(st.text(max_size=8))] = draw(anything)
+    return out
+
+
+def _dotted(schema, prefix=""):
+    for k, spec in schema.items():
+        p = f"{prefix}.{k}" if prefix else k
+        yield p
+        if isinstance(spec, dict):
+            yield from _dotted(spec, p)
+        elif isinstance(spec, list):
+            yield from _dotted(spec[0], p)
+
+
+DOTTED = sorted(_dotted(SCHEMA))
+override = st.one_of(
+    st.builds(lambda k, v: f"{k}={v}", st.sampled_from(DOTTED), st.one_of(scalars.map(render), st.text(max_size=8))),
+    st.text(max_size=20),
+)
+
+TOKENS = ["[", "]", "[[", "]]", "=", " = ", "\n", '"', "'", ",", "{", "}", ".", "#", "0.1", "-1", "1e400", "nan",
+          "true", "0x1f", "1979-05-27", '"""', "[scene.timbers]", "[[scene.timbers]]", "[[scene.trap]]",
+          "timbers = [1, 9]", "[particles]", "[scene]", "type = 'channel'", "[scene.tank]", "[scene.bridge]",
+          *sorted({p.split(".")[-1] for p in DOTTED})]
+tomlish = st.one_of(st.text(max_size=60), st.lists(st.one_of(st.sampled_from(TOKENS), st.text(max_size=3)),
+                                                    max_size=30).map("".join))
+
+FUZZ = settings(max_examples=300, deadline=None, database=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much])
+
+
+def only_config_errors(text, overrides=()):
+    try:
+        cfg = config.loads(text, list(overrides))
+    except ConfigError as e:
+        assert type(e) is ConfigError
+        msg = str(e)
+        assert msg and "\n" not in msg and "\r" not in msg
+        return None
+    assert isinstance(cfg, config.Config)
+    return cfg
+
+
+@FUZZ
+@given(tomlish)
+def test_fuzz_tomlish_text(text):
+    only_config_errors(text)
+
+
+@FUZZ
+@given(table(SCHEMA), st.lists(override, max_size=2))
+def test_fuzz_structured(doc, overrides):
+    text = render_doc(doc)
+    only_config_errors(text, overrides)
+
+
+@FUZZ
+@given(st.sampled_from([HYDRO, SG07, JAM, ARCH]), st.lists(override, min_size=1, max_size=3))
+def test_fuzz_overrides_on_valid_configs(base, overrides):
+    only_config_errors(base, overrides)
