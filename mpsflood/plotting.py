@@ -61,7 +61,7 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
                     ylo = min(ylo, float(np.percentile(y[sel], 0.1)))
                     yhi = max(yhi, float(np.percentile(y[sel], 99.9)))
             ylo, yhi = (ylo - 0.1, yhi + 0.2) if np.isfinite(ylo) else (0.0, 1.0)
-            panel_h = 1.0 + 10 * (yhi - ylo) / (window[1] - window[0])
+            panel_h = 0.35 + 9.0 * (yhi - ylo) / (window[1] - window[0])
             fig, axes = plt.subplots(len(ks), 1, figsize=(10, panel_h * len(ks) + 0.6), sharex=True, squeeze=False)
             for ax, k in zip(axes[:, 0], ks, strict=True):
                 x = np.asarray(ds["x"][k], float)

@@ -456,6 +456,50 @@ def test_fuzz_structured(doc, overrides):
     only_config_errors(text, overrides)
 
 
+def _fields(schema, prefix=""):
+    for k, spec in schema.items():
+        p = f"{prefix}.{k}" if prefix else k
+        if isinstance(spec, dict):
+            yield from _fields(spec, p)
+        elif isinstance(spec, list):
+            yield from _fields(spec[0], p)
+        else:
+            yield p, spec
+
+
+FIELDS = dict(_fields(SCHEMA))  # dotted path -> Field; arrays of tables appear as e.g. scene.timbers.x
+BASES = [tomllib.loads(t) for t in (HYDRO, SG07, JAM, ARCH)]
+
+
+@st.composite
+def mutated(draw):
+    """A valid config with one to four values changed, so that most examples reach the cross-checks."""
+    doc = copy.deepcopy(draw(st.sampled_from(BASES)))
+    for _ in range(draw(st.integers(1, 4))):
+        path = draw(st.sampled_from(sorted(FIELDS)))
+        value = draw(st.one_of(_plausible(FIELDS[path]), _plausible(FIELDS[path]), anything))
+        node = doc
+        parts = path.split(".")
+        for part in parts[:-1]:
+            nxt = node.setdefault(part, {})
+            if isinstance(nxt, list):  # an array of tables: change one entry, or add one
+                if not nxt or draw(st.integers(0, 4)) == 0:
+                    nxt.append({})
+                nxt = nxt[draw(st.integers(0, len(nxt) - 1))]
+            if not isinstance(nxt, dict):
+                break
+            node = nxt
+        else:
+            node[parts[-1]] = value
+    return doc
+
+
+@FUZZ
+@given(mutated())
+def test_fuzz_mutated_valid_configs(doc):
+    only_config_errors(render_doc(doc))
+
+
 @FUZZ
 @given(st.sampled_from([HYDRO, SG07, JAM, ARCH]), st.lists(override, min_size=1, max_size=3))
 def test_fuzz_overrides_on_valid_configs(base, overrides):

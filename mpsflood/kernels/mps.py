@@ -152,38 +152,44 @@ def ppe_unknowns(pos, kind, surface, start, nbr, re_lap, idx_out):
 
 
 @pjit
-def ppe_row_counts(pos, kind, idx, start, nbr, re_lap, counts):
-    """Entries per matrix row: the diagonal plus the unknown neighbours inside re_lap."""
+def ppe_row_counts(pos, kind, row, unk, start, nbr, re_lap, counts):
+    """Entries per matrix row: the diagonal plus the unknown neighbours inside re_lap (1 for an identity row)."""
     npart = pos.shape[0]
     re2 = re_lap * re_lap
     for i in prange(npart):
-        row = idx[i]
-        if row < 0:
+        r = row[i]
+        if r < 0:
             continue
         c = 1
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if idx[j] < 0:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            c += rx * rx + ry * ry < re2
-        counts[row] = c
+        if unk[i]:
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if not unk[j]:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                c += rx * rx + ry * ry < re2
+        counts[r] = c
 
 
 @pjit
-def ppe_fill(pos, kind, idx, start, nbr, re_lap, a, diag_add, indptr, indices, data):
+def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident, indptr, indices, data):
     """Fill the CSR matrix of the pressure Poisson equation (seed eq. 8), rows sorted by column.
 
-    Row i: sum_j a w_ij (p_i - p_j) + diag_add p_i, with a = 2 d / (lambda n0 rho). Surface neighbours enter the
-    diagonal only (p = 0 there); dummy particles are left out.
+    Row of unknown i: sum_j a w_ij (p_i - p_j) + diag_add p_i, with a = 2 d / (lambda n0 rho). Surface
+    neighbours enter the diagonal only (p = 0 there); dummy particles are left out. A particle with a row but
+    not unknown this step (fixed numbering) gets an identity row ``diag_ident``, so its pressure solves to 0.
     """
     npart = pos.shape[0]
     for i in prange(npart):
-        row = idx[i]
+        row = row_of[i]
         if row < 0:
             continue
         p0 = indptr[row]
+        if not unk[i]:
+            indices[p0] = row
+            data[p0] = diag_ident
+            continue
         q = p0 + 1
         diag = diag_add
         for k in range(start[i], start[i + 1]):
@@ -198,9 +204,8 @@ def ppe_fill(pos, kind, idx, start, nbr, re_lap, a, diag_add, indptr, indices, d
                 continue
             c = a * w
             diag += c
-            col = idx[j]
-            if col >= 0:
-                indices[q] = col
+            if unk[j]:
+                indices[q] = row_of[j]
                 data[q] = -c
                 q += 1
         indices[p0] = row

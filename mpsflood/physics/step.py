@@ -98,6 +98,9 @@ class Model:
         self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
         self.ppe_unknowns = 0
         self._inv_rho = 1.0 / self.rho_i
+        self._fixed_rows = pr.amg_reuse > 1
+        self._elig = None
+        self._row = None
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
@@ -164,29 +167,44 @@ class Model:
 
         # 4. pressure Poisson equation
         m = km.ppe_unknowns(pos, kind, self.surface, start, nbr, self.re_lap, self.idx)
-        counts = np.zeros(m, np.int64)
-        km.ppe_row_counts(pos, kind, self.idx, start, nbr, self.re_lap, counts)
-        indptr = np.zeros(m + 1, np.int64)
+        unk = self.idx >= 0
+        if self._fixed_rows:
+            # fixed numbering over every particle that may enter the solve, so the AMG hierarchy can be reused
+            elig = active & ((kind == K.FLUID) | (kind == K.TIMBER) | (kind == K.WALL) | (kind == K.INFLOW))
+            if self._elig is None or not np.array_equal(elig, self._elig):
+                self._elig = elig
+                self._row = np.full(self.n, -1, np.int64)
+                self._row[elig] = np.arange(int(elig.sum()))
+            row_of = self._row
+        else:
+            row_of = self.idx
+        rows = np.flatnonzero(row_of >= 0)
+        rows = rows[np.argsort(row_of[rows])]
+        nrow = rows.size
+        counts = np.zeros(nrow, np.int64)
+        km.ppe_row_counts(pos, kind, row_of, unk, start, nbr, self.re_lap, counts)
+        indptr = np.zeros(nrow + 1, np.int64)
         np.cumsum(counts, out=indptr[1:])
         indices = np.empty(indptr[-1], np.int64)
         data = np.empty(indptr[-1], np.float64)
         pr = cfg.pressure
-        km.ppe_fill(pos, kind, self.idx, start, nbr, self.re_lap, self._lap_a, pr.compressibility / dt ** 2,
-                    indptr, indices, data)
-        A = sp.csr_matrix((data, indices.astype(np.int32), indptr.astype(np.int32)), shape=(m, m))
+        diag_add = pr.compressibility / dt ** 2
+        km.ppe_fill(pos, kind, row_of, unk, start, nbr, self.re_lap, self._lap_a, diag_add,
+                    self._lap_a * self.n0_lap + diag_add, indptr, indices, data)
+        A = sp.csr_matrix((data, indices.astype(np.int32), indptr.astype(np.int32)), shape=(nrow, nrow))
         A.has_sorted_indices = True
-        rows = np.flatnonzero(self.idx >= 0)
         if pr.source == "mixed":
             km.divergence(pos, vstar, kind, start, nbr, self.re_n, self.dim / self.n0, self.div)
-            b = -self.div[rows] / dt + pr.mixed_gamma / dt ** 2 * (self.n_k[rows] - self.n0) / self.n0
+            src = -self.div[rows] / dt + pr.mixed_gamma / dt ** 2 * (self.n_k[rows] - self.n0) / self.n0
         else:
-            b = pr.relaxation / dt ** 2 * (self.n_star[rows] - self.n0) / self.n0
+            src = pr.relaxation / dt ** 2 * (self.n_star[rows] - self.n0) / self.n0
+        b = np.where(unk[rows], src, 0.0)
         x0 = self.p[rows]
         tm.lap("assembly")
         s0, v0 = self.solver.setup_time, self.solver.solve_time
         x, its, res, ok = self.solver.solve(A, b, x0)
         self.p[:] = 0.0
-        self.p[rows] = x
+        self.p[rows] = np.where(unk[rows], x, 0.0)
         if pr.clamp_negative:
             np.maximum(self.p, 0.0, out=self.p)
         self.last_iters, self.last_residual, self.last_converged = its, res, ok
