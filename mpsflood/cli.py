@@ -54,24 +54,50 @@ def main():
               help="override a config value, e.g. --set time.end=0.5 (repeatable)")
 @click.option("--overwrite", is_flag=True, help="replace an existing output file")
 @click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
-def run(config_path, output, overrides, overwrite, progress):
+@click.option("--resume", "resume", type=click.Path(dir_okay=False), default=None,
+              help="continue the run in this output file from its last checkpointed record")
+def run(config_path, output, overrides, overwrite, progress, resume):
     """Run the scene in CONFIG and write a NetCDF time series."""
     cfg = _load(config_path, overrides)
-    out = Path(output) if output else Path("out") / (Path(config_path).stem + ".nc")
-    if out.exists() and not overwrite:
-        _fail(f"output {out} exists; pass --overwrite to replace it, or -o to choose another file")
-    if not out.parent.exists():
-        out.parent.mkdir(parents=True, exist_ok=True)
+    if resume:
+        out = Path(resume)
+        if not out.is_file():
+            _fail(f"--resume: {out} not found")
+    else:
+        out = Path(output) if output else Path("out") / (Path(config_path).stem + ".nc")
+        if out.exists() and not overwrite:
+            _fail(f"output {out} exists; pass --overwrite to replace it, --resume to continue it, or -o to "
+                  "choose another file")
+        if not out.parent.exists():
+            out.parent.mkdir(parents=True, exist_ok=True)
     if progress is None:
         progress = sys.stderr.isatty()
     import signal
 
-    from .output.netcdf import Writer
+    from .output.netcdf import Writer, read_checkpoint
     from .simulation import Simulation, SimulationError
 
     sim = Simulation(cfg, progress=progress)
     m = sim.model
-    writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles)
+    if resume:
+        try:
+            writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles, mode="a")
+        except (OSError, KeyError) as e:
+            _fail(f"--resume: {out} holds no checkpoint to resume from ({e})")
+        ck = read_checkpoint(writer.ds)
+        if ck is None:
+            writer.close()
+            _fail(f"--resume: {out} holds no checkpoint to resume from")
+        if len(ck["pos"]) != m.n:
+            writer.close()
+            _fail(f"--resume: {out} has {len(ck['pos'])} particles but {config_path} builds {m.n}; "
+                  "use the config the run was started with")
+        m.restore(ck)
+        writer.truncate_to(int(ck["state"][3]) + 1)
+        writer.set_attrs(status="running", resumed_from=m.t)
+        click.echo(f"resuming {out} at t = {m.t:.6g} s (record {writer.n - 1})", err=True)
+    else:
+        writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles)
     code = 0
     try:
         summ = sim.run(writer)

@@ -150,16 +150,20 @@ class Simulation:
             except ValueError:  # not the main thread
                 pass
         t_wall0 = time.perf_counter()
-        next_out = (math.floor(m.t / interval + 1e-9) + 1) * interval
+        krec = round(m.t / interval)  # output times are krec * interval, computed the same way after a resume
+        next_out = (krec + 1) * interval
         if writer is not None and writer.n == 0:
             writer.write(self.record())
+            writer.checkpoint(m, 0)
             summ.records += 1
+        m.reset_caches()
         bar = _Progress(t_end, m.n) if self.progress else None
         n_part = lambda: int(np.count_nonzero(m.active()))  # noqa: E731
         try:
-            while m.t < t_end - 1e-12:
+            while m.t < t_end - 1e-9 * interval:
                 dt = m.stable_dt()
-                target = min(next_out, t_end)
+                # an end time on the output grid is the grid time itself, so a resumed run meets the same times
+                target = next_out if next_out <= t_end + 1e-9 * interval else t_end
                 remaining = target - m.t
                 nsub = max(math.ceil(remaining / dt - 1e-9), 1)
                 dt = remaining / nsub
@@ -176,11 +180,14 @@ class Simulation:
                     if writer is not None:
                         tw = time.perf_counter()
                         writer.write(self.record())
+                        writer.checkpoint(m, writer.n - 1)
                         m.timers.total["output"] += time.perf_counter() - tw
+                    m.reset_caches()
                     summ.records += 1
                     if on_record is not None:
                         on_record(self)
-                    next_out = target + interval
+                    krec += 1
+                    next_out = (krec + 1) * interval
                 if bar is not None:
                     bar.update(m.t, m.steps, time.perf_counter() - t_wall0)
                 if self._stop_signal is not None:

@@ -127,3 +127,32 @@ def test_sigkill_leaves_a_readable_file(tmp_path):
         t = np.asarray(ds["time"][: n - 1])
         assert np.all(np.diff(t) > 0)
         assert np.all(np.isfinite(np.asarray(ds["x"][n - 2])))
+
+
+def test_resume_matches_an_uninterrupted_run_with_inflow_and_outflow(tmp_path):
+    """Channel (soluble wall inflow, outflow active): a run stopped at 0.3 s and resumed to 0.6 s ends bit for
+    bit where the uninterrupted run does (caches are rebuilt at every record in both)."""
+    base = [str(CONFIGS / "channel.toml"), "--set", "time.output_interval=0.1", "--set", "scene.channel.length=20",
+            "--set", "scene.bridge.x=12", "--set", "scene.inflow.block_length=5",
+            "--set", "scene.outflow.tank_length=5"]
+    full, part = tmp_path / "full.nc", tmp_path / "part.nc"
+    r = mpsflood("run", *base, "--set", "time.end=0.6", "-o", str(full))
+    assert r.returncode == 0, r.stderr
+    r = mpsflood("run", *base, "--set", "time.end=0.3", "-o", str(part))
+    assert r.returncode == 0, r.stderr
+    r = mpsflood("run", *base, "--set", "time.end=0.6", "--resume", str(part))
+    assert r.returncode == 0, r.stderr
+    assert "resuming" in r.stderr
+    with netCDF4.Dataset(full) as a, netCDF4.Dataset(part) as b:
+        assert len(a["time"]) == len(b["time"]) == 7
+        for name in ("x", "y", "u", "v", "p", "kind", "depth"):
+            np.testing.assert_array_equal(a[name][:], b[name][:])
+        np.testing.assert_array_equal(a["ckpt_pos"][:], b["ckpt_pos"][:])
+        assert b.status == "completed"
+
+
+def test_resume_without_checkpoint_is_a_clear_error(tmp_path):
+    f = tmp_path / "empty.nc"
+    netCDF4.Dataset(f, "w").close()
+    r = mpsflood("run", str(CONFIGS / "hydrostatic.toml"), "--resume", str(f))
+    assert r.returncode == 2 and "checkpoint" in r.stderr and "Traceback" not in r.stderr

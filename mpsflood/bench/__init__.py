@@ -291,12 +291,12 @@ def run_bench(outdir, full=False, smoke=False, threads=None):
         hs_sets = [["particles.l0=0.04"]]
     else:
         db_sets = [["particles.l0=0.0073", "time.dt_max=0.002"], ["particles.l0=0.00487", "time.dt_max=0.0015"],
-                   [], ["time.cfl=0.1"], ["time.cfl=0.3"], ["pressure.tol=1e-6"], ["kernel.re_lap=2.1"],
-                   ["pressure.source=mixed"]]
+                   [], ["time.cfl=0.3"], ["pressure.tol=1e-6"], ["kernel.re_lap=2.1"], ["pressure.amg_reuse=1"]]
         hs_sets = [["particles.l0=0.04"], ["particles.l0=0.0267"], [], ["kernel.re_lap=2.1"],
                    ["pressure.tol=1e-6"], ["time.dt_max=0.002"]]
         if full:
-            db_sets += [["particles.l0=0.002433", "time.dt_max=0.0008"], ["kernel.re_lap=4.0"]]
+            db_sets += [["particles.l0=0.002433", "time.dt_max=0.0008"], ["kernel.re_lap=4.0"], ["time.cfl=0.1"],
+                        ["pressure.source=mixed"]]
     res["dambreak"] = []
     for ov in db_sets:
         r = dambreak_point(ov)

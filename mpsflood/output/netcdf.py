@@ -130,6 +130,7 @@ class Writer:
                 v = ds.createVariable(name, "i1" if name == "timber_trapped" else "f8", ("time", "timber"))
                 v.units = units
                 v.long_name = ln
+        create_checkpoint_vars(ds, npart, n_timbers)
         ds.sync()
 
     def write(self, rec: dict) -> None:
@@ -148,6 +149,13 @@ class Writer:
         self.n += 1
         ds.sync()
 
+    def checkpoint(self, model, record_index: int) -> None:
+        write_checkpoint(self.ds, model, record_index)
+
+    def truncate_to(self, n: int) -> None:
+        """Continue writing at record ``n`` (records after it are overwritten)."""
+        self.n = n
+
     def set_attrs(self, **attrs) -> None:
         for key, val in attrs.items():
             setattr(self.ds, key, val)
@@ -156,3 +164,63 @@ class Writer:
     def close(self) -> None:
         if self.ds is not None and self.ds.isopen():
             self.ds.close()
+
+
+# --- checkpoints: two alternating float64 slots, so a crash while writing one leaves the other intact -----------
+def create_checkpoint_vars(ds, npart: int, ntimber: int) -> None:
+    ds.createDimension("ckpt_slot", 2)
+    ds.createDimension("xy", 2)
+    specs = {
+        "ckpt_pos": ("f8", ("ckpt_slot", "particle", "xy"), "m", "checkpoint: particle positions"),
+        "ckpt_vel": ("f8", ("ckpt_slot", "particle", "xy"), "m s-1", "checkpoint: particle velocities"),
+        "ckpt_p": ("f8", ("ckpt_slot", "particle"), "Pa", "checkpoint: particle pressure (warm start)"),
+        "ckpt_kind": ("i1", ("ckpt_slot", "particle"), "1", "checkpoint: particle kind"),
+        "ckpt_state": ("f8", ("ckpt_slot", "ckpt_scalar"), "1",
+                       "checkpoint: time (s), steps, inflow particles converted, record index"),
+        "ckpt_time": ("f8", ("ckpt_slot",), "s", "checkpoint: time of the slot, written last (NaN: empty)"),
+    }
+    ds.createDimension("ckpt_scalar", 4)
+    if ntimber:
+        ds.createDimension("body_state", 7)
+        specs["ckpt_body"] = ("f8", ("ckpt_slot", "timber", "body_state"), "1",
+                              "checkpoint: timber x, y, angle, u, v, omega, trapped")
+    for name, (dt, dims, units, ln) in specs.items():
+        v = ds.createVariable(name, dt, dims)
+        v.units = units
+        v.long_name = ln
+    ds["ckpt_time"][:] = np.nan
+
+
+def write_checkpoint(ds, model, record_index: int) -> None:
+    slot = record_index % 2
+    ds["ckpt_time"][slot] = np.nan
+    ds.sync()
+    ds["ckpt_pos"][slot] = model.pos
+    ds["ckpt_vel"][slot] = model.vel
+    ds["ckpt_p"][slot] = model.p
+    ds["ckpt_kind"][slot] = model.kind
+    conv = model.inflow.converted if model.inflow is not None else 0
+    ds["ckpt_state"][slot] = [model.t, model.steps, conv, record_index]
+    if model.timbers is not None:
+        ds["ckpt_body"][slot] = [[b.centre[0], b.centre[1], b.angle, b.vel[0], b.vel[1], b.omega, float(b.trapped)]
+                                 for b in model.timbers.bodies]
+    ds.sync()
+    ds["ckpt_time"][slot] = model.t
+    ds.sync()
+
+
+def read_checkpoint(ds) -> dict | None:
+    """The newest complete checkpoint slot of an open dataset, or None."""
+    if "ckpt_time" not in ds.variables:
+        return None
+    times = np.asarray(ds["ckpt_time"][:].filled(np.nan) if np.ma.isMaskedArray(ds["ckpt_time"][:])
+                       else ds["ckpt_time"][:], float)
+    if not np.isfinite(times).any():
+        return None
+    slot = int(np.nanargmax(times))
+    out = {"pos": np.asarray(ds["ckpt_pos"][slot], float), "vel": np.asarray(ds["ckpt_vel"][slot], float),
+           "p": np.asarray(ds["ckpt_p"][slot], float), "kind": np.asarray(ds["ckpt_kind"][slot], np.int8),
+           "state": np.asarray(ds["ckpt_state"][slot], float)}
+    if "ckpt_body" in ds.variables:
+        out["body"] = np.asarray(ds["ckpt_body"][slot], float)
+    return out

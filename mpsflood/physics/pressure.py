@@ -31,6 +31,10 @@ class PressureSolver:
         self.solve_time = 0.0
         self.setups = 0
 
+    def reset(self):
+        self._ml = None
+        self._fresh_iters = None
+
     def _setup(self, A):
         import pyamg
 

@@ -240,3 +240,33 @@ class Model:
             tm.lap("boundaries")
         self.t += dt
         self.steps += 1
+
+    # --- checkpoints ---------------------------------------------------------------------------------------
+    def restore(self, ck: dict) -> None:
+        """Set the state from a checkpoint (see mpsflood.output.netcdf.read_checkpoint)."""
+        self.pos[:] = ck["pos"]
+        self.vel[:] = ck["vel"]
+        self.p[:] = ck["p"]
+        self.kind[:] = ck["kind"]
+        t, steps, conv, _ = ck["state"]
+        self.t = float(t)
+        self.steps = int(steps)
+        if self.inflow is not None:
+            self.inflow.block = np.flatnonzero(self.kind == K.INFLOW)
+            self.inflow.converted = int(conv)
+        if self.outflow is not None:
+            self.outflow.removed = int(np.count_nonzero(self.kind == K.REMOVED))
+        if self.timbers is not None:
+            for b, row in zip(self.timbers.bodies, ck["body"], strict=True):
+                b.centre = row[:2].copy()
+                b.angle = float(row[2])
+                b.vel = row[3:5].copy()
+                b.omega = float(row[5])
+                b.trapped = bool(row[6])
+        self.reset_caches()
+
+    def reset_caches(self) -> None:
+        """Forget the neighbour list and the AMG hierarchy. Done at every output record, so a run resumed from a
+        record continues exactly as the uninterrupted run did."""
+        self.nlist.start = None
+        self.solver.reset()

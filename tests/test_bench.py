@@ -1,0 +1,25 @@
+"""The CI slice of `mpsflood bench`: output files complete, numbers finite, the default settings stable."""
+
+import json
+import math
+
+import pytest
+
+from .test_cli import mpsflood
+
+
+@pytest.mark.smoke
+def test_bench_smoke_writes_complete_finite_results(tmp_path):
+    r = mpsflood("bench", "--smoke", "-o", str(tmp_path))
+    assert r.returncode == 0, r.stderr[-3000:]
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert (tmp_path / "throughput.csv").read_text().count("\n") == 1 + len(res["throughput"])
+    for row in res["throughput"]:
+        assert row["particle_steps_per_s"] > 0 and math.isfinite(row["step_ms"])
+        assert all(math.isfinite(v) and v >= 0 for v in row["phase_ms"].values())
+    for row in res["dambreak"] + res["hydrostatic"]:
+        assert row["wall_s"] > 0
+        assert all(math.isfinite(v) for k, v in row.items() if k.startswith(("err", "mean", "rms")))
+    assert res["stability"] and all(s["status"] == "stable" for s in res["stability"])
+    for png in ("work_precision_dambreak.png", "work_precision_hydrostatic.png"):
+        assert (tmp_path / png).stat().st_size > 1000
