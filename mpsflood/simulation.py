@@ -115,6 +115,11 @@ class Simulation:
             raise SimulationError("ppe", f"pressure solve did not converge at t = {m.t:.6g} s, step {m.steps}: "
                                   f"{m.last_iters} iterations, relative residual {m.last_residual:.3g} "
                                   f"(pressure.tol = {self.cfg.pressure.tol:g}, maxiter = {self.cfg.pressure.maxiter})")
+        if m.outflow is not None and m.outflow.escaped.size:
+            ids = m.outflow.escaped[:5]
+            raise SimulationError("domain", f"particles left the domain without passing the outflow at "
+                                  f"t = {m.t:.6g} s, step {m.steps}: {ids.tolist()} at "
+                                  f"{np.round(m.pos[ids], 3).tolist()}")
         if not self.scene.open_domain:
             x0, x1, y0, _ = self.scene.bounds
             p = m.pos[mob]

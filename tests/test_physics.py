@@ -104,3 +104,16 @@ def test_timber_floats_at_archimedes_draft():
     draft, angle = np.array(out).T
     assert abs(draft.mean() / (0.7 * 0.4) - 1) < 0.05
     assert np.degrees(np.abs(angle)).max() < 2.0
+
+
+def test_martin_moyce_column_leads_the_experiment():
+    """Martin & Moyce (1952), n^2 = 2, 30 x 60 particles: the front leads the experiment (instant release) by a
+    mean 5-25 % up to T = n t sqrt(g/a) = 3.5, and never trails it by more than 5 % after T = 1."""
+    sim, t, x = _front("martin_moyce.toml")
+    a = sim.cfg.scene.tank.fluid_width
+    Tr, Zr = V.load_front("martin_moyce_1952_front", n2=2)
+    err = V.front_error(t, x, a, 9.81, (Tr, Zr), T_max=3.5)
+    assert 0.05 < err < 0.25
+    T = t * math.sqrt(2 * 9.81 / a)
+    sel = (Tr > 1.0) & (Tr <= 3.5)
+    assert np.all(np.interp(Tr[sel], T, x / a) > 0.95 * Zr[sel])

@@ -92,7 +92,7 @@ def _sub_throughput(name, overrides, steps, threads):
 
 def dambreak_l0(n_particles: int) -> float:
     """l0 of the Koshizuka & Oka dam break with about ``n_particles`` in all (fluid is ~0.62 of them)."""
-    nf = 0.62 * n_particles
+    nf = 0.72 * n_particles
     return 0.146 / math.sqrt(nf / 2.0)
 
 
@@ -241,8 +241,8 @@ def stability_cases(smoke: bool, full: bool):
     if smoke:
         return cases
     cases += [(f"dam break, CFL {c}", "dambreak.toml", db + [f"time.cfl={c}"], 0.0, ()) for c in (0.1, 0.3, 0.4)]
-    # a column released 0.5 m above the floor of a tall tank (fluid block lifted by editing the builder input)
-    cases += [("tall drop: 1 m column in a 0.584 m tank", "dambreak.toml",
+    # a column five times taller than wide collapsing onto the far wall
+    cases += [("tall column (1.0 m) onto the far wall", "dambreak.toml",
                ["particles.l0=0.0073", "scene.tank.height=1.2", "scene.tank.fluid_height=1.0", "time.end=0.4",
                 "time.dt_max=0.002"], 0.0, ())]
     arch = ["time.end=1.5"]

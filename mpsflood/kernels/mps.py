@@ -64,23 +64,30 @@ def viscosity_gravity(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, dt, vel_
 
 
 @pjit
-def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out):
-    """Pairwise collision impulses (Koshizuka-lab textbook model, mass weighted).
+def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out, dx_out):
+    """Pairwise collisions (Koshizuka-lab textbook model, mass weighted), with overlap separation.
 
-    For mobile i and any neighbour j closer than ``dist`` and approaching, i receives
-    (1 + e) m_j / (m_i + m_j) (u_ij . n) n, with m_j infinite for fixed particles; particles of the same body
-    are skipped. Writes the velocity change of each particle to ``dv_out``.
+    For mobile i and a neighbour j closer than ``dist``: if they approach, i receives the impulse
+    (1 + e) m_j / (m_i + m_j) (u_ij . n) n (m_j infinite for fixed particles); in any case i moves back by
+    m_j / (m_i + m_j) of the overlap (dist - r) along -n, so overlapping particles (a hard start, a violent
+    impact) are pulled apart before the pressure solve sees a number density far from the lattice one.
+    Particles of the same body are skipped. Writes the velocity change to ``dv_out`` and the displacement to
+    ``dx_out``.
     """
     npart = pos.shape[0]
     d2 = dist * dist
     for i in prange(npart):
         dv_out[i, 0] = 0.0
         dv_out[i, 1] = 0.0
+        dx_out[i, 0] = 0.0
+        dx_out[i, 1] = 0.0
         ki = kind[i]
         if ki != FLUID and ki != TIMBER:
             continue
         bx = 0.0
         by = 0.0
+        sx = 0.0
+        sy = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             rx = pos[j, 0] - pos[i, 0]
@@ -93,18 +100,21 @@ def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out
             r = np.sqrt(max(r2, _TINY))
             nx = rx / r
             ny = ry / r
-            vn = (vel[j, 0] - vel[i, 0]) * nx + (vel[j, 1] - vel[i, 1]) * ny
-            if vn >= 0.0:
-                continue
             kj = kind[j]
             if kj == FLUID or kj == TIMBER:
                 f = rho_i[j] / (rho_i[i] + rho_i[j])
             else:
                 f = 1.0
-            bx += (1.0 + restitution) * f * vn * nx
-            by += (1.0 + restitution) * f * vn * ny
+            sx -= f * (dist - r) * nx
+            sy -= f * (dist - r) * ny
+            vn = (vel[j, 0] - vel[i, 0]) * nx + (vel[j, 1] - vel[i, 1]) * ny
+            if vn < 0.0:
+                bx += (1.0 + restitution) * f * vn * nx
+                by += (1.0 + restitution) * f * vn * ny
         dv_out[i, 0] = bx
         dv_out[i, 1] = by
+        dx_out[i, 0] = sx
+        dx_out[i, 1] = sy
 
 
 @pjit
@@ -329,50 +339,81 @@ def divergence(pos, vel, kind, start, nbr, re, coef, out):
 
 
 @pjit
-def neighbour_min_pressure(pos, kind, p, start, nbr, re_grad, pmin_out):
-    """p^_i = min of p over i and its non-dummy neighbours within ``re_grad``."""
-    npart = pos.shape[0]
-    re2 = re_grad * re_grad
-    for i in prange(npart):
-        pm = p[i]
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            if rx * rx + ry * ry < re2:
-                pm = min(pm, p[j])
-        pmin_out[i] = pm
-
-
-@pjit
-def pressure_gradient_cmps(pos, kind, p, pmin, start, nbr, re_grad, coef, dt, inv_rho, du_out):
-    """CMPS gradient (Khayyer & Gotoh 2008): (d/n0) sum_j [(p_i + p_j) - (p^_i + p^_j)] r_ij w / r^2.
-
-    Pair terms are antisymmetric, so the pressure forces conserve linear momentum exactly.
-    """
+def number_density_rate(pos, vel, kind, start, nbr, re, out):
+    """Dn_i/Dt = -sum_j (re / r^3) (r_ij . u_ij) for w = re/r - 1 (Khayyer & Gotoh 2009), dummies included
+    (they are fixed, so they count through r_ij . u_ij with u_j = 0)."""
     npart = pos.shape[0]
     for i in prange(npart):
-        du_out[i, 0] = 0.0
-        du_out[i, 1] = 0.0
-        ki = kind[i]
-        if ki != FLUID and ki != TIMBER:
-            continue
-        gx = 0.0
-        gy = 0.0
+        s = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
+            if kind[j] == REMOVED:
                 continue
             rx = pos[j, 0] - pos[i, 0]
             ry = pos[j, 1] - pos[i, 1]
             r2 = max(rx * rx + ry * ry, _TINY)
-            w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
-            f = ((p[i] + p[j]) - (pmin[i] + pmin[j])) * w / r2
-            gx += f * rx
-            gy += f * ry
-        du_out[i, 0] = -dt * inv_rho[i] * coef * gx
-        du_out[i, 1] = -dt * inv_rho[i] * coef * gy
+            r = np.sqrt(r2)
+            if r < re:
+                s -= re / (r2 * r) * ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry)
+        out[i] = s
+
+
+@pjit
+def ppe_fill_hl(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident, indptr, indices, data):
+    """As :func:`ppe_fill` with the higher-order Laplacian of Khayyer & Gotoh (2010): pair coefficient
+    a re / r^3 inside re (``a`` = c / (n0 rho), c fixed by the lattice patch test lap(x^2 + y^2) = 4)."""
+    npart = pos.shape[0]
+    re2 = re_lap * re_lap
+    for i in prange(npart):
+        row = row_of[i]
+        if row < 0:
+            continue
+        p0 = indptr[row]
+        if not unk[i]:
+            indices[p0] = row
+            data[p0] = diag_ident
+            continue
+        q = p0 + 1
+        diag = diag_add
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if kind[j] == DUMMY or kind[j] == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r2 = max(rx * rx + ry * ry, _TINY)
+            if r2 >= re2:
+                continue
+            c = a * re_lap / (r2 * np.sqrt(r2))
+            diag += c
+            if unk[j]:
+                indices[q] = row_of[j]
+                data[q] = -c
+                q += 1
+        indices[p0] = row
+        data[p0] = diag
+        for s in range(p0 + 1, q):
+            cj = indices[s]
+            dj = data[s]
+            t = s - 1
+            while t >= p0 and indices[t] > cj:
+                indices[t + 1] = indices[t]
+                data[t + 1] = data[t]
+                t -= 1
+            indices[t + 1] = cj
+            data[t + 1] = dj
+
+
+@jit
+def hl_lattice_sum(re):
+    """sum_j re / r over the unit lattice inside re (for the HL Laplacian constant)."""
+    m = int(re) + 2
+    s = 0.0
+    for ix in range(-m, m + 1):
+        for iy in range(-m, m + 1):
+            if ix == 0 and iy == 0:
+                continue
+            r = np.sqrt(ix * ix + iy * iy)
+            if r < re:
+                s += re / r
+    return s

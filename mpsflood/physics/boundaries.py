@@ -48,25 +48,29 @@ class Inflow:
 
 
 class Outflow:
-    """Particles that leave the domain box are marked REMOVED (never dropped) and leave every kernel."""
+    """Particles that pass the downstream end of the domain box are marked REMOVED (never dropped) and leave
+    every kernel. A particle leaving the box anywhere else (through the bed, upstream, or far above) did not
+    pass an outflow: it is reported in ``escaped`` and the run stops with a diagnosis."""
 
     def __init__(self, bounds, model):
         self.model = model
         self.bounds = bounds
         self.removed = 0
+        self.escaped = np.zeros(0, np.int64)
 
     def remove(self) -> None:
         m = self.model
         x0, x1, y0, y1 = self.bounds
         p = m.pos
-        out = ((p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0) | (p[:, 1] > y1)) & (m.kind != K.REMOVED)
-        out &= m.kind != K.INFLOW
-        if out.any():
-            ids = np.flatnonzero(out)
+        live = (m.kind != K.REMOVED) & (m.kind != K.INFLOW)
+        passed = live & (p[:, 0] > x1)
+        if passed.any():
+            ids = np.flatnonzero(passed)
             m.kind[ids] = K.REMOVED
             m.vel[ids] = 0.0
             m.p[ids] = 0.0
             self.removed += int(ids.size)
+        self.escaped = np.flatnonzero(live & ~passed & ((p[:, 0] < x0) | (p[:, 1] < y0) | (p[:, 1] > y1)))
 
 
 class BedResistance:
@@ -105,3 +109,59 @@ class BedResistance:
         speed = np.sqrt(u[:, 0] ** 2 + u[:, 1] ** 2)
         k = self.g * self.n ** 2 * speed / hh ** (4.0 / 3.0)
         vstar[fl] = u / (1.0 + dt * k)[:, None]
+
+
+class WallGuard:
+    """Keeps fluid out of solid walls: a fluid particle found inside a solid rectangle (a fast particle that
+    tunnelled through the wall layers) is put back on the nearest open face and loses its velocity into the
+    wall. Inside a wall only dummy particles surround it, which exert no pressure, so without this it would
+    sink through the wall. ``corrections`` counts the particles put back."""
+
+    def __init__(self, rects, model, depth: float = 0.25):
+        self.model = model
+        # a particle counts as inside once it is more than depth * l0 past a face (closer than 0.25 l0 to the
+        # first wall layer); ordinary impacts that bring fluid a little nearer than 0.5 l0 are left to pressure
+        e = depth * model.l0
+        r = np.array(rects, float).reshape(-1, 4)
+        self.rects = r + np.array([e, -e, e, -e])
+        self.corrections = 0
+
+    def _inside(self, p, r):
+        return (p[:, 0] > r[0]) & (p[:, 0] < r[1]) & (p[:, 1] > r[2]) & (p[:, 1] < r[3])
+
+    def apply(self) -> None:
+        m = self.model
+        fl = np.flatnonzero(m.kind == K.FLUID)
+        if fl.size == 0:
+            return
+        for _ in range(2):  # a second pass settles particles pushed from one rectangle into a neighbour
+            moved = False
+            for r in self.rects:
+                p = m.pos[fl]
+                ins = self._inside(p, r)
+                if not ins.any():
+                    continue
+                ids = fl[ins]
+                q = m.pos[ids]
+                # distances to the four faces; leave through the nearest one that is not inside another solid
+                d = np.column_stack([q[:, 0] - r[0], r[1] - q[:, 0], q[:, 1] - r[2], r[3] - q[:, 1]])
+                out = np.repeat(q[:, None, :], 4, axis=1)
+                out[:, 0, 0] = r[0]
+                out[:, 1, 0] = r[1]
+                out[:, 2, 1] = r[2]
+                out[:, 3, 1] = r[3]
+                for k in range(4):
+                    blocked = np.zeros(len(ids), bool)
+                    for r2 in self.rects:
+                        blocked |= self._inside(out[:, k] + (out[:, k] - q) * 1e-6, r2)
+                    d[blocked, k] = np.inf
+                face = np.argmin(d, axis=1)
+                m.pos[ids] = out[np.arange(len(ids)), face]
+                axis = np.where(face < 2, 0, 1)
+                sign = np.where(face % 2 == 0, -1.0, 1.0)  # outward normal of the chosen face
+                vn = m.vel[ids, axis] * sign
+                m.vel[ids, axis] = np.where(vn < 0, 0.0, m.vel[ids, axis])
+                self.corrections += int(ids.size)
+                moved = True
+            if not moved:
+                break

@@ -20,7 +20,7 @@ from .. import kinds as K
 from ..kernels import mps as km
 from ..kernels import neighbours as kn
 from .bodies import Timbers
-from .boundaries import BedResistance, Inflow, Outflow
+from .boundaries import BedResistance, Inflow, Outflow, WallGuard
 from .pressure import PressureSolver
 
 PHASES = ("neighbours", "number_density", "explicit", "collision", "assembly", "amg_setup", "solve",
@@ -77,9 +77,9 @@ class Model:
         self.rho_i = np.full(n, self.rho)
         self._vstar = np.zeros((n, 2))
         self.n_k = np.zeros(n)
-        self._pmin = np.zeros(n)
         self.div = np.zeros(n)
         self._dv = np.zeros((n, 2))
+        self._dx = np.zeros((n, 2))
         self.t = 0.0
         self.steps = 0
         self.timers = PhaseTimer()
@@ -94,11 +94,21 @@ class Model:
         self.inflow = Inflow(scene.inflow, self) if scene.inflow else None
         self.outflow = Outflow(scene.bounds, self) if scene.open_domain else None
         self.friction = BedResistance(scene.friction, self) if scene.friction else None
+        self.wallguard = WallGuard(scene.solids, self) if scene.solids else None
         self._visc_coef = 2 * self.dim * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
         self.ppe_unknowns = 0
         self._inv_rho = 1.0 / self.rho_i
         self._fixed_rows = pr.amg_reuse > 1
+        self.dndt = np.zeros(n)
+        self.dndt_k = np.zeros(n)
+        self._source = getattr(self, f"_source_{pr.source}")
+        if pr.laplacian == "hl":
+            self._fill = km.ppe_fill_hl
+            self._fill_a = 4.0 / (km.hl_lattice_sum(cfg.kernel.re_lap) * self.rho)
+        else:
+            self._fill = km.ppe_fill
+            self._fill_a = self._lap_a
         self._elig = None
         self._row = None
 
@@ -138,8 +148,10 @@ class Model:
         start, nbr = self.nlist.update(pos, active, ahead)
         tm.lap("neighbours")
 
-        if cfg.pressure.source == "mixed":
+        if cfg.pressure.source in ("mixed", "hs_ecs"):
             km.number_density(pos, start, nbr, self.re_n, self.n_k, self.count)
+        if cfg.pressure.source == "hs_ecs":
+            km.number_density_rate(pos, vel, kind, start, nbr, self.re_n, self.dndt_k)
         # 1. explicit: viscosity and gravity (seed eq. 2 without pressure), bed resistance
         gx, gy = self.g
         km.viscosity_gravity(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, dt, self._vstar)
@@ -153,9 +165,11 @@ class Model:
         # 2. collision
         if cfg.collision.enabled:
             km.collision(pos, vstar, kind, self.body, self.rho_i, start, nbr, cfg.collision.distance * self.l0,
-                         cfg.collision.restitution, self._dv)
+                         cfg.collision.restitution, self._dv, self._dx)
             vstar += self._dv
             pos += dt * self._dv
+            if cfg.collision.separate:
+                pos += self._dx
             tm.lap("collision")
 
         # 3. number density n* and free surface
@@ -178,26 +192,21 @@ class Model:
             row_of = self._row
         else:
             row_of = self.idx
-        rows = np.flatnonzero(row_of >= 0)
-        rows = rows[np.argsort(row_of[rows])]
+        rows = np.flatnonzero(row_of >= 0)  # rows are numbered in particle order, so this is row order
         nrow = rows.size
         counts = np.zeros(nrow, np.int64)
         km.ppe_row_counts(pos, kind, row_of, unk, start, nbr, self.re_lap, counts)
-        indptr = np.zeros(nrow + 1, np.int64)
+        indptr = np.zeros(nrow + 1, np.int32)
         np.cumsum(counts, out=indptr[1:])
-        indices = np.empty(indptr[-1], np.int64)
+        indices = np.empty(indptr[-1], np.int32)
         data = np.empty(indptr[-1], np.float64)
         pr = cfg.pressure
         diag_add = pr.compressibility / dt ** 2
-        km.ppe_fill(pos, kind, row_of, unk, start, nbr, self.re_lap, self._lap_a, diag_add,
-                    self._lap_a * self.n0_lap + diag_add, indptr, indices, data)
-        A = sp.csr_matrix((data, indices.astype(np.int32), indptr.astype(np.int32)), shape=(nrow, nrow))
+        self._fill(pos, kind, row_of, unk, start, nbr, self.re_lap, self._fill_a, diag_add,
+                   self._lap_a * self.n0_lap + diag_add, indptr, indices, data)
+        A = sp.csr_matrix((data, indices, indptr), shape=(nrow, nrow), copy=False)
         A.has_sorted_indices = True
-        if pr.source == "mixed":
-            km.divergence(pos, vstar, kind, start, nbr, self.re_n, self.dim / self.n0, self.div)
-            src = -self.div[rows] / dt + pr.mixed_gamma / dt ** 2 * (self.n_k[rows] - self.n0) / self.n0
-        else:
-            src = pr.relaxation / dt ** 2 * (self.n_star[rows] - self.n0) / self.n0
+        src = self._source(rows, pos, vstar, kind, start, nbr, dt)
         b = np.where(unk[rows], src, 0.0)
         x0 = self.p[rows]
         tm.lap("assembly")
@@ -214,13 +223,8 @@ class Model:
         tm.start()
 
         # 5. pressure gradient correction
-        if pr.gradient == "cmps":
-            km.neighbour_min_pressure(pos, kind, self.p, start, nbr, self.re_grad, self._pmin)
-            km.pressure_gradient_cmps(pos, kind, self.p, self._pmin, start, nbr, self.re_grad,
-                                      self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
-        else:
-            km.pressure_gradient(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
-                                 self._inv_rho, self._dv)
+        km.pressure_gradient(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
+                             self._inv_rho, self._dv)
         vel[:] = vstar
         vel += self._dv
         pos += dt * self._dv
@@ -231,7 +235,9 @@ class Model:
             self.timbers.update(dt)
             tm.lap("bodies")
 
-        # 7. boundaries: soluble wall, outflow
+        # 7. boundaries: walls, soluble wall, outflow
+        if self.wallguard is not None:
+            self.wallguard.apply()
         if self.inflow is not None:
             self.inflow.advance(dt)
         if self.outflow is not None:
@@ -240,6 +246,33 @@ class Model:
             tm.lap("boundaries")
         self.t += dt
         self.steps += 1
+
+    # --- pressure source variants (chosen once; the hot loops carry no flags) --------------------------------
+    def _source_standard(self, rows, pos, vstar, kind, start, nbr, dt):
+        """Seed eq. 8 with relaxation: gamma / dt^2 (n* - n0) / n0 (Koshizuka & Oka 1996)."""
+        return self.cfg.pressure.relaxation / dt ** 2 * (self.n_star[rows] - self.n0) / self.n0
+
+    def _source_mixed(self, rows, pos, vstar, kind, start, nbr, dt):
+        """Tanaka & Masunaga (2010): -(div u*) / dt + gamma / dt^2 (n^k - n0) / n0."""
+        km.divergence(pos, vstar, kind, start, nbr, self.re_n, self.dim / self.n0, self.div)
+        g = self.cfg.pressure.mixed_gamma
+        return -self.div[rows] / dt + g / dt ** 2 * (self.n_k[rows] - self.n0) / self.n0
+
+    def _source_hs(self, rows, pos, vstar, kind, start, nbr, dt):
+        """Khayyer & Gotoh (2009): (Dn/Dt)* / (n0 dt), Dn/Dt from the exact derivative of the kernel."""
+        km.number_density_rate(pos, vstar, kind, start, nbr, self.re_n, self.dndt)
+        return self.dndt[rows] / (self.n0 * dt)
+
+    def _source_hs_ecs(self, rows, pos, vstar, kind, start, nbr, dt):
+        """Khayyer & Gotoh (2011): HS plus the error-compensating terms
+        alpha1 (Dn/Dt)^k / (n0 dt) + alpha2 (n^k - n0) / (n0 dt^2), alpha1 = |n^k - n0| / n0,
+        alpha2 = |dt (Dn/Dt)^k / n0|."""
+        hs = self._source_hs(rows, pos, vstar, kind, start, nbr, dt)
+        nk = self.n_k[rows]
+        dk = self.dndt_k[rows]
+        a1 = np.abs(nk - self.n0) / self.n0
+        a2 = np.abs(dt * dk / self.n0)
+        return hs + a1 * dk / (self.n0 * dt) + a2 * (nk - self.n0) / (self.n0 * dt ** 2)
 
     # --- checkpoints ---------------------------------------------------------------------------------------
     def restore(self, ck: dict) -> None:

@@ -49,6 +49,7 @@ class Scene:
     bridge_index: np.ndarray | None = None  # wall particles on the deck faces
     bridge_normal: np.ndarray | None = None  # (nb, 2) outward face normal per deck wall particle
     info: dict = field(default_factory=dict)
+    solids: list = field(default_factory=list)  # solid rectangles (x0, x1, y0, y1), m: no fluid may enter them
 
 
 def _lattice(x0, x1, y0, y1, l0):
@@ -135,7 +136,7 @@ def build_tank(cfg) -> Scene:
     return Scene(
         pos=pos, vel=np.vstack(parts_vel), kind=kind, body=np.concatenate(parts_body), bodies=bodies,
         bounds=(-margin, t.width + margin, -margin, math.inf), open_domain=False,
-        stations=stations, depth_range=(0.0, t.width),
+        stations=stations, depth_range=(0.0, t.width), solids=rects,
         info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": t.width},
     )
 
@@ -281,7 +282,7 @@ def build_channel(cfg) -> Scene:
               ymin - 0.5 * l0, max(ch.wall_height, 10.0 * h))
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
-        stations=stations, depth_range=(0.0, L), inflow=inflow, friction=fr,
+        stations=stations, depth_range=(0.0, L), inflow=inflow, friction=fr, solids=rects,
         bridge_index=bridge_index, bridge_normal=bridge_normal,
         info={"channel_length": L, "depth": h, "velocity": U,
               "bridge": bridge_rect, "weir_x": L if o.enabled else None},

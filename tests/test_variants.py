@@ -1,0 +1,77 @@
+"""Pressure-scheme variants (issue: improved schemes): each pins its sign and constant."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from mpsflood import config
+from mpsflood import kinds as K
+from mpsflood.kernels import mps as km
+from mpsflood.kernels import neighbours as kn
+from mpsflood.physics.step import Model
+from mpsflood.scene import build
+
+from .helpers import CONFIGS
+from .test_operators import _lattice
+
+
+@pytest.mark.parametrize("re", [2.1, 3.1])
+def test_hl_laplacian_of_quadratic_is_four(re):
+    """Khayyer & Gotoh (2010) Laplacian with c fixed by the lattice patch test: lap(x^2 + y^2) = 4.
+
+    (re = 4.0 l0 puts lattice points exactly on the cut-off, where the HL weight re / r^3 does not vanish, so
+    round-off decides whether they count: avoid radii on lattice distances with this Laplacian.)"""
+    pos, kind, interior, l0 = _lattice()
+    n = len(pos)
+    start, nbr = kn.build(pos, np.ones(n, bool), re * l0 + 1e-9)
+    rho = 1000.0
+    idx = np.arange(n, dtype=np.int64)
+    unk = np.ones(n, bool)
+    counts = np.zeros(n, np.int64)
+    km.ppe_row_counts(pos, kind, idx, unk, start, nbr, re * l0, counts)
+    indptr = np.zeros(n + 1, np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    indices = np.empty(indptr[-1], np.int64)
+    data = np.empty(indptr[-1])
+    a = 4.0 / (km.hl_lattice_sum(re) * rho)
+    km.ppe_fill_hl(pos, kind, idx, unk, start, nbr, re * l0, a, 0.0, 1.0, indptr, indices, data)
+    A = sp.csr_matrix((data, indices, indptr), shape=(n, n))
+    lap = -rho * (A @ (pos ** 2).sum(axis=1))
+    assert np.allclose(lap[interior], 4.0, rtol=1e-10)
+    assert abs(A - A.T).max() < 1e-9
+
+
+def test_number_density_rate_matches_finite_difference():
+    """Dn/Dt (Khayyer & Gotoh 2009) equals the change of n along the motion, to first order in dt."""
+    pos, kind, interior, l0 = _lattice()
+    rng = np.random.default_rng(3)
+    vel = rng.normal(size=pos.shape)
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), 3.2 * l0)
+    re = 2.1 * l0
+    rate = np.zeros(len(pos))
+    km.number_density_rate(pos, vel, kind, start, nbr, re, rate)
+    n0, n1, c = np.zeros(len(pos)), np.zeros(len(pos)), np.zeros(len(pos), np.int64)
+    h = 1e-7
+    km.number_density(pos, start, nbr, re, n0, c)
+    km.number_density(pos + h * vel, start, nbr, re, n1, c)
+    assert np.allclose(rate[interior], ((n1 - n0) / h)[interior], rtol=1e-4, atol=1e-3)
+
+
+@pytest.mark.parametrize("source", ["standard", "mixed", "hs", "hs_ecs"])
+@pytest.mark.parametrize("laplacian", ["standard", "hl"])
+def test_compressed_patch_gives_a_positive_pressure_peak(source, laplacian):
+    """A still tank without gravity, its fluid compressed towards the centre and converging: every source
+    must give a positive pressure peak in the middle (compression pushes particles apart)."""
+    cfg = config.load(CONFIGS / "hydrostatic.toml", ["physics.g=0", f"pressure.source={source}",
+                                                     f"pressure.laplacian={laplacian}",
+                                                     "pressure.clamp_negative=false"])
+    scene = build(cfg)
+    m = Model(cfg, scene)
+    fl = m.kind == K.FLUID
+    c = m.pos[fl].mean(axis=0)
+    m.pos[fl] = c + 0.98 * (m.pos[fl] - c)
+    m.vel[fl] = -0.05 * (m.pos[fl] - c)
+    m.step(1e-3)
+    centre = fl & (np.linalg.norm(m.pos - c, axis=1) < 0.1)
+    assert m.p[centre].mean() > 0
+    assert m.p[centre].mean() > m.p[fl].mean()
