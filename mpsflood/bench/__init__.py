@@ -325,5 +325,27 @@ def run_bench(outdir, full=False, smoke=False, threads=None):
         print(f"  {label:34s} {r['status']:14s} {r['detail'][:70]}")
     res["total_wall_s"] = time.perf_counter() - t_start
     (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
+    md = summary_markdown(res)
+    (out / "summary.md").write_text("\n\n".join(md.values()) + "\n")
     print(f"results in {out} ({res['total_wall_s']:.0f} s)")
     return res
+
+
+def summary_markdown(res) -> dict:
+    """Markdown table rows of a results dict (used for the README's Performance section)."""
+    cols = ["solve", "assembly", "neighbours", "correction", "amg_setup", "explicit", "number_density"]
+    rows = []
+    for r in res["throughput"]:
+        ph = r["phase_ms"]
+        head = f"| {r['particles']} | {r['threads']} | {r['step_ms']:.1f} | {r['particle_steps_per_s'] / 1e6:.3f} | "
+        rows.append(head + " | ".join(f"{ph.get(c, 0.0):.1f}" for c in cols) + " |")
+    g = res.get("growth_exponents", {}).get("1", {})
+    growth = ", ".join(f"{k} {v:.2f}" for k, v in g.items())
+    wp = []
+    for r in res.get("dambreak", []):
+        wp.append(f"| dam break | {' '.join(r['overrides']) or 'default'} | {r['wall_s']:.1f} | "
+                  f"{100 * r['err_ko_mps']:.2f} % vs K&O MPS, {100 * r['err_experiment']:.1f} % vs experiment |")
+    for r in res.get("hydrostatic", []):
+        wp.append(f"| hydrostatic | {' '.join(r['overrides']) or 'default'} | {r['wall_s']:.1f} | "
+                  f"mean {100 * r['mean_error']:.2f} %, RMS {100 * r['rms_fluctuation']:.2f} % |")
+    return {"BENCH_ROWS": "\n".join(rows), "GROWTH": growth, "WP_ROWS": "\n".join(wp)}
