@@ -199,7 +199,8 @@ def plot_work_precision(points, err_key, path, title):
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for r in points:
         ax.loglog(r["wall_s"], max(r[err_key], 1e-5), "o", c="#3a7bd5")
-        label = " ".join(o.split(".")[-1] for o in r["overrides"]) or "default"
+        label = " ".join(o.split("=", 1)[0].split(".")[-1] + "=" + o.split("=", 1)[1] for o in r["overrides"])
+        label = label or "default"
         ax.annotate(label, (r["wall_s"], max(r[err_key], 1e-5)), fontsize=6)
     fr = pareto(points, err_key)
     ax.loglog([r["wall_s"] for r in fr], [max(r[err_key], 1e-5) for r in fr], "-", c="#d62728", label="Pareto front")
@@ -291,9 +292,9 @@ def run_bench(outdir, full=False, smoke=False, threads=None):
         hs_sets = [["particles.l0=0.04"]]
     else:
         db_sets = [["particles.l0=0.0073", "time.dt_max=0.002"], ["particles.l0=0.00487", "time.dt_max=0.0015"],
-                   [], ["time.cfl=0.3"], ["pressure.tol=1e-6"], ["kernel.re_lap=2.1"], ["pressure.amg_reuse=1"]]
+                   [], ["time.cfl=0.3"], ["pressure.tol=1e-8"], ["kernel.re_lap=2.1"], ["pressure.amg_reuse=1"]]
         hs_sets = [["particles.l0=0.04"], ["particles.l0=0.0267"], [], ["kernel.re_lap=2.1"],
-                   ["pressure.tol=1e-6"], ["time.dt_max=0.002"]]
+                   ["pressure.tol=1e-8"], ["time.dt_max=0.002"]]
         if full:
             db_sets += [["particles.l0=0.002433", "time.dt_max=0.0008"], ["kernel.re_lap=4.0"], ["time.cfl=0.1"],
                         ["pressure.source=mixed"]]
@@ -310,8 +311,8 @@ def run_bench(outdir, full=False, smoke=False, threads=None):
         print(f"  hydrostatic {' '.join(ov) or 'default':43s} wall {r['wall_s']:7.1f} s  mean error "
               f"{100 * r['mean_error']:5.2f} %  rms {100 * r['rms_fluctuation']:5.2f} %")
     try:
-        plot_work_precision(res["dambreak"], "err_ko_mps", out / "work_precision_dambreak.png",
-                            "dam break: front error vs Koshizuka & Oka 1996 MPS")
+        plot_work_precision(res["dambreak"], "err_experiment", out / "work_precision_dambreak.png",
+                            "dam break: front error vs the Koshizuka et al. 1995 experiment")
         plot_work_precision(res["hydrostatic"], "rms_fluctuation", out / "work_precision_hydrostatic.png",
                             "hydrostatic tank: bottom-pressure RMS fluctuation")
     except ImportError:  # pragma: no cover
