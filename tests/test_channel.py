@@ -101,3 +101,44 @@ def test_sg07_all_timbers_pass_under_the_bridge():
     for b in sim.model.timbers.bodies:
         assert b.centre[0] > deck_end
         assert b.centre[1] < sim.cfg.scene.bridge.clearance
+
+
+@pytest.mark.slow
+def test_sg07_jam_raises_the_upstream_depth():
+    """Paper, Fig. 3: fixing timbers 1 and 2 at 2.2 s dams the flow: the depth over the 6 m upstream of the deck
+    rises by more than 20 % above the uniform 1.0 m, and water flows over the deck."""
+    over = []
+
+    def rec(sim):
+        m = sim.model
+        x0, x1, y0, y1 = sim.scene.info["bridge"]
+        xm = 0.5 * (x0 + x1)
+        over.append(dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y0=y1))
+
+    sim, _ = run("sg07_jam.toml", on_record=rec)
+    m = sim.model
+    st = sim.scene.stations
+    h = dg.depth_profile(m.pos, m.kind, st, sim.station_dx, m.l0)
+    up = (st > sim.cfg.scene.bridge.x - 6.0) & (st < sim.cfg.scene.bridge.x)
+    assert h[up].mean() > 1.2
+    assert max(over) > 0.1
+    assert all(b.trapped for b in m.timbers.bodies[:2])
+
+
+@pytest.mark.slow
+def test_sg05_timbers_pitch_more_than_sg07():
+    """Paper, Fig. 4: lighter timbers (sg 0.5) pitch more: the largest |angle| over the run is at least three
+    times that of sg07 for the timbers together."""
+    def max_angles(name):
+        amax = np.zeros(4)
+
+        def rec(sim):
+            a = np.abs([b.angle for b in sim.model.timbers.bodies])
+            np.maximum(amax, a, out=amax)
+
+        run(name, on_record=rec)
+        return amax
+
+    a05, a07 = max_angles("sg05.toml"), max_angles("sg07.toml")
+    assert a05.max() > 3 * a07.max()
+    assert np.degrees(a05.max()) > 20
