@@ -7,7 +7,7 @@ import numpy as np
 from . import kinds as K
 
 
-def depth_profile(pos, kind, stations, dx, l0, bed_y=0.0):
+def depth_profile(pos, kind, stations, dx, l0):
     """Water depth normal to the bed at each station (m): fluid area in [x - dx/2, x + dx/2) over dx.
 
     The area form is robust to spray (a few airborne particles barely change it) and counts every layer of

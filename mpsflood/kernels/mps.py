@@ -182,6 +182,21 @@ def ppe_row_counts(pos, kind, row, unk, start, nbr, re_lap, counts):
         counts[r] = c
 
 
+@jit
+def _sort_row(indices, data, p0, q):
+    """Insertion sort of one CSR row (entries p0..q-1) by column index; rows are short."""
+    for s in range(p0 + 1, q):
+        cj = indices[s]
+        dj = data[s]
+        t = s - 1
+        while t >= p0 and indices[t] > cj:
+            indices[t + 1] = indices[t]
+            data[t + 1] = data[t]
+            t -= 1
+        indices[t + 1] = cj
+        data[t + 1] = dj
+
+
 @pjit
 def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident, indptr, indices, data):
     """Fill the CSR matrix of the pressure Poisson equation (seed eq. 8), rows sorted by column.
@@ -220,17 +235,7 @@ def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident
                 q += 1
         indices[p0] = row
         data[p0] = diag
-        # insertion sort of the row by column index (rows are short)
-        for s in range(p0 + 1, q):
-            cj = indices[s]
-            dj = data[s]
-            t = s - 1
-            while t >= p0 and indices[t] > cj:
-                indices[t + 1] = indices[t]
-                data[t + 1] = data[t]
-                t -= 1
-            indices[t + 1] = cj
-            data[t + 1] = dj
+        _sort_row(indices, data, p0, q)
 
 
 @pjit
@@ -392,16 +397,7 @@ def ppe_fill_hl(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_id
                 q += 1
         indices[p0] = row
         data[p0] = diag
-        for s in range(p0 + 1, q):
-            cj = indices[s]
-            dj = data[s]
-            t = s - 1
-            while t >= p0 and indices[t] > cj:
-                indices[t + 1] = indices[t]
-                data[t + 1] = data[t]
-                t -= 1
-            indices[t + 1] = cj
-            data[t + 1] = dj
+        _sort_row(indices, data, p0, q)
 
 
 @jit

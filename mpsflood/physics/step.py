@@ -23,9 +23,6 @@ from .bodies import Timbers
 from .boundaries import BedResistance, Inflow, Outflow, WallGuard
 from .pressure import PressureSolver
 
-PHASES = ("neighbours", "number_density", "explicit", "collision", "assembly", "amg_setup", "solve",
-          "correction", "bodies", "boundaries", "output")
-
 
 class PhaseTimer:
     def __init__(self):

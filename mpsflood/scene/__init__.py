@@ -42,8 +42,6 @@ class Scene:
     bounds: tuple  # (xmin, xmax, ymin, ymax): particles leaving it are removed (channel) or flagged (tank)
     open_domain: bool  # True when particles may leave (outflow); False for closed tanks
     stations: np.ndarray  # x of depth stations, m
-    depth_range: tuple  # (x0, x1) of the reach that stations cover
-    bed_y: float = 0.0
     inflow: dict | None = None  # {"x": line, "u": speed, "h": depth}
     friction: dict | None = None  # {"x0", "x1", "n", "bin", "min_depth"}
     bridge_index: np.ndarray | None = None  # wall particles on the deck faces
@@ -136,7 +134,7 @@ def build_tank(cfg) -> Scene:
     return Scene(
         pos=pos, vel=np.vstack(parts_vel), kind=kind, body=np.concatenate(parts_body), bodies=bodies,
         bounds=(-margin, t.width + margin, -margin, math.inf), open_domain=False,
-        stations=stations, depth_range=(0.0, t.width), solids=rects,
+        stations=stations, solids=rects,
         info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": t.width},
     )
 
@@ -282,7 +280,7 @@ def build_channel(cfg) -> Scene:
               ymin - 0.5 * l0, max(ch.wall_height, 10.0 * h))
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
-        stations=stations, depth_range=(0.0, L), inflow=inflow, friction=fr, solids=rects,
+        stations=stations, inflow=inflow, friction=fr, solids=rects,
         bridge_index=bridge_index, bridge_normal=bridge_normal,
         info={"channel_length": L, "depth": h, "velocity": U,
               "bridge": bridge_rect, "weir_x": L if o.enabled else None},
