@@ -179,6 +179,37 @@ def hydrostatic_point(overrides, t_end=1.5):
             "mean_error": float(abs(p.mean() - 1)), "rms_fluctuation": float(p.std())}
 
 
+def channel_profiles(overrides, t_end=2.0):
+    """Depth profiles (every 0.1 s, stations 10 m below the inflow to the bridge) of the channel scene."""
+    from .. import diagnostics as dg
+
+    prof = []
+
+    def rec(sim):
+        m = sim.model
+        st = sim.scene.stations
+        sel = (st >= 10.0) & (st <= sim.cfg.scene.bridge.x)
+        prof.append(dg.depth_profile(m.pos, m.kind, st, sim.station_dx, m.l0)[sel])
+
+    sim, summ, h = _timed_run("channel.toml", [f"time.end={t_end}", "time.output_interval=0.1"] + overrides, rec)
+    return np.array(prof), summ, h
+
+
+def channel_points(sets, ref_overrides, t_end=2.0):
+    """Work-precision of the channel: RMS depth difference from a tighter reference run (CFL 0.1, PPE 1e-8)."""
+    ref, _, _ = channel_profiles(ref_overrides, t_end)
+    out = []
+    for ov in sets:
+        prof, summ, h = channel_profiles(ov, t_end)
+        err = float(np.sqrt(np.mean((prof - ref) ** 2)))
+        out.append({"case": "channel", "overrides": ov, "config_hash": h, "wall_s": summ.wall - summ.compile_wall,
+                    "compile_s": summ.compile_wall, "steps": summ.steps, "depth_rms_diff": err,
+                    "depth_max_dev_from_1m": float(np.abs(prof - 1.0).max())})
+        print(f"  channel {' '.join(ov) or 'default':47s} wall {out[-1]['wall_s']:7.1f} s  RMS depth diff from "
+              f"reference {100 * err:5.2f} cm")
+    return out
+
+
 def pareto(points, err_key):
     pts = sorted(points, key=lambda r: r["wall_s"])
     best = math.inf
@@ -335,7 +366,14 @@ def run_bench(outdir, full=False, smoke=False, threads=None):
         res["hydrostatic"].append(r)
         print(f"  hydrostatic {' '.join(ov) or 'default':43s} wall {r['wall_s']:7.1f} s  mean error "
               f"{100 * r['mean_error']:5.2f} %  rms {100 * r['rms_fluctuation']:5.2f} %")
+    if not smoke:
+        res["channel"] = channel_points([["particles.l0=0.2", "time.dt_max=0.02"], [], ["time.cfl=0.3"],
+                                         ["pressure.amg_reuse=1"]],
+                                        ["time.cfl=0.1", "pressure.tol=1e-8"])
     try:
+        if res.get("channel"):
+            plot_work_precision(res["channel"], "depth_rms_diff", out / "work_precision_channel.png",
+                                "channel: RMS depth difference from a CFL 0.1, tol 1e-8 run (0-2 s)")
         plot_work_precision(res["dambreak"], "err_experiment", out / "work_precision_dambreak.png",
                             "dam break: front error vs the Koshizuka et al. 1995 experiment")
         plot_work_precision(res["hydrostatic"], "rms_fluctuation", out / "work_precision_hydrostatic.png",
@@ -374,6 +412,9 @@ def summary_markdown(res) -> dict:
     for r in res.get("dambreak", []):
         wp.append(f"| dam break | {' '.join(r['overrides']) or 'default'} | {r['wall_s']:.1f} | "
                   f"{100 * r['err_ko_mps']:.2f} % vs K&O MPS, {100 * r['err_experiment']:.1f} % vs experiment |")
+    for r in res.get("channel", []):
+        wp.append(f"| channel | {' '.join(r['overrides']) or 'default'} | {r['wall_s']:.1f} | "
+                  f"RMS depth difference {100 * r['depth_rms_diff']:.2f} cm from the tight run |")
     for r in res.get("hydrostatic", []):
         wp.append(f"| hydrostatic | {' '.join(r['overrides']) or 'default'} | {r['wall_s']:.1f} | "
                   f"mean {100 * r['mean_error']:.2f} %, RMS {100 * r['rms_fluctuation']:.2f} % |")
