@@ -7,13 +7,14 @@ import numpy as np
 from . import kinds as K
 
 
-def depth_profile(pos, kind, stations, dx, l0):
+def depth_profile(pos, kind, stations, dx, l0, with_timbers=False):
     """Water depth normal to the bed at each station (m): fluid area in [x - dx/2, x + dx/2) over dx.
 
     The area form is robust to spray (a few airborne particles barely change it) and counts every layer of
-    water in the column, over a bridge deck included.
+    water in the column, over a bridge deck included. Where a timber floats, the water depth dips by the
+    timber's submerged area; ``with_timbers`` counts timber particles too (the thickness of water plus wood).
     """
-    fl = kind == K.FLUID
+    fl = (kind == K.FLUID) | (kind == K.TIMBER) if with_timbers else kind == K.FLUID
     x = pos[fl, 0]
     edges = np.concatenate([stations - 0.5 * dx, [stations[-1] + 0.5 * dx]])
     cnt, _ = np.histogram(x, bins=edges)

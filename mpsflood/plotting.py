@@ -89,13 +89,14 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
         if "depth" in ds.variables:
             xs = ds["x_station"][:]
             fig, ax = plt.subplots(figsize=(9, 3.5))
+            var = "depth_total" if "depth_total" in ds.variables else "depth"
             for t in times:
                 k = _nearest(tt, t)
-                ax.plot(xs, ds["depth"][k], label=f"t = {tt[k]:.2f} s")
+                ax.plot(xs, ds[var][k], label=f"t = {tt[k]:.2f} s")
             if bridge is not None:
                 ax.axvline(bridge, color="k", lw=0.8, ls="--", label="bridge edge")
             ax.set_xlabel("x along the bed (m)")
-            ax.set_ylabel("depth normal to the bed (m)")
+            ax.set_ylabel("water + timber depth (m)" if var == "depth_total" else "depth normal to the bed (m)")
             ax.legend(fontsize=7, ncol=2)
             fig.tight_layout()
             f = out / "depth_profiles.png"

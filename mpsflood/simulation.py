@@ -85,6 +85,9 @@ class Simulation:
             "kind": m.kind,
         }
         rec["depth"] = dg.depth_profile(m.pos, m.kind, self.scene.stations, self.station_dx, m.l0)
+        if m.timbers is not None:
+            rec["depth_total"] = dg.depth_profile(m.pos, m.kind, self.scene.stations, self.station_dx, m.l0,
+                                                  with_timbers=True)
         rec["depth_mean_u"] = dg.depth_mean_velocity(m.pos, m.vel, m.kind, self.scene.stations, self.station_dx)
         if self.scene.open_domain:
             fx, fy = dg.bridge_force(m.p, self.scene.bridge_index, self.scene.bridge_normal, m.l0)

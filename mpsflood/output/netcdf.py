@@ -92,6 +92,10 @@ class Writer:
         d = ds.createVariable("depth", "f4", ("time", "station"), zlib=True, complevel=1)
         d.units = "m"
         d.long_name = "water depth normal to the bed (fluid area per station width)"
+        if n_timbers:
+            dtot = ds.createVariable("depth_total", "f4", ("time", "station"), zlib=True, complevel=1)
+            dtot.units = "m"
+            dtot.long_name = "thickness of water and timbers normal to the bed (fluid + timber area per station width)"
         um = ds.createVariable("depth_mean_u", "f4", ("time", "station"), zlib=True, complevel=1)
         um.units = "m s-1"
         um.long_name = "depth-mean x velocity at the station"
