@@ -103,6 +103,8 @@ SCHEMA: dict[str, Any] = {
         "nu": F(1.0e-6, 0.0, 10.0, "m^2/s", "kinematic viscosity"),
         "g": F(9.81, 0.0, 100.0, "m/s^2", "magnitude of gravity"),
         "slope": F(0.0, 0.0, 0.5, "", "bed slope tan(theta); gravity is tilted into the bed-aligned frame"),
+        "gravity": Field(None, VEC, "m/s^2",
+                         doc="gravity vector [g_x, g_y] in the scene frame; when given, g and slope are ignored"),
     },
     "kernel": {
         "re_n": F(3.1, 1.5, 5.0, "l0", "number density radius"),
@@ -298,6 +300,13 @@ def _check_value(path: str, f: Field, v):
         if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v) or not v:
             raise bad("a non-empty list of timber numbers (integers from 1)")
         return list(v)
+    elif f.kind == VEC:
+        ok = isinstance(v, list) and len(v) == 2 and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
+            and abs(float(x)) <= 100.0 for x in v)
+        if not ok:
+            raise bad("a list of two finite numbers [g_x, g_y] in m/s^2, each within +-100")
+        return [float(x) for x in v]
     if f.lo is not None and (v < f.lo or (f.lo_open and v == f.lo)):
         raise bad()
     if f.hi is not None and v > f.hi:

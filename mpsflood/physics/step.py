@@ -59,7 +59,7 @@ class Model:
         self.nu = ph.nu
         from ..scene import gravity_vector
 
-        self.g = gravity_vector(ph.g, ph.slope)
+        self.g = tuple(ph.gravity) if ph.gravity is not None else gravity_vector(ph.g, ph.slope)
         self.pos = scene.pos.astype(np.float64).copy()
         self.vel = scene.vel.astype(np.float64).copy()
         self.kind = scene.kind.astype(np.int8).copy()
