@@ -165,8 +165,7 @@ class Simulation:
             writer.checkpoint(m, 0)
             summ.records += 1
         m.reset_caches()
-        bar = _Progress(t_end, m.n) if self.progress else None
-        n_part = lambda: int(np.count_nonzero(m.active()))  # noqa: E731
+        bar = _Progress(t_end) if self.progress else None
         try:
             while m.t < t_end - 1e-9 * interval:
                 dt = m.stable_dt()
@@ -177,11 +176,10 @@ class Simulation:
                 dt = remaining / nsub
                 self._dt = dt
                 ts = time.perf_counter()
-                npart = n_part()
                 m.step(dt)
                 if m.steps == 1:
                     summ.compile_wall = time.perf_counter() - ts
-                summ.particle_steps += npart if m.steps > 1 else 0
+                summ.particle_steps += m.n_active if m.steps > 1 else 0
                 self.check(dt)
                 if m.t >= target - 1e-12:
                     m.t = target
@@ -216,7 +214,7 @@ class Simulation:
 class _Progress:
     """A one-line progress bar on a terminal: simulated time, steps/s, ETA."""
 
-    def __init__(self, t_end, npart):
+    def __init__(self, t_end):
         self.t_end = t_end
         self.last = 0.0
         self.stream = sys.stderr

@@ -67,7 +67,7 @@ def test_laplacian_of_quadratic_is_four(re):
     idx = np.arange(npart, dtype=np.int64)
     counts = np.zeros(npart, np.int64)
     unk = np.ones(npart, bool)
-    km.ppe_row_counts(pos, kind, idx, unk, start, nbr, re * l0, counts)
+    km.ppe_row_counts(pos, idx, unk, start, nbr, re * l0, counts)
     indptr = np.zeros(npart + 1, np.int64)
     np.cumsum(counts, out=indptr[1:])
     indices = np.empty(indptr[-1], np.int64)

@@ -28,7 +28,7 @@ def test_hl_laplacian_of_quadratic_is_four(re):
     idx = np.arange(n, dtype=np.int64)
     unk = np.ones(n, bool)
     counts = np.zeros(n, np.int64)
-    km.ppe_row_counts(pos, kind, idx, unk, start, nbr, re * l0, counts)
+    km.ppe_row_counts(pos, idx, unk, start, nbr, re * l0, counts)
     indptr = np.zeros(n + 1, np.int64)
     np.cumsum(counts, out=indptr[1:])
     indices = np.empty(indptr[-1], np.int64)

@@ -162,7 +162,7 @@ def ppe_unknowns(pos, kind, surface, start, nbr, re_lap, idx_out):
 
 
 @pjit
-def ppe_row_counts(pos, kind, row, unk, start, nbr, re_lap, counts):
+def ppe_row_counts(pos, row, unk, start, nbr, re_lap, counts):
     """Entries per matrix row: the diagonal plus the unknown neighbours inside re_lap (1 for an identity row)."""
     npart = pos.shape[0]
     re2 = re_lap * re_lap

@@ -46,7 +46,7 @@ def bin_particles(pos, active, cell, xmin, ymin, nx, ny, cell_of, order, cell_st
 
 
 @pjit
-def count_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2max, counts):
+def count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2max, counts):
     """Neighbours of each particle; candidates come from three contiguous runs of cell-sorted particles."""
     n = pos.shape[0]
     for i in prange(n):
@@ -116,7 +116,7 @@ def build(pos: np.ndarray, active: np.ndarray, radius: float) -> tuple[np.ndarra
     counts = np.empty(n, np.int64)
     r2 = radius * radius
     spos = pos[order[: idx.size]]
-    count_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2, counts)
+    count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2, counts)
     np.cumsum(counts, out=start[1:])
     nbr = np.empty(start[-1], np.int64)
     fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2, start, nbr)

@@ -134,7 +134,7 @@ class Writer:
                 v = ds.createVariable(name, "i1" if name == "timber_trapped" else "f8", ("time", "timber"))
                 v.units = units
                 v.long_name = ln
-        create_checkpoint_vars(ds, npart, n_timbers)
+        create_checkpoint_vars(ds, n_timbers)
         ds.sync()
 
     def write(self, rec: dict) -> None:
@@ -171,7 +171,7 @@ class Writer:
 
 
 # --- checkpoints: two alternating float64 slots, so a crash while writing one leaves the other intact -----------
-def create_checkpoint_vars(ds, npart: int, ntimber: int) -> None:
+def create_checkpoint_vars(ds, ntimber: int) -> None:
     ds.createDimension("ckpt_slot", 2)
     ds.createDimension("xy", 2)
     specs = {

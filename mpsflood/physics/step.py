@@ -95,6 +95,7 @@ class Model:
         self._visc_coef = 2 * self.dim * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
         self.ppe_unknowns = 0
+        self.n_active = 0
         self._inv_rho = 1.0 / self.rho_i
         self._fixed_rows = pr.amg_reuse > 1
         self.dndt = np.zeros(n)
@@ -140,6 +141,7 @@ class Model:
         tm.start()
         pos, vel, kind = self.pos, self.vel, self.kind
         active = self.active()
+        self.n_active = int(np.count_nonzero(active))  # particles in the kernels this step
         # motion still to come in this step: predictor plus corrections, bounded by twice the fastest particle
         ahead = 2.0 * max(self.max_speed(), self.inflow.u if self.inflow is not None else 0.0) * dt
         start, nbr = self.nlist.update(pos, active, ahead)
@@ -192,7 +194,7 @@ class Model:
         rows = np.flatnonzero(row_of >= 0)  # rows are numbered in particle order, so this is row order
         nrow = rows.size
         counts = np.zeros(nrow, np.int64)
-        km.ppe_row_counts(pos, kind, row_of, unk, start, nbr, self.re_lap, counts)
+        km.ppe_row_counts(pos, row_of, unk, start, nbr, self.re_lap, counts)
         indptr = np.zeros(nrow + 1, np.int32)
         np.cumsum(counts, out=indptr[1:])
         indices = np.empty(indptr[-1], np.int32)

@@ -61,10 +61,9 @@ def _lattice(x0, x1, y0, y1, l0):
     return xs, ys
 
 
-def solid_particles(rects, l0, wall_layers, dummy_layers, open_rects=()):
+def solid_particles(rects, l0, wall_layers, dummy_layers):
     """Wall and dummy particles for a union of solid rectangles (x0, x1, y0, y1), m.
 
-    ``open_rects`` are solid too but count as open space for layering (used for the soluble wall block).
     Returns (pos (n, 2), kind (n,) int8).
     """
     nl = wall_layers + dummy_layers
