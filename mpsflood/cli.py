@@ -181,13 +181,26 @@ def plot(path, outdir, times, window):
 @click.option("-o", "--outdir", type=click.Path(file_okay=False), default="benchmarks/results",
               help="results folder")
 @click.option("--threads", default=None, help="comma-separated thread counts (default 1,2)")
-def bench(full, smoke, outdir, threads):
-    """Benchmarks: throughput by phase, work-precision and the stability map."""
+@click.option("--only", default=None,
+              help="comma-separated sections to run (throughput, work_precision, variants, scene_costs, stability); "
+                   "their results are merged into the folder's results.json")
+def bench(full, smoke, outdir, threads, only):
+    """Benchmarks: throughput by phase, work-precision, pressure-scheme variants, scene costs, stability map."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from .bench import run_bench
+    from .bench import SECTIONS, run_bench
 
-    tl = [int(t) for t in threads.split(",")] if threads else None
-    run_bench(outdir, full=full, smoke=smoke, threads=tl)
+    try:
+        tl = [int(t) for t in threads.split(",")] if threads else None
+    except ValueError:
+        raise click.BadParameter(f"{threads!r}: expected comma-separated integers such as 1,2",
+                                 param_hint="--threads") from None
+    sel = [s.strip() for s in only.split(",") if s.strip()] if only else None
+    if sel:
+        bad = [s for s in sel if s not in SECTIONS]
+        if bad:
+            raise click.BadParameter(f"unknown section(s) {', '.join(bad)}; allowed: {', '.join(SECTIONS)}",
+                                     param_hint="--only")
+    run_bench(outdir, full=full, smoke=smoke, threads=tl, only=sel)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -114,9 +114,12 @@ SCHEMA: dict[str, Any] = {
     },
     "free_surface": {
         "beta": F(0.97, 0.5, 0.999, "", "surface when n* < beta n0 (seed eq. 9)"),
-        "criterion": S("number_density", ("number_density", "neighbour_count"),
-                       "add a neighbour-count test to the number-density one"),
+        "criterion": S("number_density", ("number_density", "neighbour_count", "centroid"),
+                       "number-density test alone, or also a neighbour-count test (N_i < count_ratio N0) or a "
+                       "centroid test (|sum w r_ij| / sum w > centroid_offset)"),
         "count_ratio": F(0.85, 0.3, 1.0, "", "neighbour-count test: surface when N_i < ratio N0"),
+        "centroid_offset": F(0.2, 0.01, 2.0, "l0", "centroid test: surface when the neighbourhood centroid lies "
+                             "farther than this from the particle"),
     },
     "collision": {
         "enabled": B(True, "pairwise collision model"),
@@ -128,6 +131,9 @@ SCHEMA: dict[str, Any] = {
         "source": S("standard", ("standard", "mixed", "hs", "hs_ecs"),
                     "PPE source: 'standard' (seed eq. 8, Koshizuka & Oka 1996), 'mixed' (Tanaka & Masunaga 2010), "
                     "'hs' (Khayyer & Gotoh 2009), 'hs_ecs' (with error compensation, Khayyer & Gotoh 2011)"),
+        "gradient": S("standard", ("standard", "cmps"),
+                      "pressure gradient: 'standard' (seed eq. 3, with the neighbourhood minimum) or 'cmps' "
+                      "(momentum conserving, Khayyer & Gotoh 2008)"),
         "laplacian": S("standard", ("standard", "hl"),
                        "PPE Laplacian: 'standard' (seed eq. 4-5) or 'hl' (higher order, Khayyer & Gotoh 2010)"),
         "mixed_gamma": F(0.01, 0.0, 1.0, "", "density-deviation weight of the mixed source"),

@@ -23,3 +23,17 @@ def test_bench_smoke_writes_complete_finite_results(tmp_path):
     assert res["stability"] and all(s["status"] == "stable" for s in res["stability"])
     for png in ("work_precision_dambreak.png", "work_precision_hydrostatic.png"):
         assert (tmp_path / png).stat().st_size > 1000
+    assert res["variants"] and all(math.isfinite(v["hydrostatic"]["rms_fluctuation"]) for v in res["variants"])
+    assert (tmp_path / "variants.png").stat().st_size > 1000
+
+
+@pytest.mark.smoke
+def test_bench_only_merges_sections_and_rejects_unknown(tmp_path):
+    """--only runs the named sections and keeps the other sections of an existing results.json."""
+    (tmp_path / "results.json").write_text(json.dumps({"throughput": [], "marker": 1}))
+    r = mpsflood("bench", "--smoke", "--only", "stability", "-o", str(tmp_path))
+    assert r.returncode == 0, r.stderr[-3000:]
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["marker"] == 1 and res["stability"] and "dambreak" not in res
+    bad = mpsflood("bench", "--only", "speed", "-o", str(tmp_path))
+    assert bad.returncode == 2 and "speed" in bad.stderr and "allowed" in bad.stderr

@@ -179,8 +179,9 @@ def hydrostatic_point(overrides, t_end=1.5):
             "mean_error": float(abs(p.mean() - 1)), "rms_fluctuation": float(p.std())}
 
 
-def channel_profiles(overrides, t_end=2.0):
-    """Depth profiles (every 0.1 s, stations 10 m below the inflow to the bridge) of the channel scene."""
+def channel_profiles(overrides, t_end=2.0, name="channel.toml"):
+    """Depth profiles (every 0.1 s, stations 10 m below the inflow to the bridge) of a channel scene (with the
+    timbers' thickness counted in when the scene has timbers)."""
     from .. import diagnostics as dg
 
     prof = []
@@ -189,23 +190,25 @@ def channel_profiles(overrides, t_end=2.0):
         m = sim.model
         st = sim.scene.stations
         sel = (st >= 10.0) & (st <= sim.cfg.scene.bridge.x)
-        prof.append(dg.depth_profile(m.pos, m.kind, st, sim.station_dx, m.l0)[sel])
+        prof.append(dg.depth_profile(m.pos, m.kind, st, sim.station_dx, m.l0, with_timbers=True)[sel])
 
-    sim, summ, h = _timed_run("channel.toml", [f"time.end={t_end}", "time.output_interval=0.1"] + overrides, rec)
+    sim, summ, h = _timed_run(name, [f"time.end={t_end}", "time.output_interval=0.1"] + overrides, rec)
     return np.array(prof), summ, h
 
 
-def channel_points(sets, ref_overrides, t_end=2.0):
-    """Work-precision of the channel: RMS depth difference from a tighter reference run (CFL 0.1, PPE 1e-8)."""
-    ref, _, _ = channel_profiles(ref_overrides, t_end)
+def channel_points(sets, ref_overrides, t_end=2.0, name="channel.toml"):
+    """Work-precision of a channel scene: RMS depth difference from a tighter reference run (CFL 0.1, PPE
+    1e-8). Coarser runs (another l0) have the same stations, so the profiles compare point by point."""
+    case = name.removesuffix(".toml")
+    ref, _, _ = channel_profiles(ref_overrides, t_end, name)
     out = []
     for ov in sets:
-        prof, summ, h = channel_profiles(ov, t_end)
+        prof, summ, h = channel_profiles(ov, t_end, name)
         err = float(np.sqrt(np.mean((prof - ref) ** 2)))
-        out.append({"case": "channel", "overrides": ov, "config_hash": h, "wall_s": summ.wall - summ.compile_wall,
+        out.append({"case": case, "overrides": ov, "config_hash": h, "wall_s": summ.wall - summ.compile_wall,
                     "compile_s": summ.compile_wall, "steps": summ.steps, "depth_rms_diff": err,
                     "depth_max_dev_from_1m": float(np.abs(prof - 1.0).max())})
-        print(f"  channel {' '.join(ov) or 'default':47s} wall {out[-1]['wall_s']:7.1f} s  RMS depth diff from "
+        print(f"  {case} {' '.join(ov) or 'default':47s} wall {out[-1]['wall_s']:7.1f} s  RMS depth diff from "
               f"reference {100 * err:5.2f} cm")
     return out
 
@@ -228,6 +231,7 @@ def plot_work_precision(points, err_key, path, title):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4.5))
+    points = [r for r in points if math.isfinite(r[err_key])]
     for r in points:
         ax.loglog(r["wall_s"], max(r[err_key], 1e-5), "o", c="#3a7bd5")
         label = " ".join(o.split("=", 1)[0].split(".")[-1] + "=" + o.split("=", 1)[1] for o in r["overrides"])
@@ -239,6 +243,147 @@ def plot_work_precision(points, err_key, path, title):
     ax.set_ylabel(err_key.replace("_", " "))
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+# --- pressure-scheme variants (issue: improved schemes) -------------------------------------------------------
+VARIANTS = [
+    ("standard", []),
+    ("standard + hl", ["pressure.laplacian=hl"]),
+    ("mixed", ["pressure.source=mixed"]),
+    ("hs", ["pressure.source=hs"]),
+    ("hs_ecs", ["pressure.source=hs_ecs"]),
+    ("cmps", ["pressure.gradient=cmps"]),
+    ("cmps + hs", ["pressure.gradient=cmps", "pressure.source=hs"]),
+    ("cmps + hs_ecs + hl", ["pressure.gradient=cmps", "pressure.source=hs_ecs", "pressure.laplacian=hl"]),
+    ("neighbour-count surface", ["free_surface.criterion=neighbour_count"]),
+    ("centroid surface", ["free_surface.criterion=centroid"]),
+]
+
+
+IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps", "cmps + hs")
+SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps")
+
+
+def noise(series, window=5):
+    """RMS of a series about its centred moving average over ``window`` samples (the high-frequency part)."""
+    s = np.asarray(series, float)
+    if s.size <= window:
+        return float("nan")
+    k = np.ones(window) / window
+    smooth = np.convolve(s, k, mode="valid")
+    h = window // 2
+    return float(np.sqrt(np.mean((s[h:h + smooth.size] - smooth) ** 2)))
+
+
+def dambreak_impact_point(overrides, t_end=0.6):
+    """Dam break (20 x 40 particles) with a pressure probe on the far wall: front error against K&O's MPS curve
+    and the experiment, and the impact pressure history (mean wall pressure below y = L / 4, every 2 ms) as its
+    peak and its noise, both in units of rho g H."""
+    from .. import diagnostics as dg
+    from .. import kinds as K
+    from .. import validation as V
+
+    ts, xs, tp, pp = [], [], [], []
+
+    def rec(sim):
+        m = sim.model
+        c = sim.cfg.scene.tank
+        if m.t <= 0.27 + 1e-9:
+            ts.append(m.t)
+            xs.append(dg.surge_front(m.pos, m.kind, m.l0))
+        probe = (m.kind == K.WALL) & (np.abs(m.pos[:, 0] - c.width - 0.5 * m.l0) < 0.1 * m.l0) & (
+            m.pos[:, 1] > 0) & (m.pos[:, 1] < 0.25 * c.fluid_width)
+        tp.append(m.t)
+        pp.append(m.p[probe].mean())
+
+    ov = ["particles.l0=0.0073", "time.dt_max=0.002", f"time.end={t_end}", "time.output_interval=0.002"]
+    sim, summ, h = _timed_run("dambreak.toml", ov + overrides, rec)
+    c = sim.cfg
+    L, H = c.scene.tank.fluid_width, c.scene.tank.fluid_height
+    pref = c.physics.rho * c.physics.g * H
+    p = np.array(pp) / pref
+    hit = np.flatnonzero(p > 0.05)
+    after = p[hit[0]:] if hit.size else p
+    t, x = np.array(ts), np.array(xs)
+    return {"case": "dambreak_impact", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
+            "wall_s": summ.wall - summ.compile_wall, "compile_s": summ.compile_wall, "steps": summ.steps,
+            "err_ko_mps": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_oka_1996_mps_front")),
+            "err_experiment": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_1995_dambreak_front")),
+            "impact_time_s": float(tp[hit[0]]) if hit.size else float("nan"),
+            "impact_peak": float(after.max()), "impact_noise": noise(after),
+            "probe_t": [float(v) for v in tp], "probe_p": [float(v) for v in p]}
+
+
+def sg07_force_point(overrides, t_end=4.0, t0=3.0):
+    """sg07_jam (sg07's flow with timbers 1 and 2 fixed at the deck from 2.2 s) to ``t_end`` with the bridge
+    force sampled every 0.01 s: its mean and its noise (RMS about the 0.05 s moving average, N/m) over
+    t0..t_end, while the backwater builds against the jam and water and timbers 3 and 4 hit the deck. (In sg07
+    itself the water never reaches the deck's upstream face, so F_x is zero there.)"""
+    from .. import diagnostics as dg
+
+    ts, fx, fy = [], [], []
+
+    def rec(sim):
+        m = sim.model
+        if m.t >= t0 - 1e-9:
+            a, b = dg.bridge_force(m.p, sim.scene.bridge_index, sim.scene.bridge_normal, m.l0)
+            ts.append(m.t)
+            fx.append(a)
+            fy.append(b)
+
+    sim, summ, h = _timed_run("sg07_jam.toml", [f"time.end={t_end}", "time.output_interval=0.01"] + overrides,
+                              rec)
+    return {"case": "sg07_force", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
+            "wall_s": summ.wall - summ.compile_wall, "compile_s": summ.compile_wall, "steps": summ.steps,
+            "force_x_mean": float(np.mean(fx)), "force_y_mean": float(np.mean(fy)),
+            "force_x_noise": noise(fx), "force_y_noise": noise(fy), "force_t": ts, "force_x": fx, "force_y": fy}
+
+
+def variant_points(smoke=False, with_sg07=False):
+    """Each pressure-scheme variant on the still tank, the dam break with its far-wall impact pressure, and
+    (``with_sg07``) the bridge force of sg07."""
+    out = []
+    names = VARIANTS[:2] if smoke else VARIANTS
+    for label, ov in names:
+        hs = hydrostatic_point(ov, t_end=1.0 if smoke else 1.5)
+        db = None if smoke or label not in IMPACT_VARIANTS else dambreak_impact_point(ov)
+        sg = sg07_force_point(ov) if with_sg07 and label in SG07_VARIANTS else None
+        row = {"label": label, "overrides": ov, "hydrostatic": hs, "dambreak": db, "sg07": sg}
+        out.append(row)
+        line = (f"  {label:26s} still tank mean {100 * hs['mean_error']:6.2f} % "
+                f"rms {100 * hs['rms_fluctuation']:6.2f} % ({hs['wall_s']:.1f} s)")
+        if db:
+            line += (f" | dam break front {100 * db['err_ko_mps']:5.2f} % impact peak {db['impact_peak']:.2f} "
+                     f"noise {db['impact_noise']:.3f} rho g H ({db['wall_s']:.1f} s)")
+        if sg:
+            line += f" | sg07 F_x {sg['force_x_mean']:.0f} N/m noise {sg['force_x_noise']:.0f} ({sg['wall_s']:.0f} s)"
+        print(line)
+    return out
+
+
+def plot_variants(rows, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.2))
+    for r in rows:
+        hs = r["hydrostatic"]
+        axs[0].loglog(hs["wall_s"], max(hs["rms_fluctuation"], 1e-4), "o")
+        axs[0].annotate(r["label"], (hs["wall_s"], max(hs["rms_fluctuation"], 1e-4)), fontsize=6)
+        if r["dambreak"]:
+            axs[1].plot(r["dambreak"]["probe_t"], r["dambreak"]["probe_p"], lw=0.8, label=r["label"])
+    axs[0].set_xlabel("wall time (s, compile excluded)")
+    axs[0].set_ylabel("still-tank bottom-pressure RMS / (rho g h)")
+    axs[0].set_title("pressure schemes: still tank 0.5-1.5 s", fontsize=9)
+    axs[1].set_xlabel("t (s)")
+    axs[1].set_ylabel("far-wall pressure below L/4 / (rho g H)")
+    axs[1].set_title("dam break (20 x 40): impact pressure on the far wall", fontsize=9)
+    axs[1].legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -317,79 +462,72 @@ def scene_costs(t_end: float = 0.5) -> list[dict]:
 
 
 # --- the suite ----------------------------------------------------------------------------------------------
-def run_bench(outdir, full=False, smoke=False, threads=None):
+SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability")
+
+
+def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
+    """Run the suite (or the ``only`` sections, merged into an existing results.json in ``outdir``)."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    res = {"machine": _machine(), "mode": "smoke" if smoke else ("full" if full else "quick")}
+    sections = list(only) if only else list(SECTIONS)
+    bad = [s for s in sections if s not in SECTIONS]
+    if bad:
+        raise ValueError(f"unknown bench section(s) {', '.join(bad)}; allowed: {', '.join(SECTIONS)}")
+    res = {}
+    if only and (out / "results.json").exists():
+        res = json.loads((out / "results.json").read_text())
+    res["machine"] = _machine()
+    res.setdefault("mode_by_section", {})
+    mode = "smoke" if smoke else ("full" if full else "quick")
+    res["mode"] = mode
+    for s in sections:
+        res["mode_by_section"][s] = mode
     threads = threads or [1, 2]
-    if smoke:
-        sizes, steps = [5000], 5
-    elif full:
-        sizes, steps = [5000, 10000, 20000, 40000, 80000, 160000], 20
-    else:
-        sizes, steps = [10000, 20000, 40000], 15
-    print("throughput (dam break, Koshizuka & Oka 1996 geometry):")
-    res["throughput"] = run_throughput(sizes, threads, steps)
-    res["growth_exponents"] = growth_exponents(res["throughput"])
-    with (out / "throughput.csv").open("w", newline="") as f:
-        w = csv.writer(f)
-        phases = sorted({p for r in res["throughput"] for p in r["phase_ms"]})
-        w.writerow(["particles", "threads", "step_ms", "particle_steps_per_s", "first_step_s", "ppe_iterations"]
-                   + [f"{p}_ms" for p in phases])
-        for r in res["throughput"]:
-            w.writerow([r["particles"], r["threads"], f"{r['step_ms']:.3f}", f"{r['particle_steps_per_s']:.0f}",
-                        f"{r['first_step_s']:.3f}", f"{r['ppe_iterations_mean']:.1f}"]
-                       + [f"{r['phase_ms'].get(p, 0.0):.3f}" for p in phases])
 
-    print("work-precision:")
-    if smoke:
-        db_sets = [["particles.l0=0.0146", "time.dt_max=0.003"]]
-        hs_sets = [["particles.l0=0.04"]]
-    else:
-        db_sets = [["particles.l0=0.0073", "time.dt_max=0.002"], ["particles.l0=0.00487", "time.dt_max=0.0015"],
-                   [], ["time.cfl=0.3"], ["pressure.tol=1e-8"], ["kernel.re_lap=2.1"], ["pressure.amg_reuse=1"]]
-        hs_sets = [["particles.l0=0.04"], ["particles.l0=0.0267"], [], ["kernel.re_lap=2.1"],
-                   ["pressure.tol=1e-8"], ["time.dt_max=0.002"]]
-        if full:
-            db_sets += [["particles.l0=0.002433", "time.dt_max=0.0008"], ["kernel.re_lap=4.0"], ["time.cfl=0.1"],
-                        ["pressure.source=mixed"]]
-    res["dambreak"] = []
-    for ov in db_sets:
-        r = dambreak_point(ov)
-        res["dambreak"].append(r)
-        print(f"  dam break {' '.join(ov) or 'default':45s} wall {r['wall_s']:7.1f} s  err vs K&O MPS "
-              f"{100 * r['err_ko_mps']:5.2f} %  vs experiment {100 * r['err_experiment']:5.2f} %")
-    res["hydrostatic"] = []
-    for ov in hs_sets:
-        r = hydrostatic_point(ov, t_end=1.0 if smoke else 1.5)
-        res["hydrostatic"].append(r)
-        print(f"  hydrostatic {' '.join(ov) or 'default':43s} wall {r['wall_s']:7.1f} s  mean error "
-              f"{100 * r['mean_error']:5.2f} %  rms {100 * r['rms_fluctuation']:5.2f} %")
-    if not smoke:
-        res["channel"] = channel_points([["particles.l0=0.2", "time.dt_max=0.02"], [], ["time.cfl=0.3"],
-                                         ["pressure.amg_reuse=1"]],
-                                        ["time.cfl=0.1", "pressure.tol=1e-8"])
-    try:
-        if res.get("channel"):
-            plot_work_precision(res["channel"], "depth_rms_diff", out / "work_precision_channel.png",
-                                "channel: RMS depth difference from a CFL 0.1, tol 1e-8 run (0-2 s)")
-        plot_work_precision(res["dambreak"], "err_experiment", out / "work_precision_dambreak.png",
-                            "dam break: front error vs the Koshizuka et al. 1995 experiment")
-        plot_work_precision(res["hydrostatic"], "rms_fluctuation", out / "work_precision_hydrostatic.png",
-                            "hydrostatic tank: bottom-pressure RMS fluctuation")
-    except ImportError:  # pragma: no cover
-        print("  (matplotlib missing: no plots)")
+    if "throughput" in sections:
+        if smoke:
+            sizes, steps = [5000], 5
+        elif full:
+            sizes, steps = [5000, 10000, 20000, 40000, 80000, 160000], 20
+        else:
+            sizes, steps = [10000, 20000, 40000], 15
+        print("throughput (dam break, Koshizuka & Oka 1996 geometry):")
+        res["throughput"] = run_throughput(sizes, threads, steps)
+        res["growth_exponents"] = growth_exponents(res["throughput"])
+        with (out / "throughput.csv").open("w", newline="") as f:
+            w = csv.writer(f)
+            phases = sorted({p for r in res["throughput"] for p in r["phase_ms"]})
+            w.writerow(["particles", "threads", "step_ms", "particle_steps_per_s", "first_step_s", "ppe_iterations"]
+                       + [f"{p}_ms" for p in phases])
+            for r in res["throughput"]:
+                w.writerow([r["particles"], r["threads"], f"{r['step_ms']:.3f}", f"{r['particle_steps_per_s']:.0f}",
+                            f"{r['first_step_s']:.3f}", f"{r['ppe_iterations_mean']:.1f}"]
+                           + [f"{r['phase_ms'].get(p, 0.0):.3f}" for p in phases])
 
-    if not smoke:
+    if "work_precision" in sections:
+        _work_precision(res, out, smoke, full)
+
+    if "variants" in sections:
+        print("pressure-scheme variants (still tank; dam break 20 x 40 with far-wall impact pressure"
+              + ("; sg07 bridge force" if full else "") + "):")
+        res["variants"] = variant_points(smoke=smoke, with_sg07=full)
+        try:
+            plot_variants(res["variants"], out / "variants.png")
+        except ImportError:  # pragma: no cover
+            pass
+
+    if "scene_costs" in sections and not smoke:
         print("what each scene pays for (ms per step by phase):")
         res["scene_costs"] = scene_costs()
-    print("stability map:")
-    res["stability"] = []
-    for label, name, ov, pert, rep in stability_cases(smoke, full):
-        r = stability_case(label, name, ov, pert, rep)
-        res["stability"].append(r)
-        print(f"  {label:34s} {r['status']:14s} {r['detail'][:70]}")
+
+    if "stability" in sections:
+        print("stability map:")
+        res["stability"] = []
+        for label, name, ov, pert, rep in stability_cases(smoke, full):
+            r = stability_case(label, name, ov, pert, rep)
+            res["stability"].append(r)
+            print(f"  {label:34s} {r['status']:14s} {r['detail'][:70]}")
     res["total_wall_s"] = time.perf_counter() - t_start
     (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
     md = summary_markdown(res)
@@ -398,11 +536,79 @@ def run_bench(outdir, full=False, smoke=False, threads=None):
     return res
 
 
+RADII_KO = ["kernel.re_n=2.1", "kernel.re_grad=2.1", "kernel.re_lap=4.0"]  # Koshizuka & Oka (1996)
+RADII_4 = ["kernel.re_n=4.0", "kernel.re_grad=4.0", "kernel.re_lap=4.0"]
+
+
+def _guarded(fn, ov, case, err_keys):
+    """One work-precision point; a run the simulator's detectors stop is recorded as failed (error = inf)."""
+    from ..simulation import SimulationError
+
+    t0 = time.perf_counter()
+    try:
+        r = fn(ov)
+        r["status"] = "ok"
+    except SimulationError as e:
+        r = {"case": case, "overrides": ov, "wall_s": time.perf_counter() - t0, "status": f"failed ({e.check})",
+             "detail": str(e)}
+        r.update({k: math.inf for k in err_keys})
+    return r
+
+
+def _work_precision(res, out, smoke, full):
+    print("work-precision:")
+    if smoke:
+        db_sets = [["particles.l0=0.0146", "time.dt_max=0.003"]]
+        hs_sets = [["particles.l0=0.04"]]
+    else:
+        db_sets = [["particles.l0=0.0073", "time.dt_max=0.002"], ["particles.l0=0.00487", "time.dt_max=0.0015"],
+                   [], ["time.cfl=0.3"], ["pressure.tol=1e-8"], ["kernel.re_lap=2.1"], ["pressure.amg_reuse=1"],
+                   RADII_KO, RADII_4]
+        hs_sets = [["particles.l0=0.04"], ["particles.l0=0.0267"], [], ["kernel.re_lap=2.1"],
+                   ["pressure.tol=1e-8"], ["time.dt_max=0.002"], RADII_KO, RADII_4]
+        if full:
+            db_sets += [["particles.l0=0.002433", "time.dt_max=0.0008"], ["kernel.re_lap=4.0"], ["time.cfl=0.1"],
+                        ["pressure.source=mixed"]]
+    res["dambreak"] = []
+    for ov in db_sets:
+        r = _guarded(dambreak_point, ov, "dambreak", ("err_ko_mps", "err_experiment"))
+        res["dambreak"].append(r)
+        print(f"  dam break {' '.join(ov) or 'default':45s} wall {r['wall_s']:7.1f} s  err vs K&O MPS "
+              f"{100 * r['err_ko_mps']:5.2f} %  vs experiment {100 * r['err_experiment']:5.2f} %  {r['status']}")
+    res["hydrostatic"] = []
+    for ov in hs_sets:
+        r = _guarded(lambda o: hydrostatic_point(o, t_end=1.0 if smoke else 1.5), ov, "hydrostatic",
+                     ("mean_error", "rms_fluctuation"))
+        res["hydrostatic"].append(r)
+        print(f"  hydrostatic {' '.join(ov) or 'default':43s} wall {r['wall_s']:7.1f} s  mean error "
+              f"{100 * r['mean_error']:5.2f} %  rms {100 * r['rms_fluctuation']:5.2f} %  {r['status']}")
+    if not smoke:
+        tight = ["time.cfl=0.1", "pressure.tol=1e-8"]
+        if full:  # the channel without timbers: the same flow as sg07's to 2 s, so only in the long suite
+            res["channel"] = channel_points([["particles.l0=0.2", "time.dt_max=0.02"], [], ["time.cfl=0.3"],
+                                             ["pressure.amg_reuse=1"]], tight)
+        # sg07 with its timbers, to 2.0 s (they reach the deck at 2.2 s; afterwards the runs part chaotically)
+        res["sg07"] = channel_points([[], ["time.cfl=0.3"], ["pressure.tol=1e-5"]], tight, name="sg07.toml")
+    try:
+        if res.get("channel"):
+            plot_work_precision(res["channel"], "depth_rms_diff", out / "work_precision_channel.png",
+                                "channel: RMS depth difference from a CFL 0.1, tol 1e-8 run (0-2 s)")
+        if res.get("sg07"):
+            plot_work_precision(res["sg07"], "depth_rms_diff", out / "work_precision_sg07.png",
+                                "sg07 (timbers): RMS depth difference from a CFL 0.1, tol 1e-8 run (0-2 s)")
+        plot_work_precision(res["dambreak"], "err_experiment", out / "work_precision_dambreak.png",
+                            "dam break: front error vs the Koshizuka et al. 1995 experiment")
+        plot_work_precision(res["hydrostatic"], "rms_fluctuation", out / "work_precision_hydrostatic.png",
+                            "hydrostatic tank: bottom-pressure RMS fluctuation")
+    except ImportError:  # pragma: no cover
+        print("  (matplotlib missing: no plots)")
+
+
 def summary_markdown(res) -> dict:
     """Markdown table rows of a results dict (used for the README's Performance section)."""
     cols = ["solve", "assembly", "neighbours", "correction", "amg_setup", "explicit", "number_density"]
     rows = []
-    for r in res["throughput"]:
+    for r in res.get("throughput", []):
         ph = r["phase_ms"]
         head = f"| {r['particles']} | {r['threads']} | {r['step_ms']:.1f} | {r['particle_steps_per_s'] / 1e6:.3f} | "
         rows.append(head + " | ".join(f"{ph.get(c, 0.0):.1f}" for c in cols) + " |")
@@ -412,10 +618,21 @@ def summary_markdown(res) -> dict:
     for r in res.get("dambreak", []):
         wp.append(f"| dam break | {' '.join(r['overrides']) or 'default'} | {r['wall_s']:.1f} | "
                   f"{100 * r['err_ko_mps']:.2f} % vs K&O MPS, {100 * r['err_experiment']:.1f} % vs experiment |")
-    for r in res.get("channel", []):
-        wp.append(f"| channel | {' '.join(r['overrides']) or 'default'} | {r['wall_s']:.1f} | "
+    for r in res.get("channel", []) + res.get("sg07", []):
+        wp.append(f"| {r['case']} | {' '.join(r['overrides']) or 'default'} | {r['wall_s']:.1f} | "
                   f"RMS depth difference {100 * r['depth_rms_diff']:.2f} cm from the tight run |")
     for r in res.get("hydrostatic", []):
         wp.append(f"| hydrostatic | {' '.join(r['overrides']) or 'default'} | {r['wall_s']:.1f} | "
                   f"mean {100 * r['mean_error']:.2f} %, RMS {100 * r['rms_fluctuation']:.2f} % |")
-    return {"BENCH_ROWS": "\n".join(rows), "GROWTH": growth, "WP_ROWS": "\n".join(wp)}
+    var = []
+    for r in res.get("variants", []):
+        hs, db, sg = r["hydrostatic"], r.get("dambreak"), r.get("sg07")
+        cells = [r["label"], f"{100 * hs['mean_error']:.2f} %", f"{100 * hs['rms_fluctuation']:.2f} %",
+                 f"{hs['wall_s']:.1f}"]
+        cells += ([f"{100 * db['err_ko_mps']:.2f} %", f"{db['impact_peak']:.2f}", f"{db['impact_noise']:.3f}",
+                   f"{db['wall_s']:.1f}"] if db else ["", "", "", ""])
+        cells += ([f"{sg['force_x_mean']:.0f}", f"{sg['force_x_noise']:.0f}", f"{sg['wall_s']:.0f}"] if sg
+                  else ["", "", ""])
+        var.append("| " + " | ".join(cells) + " |")
+    return {"BENCH_ROWS": "\n".join(rows), "GROWTH": growth, "WP_ROWS": "\n".join(wp),
+            "VARIANT_ROWS": "\n".join(var)}

@@ -118,13 +118,16 @@ def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out
 
 
 @pjit
-def surface_flags(kind, n_star, count, n0, beta, count0, ratio, use_count, surface_out):
-    """Free surface: n*_i < beta n0 (seed eq. 9); with ``use_count`` also N_i < ratio N0 must hold."""
+def surface_flags(kind, n_star, count, n0, beta, count0, ratio, mode, centroid, offset, surface_out):
+    """Free surface: n*_i < beta n0 (seed eq. 9). ``mode`` 1 also requires N_i < ratio N0 (neighbour count);
+    mode 2 also requires the neighbourhood centroid offset ``centroid[i]`` > ``offset`` (m)."""
     npart = kind.shape[0]
     for i in prange(npart):
         s = n_star[i] < beta * n0
-        if use_count:
+        if mode == 1:
             s = s and (count[i] < ratio * count0)
+        elif mode == 2:
+            s = s and (centroid[i] > offset)
         surface_out[i] = s
 
 
@@ -413,3 +416,79 @@ def hl_lattice_sum(re):
             if r < re:
                 s += re / r
     return s
+
+
+@pjit
+def neighbourhood_min(pos, kind, p, start, nbr, re, out):
+    """p^_i = min of p over i and its non-dummy neighbours within ``re`` (the minimum of seed eq. 3)."""
+    npart = pos.shape[0]
+    re2 = re * re
+    for i in prange(npart):
+        m = p[i]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            if rx * rx + ry * ry < re2:
+                m = min(m, p[j])
+        out[i] = m
+
+
+@pjit
+def pressure_gradient_cmps(pos, kind, p, pmin, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+    """Velocity correction with the momentum-conserving gradient of Khayyer & Gotoh (2008, CMPS):
+
+    <grad p>_i = (d / n0) sum_j [(p_i + p_j) - (p^_i + p^_j)] r_ij w(r) / r^2,
+
+    with p^ from :func:`neighbourhood_min`. The pair coefficient is symmetric in i and j, so the pair terms are
+    antisymmetric and the pressure changes no total momentum (for equal particle masses).
+    """
+    npart = pos.shape[0]
+    for i in prange(npart):
+        du_out[i, 0] = 0.0
+        du_out[i, 1] = 0.0
+        ki = kind[i]
+        if ki != FLUID and ki != TIMBER:
+            continue
+        ci = p[i] - pmin[i]
+        gx = 0.0
+        gy = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r2 = max(rx * rx + ry * ry, _TINY)
+            w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
+            f = (ci + p[j] - pmin[j]) * w / r2
+            gx += f * rx
+            gy += f * ry
+        du_out[i, 0] = -dt * inv_rho[i] * coef * gx
+        du_out[i, 1] = -dt * inv_rho[i] * coef * gy
+
+
+@pjit
+def centroid_offset(pos, kind, start, nbr, re, out):
+    """|sum_j w r_ij| / sum_j w: how far the weighted centre of i's neighbourhood lies from i (m); near zero
+    inside the fluid, about a particle spacing or more at a free surface."""
+    npart = pos.shape[0]
+    for i in prange(npart):
+        sx = 0.0
+        sy = 0.0
+        sw = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if kind[j] == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            w = max(re / np.sqrt(max(rx * rx + ry * ry, _TINY)) - 1.0, 0.0)
+            sx += w * rx
+            sy += w * ry
+            sw += w
+        out[i] = np.sqrt(sx * sx + sy * sy) / max(sw, _TINY)

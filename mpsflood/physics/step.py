@@ -109,6 +109,10 @@ class Model:
             self._fill_a = self._lap_a
         self._elig = None
         self._row = None
+        self._cmps = pr.gradient == "cmps"
+        self.pmin = np.zeros(n)
+        self._fs_mode = {"number_density": 0, "neighbour_count": 1, "centroid": 2}[cfg.free_surface.criterion]
+        self.centroid = np.zeros(n)
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
@@ -174,8 +178,10 @@ class Model:
         # 3. number density n* and free surface
         km.number_density(pos, start, nbr, self.re_n, self.n_star, self.count)
         fs = cfg.free_surface
+        if self._fs_mode == 2:
+            km.centroid_offset(pos, kind, start, nbr, self.re_n, self.centroid)
         km.surface_flags(kind, self.n_star, self.count, self.n0, fs.beta, self.count0, fs.count_ratio,
-                         fs.criterion == "neighbour_count", self.surface)
+                         self._fs_mode, self.centroid, fs.centroid_offset * self.l0, self.surface)
         tm.lap("number_density")
 
         # 4. pressure Poisson equation
@@ -222,8 +228,13 @@ class Model:
         tm.start()
 
         # 5. pressure gradient correction
-        km.pressure_gradient(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
-                             self._inv_rho, self._dv)
+        if self._cmps:
+            km.neighbourhood_min(pos, kind, self.p, start, nbr, self.re_grad, self.pmin)
+            km.pressure_gradient_cmps(pos, kind, self.p, self.pmin, start, nbr, self.re_grad,
+                                      self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
+        else:
+            km.pressure_gradient(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
+                                 self._inv_rho, self._dv)
         vel[:] = vstar
         vel += self._dv
         pos += dt * self._dv
