@@ -348,18 +348,26 @@ def variant_points(smoke=False, with_sg07=False):
     out = []
     names = VARIANTS[:2] if smoke else VARIANTS
     for label, ov in names:
-        hs = hydrostatic_point(ov, t_end=1.0 if smoke else 1.5)
-        db = None if smoke or label not in IMPACT_VARIANTS else dambreak_impact_point(ov)
-        sg = sg07_force_point(ov) if with_sg07 and label in SG07_VARIANTS else None
+        hs = _guarded(lambda o: hydrostatic_point(o, t_end=1.0 if smoke else 1.5), ov, "hydrostatic",
+                      ("mean_error", "rms_fluctuation"))
+        db = None
+        if not smoke and label in IMPACT_VARIANTS:
+            db = _guarded(dambreak_impact_point, ov, "dambreak_impact",
+                          ("err_ko_mps", "err_experiment", "impact_peak", "impact_noise"))
+        sg = None
+        if with_sg07 and label in SG07_VARIANTS:
+            sg = _guarded(sg07_force_point, ov, "sg07_force",
+                          ("force_x_mean", "force_y_mean", "force_x_noise", "force_y_noise"))
         row = {"label": label, "overrides": ov, "hydrostatic": hs, "dambreak": db, "sg07": sg}
         out.append(row)
         line = (f"  {label:26s} still tank mean {100 * hs['mean_error']:6.2f} % "
                 f"rms {100 * hs['rms_fluctuation']:6.2f} % ({hs['wall_s']:.1f} s)")
         if db:
             line += (f" | dam break front {100 * db['err_ko_mps']:5.2f} % impact peak {db['impact_peak']:.2f} "
-                     f"noise {db['impact_noise']:.3f} rho g H ({db['wall_s']:.1f} s)")
+                     f"noise {db['impact_noise']:.3f} rho g H ({db['wall_s']:.1f} s) {db['status']}")
         if sg:
-            line += f" | sg07 F_x {sg['force_x_mean']:.0f} N/m noise {sg['force_x_noise']:.0f} ({sg['wall_s']:.0f} s)"
+            line += (f" | jam F_x {sg['force_x_mean']:.0f} N/m noise {sg['force_x_noise']:.0f} ({sg['wall_s']:.0f} s)"
+                     f" {sg['status']}")
         print(line)
     return out
 
@@ -373,9 +381,11 @@ def plot_variants(rows, path):
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.2))
     for r in rows:
         hs = r["hydrostatic"]
+        if not math.isfinite(hs["rms_fluctuation"]):
+            continue
         axs[0].loglog(hs["wall_s"], max(hs["rms_fluctuation"], 1e-4), "o")
         axs[0].annotate(r["label"], (hs["wall_s"], max(hs["rms_fluctuation"], 1e-4)), fontsize=6)
-        if r["dambreak"]:
+        if r["dambreak"] and "probe_t" in r["dambreak"]:
             axs[1].plot(r["dambreak"]["probe_t"], r["dambreak"]["probe_p"], lw=0.8, label=r["label"])
     axs[0].set_xlabel("wall time (s, compile excluded)")
     axs[0].set_ylabel("still-tank bottom-pressure RMS / (rho g h)")
@@ -485,6 +495,12 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
         res["mode_by_section"][s] = mode
     threads = threads or [1, 2]
 
+    def save():  # after every section, so an interrupted suite keeps what it measured
+        res["total_wall_s"] = time.perf_counter() - t_start
+        (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
+        md = summary_markdown(res)
+        (out / "summary.md").write_text("\n\n".join(md.values()) + "\n")
+
     if "throughput" in sections:
         if smoke:
             sizes, steps = [5000], 5
@@ -505,9 +521,11 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
                             f"{r['first_step_s']:.3f}", f"{r['ppe_iterations_mean']:.1f}"]
                            + [f"{r['phase_ms'].get(p, 0.0):.3f}" for p in phases])
 
+    save()
     if "work_precision" in sections:
         _work_precision(res, out, smoke, full)
 
+    save()
     if "variants" in sections:
         print("pressure-scheme variants (still tank; dam break 20 x 40 with far-wall impact pressure"
               + ("; sg07 bridge force" if full else "") + "):")
@@ -517,10 +535,12 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
         except ImportError:  # pragma: no cover
             pass
 
+    save()
     if "scene_costs" in sections and not smoke:
         print("what each scene pays for (ms per step by phase):")
         res["scene_costs"] = scene_costs()
 
+    save()
     if "stability" in sections:
         print("stability map:")
         res["stability"] = []
@@ -528,10 +548,7 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
             r = stability_case(label, name, ov, pert, rep)
             res["stability"].append(r)
             print(f"  {label:34s} {r['status']:14s} {r['detail'][:70]}")
-    res["total_wall_s"] = time.perf_counter() - t_start
-    (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
-    md = summary_markdown(res)
-    (out / "summary.md").write_text("\n\n".join(md.values()) + "\n")
+    save()
     print(f"results in {out} ({res['total_wall_s']:.0f} s)")
     return res
 
