@@ -129,6 +129,12 @@ class Simulation:
             out = (p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0)
             if out.any():
                 ids = np.flatnonzero(mob)[out][:5]
+                top = self.scene.info.get("tank_height", math.inf)
+                if np.all(m.pos[ids, 1] > top):
+                    raise SimulationError("overtop", f"particles left the tank over the top of a wall at "
+                                          f"t = {m.t:.6g} s, step {m.steps}: {ids.tolist()} at "
+                                          f"{np.round(m.pos[ids], 4).tolist()} (walls end at scene.tank.height = "
+                                          f"{top:g} m; raise it to keep the splash in)")
                 raise SimulationError("wall", f"particles through a wall at t = {m.t:.6g} s, step {m.steps}: "
                                       f"{ids.tolist()} at {np.round(m.pos[ids], 4).tolist()}")
         if step_dt < self.cfg.time.dt_min:

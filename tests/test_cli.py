@@ -80,6 +80,18 @@ def test_blow_up_stops_with_exit_3_and_keeps_a_readable_file(tmp_path):
         assert np.all(np.isfinite(ds["x"][n - 1]))
 
 
+def test_splash_over_a_wall_top_is_diagnosed_as_overtopping(tmp_path):
+    """The run-up of a dam break on the far wall splashes over walls barely higher than the column: the run stops (exit 3) naming the
+    overtopping and the key to raise, not a particle 'through a wall'."""
+    out = tmp_path / "spill.nc"
+    r = mpsflood("run", str(CONFIGS / "dambreak.toml"), "-o", str(out), "--set", "particles.l0=0.0146",
+                 "--set", "scene.tank.height=0.3", "--set", "time.end=0.8", "--set", "time.dt_max=0.003")
+    assert r.returncode == 3, r.stderr
+    assert "over the top of a wall" in r.stderr and "scene.tank.height" in r.stderr
+    with netCDF4.Dataset(out) as ds:
+        assert ds.status == "failed" and ds.failure_check == "overtop"
+
+
 def _start_long_run(out):
     return subprocess.Popen([sys.executable, "-m", "mpsflood.cli", "run", str(CONFIGS / "dambreak.toml"), "-o",
                              str(out), "--set", "time.end=5", "--set", "particles.l0=0.0073",

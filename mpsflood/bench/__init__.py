@@ -299,7 +299,9 @@ def dambreak_impact_point(overrides, t_end=0.6):
         tp.append(m.t)
         pp.append(m.p[probe].mean())
 
-    ov = ["particles.l0=0.0073", "time.dt_max=0.002", f"time.end={t_end}", "time.output_interval=0.002"]
+    # walls 1 m high: the run-up on the far wall splashes over the 0.4 m walls of dambreak.toml
+    ov = ["particles.l0=0.0073", "time.dt_max=0.002", f"time.end={t_end}", "time.output_interval=0.002",
+          "scene.tank.height=1.0"]
     sim, summ, h = _timed_run("dambreak.toml", ov + overrides, rec)
     c = sim.cfg
     L, H = c.scene.tank.fluid_width, c.scene.tank.fluid_height

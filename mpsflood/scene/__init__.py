@@ -134,7 +134,8 @@ def build_tank(cfg) -> Scene:
         pos=pos, vel=np.vstack(parts_vel), kind=kind, body=np.concatenate(parts_body), bodies=bodies,
         bounds=(-margin, t.width + margin, -margin, math.inf), open_domain=False,
         stations=stations, solids=rects,
-        info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": t.width},
+        info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": t.width,
+              "tank_height": t.height},
     )
 
 
