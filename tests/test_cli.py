@@ -81,8 +81,8 @@ def test_blow_up_stops_with_exit_3_and_keeps_a_readable_file(tmp_path):
 
 
 def test_splash_over_a_wall_top_is_diagnosed_as_overtopping(tmp_path):
-    """The run-up of a dam break on the far wall splashes over walls barely higher than the column: the run stops (exit 3) naming the
-    overtopping and the key to raise, not a particle 'through a wall'."""
+    """The run-up of a dam break on the far wall splashes over walls barely higher than the column: the run
+    stops (exit 3) naming the overtopping and the key to raise, not a particle 'through a wall'."""
     out = tmp_path / "spill.nc"
     r = mpsflood("run", str(CONFIGS / "dambreak.toml"), "-o", str(out), "--set", "particles.l0=0.0146",
                  "--set", "scene.tank.height=0.3", "--set", "time.end=0.8", "--set", "time.dt_max=0.003")
