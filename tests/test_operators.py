@@ -50,7 +50,9 @@ def test_gradient_of_linear_field_is_exact(re):
     du = np.zeros_like(pos)
     dt, rho = 1e-3, 1000.0
     inv = np.full(len(pos), 1.0 / rho)
-    km.pressure_gradient(pos, kind, p, start, nbr, re * l0, 2 / n0, dt, inv, du)
+    pmin = np.zeros(len(pos))
+    km.neighbourhood_min(pos, kind, p, start, nbr, re * l0, pmin)
+    km.pressure_gradient(pos, kind, -pmin, p, np.zeros_like(p), start, nbr, re * l0, 2 / n0, dt, inv, du)
     grad = -du * rho / dt
     assert np.allclose(grad[interior], a, rtol=1e-10)
 

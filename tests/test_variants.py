@@ -83,8 +83,8 @@ def _cmps_du(pos, kind, p, re, l0):
     km.neighbourhood_min(pos, kind, p, start, nbr, re * l0, pmin)
     du = np.zeros_like(pos)
     inv_rho = np.full(len(pos), 1e-3)
-    km.pressure_gradient_cmps(pos, kind, p, pmin, start, nbr, re * l0, 2 / 20.0, 1e-3, inv_rho, du)
-    return du, start, nbr, inv_rho
+    km.pressure_gradient(pos, kind, p - pmin, p, pmin, start, nbr, re * l0, 2 / 20.0, 1e-3, inv_rho, du)
+    return du, start, nbr, inv_rho, pmin
 
 
 def test_cmps_pair_forces_conserve_momentum():
@@ -95,12 +95,13 @@ def test_cmps_pair_forces_conserve_momentum():
     rng = np.random.default_rng(7)
     pos = pos + rng.uniform(-0.2, 0.2, pos.shape) * l0
     p = rng.uniform(0.0, 5e3, len(pos))
-    du, start, nbr, inv_rho = _cmps_du(pos, kind, p, 3.1, l0)
+    du, start, nbr, inv_rho, pmin = _cmps_du(pos, kind, p, 3.1, l0)
     mom = (du / inv_rho[:, None]).sum(axis=0)
     scale = np.abs(du / inv_rho[:, None]).sum()
     assert np.abs(mom).max() < 1e-12 * scale
     du_std = np.zeros_like(pos)
-    km.pressure_gradient(pos, kind, p, start, nbr, 3.1 * l0, 2 / 20.0, 1e-3, inv_rho, du_std)
+    km.pressure_gradient(pos, kind, -pmin, p, np.zeros_like(p), start, nbr, 3.1 * l0, 2 / 20.0, 1e-3, inv_rho,
+                         du_std)
     assert np.abs((du_std / inv_rho[:, None]).sum(axis=0)).max() > 1e-3 * np.abs(du_std / inv_rho[:, None]).sum()
 
 

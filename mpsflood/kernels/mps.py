@@ -242,30 +242,24 @@ def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident
 
 
 @pjit
-def pressure_gradient(pos, kind, p, start, nbr, re_grad, coef, dt, inv_rho, du_out):
-    """Velocity correction du_i = -(dt / rho_i) <grad p>_i with the neighbourhood minimum (seed eq. 3).
+def pressure_gradient(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+    """Velocity correction du_i = -(dt / rho_i) <grad p>_i for fluid and timber particles, with
 
-    <grad p>_i = (d / n0) sum_j (p_j - p^_i) r_ij w(r) / r^2, p^_i = min of p over i and its non-dummy
-    neighbours within ``re_grad``; ``coef`` = d / n0. Only fluid and timber particles move.
+    <grad p>_i = (d / n0) sum_j (a_i + p_j - b_j) r_ij w(r) / r^2,   ``coef`` = d / n0.
+
+    The pair coefficient picks the scheme (p^ from :func:`neighbourhood_min`):
+    - standard, seed eq. 3 (Koshizuka & Oka 1996): a = -p^, b = 0, i.e. (p_j - p^_i);
+    - CMPS (Khayyer & Gotoh 2008): a = p - p^, b = p^, i.e. (p_i + p_j) - (p^_i + p^_j), symmetric in i and j,
+      so the pair terms are antisymmetric and pressure changes no total momentum (equal particle masses).
     """
     npart = pos.shape[0]
-    re2 = re_grad * re_grad
     for i in prange(npart):
         du_out[i, 0] = 0.0
         du_out[i, 1] = 0.0
         ki = kind[i]
         if ki != FLUID and ki != TIMBER:
             continue
-        pmin = p[i]
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            if rx * rx + ry * ry < re2:
-                pmin = min(pmin, p[j])
+        ai = a[i]
         gx = 0.0
         gy = 0.0
         for k in range(start[i], start[i + 1]):
@@ -276,9 +270,8 @@ def pressure_gradient(pos, kind, p, start, nbr, re_grad, coef, dt, inv_rho, du_o
             rx = pos[j, 0] - pos[i, 0]
             ry = pos[j, 1] - pos[i, 1]
             r2 = max(rx * rx + ry * ry, _TINY)
-            r = np.sqrt(r2)
-            w = max(re_grad / r - 1.0, 0.0)
-            f = (p[j] - pmin) * w / r2
+            w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
+            f = (ai + p[j] - b[j]) * w / r2
             gx += f * rx
             gy += f * ry
         du_out[i, 0] = -dt * inv_rho[i] * coef * gx
@@ -435,41 +428,6 @@ def neighbourhood_min(pos, kind, p, start, nbr, re, out):
             if rx * rx + ry * ry < re2:
                 m = min(m, p[j])
         out[i] = m
-
-
-@pjit
-def pressure_gradient_cmps(pos, kind, p, pmin, start, nbr, re_grad, coef, dt, inv_rho, du_out):
-    """Velocity correction with the momentum-conserving gradient of Khayyer & Gotoh (2008, CMPS):
-
-    <grad p>_i = (d / n0) sum_j [(p_i + p_j) - (p^_i + p^_j)] r_ij w(r) / r^2,
-
-    with p^ from :func:`neighbourhood_min`. The pair coefficient is symmetric in i and j, so the pair terms are
-    antisymmetric and the pressure changes no total momentum (for equal particle masses).
-    """
-    npart = pos.shape[0]
-    for i in prange(npart):
-        du_out[i, 0] = 0.0
-        du_out[i, 1] = 0.0
-        ki = kind[i]
-        if ki != FLUID and ki != TIMBER:
-            continue
-        ci = p[i] - pmin[i]
-        gx = 0.0
-        gy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
-            f = (ci + p[j] - pmin[j]) * w / r2
-            gx += f * rx
-            gy += f * ry
-        du_out[i, 0] = -dt * inv_rho[i] * coef * gx
-        du_out[i, 1] = -dt * inv_rho[i] * coef * gy
 
 
 @pjit

@@ -109,8 +109,9 @@ class Model:
             self._fill_a = self._lap_a
         self._elig = None
         self._row = None
-        self._cmps = pr.gradient == "cmps"
+        self._grad_terms = getattr(self, f"_grad_{pr.gradient}")
         self.pmin = np.zeros(n)
+        self._zeros = np.zeros(n)
         self._fs_mode = {"number_density": 0, "neighbour_count": 1, "centroid": 2}[cfg.free_surface.criterion]
         self.centroid = np.zeros(n)
 
@@ -228,13 +229,9 @@ class Model:
         tm.start()
 
         # 5. pressure gradient correction
-        if self._cmps:
-            km.neighbourhood_min(pos, kind, self.p, start, nbr, self.re_grad, self.pmin)
-            km.pressure_gradient_cmps(pos, kind, self.p, self.pmin, start, nbr, self.re_grad,
-                                      self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
-        else:
-            km.pressure_gradient(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
-                                 self._inv_rho, self._dv)
+        a, b = self._grad_terms(start, nbr)
+        km.pressure_gradient(pos, kind, a, self.p, b, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
+                             self._inv_rho, self._dv)
         vel[:] = vstar
         vel += self._dv
         pos += dt * self._dv
@@ -283,6 +280,17 @@ class Model:
         a1 = np.abs(nk - self.n0) / self.n0
         a2 = np.abs(dt * dk / self.n0)
         return hs + a1 * dk / (self.n0 * dt) + a2 * (nk - self.n0) / (self.n0 * dt ** 2)
+
+    # --- pressure gradient variants: the pair coefficient a_i + p_j - b_j of km.pressure_gradient ---------------
+    def _grad_standard(self, start, nbr):
+        """Seed eq. 3 (Koshizuka & Oka 1996): p_j - p^_i."""
+        km.neighbourhood_min(self.pos, self.kind, self.p, start, nbr, self.re_grad, self.pmin)
+        return -self.pmin, self._zeros
+
+    def _grad_cmps(self, start, nbr):
+        """Khayyer & Gotoh (2008): (p_i + p_j) - (p^_i + p^_j)."""
+        km.neighbourhood_min(self.pos, self.kind, self.p, start, nbr, self.re_grad, self.pmin)
+        return self.p - self.pmin, self.pmin
 
     # --- checkpoints ---------------------------------------------------------------------------------------
     def restore(self, ck: dict) -> None:
