@@ -187,7 +187,7 @@ def plot(path, outdir, times, window):
 def bench(full, smoke, outdir, threads, only):
     """Benchmarks: throughput by phase, work-precision, pressure-scheme variants, scene costs, stability map."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from .bench import SECTIONS, run_bench
+    from .bench import check_sections, run_bench
 
     try:
         tl = [int(t) for t in threads.split(",")] if threads else None
@@ -196,10 +196,10 @@ def bench(full, smoke, outdir, threads, only):
                                  param_hint="--threads") from None
     sel = [s.strip() for s in only.split(",") if s.strip()] if only else None
     if sel:
-        bad = [s for s in sel if s not in SECTIONS]
-        if bad:
-            raise click.BadParameter(f"unknown section(s) {', '.join(bad)}; allowed: {', '.join(SECTIONS)}",
-                                     param_hint="--only")
+        try:
+            check_sections(sel)
+        except ValueError as e:
+            raise click.BadParameter(str(e), param_hint="--only") from None
     run_bench(outdir, full=full, smoke=smoke, threads=tl, only=sel)
 
 

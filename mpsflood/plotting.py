@@ -15,6 +15,16 @@ def _nearest(times, t):
     return int(np.argmin(np.abs(times - t)))
 
 
+def _save(fig, path) -> str:
+    """Lay out, write (150 dpi) and close a figure; returns the file name."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return str(path)
+
+
 def plot_all(path, outdir, times=None, window=None) -> list[str]:
     import matplotlib
 
@@ -81,11 +91,7 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
                 ax.text(0.01, 0.85, f"t = {tt[k]:.2f} s", transform=ax.transAxes, fontsize=8)
                 ax.set_ylabel("y (m)")
             axes[-1, 0].set_xlabel("x along the bed (m)")
-            fig.tight_layout()
-            f = out / "snapshots.png"
-            fig.savefig(f, dpi=150)
-            plt.close(fig)
-            files.append(str(f))
+            files.append(_save(fig, out / "snapshots.png"))
         if "depth" in ds.variables:
             xs = ds["x_station"][:]
             fig, ax = plt.subplots(figsize=(9, 3.5))
@@ -98,11 +104,7 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
             ax.set_xlabel("x along the bed (m)")
             ax.set_ylabel("water + timber depth (m)" if var == "depth_total" else "depth normal to the bed (m)")
             ax.legend(fontsize=7, ncol=2)
-            fig.tight_layout()
-            f = out / "depth_profiles.png"
-            fig.savefig(f, dpi=150)
-            plt.close(fig)
-            files.append(str(f))
+            files.append(_save(fig, out / "depth_profiles.png"))
         if "timber_x" in ds.variables:
             tx = np.asarray(ds["timber_x"][:], float)[ok]
             ty = np.asarray(ds["timber_y"][:], float)[ok]
@@ -120,9 +122,5 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
             axes[2].set_ylabel("angle (deg)")
             axes[2].set_xlabel("t (s)")
             axes[0].legend(fontsize=7)
-            fig.tight_layout()
-            f = out / "timber_tracks.png"
-            fig.savefig(f, dpi=150)
-            plt.close(fig)
-            files.append(str(f))
+            files.append(_save(fig, out / "timber_tracks.png"))
     return files

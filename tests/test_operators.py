@@ -51,7 +51,7 @@ def test_gradient_of_linear_field_is_exact(re):
     dt, rho = 1e-3, 1000.0
     inv = np.full(len(pos), 1.0 / rho)
     pmin = np.zeros(len(pos))
-    km.neighbourhood_min(pos, kind, p, start, nbr, re * l0, pmin)
+    km.neighbourhood_min(pos, kind, p, start, nbr, re * l0, False, pmin)
     km.pressure_gradient(pos, kind, -pmin, p, np.zeros_like(p), start, nbr, re * l0, 2 / n0, dt, inv, du)
     grad = -du * rho / dt
     assert np.allclose(grad[interior], a, rtol=1e-10)
@@ -74,7 +74,8 @@ def test_laplacian_of_quadratic_is_four(re):
     np.cumsum(counts, out=indptr[1:])
     indices = np.empty(indptr[-1], np.int64)
     data = np.empty(indptr[-1])
-    km.ppe_fill(pos, kind, idx, unk, start, nbr, re * l0, 4 / (lam * n0l * rho), 0.0, 1.0, indptr, indices, data)
+    km.ppe_fill(pos, kind, idx, unk, start, nbr, re * l0, 4 / (lam * n0l * rho), 0.0, 0.0, 1.0, indptr, indices,
+                data)
     A = sp.csr_matrix((data, indices, indptr), shape=(npart, npart))
     phi = (pos ** 2).sum(axis=1)
     lap = -rho * (A @ phi)

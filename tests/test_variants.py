@@ -34,7 +34,7 @@ def test_hl_laplacian_of_quadratic_is_four(re):
     indices = np.empty(indptr[-1], np.int64)
     data = np.empty(indptr[-1])
     a = 4.0 / (km.hl_lattice_sum(re) * rho)
-    km.ppe_fill_hl(pos, kind, idx, unk, start, nbr, re * l0, a, 0.0, 1.0, indptr, indices, data)
+    km.ppe_fill(pos, kind, idx, unk, start, nbr, re * l0, 0.0, a, 0.0, 1.0, indptr, indices, data)
     A = sp.csr_matrix((data, indices, indptr), shape=(n, n))
     lap = -rho * (A @ (pos ** 2).sum(axis=1))
     assert np.allclose(lap[interior], 4.0, rtol=1e-10)
@@ -80,7 +80,7 @@ def test_compressed_patch_gives_a_positive_pressure_peak(source, laplacian):
 def _cmps_du(pos, kind, p, re, l0):
     start, nbr = kn.build(pos, np.ones(len(pos), bool), re * l0 + 1e-9)
     pmin = np.zeros(len(pos))
-    km.neighbourhood_min(pos, kind, p, start, nbr, re * l0, pmin)
+    km.neighbourhood_min(pos, kind, p, start, nbr, re * l0, True, pmin)
     du = np.zeros_like(pos)
     inv_rho = np.full(len(pos), 1e-3)
     km.pressure_gradient(pos, kind, p - pmin, p, pmin, start, nbr, re * l0, 2 / 20.0, 1e-3, inv_rho, du)

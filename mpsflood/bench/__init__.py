@@ -477,15 +477,20 @@ def scene_costs(t_end: float = 0.5) -> list[dict]:
 SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability")
 
 
+def check_sections(names) -> list[str]:
+    """The named bench sections, or ValueError naming the unknown ones and the allowed ones."""
+    bad = [s for s in names if s not in SECTIONS]
+    if bad:
+        raise ValueError(f"unknown section(s) {', '.join(bad)}; allowed: {', '.join(SECTIONS)}")
+    return list(names)
+
+
 def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
     """Run the suite (or the ``only`` sections, merged into an existing results.json in ``outdir``)."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    sections = list(only) if only else list(SECTIONS)
-    bad = [s for s in sections if s not in SECTIONS]
-    if bad:
-        raise ValueError(f"unknown bench section(s) {', '.join(bad)}; allowed: {', '.join(SECTIONS)}")
+    sections = check_sections(only) if only else list(SECTIONS)
     res = {}
     if only and (out / "results.json").exists():
         res = json.loads((out / "results.json").read_text())

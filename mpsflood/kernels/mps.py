@@ -201,14 +201,19 @@ def _sort_row(indices, data, p0, q):
 
 
 @pjit
-def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident, indptr, indices, data):
+def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, indptr, indices, data):
     """Fill the CSR matrix of the pressure Poisson equation (seed eq. 8), rows sorted by column.
 
-    Row of unknown i: sum_j a w_ij (p_i - p_j) + diag_add p_i, with a = 2 d / (lambda n0 rho). Surface
-    neighbours enter the diagonal only (p = 0 there); dummy particles are left out. A particle with a row but
-    not unknown this step (fixed numbering) gets an identity row ``diag_ident``, so its pressure solves to 0.
+    Row of unknown i: sum_j c_ij (p_i - p_j) + diag_add p_i over the neighbours inside re_lap, with the pair
+    coefficient c_ij = a w(r) + a_hl re / r^3:
+    - standard Laplacian (seed eqs. 4-5): a = 2 d / (lambda n0 rho), a_hl = 0;
+    - higher-order Laplacian of Khayyer & Gotoh (2010): a = 0, a_hl = c / (n0 rho), with c fixed by the lattice
+      patch test lap(x^2 + y^2) = 4 (:func:`hl_lattice_sum`).
+    Surface neighbours enter the diagonal only (p = 0 there); dummy particles are left out. A particle with a row
+    but not unknown this step (fixed numbering) gets an identity row ``diag_ident``, so its pressure solves to 0.
     """
     npart = pos.shape[0]
+    re2 = re_lap * re_lap
     for i in prange(npart):
         row = row_of[i]
         if row < 0:
@@ -226,11 +231,11 @@ def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident
                 continue
             rx = pos[j, 0] - pos[i, 0]
             ry = pos[j, 1] - pos[i, 1]
-            r = np.sqrt(max(rx * rx + ry * ry, _TINY))
-            w = max(re_lap / r - 1.0, 0.0)
-            if w <= 0.0:
+            r2 = max(rx * rx + ry * ry, _TINY)
+            if r2 >= re2:  # the same cut-off as ppe_row_counts
                 continue
-            c = a * w
+            r = np.sqrt(r2)
+            c = a * (re_lap / r - 1.0) + a_hl * re_lap / (r2 * r)
             diag += c
             if unk[j]:
                 indices[q] = row_of[j]
@@ -359,43 +364,6 @@ def number_density_rate(pos, vel, kind, start, nbr, re, out):
         out[i] = s
 
 
-@pjit
-def ppe_fill_hl(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident, indptr, indices, data):
-    """As :func:`ppe_fill` with the higher-order Laplacian of Khayyer & Gotoh (2010): pair coefficient
-    a re / r^3 inside re (``a`` = c / (n0 rho), c fixed by the lattice patch test lap(x^2 + y^2) = 4)."""
-    npart = pos.shape[0]
-    re2 = re_lap * re_lap
-    for i in prange(npart):
-        row = row_of[i]
-        if row < 0:
-            continue
-        p0 = indptr[row]
-        if not unk[i]:
-            indices[p0] = row
-            data[p0] = diag_ident
-            continue
-        q = p0 + 1
-        diag = diag_add
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if kind[j] == DUMMY or kind[j] == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            if r2 >= re2:
-                continue
-            c = a * re_lap / (r2 * np.sqrt(r2))
-            diag += c
-            if unk[j]:
-                indices[q] = row_of[j]
-                data[q] = -c
-                q += 1
-        indices[p0] = row
-        data[p0] = diag
-        _sort_row(indices, data, p0, q)
-
-
 @jit
 def hl_lattice_sum(re):
     """sum_j re / r over the unit lattice inside re (for the HL Laplacian constant)."""
@@ -412,12 +380,17 @@ def hl_lattice_sum(re):
 
 
 @pjit
-def neighbourhood_min(pos, kind, p, start, nbr, re, out):
-    """p^_i = min of p over i and its non-dummy neighbours within ``re`` (the minimum of seed eq. 3)."""
+def neighbourhood_min(pos, kind, p, start, nbr, re, every, out):
+    """p^_i = min of p over i and its non-dummy neighbours within ``re`` (the minimum of seed eq. 3), for every
+    particle when ``every`` (CMPS needs p^_j of walls too), else for fluid and timber particles only (p^ = p
+    for the rest)."""
     npart = pos.shape[0]
     re2 = re * re
     for i in prange(npart):
         m = p[i]
+        if not every and kind[i] != FLUID and kind[i] != TIMBER:
+            out[i] = m
+            continue
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             kj = kind[j]

@@ -101,12 +101,10 @@ class Model:
         self.dndt = np.zeros(n)
         self.dndt_k = np.zeros(n)
         self._source = getattr(self, f"_source_{pr.source}")
-        if pr.laplacian == "hl":
-            self._fill = km.ppe_fill_hl
-            self._fill_a = 4.0 / (km.hl_lattice_sum(cfg.kernel.re_lap) * self.rho)
+        if pr.laplacian == "hl":  # pair coefficients (standard, HL) of km.ppe_fill
+            self._fill_a = (0.0, 4.0 / (km.hl_lattice_sum(cfg.kernel.re_lap) * self.rho))
         else:
-            self._fill = km.ppe_fill
-            self._fill_a = self._lap_a
+            self._fill_a = (self._lap_a, 0.0)
         self._elig = None
         self._row = None
         self._grad_terms = getattr(self, f"_grad_{pr.gradient}")
@@ -208,8 +206,8 @@ class Model:
         data = np.empty(indptr[-1], np.float64)
         pr = cfg.pressure
         diag_add = pr.compressibility / dt ** 2
-        self._fill(pos, kind, row_of, unk, start, nbr, self.re_lap, self._fill_a, diag_add,
-                   self._lap_a * self.n0_lap + diag_add, indptr, indices, data)
+        km.ppe_fill(pos, kind, row_of, unk, start, nbr, self.re_lap, *self._fill_a, diag_add,
+                    self._lap_a * self.n0_lap + diag_add, indptr, indices, data)
         A = sp.csr_matrix((data, indices, indptr), shape=(nrow, nrow), copy=False)
         A.has_sorted_indices = True
         src = self._source(rows, pos, vstar, kind, start, nbr, dt)
@@ -284,12 +282,12 @@ class Model:
     # --- pressure gradient variants: the pair coefficient a_i + p_j - b_j of km.pressure_gradient ---------------
     def _grad_standard(self, start, nbr):
         """Seed eq. 3 (Koshizuka & Oka 1996): p_j - p^_i."""
-        km.neighbourhood_min(self.pos, self.kind, self.p, start, nbr, self.re_grad, self.pmin)
+        km.neighbourhood_min(self.pos, self.kind, self.p, start, nbr, self.re_grad, False, self.pmin)
         return -self.pmin, self._zeros
 
     def _grad_cmps(self, start, nbr):
         """Khayyer & Gotoh (2008): (p_i + p_j) - (p^_i + p^_j)."""
-        km.neighbourhood_min(self.pos, self.kind, self.p, start, nbr, self.re_grad, self.pmin)
+        km.neighbourhood_min(self.pos, self.kind, self.p, start, nbr, self.re_grad, True, self.pmin)
         return self.p - self.pmin, self.pmin
 
     # --- checkpoints ---------------------------------------------------------------------------------------
