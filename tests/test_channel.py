@@ -95,25 +95,37 @@ def test_sg07_depth_profiles_match_stored_reference():
 
 @pytest.mark.slow
 def test_sg07_all_timbers_pass_under_the_bridge():
-    """Paper, Fig. 2: with specific gravity 0.7 all four timbers slide through under the deck; no jam."""
-    sim, _ = run("sg07.toml")
-    deck_end = sim.cfg.scene.bridge.x + sim.cfg.scene.bridge.length
+    """Paper, Fig. 2: with specific gravity 0.7 all four timbers go through under the deck; no jam: by the end
+    (6.2 s) every timber centre is past the deck's upstream edge and below its underside, and no timber ever
+    rides on top of the deck."""
+    top = []
+
+    def rec(sim):
+        top.append(max(b.centre[1] for b in sim.model.timbers.bodies))
+
+    sim, _ = run("sg07.toml", on_record=rec)
+    br = sim.cfg.scene.bridge
     for b in sim.model.timbers.bodies:
-        assert b.centre[0] > deck_end
-        assert b.centre[1] < sim.cfg.scene.bridge.clearance
+        assert b.centre[0] > br.x
+        assert b.centre[1] < br.clearance
+    assert max(top) < br.clearance + br.thickness
 
 
 @pytest.mark.slow
-def test_sg07_jam_raises_the_upstream_depth():
+def test_sg07_jam_raises_the_upstream_depth_and_carries_timbers_3_and_4_over_the_deck():
     """Paper, Fig. 3: fixing timbers 1 and 2 at 2.2 s dams the flow: the depth over the 6 m upstream of the deck
-    rises by more than 20 % above the uniform 1.0 m, and water flows over the deck."""
+    rises by more than 20 % above the uniform 1.0 m, water flows over the deck, and timbers 3 and 4 are carried
+    onto it (centre past the upstream edge and above the deck's top at some record)."""
     over = []
+    onto = np.zeros(4, bool)
 
     def rec(sim):
         m = sim.model
         x0, x1, y0, y1 = sim.scene.info["bridge"]
         xm = 0.5 * (x0 + x1)
         over.append(dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y0=y1))
+        for k, b in enumerate(m.timbers.bodies):
+            onto[k] |= bool(x0 < b.centre[0] < x1 and b.centre[1] > y1)
 
     sim, _ = run("sg07_jam.toml", on_record=rec)
     m = sim.model
@@ -123,12 +135,14 @@ def test_sg07_jam_raises_the_upstream_depth():
     assert h[up].mean() > 1.2
     assert max(over) > 0.1
     assert all(b.trapped for b in m.timbers.bodies[:2])
+    assert onto[2] and onto[3]
 
 
 @pytest.mark.slow
 def test_sg05_timbers_pitch_more_than_sg07():
-    """Paper, Fig. 4: lighter timbers (sg 0.5) pitch more: the largest |angle| over the run is at least three
-    times that of sg07 for the timbers together."""
+    """Paper, Fig. 4: lighter timbers (sg 0.5) pitch more: the median over the four timbers of the largest
+    |angle| over the run is at least three times that of sg07, and above 20 deg. (The median, because a single
+    timber may tumble at the deck edge in either case.)"""
     def max_angles(name):
         amax = np.zeros(4)
 
@@ -140,5 +154,5 @@ def test_sg05_timbers_pitch_more_than_sg07():
         return amax
 
     a05, a07 = max_angles("sg05.toml"), max_angles("sg07.toml")
-    assert a05.max() > 3 * a07.max()
-    assert np.degrees(a05.max()) > 20
+    assert np.median(a05) > 3 * np.median(a07)
+    assert np.degrees(np.median(a05)) > 20

@@ -104,3 +104,72 @@ def test_neighbour_list_matches_brute_force():
         got = set(nbr[start[i]:start[i + 1]].tolist())
         want = set(np.flatnonzero((d[i] < 0.13) & active & (np.arange(400) != i)).tolist()) if active[i] else set()
         assert got == want
+
+
+def _two_blocks(gap, l0=0.1):
+    """Two 20 x 4 timber blocks (bodies 0 and 1), the upper one ``gap`` (m) above the lower one, in a fluid
+    box 6 particles deep around them (fluid only at the sides and below; the top of the upper block is dry)."""
+    ix, iy = np.meshgrid(np.arange(-8, 28), np.arange(-10, 4), indexing="ij")
+    fl = np.column_stack([ix.ravel(), iy.ravel()]).astype(float) * l0
+    inside = (fl[:, 0] > -0.5 * l0) & (fl[:, 0] < 19.5 * l0) & (fl[:, 1] > -0.5 * l0)
+    fl = fl[~inside]
+    bx, by = np.meshgrid(np.arange(20), np.arange(4), indexing="ij")
+    blk = np.column_stack([bx.ravel(), by.ravel()]).astype(float) * l0
+    upper = blk + [0.0, 4 * l0 + gap]
+    pos = np.vstack([fl, blk, upper])
+    kind = np.concatenate([np.full(len(fl), K.FLUID), np.full(2 * len(blk), K.TIMBER)]).astype(np.int8)
+    body = np.concatenate([np.full(len(fl), -1), np.zeros(len(blk)), np.ones(len(blk))]).astype(np.int32)
+    return pos, kind, body, l0
+
+
+@pytest.mark.parametrize("gap", [0.0, 0.05, 0.1])
+def test_solid_contacts_mark_the_gap_and_nothing_far_from_it(gap):
+    """Timber particles closer than the contact distance (2.5 l0) to another body are seeds (brute force), the
+    facing rows among them; the marked particles are those within re of a seed (every timber one among them);
+    a gap of 1.6 l0 between the facing rows (2.6 l0 apart: room for a water row) is no contact, marks nothing."""
+    pos, kind, body, l0 = _two_blocks(gap)
+    re = 3.1 * l0
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), re + 1e-9)
+    solids = np.flatnonzero(kind == K.TIMBER)
+    seed = np.zeros(len(pos), bool)
+    out = np.zeros(len(pos), bool)
+    km.solid_contacts(pos, kind, body, solids, start, nbr, 2.5 * l0, re, seed, out)
+    lo_top, up_bot = 3 * l0, 4 * l0 + gap
+    facing = (kind == K.TIMBER) & (np.isclose(pos[:, 1], lo_top) | np.isclose(pos[:, 1], up_bot))
+    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
+    other = (kind[:, None] == K.TIMBER) & (kind[None, :] == K.TIMBER) & (body[:, None] != body[None, :])
+    assert np.array_equal(seed, (other & (d < 2.5 * l0)).any(axis=1))
+    near_seed = (d[:, seed] < re).any(axis=1)
+    assert not out[~near_seed].any()
+    assert out[near_seed & (kind == K.TIMBER)].all()
+    assert out[facing].all()
+    seed[:] = True
+    km.solid_contacts(pos, kind, body, solids, start, nbr, 2.5 * l0, re, seed, out)  # cleared first
+    pos2, kind2, body2, _ = _two_blocks(0.16)
+    start2, nbr2 = kn.build(pos2, np.ones(len(pos2), bool), re + 1e-9)
+    km.solid_contacts(pos2, kind2, body2, np.flatnonzero(kind2 == K.TIMBER), start2, nbr2, 2.5 * l0, re, seed,
+                      out)
+    assert not seed.any() and not out.any()
+
+
+def test_contact_surface_keeps_a_dry_face_and_drops_a_gap():
+    """Near a contact, a row facing a 0.05 m gap between two bodies (n* < beta n0, but two-sided) is not free
+    surface; the dry top row of the upper block (one-sided) still is."""
+    pos, kind, body, l0 = _two_blocks(0.05)
+    re = 3.1 * l0
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), re + 1e-9)
+    n = np.zeros(len(pos))
+    c = np.zeros(len(pos), np.int64)
+    km.number_density(pos, start, nbr, re, n, c)
+    n0 = km.lattice_constants(3.1, 3.1, 3.1)[0]
+    seed = np.zeros(len(pos), bool)
+    out = np.zeros(len(pos), bool)
+    km.solid_contacts(pos, kind, body, np.flatnonzero(kind == K.TIMBER), start, nbr, 2.5 * l0, re, seed, out)
+    surface = n < 0.97 * n0
+    centre_cols = (pos[:, 0] > 5 * l0) & (pos[:, 0] < 14 * l0)
+    gap_rows = (kind == K.TIMBER) & centre_cols & (np.isclose(pos[:, 1], 3 * l0) | np.isclose(pos[:, 1], 4.5 * l0))
+    top_row = (kind == K.TIMBER) & centre_cols & np.isclose(pos[:, 1], 7.5 * l0)
+    assert surface[gap_rows].all() and surface[top_row].all()  # the plain test flags both
+    km.contact_surface(pos, kind, out, n, n0, 0.97, start, nbr, re, 0.5 * l0, surface)
+    assert not surface[gap_rows].any()
+    assert surface[top_row].all()

@@ -106,6 +106,35 @@ def test_timber_floats_at_archimedes_draft():
     assert np.degrees(np.abs(angle)).max() < 2.0
 
 
+def _release_run(*overrides):
+    out = []
+
+    def rec(sim):
+        m = sim.model
+        b = m.timbers.bodies[1]
+        surf = column_top(m.pos, m.kind, m.l0, 0.0, 1.0) + 0.5 * m.l0  # free surface, away from the timbers
+        out.append((m.t, surf - (b.centre[1] - 0.5 * 0.4), b.centre[1], b.angle))
+
+    run("timber_release.toml", *overrides, on_record=rec)
+    return np.array(out).T
+
+
+def test_timber_lifts_off_a_fixed_timber_and_floats_at_archimedes_draft():
+    """A timber (sg 0.7) lying on a fixed timber, 0.1 m under still water (configs/timber_release.toml):
+    buoyancy lifts it off. Its bottom must rise 0.15 m (of the 0.22 m to equilibrium) by t = 4 s, and over
+    4-10 s it floats at the Archimedes draft 0.28 m within 10 % (the time mean; after the rise it heaves with
+    the tank's seiche by +-0.03 m, and placed at rest above the fixed timber it floats 2.5 % deep), level within
+    3 deg. With the wetted-contact treatment switched off the same timber stays glued (rises < 0.02 m in 3 s),
+    so the check discriminates."""
+    t, draft, y, angle = _release_run()
+    assert y[t >= 4.0 - 1e-9][0] - y[0] > 0.15
+    late = t >= 4.0 - 1e-9
+    assert abs(draft[late].mean() / (0.7 * 0.4) - 1) < 0.10
+    assert np.degrees(np.abs(angle[late])).max() < 3.0
+    t, _, y, _ = _release_run("collision.wetted_contacts=false", "time.end=3.0")
+    assert y.max() - y[0] < 0.02
+
+
 def test_martin_moyce_column_leads_the_experiment():
     """Martin & Moyce (1952), n^2 = 2, 30 x 60 particles: the front leads the experiment (instant release) by a
     mean 5-25 % up to T = n t sqrt(g/a) = 3.5, and never trails it by more than 5 % after T = 1."""

@@ -423,3 +423,80 @@ def centroid_offset(pos, kind, start, nbr, re, out):
             sy += w * ry
             sw += w
         out[i] = np.sqrt(sx * sx + sy * sy) / max(sw, _TINY)
+
+
+@jit
+def _other_solid(kind, body, i, j):
+    """j is a solid that is not part of i's own timber: another timber, a wall or an inflow wall."""
+    kj = kind[j]
+    if kj == TIMBER:
+        return body[j] != body[i]
+    return kj == WALL or kj == INFLOW
+
+
+@jit
+def solid_contacts(pos, kind, body, solids, start, nbr, dist, re, seed, out):
+    """Mark the particles around a solid-solid contact.
+
+    A contact is a timber particle (indices ``solids``) and a particle of another solid (timber, wall, inflow
+    wall) closer than ``dist``: too close for a water particle to sit between them. Both go into ``seed``. Then
+    every particle (fluid, timber, wall) within ``re`` of a timber seed, and every timber particle within ``re``
+    of any seed, goes into ``out``: the particles whose number density an opening gap at that contact lowers.
+    ``seed`` and ``out`` are cleared first.
+    """
+    seed[:] = False
+    out[:] = False
+    d2 = dist * dist
+    for t in range(solids.shape[0]):
+        i = solids[t]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if _other_solid(kind, body, i, j):
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                if rx * rx + ry * ry < d2:
+                    seed[i] = True
+                    seed[j] = True
+    r2 = re * re
+    for t in range(solids.shape[0]):
+        i = solids[t]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if not (seed[i] or seed[j]) or kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            if rx * rx + ry * ry < r2:
+                if seed[j]:
+                    out[i] = True
+                if seed[i]:
+                    out[j] = True
+
+
+@pjit
+def contact_surface(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset, surface):
+    """Free surface of the particles marked in ``contact``: n*_i < beta n0 and also the neighbourhood centroid
+    farther than ``offset`` (m). A gap between two solids lowers n* on both of its sides but leaves the
+    neighbourhood two-sided, so the gap alone no longer flags; a dry face is one-sided and still does."""
+    npart = pos.shape[0]
+    for i in prange(npart):
+        if not contact[i]:
+            continue
+        if n_star[i] >= beta * n0:
+            surface[i] = False
+            continue
+        sx = 0.0
+        sy = 0.0
+        sw = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if kind[j] == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            w = max(re / np.sqrt(max(rx * rx + ry * ry, _TINY)) - 1.0, 0.0)
+            sx += w * rx
+            sy += w * ry
+            sw += w
+        surface[i] = np.sqrt(sx * sx + sy * sy) / max(sw, _TINY) > offset

@@ -112,6 +112,11 @@ class Model:
         self._zeros = np.zeros(n)
         self._fs_mode = {"number_density": 0, "neighbour_count": 1, "centroid": 2}[cfg.free_surface.criterion]
         self.centroid = np.zeros(n)
+        # wetted solid-solid gaps: only when there are timbers to touch something
+        self._timber_idx = np.flatnonzero(self.kind == K.TIMBER)
+        wet = cfg.collision.wetted_contacts and self._timber_idx.size > 0
+        self._contact = np.zeros(n, np.bool_) if wet else None
+        self._seed = np.zeros(n, np.bool_)
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
@@ -181,6 +186,11 @@ class Model:
             km.centroid_offset(pos, kind, start, nbr, self.re_n, self.centroid)
         km.surface_flags(kind, self.n_star, self.count, self.n0, fs.beta, self.count0, fs.count_ratio,
                          self._fs_mode, self.centroid, fs.centroid_offset * self.l0, self.surface)
+        if self._contact is not None:
+            km.solid_contacts(pos, kind, self.body, self._timber_idx, start, nbr,
+                              cfg.collision.contact_distance * self.l0, self.re_n, self._seed, self._contact)
+            km.contact_surface(pos, kind, self._contact, self.n_star, self.n0, fs.beta, start, nbr, self.re_n,
+                               cfg.collision.contact_offset * self.l0, self.surface)
         tm.lap("number_density")
 
         # 4. pressure Poisson equation
@@ -211,6 +221,9 @@ class Model:
         A = sp.csr_matrix((data, indices, indptr), shape=(nrow, nrow), copy=False)
         A.has_sorted_indices = True
         src = self._source(rows, pos, vstar, kind, start, nbr, dt)
+        if self._contact is not None:
+            c = self._contact[rows]
+            src[c] = np.maximum(src[c], 0.0)  # a solid-solid gap pushes when it closes, never pulls
         b = np.where(unk[rows], src, 0.0)
         x0 = self.p[rows]
         tm.lap("assembly")
