@@ -71,8 +71,8 @@ def _load_reference():
 def test_sg07_depth_profiles_match_stored_reference():
     """A short sg07 run (to t = 1.5 s) against stored profiles (tests/data, `make regen-reference`).
 
-    Tolerance: 0.12 m at any station and record, 0.01 m RMS: twice and three times the scatter measured against
-    a run with a tighter pressure tolerance (max 0.06 m, RMS 0.0029 m; in the data file's header). The area
+    Tolerance: 0.12 m at any station and record, 0.01 m RMS: three and four times the scatter measured against
+    a run with a tighter pressure tolerance (max 0.040 m, RMS 0.0026 m; in the data file's header). The area
     depth moves in steps of 0.02 m (one particle in a 0.5 m station), so single stations scatter by a few
     particles, while a real change of the flow (a 5 % depth change is 0.05 m over many stations) fails the
     RMS bound.
