@@ -195,6 +195,8 @@ SCHEMA: dict[str, Any] = {
             "weir_height": F(0.2, 0.0, 10.0, "m", "weir height above the channel bed"),
             "tank_length": F(30.0, 1.0, 1e4, "m", "tank length"),
             "tank_depth": F(2.0, 0.2, 100.0, "m", "tank floor below the channel bed"),
+            "tank_fill": F(0.0, 0.0, 100.0, "m", "still water in the tank at the start, above its floor (0: empty); "
+                           "must stay at least 2 l0 below the channel bed"),
         },
         "friction": {
             "enabled": B(True, "Manning bed resistance as a depth-distributed body force"),
@@ -516,6 +518,9 @@ def _cross_check(c: Section):
                 raise ConfigError("scene.bridge.clearance", f"got {b.clearance:g}; allowed: >= 2 l0 = "
                                   f"{2 * l0:g} m (a deck on or below the bed)")
         o = s.outflow
+        if o.enabled and o.tank_fill > o.tank_depth - 2 * l0 + 1e-12:
+            raise ConfigError("scene.outflow.tank_fill", f"got {o.tank_fill:g}; allowed: 0 to scene.outflow.tank_depth"
+                              f" - 2 l0 = {o.tank_depth - 2 * l0:g} m (the tank water stays below the channel bed)")
         if o.enabled and o.weir_height >= ch.depth:
             raise ConfigError("scene.outflow.weir_height", f"got {o.weir_height:g}; allowed: < "
                               f"scene.channel.depth = {ch.depth:g} m")

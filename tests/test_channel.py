@@ -77,6 +77,10 @@ def test_sg07_depth_profiles_match_stored_reference():
     particles, while a real change of the flow (a 5 % depth change is 0.05 m over many stations) fails the
     RMS bound.
     """
+    _check_against_reference()
+
+
+def _check_against_reference(*overrides):
     st_ref, ref = _load_reference()
     got = []
 
@@ -84,13 +88,26 @@ def test_sg07_depth_profiles_match_stored_reference():
         m = sim.model
         got.append(dg.depth_profile(m.pos, m.kind, sim.scene.stations, sim.station_dx, m.l0))
 
-    sim, _ = run("sg07.toml", "time.end=1.5", "time.output_interval=0.1", on_record=rec)
+    sim, _ = run("sg07.toml", "time.end=1.5", "time.output_interval=0.1", *overrides, on_record=rec)
     got = np.array(got)
     assert np.allclose(sim.scene.stations, st_ref)
     assert got.shape == ref[:, 1:].shape
     diff = got - ref[:, 1:]
     assert np.abs(diff).max() <= 0.12
     assert np.sqrt(np.mean(diff ** 2)) <= 0.01
+    return sim
+
+
+def test_still_water_in_the_tank_changes_nothing_upstream_of_the_weir():
+    """The approach flow is supercritical (Fr 1.15) and falls freely over the weir, so nothing downstream can
+    reach the channel: with 1.5 m of still water in the tank (scene.outflow.tank_fill, 19,515 particles in all,
+    the paper's count of about 20,000) sg07's depth profiles to 1.5 s match the stored ones (of the empty tank)
+    within the regression tolerance above; the tank water stays in the tank."""
+    sim = _check_against_reference("scene.outflow.tank_fill=1.5")
+    m = sim.model
+    assert m.n == 19515
+    tank = (m.kind == K.FLUID) & (m.pos[:, 0] > sim.cfg.scene.channel.length)
+    assert np.count_nonzero(tank) >= 30 / 0.1 * 1.5 / 0.1
 
 
 @pytest.mark.slow

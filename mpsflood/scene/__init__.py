@@ -237,9 +237,14 @@ def build_channel(cfg) -> Scene:
     if bridge_rect is not None:
         x0, x1, y0, y1 = bridge_rect
         fpos = fpos[~((fpos[:, 0] > x0) & (fpos[:, 0] < x1) & (fpos[:, 1] > y0) & (fpos[:, 1] < y1))]
+    fvel = np.tile([U, 0.0], (len(fpos), 1))
+    if o.enabled and o.tank_fill > 0:  # still water in the tank (the paper's particle count suggests one)
+        tpos = fluid_block(x_tank0, x_tank1, -o.tank_depth, -o.tank_depth + o.tank_fill, l0)
+        fpos = np.vstack([fpos, tpos])
+        fvel = np.vstack([fvel, np.zeros((len(tpos), 2))])
     parts_pos = [fpos, wpos]
     parts_kind = [np.full(len(fpos), FLUID, np.int8), wkind]
-    parts_vel = [np.tile([U, 0.0], (len(fpos), 1)), np.zeros((len(wpos), 2))]
+    parts_vel = [fvel, np.zeros((len(wpos), 2))]
     parts_body = [np.full(len(fpos), -1, np.int32), np.full(len(wpos), -1, np.int32)]
     n_before = len(fpos) + len(wpos)
     inflow = None
