@@ -403,26 +403,32 @@ def neighbourhood_min(pos, kind, p, start, nbr, re, every, out):
         out[i] = m
 
 
+@jit
+def _centroid(pos, kind, start, nbr, re, i):
+    """|sum_j w r_ij| / sum_j w for particle i (m)."""
+    sx = 0.0
+    sy = 0.0
+    sw = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = nbr[k]
+        if kind[j] == REMOVED:
+            continue
+        rx = pos[j, 0] - pos[i, 0]
+        ry = pos[j, 1] - pos[i, 1]
+        w = max(re / np.sqrt(max(rx * rx + ry * ry, _TINY)) - 1.0, 0.0)
+        sx += w * rx
+        sy += w * ry
+        sw += w
+    return np.sqrt(sx * sx + sy * sy) / max(sw, _TINY)
+
+
 @pjit
 def centroid_offset(pos, kind, start, nbr, re, out):
     """|sum_j w r_ij| / sum_j w: how far the weighted centre of i's neighbourhood lies from i (m); near zero
     inside the fluid, about a particle spacing or more at a free surface."""
     npart = pos.shape[0]
     for i in prange(npart):
-        sx = 0.0
-        sy = 0.0
-        sw = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if kind[j] == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            w = max(re / np.sqrt(max(rx * rx + ry * ry, _TINY)) - 1.0, 0.0)
-            sx += w * rx
-            sy += w * ry
-            sw += w
-        out[i] = np.sqrt(sx * sx + sy * sy) / max(sw, _TINY)
+        out[i] = _centroid(pos, kind, start, nbr, re, i)
 
 
 @jit
@@ -486,17 +492,4 @@ def contact_surface(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset
         if n_star[i] >= beta * n0:
             surface[i] = False
             continue
-        sx = 0.0
-        sy = 0.0
-        sw = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if kind[j] == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            w = max(re / np.sqrt(max(rx * rx + ry * ry, _TINY)) - 1.0, 0.0)
-            sx += w * rx
-            sy += w * ry
-            sw += w
-        surface[i] = np.sqrt(sx * sx + sy * sy) / max(sw, _TINY) > offset
+        surface[i] = _centroid(pos, kind, start, nbr, re, i) > offset
