@@ -126,13 +126,13 @@ SCHEMA: dict[str, Any] = {
         "distance": F(0.5, 0.1, 1.0, "l0", "collision distance"),
         "restitution": F(0.2, 0.0, 1.0, "", "restitution coefficient"),
         "separate": B(True, "move overlapping pairs apart to the collision distance (hard starts, impacts)"),
-        "wetted_contacts": B(True, "treat a gap between two solids (timber-timber, timber-wall) as wetted: the "
-                             "particles facing it are never free surface and the gap exerts no suction, since "
-                             "water would seep into a gap that particles cannot enter"),
+        "wetted_contacts": B(True, "treat a gap between two solids (timber-timber, timber-wall) as wetted: near "
+                             "it a particle is free surface only if its neighbourhood is one-sided, and the gap "
+                             "exerts no suction, since water would seep into a gap that particles cannot enter"),
         "contact_distance": F(2.5, 1.0, 3.0, "l0", "a timber particle and a particle of another solid closer than "
                               "this are in contact (no water particle fits between them)"),
         "contact_offset": F(0.5, 0.05, 2.0, "l0", "a particle near a contact is free surface only if it is also "
-                            "one-sided: its neighbourhood centroid lies farther than this (a dry face: about 1 l0)"),
+                            "one-sided: its neighbourhood centroid lies farther than this (a dry face: 0.69 l0)"),
     },
     "pressure": {
         "source": S("standard", ("standard", "mixed", "hs", "hs_ecs"),

@@ -455,6 +455,8 @@ def solid_contacts(pos, kind, body, solids, start, nbr, dist, re, seed, out):
     d2 = dist * dist
     for t in range(solids.shape[0]):
         i = solids[t]
+        if kind[i] != TIMBER:  # a timber particle that left through the outflow
+            continue
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             if _other_solid(kind, body, i, j):
@@ -466,6 +468,8 @@ def solid_contacts(pos, kind, body, solids, start, nbr, dist, re, seed, out):
     r2 = re * re
     for t in range(solids.shape[0]):
         i = solids[t]
+        if kind[i] != TIMBER:
+            continue
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             kj = kind[j]
