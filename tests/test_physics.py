@@ -89,16 +89,21 @@ def test_dambreak_error_holds_as_l0_is_halved(dambreak):
     assert fine <= coarse + 0.01
 
 
+def _draft(sim, k, x0, x1):
+    """Draft of timber k (m): the physical free surface (centre of the top particle layer + l0/2) over
+    x0..x1, away from the timbers, minus the timber's bottom."""
+    m = sim.model
+    surf = column_top(m.pos, m.kind, m.l0, x0, x1) + 0.5 * m.l0
+    return surf - (m.timbers.bodies[k].centre[1] - 0.5 * sim.cfg.scene.timbers[k].thickness)
+
+
 def test_timber_floats_at_archimedes_draft():
     """One timber (sg 0.7, 0.4 m thick) in still water: time-mean draft 0.28 m within 5 %, and level."""
     out = []
 
     def rec(sim):
-        m = sim.model
-        if m.t >= 1.0:
-            b = m.timbers.bodies[0]
-            surf = column_top(m.pos, m.kind, m.l0, 0.0, 1.5) + 0.5 * m.l0  # physical surface, far from the timber
-            out.append((surf - (b.centre[1] - 0.5 * 0.4), b.angle))
+        if sim.model.t >= 1.0:
+            out.append((_draft(sim, 0, 0.0, 1.5), sim.model.timbers.bodies[0].angle))
 
     run("archimedes.toml", "time.end=3.0", on_record=rec)
     draft, angle = np.array(out).T
@@ -110,10 +115,8 @@ def _release_run(*overrides):
     out = []
 
     def rec(sim):
-        m = sim.model
-        b = m.timbers.bodies[1]
-        surf = column_top(m.pos, m.kind, m.l0, 0.0, 1.0) + 0.5 * m.l0  # free surface, away from the timbers
-        out.append((m.t, surf - (b.centre[1] - 0.5 * 0.4), b.centre[1], b.angle))
+        b = sim.model.timbers.bodies[1]
+        out.append((sim.model.t, _draft(sim, 1, 0.0, 1.0), b.centre[1], b.angle))
 
     run("timber_release.toml", *overrides, on_record=rec)
     return np.array(out).T
@@ -127,8 +130,8 @@ def test_timber_lifts_off_a_fixed_timber_and_floats_at_archimedes_draft():
     3 deg. With the wetted-contact treatment switched off the same timber stays glued (rises < 0.02 m in 3 s),
     so the check discriminates."""
     t, draft, y, angle = _release_run()
-    assert y[t >= 4.0 - 1e-9][0] - y[0] > 0.15
     late = t >= 4.0 - 1e-9
+    assert y[late][0] - y[0] > 0.15
     assert abs(draft[late].mean() / (0.7 * 0.4) - 1) < 0.10
     assert np.degrees(np.abs(angle[late])).max() < 3.0
     t, _, y, _ = _release_run("collision.wetted_contacts=false", "time.end=3.0")

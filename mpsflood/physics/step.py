@@ -116,7 +116,7 @@ class Model:
         self._timber_idx = np.flatnonzero(self.kind == K.TIMBER)
         wet = cfg.collision.wetted_contacts and self._timber_idx.size > 0
         self._contact = np.zeros(n, np.bool_) if wet else None
-        self._seed = np.zeros(n, np.bool_)
+        self._seed = np.zeros(n, np.bool_) if wet else None
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
