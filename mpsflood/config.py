@@ -146,7 +146,9 @@ SCHEMA: dict[str, Any] = {
         "mixed_gamma": F(0.01, 0.0, 1.0, "", "density-deviation weight of the mixed source"),
         "relaxation": F(0.2, 0.01, 1.0, "", "relaxation gamma on the PPE source"),
         "compressibility": F(0.45e-9, 0.0, 1e-5, "1/Pa", "quasi-compressibility on the PPE diagonal"),
-        "solver": S("rs_cg", ("rs_cg", "sa_cg", "direct"), "Ruge-Stuben or smoothed-aggregation AMG-CG, or SuperLU"),
+        "solver": S("rs_cg", ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct"),
+                    "Ruge-Stuben or smoothed-aggregation AMG-CG (PyAMG hierarchy, compiled cycle and CG), "
+                    "PyAMG's own Ruge-Stuben cycle and CG, or SuperLU"),
         "tol": F(1e-6, 1e-14, 1e-2, "", "relative residual tolerance", lo_open=True),
         "maxiter": I(200, 1, 10000, "", "Krylov iteration limit"),
         "amg_theta": F(0.5, 0.0, 0.99, "", "strength-of-connection threshold of the Ruge-Stuben coarsening"),

@@ -1,9 +1,14 @@
-"""Pressure Poisson solve with PyAMG (seed eq. 8).
+"""Pressure Poisson solve (seed eq. 8): PyAMG builds the hierarchy, compiled kernels run the cycle and the CG.
 
 The matrix is symmetric positive definite (the quasi-compressibility term makes it definite even for a fluid
-group with no free-surface particle), so an AMG-preconditioned conjugate gradient is used. The AMG hierarchy
-is kept and reused as a preconditioner while the unknown count is unchanged and the iteration count stays
-within ``2 x`` the count right after a rebuild, at most ``reuse`` steps; the previous pressure is the warm start.
+group with no free-surface particle), so an AMG-preconditioned conjugate gradient is used. PyAMG builds the
+Ruge-Stuben (``rs_cg``) or smoothed-aggregation (``sa_cg``) hierarchy; :mod:`mpsflood.kernels.linalg` runs
+the V-cycle (block Gauss-Seidel, dense coarsest solve) and the CG over its arrays in one compiled call, with
+no Python between levels or iterations. ``rs_cg_pyamg`` keeps PyAMG's own cycle and CG, for comparison.
+
+The hierarchy is kept and reused as a preconditioner while the unknown count is unchanged and the iteration
+count stays within ``2 x`` the count right after a rebuild, at most ``reuse`` steps; the finest level is always
+the current matrix, and the previous pressure is the warm start.
 """
 
 from __future__ import annotations
@@ -14,51 +19,136 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ..kernels import linalg as la
+
+METHODS = ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct")
+
+
+class Hierarchy:
+    """A PyAMG hierarchy flattened into the arrays of :func:`mpsflood.kernels.linalg.pcg`."""
+
+    def __init__(self, ml):
+        levels = ml.levels
+        L = len(levels)
+        self.lev = np.zeros((L, 8), np.int64)
+        Ap, Ai, Ad, Rp, Ri, Rd, Pp, Pi, Pd = ([] for _ in range(9))
+        ao = ai = ro = ri = po = pi = vo = 0
+        for lv, level in enumerate(levels):
+            n = level.A.shape[0]
+            self.lev[lv] = (n, ao, ai, ro, ri, po, pi, vo)
+            vo += n
+            if lv > 0:
+                A = level.A.tocsr()
+                Ap.append(A.indptr)
+                Ai.append(A.indices)
+                Ad.append(A.data)
+                ao += n + 1
+                ai += A.nnz
+            if lv < L - 1:
+                R, P = level.R.tocsr(), level.P.tocsr()
+                Rp.append(R.indptr)
+                Ri.append(R.indices)
+                Rd.append(R.data)
+                Pp.append(P.indptr)
+                Pi.append(P.indices)
+                Pd.append(P.data)
+                ro += R.shape[0] + 1
+                ri += R.nnz
+                po += P.shape[0] + 1
+                pi += P.nnz
+
+        def cat(parts, dtype):
+            return np.concatenate(parts).astype(dtype) if parts else np.zeros(1, dtype)
+
+        u, f = np.uint32, np.float64
+        self.Ap, self.Ai, self.Ad = cat(Ap, u), cat(Ai, u), cat(Ad, f)
+        self.Rp, self.Ri, self.Rd = cat(Rp, u), cat(Ri, u), cat(Rd, f)
+        self.Pp, self.Pi, self.Pd = cat(Pp, u), cat(Pi, u), cat(Pd, f)
+        self.dg = np.zeros(vo)
+        for lv in range(1, L):
+            o, n = self.lev[lv, 7], self.lev[lv, 0]
+            self.dg[o:o + n] = levels[lv].A.diagonal()
+        self.Cinv = np.linalg.inv(levels[-1].A.toarray())
+        self.work = [np.zeros(vo) for _ in range(4)]
+        self.levels = L
+        self.complexity = sum(lv.A.nnz for lv in levels) / levels[0].A.nnz
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, x: np.ndarray, tol: float, maxiter: int):
+        """CG on the current matrix A from the guess x (updated in place); returns (iterations, residual)."""
+        return la.pcg(A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data, b, x, tol, maxiter,
+                      self.lev, self.Ap, self.Ai, self.Ad, self.dg, self.Rp, self.Ri, self.Rd, self.Pp, self.Pi,
+                      self.Pd, self.Cinv, la.NBLK, *self.work)
+
 
 class PressureSolver:
     def __init__(self, method: str = "rs_cg", tol: float = 1e-8, maxiter: int = 200, reuse: int = 1,
                  theta: float = 0.5):
+        if method not in METHODS:
+            raise ValueError(f"pressure solver {method!r}; allowed: {', '.join(METHODS)}")
         self.theta = theta
         self.method = method
         self.tol = tol
         self.maxiter = maxiter
         self.reuse = reuse
         self._ml = None
+        self._h = None
         self._age = 0
         self._size = -1
         self._fresh_iters = None
         self.setup_time = 0.0
         self.solve_time = 0.0
         self.setups = 0
+        self.iterations = 0  # CG iterations, all solves together
+        self.solves = 0
 
     def reset(self):
         self._ml = None
+        self._h = None
         self._fresh_iters = None
 
     def _setup(self, A):
         import pyamg
 
-        if self.method == "rs_cg":
-            self._ml = pyamg.ruge_stuben_solver(A, max_coarse=200, strength=("classical", {"theta": self.theta}))
-        else:
+        if self.method == "sa_cg":
             self._ml = pyamg.smoothed_aggregation_solver(A, max_coarse=200)
+        else:
+            self._ml = pyamg.ruge_stuben_solver(A, max_coarse=200, strength=("classical", {"theta": self.theta}))
+        self._h = None if self.method == "rs_cg_pyamg" else Hierarchy(self._ml)
         self._age = 0
         self._size = A.shape[0]
         self.setups += 1
+
+    def _cg(self, A, b, x0):
+        """One preconditioned CG solve with the current hierarchy: (x, iterations)."""
+        if self._h is not None:
+            x = x0.copy()
+            its, _ = self._h.solve(A, b, x, self.tol, self.maxiter)
+            return x, int(its)
+        residuals: list = []
+        x = self._ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=residuals)
+        return x, max(len(residuals) - 1, 0)
+
+    def _residual(self, A, b, x, bnorm):
+        r = np.empty_like(b)
+        la.spmv(A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data, x, r)
+        np.subtract(b, r, out=r)
+        return float(np.sqrt(la.dot(r, r))) / bnorm
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None):
         """Returns (x, iterations, relative residual, converged)."""
         m = A.shape[0]
         if m == 0:
             return np.zeros(0), 0, 0.0, True
-        bnorm = float(np.linalg.norm(b))
+        bnorm = float(np.sqrt(la.dot(b, b)))
         if bnorm == 0.0:
             return np.zeros(m), 0, 0.0, True
+        if x0 is None:
+            x0 = np.zeros(m)
         if self.method == "direct":
             t0 = time.perf_counter()
             x = spla.spsolve(A.tocsc(), b)
             self.solve_time += time.perf_counter() - t0
-            res = float(np.linalg.norm(b - A @ x)) / bnorm
+            res = self._residual(A, b, x, bnorm)
             return x, 1, res, bool(np.isfinite(res) and res < max(self.tol, 1e-6))
         t0 = time.perf_counter()
         rebuild = (self._ml is None or self._size != m or self._age >= self.reuse)
@@ -69,24 +159,23 @@ class PressureSolver:
             self._ml.levels[0].A = A
         t1 = time.perf_counter()
         self.setup_time += t1 - t0
-        residuals: list = []
-        x = self._ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=residuals)
-        its = max(len(residuals) - 1, 0)
-        res = float(np.linalg.norm(b - A @ x)) / bnorm
+        x, its = self._cg(A, b, x0)
+        res = self._residual(A, b, x, bnorm)
         if not rebuild and (res > self.tol * 10 or (self._fresh_iters is not None and its > 2 * self._fresh_iters + 2)):
             # the reused hierarchy went stale: rebuild and solve again
             t2 = time.perf_counter()
             self._setup(A)
             t3 = time.perf_counter()
             self.setup_time += t3 - t2
-            residuals = []
-            x = self._ml.solve(b, x0=x, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=residuals)
-            its += max(len(residuals) - 1, 0)
-            res = float(np.linalg.norm(b - A @ x)) / bnorm
+            x, its2 = self._cg(A, b, x)
+            its += its2
+            res = self._residual(A, b, x, bnorm)
             rebuild = True
         if rebuild:
             self._fresh_iters = its
         self._age += 1
+        self.iterations += its
+        self.solves += 1
         self.solve_time += time.perf_counter() - t1
         converged = bool(np.isfinite(res) and res <= self.tol * 10)
         return x, its, res, converged
