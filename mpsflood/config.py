@@ -197,6 +197,13 @@ SCHEMA: dict[str, Any] = {
             "weir_height": F(0.2, 0.0, 10.0, "m", "weir height above the channel bed"),
             "tank_length": F(30.0, 1.0, 1e4, "m", "tank length"),
             "tank_depth": F(2.0, 0.2, 100.0, "m", "tank floor below the channel bed"),
+            "removal": S("tank_end", ("tank_end", "past_weir"),
+                         "where particles leave: 'tank_end' (through the tank's far end: the full tank) or "
+                         "'past_weir' (once they are scene.outflow.removal_distance past the weir's downstream "
+                         "face, falling into the tank: the jet then neither sets the time step nor costs "
+                         "anything; the flow over the weir is supercritical, so nothing there reaches upstream)"),
+            "removal_distance": F(1.0, 0.0, 100.0, "m", "with removal = 'past_weir': distance downstream of the "
+                                  "weir's downstream face at which particles are removed"),
             "tank_fill": F(0.0, 0.0, 100.0, "m", "still water in the tank at the start, above its floor (0: empty); "
                            "must stay at least 2 l0 below the channel bed"),
         },
@@ -523,6 +530,12 @@ def _cross_check(c: Section):
         if o.enabled and o.tank_fill > o.tank_depth - 2 * l0 + 1e-12:
             raise ConfigError("scene.outflow.tank_fill", f"got {o.tank_fill:g}; allowed: 0 to scene.outflow.tank_depth"
                               f" - 2 l0 = {o.tank_depth - 2 * l0:g} m (the tank water stays below the channel bed)")
+        if o.enabled and o.removal == "past_weir" and o.tank_fill > 0:
+            raise ConfigError("scene.outflow.tank_fill", f"got {o.tank_fill:g}; allowed: 0 with scene.outflow.removal "
+                              "= 'past_weir' (the tank water would be removed at once; use removal = 'tank_end')")
+        if o.enabled and o.removal == "past_weir" and o.removal_distance > o.tank_length - 1e-12:
+            raise ConfigError("scene.outflow.removal_distance", f"got {o.removal_distance:g}; allowed: 0 to "
+                              f"scene.outflow.tank_length = {o.tank_length:g} m")
         if o.enabled and o.weir_height >= ch.depth:
             raise ConfigError("scene.outflow.weir_height", f"got {o.weir_height:g}; allowed: < "
                               f"scene.channel.depth = {ch.depth:g} m")

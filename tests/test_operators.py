@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
 
 from mpsflood import kinds as K
 from mpsflood.kernels import mps as km
 from mpsflood.kernels import neighbours as kn
+from mpsflood.physics.pressure import PPEAssembler
 
 # mps_methods.md section 1, l0 = 1
 TABLE = [(2.1, 12, 6.5397, 1.3884), (3.1, 28, 18.9764, 2.4485), (4.0, 44, 35.6092, 3.7071)]
@@ -18,6 +18,15 @@ def test_lattice_constants_match_table(re, count, n0, lam):
     assert cnt == count
     assert abs(n0n - n0) < 1e-4 and abs(n0l - n0) < 1e-4 and abs(n0g - n0) < 1e-4
     assert abs(lam_l - lam) < 1e-4
+
+
+def ppe_matrix(pos, kind, start, nbr, re_lap, a, a_hl):
+    """The PPE matrix over every particle of a lattice (all unknowns), as the step assembles it."""
+    n = len(pos)
+    rows = np.arange(n, dtype=np.int64)
+    A, _, _ = PPEAssembler().assemble(pos, kind, rows, rows, np.ones(n, bool), start, nbr, re_lap, a, a_hl, 0.0,
+                                      1.0, np.zeros(n), np.zeros(n))
+    return A
 
 
 def _lattice(nside=21, l0=0.1):
@@ -66,17 +75,7 @@ def test_laplacian_of_quadratic_is_four(re):
     _, n0l, lam, _, _ = km.lattice_constants(re, re, re)
     lam *= l0 * l0
     rho = 1000.0
-    idx = np.arange(npart, dtype=np.int64)
-    counts = np.zeros(npart, np.int64)
-    unk = np.ones(npart, bool)
-    km.ppe_row_counts(pos, idx, unk, start, nbr, re * l0, counts)
-    indptr = np.zeros(npart + 1, np.int64)
-    np.cumsum(counts, out=indptr[1:])
-    indices = np.empty(indptr[-1], np.int64)
-    data = np.empty(indptr[-1])
-    km.ppe_fill(pos, kind, idx, unk, start, nbr, re * l0, 4 / (lam * n0l * rho), 0.0, 0.0, 1.0, indptr, indices,
-                data)
-    A = sp.csr_matrix((data, indices, indptr), shape=(npart, npart))
+    A = ppe_matrix(pos, kind, start, nbr, re * l0, 4 / (lam * n0l * rho), 0.0)
     phi = (pos ** 2).sum(axis=1)
     lap = -rho * (A @ phi)
     assert np.allclose(lap[interior], 4.0, rtol=1e-10)

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
 
 from mpsflood import config
 from mpsflood import kinds as K
@@ -12,7 +11,7 @@ from mpsflood.physics.step import Model
 from mpsflood.scene import build
 
 from .helpers import CONFIGS
-from .test_operators import _lattice
+from .test_operators import _lattice, ppe_matrix
 
 
 @pytest.mark.parametrize("re", [2.1, 3.1])
@@ -25,17 +24,8 @@ def test_hl_laplacian_of_quadratic_is_four(re):
     n = len(pos)
     start, nbr = kn.build(pos, np.ones(n, bool), re * l0 + 1e-9)
     rho = 1000.0
-    idx = np.arange(n, dtype=np.int64)
-    unk = np.ones(n, bool)
-    counts = np.zeros(n, np.int64)
-    km.ppe_row_counts(pos, idx, unk, start, nbr, re * l0, counts)
-    indptr = np.zeros(n + 1, np.int64)
-    np.cumsum(counts, out=indptr[1:])
-    indices = np.empty(indptr[-1], np.int64)
-    data = np.empty(indptr[-1])
     a = 4.0 / (km.hl_lattice_sum(re) * rho)
-    km.ppe_fill(pos, kind, idx, unk, start, nbr, re * l0, 0.0, a, 0.0, 1.0, indptr, indices, data)
-    A = sp.csr_matrix((data, indices, indptr), shape=(n, n))
+    A = ppe_matrix(pos, kind, start, nbr, re * l0, 0.0, a)
     lap = -rho * (A @ (pos ** 2).sum(axis=1))
     assert np.allclose(lap[interior], 4.0, rtol=1e-10)
     assert abs(A - A.T).max() < 1e-9

@@ -131,78 +131,54 @@ def surface_flags(kind, n_star, count, n0, beta, count0, ratio, mode, centroid, 
         surface_out[i] = s
 
 
-@jit
-def ppe_unknowns(pos, kind, surface, start, nbr, re_lap, idx_out):
-    """Number the pressure unknowns; returns their count.
+@pjit
+def ppe_unknown_flags(pos, kind, surface, start, nbr, re_lap, unk_out):
+    """Which particles are pressure unknowns; returns their count.
 
     Unknowns are the non-surface fluid and timber particles, and the non-surface wall and inflow-wall particles
     that have a fluid or timber neighbour within ``re_lap`` (walls no fluid can reach stay out of the solve).
-    ``idx_out[i]`` is the row of particle i, or -1.
     """
     npart = pos.shape[0]
-    m = 0
     re2 = re_lap * re_lap
-    for i in range(npart):
-        idx_out[i] = -1
+    m = 0
+    for i in prange(npart):
         ki = kind[i]
-        if surface[i]:
-            continue
-        if ki == FLUID or ki == TIMBER:
-            idx_out[i] = m
+        u = False
+        if not surface[i]:
+            if ki == FLUID or ki == TIMBER:
+                u = True
+            elif ki == WALL or ki == INFLOW:
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == FLUID or kj == TIMBER:
+                        rx = pos[j, 0] - pos[i, 0]
+                        ry = pos[j, 1] - pos[i, 1]
+                        if rx * rx + ry * ry < re2:
+                            u = True
+                            break
+        unk_out[i] = u
+        m += u
+    return m
+
+
+@jit
+def number_rows(mask, row_out):
+    """row_out[i] = running number of i among the particles in ``mask``, -1 elsewhere; returns the count."""
+    m = 0
+    for i in range(mask.shape[0]):
+        if mask[i]:
+            row_out[i] = m
             m += 1
-        elif ki == WALL or ki == INFLOW:
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == FLUID or kj == TIMBER:
-                    rx = pos[j, 0] - pos[i, 0]
-                    ry = pos[j, 1] - pos[i, 1]
-                    if rx * rx + ry * ry < re2:
-                        idx_out[i] = m
-                        m += 1
-                        break
+        else:
+            row_out[i] = -1
     return m
 
 
 @pjit
-def ppe_row_counts(pos, row, unk, start, nbr, re_lap, counts):
-    """Entries per matrix row: the diagonal plus the unknown neighbours inside re_lap (1 for an identity row)."""
-    npart = pos.shape[0]
-    re2 = re_lap * re_lap
-    for i in prange(npart):
-        r = row[i]
-        if r < 0:
-            continue
-        c = 1
-        if unk[i]:
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if not unk[j]:
-                    continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                c += rx * rx + ry * ry < re2
-        counts[r] = c
-
-
-@jit
-def _sort_row(indices, data, p0, q):
-    """Insertion sort of one CSR row (entries p0..q-1) by column index; rows are short."""
-    for s in range(p0 + 1, q):
-        cj = indices[s]
-        dj = data[s]
-        t = s - 1
-        while t >= p0 and indices[t] > cj:
-            indices[t + 1] = indices[t]
-            data[t + 1] = data[t]
-            t -= 1
-        indices[t + 1] = cj
-        data[t + 1] = dj
-
-
-@pjit
-def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, indptr, indices, data):
-    """Fill the CSR matrix of the pressure Poisson equation (seed eq. 8), rows sorted by column.
+def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, buf_idx, buf_dat,
+             counts):
+    """The rows of the pressure Poisson matrix (seed eq. 8), each written into its slot of padded buffers.
 
     Row of unknown i: sum_j c_ij (p_i - p_j) + diag_add p_i over the neighbours inside re_lap, with the pair
     coefficient c_ij = a w(r) + a_hl re / r^3:
@@ -211,6 +187,8 @@ def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
       patch test lap(x^2 + y^2) = 4 (:func:`hl_lattice_sum`).
     Surface neighbours enter the diagonal only (p = 0 there); dummy particles are left out. A particle with a row
     but not unknown this step (fixed numbering) gets an identity row ``diag_ident``, so its pressure solves to 0.
+    The slot of particle i starts at ``start[i] + i`` (room for its whole neighbour list and the diagonal);
+    ``counts[row]`` gets the row's length. Entries are in neighbour-list order, the diagonal first.
     """
     npart = pos.shape[0]
     re2 = re_lap * re_lap
@@ -218,10 +196,11 @@ def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
         row = row_of[i]
         if row < 0:
             continue
-        p0 = indptr[row]
+        p0 = start[i] + i
         if not unk[i]:
-            indices[p0] = row
-            data[p0] = diag_ident
+            buf_idx[p0] = row
+            buf_dat[p0] = diag_ident
+            counts[row] = 1
             continue
         q = p0 + 1
         diag = diag_add
@@ -232,18 +211,46 @@ def ppe_fill(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
             rx = pos[j, 0] - pos[i, 0]
             ry = pos[j, 1] - pos[i, 1]
             r2 = max(rx * rx + ry * ry, _TINY)
-            if r2 >= re2:  # the same cut-off as ppe_row_counts
+            if r2 >= re2:
                 continue
             r = np.sqrt(r2)
             c = a * (re_lap / r - 1.0) + a_hl * re_lap / (r2 * r)
             diag += c
             if unk[j]:
-                indices[q] = row_of[j]
-                data[q] = -c
+                buf_idx[q] = row_of[j]
+                buf_dat[q] = -c
                 q += 1
-        indices[p0] = row
-        data[p0] = diag
-        _sort_row(indices, data, p0, q)
+        buf_idx[p0] = row
+        buf_dat[p0] = diag
+        counts[row] = q - p0
+
+
+@pjit
+def ppe_compact(rows, start, buf_idx, buf_dat, indptr, indices, data, unk, src, p, b_out, x0_out):
+    """Copy the padded rows into the CSR arrays (``indptr`` already summed from the row lengths), and gather
+    the right-hand side (the source where unknown, else 0) and the warm start (the last pressure)."""
+    for r in prange(rows.shape[0]):
+        i = rows[r]
+        p0 = start[i] + i
+        q0 = indptr[r]
+        for t in range(indptr[r + 1] - q0):
+            indices[q0 + t] = buf_idx[p0 + t]
+            data[q0 + t] = buf_dat[p0 + t]
+        b_out[r] = src[i] if unk[i] else 0.0
+        x0_out[r] = p[i]
+
+
+@pjit
+def scatter_pressure(rows, unk, x, clamp, p_out):
+    """p = x on the unknowns, 0 elsewhere (surface, walls out of the solve), clamped at 0 if asked."""
+    for i in prange(p_out.shape[0]):
+        p_out[i] = 0.0
+    for r in prange(rows.shape[0]):
+        i = rows[r]
+        v = x[r] if unk[i] else 0.0
+        if clamp and v < 0.0:
+            v = 0.0
+        p_out[i] = v
 
 
 @pjit

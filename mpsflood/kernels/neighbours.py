@@ -141,8 +141,9 @@ class VerletList:
     """A neighbour list with a skin, rebuilt only when needed.
 
     Built with radius ``rmax + skin``; valid while every particle stays within ``skin / 2`` of where it was at
-    the build, so the caller passes a bound on the motion still to come in the step (``ahead``). The active set
-    changing (inflow particles switching on, particles removed) forces a rebuild.
+    the build (two particles then cannot have closed the skin between them). The caller checks ``valid``
+    before each use at new positions and calls ``build`` when it is not; the active set is the caller's and
+    may only change at a build.
     """
 
     def __init__(self, rmax: float, skin: float):
@@ -154,13 +155,22 @@ class VerletList:
         self._active = None
         self.builds = 0
 
-    def update(self, pos, active, ahead: float):
-        if self.start is not None and np.array_equal(active, self._active):
-            d = max_displacement(pos, self._ref, active)
-            if d + ahead < 0.5 * self.skin:
-                return self.start, self.nbr
+    def displacement(self, pos) -> float:
+        """Largest displacement of an active particle since the build (m)."""
+        return float(max_displacement(pos, self._ref, self._active))
+
+    def valid(self, pos) -> bool:
+        return self.start is not None and self.displacement(pos) < 0.5 * self.skin
+
+    def invalidate(self) -> None:
+        self.start = None
+
+    def build(self, pos, active):
         self.start, self.nbr = build(pos, active, self.rmax + self.skin)
-        self._ref = pos.copy()
-        self._active = active.copy()
+        if self._ref is None or self._ref.shape != pos.shape:
+            self._ref = pos.copy()
+        else:
+            self._ref[:] = pos
+        self._active = active
         self.builds += 1
         return self.start, self.nbr

@@ -48,22 +48,25 @@ class Inflow:
 
 
 class Outflow:
-    """Particles that pass the downstream end of the domain box are marked REMOVED (never dropped) and leave
-    every kernel. A particle leaving the box anywhere else (through the bed, upstream, or far above) did not
-    pass an outflow: it is reported in ``escaped`` and the run stops with a diagnosis."""
+    """Particles that pass the outflow line ``x_remove`` (the downstream end of the domain box, or a line in the
+    tank past the weir: ``scene.outflow.removal``) are marked REMOVED (never dropped) and leave every kernel. A
+    particle leaving the box anywhere else (through the bed, upstream, or far above) did not pass an outflow: it
+    is reported in ``escaped`` and the run stops with a diagnosis."""
 
-    def __init__(self, bounds, model):
+    def __init__(self, bounds, model, x_remove=None):
         self.model = model
         self.bounds = bounds
+        self.x_remove = bounds[1] if x_remove is None else min(x_remove, bounds[1])
         self.removed = 0
         self.escaped = np.zeros(0, np.int64)
 
-    def remove(self) -> None:
+    def remove(self) -> int:
+        """Mark the particles past the outflow removed; returns how many."""
         m = self.model
-        x0, x1, y0, y1 = self.bounds
+        x0, _, y0, y1 = self.bounds
         p = m.pos
-        live = (m.kind != K.REMOVED) & (m.kind != K.INFLOW)
-        passed = live & (p[:, 0] > x1)
+        live = (m.kind == K.FLUID) | (m.kind == K.TIMBER)  # walls past a line in the tank stay
+        passed = live & (p[:, 0] > self.x_remove)
         if passed.any():
             ids = np.flatnonzero(passed)
             m.kind[ids] = K.REMOVED
@@ -71,6 +74,7 @@ class Outflow:
             m.p[ids] = 0.0
             self.removed += int(ids.size)
         self.escaped = np.flatnonzero(live & ~passed & ((p[:, 0] < x0) | (p[:, 1] < y0) | (p[:, 1] > y1)))
+        return int(np.count_nonzero(passed))
 
 
 class BedResistance:

@@ -20,8 +20,41 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..kernels import linalg as la
+from ..kernels import mps as km
 
 METHODS = ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct")
+
+
+class PPEAssembler:
+    """Builds the CSR matrix of the pressure Poisson equation (:func:`mpsflood.kernels.mps.ppe_rows`) in one
+    pass over the pairs into padded buffers kept between steps, then compacts it; also gathers the right-hand
+    side and the warm start. Rows are not sorted by column (nothing downstream needs it)."""
+
+    def __init__(self):
+        self._idx = np.zeros(0, np.int32)
+        self._dat = np.zeros(0)
+
+    def assemble(self, pos, kind, row_of, rows, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, src, p):
+        """Returns (A, b, x0) over the particles ``rows`` (row r is particle rows[r]; ``row_of`` its inverse)."""
+        need = nbr.shape[0] + pos.shape[0]
+        if self._idx.shape[0] < need:
+            self._idx = np.empty(int(need * 1.25) + 16, np.int32)
+            self._dat = np.empty(self._idx.shape[0])
+        nrow = rows.shape[0]
+        counts = np.empty(nrow, np.int32)
+        km.ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, self._idx,
+                    self._dat, counts)
+        indptr = np.zeros(nrow + 1, np.int32)
+        np.cumsum(counts, out=indptr[1:])
+        nnz = int(indptr[-1])
+        indices = np.empty(nnz, np.int32)
+        data = np.empty(nnz)
+        b = np.empty(nrow)
+        x0 = np.empty(nrow)
+        km.ppe_compact(rows, start, self._idx, self._dat, indptr, indices, data, unk, src, p, b, x0)
+        A = sp.csr_matrix((data, indices, indptr), shape=(nrow, nrow), copy=False)
+        A.has_sorted_indices = False
+        return A, b, x0
 
 
 class Hierarchy:
@@ -109,6 +142,8 @@ class PressureSolver:
     def _setup(self, A):
         import pyamg
 
+        if not A.has_sorted_indices:
+            A = A.sorted_indices()
         if self.method == "sa_cg":
             self._ml = pyamg.smoothed_aggregation_solver(A, max_coarse=200)
         else:

@@ -14,14 +14,13 @@ import time
 from collections import defaultdict
 
 import numpy as np
-import scipy.sparse as sp
 
 from .. import kinds as K
 from ..kernels import mps as km
 from ..kernels import neighbours as kn
 from .bodies import Timbers
 from .boundaries import BedResistance, Inflow, Outflow, WallGuard
-from .pressure import PressureSolver
+from .pressure import PPEAssembler, PressureSolver
 
 
 class PhaseTimer:
@@ -89,24 +88,28 @@ class Model:
         self.nlist = kn.VerletList(max(self.re_n, self.re_grad, self.re_lap), cfg.kernel.skin * l0)
         self.timbers = Timbers(scene.bodies, self) if scene.bodies else None
         self.inflow = Inflow(scene.inflow, self) if scene.inflow else None
-        self.outflow = Outflow(scene.bounds, self) if scene.open_domain else None
+        self.outflow = Outflow(scene.bounds, self, scene.info.get("x_remove")) if scene.open_domain else None
         self.friction = BedResistance(scene.friction, self) if scene.friction else None
         self.wallguard = WallGuard(scene.solids, self) if scene.solids else None
         self._visc_coef = 2 * self.dim * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
         self.ppe_unknowns = 0
         self.n_active = 0
+        self._active = None
         self._inv_rho = 1.0 / self.rho_i
         self._fixed_rows = pr.amg_reuse > 1
         self.dndt = np.zeros(n)
         self.dndt_k = np.zeros(n)
         self._source = getattr(self, f"_source_{pr.source}")
-        if pr.laplacian == "hl":  # pair coefficients (standard, HL) of km.ppe_fill
+        if pr.laplacian == "hl":  # pair coefficients (standard, HL) of km.ppe_rows
             self._fill_a = (0.0, 4.0 / (km.hl_lattice_sum(cfg.kernel.re_lap) * self.rho))
         else:
             self._fill_a = (self._lap_a, 0.0)
         self._elig = None
         self._row = None
+        self._rows = None
+        self._unk = np.zeros(n, np.bool_)
+        self._ppe = PPEAssembler()
         self._grad_terms = getattr(self, f"_grad_{pr.gradient}")
         self.pmin = np.zeros(n)
         self._zeros = np.zeros(n)
@@ -142,17 +145,23 @@ class Model:
             dt = min(dt, 0.2 * self.l0 ** 2 / self.nu)
         return dt
 
+    def _neighbours(self):
+        """The neighbour list, valid at the current positions. The active set (the soluble wall's reach, removed
+        particles) is refreshed at a rebuild only, so its changes never force one."""
+        nl = self.nlist
+        if not nl.valid(self.pos):
+            self._active = self.active()
+            self.n_active = int(np.count_nonzero(self._active))  # particles in the kernels
+            nl.build(self.pos, self._active)
+        return nl.start, nl.nbr
+
     # --- the step ------------------------------------------------------------------------------------------
     def step(self, dt: float) -> None:
         cfg = self.cfg
         tm = self.timers
         tm.start()
         pos, vel, kind = self.pos, self.vel, self.kind
-        active = self.active()
-        self.n_active = int(np.count_nonzero(active))  # particles in the kernels this step
-        # motion still to come in this step: predictor plus corrections, bounded by twice the fastest particle
-        ahead = 2.0 * max(self.max_speed(), self.inflow.u if self.inflow is not None else 0.0) * dt
-        start, nbr = self.nlist.update(pos, active, ahead)
+        start, nbr = self._neighbours()
         tm.lap("neighbours")
 
         if cfg.pressure.source in ("mixed", "hs_ecs"):
@@ -168,6 +177,8 @@ class Model:
         mobile = (kind == K.FLUID) | (kind == K.TIMBER)
         pos[mobile] += dt * vstar[mobile]
         tm.lap("explicit")
+        start, nbr = self._neighbours()  # the predictor moved the particles: still within the skin?
+        tm.lap("neighbours")
 
         # 2. collision
         if cfg.collision.enabled:
@@ -194,45 +205,31 @@ class Model:
         tm.lap("number_density")
 
         # 4. pressure Poisson equation
-        m = km.ppe_unknowns(pos, kind, self.surface, start, nbr, self.re_lap, self.idx)
-        unk = self.idx >= 0
+        unk = self._unk
+        m = km.ppe_unknown_flags(pos, kind, self.surface, start, nbr, self.re_lap, unk)
         if self._fixed_rows:
             # fixed numbering over every particle that may enter the solve, so the AMG hierarchy can be reused
-            elig = active & ((kind == K.FLUID) | (kind == K.TIMBER) | (kind == K.WALL) | (kind == K.INFLOW))
+            elig = self._active & ((kind == K.FLUID) | (kind == K.TIMBER) | (kind == K.WALL) | (kind == K.INFLOW))
             if self._elig is None or not np.array_equal(elig, self._elig):
                 self._elig = elig
-                self._row = np.full(self.n, -1, np.int64)
-                self._row[elig] = np.arange(int(elig.sum()))
-            row_of = self._row
+                self._row = np.empty(self.n, np.int64)
+                km.number_rows(elig, self._row)
+                self._rows = np.flatnonzero(elig)
+            row_of, rows = self._row, self._rows
         else:
-            row_of = self.idx
-        rows = np.flatnonzero(row_of >= 0)  # rows are numbered in particle order, so this is row order
-        nrow = rows.size
-        counts = np.zeros(nrow, np.int64)
-        km.ppe_row_counts(pos, row_of, unk, start, nbr, self.re_lap, counts)
-        indptr = np.zeros(nrow + 1, np.int32)
-        np.cumsum(counts, out=indptr[1:])
-        indices = np.empty(indptr[-1], np.int32)
-        data = np.empty(indptr[-1], np.float64)
+            km.number_rows(unk, self.idx)
+            row_of, rows = self.idx, np.flatnonzero(unk)
         pr = cfg.pressure
         diag_add = pr.compressibility / dt ** 2
-        km.ppe_fill(pos, kind, row_of, unk, start, nbr, self.re_lap, *self._fill_a, diag_add,
-                    self._lap_a * self.n0_lap + diag_add, indptr, indices, data)
-        A = sp.csr_matrix((data, indices, indptr), shape=(nrow, nrow), copy=False)
-        A.has_sorted_indices = True
-        src = self._source(rows, pos, vstar, kind, start, nbr, dt)
-        if self._contact is not None:
-            c = self._contact[rows]
-            src[c] = np.maximum(src[c], 0.0)  # a solid-solid gap pushes when it closes, never pulls
-        b = np.where(unk[rows], src, 0.0)
-        x0 = self.p[rows]
+        src = self._source(pos, vstar, kind, start, nbr, dt)
+        if self._contact is not None:  # a solid-solid gap pushes when it closes, never pulls
+            np.maximum(src, 0.0, out=src, where=self._contact)
+        A, b, x0 = self._ppe.assemble(pos, kind, row_of, rows, unk, start, nbr, self.re_lap, *self._fill_a,
+                                      diag_add, self._lap_a * self.n0_lap + diag_add, src, self.p)
         tm.lap("assembly")
         s0, v0 = self.solver.setup_time, self.solver.solve_time
         x, its, res, ok = self.solver.solve(A, b, x0)
-        self.p[:] = 0.0
-        self.p[rows] = np.where(unk[rows], x, 0.0)
-        if pr.clamp_negative:
-            np.maximum(self.p, 0.0, out=self.p)
+        km.scatter_pressure(rows, unk, x, pr.clamp_negative, self.p)
         self.last_iters, self.last_residual, self.last_converged = its, res, ok
         self.ppe_unknowns = m
         tm.total["amg_setup"] += self.solver.setup_time - s0
@@ -259,35 +256,47 @@ class Model:
         if self.inflow is not None:
             self.inflow.advance(dt)
         if self.outflow is not None:
-            self.outflow.remove()
+            self._outflow(dt)
         if self.inflow is not None or self.outflow is not None:
             tm.lap("boundaries")
         self.t += dt
         self.steps += 1
 
-    # --- pressure source variants (chosen once; the hot loops carry no flags) --------------------------------
-    def _source_standard(self, rows, pos, vstar, kind, start, nbr, dt):
-        """Seed eq. 8 with relaxation: gamma / dt^2 (n* - n0) / n0 (Koshizuka & Oka 1996)."""
-        return self.cfg.pressure.relaxation / dt ** 2 * (self.n_star[rows] - self.n0) / self.n0
+    def _outflow(self, dt: float) -> None:
+        """Remove the particles past the outflow when the neighbour list is nearly spent (it would be rebuilt in
+        the coming step anyway), so that removals, which change the active set, cost no rebuilds of their own."""
+        nl = self.nlist
+        if nl.start is not None:
+            d = nl.displacement(self.pos)
+            if d + 2.0 * dt * self.max_speed() < 0.5 * nl.skin:
+                return
+        if self.outflow.remove():
+            nl.invalidate()
 
-    def _source_mixed(self, rows, pos, vstar, kind, start, nbr, dt):
+    # --- pressure source variants (chosen once; the hot loops carry no flags) --------------------------------
+    # Each returns the source of every particle (the assembly takes the unknowns' rows).
+    def _source_standard(self, pos, vstar, kind, start, nbr, dt):
+        """Seed eq. 8 with relaxation: gamma / dt^2 (n* - n0) / n0 (Koshizuka & Oka 1996)."""
+        return self.cfg.pressure.relaxation / dt ** 2 * (self.n_star - self.n0) / self.n0
+
+    def _source_mixed(self, pos, vstar, kind, start, nbr, dt):
         """Tanaka & Masunaga (2010): -(div u*) / dt + gamma / dt^2 (n^k - n0) / n0."""
         km.divergence(pos, vstar, kind, start, nbr, self.re_n, self.dim / self.n0, self.div)
         g = self.cfg.pressure.mixed_gamma
-        return -self.div[rows] / dt + g / dt ** 2 * (self.n_k[rows] - self.n0) / self.n0
+        return -self.div / dt + g / dt ** 2 * (self.n_k - self.n0) / self.n0
 
-    def _source_hs(self, rows, pos, vstar, kind, start, nbr, dt):
+    def _source_hs(self, pos, vstar, kind, start, nbr, dt):
         """Khayyer & Gotoh (2009): (Dn/Dt)* / (n0 dt), Dn/Dt from the exact derivative of the kernel."""
         km.number_density_rate(pos, vstar, kind, start, nbr, self.re_n, self.dndt)
-        return self.dndt[rows] / (self.n0 * dt)
+        return self.dndt / (self.n0 * dt)
 
-    def _source_hs_ecs(self, rows, pos, vstar, kind, start, nbr, dt):
+    def _source_hs_ecs(self, pos, vstar, kind, start, nbr, dt):
         """Khayyer & Gotoh (2011): HS plus the error-compensating terms
         alpha1 (Dn/Dt)^k / (n0 dt) + alpha2 (n^k - n0) / (n0 dt^2), alpha1 = |n^k - n0| / n0,
         alpha2 = |dt (Dn/Dt)^k / n0|."""
-        hs = self._source_hs(rows, pos, vstar, kind, start, nbr, dt)
-        nk = self.n_k[rows]
-        dk = self.dndt_k[rows]
+        hs = self._source_hs(pos, vstar, kind, start, nbr, dt)
+        nk = self.n_k
+        dk = self.dndt_k
         a1 = np.abs(nk - self.n0) / self.n0
         a2 = np.abs(dt * dk / self.n0)
         return hs + a1 * dk / (self.n0 * dt) + a2 * (nk - self.n0) / (self.n0 * dt ** 2)

@@ -283,10 +283,13 @@ def build_channel(cfg) -> Scene:
     stations = np.arange(0.5 * cfg.output.station_dx, L, cfg.output.station_dx)
     bounds = (x_up - s.inflow.block_length - 1.0 if s.inflow.enabled else x_up - l0, x_end + 0.5 * l0,
               ymin - 0.5 * l0, max(ch.wall_height, 10.0 * h))
+    x_remove = bounds[1]  # particles leave through the tank's far end, or ...
+    if o.enabled and o.removal == "past_weir":  # ... once they have fallen past the weir
+        x_remove = L + weir_len + o.removal_distance
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=stations, inflow=inflow, friction=fr, solids=rects,
         bridge_index=bridge_index, bridge_normal=bridge_normal,
         info={"channel_length": L, "depth": h, "velocity": U,
-              "bridge": bridge_rect, "weir_x": L if o.enabled else None},
+              "bridge": bridge_rect, "weir_x": L if o.enabled else None, "x_remove": x_remove},
     )

@@ -1,0 +1,81 @@
+"""The pressure solve: the compiled AMG-CG over PyAMG's hierarchy against a direct solve, and its preconditioner."""
+
+import numpy as np
+import pyamg
+import pytest
+import scipy.sparse.linalg as spla
+
+from mpsflood.kernels import linalg as la
+from mpsflood.kernels import mps as km
+from mpsflood.kernels import neighbours as kn
+from mpsflood.physics.pressure import Hierarchy, PPEAssembler, PressureSolver
+
+from .test_operators import _lattice
+
+
+def _ppe(nside=41, seed=0):
+    """A PPE matrix of a lattice whose outer row is free surface (Dirichlet p = 0 there), lightly perturbed so
+    it is not a pure lattice operator, and a source."""
+    pos, kind, _, l0 = _lattice(nside)
+    rng = np.random.default_rng(seed)
+    pos = pos + rng.uniform(-0.1, 0.1, pos.shape) * l0
+    re = 3.1 * l0
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), re)
+    _, n0l, lam, _, _ = km.lattice_constants(3.1, 3.1, 3.1)
+    n = len(pos)
+    centre = (nside - 1) / 2 * l0
+    unk = np.max(np.abs(pos - centre), axis=1) < (nside / 2 - 2) * l0  # two outer rows: surface, p = 0
+    rows = np.arange(n, dtype=np.int64)
+    a = 4 / (lam * l0 * l0 * n0l * 1000.0)
+    A, _, _ = PPEAssembler().assemble(pos, kind, rows, rows, unk, start, nbr, re, a, 0.0, 0.0, a * n0l,
+                                      np.zeros(n), np.zeros(n))
+    b = rng.normal(size=A.shape[0])
+    return A, b
+
+
+@pytest.mark.parametrize("method", ["rs_cg", "sa_cg", "rs_cg_pyamg"])
+def test_amg_cg_matches_direct_solve(method):
+    """Relative residual at the tolerance asked, solution within 10x the tolerance of SuperLU's."""
+    A, b = _ppe()
+    s = PressureSolver(method, tol=1e-8, maxiter=200)
+    x, its, res, ok = s.solve(A, b, np.zeros_like(b))
+    xd = spla.spsolve(A.tocsc(), b)
+    assert ok and res <= 1e-8 * 10
+    assert np.linalg.norm(x - xd) / np.linalg.norm(xd) < 1e-6
+    assert its < 30  # AMG: a handful of iterations, not hundreds
+
+
+def test_reused_hierarchy_still_solves_a_changed_matrix():
+    """The finest level is always the current matrix: a hierarchy built for one matrix preconditions the next."""
+    A, b = _ppe(seed=1)
+    A2, _ = _ppe(seed=2)
+    s = PressureSolver("rs_cg", tol=1e-8, maxiter=200, reuse=8)
+    s.solve(A, b, np.zeros_like(b))
+    x, its, res, ok = s.solve(A2, b, np.zeros_like(b))
+    assert s.setups == 1 and ok
+    assert np.linalg.norm(A2 @ x - b) / np.linalg.norm(b) < 1e-7
+
+
+def test_vcycle_is_a_symmetric_preconditioner():
+    """CG needs a symmetric M: forward block Gauss-Seidel before, backward after: <M u, v> = <u, M v>."""
+    A, _ = _ppe()
+    h = Hierarchy(pyamg.ruge_stuben_solver(A.sorted_indices(), max_coarse=200))
+    rng = np.random.default_rng(5)
+    u, v = rng.normal(size=(2, A.shape[0]))
+    ip, ii = A.indptr.view(np.uint32), A.indices.view(np.uint32)
+    la.diagonal(ip, ii, A.data, h.dg[:A.shape[0]])
+
+    def m(r):
+        la.vcycle(h.lev, ip, ii, A.data, h.Ap, h.Ai, h.Ad, h.dg, h.Rp, h.Ri, h.Rd, h.Pp, h.Pi, h.Pd, h.Cinv,
+                  *h.work, la.NBLK, r)
+        return h.work[1][:A.shape[0]].copy()
+
+    mu, mv = m(u), m(v)
+    assert abs(mu @ v - u @ mv) < 1e-10 * abs(mu @ v)
+    assert mu @ u > 0  # and positive definite along u
+
+
+def test_dot_is_exact_to_round_off():
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(2, 100_003))
+    assert abs(la.dot(a, b) - float(np.dot(a, b))) < 1e-10 * np.abs(a * b).sum()
