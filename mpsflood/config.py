@@ -152,7 +152,7 @@ SCHEMA: dict[str, Any] = {
         "tol": F(1e-6, 1e-14, 1e-2, "", "relative residual tolerance", lo_open=True),
         "maxiter": I(200, 1, 10000, "", "Krylov iteration limit"),
         "amg_theta": F(0.5, 0.0, 0.99, "", "strength-of-connection threshold of the Ruge-Stuben coarsening"),
-        "amg_reuse": I(8, 1, 1000, "steps", "rebuild the AMG hierarchy at most every this many steps (1: every step)"),
+        "amg_reuse": I(16, 1, 1000, "steps", "rebuild the AMG hierarchy at most every this many steps (1: every step)"),
         "clamp_negative": B(True, "clamp negative pressure to zero after the solve"),
     },
     "time": {

@@ -172,3 +172,20 @@ def test_contact_surface_keeps_a_dry_face_and_drops_a_gap():
     km.contact_surface(pos, kind, out, n, n0, 0.97, start, nbr, re, 0.5 * l0, surface)
     assert not surface[gap_rows].any()
     assert surface[top_row].all()
+
+
+def test_fused_standard_gradient_matches_minimum_then_gradient():
+    """km.pressure_gradient_standard (minimum and sum in one pass) equals neighbourhood_min + pressure_gradient."""
+    pos, kind, interior, l0 = _lattice()
+    rng = np.random.default_rng(7)
+    pos = pos + rng.uniform(-0.2, 0.2, pos.shape) * l0
+    p = rng.uniform(0.0, 1e3, len(pos))
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), 3.5 * l0)
+    inv = np.full(len(pos), 1e-3)
+    pmin = np.zeros(len(pos))
+    km.neighbourhood_min(pos, kind, p, start, nbr, 3.1 * l0, False, pmin)
+    du1 = np.zeros_like(pos)
+    km.pressure_gradient(pos, kind, -pmin, p, np.zeros_like(p), start, nbr, 3.1 * l0, 0.1, 1e-3, inv, du1)
+    du2 = np.zeros_like(pos)
+    km.pressure_gradient_standard(pos, kind, p, start, nbr, 3.1 * l0, 0.1, 1e-3, inv, du2)
+    assert np.allclose(du1, du2, rtol=1e-12, atol=1e-15)

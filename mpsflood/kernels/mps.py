@@ -504,3 +504,91 @@ def contact_surface(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset
             surface[i] = False
             continue
         surface[i] = _centroid(pos, kind, start, nbr, re, i) > offset
+
+
+@pjit
+def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+    """Seed eq. 3 in one pass per particle: the neighbourhood minimum p^_i (as :func:`neighbourhood_min`) and
+    then du_i = -(dt / rho_i) (d / n0) sum_j (p_j - p^_i) r_ij w(r) / r^2 (as :func:`pressure_gradient` with
+    a = -p^, b = 0), reading the particle's neighbours twice while they are in cache."""
+    npart = pos.shape[0]
+    re2 = re_grad * re_grad
+    for i in prange(npart):
+        du_out[i, 0] = 0.0
+        du_out[i, 1] = 0.0
+        ki = kind[i]
+        if ki != FLUID and ki != TIMBER:
+            continue
+        m = p[i]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            if rx * rx + ry * ry < re2:
+                m = min(m, p[j])
+        gx = 0.0
+        gy = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r2 = max(rx * rx + ry * ry, _TINY)
+            w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
+            f = (p[j] - m) * w / r2
+            gx += f * rx
+            gy += f * ry
+        du_out[i, 0] = -dt * inv_rho[i] * coef * gx
+        du_out[i, 1] = -dt * inv_rho[i] * coef * gy
+
+
+@pjit
+def advance_mobile(pos, vel, kind, dt):
+    """r += dt u for the fluid and timber particles."""
+    for i in prange(pos.shape[0]):
+        ki = kind[i]
+        if ki == FLUID or ki == TIMBER:
+            pos[i, 0] += dt * vel[i, 0]
+            pos[i, 1] += dt * vel[i, 1]
+
+
+@pjit
+def apply_correction(pos, vel, vstar, du, dt):
+    """u = u* + du, r += dt du (du is zero for particles that are not corrected)."""
+    for i in prange(pos.shape[0]):
+        vel[i, 0] = vstar[i, 0] + du[i, 0]
+        vel[i, 1] = vstar[i, 1] + du[i, 1]
+        pos[i, 0] += dt * du[i, 0]
+        pos[i, 1] += dt * du[i, 1]
+
+
+@pjit
+def apply_collision(pos, vstar, dv, dx, dt, separate):
+    """u* += dv, r += dt dv (+ dx when overlaps are separated)."""
+    for i in prange(pos.shape[0]):
+        vstar[i, 0] += dv[i, 0]
+        vstar[i, 1] += dv[i, 1]
+        pos[i, 0] += dt * dv[i, 0]
+        pos[i, 1] += dt * dv[i, 1]
+        if separate:
+            pos[i, 0] += dx[i, 0]
+            pos[i, 1] += dx[i, 1]
+
+
+@jit
+def any_inside(pos, kind, rects):
+    """Is some fluid particle inside one of the rectangles (x0, x1, y0, y1)?"""
+    for i in range(pos.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        x = pos[i, 0]
+        y = pos[i, 1]
+        for r in range(rects.shape[0]):
+            if x > rects[r, 0] and x < rects[r, 1] and y > rects[r, 2] and y < rects[r, 3]:
+                return True
+    return False

@@ -24,11 +24,12 @@ class Inflow:
         self.block = np.flatnonzero(model.kind == K.INFLOW)
         self.converted = 0  # particles turned into fluid since the start
 
-    def active_mask(self) -> np.ndarray:
+    def active_mask(self, margin: float = 0.0) -> np.ndarray:
+        """False for the block particles farther upstream than the reach (plus ``margin``, m)."""
         m = self.model
         a = np.ones(m.n, bool)
         blk = self.block
-        a[blk] = m.pos[blk, 0] > self.x - self.reach
+        a[blk] = m.pos[blk, 0] > self.x - self.reach - margin
         return a
 
     def advance(self, dt: float) -> None:
@@ -60,8 +61,9 @@ class Outflow:
         self.removed = 0
         self.escaped = np.zeros(0, np.int64)
 
-    def remove(self) -> int:
-        """Mark the particles past the outflow removed; returns how many."""
+    def remove(self, vstar=None) -> int:
+        """Mark the particles past the outflow removed (velocity, predicted velocity ``vstar`` if given, and
+        pressure set to 0); returns how many."""
         m = self.model
         x0, _, y0, y1 = self.bounds
         p = m.pos
@@ -71,6 +73,8 @@ class Outflow:
             ids = np.flatnonzero(passed)
             m.kind[ids] = K.REMOVED
             m.vel[ids] = 0.0
+            if vstar is not None:
+                vstar[ids] = 0.0
             m.p[ids] = 0.0
             self.removed += int(ids.size)
         self.escaped = np.flatnonzero(live & ~passed & ((p[:, 0] < x0) | (p[:, 1] < y0) | (p[:, 1] > y1)))
@@ -129,12 +133,17 @@ class WallGuard:
         r = np.array(rects, float).reshape(-1, 4)
         self.rects = r + np.array([e, -e, e, -e])
         self.corrections = 0
+        from ..kernels.mps import any_inside
+
+        self._any_inside = any_inside
 
     def _inside(self, p, r):
         return (p[:, 0] > r[0]) & (p[:, 0] < r[1]) & (p[:, 1] > r[2]) & (p[:, 1] < r[3])
 
     def apply(self) -> None:
         m = self.model
+        if not self._any_inside(m.pos, m.kind, self.rects):  # the usual case, found in one compiled pass
+            return
         fl = np.flatnonzero(m.kind == K.FLUID)
         if fl.size == 0:
             return

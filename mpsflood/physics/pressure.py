@@ -131,8 +131,13 @@ class PressureSolver:
         self.setup_time = 0.0
         self.solve_time = 0.0
         self.setups = 0
+        self.stale_setups = 0  # rebuilds because the reused hierarchy needed too many iterations
         self.iterations = 0  # CG iterations, all solves together
         self.solves = 0
+
+    def due(self) -> bool:
+        """The next solve rebuilds the hierarchy whatever the matrix (none yet, or reused ``reuse`` times)."""
+        return self._ml is None or self._age >= self.reuse
 
     def reset(self):
         self._ml = None
@@ -198,6 +203,7 @@ class PressureSolver:
         res = self._residual(A, b, x, bnorm)
         if not rebuild and (res > self.tol * 10 or (self._fresh_iters is not None and its > 2 * self._fresh_iters + 2)):
             # the reused hierarchy went stale: rebuild and solve again
+            self.stale_setups += 1
             t2 = time.perf_counter()
             self._setup(A)
             t3 = time.perf_counter()

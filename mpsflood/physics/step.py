@@ -105,14 +105,13 @@ class Model:
             self._fill_a = (0.0, 4.0 / (km.hl_lattice_sum(cfg.kernel.re_lap) * self.rho))
         else:
             self._fill_a = (self._lap_a, 0.0)
-        self._elig = None
         self._row = None
+        self._inflow_margin = 1.0  # m: soluble-wall particles numbered ahead of their activation
         self._rows = None
         self._unk = np.zeros(n, np.bool_)
         self._ppe = PPEAssembler()
-        self._grad_terms = getattr(self, f"_grad_{pr.gradient}")
+        self._grad = getattr(self, f"_grad_{pr.gradient}")
         self.pmin = np.zeros(n)
-        self._zeros = np.zeros(n)
         self._fs_mode = {"number_density": 0, "neighbour_count": 1, "centroid": 2}[cfg.free_surface.criterion]
         self.centroid = np.zeros(n)
         # wetted solid-solid gaps: only when there are timbers to touch something
@@ -146,14 +145,40 @@ class Model:
         return dt
 
     def _neighbours(self):
-        """The neighbour list, valid at the current positions. The active set (the soluble wall's reach, removed
-        particles) is refreshed at a rebuild only, so its changes never force one."""
+        """The neighbour list, valid at the current positions. Particles past the outflow are removed and the
+        active set (the soluble wall's reach, removed particles) is refreshed at a rebuild only, so neither forces
+        a rebuild of its own."""
         nl = self.nlist
         if not nl.valid(self.pos):
+            if self.outflow is not None:
+                self.outflow.remove(self._vstar)
             self._active = self.active()
             self.n_active = int(np.count_nonzero(self._active))  # particles in the kernels
             nl.build(self.pos, self._active)
         return nl.start, nl.nbr
+
+    def _numbering(self):
+        """Fixed row numbering over every particle that may enter the solve, so the AMG hierarchy can be reused.
+
+        The numbering holds the fluid, timber and wall particles and the soluble wall's particles up to a
+        margin beyond its active reach; a particle that leaves the solve (removed at the outflow, a surface
+        particle) keeps an identity row. It is renumbered only when a particle outside it becomes eligible, or
+        when the hierarchy is due for a rebuild anyway and rows have gone stale.
+        """
+        kind = self.kind
+        need = (kind == K.FLUID) | (kind == K.TIMBER) | (kind == K.WALL)
+        keep = need
+        if self.inflow is not None:
+            blk = kind == K.INFLOW
+            keep = need | (self.inflow.active_mask(margin=self._inflow_margin) & blk)
+            need = need | (self._active & blk)
+        row = self._row
+        if (row is None or np.any(need & (row < 0))
+                or (self.solver.due() and np.any(~keep & (row >= 0)))):
+            row = np.empty(self.n, np.int64)
+            km.number_rows(keep, row)
+            self._row, self._rows = row, np.flatnonzero(keep)
+        return self._row, self._rows
 
     # --- the step ------------------------------------------------------------------------------------------
     def step(self, dt: float) -> None:
@@ -174,8 +199,7 @@ class Model:
         vstar = self._vstar
         if self.friction is not None:
             self.friction.apply(vstar, dt)
-        mobile = (kind == K.FLUID) | (kind == K.TIMBER)
-        pos[mobile] += dt * vstar[mobile]
+        km.advance_mobile(pos, vstar, kind, dt)
         tm.lap("explicit")
         start, nbr = self._neighbours()  # the predictor moved the particles: still within the skin?
         tm.lap("neighbours")
@@ -184,10 +208,7 @@ class Model:
         if cfg.collision.enabled:
             km.collision(pos, vstar, kind, self.body, self.rho_i, start, nbr, cfg.collision.distance * self.l0,
                          cfg.collision.restitution, self._dv, self._dx)
-            vstar += self._dv
-            pos += dt * self._dv
-            if cfg.collision.separate:
-                pos += self._dx
+            km.apply_collision(pos, vstar, self._dv, self._dx, dt, cfg.collision.separate)
             tm.lap("collision")
 
         # 3. number density n* and free surface
@@ -208,14 +229,7 @@ class Model:
         unk = self._unk
         m = km.ppe_unknown_flags(pos, kind, self.surface, start, nbr, self.re_lap, unk)
         if self._fixed_rows:
-            # fixed numbering over every particle that may enter the solve, so the AMG hierarchy can be reused
-            elig = self._active & ((kind == K.FLUID) | (kind == K.TIMBER) | (kind == K.WALL) | (kind == K.INFLOW))
-            if self._elig is None or not np.array_equal(elig, self._elig):
-                self._elig = elig
-                self._row = np.empty(self.n, np.int64)
-                km.number_rows(elig, self._row)
-                self._rows = np.flatnonzero(elig)
-            row_of, rows = self._row, self._rows
+            row_of, rows = self._numbering()
         else:
             km.number_rows(unk, self.idx)
             row_of, rows = self.idx, np.flatnonzero(unk)
@@ -237,12 +251,8 @@ class Model:
         tm.start()
 
         # 5. pressure gradient correction
-        a, b = self._grad_terms(start, nbr)
-        km.pressure_gradient(pos, kind, a, self.p, b, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
-                             self._inv_rho, self._dv)
-        vel[:] = vstar
-        vel += self._dv
-        pos += dt * self._dv
+        self._grad(start, nbr, dt)
+        km.apply_correction(pos, vel, vstar, self._dv, dt)
         tm.lap("correction")
 
         # 6. rigid timbers (seed eqs. 10-14)
@@ -255,23 +265,10 @@ class Model:
             self.wallguard.apply()
         if self.inflow is not None:
             self.inflow.advance(dt)
-        if self.outflow is not None:
-            self._outflow(dt)
         if self.inflow is not None or self.outflow is not None:
             tm.lap("boundaries")
         self.t += dt
         self.steps += 1
-
-    def _outflow(self, dt: float) -> None:
-        """Remove the particles past the outflow when the neighbour list is nearly spent (it would be rebuilt in
-        the coming step anyway), so that removals, which change the active set, cost no rebuilds of their own."""
-        nl = self.nlist
-        if nl.start is not None:
-            d = nl.displacement(self.pos)
-            if d + 2.0 * dt * self.max_speed() < 0.5 * nl.skin:
-                return
-        if self.outflow.remove():
-            nl.invalidate()
 
     # --- pressure source variants (chosen once; the hot loops carry no flags) --------------------------------
     # Each returns the source of every particle (the assembly takes the unknowns' rows).
@@ -301,16 +298,18 @@ class Model:
         a2 = np.abs(dt * dk / self.n0)
         return hs + a1 * dk / (self.n0 * dt) + a2 * (nk - self.n0) / (self.n0 * dt ** 2)
 
-    # --- pressure gradient variants: the pair coefficient a_i + p_j - b_j of km.pressure_gradient ---------------
-    def _grad_standard(self, start, nbr):
-        """Seed eq. 3 (Koshizuka & Oka 1996): p_j - p^_i."""
-        km.neighbourhood_min(self.pos, self.kind, self.p, start, nbr, self.re_grad, False, self.pmin)
-        return -self.pmin, self._zeros
+    # --- pressure gradient variants: the velocity correction into self._dv ------------------------------------
+    def _grad_standard(self, start, nbr, dt):
+        """Seed eq. 3 (Koshizuka & Oka 1996): p_j - p^_i, the minimum and the sum in one pass."""
+        km.pressure_gradient_standard(self.pos, self.kind, self.p, start, nbr, self.re_grad,
+                                      self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
 
-    def _grad_cmps(self, start, nbr):
-        """Khayyer & Gotoh (2008): (p_i + p_j) - (p^_i + p^_j)."""
+    def _grad_cmps(self, start, nbr, dt):
+        """Khayyer & Gotoh (2008): (p_i + p_j) - (p^_i + p^_j), the pair coefficient a_i + p_j - b_j of
+        km.pressure_gradient."""
         km.neighbourhood_min(self.pos, self.kind, self.p, start, nbr, self.re_grad, True, self.pmin)
-        return self.p - self.pmin, self.pmin
+        km.pressure_gradient(self.pos, self.kind, self.p - self.pmin, self.p, self.pmin, start, nbr, self.re_grad,
+                             self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
 
     # --- checkpoints ---------------------------------------------------------------------------------------
     def restore(self, ck: dict) -> None:
@@ -341,3 +340,4 @@ class Model:
         record continues exactly as the uninterrupted run did."""
         self.nlist.start = None
         self.solver.reset()
+        self._row = None
