@@ -17,6 +17,8 @@ def test_bench_smoke_writes_complete_finite_results(tmp_path):
     for row in res["throughput"]:
         assert row["particle_steps_per_s"] > 0 and math.isfinite(row["step_ms"])
         assert all(math.isfinite(v) and v >= 0 for v in row["phase_ms"].values())
+        # the solve's cost per CG iteration in matrix-vector products: a V-cycle and a product, a few SpMV
+        assert 1.0 < row["cg_iteration_spmv"] < 100 and row["amg_levels"] >= 2
     for row in res["dambreak"] + res["hydrostatic"]:
         assert row["wall_s"] > 0
         assert all(math.isfinite(v) for k, v in row.items() if k.startswith(("err", "mean", "rms")))

@@ -60,8 +60,8 @@ def test_particles_and_water_are_conserved_with_inflow_and_outflow():
     assert abs(np.mean(q) / 3.6 - 1) < 0.03
 
 
-def _load_reference():
-    rows = [line for line in (DATA / "sg07_depth_1p5s.csv").read_text().splitlines() if not line.startswith("#")]
+def _load_reference(name="sg07_depth_1p5s.csv"):
+    rows = [line for line in (DATA / name).read_text().splitlines() if not line.startswith("#")]
     head = rows[0].split(",")
     st = np.array([float(v) for v in head[1:]])
     a = np.array([[float(v) for v in r.split(",")] for r in rows[1:]])
@@ -76,12 +76,24 @@ def test_sg07_depth_profiles_match_stored_reference():
     depth moves in steps of 0.02 m (one particle in a 0.5 m station), so single stations scatter by a few
     particles, while a real change of the flow (a 5 % depth change is 0.05 m over many stations) fails the
     RMS bound.
+
+    sg07 removes particles 1 m past the weir (scene.outflow.removal = 'past_weir'). The removal itself changes
+    nothing upstream (the flow over the weir is supercritical): at an equal time step the profiles of 'past_weir'
+    and 'tank_end' differ by 0.34 cm RMS, the solver scatter. The time step does change them: without the jet
+    in the tank dt is set by the flow upstream (about twice as large), and the profiles move by 1.2 cm RMS
+    from the full-tank reference (tests/data/sg07_tank_end_depth_1p5s.csv), so the default has its own file.
     """
-    _check_against_reference()
+    sim = _check_against_reference()
+    m = sim.model
+    assert sim.cfg.scene.outflow.removal == "past_weir" and m.outflow.removed > 100
+    x_line = m.outflow.x_remove
+    assert x_line < sim.scene.bounds[1] - 20.0  # the line is in the tank, not at its far end
+    # nothing mobile is left beyond the line but what crossed it since the last neighbour-list rebuild
+    assert np.count_nonzero((m.kind == K.FLUID) & (m.pos[:, 0] > x_line + 0.5)) == 0
 
 
-def _check_against_reference(*overrides):
-    st_ref, ref = _load_reference()
+def _check_against_reference(*overrides, reference="sg07_depth_1p5s.csv"):
+    st_ref, ref = _load_reference(reference)
     got = []
 
     def rec(sim):
@@ -103,7 +115,8 @@ def test_still_water_in_the_tank_changes_nothing_upstream_of_the_weir():
     reach the channel: with 1.5 m of still water in the tank (scene.outflow.tank_fill, 19,515 particles in all,
     the paper's count of about 20,000) sg07's depth profiles to 1.5 s match the stored ones (of the empty tank)
     within the regression tolerance above; the tank water stays in the tank."""
-    sim = _check_against_reference("scene.outflow.tank_fill=1.5")
+    sim = _check_against_reference("scene.outflow.tank_fill=1.5", "scene.outflow.removal=tank_end",
+                                   reference="sg07_tank_end_depth_1p5s.csv")
     m = sim.model
     assert m.n == 19515
     tank = (m.kind == K.FLUID) & (m.pos[:, 0] > sim.cfg.scene.channel.length)

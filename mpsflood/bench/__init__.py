@@ -73,11 +73,32 @@ def throughput_point(name: str, overrides: list[str], steps: int) -> dict:
         its.append(m.last_iters)
     wall = time.perf_counter() - t0
     phases = {k: 1e3 * v / steps for k, v in m.timers.total.items()}
+    spmv_ms = _spmv_ms(m.last_matrix)
+    it_ms = phases.get("solve", 0.0) / max(float(np.mean(its)), 1e-9)
+    h_ = m.solver.hierarchy
     return {"case": name, "overrides": overrides, "config_hash": h, "particles": npart,
             "ppe_unknowns": m.ppe_unknowns, "ppe_iterations_mean": float(np.mean(its)),
+            "ppe_nnz": int(m.last_matrix.nnz), "spmv_ms": spmv_ms, "cg_iteration_ms": it_ms,
+            "cg_iteration_spmv": it_ms / spmv_ms if spmv_ms > 0 else float("nan"),
+            "amg_levels": h_.levels if h_ is not None else 0,
+            "amg_complexity": h_.complexity if h_ is not None else float("nan"),
             "threads": int(os.environ.get("NUMBA_NUM_THREADS", os.cpu_count() or 1)),
             "scene_build_s": t_build, "first_step_s": t_first, "step_ms": 1e3 * wall / steps,
             "particle_steps_per_s": npart * steps / wall, "phase_ms": phases}
+
+
+def _spmv_ms(A, repeat=50) -> float:
+    """Wall time of one product with the PPE matrix (the compiled kernel the CG uses), ms."""
+    from ..kernels import linalg as la
+
+    ip, ii = A.indptr.view(np.uint32), A.indices.view(np.uint32)
+    x = np.ones(A.shape[0])
+    y = np.empty_like(x)
+    la.spmv(ip, ii, A.data, x, y)
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        la.spmv(ip, ii, A.data, x, y)
+    return 1e3 * (time.perf_counter() - t0) / repeat
 
 
 def _sub_throughput(name, overrides, steps, threads):
@@ -521,11 +542,14 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
         with (out / "throughput.csv").open("w", newline="") as f:
             w = csv.writer(f)
             phases = sorted({p for r in res["throughput"] for p in r["phase_ms"]})
-            w.writerow(["particles", "threads", "step_ms", "particle_steps_per_s", "first_step_s", "ppe_iterations"]
+            w.writerow(["particles", "threads", "step_ms", "particle_steps_per_s", "first_step_s", "ppe_iterations",
+                        "ppe_nnz", "spmv_ms", "cg_iteration_ms", "cg_iteration_spmv", "amg_levels", "amg_complexity"]
                        + [f"{p}_ms" for p in phases])
             for r in res["throughput"]:
                 w.writerow([r["particles"], r["threads"], f"{r['step_ms']:.3f}", f"{r['particle_steps_per_s']:.0f}",
-                            f"{r['first_step_s']:.3f}", f"{r['ppe_iterations_mean']:.1f}"]
+                            f"{r['first_step_s']:.3f}", f"{r['ppe_iterations_mean']:.1f}", r["ppe_nnz"],
+                            f"{r['spmv_ms']:.4f}", f"{r['cg_iteration_ms']:.3f}", f"{r['cg_iteration_spmv']:.1f}",
+                            r["amg_levels"], f"{r['amg_complexity']:.2f}"]
                            + [f"{r['phase_ms'].get(p, 0.0):.3f}" for p in phases])
 
     save()
@@ -635,7 +659,9 @@ def summary_markdown(res) -> dict:
     for r in res.get("throughput", []):
         ph = r["phase_ms"]
         head = f"| {r['particles']} | {r['threads']} | {r['step_ms']:.1f} | {r['particle_steps_per_s'] / 1e6:.3f} | "
-        rows.append(head + " | ".join(f"{ph.get(c, 0.0):.1f}" for c in cols) + " |")
+        solver = (f" | {r.get('ppe_iterations_mean', float('nan')):.1f} | {r.get('spmv_ms', float('nan')):.3f} | "
+                  f"{r.get('cg_iteration_spmv', float('nan')):.1f}")
+        rows.append(head + " | ".join(f"{ph.get(c, 0.0):.1f}" for c in cols) + solver + " |")
     g = res.get("growth_exponents", {}).get("1", {})
     growth = ", ".join(f"{k} {v:.2f}" for k, v in g.items())
     wp = []

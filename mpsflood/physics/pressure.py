@@ -135,6 +135,11 @@ class PressureSolver:
         self.iterations = 0  # CG iterations, all solves together
         self.solves = 0
 
+    @property
+    def hierarchy(self):
+        """The flattened hierarchy in use (None before the first setup, or with PyAMG's own cycle)."""
+        return self._h
+
     def due(self) -> bool:
         """The next solve rebuilds the hierarchy whatever the matrix (none yet, or reused ``reuse`` times)."""
         return self._ml is None or self._age >= self.reuse

@@ -84,6 +84,7 @@ class Model:
         self.last_iters = 0
         self.last_residual = 0.0
         self.last_converged = True
+        self.last_matrix = None
         self.scene = scene
         self.nlist = kn.VerletList(max(self.re_n, self.re_grad, self.re_lap), cfg.kernel.skin * l0)
         self.timbers = Timbers(scene.bodies, self) if scene.bodies else None
@@ -243,6 +244,7 @@ class Model:
         tm.lap("assembly")
         s0, v0 = self.solver.setup_time, self.solver.solve_time
         x, its, res, ok = self.solver.solve(A, b, x0)
+        self.last_matrix = A
         km.scatter_pressure(rows, unk, x, pr.clamp_negative, self.p)
         self.last_iters, self.last_residual, self.last_converged = its, res, ok
         self.ppe_unknowns = m
