@@ -141,6 +141,12 @@ CORPUS = [
     Case("weir-above-water", edit(SG07, "weir_height = 0.2", "weir_height = 1.5"), "scene.outflow.weir_height",
          extra=("scene.channel.depth",)),
     Case("channel-too-shallow", edit(SG07, "depth = 1.0", "depth = 0.15"), "scene.channel.depth"),
+    Case("tank-fill-removed-past-weir", edit(SG07, "weir_height = 0.2", "weir_height = 0.2\ntank_fill = 1.0"),
+         "scene.outflow.tank_fill", extra=("past_weir", "tank_end")),
+    Case("removal-beyond-tank", edit(SG07, "weir_height = 0.2", "weir_height = 0.2\nremoval_distance = 40.0"),
+         "scene.outflow.removal_distance", extra=("tank_length",)),
+    Case("unknown-removal", edit(SG07, 'removal = "past_weir"', 'removal = "weir"'), "scene.outflow.removal",
+         extra=("'weir'", "past_weir")),
     Case("unknown-scene-type", edit(SG07, 'type = "channel"', 'type = "river"'), "scene.type",
          extra=("'river'",)),
     # trap rules
