@@ -4,11 +4,11 @@ PyAMG builds the Ruge-Stuben hierarchy (levels of CSR operators A, interpolation
 kernels run the V-cycle and the CG over that hierarchy's arrays without returning to Python between levels or
 iterations (:class:`mpsflood.physics.pressure.PressureSolver` flattens the hierarchy once per setup).
 
-Determinism: every parallel sum is formed over a fixed number of row blocks (``NBLK``), each summed in order,
-and the block sums are added in order, so results do not depend on how threads are scheduled, nor on the
-thread count. The smoother is a block ("hybrid") Gauss-Seidel over the same fixed blocks: inside a block it is
-Gauss-Seidel, across blocks it reads the values of the previous sweep (Jacobi), so blocks run in parallel and
-the result again does not depend on the thread count.
+Determinism: every sum over rows is formed in order (the parallel loops write one row each), so results do
+not depend on how threads are scheduled, nor on the thread count.
+The smoother is a block ("hybrid") Gauss-Seidel over fixed row blocks (at most ``NBLK``, none under 256 rows):
+inside a block it is Gauss-Seidel, across blocks it reads the values of the previous sweep (Jacobi), so blocks
+run in parallel and the result again does not depend on the thread count.
 
 Index arrays are uint32: numba then skips the negative-index wrap-around on every gather (measured: a CSR
 product twice as fast as with int32 or int64 indices).
@@ -25,7 +25,7 @@ import numpy as np
 
 from .jit import jit, pjit, prange
 
-NBLK = 32  # fixed row blocks of every parallel reduction and of the block smoother
+NBLK = 32  # most row blocks of the block smoother
 
 
 @jit
@@ -44,20 +44,12 @@ def spmv(indptr, indices, data, x, y):
         y[i] = s
 
 
-@pjit
+@jit
 def dot(a, b):
-    """Deterministic parallel dot product (fixed blocks, summed in order)."""
-    n = a.shape[0]
-    part = np.zeros(NBLK)
-    for c in prange(NBLK):
-        lo, hi = _block(n, NBLK, c)
-        s = 0.0
-        for i in range(lo, hi):
-            s += a[i] * b[i]
-        part[c] = s
+    """Dot product, summed in order (serial: at PPE sizes it is a few microseconds, and deterministic)."""
     t = 0.0
-    for c in range(NBLK):
-        t += part[c]
+    for i in range(a.shape[0]):
+        t += a[i] * b[i]
     return t
 
 
@@ -76,15 +68,7 @@ def _smooth(ap, ai, ad, dg, x, b, xo, nb, backward):
     """One block Gauss-Seidel sweep on one level, forward or backward within each of ``nb`` row blocks;
     couplings across blocks read the values before the sweep (``xo``)."""
     n = b.shape[0]
-    if nb == 1:
-        for t in range(n):
-            i = n - 1 - t if backward else t
-            s = b[i]
-            for k in range(ap[i], ap[i + 1]):
-                s -= ad[k] * x[ai[k]]
-            x[i] += s / dg[i]
-        return
-    for i in prange(n):
+    for i in range(n):
         xo[i] = x[i]
     for c in prange(nb):
         lo, hi = _block(n, nb, c)
@@ -100,10 +84,11 @@ def _smooth(ap, ai, ad, dg, x, b, xo, nb, backward):
             x[i] += s / dg[i]
 
 
-@pjit
+@jit
 def _apply(ptr, idx, dat, src, dst, add):
-    """dst (+)= M src for a restriction or interpolation operator M (one row per entry of dst)."""
-    for i in prange(dst.shape[0]):
+    """dst (+)= M src for a restriction or interpolation operator M (one row per entry of dst; serial: a few
+    entries per row)."""
+    for i in range(dst.shape[0]):
         s = 0.0
         for k in range(ptr[i], ptr[i + 1]):
             s += dat[k] * src[idx[k]]
@@ -120,15 +105,12 @@ def _nblocks(n, nb):
 
 
 @jit
-def _smooth_level(lv, lev, A_ptr, A_idx, A_dat, Ap, Ai, Ad, dg, x, b, xo, nb, backward):
-    n, ao, ai0 = lev[lv, 0], lev[lv, 1], lev[lv, 2]
-    o = lev[lv, 7]
-    k = _nblocks(n, nb)
+def _operator(lv, lev, A_ptr, A_idx, A_dat, Ap, Ai, Ad):
+    """(indptr, indices, data) of level lv: the current matrix on level 0, the hierarchy's below."""
     if lv == 0:
-        _smooth(A_ptr, A_idx, A_dat, dg[o:o + n], x[o:o + n], b[o:o + n], xo[o:o + n], k, backward)
-    else:
-        _smooth(Ap[ao:ao + n + 1], Ai[ai0:], Ad[ai0:], dg[o:o + n], x[o:o + n], b[o:o + n], xo[o:o + n], k,
-                backward)
+        return A_ptr, A_idx, A_dat
+    n, ao, ai0 = lev[lv, 0], lev[lv, 1], lev[lv, 2]
+    return Ap[ao:ao + n + 1], Ai[ai0:], Ad[ai0:]
 
 
 @jit
@@ -142,32 +124,27 @@ def vcycle(lev, A_ptr, A_idx, A_dat, Ap, Ai, Ad, dg, Rp, Ri, Rd, Pp, Pi, Pd, Cin
         b[i] = rhs[i]
         x[i] = 0.0
     for lv in range(L - 1):
-        n, ao, ai0, ro, ri0 = lev[lv, 0], lev[lv, 1], lev[lv, 2], lev[lv, 3], lev[lv, 4]
-        o = lev[lv, 7]
-        nc = lev[lv + 1, 0]
-        oc = lev[lv + 1, 7]
-        _smooth_level(lv, lev, A_ptr, A_idx, A_dat, Ap, Ai, Ad, dg, x, b, xo, nb, False)
-        if lv == 0:
-            _residual(A_ptr, A_idx, A_dat, x[o:o + n], b[o:o + n], r[o:o + n])
-        else:
-            _residual(Ap[ao:ao + n + 1], Ai[ai0:], Ad[ai0:], x[o:o + n], b[o:o + n], r[o:o + n])
+        n, ro, ri0, o = lev[lv, 0], lev[lv, 3], lev[lv, 4], lev[lv, 7]
+        nc, oc = lev[lv + 1, 0], lev[lv + 1, 7]
+        ap, ai, ad = _operator(lv, lev, A_ptr, A_idx, A_dat, Ap, Ai, Ad)
+        xl, bl = x[o:o + n], b[o:o + n]
+        _smooth(ap, ai, ad, dg[o:o + n], xl, bl, xo[o:o + n], _nblocks(n, nb), False)
+        _residual(ap, ai, ad, xl, bl, r[o:o + n])
         _apply(Rp[ro:ro + nc + 1], Ri[ri0:], Rd[ri0:], r[o:o + n], b[oc:oc + nc], False)
         for i in range(nc):
             x[oc + i] = 0.0
-    n = lev[L - 1, 0]
-    o = lev[L - 1, 7]
+    n, o = lev[L - 1, 0], lev[L - 1, 7]
     for i in range(n):
         s = 0.0
         for j in range(n):
             s += Cinv[i, j] * b[o + j]
         x[o + i] = s
     for lv in range(L - 2, -1, -1):
-        n, po, pi0 = lev[lv, 0], lev[lv, 5], lev[lv, 6]
-        o = lev[lv, 7]
-        nc = lev[lv + 1, 0]
-        oc = lev[lv + 1, 7]
+        n, po, pi0, o = lev[lv, 0], lev[lv, 5], lev[lv, 6], lev[lv, 7]
+        nc, oc = lev[lv + 1, 0], lev[lv + 1, 7]
+        ap, ai, ad = _operator(lv, lev, A_ptr, A_idx, A_dat, Ap, Ai, Ad)
         _apply(Pp[po:po + n + 1], Pi[pi0:], Pd[pi0:], x[oc:oc + nc], x[o:o + n], True)
-        _smooth_level(lv, lev, A_ptr, A_idx, A_dat, Ap, Ai, Ad, dg, x, b, xo, nb, True)
+        _smooth(ap, ai, ad, dg[o:o + n], x[o:o + n], b[o:o + n], xo[o:o + n], _nblocks(n, nb), True)
 
 
 @jit
@@ -228,10 +205,10 @@ def pcg(A_ptr, A_idx, A_dat, rhs, x, tol, maxiter, lev, Ap, Ai, Ad, dg, Rp, Ri, 
     return its, rn / bnorm
 
 
-@pjit
+@jit
 def diagonal(indptr, indices, data, out):
     """out[i] = A_ii."""
-    for i in prange(out.shape[0]):
+    for i in range(out.shape[0]):
         d = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             if indices[k] == i:

@@ -117,12 +117,12 @@ def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out
         dx_out[i, 1] = sy
 
 
-@pjit
+@jit
 def surface_flags(kind, n_star, count, n0, beta, count0, ratio, mode, centroid, offset, surface_out):
     """Free surface: n*_i < beta n0 (seed eq. 9). ``mode`` 1 also requires N_i < ratio N0 (neighbour count);
     mode 2 also requires the neighbourhood centroid offset ``centroid[i]`` > ``offset`` (m)."""
     npart = kind.shape[0]
-    for i in prange(npart):
+    for i in range(npart):
         s = n_star[i] < beta * n0
         if mode == 1:
             s = s and (count[i] < ratio * count0)
@@ -240,12 +240,12 @@ def ppe_compact(rows, start, buf_idx, buf_dat, indptr, indices, data, unk, src, 
         x0_out[r] = p[i]
 
 
-@pjit
+@jit
 def scatter_pressure(rows, unk, x, clamp, p_out):
     """p = x on the unknowns, 0 elsewhere (surface, walls out of the solve), clamped at 0 if asked."""
-    for i in prange(p_out.shape[0]):
+    for i in range(p_out.shape[0]):
         p_out[i] = 0.0
-    for r in prange(rows.shape[0]):
+    for r in range(rows.shape[0]):
         i = rows[r]
         v = x[r] if unk[i] else 0.0
         if clamp and v < 0.0:
@@ -290,11 +290,11 @@ def pressure_gradient(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho
         du_out[i, 1] = -dt * inv_rho[i] * coef * gy
 
 
-@pjit
+@jit
 def max_speed(vel, kind):
     """Largest speed of the fluid and timber particles."""
     m = 0.0
-    for i in prange(vel.shape[0]):
+    for i in range(vel.shape[0]):
         ki = kind[i]
         s = 0.0
         if ki == FLUID or ki == TIMBER:
@@ -547,30 +547,30 @@ def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_
         du_out[i, 1] = -dt * inv_rho[i] * coef * gy
 
 
-@pjit
+@jit
 def advance_mobile(pos, vel, kind, dt):
     """r += dt u for the fluid and timber particles."""
-    for i in prange(pos.shape[0]):
+    for i in range(pos.shape[0]):
         ki = kind[i]
         if ki == FLUID or ki == TIMBER:
             pos[i, 0] += dt * vel[i, 0]
             pos[i, 1] += dt * vel[i, 1]
 
 
-@pjit
+@jit
 def apply_correction(pos, vel, vstar, du, dt):
     """u = u* + du, r += dt du (du is zero for particles that are not corrected)."""
-    for i in prange(pos.shape[0]):
+    for i in range(pos.shape[0]):
         vel[i, 0] = vstar[i, 0] + du[i, 0]
         vel[i, 1] = vstar[i, 1] + du[i, 1]
         pos[i, 0] += dt * du[i, 0]
         pos[i, 1] += dt * du[i, 1]
 
 
-@pjit
+@jit
 def apply_collision(pos, vstar, dv, dx, dt, separate):
     """u* += dv, r += dt dv (+ dx when overlaps are separated)."""
-    for i in prange(pos.shape[0]):
+    for i in range(pos.shape[0]):
         vstar[i, 0] += dv[i, 0]
         vstar[i, 1] += dv[i, 1]
         pos[i, 0] += dt * dv[i, 0]

@@ -123,11 +123,11 @@ def build(pos: np.ndarray, active: np.ndarray, radius: float) -> tuple[np.ndarra
     return start, nbr
 
 
-@pjit
+@jit
 def max_displacement(pos, ref, active):
     """Largest |pos_i - ref_i| over the active particles (m)."""
     m = 0.0
-    for i in prange(pos.shape[0]):
+    for i in range(pos.shape[0]):
         d = 0.0
         if active[i]:
             dx = pos[i, 0] - ref[i, 0]
