@@ -11,6 +11,8 @@ import numpy as np
 
 from .jit import jit, pjit, prange
 
+NBR_DTYPE = np.uint32  # neighbour indices: unsigned, so kernels gather without numba's wrap-around test
+
 
 @jit
 def bin_particles(pos, active, cell, xmin, ymin, nx, ny, cell_of, order, cell_start):
@@ -96,13 +98,14 @@ def fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2max, start,
 def build(pos: np.ndarray, active: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Neighbour list of the active particles within ``radius`` (m).
 
-    Returns ``(start, nbr)``: the neighbours of i are ``nbr[start[i]:start[i + 1]]`` (int64).
+    Returns ``(start, nbr)``: the neighbours of i are ``nbr[start[i]:start[i + 1]]`` (start int64; nbr uint32,
+    so that kernels index with it without numba's negative-index wrap-around, and the list is half the bytes).
     """
     n = pos.shape[0]
     idx = np.flatnonzero(active)
     start = np.zeros(n + 1, np.int64)
     if idx.size == 0:
-        return start, np.zeros(0, np.int64)
+        return start, np.zeros(0, np.uint32)
     p = pos[idx]
     xmin, ymin = p.min(axis=0) - 1e-9
     xmax, ymax = p.max(axis=0) + 1e-9
@@ -118,7 +121,7 @@ def build(pos: np.ndarray, active: np.ndarray, radius: float) -> tuple[np.ndarra
     spos = pos[order[: idx.size]]
     count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2, counts)
     np.cumsum(counts, out=start[1:])
-    nbr = np.empty(start[-1], np.int64)
+    nbr = np.empty(start[-1], NBR_DTYPE)
     fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2, start, nbr)
     return start, nbr
 
