@@ -12,6 +12,7 @@ import numpy as np
 
 from . import diagnostics as dg
 from . import kinds as K
+from .kernels import mps as km
 
 
 class SimulationError(RuntimeError):
@@ -108,9 +109,13 @@ class Simulation:
     # --- checks --------------------------------------------------------------------------------------------
     def check(self, step_dt: float) -> None:
         m = self.model
-        mob = (m.kind == K.FLUID) | (m.kind == K.TIMBER)
-        bad = ~np.isfinite(m.pos[mob]).all(axis=1) | ~np.isfinite(m.vel[mob]).all(axis=1)
-        if bad.any():
+        x0, x1, y0, _ = self.scene.bounds
+        any_bad, any_out, nmax = km.mobile_health(m.pos, m.vel, m.kind, m.n_star, x0, x1, y0)  # the usual case
+        mob = None
+        if any_bad or any_out or nmax > 5.0 * m.n0:
+            mob = (m.kind == K.FLUID) | (m.kind == K.TIMBER)
+        if any_bad:
+            bad = ~np.isfinite(m.pos[mob]).all(axis=1) | ~np.isfinite(m.vel[mob]).all(axis=1)
             ids = np.flatnonzero(mob)[bad][:5]
             raise SimulationError("nan", f"non-finite position or velocity at t = {m.t:.6g} s, step {m.steps}, "
                                   f"particles {ids.tolist()}")
@@ -123,8 +128,7 @@ class Simulation:
             raise SimulationError("domain", f"particles left the domain without passing the outflow at "
                                   f"t = {m.t:.6g} s, step {m.steps}: {ids.tolist()} at "
                                   f"{np.round(m.pos[ids], 3).tolist()}")
-        if not self.scene.open_domain:
-            x0, x1, y0, _ = self.scene.bounds
+        if not self.scene.open_domain and any_out:
             p = m.pos[mob]
             out = (p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0)
             if out.any():
@@ -140,7 +144,6 @@ class Simulation:
         if step_dt < self.cfg.time.dt_min:
             raise SimulationError("dt", f"time step {step_dt:.3g} s fell below time.dt_min = "
                                   f"{self.cfg.time.dt_min:g} s at t = {m.t:.6g} s (max speed {m.max_speed():.3g} m/s)")
-        nmax = float(m.n_star[mob].max()) if mob.any() else 0.0
         if nmax > 5.0 * m.n0:
             i = int(np.flatnonzero(mob)[np.argmax(m.n_star[mob])])
             raise SimulationError("density", f"number density blow-up at t = {m.t:.6g} s: n* = {nmax:.3g} "

@@ -592,3 +592,25 @@ def any_inside(pos, kind, rects):
             if x > rects[r, 0] and x < rects[r, 1] and y > rects[r, 2] and y < rects[r, 3]:
                 return True
     return False
+
+
+@jit
+def mobile_health(pos, vel, kind, n_star, x0, x1, y0):
+    """One pass over the fluid and timber particles for the blow-up detectors: (some position or velocity is
+    not finite, some particle is outside x0 < x < x1, y > y0, the largest n*)."""
+    bad = False
+    out = False
+    nmax = 0.0
+    for i in range(pos.shape[0]):
+        ki = kind[i]
+        if ki != FLUID and ki != TIMBER:
+            continue
+        x = pos[i, 0]
+        y = pos[i, 1]
+        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(vel[i, 0]) and np.isfinite(vel[i, 1])):
+            bad = True
+        if x < x0 or x > x1 or y < y0:
+            out = True
+        if n_star[i] > nmax:
+            nmax = n_star[i]
+    return bad, out, nmax
