@@ -131,7 +131,7 @@ def surface_flags(kind, n_star, count, n0, beta, count0, ratio, mode, centroid, 
         surface_out[i] = s
 
 
-@pjit
+@jit
 def ppe_unknown_flags(pos, kind, surface, start, nbr, re_lap, unk_out):
     """Which particles are pressure unknowns; returns their count.
 
@@ -141,7 +141,7 @@ def ppe_unknown_flags(pos, kind, surface, start, nbr, re_lap, unk_out):
     npart = pos.shape[0]
     re2 = re_lap * re_lap
     m = 0
-    for i in prange(npart):
+    for i in range(npart):
         ki = kind[i]
         u = False
         if not surface[i]:
@@ -225,11 +225,11 @@ def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
         counts[row] = q - p0
 
 
-@pjit
+@jit
 def ppe_compact(rows, start, buf_idx, buf_dat, indptr, indices, data, unk, src, p, b_out, x0_out):
     """Copy the padded rows into the CSR arrays (``indptr`` already summed from the row lengths), and gather
     the right-hand side (the source where unknown, else 0) and the warm start (the last pressure)."""
-    for r in prange(rows.shape[0]):
+    for r in range(rows.shape[0]):
         i = rows[r]
         p0 = start[i] + i
         q0 = indptr[r]
