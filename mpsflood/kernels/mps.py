@@ -253,6 +253,42 @@ def scatter_pressure(rows, unk, x, clamp, p_out):
         p_out[i] = v
 
 
+@jit
+def _gradient_sum(pos, kind, p, b, ai, start, nbr, re_grad, i):
+    """sum_j (a_i + p_j - b_j) r_ij w(r) / r^2 over the non-dummy neighbours of i (the sum of seed eq. 3)."""
+    gx = 0.0
+    gy = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = nbr[k]
+        kj = kind[j]
+        if kj == DUMMY or kj == REMOVED:
+            continue
+        rx = pos[j, 0] - pos[i, 0]
+        ry = pos[j, 1] - pos[i, 1]
+        r2 = max(rx * rx + ry * ry, _TINY)
+        w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
+        f = (ai + p[j] - b[j]) * w / r2
+        gx += f * rx
+        gy += f * ry
+    return gx, gy
+
+
+@jit
+def _min_near(pos, kind, p, start, nbr, re2, i):
+    """min of p over i and its non-dummy neighbours closer than sqrt(re2)."""
+    m = p[i]
+    for k in range(start[i], start[i + 1]):
+        j = nbr[k]
+        kj = kind[j]
+        if kj == DUMMY or kj == REMOVED:
+            continue
+        rx = pos[j, 0] - pos[i, 0]
+        ry = pos[j, 1] - pos[i, 1]
+        if rx * rx + ry * ry < re2:
+            m = min(m, p[j])
+    return m
+
+
 @pjit
 def pressure_gradient(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho, du_out):
     """Velocity correction du_i = -(dt / rho_i) <grad p>_i for fluid and timber particles, with
@@ -271,21 +307,7 @@ def pressure_gradient(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho
         ki = kind[i]
         if ki != FLUID and ki != TIMBER:
             continue
-        ai = a[i]
-        gx = 0.0
-        gy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
-            f = (ai + p[j] - b[j]) * w / r2
-            gx += f * rx
-            gy += f * ry
+        gx, gy = _gradient_sum(pos, kind, p, b, a[i], start, nbr, re_grad, i)
         du_out[i, 0] = -dt * inv_rho[i] * coef * gx
         du_out[i, 1] = -dt * inv_rho[i] * coef * gy
 
@@ -394,20 +416,10 @@ def neighbourhood_min(pos, kind, p, start, nbr, re, every, out):
     npart = pos.shape[0]
     re2 = re * re
     for i in prange(npart):
-        m = p[i]
         if not every and kind[i] != FLUID and kind[i] != TIMBER:
-            out[i] = m
-            continue
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            if rx * rx + ry * ry < re2:
-                m = min(m, p[j])
-        out[i] = m
+            out[i] = p[i]
+        else:
+            out[i] = _min_near(pos, kind, p, start, nbr, re2, i)
 
 
 @jit
@@ -507,10 +519,10 @@ def contact_surface(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset
 
 
 @pjit
-def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+def pressure_gradient_standard(pos, kind, p, zeros, start, nbr, re_grad, coef, dt, inv_rho, du_out):
     """Seed eq. 3 in one pass per particle: the neighbourhood minimum p^_i (as :func:`neighbourhood_min`) and
     then du_i = -(dt / rho_i) (d / n0) sum_j (p_j - p^_i) r_ij w(r) / r^2 (as :func:`pressure_gradient` with
-    a = -p^, b = 0), reading the particle's neighbours twice while they are in cache."""
+    a = -p^, b = ``zeros``), reading the particle's neighbours twice while they are in cache."""
     npart = pos.shape[0]
     re2 = re_grad * re_grad
     for i in prange(npart):
@@ -519,30 +531,8 @@ def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_
         ki = kind[i]
         if ki != FLUID and ki != TIMBER:
             continue
-        m = p[i]
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            if rx * rx + ry * ry < re2:
-                m = min(m, p[j])
-        gx = 0.0
-        gy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
-            f = (p[j] - m) * w / r2
-            gx += f * rx
-            gy += f * ry
+        m = _min_near(pos, kind, p, start, nbr, re2, i)
+        gx, gy = _gradient_sum(pos, kind, p, zeros, -m, start, nbr, re_grad, i)
         du_out[i, 0] = -dt * inv_rho[i] * coef * gx
         du_out[i, 1] = -dt * inv_rho[i] * coef * gy
 

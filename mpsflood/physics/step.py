@@ -113,6 +113,7 @@ class Model:
         self._ppe = PPEAssembler()
         self._grad = getattr(self, f"_grad_{pr.gradient}")
         self.pmin = np.zeros(n)
+        self._zeros = np.zeros(n)
         self._fs_mode = {"number_density": 0, "neighbour_count": 1, "centroid": 2}[cfg.free_surface.criterion]
         self.centroid = np.zeros(n)
         # wetted solid-solid gaps: only when there are timbers to touch something
@@ -303,7 +304,7 @@ class Model:
     # --- pressure gradient variants: the velocity correction into self._dv ------------------------------------
     def _grad_standard(self, start, nbr, dt):
         """Seed eq. 3 (Koshizuka & Oka 1996): p_j - p^_i, the minimum and the sum in one pass."""
-        km.pressure_gradient_standard(self.pos, self.kind, self.p, start, nbr, self.re_grad,
+        km.pressure_gradient_standard(self.pos, self.kind, self.p, self._zeros, start, nbr, self.re_grad,
                                       self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
 
     def _grad_cmps(self, start, nbr, dt):
