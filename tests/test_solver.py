@@ -62,13 +62,11 @@ def test_vcycle_is_a_symmetric_preconditioner():
     h = Hierarchy(pyamg.ruge_stuben_solver(A.sorted_indices(), max_coarse=200))
     rng = np.random.default_rng(5)
     u, v = rng.normal(size=(2, A.shape[0]))
-    ip, ii = A.indptr.view(np.uint32), A.indices.view(np.uint32)
-    la.diagonal(ip, ii, A.data, h.dg[:A.shape[0]])
+    op0 = (A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data)
+    la.diagonal(*op0, h.dg[:A.shape[0]])
 
     def m(r):
-        la.vcycle(h.lev, ip, ii, A.data, h.Ap, h.Ai, h.Ad, h.dg, h.Rp, h.Ri, h.Rd, h.Pp, h.Pi, h.Pd, h.Cinv,
-                  *h.work, la.NBLK, r)
-        return h.work[1][:A.shape[0]].copy()
+        return h.vcycle(op0, r).copy()
 
     mu, mv = m(u), m(v)
     assert abs(mu @ v - u @ mv) < 1e-10 * abs(mu @ v)

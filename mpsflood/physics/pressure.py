@@ -2,9 +2,11 @@
 
 The matrix is symmetric positive definite (the quasi-compressibility term makes it definite even for a fluid
 group with no free-surface particle), so an AMG-preconditioned conjugate gradient is used. PyAMG builds the
-Ruge-Stuben (``rs_cg``) or smoothed-aggregation (``sa_cg``) hierarchy; :mod:`mpsflood.kernels.linalg` runs
-the V-cycle (block Gauss-Seidel, dense coarsest solve) and the CG over its arrays in one compiled call, with
-no Python between levels or iterations. ``rs_cg_pyamg`` keeps PyAMG's own cycle and CG, for comparison.
+Ruge-Stuben (``rs_cg``) or smoothed-aggregation (``sa_cg``) hierarchy; it is flattened once per setup into
+uint32/float64 arrays, and the V-cycle (block Gauss-Seidel, dense coarsest solve) and the CG run over them with
+the kernels of :mod:`mpsflood.kernels.linalg`, a dozen calls per iteration. (One compiled call for the whole
+CG was measured: no faster, 0-6 %, and 4 s more of first-time compilation.) ``rs_cg_pyamg`` keeps PyAMG's own
+cycle and CG, for comparison.
 
 The hierarchy is kept and reused as a preconditioner while the unknown count is unchanged and the iteration
 count stays within ``2 x`` the count right after a rebuild, at most ``reuse`` steps; the finest level is always
@@ -105,12 +107,81 @@ class Hierarchy:
         self.work = [np.zeros(vo) for _ in range(4)]
         self.levels = L
         self.complexity = sum(lv.A.nnz for lv in levels) / levels[0].A.nnz
+        # per-level views: the cycle below calls one compiled kernel per level and operation
+        wb, wx, wr, wo = self.work
+        self._lv = []
+        for lv in range(L):
+            n, ao, ai0, ro, ri0, po, pi0, o = (int(v) for v in self.lev[lv])
+            nc = int(self.lev[lv + 1, 0]) if lv < L - 1 else 0
+            oc = int(self.lev[lv + 1, 7]) if lv < L - 1 else 0
+            op = None if lv == 0 else (self.Ap[ao:ao + n + 1], self.Ai[ai0:], self.Ad[ai0:])
+            R = (self.Rp[ro:ro + nc + 1], self.Ri[ri0:], self.Rd[ri0:]) if lv < L - 1 else None
+            P = (self.Pp[po:po + n + 1], self.Pi[pi0:], self.Pd[pi0:]) if lv < L - 1 else None
+            self._lv.append(dict(n=n, op=op, R=R, P=P, dg=self.dg[o:o + n], x=wx[o:o + n], b=wb[o:o + n],
+                                 r=wr[o:o + n], xo=wo[o:o + n], nb=max(1, min(la.NBLK, n // 256)),
+                                 xc=wx[oc:oc + nc], bc=wb[oc:oc + nc]))
+
+    def vcycle(self, op0, rhs):
+        """M^-1 rhs: one V-cycle from a zero guess; level 0 is the current matrix ``op0`` = (indptr, indices,
+        data), the coarser levels, R and P are the hierarchy's. Block Gauss-Seidel forward before the coarse
+        correction and backward after it, so M is symmetric; the coarsest level is solved with its inverse.
+        Returns a view of a work vector."""
+        lvs = self._lv
+        top = lvs[0]
+        top["b"][:] = rhs
+        top["x"][:] = 0.0
+        for k in range(len(lvs) - 1):
+            L = lvs[k]
+            ap, ai, ad = op0 if k == 0 else L["op"]
+            la.smooth_sweep(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], False)
+            la.residual(ap, ai, ad, L["x"], L["b"], L["r"])
+            la.apply_operator(*L["R"], L["r"], L["bc"], False)
+            L["xc"][:] = 0.0
+        last = lvs[-1]
+        np.dot(self.Cinv, last["b"], out=last["x"])
+        for k in range(len(lvs) - 2, -1, -1):
+            L = lvs[k]
+            ap, ai, ad = op0 if k == 0 else L["op"]
+            la.apply_operator(*L["P"], L["xc"], L["x"], True)
+            la.smooth_sweep(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], True)
+        return top["x"]
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray, x: np.ndarray, tol: float, maxiter: int):
-        """CG on the current matrix A from the guess x (updated in place); returns (iterations, residual)."""
-        return la.pcg(A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data, b, x, tol, maxiter,
-                      self.lev, self.Ap, self.Ai, self.Ad, self.dg, self.Rp, self.Ri, self.Rd, self.Pp, self.Pi,
-                      self.Pd, self.Cinv, la.NBLK, *self.work)
+        """CG on the current matrix A from the guess x (updated in place) until ||r|| <= tol ||b||; returns
+        (iterations, ||r|| / ||b||), r the recursively updated residual."""
+        ip, ii, ad = A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data
+        op0 = (ip, ii, ad)
+        n = b.shape[0]
+        la.diagonal(ip, ii, ad, self.dg[:n])
+        q = np.empty(n)
+        la.spmv(ip, ii, ad, x, q)
+        r = b - q
+        bnorm = float(np.sqrt(la.dot(b, b))) or 1.0
+        rn = float(np.sqrt(la.dot(r, r)))
+        if rn <= tol * bnorm:
+            return 0, rn / bnorm
+        z = self.vcycle(op0, r)
+        p = z.copy()
+        rz = la.dot(r, z)
+        its = 0
+        while its < maxiter:
+            its += 1
+            la.spmv(ip, ii, ad, p, q)
+            pq = la.dot(p, q)
+            if not pq > 0.0:
+                break
+            alpha = rz / pq
+            x += alpha * p
+            r -= alpha * q
+            rn = float(np.sqrt(la.dot(r, r)))
+            if rn <= tol * bnorm:
+                break
+            z = self.vcycle(op0, r)
+            rz1 = la.dot(r, z)
+            p *= rz1 / rz
+            p += z
+            rz = rz1
+        return its, rn / bnorm
 
 
 class PressureSolver:
