@@ -62,8 +62,8 @@ def test_vcycle_is_a_symmetric_preconditioner():
     h = Hierarchy(pyamg.ruge_stuben_solver(A.sorted_indices(), max_coarse=200))
     rng = np.random.default_rng(5)
     u, v = rng.normal(size=(2, A.shape[0]))
-    op0 = (A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data)
-    la.diagonal(*op0, h.dg[:A.shape[0]])
+    op0 = h.finest(A)
+    h.set_finest(op0)
 
     def m(r):
         return h.vcycle(op0, r).copy()

@@ -1,7 +1,7 @@
 """Sparse linear-algebra kernels of the pressure solve: CSR product, dot, and the pieces of an AMG V-cycle.
 
 PyAMG builds the Ruge-Stuben hierarchy (levels of CSR operators A, interpolation P and restriction R);
-:class:`mpsflood.physics.pressure.Hierarchy` flattens it and drives the V-cycle and the CG with these kernels.
+:class:`mpsflood.physics.pressure.Hierarchy` copies it and drives the V-cycle and the CG with these kernels.
 
 Determinism: every sum over rows is formed in order (the parallel loops write one row each), so results do
 not depend on how threads are scheduled, nor on the thread count. The smoother is a block ("hybrid")

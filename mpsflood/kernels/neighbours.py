@@ -158,12 +158,9 @@ class VerletList:
         self._active = None
         self.builds = 0
 
-    def displacement(self, pos) -> float:
-        """Largest displacement of an active particle since the build (m)."""
-        return float(max_displacement(pos, self._ref, self._active))
-
     def valid(self, pos) -> bool:
-        return self.start is not None and self.displacement(pos) < 0.5 * self.skin
+        """No active particle has moved half the skin since the build."""
+        return self.start is not None and max_displacement(pos, self._ref, self._active) < 0.5 * self.skin
 
     def invalidate(self) -> None:
         self.start = None

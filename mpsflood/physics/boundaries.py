@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import kinds as K
+from ..kernels.mps import any_inside
 
 
 class Inflow:
@@ -61,9 +62,9 @@ class Outflow:
         self.removed = 0
         self.escaped = np.zeros(0, np.int64)
 
-    def remove(self, vstar=None) -> int:
+    def remove(self, vstar=None) -> None:
         """Mark the particles past the outflow removed (velocity, predicted velocity ``vstar`` if given, and
-        pressure set to 0); returns how many."""
+        pressure set to 0)."""
         m = self.model
         x0, _, y0, y1 = self.bounds
         p = m.pos
@@ -78,7 +79,6 @@ class Outflow:
             m.p[ids] = 0.0
             self.removed += int(ids.size)
         self.escaped = np.flatnonzero(live & ~passed & ((p[:, 0] < x0) | (p[:, 1] < y0) | (p[:, 1] > y1)))
-        return int(np.count_nonzero(passed))
 
 
 class BedResistance:
@@ -133,16 +133,13 @@ class WallGuard:
         r = np.array(rects, float).reshape(-1, 4)
         self.rects = r + np.array([e, -e, e, -e])
         self.corrections = 0
-        from ..kernels.mps import any_inside
-
-        self._any_inside = any_inside
 
     def _inside(self, p, r):
         return (p[:, 0] > r[0]) & (p[:, 0] < r[1]) & (p[:, 1] > r[2]) & (p[:, 1] < r[3])
 
     def apply(self) -> None:
         m = self.model
-        if not self._any_inside(m.pos, m.kind, self.rects):  # the usual case, found in one compiled pass
+        if not any_inside(m.pos, m.kind, self.rects):  # the usual case, found in one compiled pass
             return
         fl = np.flatnonzero(m.kind == K.FLUID)
         if fl.size == 0:

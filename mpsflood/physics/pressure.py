@@ -2,11 +2,11 @@
 
 The matrix is symmetric positive definite (the quasi-compressibility term makes it definite even for a fluid
 group with no free-surface particle), so an AMG-preconditioned conjugate gradient is used. PyAMG builds the
-Ruge-Stuben (``rs_cg``) or smoothed-aggregation (``sa_cg``) hierarchy; it is flattened once per setup into
-uint32/float64 arrays, and the V-cycle (block Gauss-Seidel, dense coarsest solve) and the CG run over them with
-the kernels of :mod:`mpsflood.kernels.linalg`, a dozen calls per iteration. (One compiled call for the whole
-CG was measured: no faster, 0-6 %, and 4 s more of first-time compilation.) ``rs_cg_pyamg`` keeps PyAMG's own
-cycle and CG, for comparison.
+Ruge-Stuben (``rs_cg``) or smoothed-aggregation (``sa_cg``) hierarchy; it is copied once per setup into
+uint32/float64 arrays per level, and the V-cycle (block Gauss-Seidel, dense coarsest solve) and the CG run over
+them with the kernels of :mod:`mpsflood.kernels.linalg`, a dozen calls per iteration. (One compiled call for the whole
+CG was measured: 2-6 % faster a step, but 5 s more of first-time compilation, over the 15 s budget.)
+``rs_cg_pyamg`` keeps PyAMG's own cycle and CG, for comparison.
 
 The hierarchy is kept and reused as a preconditioner while the unknown count is unchanged and the iteration
 count stays within ``2 x`` the count right after a rebuild, at most ``reuse`` steps; the finest level is always
@@ -60,72 +60,47 @@ class PPEAssembler:
 
 
 class Hierarchy:
-    """A PyAMG hierarchy flattened into the arrays of :func:`mpsflood.kernels.linalg.pcg`."""
+    """A PyAMG hierarchy as uint32/float64 arrays per level, and the V-cycle and CG over them
+    (:mod:`mpsflood.kernels.linalg`)."""
 
     def __init__(self, ml):
         levels = ml.levels
-        L = len(levels)
-        self.lev = np.zeros((L, 8), np.int64)
-        Ap, Ai, Ad, Rp, Ri, Rd, Pp, Pi, Pd = ([] for _ in range(9))
-        ao = ai = ro = ri = po = pi = vo = 0
-        for lv, level in enumerate(levels):
-            n = level.A.shape[0]
-            self.lev[lv] = (n, ao, ai, ro, ri, po, pi, vo)
-            vo += n
-            if lv > 0:
-                A = level.A.tocsr()
-                Ap.append(A.indptr)
-                Ai.append(A.indices)
-                Ad.append(A.data)
-                ao += n + 1
-                ai += A.nnz
-            if lv < L - 1:
-                R, P = level.R.tocsr(), level.P.tocsr()
-                Rp.append(R.indptr)
-                Ri.append(R.indices)
-                Rd.append(R.data)
-                Pp.append(P.indptr)
-                Pi.append(P.indices)
-                Pd.append(P.data)
-                ro += R.shape[0] + 1
-                ri += R.nnz
-                po += P.shape[0] + 1
-                pi += P.nnz
+        u = np.uint32
 
-        def cat(parts, dtype):
-            return np.concatenate(parts).astype(dtype) if parts else np.zeros(1, dtype)
+        def csr(M):
+            M = M.tocsr()
+            return M.indptr.astype(u), M.indices.astype(u), M.data.astype(np.float64)
 
-        u, f = np.uint32, np.float64
-        self.Ap, self.Ai, self.Ad = cat(Ap, u), cat(Ai, u), cat(Ad, f)
-        self.Rp, self.Ri, self.Rd = cat(Rp, u), cat(Ri, u), cat(Rd, f)
-        self.Pp, self.Pi, self.Pd = cat(Pp, u), cat(Pi, u), cat(Pd, f)
-        self.dg = np.zeros(vo)
-        for lv in range(1, L):
-            o, n = self.lev[lv, 7], self.lev[lv, 0]
-            self.dg[o:o + n] = levels[lv].A.diagonal()
-        self.Cinv = np.linalg.inv(levels[-1].A.toarray())
-        self.work = [np.zeros(vo) for _ in range(4)]
-        self.levels = L
-        self.complexity = sum(lv.A.nnz for lv in levels) / levels[0].A.nnz
-        # per-level views: the cycle below calls one compiled kernel per level and operation
-        wb, wx, wr, wo = self.work
         self._lv = []
-        for lv in range(L):
-            n, ao, ai0, ro, ri0, po, pi0, o = (int(v) for v in self.lev[lv])
-            nc = int(self.lev[lv + 1, 0]) if lv < L - 1 else 0
-            oc = int(self.lev[lv + 1, 7]) if lv < L - 1 else 0
-            op = None if lv == 0 else (self.Ap[ao:ao + n + 1], self.Ai[ai0:], self.Ad[ai0:])
-            R = (self.Rp[ro:ro + nc + 1], self.Ri[ri0:], self.Rd[ri0:]) if lv < L - 1 else None
-            P = (self.Pp[po:po + n + 1], self.Pi[pi0:], self.Pd[pi0:]) if lv < L - 1 else None
-            self._lv.append(dict(n=n, op=op, R=R, P=P, dg=self.dg[o:o + n], x=wx[o:o + n], b=wb[o:o + n],
-                                 r=wr[o:o + n], xo=wo[o:o + n], nb=max(1, min(la.NBLK, n // 256)),
-                                 xc=wx[oc:oc + nc], bc=wb[oc:oc + nc]))
+        for k, level in enumerate(levels):
+            n = level.A.shape[0]
+            last = k == len(levels) - 1
+            self._lv.append(dict(
+                op=None if k == 0 else csr(level.A),  # level 0 is the current matrix, given to each solve
+                R=None if last else csr(level.R), P=None if last else csr(level.P),
+                dg=np.zeros(n) if k == 0 else level.A.diagonal().astype(np.float64),
+                x=np.zeros(n), b=np.zeros(n), r=np.zeros(n), xo=np.zeros(n),
+                nb=max(1, min(la.NBLK, n // 256))))
+        for k in range(len(levels) - 1):  # the coarse level's vectors, seen from the fine one
+            self._lv[k]["xc"], self._lv[k]["bc"] = self._lv[k + 1]["x"], self._lv[k + 1]["b"]
+        self.Cinv = np.linalg.inv(levels[-1].A.toarray())
+        self.levels = len(levels)
+        self.complexity = sum(lv.A.nnz for lv in levels) / levels[0].A.nnz
+
+    @staticmethod
+    def finest(A: sp.csr_matrix):
+        """The current matrix as the (indptr, indices, data) of level 0, indices viewed as uint32."""
+        return A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data
+
+    def set_finest(self, op0) -> None:
+        """Take level 0's diagonal from the current matrix (once per solve)."""
+        la.diagonal(*op0, self._lv[0]["dg"])
 
     def vcycle(self, op0, rhs):
-        """M^-1 rhs: one V-cycle from a zero guess; level 0 is the current matrix ``op0`` = (indptr, indices,
-        data), the coarser levels, R and P are the hierarchy's. Block Gauss-Seidel forward before the coarse
-        correction and backward after it, so M is symmetric; the coarsest level is solved with its inverse.
-        Returns a view of a work vector."""
+        """M^-1 rhs: one V-cycle from a zero guess; level 0 is the current matrix ``op0`` (:meth:`finest`, its
+        diagonal taken by :meth:`set_finest`), the coarser levels, R and P are the hierarchy's. Block
+        Gauss-Seidel forward before the coarse correction and backward after it, so M is symmetric; the coarsest
+        level is solved with its inverse. Returns level 0's work vector (overwritten by the next cycle)."""
         lvs = self._lv
         top = lvs[0]
         top["b"][:] = rhs
@@ -149,10 +124,10 @@ class Hierarchy:
     def solve(self, A: sp.csr_matrix, b: np.ndarray, x: np.ndarray, tol: float, maxiter: int):
         """CG on the current matrix A from the guess x (updated in place) until ||r|| <= tol ||b||; returns
         (iterations, ||r|| / ||b||), r the recursively updated residual."""
-        ip, ii, ad = A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data
-        op0 = (ip, ii, ad)
+        op0 = self.finest(A)
+        ip, ii, ad = op0
+        self.set_finest(op0)
         n = b.shape[0]
-        la.diagonal(ip, ii, ad, self.dg[:n])
         q = np.empty(n)
         la.spmv(ip, ii, ad, x, q)
         r = b - q
@@ -246,7 +221,7 @@ class PressureSolver:
 
     def _residual(self, A, b, x, bnorm):
         r = np.empty_like(b)
-        la.spmv(A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data, x, r)
+        la.spmv(*Hierarchy.finest(A), x, r)
         np.subtract(b, r, out=r)
         return float(np.sqrt(la.dot(r, r))) / bnorm
 

@@ -107,6 +107,7 @@ class Model:
         else:
             self._fill_a = (self._lap_a, 0.0)
         self._row = None
+        self._numbered_at = -1  # neighbour-list build at which the numbering was last examined
         self._inflow_margin = 1.0  # m: soluble-wall particles numbered ahead of their activation
         self._rows = None
         self._unk = np.zeros(n, np.bool_)
@@ -165,8 +166,15 @@ class Model:
         The numbering holds the fluid, timber and wall particles and the soluble wall's particles up to a
         margin beyond its active reach; a particle that leaves the solve (removed at the outflow, a surface
         particle) keeps an identity row. It is renumbered only when a particle outside it becomes eligible, or
-        when the hierarchy is due for a rebuild anyway and rows have gone stale.
+        when the hierarchy is due for a rebuild anyway and rows have gone stale. The active set and the kinds
+        change only at a neighbour-list rebuild (removals, the soluble wall's reach; a soluble-wall particle that
+        turns fluid already has its row), so between rebuilds the numbering is looked at only when the hierarchy
+        is due.
         """
+        due = self.solver.due()
+        if self._row is not None and not due and self._numbered_at == self.nlist.builds:
+            return self._row, self._rows
+        self._numbered_at = self.nlist.builds
         kind = self.kind
         need = (kind == K.FLUID) | (kind == K.TIMBER) | (kind == K.WALL)
         keep = need
@@ -175,8 +183,7 @@ class Model:
             keep = need | (self.inflow.active_mask(margin=self._inflow_margin) & blk)
             need = need | (self._active & blk)
         row = self._row
-        if (row is None or np.any(need & (row < 0))
-                or (self.solver.due() and np.any(~keep & (row >= 0)))):
+        if row is None or np.any(need & (row < 0)) or (due and np.any(~keep & (row >= 0))):
             row = np.empty(self.n, np.int64)
             km.number_rows(keep, row)
             self._row, self._rows = row, np.flatnonzero(keep)
@@ -341,6 +348,6 @@ class Model:
     def reset_caches(self) -> None:
         """Forget the neighbour list and the AMG hierarchy. Done at every output record, so a run resumed from a
         record continues exactly as the uninterrupted run did."""
-        self.nlist.start = None
+        self.nlist.invalidate()
         self.solver.reset()
         self._row = None
