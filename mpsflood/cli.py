@@ -1,4 +1,4 @@
-"""Command-line interface: ``mpsflood run | check | plot | bench``.
+"""Command-line interface: ``mpsflood run | check | plot | export | animate | info | bench``.
 
 Heavy imports (numpy, numba, netCDF4, matplotlib) live inside the commands so ``mpsflood --help`` is instant.
 Exit codes: 0 success, 2 bad config or option, 3 the run blew up (diagnosis printed, file kept), 130 / 143
@@ -170,9 +170,115 @@ def plot(path, outdir, times, window):
             raise ValueError("window must be x0,x1 with x0 < x1")
     except ValueError as e:
         _fail(f"--times/--window: {e}")
-    files = plot_all(path, outdir, tl, win)
+    _open_run(path).close()  # not an mpsflood run, or an empty one: exit 2 with one line
+    try:
+        files = plot_all(path, outdir, tl, win)
+    except ValueError as e:
+        _fail(str(e))
     for f in files:
         click.echo(f)
+
+
+def _open_run(path):
+    from .output.reader import Run, RunFileError
+
+    try:
+        return Run(path)
+    except RunFileError as e:
+        _fail(str(e))
+
+
+def _floats(text, option):
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        _fail(f"{option} {text!r}: allowed is comma-separated numbers, e.g. 1.7,2.2")
+
+
+def _progress_bar(n, label, enabled):
+    import contextlib
+
+    if not enabled:
+        return contextlib.nullcontext(None)
+    return click.progressbar(length=n, label=label, file=sys.stderr, show_pos=True)
+
+
+@main.command()
+@click.argument("path", metavar="RUN.nc", type=click.Path(dir_okay=False))
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), required=True, help="output folder")
+@click.option("--format", "fmt", type=click.Choice(["vtk", "csv"]), default="vtk", show_default=True,
+              help="vtk: one .vtp per record and a .pvd time series for ParaView; csv: one .csv per record")
+@click.option("--times", default=None, help="comma-separated times (s): the records nearest to them")
+@click.option("--every", default=1, show_default=True, type=int, help="every N-th record (without --times)")
+@click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
+def export(path, outdir, fmt, times, every, progress):
+    """Export a run's particle records for ParaView (VTK PolyData + .pvd) or spreadsheets (CSV)."""
+    from .output.reader import RunFileError
+    from .output.vtk import export as do_export
+
+    with _open_run(path) as run:
+        try:
+            ks = run.select(_floats(times, "--times") if times else None, every)
+            run.require_particles("export")
+        except RunFileError as e:
+            _fail(str(e))
+        if progress is None:
+            progress = sys.stderr.isatty()
+        with _progress_bar(len(ks), f"export {len(ks)} records", progress) as bar:
+            files = do_export(run, outdir, ks, fmt, progress=bar.update if bar is not None else None)
+    main_file = files[-1] if fmt == "vtk" else Path(outdir)
+    click.echo(f"{len(ks)} records -> {main_file}" + (" (open it in ParaView)" if fmt == "vtk" else ""))
+
+
+@main.command()
+@click.argument("path", metavar="RUN.nc", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False), required=True, help="FILE.gif or FILE.mp4")
+@click.option("--color", "colour", default="kind", show_default=True, help="kind, pressure or speed")
+@click.option("--window", default=None, help="x0,x1 of the view (m; default: around the bridge, or the scene)")
+@click.option("--fps", default=10.0, show_default=True, type=float, help="frames per second")
+@click.option("--span", default=None, help="t0,t1: only the records in this span (s)")
+@click.option("--every", default=1, show_default=True, type=int, help="every N-th record")
+@click.option("--size", default=None, help="WIDTHxHEIGHT in pixels (default 960 wide, height from the view)")
+@click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
+def animate(path, output, colour, window, fps, span, every, size, progress):
+    """Animate a run's particles into a GIF or an MP4 (timbers outlined, the deck drawn, time stamp, colour bar)."""
+    from .output.reader import RunFileError
+    from .plotting.animation import animate as do_animate
+    from .plotting.animation import parse_size
+
+    with _open_run(path) as run:
+        try:
+            win = _floats(window, "--window") if window else None
+            if win is not None and (len(win) != 2 or win[0] >= win[1]):
+                raise RunFileError(f"--window {window}: allowed is x0,x1 with x0 < x1 (m)")
+            ks = run.select(None, every)
+            if span:
+                t01 = _floats(span, "--span")
+                if len(t01) != 2 or t01[0] > t01[1]:
+                    raise RunFileError(f"--span {span}: allowed is t0,t1 with t0 <= t1 (s)")
+                near = run.select(t01, option="--span")
+                first, last = near[0], near[-1]
+                ks = [k for k in ks if first <= k <= last]
+            wh = parse_size(size) if size else None
+            if progress is None:
+                progress = sys.stderr.isatty()
+            with _progress_bar(len(ks), f"animate {len(ks)} frames", progress) as bar:
+                res = do_animate(run, output, colour, win, fps, ks, wh,
+                                 progress=bar.update if bar is not None else None)
+        except RunFileError as e:
+            _fail(str(e))
+    size_mb = Path(res["path"]).stat().st_size / 1e6
+    click.echo(f"{res['frames']} frames, {res['size'][0]}x{res['size'][1]} px, {size_mb:.2f} MB -> {res['path']}")
+
+
+@main.command()
+@click.argument("path", metavar="RUN.nc", type=click.Path(dir_okay=False))
+def info(path):
+    """What a run holds at a glance: title, status, times, particles by kind, events, size."""
+    from .output.info import summary
+
+    with _open_run(path) as run:
+        click.echo(summary(run))
 
 
 @main.command()
@@ -182,8 +288,8 @@ def plot(path, outdir, times, window):
               help="results folder")
 @click.option("--threads", default=None, help="comma-separated thread counts (default 1,2)")
 @click.option("--only", default=None,
-              help="comma-separated sections to run (throughput, work_precision, variants, scene_costs, stability); "
-                   "their results are merged into the folder's results.json")
+              help="comma-separated sections to run (throughput, work_precision, variants, scene_costs, stability, "
+                   "output); their results are merged into the folder's results.json")
 def bench(full, smoke, outdir, threads, only):
     """Benchmarks: throughput by phase, work-precision, pressure-scheme variants, scene costs, stability map."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

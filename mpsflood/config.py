@@ -166,6 +166,9 @@ SCHEMA: dict[str, Any] = {
     "output": {
         "station_dx": F(0.5, 0.0, 1e3, "m", "spacing of depth stations along the channel", lo_open=True),
         "particles": B(True, "write per-particle fields"),
+        "compress": B(True, "zlib-compress the per-particle fields (lossless): on sg07 a third of the size for "
+                      "2 ms more per record (0.3 % of the run); false writes them raw"),
+        "complevel": I(1, 1, 9, "1", "zlib level of output.compress (1 fastest; 9 is 4x slower and 3 % smaller)"),
     },
     "scene": {
         "type": S("tank", ("tank", "channel"), "scene builder"),

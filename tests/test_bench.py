@@ -27,6 +27,10 @@ def test_bench_smoke_writes_complete_finite_results(tmp_path):
         assert (tmp_path / png).stat().st_size > 1000
     assert res["variants"] and all(math.isfinite(v["hydrostatic"]["rms_fluctuation"]) for v in res["variants"])
     assert (tmp_path / "variants.png").stat().st_size > 1000
+    # the output section: the same records, lossless zlib makes the file smaller at every level
+    off, *zl = res["output"]
+    assert off["setting"] == "off" and len(zl) == 3
+    assert all(z["size_mb"] < off["size_mb"] and z["write_ms_per_record"] > 0 for z in zl)
 
 
 @pytest.mark.smoke

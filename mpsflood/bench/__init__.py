@@ -495,7 +495,7 @@ def scene_costs(t_end: float = 0.5) -> list[dict]:
 
 
 # --- the suite ----------------------------------------------------------------------------------------------
-SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability")
+SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability", "output")
 
 
 def check_sections(names) -> list[str]:
@@ -580,6 +580,15 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
             res["stability"].append(r)
             print(f"  {label:34s} {r['status']:14s} {r['detail'][:70]}")
     save()
+    if "output" in sections:
+        from .output import markdown, output_costs
+
+        print("output: file size and write time per output.compress setting (sg07 records):")
+        res["output"] = output_costs(ROOT_CONFIGS / "sg07.toml", 0.5 if smoke else 6.2)
+        for r in res["output"]:
+            print(f"  {r['setting']:8s} {r['size_mb']:7.1f} MB  {r['write_ms_per_record']:6.1f} ms/record")
+        save()
+        (out / "output.md").write_text(markdown(res["output"]) + "\n")
     print(f"results in {out} ({res['total_wall_s']:.0f} s)")
     return res
 

@@ -1,8 +1,11 @@
 """CF-style NetCDF4 time series: the output contract of mpsflood.
 
 Dimensions: ``time`` (unlimited), ``particle`` (every particle the scene ever has, fixed at the start),
-``station`` (depth stations), ``timber``. Every variable has ``units`` and ``long_name``; the full TOML text is
-in the global attribute ``config_toml``. Each record is flushed to disk as soon as it is written.
+``x_station`` (depth stations), ``timber``. Each dimension has a coordinate variable of its name (``x_station``
+holds the stations' x, so xarray indexes the depth series by it: ``ds.depth.sel(x_station=40.0,
+method="nearest")``). Every variable has ``units`` and ``long_name``; the full TOML text is in the global
+attribute ``config_toml``. Each record is flushed to disk as soon as it is written. ``output.compress`` (default on,
+level ``output.complevel`` = 1) stores the per-particle fields with lossless zlib and shuffle.
 """
 
 from __future__ import annotations
@@ -79,34 +82,39 @@ class Writer:
         npart = len(scene.pos)
         ds.createDimension("time", None)
         ds.createDimension("particle", npart)
-        ds.createDimension("station", len(scene.stations))
+        ds.createDimension("x_station", len(scene.stations))
         t = ds.createVariable("time", "f8", ("time",))
         t.units = "s"
         t.long_name = "simulated time"
         t.standard_name = "time"
         t.axis = "T"
-        xs = ds.createVariable("x_station", "f8", ("station",))
+        xs = ds.createVariable("x_station", "f8", ("x_station",))
         xs.units = "m"
-        xs.long_name = "x of depth stations along the bed"
+        xs.long_name = "x of depth stations along the bed (station centres)"
+        xs.axis = "X"
         xs[:] = scene.stations
-        d = ds.createVariable("depth", "f4", ("time", "station"), zlib=True, complevel=1)
+        pv = ds.createVariable("particle", "i4", ("particle",))
+        pv.units = "1"
+        pv.long_name = "particle index (0-based, fixed for the whole run)"
+        pv[:] = np.arange(npart, dtype=np.int32)
+        d = ds.createVariable("depth", "f4", ("time", "x_station"), zlib=True, complevel=1)
         d.units = "m"
         d.long_name = "water depth normal to the bed (fluid area per station width)"
         if n_timbers:
-            dtot = ds.createVariable("depth_total", "f4", ("time", "station"), zlib=True, complevel=1)
+            dtot = ds.createVariable("depth_total", "f4", ("time", "x_station"), zlib=True, complevel=1)
             dtot.units = "m"
             dtot.long_name = "thickness of water and timbers normal to the bed (fluid + timber area per station width)"
-        um = ds.createVariable("depth_mean_u", "f4", ("time", "station"), zlib=True, complevel=1)
+        um = ds.createVariable("depth_mean_u", "f4", ("time", "x_station"), zlib=True, complevel=1)
         um.units = "m s-1"
         um.long_name = "depth-mean x velocity at the station"
         if write_particles:
+            out = cfg.output
+            comp = {"zlib": True, "complevel": int(out.complevel), "shuffle": True} if out.compress else {}
             for name, (units, ln) in PARTICLE_VARS.items():
-                v = ds.createVariable(name, "f4", ("time", "particle"), zlib=True, complevel=1, shuffle=True,
-                                      chunksizes=(1, npart))
+                v = ds.createVariable(name, "f4", ("time", "particle"), chunksizes=(1, npart), **comp)
                 v.units = units
                 v.long_name = ln
-            kv = ds.createVariable("kind", "i1", ("time", "particle"), zlib=True, complevel=1,
-                                   chunksizes=(1, npart))
+            kv = ds.createVariable("kind", "i1", ("time", "particle"), chunksizes=(1, npart), **comp)
             kv.units = "1"
             kv.long_name = "particle kind"
             kv.flag_values = np.arange(len(K.NAMES), dtype=np.int8)

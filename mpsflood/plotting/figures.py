@@ -7,8 +7,19 @@ from pathlib import Path
 import numpy as np
 
 PAPER_TIMES = (1.7, 2.2, 2.7, 3.2, 4.2, 5.2, 6.2)
-KIND_COLOURS = {0: "#3a7bd5", 1: "#444444", 2: "#bbbbbb", 4: "#8c6d46"}
+KIND_COLOURS = {0: "#3a7bd5", 1: "#444444", 2: "#bbbbbb", 3: "#8c6d46", 4: "#a7c4e5"}
 TIMBER_COLOURS = ("#d62728", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
+
+
+def default_window(run) -> tuple[float, float]:
+    """x range (m) shown by default: 10 m upstream to 6 m downstream of the deck's upstream edge in a channel,
+    the whole scene (every particle of the first record) otherwise."""
+    b = run.bridge()
+    if b is not None:
+        return (b.x0 - 10.0, b.x0 + 6.0)
+    x = run.record(0)["x"]
+    pad = 2 * run.l0
+    return (float(np.nanmin(x)) - pad, float(np.nanmax(x)) + pad)
 
 
 def _nearest(times, t):
@@ -16,25 +27,31 @@ def _nearest(times, t):
 
 
 def _save(fig, path) -> str:
-    """Lay out, write (150 dpi) and close a figure; returns the file name."""
+    """Write (150 dpi; the figure is laid out by matplotlib's constrained layout) and close a figure; returns the
+    file name."""
     import matplotlib.pyplot as plt
 
-    fig.tight_layout()
     fig.savefig(path, dpi=150)
     plt.close(fig)
     return str(path)
 
 
 def plot_all(path, outdir, times=None, window=None) -> list[str]:
+    """Write the figures of :func:`figures` as PNG files into ``outdir``; returns their names."""
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    return [_save(fig, out / f"{name}.png") for name, fig in figures(path, times, window)]
+
+
+def figures(path, times=None, window=None):
+    """The figures of a run, as (name, matplotlib figure) pairs: ``snapshots`` (particles at ``times``, s, in the
+    x ``window``, m), ``depth_profiles`` and ``timber_tracks``, each where the run has the data."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import netCDF4
 
-    out = Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
-    files = []
     with netCDF4.Dataset(path) as ds:
         tt = ds["time"][:].filled(np.nan) if hasattr(ds["time"][:], "filled") else ds["time"][:]
         tt = np.asarray(tt, float)
@@ -71,8 +88,14 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
                     ylo = min(ylo, float(np.percentile(y[sel], 0.1)))
                     yhi = max(yhi, float(np.percentile(y[sel], 99.9)))
             ylo, yhi = (ylo - 0.1, yhi + 0.2) if np.isfinite(ylo) else (0.0, 1.0)
-            panel_h = 0.35 + 9.0 * (yhi - ylo) / (window[1] - window[0])
-            fig, axes = plt.subplots(len(ks), 1, figsize=(10, panel_h * len(ks) + 0.6), sharex=True, squeeze=False)
+            # equal-aspect panels laid out by hand: 0.9 in on the left for the tick labels and the y label, the
+            # panel height set by the data's aspect over the 8.95 in wide axes, 0.15 in between panels
+            left, right, gap, bottom, top = 0.9, 0.15, 0.15, 0.55, 0.15
+            ax_h = (10.0 - left - right) * (yhi - ylo) / (window[1] - window[0])
+            height = bottom + top + len(ks) * ax_h + (len(ks) - 1) * gap
+            fig, axes = plt.subplots(len(ks), 1, figsize=(10, height), sharex=True, squeeze=False,
+                                     gridspec_kw={"hspace": gap / ax_h})
+            fig.subplots_adjust(left=left / 10.0, right=1 - right / 10.0, bottom=bottom / height, top=1 - top / height)
             for ax, k in zip(axes[:, 0], ks, strict=True):
                 x = np.asarray(ds["x"][k], float)
                 y = np.asarray(ds["y"][k], float)
@@ -90,11 +113,11 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
                 ax.set_aspect("equal", adjustable="box")
                 ax.text(0.01, 0.85, f"t = {tt[k]:.2f} s", transform=ax.transAxes, fontsize=8)
                 ax.set_ylabel("y (m)")
-            axes[-1, 0].set_xlabel("x along the bed (m)")
-            files.append(_save(fig, out / "snapshots.png"))
+            axes[-1, 0].set_xlabel("x along the bed (m); y normal to the bed")
+            yield "snapshots", fig
         if "depth" in ds.variables:
             xs = ds["x_station"][:]
-            fig, ax = plt.subplots(figsize=(9, 3.5))
+            fig, ax = plt.subplots(figsize=(9, 3.5), layout="constrained")
             var = "depth_total" if "depth_total" in ds.variables else "depth"
             for t in times:
                 k = _nearest(tt, t)
@@ -104,12 +127,12 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
             ax.set_xlabel("x along the bed (m)")
             ax.set_ylabel("water + timber depth (m)" if var == "depth_total" else "depth normal to the bed (m)")
             ax.legend(fontsize=7, ncol=2)
-            files.append(_save(fig, out / "depth_profiles.png"))
+            yield "depth_profiles", fig
         if "timber_x" in ds.variables:
             tx = np.asarray(ds["timber_x"][:], float)[ok]
             ty = np.asarray(ds["timber_y"][:], float)[ok]
             ta = np.asarray(ds["timber_angle"][:], float)[ok]
-            fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+            fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True, layout="constrained")
             for b in range(tx.shape[1]):
                 c = TIMBER_COLOURS[b % len(TIMBER_COLOURS)]
                 axes[0].plot(tt, tx[:, b], c=c, label=f"timber {b + 1}")
@@ -120,7 +143,6 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
             axes[0].set_ylabel("centroid x (m)")
             axes[1].set_ylabel("centroid y (m)")
             axes[2].set_ylabel("angle (deg)")
-            axes[2].set_xlabel("t (s)")
+            axes[2].set_xlabel("time (s)")
             axes[0].legend(fontsize=7)
-            files.append(_save(fig, out / "timber_tracks.png"))
-    return files
+            yield "timber_tracks", fig

@@ -1,0 +1,172 @@
+"""Animations of a run's particle records: GIF (Pillow) or MP4 (ffmpeg through imageio-ffmpeg).
+
+Each frame is drawn once with matplotlib's Agg canvas (no screen needed) and handed to the writer as pixels, so
+the file has exactly one frame per chosen record and exactly the asked size.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from .. import kinds as K
+from ..output.reader import Run, RunFileError
+from .figures import KIND_COLOURS, TIMBER_COLOURS, default_window
+
+COLOURS = ("kind", "pressure", "speed")
+FORMATS = (".gif", ".mp4")
+DPI = 100
+_FIELD = {"pressure": ("p", "pressure (kPa)", 1e-3, "viridis"), "speed": ("speed", "speed (m/s)", 1.0, "magma")}
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise RunFileError(f"--size {text!r}: allowed is WIDTHxHEIGHT in pixels, e.g. 960x400") from None
+    if not (64 <= w <= 4096 and 64 <= h <= 4096):
+        raise RunFileError(f"--size {text}: allowed is 64 to 4096 pixels each way")
+    return w, h
+
+
+def _y_range(run: Run, ks, window) -> tuple[float, float]:
+    lo, hi = np.inf, -np.inf
+    for k in ks[:: max(1, len(ks) // 8)]:
+        r = run.record(k)
+        sel = (r["x"] >= window[0]) & (r["x"] <= window[1]) & (r["kind"] != K.REMOVED)
+        if sel.any():
+            lo = min(lo, float(np.percentile(r["y"][sel], 0.1)))
+            hi = max(hi, float(np.percentile(r["y"][sel], 99.9)))
+    return (lo - 0.1, hi + 0.2) if np.isfinite(lo) else (0.0, 1.0)
+
+
+def _limits(run: Run, ks, field: str) -> tuple[float, float]:
+    name, _, scale, _ = _FIELD[field]
+    vals = []
+    for k in ks[:: max(1, len(ks) // 8)]:
+        r = run.record(k)
+        m = r["kind"] == K.FLUID
+        if m.any():
+            vals.append(np.percentile(r[name][m], 99.0))
+    hi = max(vals, default=1.0) * scale
+    return 0.0, hi if hi > 0 else 1.0
+
+
+def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0, indices=None,
+            size: tuple[int, int] | None = None, progress: Callable[[int], None] | None = None) -> dict:
+    """Write an animation of the records ``indices`` (default: all) to ``out`` (.gif or .mp4).
+
+    Returns ``{"path", "frames", "size"}``. Raises :class:`RunFileError` for a request the run cannot meet."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize, to_rgba
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Polygon, Rectangle
+
+    out = Path(out)
+    if out.suffix.lower() not in FORMATS:
+        raise RunFileError(f"{out}: allowed output types are {', '.join(FORMATS)}")
+    if colour not in COLOURS:
+        raise RunFileError(f"--color {colour!r}: allowed is one of {', '.join(COLOURS)}")
+    if not (0.1 <= fps <= 60):
+        raise RunFileError(f"--fps {fps:g}: allowed is 0.1 to 60 frames per second")
+    run.require_particles("animate")
+    ks = list(indices) if indices is not None else list(range(run.n_records))
+    bridge = run.bridge()
+    window = tuple(window) if window is not None else default_window(run)
+    ylo, yhi = _y_range(run, ks, window)
+    if size is None:
+        w = 960
+        h = int(np.clip(120 + 0.85 * w * (yhi - ylo) / (window[1] - window[0]), 200, 1080))
+        size = (w, h + h % 2)
+    if out.suffix.lower() == ".mp4" and (size[0] % 2 or size[1] % 2):
+        raise RunFileError(f"--size {size[0]}x{size[1]}: an mp4 needs an even width and height")
+
+    fig = Figure(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI, layout="constrained")
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.set_xlim(*window)
+    ax.set_ylim(ylo, yhi)
+    ax.set_aspect("equal", adjustable="datalim" if (yhi - ylo) < 0.05 * (window[1] - window[0]) else "box")
+    ax.set_xlabel("x along the bed (m)")
+    ax.set_ylabel("y normal to the bed (m)")
+    first = run.record(ks[0])
+    area = (size[0] * 0.85 / (window[1] - window[0]) * run.l0 * 72 / DPI) ** 2  # a dot about one l0 across
+    sc = ax.scatter(first["x"], first["y"], s=max(area, 0.5), linewidths=0)
+    solid_rgba = np.array([to_rgba(KIND_COLOURS.get(c, "#999999")) for c in range(len(K.NAMES))])
+    if colour == "kind":
+        codes = [K.FLUID, K.WALL, K.DUMMY, K.TIMBER, K.INFLOW]
+        cmap = ListedColormap([solid_rgba[c] for c in codes])
+        norm = BoundaryNorm(np.arange(len(codes) + 1) - 0.5, len(codes))
+        cb = fig.colorbar(ScalarMappable(norm, cmap), ax=ax, ticks=np.arange(len(codes)), shrink=0.9, pad=0.01)
+        cb.ax.set_yticklabels([K.NAMES[c].replace("_", " ") for c in codes])
+    else:
+        _, label, _, cmname = _FIELD[colour]
+        cmap = matplotlib.colormaps[cmname]
+        norm = Normalize(*_limits(run, ks, colour))
+        cb = fig.colorbar(ScalarMappable(norm, cmap), ax=ax, shrink=0.9, pad=0.01, extend="max")
+        cb.set_label(label)
+    if bridge is not None:
+        ax.add_patch(Rectangle((bridge.x0, bridge.y0), bridge.x1 - bridge.x0, bridge.y1 - bridge.y0,
+                               facecolor="#777777", edgecolor="k", lw=0.8, zorder=3, alpha=0.6))
+    outlines = [Polygon(np.zeros((4, 2)), closed=True, fill=False, lw=1.0, zorder=4,
+                        edgecolor=TIMBER_COLOURS[b % len(TIMBER_COLOURS)]) for b in range(run.n_timbers)]
+    for p in outlines:
+        ax.add_patch(p)
+    stamp = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9,
+                    bbox={"facecolor": "white", "alpha": 0.7, "lw": 0})
+    ax.set_title(run.title, fontsize=9)
+
+    def draw(k: int) -> np.ndarray:
+        r = run.record(k)
+        keep = r["kind"] != K.REMOVED
+        sc.set_offsets(np.column_stack([r["x"][keep], r["y"][keep]]))
+        rgba = solid_rgba[r["kind"]]
+        if colour != "kind":
+            name, _, scale, _ = _FIELD[colour]
+            fluid = r["kind"] == K.FLUID
+            rgba[fluid] = cmap(norm(r[name][fluid] * scale))
+        sc.set_facecolors(rgba[keep])
+        for p, poly in zip(outlines, run.timber_outlines(k), strict=False):
+            p.set_xy(poly)
+        stamp.set_text(f"t = {r['time']:.2f} s")
+        canvas.draw()
+        img = np.asarray(canvas.buffer_rgba())[:, :, :3]
+        if img.shape[:2] != (size[1], size[0]):  # rounding of inches x dpi: pad or crop to the exact size
+            full = np.full((size[1], size[0], 3), 255, np.uint8)
+            hh, ww = min(size[1], img.shape[0]), min(size[0], img.shape[1])
+            full[:hh, :ww] = img[:hh, :ww]
+            img = full
+        return np.ascontiguousarray(img)
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.suffix.lower() == ".gif":
+        from PIL import Image
+
+        frames = []
+        for k in ks:
+            frames.append(Image.fromarray(draw(k)).quantize(colors=64, method=Image.Quantize.MEDIANCUT))
+            if progress is not None:
+                progress(1)
+        frames[0].save(out, save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)), loop=0,
+                       optimize=True)
+    else:
+        import imageio_ffmpeg
+
+        writer = imageio_ffmpeg.write_frames(str(out), size, fps=fps, codec="libx264", pix_fmt_in="rgb24",
+                                             pix_fmt_out="yuv420p", macro_block_size=2, quality=7,
+                                             ffmpeg_log_level="error")
+        writer.send(None)
+        try:
+            for k in ks:
+                writer.send(draw(k))
+                if progress is not None:
+                    progress(1)
+        finally:
+            writer.close()
+    return {"path": str(out), "frames": len(ks), "size": size}
