@@ -179,6 +179,14 @@ def plot(path, outdir, times, window):
         click.echo(f)
 
 
+def _need(module, what, package):
+    """Exit 2 with the install line when an optional package is missing."""
+    import importlib.util
+
+    if importlib.util.find_spec(module) is None:
+        _fail(f"{what} needs the package {package}: pip install {package} (or pip install 'mpsflood[viz]')")
+
+
 def _open_run(path):
     from .output.reader import Run, RunFileError
 
@@ -213,6 +221,8 @@ def _progress_bar(n, label, enabled):
 @click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
 def export(path, outdir, fmt, times, every, progress):
     """Export a run's particle records for ParaView (VTK PolyData + .pvd) or spreadsheets (CSV)."""
+    if fmt == "vtk":
+        _need("vtkmodules", "export --format vtk", "vtk")
     from .output.reader import RunFileError
     from .output.vtk import export as do_export
 
@@ -242,6 +252,9 @@ def export(path, outdir, fmt, times, every, progress):
 @click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
 def animate(path, output, colour, window, fps, span, every, size, progress):
     """Animate a run's particles into a GIF or an MP4 (timbers outlined, the deck drawn, time stamp, colour bar)."""
+    _need("matplotlib", "animate", "matplotlib")
+    if output.lower().endswith(".mp4"):
+        _need("imageio_ffmpeg", "animate to .mp4", "imageio-ffmpeg")
     from .output.reader import RunFileError
     from .plotting.animation import animate as do_animate
     from .plotting.animation import parse_size

@@ -18,6 +18,7 @@ from .figures import KIND_COLOURS, TIMBER_COLOURS, default_window
 COLOURS = ("kind", "pressure", "speed")
 FORMATS = (".gif", ".mp4")
 DPI = 100
+MARGIN = (70, 140, 45, 25)  # pixels left of, right of, below and above the axes
 _FIELD = {"pressure": ("p", "pressure (kPa)", 1e-3, "viridis"), "speed": ("speed", "speed (m/s)", 1.0, "magma")}
 
 
@@ -82,17 +83,22 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
     ylo, yhi = _y_range(run, ks, window)
     if size is None:
         w = 960
-        h = int(np.clip(120 + 0.85 * w * (yhi - ylo) / (window[1] - window[0]), 200, 1080))
+        h = int(np.clip(MARGIN[2] + MARGIN[3] + (w - MARGIN[0] - MARGIN[1]) * (yhi - ylo) / (window[1] - window[0]),
+                        200, 1080))
         size = (w, h + h % 2)
     if out.suffix.lower() == ".mp4" and (size[0] % 2 or size[1] % 2):
         raise RunFileError(f"--size {size[0]}x{size[1]}: an mp4 needs an even width and height")
 
-    fig = Figure(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI, layout="constrained")
+    # the axes laid out by hand in pixels (left, right, bottom, top margins); the equal-aspect box shrinks inside
+    # them and the colour bar, an inset of the axes, follows the box
+    fig = Figure(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI)
     canvas = FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
+    left, right, bottom, top = MARGIN
+    ax = fig.add_axes((left / size[0], bottom / size[1], 1 - (left + right) / size[0], 1 - (bottom + top) / size[1]))
     ax.set_xlim(*window)
     ax.set_ylim(ylo, yhi)
-    ax.set_aspect("equal", adjustable="datalim" if (yhi - ylo) < 0.05 * (window[1] - window[0]) else "box")
+    ax.set_aspect("equal", adjustable="box", anchor="C")
+    cax = ax.inset_axes((1.015, 0.0, 0.02, 1.0))
     ax.set_xlabel("x along the bed (m)")
     ax.set_ylabel("y normal to the bed (m)")
     first = run.record(ks[0])
@@ -103,13 +109,13 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
         codes = [K.FLUID, K.WALL, K.DUMMY, K.TIMBER, K.INFLOW]
         cmap = ListedColormap([solid_rgba[c] for c in codes])
         norm = BoundaryNorm(np.arange(len(codes) + 1) - 0.5, len(codes))
-        cb = fig.colorbar(ScalarMappable(norm, cmap), ax=ax, ticks=np.arange(len(codes)), shrink=0.9, pad=0.01)
+        cb = fig.colorbar(ScalarMappable(norm, cmap), cax=cax, ticks=np.arange(len(codes)))
         cb.ax.set_yticklabels([K.NAMES[c].replace("_", " ") for c in codes])
     else:
         _, label, _, cmname = _FIELD[colour]
         cmap = matplotlib.colormaps[cmname]
         norm = Normalize(*_limits(run, ks, colour))
-        cb = fig.colorbar(ScalarMappable(norm, cmap), ax=ax, shrink=0.9, pad=0.01, extend="max")
+        cb = fig.colorbar(ScalarMappable(norm, cmap), cax=cax, extend="max")
         cb.set_label(label)
     if bridge is not None:
         ax.add_patch(Rectangle((bridge.x0, bridge.y0), bridge.x1 - bridge.x0, bridge.y1 - bridge.y0,
