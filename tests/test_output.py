@@ -70,6 +70,12 @@ def test_compression_round_trips_exactly_and_shrinks_the_file(tmp_path):
     for name in ("x", "y", "u", "v", "p", "kind"):
         np.testing.assert_array_equal(_nc(a, name), _nc(b, name), err_msg=name)
     assert sizes["true"] < 0.9 * sizes["false"]
+    xr = pytest.importorskip("xarray")  # a tank run is indexed by station x too
+    with xr.open_dataset(b) as ds:
+        xs = ds.x_station.values
+        assert "x_station" in ds.indexes
+        np.testing.assert_array_equal(ds.depth.sel(x_station=xs[1] + 0.01, method="nearest").values,
+                                      _nc(b, "depth")[:, 1])
 
 
 def test_compress_level_out_of_range_is_a_config_error():

@@ -245,6 +245,13 @@ def pareto(points, err_key):
     return front
 
 
+ERROR_LABELS = {
+    "depth_rms_diff": "RMS depth difference from the tight run (m)",
+    "err_experiment": "front position: mean relative error against the experiment (1)",
+    "rms_fluctuation": "bottom-pressure RMS / (rho g h)",
+}
+
+
 def plot_work_precision(points, err_key, path, title):
     import matplotlib
 
@@ -261,7 +268,7 @@ def plot_work_precision(points, err_key, path, title):
     fr = pareto(points, err_key)
     ax.loglog([r["wall_s"] for r in fr], [max(r[err_key], 1e-5) for r in fr], "-", c="#d62728", label="Pareto front")
     ax.set_xlabel("wall time (s, compile excluded)")
-    ax.set_ylabel(err_key.replace("_", " "))
+    ax.set_ylabel(ERROR_LABELS.get(err_key, err_key.replace("_", " ")))
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -413,7 +420,7 @@ def plot_variants(rows, path):
     axs[0].set_xlabel("wall time (s, compile excluded)")
     axs[0].set_ylabel("still-tank bottom-pressure RMS / (rho g h)")
     axs[0].set_title("pressure schemes: still tank 0.5-1.5 s", fontsize=9)
-    axs[1].set_xlabel("t (s)")
+    axs[1].set_xlabel("time (s)")
     axs[1].set_ylabel("far-wall pressure below L/4 / (rho g H)")
     axs[1].set_title("dam break (20 x 40): impact pressure on the far wall", fontsize=9)
     axs[1].legend(fontsize=6)
