@@ -74,6 +74,7 @@ def B(default, doc=""):
 VEC = "vec2"
 FLIST = "floatlist"
 SLIST = "strlist"
+VLIST = "valuelist"
 
 TIMBER_SCHEMA = {
     "x": F(None, units="m", doc="centroid x"),
@@ -89,6 +90,19 @@ TIMBER_SCHEMA = {
 TRAP_SCHEMA = {
     "timbers": Field(None, SLIST, doc="1-based timber numbers fixed by this rule"),
     "time": F(None, 0.0, 1e6, "s", "time from which the timbers are held fixed"),
+}
+
+VARY_SCHEMA = {  # one [[ensemble.vary]] entry (mpsflood.ensemble.spec checks how the keys combine)
+    "key": S(None, doc="config key to vary, e.g. scene.bridge.clearance; scene.timbers.*.x varies every timber's x "
+             "(each drawn apart)"),
+    "perturb": S("none", ("none", "uniform", "normal"), "random draw per member: uniform in [low, high] or normal "
+                 "(mean, sigma); 'none' with values = [...] for a sweep"),
+    "mode": S("add", ("add", "set"), "a drawn number is added to the config's value ('add') or replaces it ('set')"),
+    "low": F(None, doc="lower end of a uniform draw (in the key's unit)"),
+    "high": F(None, doc="upper end of a uniform draw (in the key's unit)"),
+    "mean": F(0.0, doc="mean of a normal draw (in the key's unit)"),
+    "sigma": F(None, 0.0, 1e12, doc="standard deviation of a normal draw (in the key's unit)", lo_open=True),
+    "values": Field(None, VLIST, doc="values to sweep: every member count runs at each (several sweeps: a grid)"),
 }
 
 SCHEMA: dict[str, Any] = {
@@ -162,6 +176,11 @@ SCHEMA: dict[str, Any] = {
         "dt_min": F(1e-7, 1e-12, 1.0, "s", "smallest time step; a run driven below it stops", lo_open=True),
         "gravity_number": F(0.1, 0.001, 1.0, "", "dt <= gravity_number * sqrt(l0 / g)"),
         "output_interval": F(0.05, 0.0, 1e6, "s", "simulated time between output records", lo_open=True),
+    },
+    "ensemble": {
+        "members": I(8, 1, 100000, "1", "members per grid point (mpsflood ensemble; --members overrides)"),
+        "seed": I(0, 0, 2**63 - 1, "1", "seed of the draws: member m draws from (seed, m) alone"),
+        "vary": [VARY_SCHEMA],
     },
     "output": {
         "station_dx": F(0.5, 0.0, 1e3, "m", "spacing of depth stations along the channel", lo_open=True),
@@ -327,6 +346,13 @@ def _check_value(path: str, f: Field, v):
         if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v) or not v:
             raise bad("a non-empty list of timber numbers (integers from 1)")
         return list(v)
+    elif f.kind == VLIST:
+        same = isinstance(v, list) and v and (
+            all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x)) for x in v)
+            or all(isinstance(x, bool) for x in v) or all(isinstance(x, str) for x in v))
+        if not same:
+            raise bad("a non-empty list of finite numbers (or of booleans, or of strings)")
+        return list(v)
     elif f.kind == VEC:
         ok = isinstance(v, list) and len(v) == 2 and all(
             isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
@@ -381,13 +407,12 @@ def _parse_override(item: str) -> tuple[list[str], Any]:
     return parts, value
 
 
-def _apply_override(raw: dict, parts: list[str], value, full: str):
-    schema: Any = SCHEMA
+def _apply_override(raw: dict, parts: list[str], value, full: str, schema: Any = SCHEMA, prefix: str = ""):
     node = raw
     for i, part in enumerate(parts):
-        path = ".".join(_key(q) for q in parts[: i + 1])
+        path = ".".join(([prefix] if prefix else []) + [_key(q) for q in parts[: i + 1]])
         if not isinstance(schema, dict):
-            parent = ".".join(_key(q) for q in parts[:i])
+            parent = ".".join(([prefix] if prefix else []) + [_key(q) for q in parts[:i]])
             raise ConfigError(path, f"unknown key in --set {_show(full)}: {parent} is a value, not a table; "
                               f"allowed: --set {parent}=VALUE")
         if part not in schema:
@@ -399,9 +424,16 @@ def _apply_override(raw: dict, parts: list[str], value, full: str):
                 raise ConfigError(path, f"is a table, not a value; allowed: --set {path}.KEY=VALUE, KEY one of {sub}")
             node[part] = value
         else:
-            if isinstance(schema, list):
-                raise ConfigError(path, f"is an array of tables ([[{path}]]) and --set cannot change it; "
-                                  "allowed: edit the config file")
+            if isinstance(schema, list):  # an entry of an array of tables, by its 1-based number
+                items = node.get(part, [])
+                idx = parts[i + 1]
+                if not (idx.isdigit() and 1 <= int(idx) <= len(items)) or i + 2 >= len(parts):
+                    raise ConfigError(path, f"is an array of tables ([[{path}]]) with {len(items)} entries; allowed: "
+                                      f"--set {path}.N.KEY=VALUE with N from 1 to {len(items)}" if items else
+                                      f"is an array of tables ([[{path}]]) with no entries; allowed: edit the "
+                                      "config file")
+                _apply_override(items[int(idx) - 1], parts[i + 2:], value, full, schema[0], f"{path}.{idx}")
+                return
             nxt = node.setdefault(part, {})
             if not isinstance(nxt, dict):
                 raise ConfigError(path, f"got {_show(nxt)}; allowed: a table")
