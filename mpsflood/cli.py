@@ -104,6 +104,7 @@ def run(config_path, output, overrides, overwrite, progress, resume):
         status = summ.status
     except SimulationError as e:
         writer.set_attrs(status="failed", failure_check=e.check, failure=str(e))
+        writer.write_events(cfg)  # outcomes from the records kept (mpsflood.events)
         writer.close()
         click.echo(f"mpsflood: run failed ({e.check}): {e}", err=True)
         click.echo(f"mpsflood: {writer.n} records up to the last good one kept in {out}", err=True)
@@ -114,6 +115,7 @@ def run(config_path, output, overrides, overwrite, progress, resume):
         code = 130 if sig == signal.SIGINT else 143
     else:
         writer.set_attrs(status="completed")
+    outcomes = writer.write_events(cfg)  # from every record in the file, a resumed run's earlier ones included
     writer.close()
     rate = summ.rate
     click.echo(
@@ -121,6 +123,8 @@ def run(config_path, output, overrides, overwrite, progress, resume):
         f"(first step incl. compile {summ.compile_wall:.1f} s), {rate / 1e6:.3f} M particle-steps/s -> {out}",
         err=True,
     )
+    if outcomes is not None:
+        click.echo(f"outcomes: {outcomes.summary()}", err=True)
     sys.exit(code)
 
 

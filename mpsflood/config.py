@@ -167,6 +167,28 @@ SCHEMA: dict[str, Any] = {
         "station_dx": F(0.5, 0.0, 1e3, "m", "spacing of depth stations along the channel", lo_open=True),
         "particles": B(True, "write per-particle fields"),
     },
+    "events": {
+        "enabled": B(True, "detect the outcomes of a channel run with a bridge (timber fates, jam, blocked, "
+                     "overtopped, peaks) from its records and write them into the output file at the end"),
+        "jam_velocity_fraction": F(0.25, 0.0, 1.0, "", "a timber is held when it moves downstream slower than this "
+                                   "fraction of the approach velocity (scene.channel.velocity)", lo_open=True),
+        "jam_duration": F(1.0, 0.0, 1e6, "s", "a timber is held when it is slow (jam_velocity_fraction) and at the "
+                          "bridge (jam_distance) at every record over at least this time"),
+        "jam_distance": F(0.5, 0.0, 100.0, "m", "a slow timber is at the bridge when within this distance of the deck, "
+                          "or of another slow timber at the bridge (a jam grows upstream from the deck); gaps "
+                          "between bounding boxes"),
+        "blocked_fraction": F(0.5, 0.0, 1.0, "", "the section under the deck is blocked when the discharge under "
+                              "the deck falls below this fraction of the inflow discharge for blocked_duration",
+                              lo_open=True),
+        "blocked_duration": F(0.3, 0.0, 1e6, "s", "blocked: the discharge under the deck below blocked_fraction of "
+                              "the inflow at every record over at least this time"),
+        "overtop_discharge": F(0.1, 0.0, 100.0, "m^2/s", "the deck is overtopped when the discharge over it "
+                               "(averaged over events.average_window) exceeds this", lo_open=True),
+        "backwater_reach": F(6.0, 0.0, 1e4, "m", "peak_backwater: the highest mean depth over this reach upstream "
+                             "of the deck's upstream face", lo_open=True),
+        "average_window": F(0.3, 0.0, 100.0, "s", "trailing moving average of the records over this time for the "
+                            "bridge force, the discharges under and over the deck and the inflow (0: none)"),
+    },
     "scene": {
         "type": S("tank", ("tank", "channel"), "scene builder"),
         "tank": {
@@ -559,6 +581,7 @@ def _cross_check(c: Section):
             if not 1 <= n <= nt:
                 allowed = f"timber numbers 1 to {nt}" if nt else "none: the scene has no [[scene.timbers]]"
                 raise ConfigError(f"{p}.timbers", f"got {_show(n)} in {_show(tr.timbers)}; allowed: {allowed}")
+    _check_events(c)
 
 
 def _corners(cx, cy, hx, hy, angle):
@@ -614,3 +637,16 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
                 raise ConfigError(f"{p}.x", f"got {tb.x:g} (y = {tb.y:g}); allowed: a timber clear of "
                                   f"scene.timbers[{k}] (x = {o.x:g}, y = {o.y:g}); the two overlap")
         rects.append(rect)
+
+
+def _check_events(c: Section):
+    """The reach of peak_backwater must lie in the channel upstream of the deck and hold a depth station."""
+    s, ev = c.scene, c.events
+    if s.type != "channel" or not s.bridge.enabled or not ev.enabled:
+        return
+    if ev.backwater_reach > s.bridge.x + 1e-9:
+        raise ConfigError("events.backwater_reach", f"got {ev.backwater_reach:g}; allowed: at most the distance from "
+                          f"the inflow line to the deck, scene.bridge.x = {s.bridge.x:g} m")
+    if ev.backwater_reach < c.output.station_dx - 1e-9:
+        raise ConfigError("events.backwater_reach", f"got {ev.backwater_reach:g}; allowed: at least "
+                          f"output.station_dx = {c.output.station_dx:g} m (one depth station)")

@@ -169,6 +169,11 @@ class Writer:
         if self.ds is not None and self.ds.isopen():
             self.ds.close()
 
+    def write_events(self, cfg):
+        """Detect the outcomes of the run from its records so far (all ``self.n`` of them, a resumed run's
+        included) and write them into the file; None (and nothing written) for a run without a bridge."""
+        return write_run_events(self.ds, cfg, self.n)
+
 
 # --- checkpoints: two alternating float64 slots, so a crash while writing one leaves the other intact -----------
 def create_checkpoint_vars(ds, ntimber: int) -> None:
@@ -227,4 +232,99 @@ def read_checkpoint(ds) -> dict | None:
            "state": np.asarray(ds["ckpt_state"][slot], float)}
     if "ckpt_body" in ds.variables:
         out["body"] = np.asarray(ds["ckpt_body"][slot], float)
+    return out
+
+
+# --- outcomes of the run (mpsflood.events): read the records back, write the outcomes --------------------------
+EVENT_SERIES = ("timber_x", "timber_y", "timber_angle", "timber_u", "discharge_in", "discharge_under",
+                "discharge_over", "bridge_force_x", "bridge_force_y", "depth")
+
+
+def read_event_records(ds, n: int | None = None) -> dict:
+    """The series the outcome detectors read, from the first ``n`` records of an open dataset (default: all).
+
+    Values not written (a record cut short by a crash) come back as NaN."""
+    n = len(ds.dimensions["time"]) if n is None else n
+
+    def get(name, sl):
+        a = ds[name][sl]
+        return np.ma.filled(a.astype(float), np.nan) if np.ma.isMaskedArray(a) else np.asarray(a, float)
+
+    rec = {"time": get("time", slice(0, n))}
+    for name in EVENT_SERIES:
+        if name in ds.variables:
+            rec[name] = get(name, slice(0, n))
+    if "x_station" in ds.variables:
+        rec["x_station"] = get("x_station", slice(None))
+    return rec
+
+
+EVENT_VARS = {  # name: (dims, dtype, units, long_name)
+    "timber_fate": (("timber",), "i1", "1", "fate of the timber at the end of the run"),
+    "timber_deck_time": (("timber",), "f8", "s", "time the timber's downstream end first reaches the deck's "
+                         "upstream face (NaN: never)"),
+    "timber_hold_time": (("timber",), "f8", "s", "longest time the timber was at the bridge (within "
+                         "events.jam_distance of the deck or of the jam) and slow, at every record"),
+    "jam": ((), "i1", "1", "some timber held at the bridge for events.jam_duration"),
+    "jam_time": ((), "f8", "s", "time the first timber held at the bridge stopped there (NaN: no jam)"),
+    "blocked": ((), "i1", "1", "discharge under the deck below events.blocked_fraction of the inflow for "
+                "events.blocked_duration"),
+    "blocked_time": ((), "f8", "s", "time the section under the deck first became blocked (NaN: never)"),
+    "overtopped": ((), "i1", "1", "discharge over the deck above events.overtop_discharge"),
+    "overtopped_time": ((), "f8", "s", "time the deck was first overtopped (NaN: never)"),
+    "peak_backwater": ((), "f8", "m", "highest mean water depth over events.backwater_reach upstream of the deck"),
+    "peak_backwater_time": ((), "f8", "s", "time of peak_backwater"),
+    "peak_bridge_force": ((), "f8", "N m-1", "largest magnitude of the pressure force on the deck per metre of "
+                          "width, after a moving average over events.average_window"),
+    "peak_bridge_force_time": ((), "f8", "s", "time of peak_bridge_force"),
+}
+
+
+def write_events(ds, out, thresholds) -> None:
+    """Write the outcomes (an ``mpsflood.events.Outcomes``) into an open dataset, replacing earlier ones."""
+    from ..events import FATES
+
+    vals = {"timber_fate": out.fate, "timber_deck_time": out.deck_time, "timber_hold_time": out.hold_time,
+            "jam": int(out.jam), "jam_time": out.jam_time, "blocked": int(out.blocked),
+            "blocked_time": out.blocked_time, "overtopped": int(out.overtopped),
+            "overtopped_time": out.overtopped_time, "peak_backwater": out.peak_backwater,
+            "peak_backwater_time": out.peak_backwater_time, "peak_bridge_force": out.peak_bridge_force,
+            "peak_bridge_force_time": out.peak_bridge_force_time}
+    has_timbers = "timber" in ds.dimensions and len(out.fate) == len(ds.dimensions["timber"]) and len(out.fate)
+    for name, (dims, dtype, units, ln) in EVENT_VARS.items():
+        if dims and not has_timbers:
+            continue
+        if name not in ds.variables:
+            v = ds.createVariable(name, dtype, dims, fill_value=np.nan if dtype == "f8" else None)
+            v.units = units
+            v.long_name = ln
+            if name == "timber_fate":
+                v.flag_values = np.arange(len(FATES), dtype=np.int8)
+                v.flag_meanings = " ".join(FATES)
+            elif dtype == "i1":
+                v.flag_values = np.array([0, 1], np.int8)
+                v.flag_meanings = "false true"
+        v = ds[name]
+        if dims:
+            v[:] = vals[name]
+        else:
+            v.assignValue(vals[name])
+    for key, val in vars(thresholds).items():
+        setattr(ds, f"events_{key}", val)
+    ds.events_records = out.n_records
+    ds.events_t_end = out.t_end
+    ds.sync()
+
+
+def write_run_events(ds, cfg, n: int | None = None):
+    """Read the first ``n`` records of an open dataset, detect the outcomes and write them; returns them (None
+    for a run without a bridge or with ``events.enabled = false``)."""
+    from ..events import detect, settings_from_config
+
+    settings = settings_from_config(cfg)
+    n = len(ds.dimensions["time"]) if n is None else n
+    if settings is None or n == 0:
+        return None
+    out = detect(read_event_records(ds, n), settings)
+    write_events(ds, out, settings.thresholds)
     return out
