@@ -72,60 +72,16 @@ def run(config_path, output, overrides, overwrite, progress, resume):
             out.parent.mkdir(parents=True, exist_ok=True)
     if progress is None:
         progress = sys.stderr.isatty()
-    import signal
+    from .runner import RunRequestError, run_to_file
 
-    from .output.netcdf import Writer, read_checkpoint
-    from .simulation import Simulation, SimulationError
-
-    sim = Simulation(cfg, progress=progress)
-    m = sim.model
-    if resume:
-        try:
-            writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles, mode="a")
-        except (OSError, KeyError) as e:
-            _fail(f"--resume: {out} holds no checkpoint to resume from ({e})")
-        ck = read_checkpoint(writer.ds)
-        if ck is None:
-            writer.close()
-            _fail(f"--resume: {out} holds no checkpoint to resume from")
-        if len(ck["pos"]) != m.n:
-            writer.close()
-            _fail(f"--resume: {out} has {len(ck['pos'])} particles but {config_path} builds {m.n}; "
-                  "use the config the run was started with")
-        m.restore(ck)
-        writer.truncate_to(int(ck["state"][3]) + 1)
-        writer.set_attrs(status="running", resumed_from=m.t)
-        click.echo(f"resuming {out} at t = {m.t:.6g} s (record {writer.n - 1})", err=True)
-    else:
-        writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles)
-    code = 0
     try:
-        summ = sim.run(writer)
-        status = summ.status
-    except SimulationError as e:
-        writer.set_attrs(status="failed", failure_check=e.check, failure=str(e))
-        writer.write_events(cfg)  # outcomes from the records kept (mpsflood.events)
-        writer.close()
-        click.echo(f"mpsflood: run failed ({e.check}): {e}", err=True)
-        click.echo(f"mpsflood: {writer.n} records up to the last good one kept in {out}", err=True)
-        sys.exit(EXIT_BLOWUP)
-    if status == "interrupted":
-        sig = sim._stop_signal
-        writer.set_attrs(status="interrupted", interrupted_at=m.t)
-        code = 130 if sig == signal.SIGINT else 143
-    else:
-        writer.set_attrs(status="completed")
-    outcomes = writer.write_events(cfg)  # from every record in the file, a resumed run's earlier ones included
-    writer.close()
-    rate = summ.rate
-    click.echo(
-        f"{summ.status}: t = {m.t:.4g} s, {summ.steps} steps, {summ.records} records, wall {summ.wall:.1f} s "
-        f"(first step incl. compile {summ.compile_wall:.1f} s), {rate / 1e6:.3f} M particle-steps/s -> {out}",
-        err=True,
-    )
-    if outcomes is not None:
-        click.echo(f"outcomes: {outcomes.summary()}", err=True)
-    sys.exit(code)
+        res = run_to_file(cfg, out, resume=bool(resume), progress=progress, config_label=str(config_path),
+                          log=lambda line: click.echo(line, err=True))
+    except RunRequestError as e:
+        _fail(str(e))
+    for line in res.messages:
+        click.echo(line, err=True)
+    sys.exit(res.exit_code)
 
 
 @main.command()

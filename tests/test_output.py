@@ -74,8 +74,8 @@ def test_compression_round_trips_exactly_and_shrinks_the_file(tmp_path):
     with xr.open_dataset(b) as ds:
         xs = ds.x_station.values
         assert "x_station" in ds.indexes
-        np.testing.assert_array_equal(ds.depth.sel(x_station=xs[1] + 0.01, method="nearest").values,
-                                      _nc(b, "depth")[:, 1])
+        np.testing.assert_array_equal(ds.depth.sel(x_station=xs[-1] + 0.01, method="nearest").values,
+                                      _nc(b, "depth")[:, -1])
 
 
 def test_compress_level_out_of_range_is_a_config_error():

@@ -138,7 +138,8 @@ def plan(cfg: Config, members: int | None = None) -> Plan:
     keys = [v.key for v in sweeps]
     if len(set(v.key for v in varies)) != len(varies):
         dup = next(k for k in (v.key for v in varies) if [w.key for w in varies].count(k) > 1)
-        raise ConfigError("ensemble.vary", f"the key {dup} is varied by more than one entry; allowed: one entry per key")
+        raise ConfigError("ensemble.vary", f"the key {dup} is varied by more than one entry; allowed: one entry "
+                          "per key")
     points = [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*(v.values for v in sweeps))]
     seed = int(ens.seed)
     out: list[Member] = []
