@@ -1,4 +1,4 @@
-"""Command-line interface: ``mpsflood run | check | plot | export | animate | info | bench``.
+"""Command-line interface: ``mpsflood run | check | plot | export | animate | info | ensemble | bench``.
 
 Heavy imports (numpy, numba, netCDF4, matplotlib) live inside the commands so ``mpsflood --help`` is instant.
 Exit codes: 0 success, 2 bad config or option, 3 the run blew up (diagnosis printed, file kept), 130 / 143
@@ -118,7 +118,8 @@ def check(config_path, overrides):
 @click.option("--times", default=None, help="comma-separated times (s) of the snapshots")
 @click.option("--window", default=None, help="x0,x1 of the snapshot window (m)")
 def plot(path, outdir, times, window):
-    """Plot snapshots, depth profiles and timber tracks from a run's NetCDF file."""
+    """Plot snapshots, depth profiles and timber tracks from a run's NetCDF file; for an ensemble.nc, the
+    fragility curve and the peak distributions."""
     try:
         from .plotting import plot_all
     except ImportError as e:  # pragma: no cover
@@ -130,6 +131,12 @@ def plot(path, outdir, times, window):
             raise ValueError("window must be x0,x1 with x0 < x1")
     except ValueError as e:
         _fail(f"--times/--window: {e}")
+    from .ensemble.report import is_ensemble_file, plot_ensemble
+
+    if is_ensemble_file(path):
+        for f in plot_ensemble(path, outdir):
+            click.echo(f)
+        return
     _open_run(path).close()  # not an mpsflood run, or an empty one: exit 2 with one line
     try:
         files = plot_all(path, outdir, tl, win)
@@ -252,6 +259,85 @@ def info(path):
 
     with _open_run(path) as run:
         click.echo(summary(run))
+
+
+@main.command()
+@click.argument("config_path", metavar="CONFIG", type=click.Path(dir_okay=False))
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), required=True,
+              help="folder of the member files and ensemble.nc (on a cluster: a path every worker can write)")
+@click.option("--members", type=int, default=None, help="members per grid point (default: ensemble.members)")
+@click.option("--workers", type=int, default=None,
+              help="worker processes of the local cluster (default: cores / threads)")
+@click.option("--threads", type=int, default=1, show_default=True, help="numba threads per member")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local cluster on 127.0.0.1)")
+@click.option("--dashboard", is_flag=True, help="serve the local cluster's Dask dashboard on 127.0.0.1:8787")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="override a config value (every member)")
+@click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
+def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboard, overrides, progress):
+    """Run the [ensemble] of CONFIG on Dask; write DIR/member_NNNN.nc and DIR/ensemble.nc (probabilities)."""
+    from .config import ConfigError
+    from .ensemble.spec import plan
+
+    path = Path(config_path)
+    if not path.is_file():
+        _fail(f"config file not found: {config_path}")
+    try:
+        pl = plan(path.read_text(encoding="utf-8"), list(overrides), str(config_path), members)
+    except ConfigError as e:
+        _fail(str(e))
+    except UnicodeDecodeError as e:
+        _fail(f"{config_path}: not UTF-8 text: {e}")
+    if threads < 1:
+        _fail(f"--threads {threads}: allowed is an integer >= 1")
+    if workers is not None and workers < 1:
+        _fail(f"--workers {workers}: allowed is an integer >= 1")
+    cores = os.cpu_count() or 1
+    from .ensemble.run import default_workers
+
+    k = workers or default_workers(threads)
+    if not scheduler and k * threads > cores:
+        _fail(f"--workers {k} x --threads {threads} = {k * threads} exceeds this machine's {cores} cores; "
+              "allowed: workers x threads <= cores")
+    if progress is None:
+        progress = sys.stderr.isatty()
+    from .ensemble.report import summary_table
+    from .ensemble.run import run_ensemble
+
+    n = len(pl.members)
+    where = scheduler or f"a local cluster of {k} worker processes"
+    click.echo(f"{n} members ({len(pl.points)} grid points x {pl.members_per_point}) on {where}, "
+               f"{threads} thread(s) each -> {outdir}", err=True)
+    done = {"n": 0}
+
+    def report(i, row):
+        done["n"] += 1
+        why = f": {row.get('failure', '')}" if row["status"] == "failed" else ""
+        if bar is not None:
+            if why:
+                click.echo(f"\n{pl.members[i].name} failed{why}", err=True)
+            bar.update(1)
+        else:
+            click.echo(f"{pl.members[i].name} {row['status']}{why} ({done['n']} of {len(pl.members)})", err=True)
+
+    bar = None
+    code = 0
+    try:
+        with _progress_bar(n, "members", progress) as bar:
+            res = run_ensemble(pl, outdir, workers, threads, scheduler, dashboard, on_done=report,
+                               log=lambda line: click.echo(line, err=True))
+    except KeyboardInterrupt as e:
+        res = e.args[0] if e.args and isinstance(e.args[0], dict) else None
+        click.echo("\ninterrupted: finished members kept; run the same command again to resume", err=True)
+        code = 130
+        if res is None:
+            sys.exit(code)
+    except OSError as e:
+        _fail(f"--scheduler {scheduler}: cannot reach it ({e})" if scheduler else str(e))
+    click.echo(summary_table(pl, res["stats"]))
+    click.echo(f"{res['ran']} members run, {res['skipped']} skipped, wall {res['wall_s']:.1f} s -> "
+               f"{Path(outdir) / 'ensemble.nc'}", err=True)
+    sys.exit(code)
 
 
 @main.command()

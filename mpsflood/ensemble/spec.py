@@ -51,7 +51,9 @@ class Member:
 
 @dataclass
 class Plan:
-    base: Config
+    base: Config  # the config without the members' overrides
+    text: str  # the config file's text
+    overrides: list[str]  # the command line's --set overrides, applied to every member before its own
     varies: list[Vary]
     sweeps: list[str]  # swept keys, in entry order
     points: list[dict]  # grid point -> {swept key: value}
@@ -66,7 +68,7 @@ def _entry(i: int) -> str:
 
 def _lookup(cfg: Config, key: str):
     """The value of a dotted key in a loaded config (``scene.timbers.2.x``: timber 2, 1-based)."""
-    node = cfg.root if hasattr(cfg, "root") else cfg
+    node = cfg.root
     for part in key.split("."):
         if isinstance(node, list):
             node = node[int(part) - 1]
@@ -112,9 +114,11 @@ def _check_entry(i: int, e) -> None:
         raise ConfigError(f"{where}.sigma", "missing; allowed: a number > 0 for perturb = 'normal'")
 
 
-def plan(cfg: Config, members: int | None = None) -> Plan:
-    """Every member of the ensemble in ``cfg`` (``members`` overrides ``ensemble.members``); each member's config
-    is loaded once here, so a bad key or draw raises :class:`ConfigError` before anything runs."""
+def plan(text: str, overrides=(), source: str = "<string>", members: int | None = None) -> Plan:
+    """Every member of the ensemble in the config ``text`` with the command line's ``overrides`` (``members``
+    overrides ``ensemble.members``); each member's config is loaded once here, so a bad key or draw raises
+    :class:`ConfigError` before anything runs."""
+    cfg = loads(text, list(overrides), source=source)
     ens = cfg.ensemble
     n_per = int(members if members is not None else ens.members)
     if n_per < 1:
@@ -158,17 +162,17 @@ def plan(cfg: Config, members: int | None = None) -> Plan:
                 m.drawn[v.key] = val
                 m.overrides.append(f"{v.key}={_format(val)}")
             out.append(m)
-    result = Plan(cfg, varies, keys, points, n_per, out, seed)
+    result = Plan(cfg, text, list(overrides), varies, keys, points, n_per, out, seed)
     for m in out:  # the same validation as --set, before anything runs
         member_config(result, m)
     return result
 
 
 def member_config(pl: Plan, m: Member) -> Config:
-    """The member's config: the base text with the base's own overrides and the member's, validated."""
-    base = pl.base
+    """The member's config: the file's text with the command line's overrides, then the member's, validated:
+    exactly what ``mpsflood run CONFIG --set ... --set ...`` loads with the same overrides."""
     try:
-        return loads(base.text, m.overrides, source=base.source)
+        return loads(pl.text, pl.overrides + m.overrides, source=pl.base.source)
     except ConfigError as e:
         entry = next((v.entry for v in pl.varies if str(e).startswith(v.key.split(".*")[0])), None)
         where = _entry(entry) if entry is not None else "ensemble.vary"

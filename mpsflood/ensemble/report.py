@@ -1,0 +1,105 @@
+"""The terminal summary of an ensemble and its figures (fragility curve, peak distributions)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .stats import EVENTS, QUANTILES
+
+
+def _pct(p, lo, hi) -> str:
+    if not math.isfinite(p):
+        return "-"
+    return f"{100 * p:.0f} % [{100 * lo:.0f}-{100 * hi:.0f}]"
+
+
+def summary_table(pl, stats: list[dict]) -> str:
+    """One row per grid point: swept values, members completed / failed, P(event) [95 % Wilson], peak medians."""
+    keys = pl.sweeps
+    head = [*keys, "done/failed", *(f"P({e})" for e in EVENTS), "backwater m (median, 5-95 %)",
+            "bridge force kN/m (median)"]
+    lines = []
+    i50, i05, i95 = QUANTILES.index(0.5), QUANTILES.index(0.05), QUANTILES.index(0.95)
+    for point, st in zip(pl.points, stats, strict=True):
+        bw, fq = st["peak_backwater_q"], st["peak_bridge_force_q"]
+        row = [f"{point[k]:g}" if isinstance(point[k], float) else str(point[k]) for k in keys]
+        row += [f"{st['n_completed']}/{st['n_failed']}"]
+        row += [_pct(st[f"p_{e}"], st[f"p_{e}_low"], st[f"p_{e}_high"]) for e in EVENTS]
+        row += [f"{bw[i50]:.2f} ({bw[i05]:.2f}-{bw[i95]:.2f})" if np.isfinite(bw[i50]) else "-",
+                f"{fq[i50] / 1e3:.1f}" if np.isfinite(fq[i50]) else "-"]
+        lines.append(row)
+    widths = [max(len(h), *(len(r[j]) for r in lines)) for j, h in enumerate(head)]
+    fmt = "  ".join(f"{{:{w}s}}" for w in widths)
+    return "\n".join([fmt.format(*head), fmt.format(*("-" * w for w in widths))] + [fmt.format(*r) for r in lines])
+
+
+def is_ensemble_file(path) -> bool:
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(path) as ds:
+            return str(getattr(ds, "source", "")).endswith("ensemble") and "member" in ds.dimensions
+    except OSError:
+        return False
+
+
+def plot_ensemble(path, outdir) -> list[str]:
+    """``fragility.png`` (each probability with its 95 % interval against the first swept key, when there is a
+    sweep) and ``peaks.png`` (the members' peak backwater and bridge force per grid point)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import netCDF4
+
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    with netCDF4.Dataset(path) as ds:
+        swept = [k for k in str(getattr(ds, "swept_keys", "")).split() if k in ds.variables]
+        npnt = len(ds.dimensions["point"])
+        if swept:
+            x = np.asarray(ds[swept[0]][:], float)
+            xlabel = f"{swept[0]} ({ds[swept[0]].units})"
+        else:
+            x = np.arange(npnt, dtype=float)
+            xlabel = "grid point"
+        n = np.asarray(ds["n_completed"][:])
+        fig, ax = plt.subplots(figsize=(6.5, 4), layout="constrained")
+        for j, (ev, c) in enumerate(zip(EVENTS, ("#d62728", "#1f77b4", "#2ca02c"), strict=True)):
+            p = np.asarray(ds[f"p_{ev}"][:], float)
+            lo = np.asarray(ds[f"p_{ev}_low"][:], float)
+            hi = np.asarray(ds[f"p_{ev}_high"][:], float)
+            dx = (j - 1) * 0.01 * (np.ptp(x) or 1.0)  # side by side, so the intervals do not hide each other
+            ax.errorbar(x + dx, p, yerr=[p - lo, hi - p], fmt="o-", color=c, capsize=3, label=f"P({ev})")
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("probability (95 % Wilson interval)")
+        ax.set_title(f"{ds.title}: {int(n.min())}-{int(n.max())} completed members per point", fontsize=8)
+        ax.legend(fontsize=8)
+        fig.savefig(out / "fragility.png", dpi=150)
+        plt.close(fig)
+        files.append(str(out / "fragility.png"))
+        member_point = np.asarray(ds["member_point"][:])
+        status = np.asarray(ds["status"][:])
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
+        for ax, (name, scale, label) in zip(axes, (("peak_backwater", 1.0, "peak backwater depth (m)"),
+                                                   ("peak_bridge_force", 1e-3, "peak bridge force (kN/m)")),
+                                            strict=True):
+            vals = np.asarray(ds[name][:], float) * scale
+            data = [vals[(member_point == p) & (status == 0) & np.isfinite(vals)] for p in range(npnt)]
+            keep = [j for j, d in enumerate(data) if len(d)]
+            if keep:
+                ax.boxplot([data[j] for j in keep], positions=[x[j] for j in keep],
+                           widths=0.5 * (np.min(np.diff(np.sort(x))) if npnt > 1 else 1.0))
+                for j in keep:
+                    ax.plot(np.full(len(data[j]), x[j]), data[j], ".", color="#555555", alpha=0.6)
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel(label)
+        fig.savefig(out / "peaks.png", dpi=150)
+        plt.close(fig)
+        files.append(str(out / "peaks.png"))
+    return files

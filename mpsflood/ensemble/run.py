@@ -1,0 +1,115 @@
+"""Running the members on dask.distributed: a LocalCluster of worker processes, or an existing scheduler.
+
+Each member is one task, :func:`run_member`, executed in a worker process: it loads the member's config (the
+file's text with the command line's and the member's ``--set`` overrides) and runs it with
+:func:`mpsflood.runner.run_to_file` into ``DIR/member_NNNN.nc``, exactly as ``mpsflood run`` would. A member
+whose file says ``completed`` or ``failed`` is not run again; one that was interrupted (``interrupted``, or
+``running`` after a kill) resumes from its last checkpoint. On a cluster of machines, ``DIR`` must be a path
+every worker can write (a shared file system).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from .spec import Plan
+from .stats import read_member, write_summary
+
+FINAL = ("completed", "failed")
+
+
+def run_member(text: str, overrides: list[str], source: str, path: str, threads: int) -> dict:
+    """One member in a worker process; returns the row of :func:`mpsflood.ensemble.stats.read_member`."""
+    os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
+    import numba
+
+    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    from ..config import loads
+    from ..runner import RunRequestError, run_to_file
+
+    p = Path(path)
+    row = read_member(p)
+    if row["status"] in FINAL:
+        return row
+    cfg = loads(text, overrides, source=source)
+    t0 = time.perf_counter()
+    try:
+        run_to_file(cfg, p, resume=row["status"] == "interrupted", log=lambda line: None)
+    except RunRequestError:  # an interrupted file without a checkpoint: start it again
+        p.unlink(missing_ok=True)
+        run_to_file(cfg, p, resume=False, log=lambda line: None)
+    row = read_member(p)
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def default_workers(threads: int) -> int:
+    return max(1, (os.cpu_count() or 1) // max(1, threads))
+
+
+def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1, scheduler: str | None = None,
+                 dashboard: bool = False, on_done: Callable[[int, dict], None] | None = None,
+                 log: Callable[[str], None] = print) -> dict:
+    """Run every unfinished member of ``pl`` into ``outdir`` and write ``outdir/ensemble.nc``.
+
+    Returns ``{"rows", "stats", "ran", "skipped", "wall_s", "interrupted"}``. ``on_done(index, row)`` is called
+    as each member finishes (a progress bar). KeyboardInterrupt cancels the members still running (their files
+    keep their checkpoints), writes the summary of what finished, and is re-raised."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [read_member(out / f"{m.name}.nc") for m in pl.members]
+    todo = [i for i, r in enumerate(rows) if r["status"] not in FINAL]
+    skipped = len(rows) - len(todo)
+    if skipped:
+        log(f"{skipped} of {len(rows)} members already finished in {out}: skipped")
+    t0 = time.perf_counter()
+    cluster = None
+    interrupted = False
+    if todo:
+        if scheduler:
+            client = Client(scheduler, timeout="30s")
+        else:
+            k = workers or default_workers(threads)
+            cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address="127.0.0.1:8787" if dashboard else None,
+                                   silence_logs=40)
+            client = Client(cluster)
+        try:
+            futures = {}
+            for i in todo:
+                m = pl.members[i]
+                fut = client.submit(run_member, pl.text, pl.overrides + m.overrides, pl.base.source,
+                                    str((out / f"{m.name}.nc").resolve()), threads, key=f"mpsflood-{m.name}-{id(pl)}",
+                                    pure=False, retries=0)
+                futures[fut] = i
+            try:
+                for fut in as_completed(futures):
+                    i = futures[fut]
+                    try:
+                        rows[i] = fut.result()
+                    except Exception as e:  # the worker died or the task raised: recorded, the others go on
+                        rows[i] = read_member(out / f"{pl.members[i].name}.nc")
+                        if rows[i]["status"] not in FINAL:
+                            rows[i] = {"status": "failed", "failure": f"{type(e).__name__}: {e}"}
+                    if on_done is not None:
+                        on_done(i, rows[i])
+            except KeyboardInterrupt:
+                interrupted = True
+                client.cancel(list(futures))
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    if interrupted:
+        rows = [read_member(out / f"{m.name}.nc") for m in pl.members]
+    stats = write_summary(out / "ensemble.nc", pl, rows)
+    res = {"rows": rows, "stats": stats["points"], "ran": len(todo), "skipped": skipped,
+           "wall_s": time.perf_counter() - t0, "interrupted": interrupted}
+    if interrupted:
+        raise KeyboardInterrupt(res)
+    return res

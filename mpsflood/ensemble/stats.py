@@ -1,0 +1,196 @@
+"""Ensemble statistics and the ``ensemble.nc`` summary file.
+
+Per member: the drawn values, ``status`` and the outcomes of :mod:`mpsflood.events` read from its run file. Per
+grid point: ``p_jam``, ``p_blocked``, ``p_overtopped`` over the completed members with 95 % Wilson score bounds
+(``_low`` / ``_high``), and quantiles of ``peak_backwater`` and ``peak_bridge_force``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+STATUSES = ("completed", "failed", "interrupted", "not_run")
+EVENTS = ("jam", "blocked", "overtopped")
+PEAKS = (("peak_backwater", "m"), ("peak_bridge_force", "N m-1"))
+TIMES = ("jam_time", "blocked_time", "overtopped_time")
+QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+Z95 = 1.959963984540054  # two-sided 95 % normal quantile
+
+
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float, float]:
+    """Proportion k/n with its Wilson score interval (low, high); NaNs for n = 0."""
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    p = k / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return p, max(0.0, centre - half), min(1.0, centre + half)
+
+
+def read_member(path) -> dict:
+    """Status, diagnosis and outcomes of one member's run file ({'status': 'not_run'} when there is none)."""
+    import netCDF4
+
+    path = Path(path)
+    if not path.is_file():
+        return {"status": "not_run"}
+    try:
+        with netCDF4.Dataset(path) as ds:
+            out = {"status": str(getattr(ds, "status", "interrupted")), "failure": str(getattr(ds, "failure", "")),
+                   "failure_check": str(getattr(ds, "failure_check", "")), "t": math.nan}
+            if out["status"] == "running":  # killed mid-run: resumable from its checkpoint
+                out["status"] = "interrupted"
+            n = len(ds.dimensions["time"])
+            if n:
+                out["t"] = float(np.ma.filled(ds["time"][n - 1], np.nan))
+            for name in EVENTS + TIMES + tuple(p for p, _ in PEAKS):
+                if name in ds.variables:
+                    out[name] = float(np.ma.filled(ds[name][...], np.nan))
+            for name in ("timber_fate", "timber_deck_time"):
+                if name in ds.variables:
+                    out[name] = np.ma.filled(ds[name][:].astype(float), np.nan)
+            return out
+    except OSError as e:
+        return {"status": "interrupted", "failure": f"unreadable: {e}"}
+
+
+def point_stats(rows: list[dict]) -> dict:
+    """Probabilities with Wilson bounds and peak quantiles over the completed members of one grid point."""
+    done = [r for r in rows if r["status"] == "completed"]
+    st = {"n_members": len(rows), "n_completed": len(done),
+          "n_failed": sum(r["status"] == "failed" for r in rows)}
+    for ev in EVENTS:
+        vals = [r.get(ev, math.nan) for r in done]
+        ok = [v for v in vals if np.isfinite(v)]
+        p, lo, hi = wilson(int(sum(v > 0.5 for v in ok)), len(ok))
+        st[f"p_{ev}"], st[f"p_{ev}_low"], st[f"p_{ev}_high"] = p, lo, hi
+    for name, _ in PEAKS:
+        vals = np.array([r.get(name, math.nan) for r in done], float)
+        vals = vals[np.isfinite(vals)]
+        st[f"{name}_q"] = np.quantile(vals, QUANTILES) if len(vals) else np.full(len(QUANTILES), np.nan)
+    return st
+
+
+def _units(key: str) -> str:
+    from ..config import SCHEMA
+
+    node = SCHEMA
+    for part in key.split("."):
+        if isinstance(node, list):
+            node = node[0]
+            if part.isdigit():
+                continue
+        node = node.get(part) if isinstance(node, dict) else None
+        if node is None:
+            return "1"
+    units = getattr(node, "units", "") or "1"
+    return {"m/s": "m s-1", "m/s^2": "m s-2"}.get(units, units)
+
+
+def write_summary(path, pl, rows: list[dict]) -> dict:
+    """Write ``ensemble.nc`` for the plan ``pl`` and the member rows (in member order); returns the per-point
+    statistics."""
+    import netCDF4
+
+    os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
+    stats = [point_stats([r for m, r in zip(pl.members, rows, strict=True) if m.point == p])
+             for p in range(len(pl.points))]
+    tmp = Path(str(path) + ".tmp")
+    with netCDF4.Dataset(tmp, "w", format="NETCDF4") as ds:
+        from .. import __version__
+
+        ds.Conventions = "CF-1.8"
+        ds.title = f"ensemble: {pl.base.title}"
+        ds.source = f"mpsflood {__version__} ensemble"
+        ds.config_toml = pl.base.text
+        ds.config_source = pl.base.source
+        ds.seed = pl.seed
+        ds.members_per_point = pl.members_per_point
+        ds.swept_keys = " ".join(pl.sweeps)
+        ds.drawn_keys = " ".join(v.key for v in pl.varies if v.values is None)
+        nm, npnt = len(pl.members), len(pl.points)
+        ds.createDimension("member", nm)
+        ds.createDimension("point", npnt)
+        ds.createDimension("quantile", len(QUANTILES))
+
+        swept_coords = " ".join(k for k in pl.sweeps if all(
+            isinstance(pt[k], (int, float)) and not isinstance(pt[k], bool) for pt in pl.points))
+
+        def var(name, dtype, dims, units, long_name, values, **kw):
+            v = ds.createVariable(name, dtype, dims, **kw)
+            v.units = units
+            v.long_name = long_name
+            if dims and dims[0] == "point" and swept_coords and name not in pl.sweeps and name != "point":
+                v.coordinates = swept_coords  # xarray: p_jam.plot(x="scene.bridge.clearance")
+            v[:] = values
+            return v
+
+        var("member", "i4", ("member",), "1", "member number (its run file is member_NNNN.nc)",
+            [m.index for m in pl.members])
+        var("point", "i4", ("point",), "1", "grid point of the sweeps", np.arange(npnt))
+        var("quantile", "f8", ("quantile",), "1", "quantile level of the peak distributions", QUANTILES)
+        var("member_point", "i4", ("member",), "1", "grid point of each member", [m.point for m in pl.members])
+        for key in pl.sweeps:
+            vals = [pt[key] for pt in pl.points]
+            if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+                var(key, "f8", ("point",), _units(key), f"swept value of {key}", vals)
+        for v in pl.varies:
+            if v.values is None:
+                var(v.key, "f8", ("member",), _units(v.key), f"drawn value of {v.key} ({v.perturb}, {v.mode})",
+                    [m.drawn[v.key] for m in pl.members])
+        sv = var("status", "i1", ("member",), "1", "member run status",
+                 [STATUSES.index(r["status"]) if r["status"] in STATUSES else 2 for r in rows])
+        sv.flag_values = np.arange(len(STATUSES), dtype=np.int8)
+        sv.flag_meanings = " ".join(STATUSES)
+        fv = ds.createVariable("failure", str, ("member",))
+        fv.units = "1"
+        fv.long_name = "diagnosis of a failed member (empty otherwise)"
+        for i, r in enumerate(rows):
+            fv[i] = r.get("failure", "") if r["status"] == "failed" else ""
+        for ev in EVENTS:
+            e = var(ev, "i1", ("member",), "1", f"{ev} in the member's run (-1: no outcome)",
+                    [int(r[ev]) if np.isfinite(r.get(ev, math.nan)) else -1 for r in rows])
+            e.flag_values = np.array([-1, 0, 1], np.int8)
+            e.flag_meanings = "none false true"
+        for name in TIMES:
+            var(name, "f8", ("member",), "s", f"{name.replace('_', ' ')} in the member's run (NaN: never)",
+                [r.get(name, math.nan) for r in rows])
+        for name, units in PEAKS:
+            var(name, "f8", ("member",), units, f"{name.replace('_', ' ')} of the member's run",
+                [r.get(name, math.nan) for r in rows])
+        nt = max((len(r["timber_fate"]) for r in rows if "timber_fate" in r), default=0)
+        if nt:
+            from ..events import FATES
+
+            ds.createDimension("timber", nt)
+            var("timber", "i4", ("timber",), "1", "timber number (1-based)", np.arange(1, nt + 1))
+            fate = np.full((nm, nt), -1, np.int8)
+            deck = np.full((nm, nt), np.nan)
+            for i, r in enumerate(rows):
+                if "timber_fate" in r:
+                    fate[i] = np.where(np.isfinite(r["timber_fate"]), r["timber_fate"], -1)
+                    deck[i] = r["timber_deck_time"]
+            f = var("timber_fate", "i1", ("member", "timber"), "1", "fate of each timber per member (-1: none)", fate)
+            f.flag_values = np.arange(-1, len(FATES), dtype=np.int8)
+            f.flag_meanings = "none " + " ".join(FATES)
+            var("timber_deck_time", "f8", ("member", "timber"), "s", "time each timber first reaches the deck face",
+                deck)
+        var("n_completed", "i4", ("point",), "1", "completed members at the grid point",
+            [s["n_completed"] for s in stats])
+        var("n_failed", "i4", ("point",), "1", "failed members at the grid point", [s["n_failed"] for s in stats])
+        for ev in EVENTS:
+            var(f"p_{ev}", "f8", ("point",), "1", f"probability of {ev} (fraction of completed members)",
+                [s[f"p_{ev}"] for s in stats])
+            for side in ("low", "high"):
+                var(f"p_{ev}_{side}", "f8", ("point",), "1", f"95 % Wilson score bound ({side}) of p_{ev}",
+                    [s[f"p_{ev}_{side}"] for s in stats])
+        for name, units in PEAKS:
+            var(f"{name}_q", "f8", ("point", "quantile"), units, f"quantiles of {name} over completed members",
+                np.array([s[f"{name}_q"] for s in stats]))
+    os.replace(tmp, path)
+    return {"points": stats}
