@@ -72,7 +72,7 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
     interrupted = False
     if todo:
         if scheduler:
-            client = Client(scheduler, timeout="30s")
+            client = Client(scheduler, timeout="10s")
         else:
             k = workers or default_workers(threads)
             cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, host="127.0.0.1",

@@ -174,6 +174,12 @@ def member_config(pl: Plan, m: Member) -> Config:
     try:
         return loads(pl.text, pl.overrides + m.overrides, source=pl.base.source)
     except ConfigError as e:
-        entry = next((v.entry for v in pl.varies if str(e).startswith(v.key.split(".*")[0])), None)
-        where = _entry(entry) if entry is not None else "ensemble.vary"
+        where = "ensemble.vary"  # a combination of draws (two timbers overlapping), unless one entry alone fails
+        for entry in sorted({v.entry for v in pl.varies}):
+            own = [o for v, o in zip(pl.varies, m.overrides, strict=True) if v.entry == entry]
+            try:
+                loads(pl.text, pl.overrides + own, source=pl.base.source)
+            except ConfigError:
+                where = _entry(entry)
+                break
         raise ConfigError(where, f"{m.name} ({', '.join(m.overrides)}): {e}") from None

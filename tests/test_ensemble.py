@@ -1,0 +1,249 @@
+"""Ensembles: the members' draws, their validation, runs on a Dask LocalCluster and on an external scheduler,
+resume, failures, and the statistics (Wilson bounds against a hand computation)."""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+import pytest
+
+from mpsflood.config import ConfigError
+from mpsflood.ensemble.spec import member_config, plan
+from mpsflood.ensemble.stats import point_stats, wilson
+
+from .helpers import ROOT
+from .test_cli import ENV, mpsflood
+
+TINY = ROOT / "tests" / "data" / "ensemble_tiny.toml"
+pytest.importorskip("distributed")
+
+
+def _plan(text=None, overrides=(), members=None):
+    return plan(text if text is not None else TINY.read_text(), list(overrides), str(TINY), members)
+
+
+# --- statistics ---------------------------------------------------------------------------------------------------
+def test_wilson_bounds_match_a_hand_computation():
+    """3 of 10, z = 1.95996: centre (0.3 + z^2/20) / (1 + z^2/10) = 0.49207 / 1.38415 = 0.35550, half-width
+    z sqrt(0.3 * 0.7 / 10 + z^2 / 400) / 1.38415 = 1.95996 * 0.174939 / 1.38415 = 0.24772: [0.10779, 0.60322].
+    0 of 16: [0, z^2/16 / (1 + z^2/16)] = [0, 0.19361]."""
+    p, lo, hi = wilson(3, 10)
+    assert p == 0.3 and lo == pytest.approx(0.10779, abs=2e-5) and hi == pytest.approx(0.60322, abs=2e-5)
+    p, lo, hi = wilson(0, 16)
+    assert (p, lo) == (0.0, 0.0) and hi == pytest.approx(0.19361, abs=2e-5)
+    p, lo, hi = wilson(16, 16)
+    assert hi == 1.0 and lo == pytest.approx(1 - 0.19361, abs=2e-5)
+    assert all(np.isnan(wilson(0, 0)))
+
+
+def test_point_statistics_count_completed_members_only():
+    rows = [{"status": "completed", "jam": 1.0, "blocked": 0.0, "overtopped": 1.0, "peak_backwater": 1.2,
+             "peak_bridge_force": 100.0},
+            {"status": "completed", "jam": 0.0, "blocked": 0.0, "overtopped": 1.0, "peak_backwater": 1.4,
+             "peak_bridge_force": 300.0},
+            {"status": "failed", "jam": 1.0, "failure": "dt"}]
+    st = point_stats(rows)
+    assert (st["n_completed"], st["n_failed"], st["p_jam"], st["p_overtopped"]) == (2, 1, 0.5, 1.0)
+    assert st["peak_backwater_q"][2] == pytest.approx(1.3)  # the median of 1.2 and 1.4
+
+
+# --- the draws ---------------------------------------------------------------------------------------------------
+def test_the_same_seed_gives_the_same_members_and_each_member_its_own_draw():
+    a, b = _plan(), _plan()
+    assert [m.overrides for m in a.members] == [m.overrides for m in b.members]
+    assert len(a.members) == 4 and a.points == [{"time.dt_min": 1e-6}, {"time.dt_min": 0.05}]
+    xs = [m.drawn["scene.timbers.1.x"] for m in a.members]
+    assert all(4.8 <= x <= 5.2 for x in xs) and len(set(xs)) == 4  # uniform +-0.2 m about x = 5.0 m
+    grown = _plan(members=3)  # member m draws from (seed, m): a grown ensemble keeps its first members' draws
+    assert grown.members[0].overrides == a.members[0].overrides
+    other = _plan(overrides=["ensemble.seed=8"])
+    assert other.members[0].drawn != a.members[0].drawn
+    cfg = member_config(a, a.members[2])
+    assert cfg.time.dt_min == 0.05 and cfg.scene.timbers[0].x == a.members[2].drawn["scene.timbers.1.x"]
+
+
+def test_a_draw_over_every_timber_draws_each_apart():
+    text = (ROOT / "configs" / "sg07.toml").read_text() + (
+        "\n[ensemble]\nmembers = 3\n\n[[ensemble.vary]]\nkey = \"scene.timbers.*.y\"\nperturb = \"normal\"\n"
+        "sigma = 0.01\n")
+    pl = plan(text, [], "sg07+ensemble")
+    m = pl.members[0]
+    assert sorted(m.drawn) == [f"scene.timbers.{i}.y" for i in range(1, 5)]
+    assert len(set(m.drawn.values())) == 4 and all(abs(v - 0.9) < 0.06 for v in m.drawn.values())
+
+
+BAD = [
+    ('key = "scene.bridge.clerance"\nvalues = [1.0]', "ensemble.vary[0]", "clearance"),
+    ('key = "scene.bridge.clearance"\nvalues = [1.0]\nperturb = "uniform"\nlow = 0.0\nhigh = 1.0',
+     "ensemble.vary[0]", "not both"),
+    ('key = "scene.bridge.clearance"', "ensemble.vary[0]", "not neither"),
+    ('key = "scene.bridge.clearance"\nperturb = "uniform"\nlow = 1.0\nhigh = 1.0', "ensemble.vary[0].low",
+     "low < high"),
+    ('key = "scene.bridge.clearance"\nperturb = "normal"', "ensemble.vary[0].sigma", "missing"),
+    ('key = "scene.timbers.*.specific_gravity"\nperturb = "uniform"\nlow = 2.0\nhigh = 3.0\nmode = "set"',
+     "ensemble.vary[0]", "specific_gravity"),
+    ('key = "scene.bridge.*"\nvalues = [1.0]', "ensemble.vary[0].key", "scene.timbers.*.KEY"),
+    ('key = "scene.bridge.clearance"\nvalues = []', "ensemble.vary[0].values", "non-empty"),
+    ('key = "scene.bridge"\nvalues = [1.0]', "ensemble.vary[0]", "table"),
+]
+
+
+@pytest.mark.parametrize("entry, where, says", BAD)
+def test_bad_vary_entries_exit_2_naming_the_entry(tmp_path, entry, where, says):
+    cfg = tmp_path / "e.toml"
+    cfg.write_text(TINY.read_text().split("[[ensemble.vary]]")[0] + "[[ensemble.vary]]\n" + entry + "\n")
+    r = mpsflood("ensemble", str(cfg), "-o", str(tmp_path / "out"))
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"mpsflood: error: {where}") and says in lines[0], lines
+    assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_more_workers_than_cores_is_refused(tmp_path):
+    n = (os.cpu_count() or 1) + 1
+    r = mpsflood("ensemble", str(TINY), "-o", str(tmp_path / "o"), "--workers", str(n))
+    assert r.returncode == 2 and "exceeds this machine's" in r.stderr
+
+
+# --- runs on a local cluster ----------------------------------------------------------------------------------------
+def _same_run(a, b):
+    """Every variable of two run files equal, bit for bit (the config text and times included)."""
+    with netCDF4.Dataset(a) as da, netCDF4.Dataset(b) as db:
+        assert da.config_toml == db.config_toml
+        assert set(da.variables) == set(db.variables)
+        for name in da.variables:
+            x, y = np.asarray(da[name][...]), np.asarray(db[name][...])
+            np.testing.assert_array_equal(x, y, err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def local_ensemble(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ens") / "e"
+    r = mpsflood("ensemble", str(TINY), "-o", str(out), "--workers", "2", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    return out, r
+
+
+def test_local_cluster_runs_every_member_and_records_the_failed_ones(local_ensemble):
+    out, r = local_ensemble
+    assert "on a local cluster of 2 worker processes" in r.stderr
+    with netCDF4.Dataset(out / "ensemble.nc") as ds:
+        status = list(ds["status"][:])
+        meanings = ds["status"].flag_meanings.split()
+        assert [meanings[s] for s in status] == ["completed", "completed", "failed", "failed"]
+        assert "fell below time.dt_min" in ds["failure"][2]
+        assert list(ds["n_completed"][:]) == [2, 0] and list(ds["n_failed"][:]) == [0, 2]
+        # the summary holds each member's own outcomes
+        for i in range(2):
+            with netCDF4.Dataset(out / f"member_{i:04d}.nc") as dm:
+                assert dm.status == "completed"
+                assert float(ds["peak_backwater"][i]) == float(dm["peak_backwater"][...])
+                assert int(ds["jam"][i]) == int(dm["jam"][...])
+    for line in ("time.dt_min", "2/0", "0/2"):
+        assert line in r.stdout  # the summary table
+
+
+def test_a_member_file_equals_a_single_run_of_its_drawn_config(local_ensemble, tmp_path):
+    out, _ = local_ensemble
+    pl = _plan()
+    m = pl.members[1]
+    single = tmp_path / "single.nc"
+    sets = [a for o in m.overrides for a in ("--set", o)]
+    r = mpsflood("run", str(TINY), "-o", str(single), *sets)
+    assert r.returncode == 0, r.stderr
+    _same_run(out / f"{m.name}.nc", single)
+
+
+def test_a_rerun_skips_finished_members_and_resumes_the_rest(local_ensemble, tmp_path):
+    out, _ = local_ensemble
+    before = {p.name: p.stat().st_mtime_ns for p in out.glob("member_*.nc")}
+    # member 1 as if the ensemble had been killed in the middle of it: status 'running' and a checkpoint
+    with netCDF4.Dataset(out / "member_0001.nc", "a") as ds:
+        ds.status = "running"
+    r = mpsflood("ensemble", str(TINY), "-o", str(out), "--workers", "2", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert "3 of 4 members already finished" in r.stderr and "1 members run, 3 skipped" in r.stderr
+    after = {p.name: p.stat().st_mtime_ns for p in out.glob("member_*.nc")}
+    assert all(after[n] == before[n] for n in before if n != "member_0001.nc")
+    with netCDF4.Dataset(out / "member_0001.nc") as ds:
+        assert ds.status == "completed" and "resumed_from" in ds.ncattrs()
+
+
+def test_sigint_stops_the_ensemble_and_keeps_finished_members(tmp_path):
+    """A longer member set, interrupted: exit 130, the summary written, a re-run finishes the rest."""
+    out = tmp_path / "e"
+    p = subprocess.Popen([sys.executable, "-m", "mpsflood.cli", "ensemble", str(TINY), "-o", str(out), "--workers",
+                          "1", "--no-progress", "--members", "3", "--set", "time.end=6"], cwd=ROOT, env=ENV,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "member_0000.nc").exists():
+        time.sleep(0.2)
+    time.sleep(0.5)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert "run the same command again to resume" in err
+    assert (out / "ensemble.nc").exists()
+    r = mpsflood("ensemble", str(TINY), "-o", str(out), "--workers", "1", "--no-progress", "--members", "3",
+                 "--set", "time.end=6")
+    assert r.returncode == 0, r.stderr
+    with netCDF4.Dataset(out / "ensemble.nc") as ds:
+        meanings = ds["status"].flag_meanings.split()
+        assert [meanings[s] for s in ds["status"][:3]] == ["completed"] * 3
+
+
+# --- an external scheduler ------------------------------------------------------------------------------------------
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_an_external_scheduler_runs_the_same_command(tmp_path):
+    """`dask scheduler` and two `dask worker` processes started by hand, then `--scheduler tcp://...`."""
+    dask = str(Path(sys.executable).parent / "dask")
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    env = dict(ENV, PYTHONPATH=str(ROOT))
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        time.sleep(2.0)
+        for _ in range(2):
+            procs.append(subprocess.Popen([dask, "worker", addr, "--nthreads", "1", "--no-dashboard"], cwd=ROOT,
+                                          env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        out = tmp_path / "e"
+        r = mpsflood("ensemble", str(TINY), "-o", str(out), "--scheduler", addr, "--no-progress",
+                     "--set", "time.end=0.3")
+        assert r.returncode == 0, r.stderr
+        assert f"on {addr}" in r.stderr
+        with netCDF4.Dataset(out / "ensemble.nc") as ds:
+            meanings = ds["status"].flag_meanings.split()
+            assert [meanings[s] for s in ds["status"][:]] == ["completed", "completed", "failed", "failed"]
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def test_an_unreachable_scheduler_is_a_clear_error(tmp_path):
+    r = mpsflood("ensemble", str(TINY), "-o", str(tmp_path / "e"), "--scheduler", f"tcp://127.0.0.1:{_free_port()}",
+                 "--set", "time.end=0.1")
+    assert r.returncode == 2, r.stderr
+    last = r.stderr.strip().splitlines()[-1]  # after the one line that announces the members
+    assert last.startswith("mpsflood: error: --scheduler") and "cannot reach it" in last and "Traceback" not in r.stderr
+
+
+def test_member_config_errors_are_config_errors():
+    with pytest.raises(ConfigError, match=r"--members"):
+        _plan(members=0)
