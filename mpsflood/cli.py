@@ -255,8 +255,12 @@ def animate(path, output, colour, window, fps, span, every, size, progress):
 @click.argument("path", metavar="RUN.nc", type=click.Path(dir_okay=False))
 def info(path):
     """What a run holds at a glance: title, status, times, particles by kind, events, size."""
+    from .ensemble.report import ensemble_info, is_ensemble_file
     from .output.info import summary
 
+    if is_ensemble_file(path):
+        click.echo(ensemble_info(path))
+        return
     with _open_run(path) as run:
         click.echo(summary(run))
 

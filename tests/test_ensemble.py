@@ -247,3 +247,17 @@ def test_an_unreachable_scheduler_is_a_clear_error(tmp_path):
 def test_member_config_errors_are_config_errors():
     with pytest.raises(ConfigError, match=r"--members"):
         _plan(members=0)
+
+
+def test_info_and_plot_read_the_ensemble(local_ensemble, tmp_path):
+    out, _ = local_ensemble
+    r = mpsflood("info", str(out / "ensemble.nc"))
+    assert r.returncode == 0, r.stderr
+    assert "4 (2 completed, 2 failed)" in r.stdout and "time.dt_min = 0.05: 0 completed" in r.stdout
+    r = mpsflood("plot", str(out / "ensemble.nc"), "-o", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    from PIL import Image
+
+    for name in ("fragility.png", "peaks.png"):
+        with Image.open(tmp_path / name) as im:
+            assert im.size[0] > 500 and im.size[1] > 300

@@ -103,3 +103,24 @@ def plot_ensemble(path, outdir) -> list[str]:
         plt.close(fig)
         files.append(str(out / "peaks.png"))
     return files
+
+
+def ensemble_info(path) -> str:
+    """``mpsflood info`` of an ensemble.nc: members by status and the probabilities per grid point."""
+    import netCDF4
+
+    from .stats import STATUSES
+
+    with netCDF4.Dataset(path) as ds:
+        status = np.asarray(ds["status"][:])
+        counts = ", ".join(f"{n} {name}" for code, name in enumerate(STATUSES) if (n := int(np.sum(status == code))))
+        swept = [k for k in str(getattr(ds, "swept_keys", "")).split() if k in ds.variables]
+        lines = [f"{path}: {ds.source}", f"  title       {ds.title}",
+                 f"  members     {len(status)} ({counts}); seed {ds.seed}, {ds.members_per_point} per grid point",
+                 f"  drawn       {getattr(ds, 'drawn_keys', '') or '-'}", f"  swept       {' '.join(swept) or '-'}"]
+        for p in range(len(ds.dimensions["point"])):
+            at = ", ".join(f"{k} = {float(ds[k][p]):g}" for k in swept) or "all members"
+            probs = "; ".join(
+                f"P({e}) = " + _pct(*(float(ds[f"p_{e}{side}"][p]) for side in ("", "_low", "_high"))) for e in EVENTS)
+            lines.append(f"  {at}: {int(ds['n_completed'][p])} completed; {probs}")
+    return "\n".join(lines)
