@@ -510,3 +510,18 @@ def test_fuzz_mutated_valid_configs(doc):
 @given(st.sampled_from([HYDRO, SG07, JAM, ARCH]), st.lists(override, min_size=1, max_size=3))
 def test_fuzz_overrides_on_valid_configs(base, overrides):
     only_config_errors(base, overrides)
+
+
+def test_set_addresses_one_timber_by_its_number():
+    """--set scene.timbers.N.KEY changes timber N (1-based, as in the output) and only it; the change is
+    validated like any other (the overlap check included) and recorded in the embedded text."""
+    path = Path(__file__).resolve().parents[1] / "configs" / "sg07.toml"
+    base = config.load(path)
+    cfg = config.load(path, ["scene.timbers.3.x=24.9"])
+    assert [t.x for t in cfg.scene.timbers] == [base.scene.timbers[0].x, base.scene.timbers[1].x, 24.9,
+                                                base.scene.timbers[3].x]
+    assert "# scene.timbers.3.x=24.9" in cfg.text
+    for bad, says in (("scene.timbers.5.x=1", "N from 1 to 4"), ("scene.timbers.x=1", "N from 1 to 4"),
+                      ("scene.timbers.1.colour=1", "unknown key"), ("scene.timbers.2.x=31.0", "overlap")):
+        with pytest.raises(ConfigError, match=says):
+            config.load(path, [bad])
