@@ -306,9 +306,16 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
     if progress is None:
         progress = sys.stderr.isatty()
     from .ensemble.report import summary_table
-    from .ensemble.run import run_ensemble
+    from .ensemble.run import EnsembleError, check_folder, run_ensemble
+
+    try:
+        check_folder(pl, outdir)  # before anything is announced or run
+    except EnsembleError as e:
+        _fail(str(e))
 
     n = len(pl.members)
+    if not any(v.values is None for v in pl.varies) and pl.base.ensemble.members > 1:
+        click.echo("nothing is drawn (no perturb entry): one member per grid point", err=True)
     where = scheduler or f"a local cluster of {k} worker processes"
     click.echo(f"{n} members ({len(pl.points)} grid points x {pl.members_per_point}) on {where}, "
                f"{threads} thread(s) each -> {outdir}", err=True)
@@ -336,8 +343,8 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
         code = 130
         if res is None:
             sys.exit(code)
-    except OSError as e:
-        _fail(f"--scheduler {scheduler}: cannot reach it ({e})" if scheduler else str(e))
+    except EnsembleError as e:
+        _fail(str(e))
     click.echo(summary_table(pl, res["stats"]))
     click.echo(f"{res['ran']} members run, {res['skipped']} skipped, wall {res['wall_s']:.1f} s -> "
                f"{Path(outdir) / 'ensemble.nc'}", err=True)

@@ -369,9 +369,14 @@ def _check_value(path: str, f: Field, v):
             raise bad("a non-empty list of timber numbers (integers from 1)")
         return list(v)
     elif f.kind == VLIST:
-        same = isinstance(v, list) and v and (
-            all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x)) for x in v)
-            or all(isinstance(x, bool) for x in v) or all(isinstance(x, str) for x in v))
+        def finite(x):
+            try:
+                return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
+            except OverflowError:  # an integer beyond the float range
+                return False
+
+        same = isinstance(v, list) and v and (all(finite(x) for x in v) or all(isinstance(x, bool) for x in v)
+                                              or all(isinstance(x, str) for x in v))
         if not same:
             raise bad("a non-empty list of finite numbers (or of booleans, or of strings)")
         return list(v)
@@ -448,6 +453,8 @@ def _apply_override(raw: dict, parts: list[str], value, full: str, schema: Any =
         else:
             if isinstance(schema, list):  # an entry of an array of tables, by its 1-based number
                 items = node.get(part, [])
+                if not isinstance(items, list) or not all(isinstance(it, dict) for it in items):
+                    raise ConfigError(path, f"got {_show(items)}; allowed: an array of tables ([[{path}]])")
                 idx = parts[i + 1]
                 if not (idx.isdigit() and 1 <= int(idx) <= len(items)) or i + 2 >= len(parts):
                     raise ConfigError(path, f"is an array of tables ([[{path}]]) with {len(items)} entries; allowed: "
@@ -516,8 +523,19 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
     _cross_check(root)
     full = text
     if overrides:
-        full += "\n# --set overrides\n" + "\n".join("# " + o.replace("\n", "\\n") for o in overrides) + "\n"
+        full += OVERRIDES_MARK + "\n".join("# " + o.replace("\n", "\\n") for o in overrides) + "\n"
     return Config(root, full, source)
+
+
+OVERRIDES_MARK = "\n# --set overrides\n"
+
+
+def from_embedded(text: str, source: str = "<embedded>") -> Config:
+    """The config of a run file's ``config_toml``: the file's text with its ``--set`` overrides (kept as the
+    comment lines after ``# --set overrides``) applied again, so that the values are the ones the run used."""
+    base, mark, tail = text.partition(OVERRIDES_MARK)
+    overrides = [line[2:] for line in tail.splitlines() if line.startswith("# ")] if mark else []
+    return loads(base, overrides, source=source)
 
 
 def load(path: str | Path, overrides=()) -> Config:

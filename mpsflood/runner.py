@@ -76,6 +76,9 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
         messages += [f"mpsflood: run failed ({e.check}): {e}",
                      f"mpsflood: {writer.n} records up to the last good one kept in {out}"]
         return RunResult(str(out), "failed", EXIT_BLOWUP, m.t, writer.n, None, outcomes, e.check, str(e), messages)
+    except BaseException:  # anything else (a bug, a worker being stopped): the file closed, readable, resumable
+        writer.close()
+        raise
     code = 0
     if summ.status == "interrupted":
         writer.set_attrs(status="interrupted", interrupted_at=m.t)

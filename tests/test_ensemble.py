@@ -54,22 +54,33 @@ def test_point_statistics_count_completed_members_only():
 
 
 # --- the draws ---------------------------------------------------------------------------------------------------
-def test_the_same_seed_gives_the_same_members_and_each_member_its_own_draw():
+def test_the_same_seed_gives_the_same_members_and_each_slot_its_own_draw():
     a, b = _plan(), _plan()
     assert [m.overrides for m in a.members] == [m.overrides for m in b.members]
     assert len(a.members) == 4 and a.points == [{"time.dt_min": 1e-6}, {"time.dt_min": 0.05}]
+    # numbered slot by slot: member j * 2 + p is slot j at grid point p
+    assert [(m.slot, m.point) for m in a.members] == [(0, 0), (0, 1), (1, 0), (1, 1)]
     xs = [m.drawn["scene.timbers.1.x"] for m in a.members]
-    assert all(4.8 <= x <= 5.2 for x in xs) and len(set(xs)) == 4  # uniform +-0.2 m about x = 5.0 m
-    grown = _plan(members=3)  # member m draws from (seed, m): a grown ensemble keeps its first members' draws
-    assert grown.members[0].overrides == a.members[0].overrides
+    assert all(4.8 <= x <= 5.2 for x in xs)  # uniform +-0.2 m about x = 5.0 m
+    assert xs[0] == xs[1] and xs[2] == xs[3] and xs[0] != xs[2]  # common random numbers across grid points
+    grown = _plan(members=3)  # a grown ensemble keeps its first members, their draws and their numbers
+    assert [m.overrides for m in grown.members[:4]] == [m.overrides for m in a.members]
     other = _plan(overrides=["ensemble.seed=8"])
     assert other.members[0].drawn != a.members[0].drawn
-    cfg = member_config(a, a.members[2])
-    assert cfg.time.dt_min == 0.05 and cfg.scene.timbers[0].x == a.members[2].drawn["scene.timbers.1.x"]
+    cfg = member_config(a, a.members[1])
+    assert cfg.time.dt_min == 0.05 and cfg.scene.timbers[0].x == a.members[1].drawn["scene.timbers.1.x"]
+
+
+def test_nothing_drawn_means_one_member_per_grid_point():
+    text = TINY.read_text().split("[[ensemble.vary]]")[0] + (
+        '[[ensemble.vary]]\nkey = "scene.bridge.clearance"\nvalues = [1.1, 1.3]\n')
+    pl = plan(text, [], "tiny")
+    assert len(pl.members) == 2 and [m.overrides for m in pl.members] == [["scene.bridge.clearance=1.1"],
+                                                                           ["scene.bridge.clearance=1.3"]]
 
 
 def test_a_draw_over_every_timber_draws_each_apart():
-    text = (ROOT / "configs" / "sg07.toml").read_text() + (
+    text = (ROOT / "configs" / "sg07.toml").read_text().split("[ensemble]")[0] + (
         "\n[ensemble]\nmembers = 3\n\n[[ensemble.vary]]\nkey = \"scene.timbers.*.y\"\nperturb = \"normal\"\n"
         "sigma = 0.01\n")
     pl = plan(text, [], "sg07+ensemble")
@@ -91,6 +102,8 @@ BAD = [
     ('key = "scene.bridge.*"\nvalues = [1.0]', "ensemble.vary[0].key", "scene.timbers.*.KEY"),
     ('key = "scene.bridge.clearance"\nvalues = []', "ensemble.vary[0].values", "non-empty"),
     ('key = "scene.bridge"\nvalues = [1.0]', "ensemble.vary[0]", "table"),
+    ('key = "scene.timbers.5.x"\nperturb = "uniform"\nlow = 0.0\nhigh = 1.0', "ensemble.vary[0].key", "N from 1 to 1"),
+    ('key = "scene.bridge.clearance"\nvalues = [1' + "0" * 400 + ']', "ensemble.vary[0].values", "finite numbers"),
 ]
 
 
@@ -136,11 +149,11 @@ def test_local_cluster_runs_every_member_and_records_the_failed_ones(local_ensem
     with netCDF4.Dataset(out / "ensemble.nc") as ds:
         status = list(ds["status"][:])
         meanings = ds["status"].flag_meanings.split()
-        assert [meanings[s] for s in status] == ["completed", "completed", "failed", "failed"]
-        assert "fell below time.dt_min" in ds["failure"][2]
+        assert [meanings[s] for s in status] == ["completed", "failed", "completed", "failed"]
+        assert "fell below time.dt_min" in ds["failure"][1]
         assert list(ds["n_completed"][:]) == [2, 0] and list(ds["n_failed"][:]) == [0, 2]
         # the summary holds each member's own outcomes
-        for i in range(2):
+        for i in (0, 2):
             with netCDF4.Dataset(out / f"member_{i:04d}.nc") as dm:
                 assert dm.status == "completed"
                 assert float(ds["peak_backwater"][i]) == float(dm["peak_backwater"][...])
@@ -152,10 +165,12 @@ def test_local_cluster_runs_every_member_and_records_the_failed_ones(local_ensem
 def test_a_member_file_equals_a_single_run_of_its_drawn_config(local_ensemble, tmp_path):
     out, _ = local_ensemble
     pl = _plan()
-    m = pl.members[1]
+    m = pl.members[2]
     single = tmp_path / "single.nc"
     sets = [a for o in m.overrides for a in ("--set", o)]
-    r = mpsflood("run", str(TINY), "-o", str(single), *sets)
+    # the member ran with 1 numba thread; so does this run (the results do not depend on it, but pin it anyway)
+    r = subprocess.run([sys.executable, "-m", "mpsflood.cli", "run", str(TINY), "-o", str(single), *sets],
+                       capture_output=True, text=True, cwd=ROOT, env=dict(ENV, NUMBA_NUM_THREADS="1"), timeout=600)
     assert r.returncode == 0, r.stderr
     _same_run(out / f"{m.name}.nc", single)
 
@@ -163,39 +178,51 @@ def test_a_member_file_equals_a_single_run_of_its_drawn_config(local_ensemble, t
 def test_a_rerun_skips_finished_members_and_resumes_the_rest(local_ensemble, tmp_path):
     out, _ = local_ensemble
     before = {p.name: p.stat().st_mtime_ns for p in out.glob("member_*.nc")}
-    # member 1 as if the ensemble had been killed in the middle of it: status 'running' and a checkpoint
-    with netCDF4.Dataset(out / "member_0001.nc", "a") as ds:
+    # member 2 as if the ensemble had been killed in it: status 'running'; it resumes from its last checkpoint
+    with netCDF4.Dataset(out / "member_0002.nc", "a") as ds:
         ds.status = "running"
     r = mpsflood("ensemble", str(TINY), "-o", str(out), "--workers", "2", "--no-progress")
     assert r.returncode == 0, r.stderr
     assert "3 of 4 members already finished" in r.stderr and "1 members run, 3 skipped" in r.stderr
     after = {p.name: p.stat().st_mtime_ns for p in out.glob("member_*.nc")}
-    assert all(after[n] == before[n] for n in before if n != "member_0001.nc")
-    with netCDF4.Dataset(out / "member_0001.nc") as ds:
+    assert all(after[n] == before[n] for n in before if n != "member_0002.nc")
+    with netCDF4.Dataset(out / "member_0002.nc") as ds:
         assert ds.status == "completed" and "resumed_from" in ds.ncattrs()
 
 
+def test_a_folder_of_another_ensemble_is_refused(local_ensemble):
+    out, _ = local_ensemble
+    r = mpsflood("ensemble", str(TINY), "-o", str(out), "--set", "ensemble.seed=99", "--no-progress")
+    assert r.returncode == 2
+    assert "was made by a different ensemble" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
 def test_sigint_stops_the_ensemble_and_keeps_finished_members(tmp_path):
-    """A longer member set, interrupted: exit 130, the summary written, a re-run finishes the rest."""
+    """Interrupted once the first member has completed: exit 130, the summary written, a re-run skips the
+    finished members (their files untouched) and finishes the rest."""
+    from mpsflood.ensemble.stats import read_member
+
     out = tmp_path / "e"
-    p = subprocess.Popen([sys.executable, "-m", "mpsflood.cli", "ensemble", str(TINY), "-o", str(out), "--workers",
-                          "1", "--no-progress", "--members", "3", "--set", "time.end=6"], cwd=ROOT, env=ENV,
+    args = ["ensemble", str(TINY), "-o", str(out), "--workers", "1", "--no-progress", "--members", "3",
+            "--set", "time.end=6"]
+    p = subprocess.Popen([sys.executable, "-m", "mpsflood.cli", *args], cwd=ROOT, env=ENV,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and not (out / "member_0000.nc").exists():
+    deadline = time.time() + 180
+    while time.time() < deadline and read_member(out / "member_0000.nc")["status"] != "completed":
         time.sleep(0.2)
-    time.sleep(0.5)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
     assert "run the same command again to resume" in err
     assert (out / "ensemble.nc").exists()
-    r = mpsflood("ensemble", str(TINY), "-o", str(out), "--workers", "1", "--no-progress", "--members", "3",
-                 "--set", "time.end=6")
+    kept = (out / "member_0000.nc").stat().st_mtime_ns
+    r = mpsflood(*args)
     assert r.returncode == 0, r.stderr
+    assert "members already finished" in r.stderr
+    assert (out / "member_0000.nc").stat().st_mtime_ns == kept
     with netCDF4.Dataset(out / "ensemble.nc") as ds:
         meanings = ds["status"].flag_meanings.split()
-        assert [meanings[s] for s in ds["status"][:3]] == ["completed"] * 3
+        assert [meanings[s] for s in ds["status"][:]] == ["completed", "failed"] * 3
 
 
 # --- an external scheduler ------------------------------------------------------------------------------------------
@@ -214,7 +241,12 @@ def test_an_external_scheduler_runs_the_same_command(tmp_path):
     procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                               cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
-        time.sleep(2.0)
+        deadline = time.time() + 60
+        while time.time() < deadline:  # until the scheduler listens
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.2)
         for _ in range(2):
             procs.append(subprocess.Popen([dask, "worker", addr, "--nthreads", "1", "--no-dashboard"], cwd=ROOT,
                                           env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
@@ -225,7 +257,7 @@ def test_an_external_scheduler_runs_the_same_command(tmp_path):
         assert f"on {addr}" in r.stderr
         with netCDF4.Dataset(out / "ensemble.nc") as ds:
             meanings = ds["status"].flag_meanings.split()
-            assert [meanings[s] for s in ds["status"][:]] == ["completed", "completed", "failed", "failed"]
+            assert [meanings[s] for s in ds["status"][:]] == ["completed", "failed", "completed", "failed"]
     finally:
         for p in reversed(procs):
             p.terminate()

@@ -10,6 +10,10 @@ import numpy as np
 from .stats import EVENTS, QUANTILES
 
 
+def _show(v) -> str:
+    return str(v) if isinstance(v, str) else f"{float(v):g}"
+
+
 def _pct(p, lo, hi) -> str:
     if not math.isfinite(p):
         return "-"
@@ -61,25 +65,35 @@ def plot_ensemble(path, outdir) -> list[str]:
     with netCDF4.Dataset(path) as ds:
         swept = [k for k in str(getattr(ds, "swept_keys", "")).split() if k in ds.variables]
         npnt = len(ds.dimensions["point"])
-        if swept:
-            x = np.asarray(ds[swept[0]][:], float)
-            xlabel = f"{swept[0]} ({ds[swept[0]].units})"
+        numeric = [k for k in swept if ds[k].dtype != str]
+        if numeric:  # the first numeric sweep on the x axis; one curve per value of the other sweeps
+            xkey = numeric[0]
+            x = np.asarray(ds[xkey][:], float)
+            xlabel = f"{xkey} ({ds[xkey].units})"
         else:
-            x = np.arange(npnt, dtype=float)
-            xlabel = "grid point"
+            xkey, x, xlabel = None, np.arange(npnt, dtype=float), "grid point"
+        others = [k for k in swept if k != xkey]
+        label_of = [", ".join(f"{k} = {_show(ds[k][p])}" for k in others) for p in range(npnt)]
+        groups = list(dict.fromkeys(label_of))
         n = np.asarray(ds["n_completed"][:])
         fig, ax = plt.subplots(figsize=(6.5, 4), layout="constrained")
-        for j, (ev, c) in enumerate(zip(EVENTS, ("#d62728", "#1f77b4", "#2ca02c"), strict=True)):
-            p = np.asarray(ds[f"p_{ev}"][:], float)
-            lo = np.asarray(ds[f"p_{ev}_low"][:], float)
-            hi = np.asarray(ds[f"p_{ev}_high"][:], float)
-            dx = (j - 1) * 0.01 * (np.ptp(x) or 1.0)  # side by side, so the intervals do not hide each other
-            ax.errorbar(x + dx, p, yerr=[p - lo, hi - p], fmt="o-", color=c, capsize=3, label=f"P({ev})")
+        styles = ("o-", "s--", "^:", "d-.")
+        for g, group in enumerate(groups):
+            sel = np.array([lab == group for lab in label_of])
+            order = np.argsort(x[sel])
+            for j, (ev, c) in enumerate(zip(EVENTS, ("#d62728", "#1f77b4", "#2ca02c"), strict=True)):
+                p = np.asarray(ds[f"p_{ev}"][:], float)[sel][order]
+                lo = np.asarray(ds[f"p_{ev}_low"][:], float)[sel][order]
+                hi = np.asarray(ds[f"p_{ev}_high"][:], float)[sel][order]
+                dx = (j - 1) * 0.01 * (np.ptp(x) or 1.0)  # side by side, so the intervals do not hide each other
+                label = f"P({ev})" + (f", {group}" if group else "")
+                ax.errorbar(x[sel][order] + dx, p, yerr=[p - lo, hi - p], fmt=styles[g % len(styles)], color=c,
+                            capsize=3, label=label)
         ax.set_ylim(-0.03, 1.03)
         ax.set_xlabel(xlabel)
         ax.set_ylabel("probability (95 % Wilson interval)")
         ax.set_title(f"{ds.title}: {int(n.min())}-{int(n.max())} completed members per point", fontsize=8)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
         fig.savefig(out / "fragility.png", dpi=150)
         plt.close(fig)
         files.append(str(out / "fragility.png"))
@@ -93,8 +107,9 @@ def plot_ensemble(path, outdir) -> list[str]:
             data = [vals[(member_point == p) & (status == 0) & np.isfinite(vals)] for p in range(npnt)]
             keep = [j for j, d in enumerate(data) if len(d)]
             if keep:
+                gaps = np.diff(np.unique(x))
                 ax.boxplot([data[j] for j in keep], positions=[x[j] for j in keep],
-                           widths=0.5 * (np.min(np.diff(np.sort(x))) if npnt > 1 else 1.0))
+                           widths=0.5 * (float(gaps.min()) if len(gaps) else 1.0), manage_ticks=False)
                 for j in keep:
                     ax.plot(np.full(len(data[j]), x[j]), data[j], ".", color="#555555", alpha=0.6)
             ax.set_xlabel(xlabel)
@@ -119,7 +134,7 @@ def ensemble_info(path) -> str:
                  f"  members     {len(status)} ({counts}); seed {ds.seed}, {ds.members_per_point} per grid point",
                  f"  drawn       {getattr(ds, 'drawn_keys', '') or '-'}", f"  swept       {' '.join(swept) or '-'}"]
         for p in range(len(ds.dimensions["point"])):
-            at = ", ".join(f"{k} = {float(ds[k][p]):g}" for k in swept) or "all members"
+            at = ", ".join(f"{k} = {_show(ds[k][p])}" for k in swept) or "all members"
             probs = "; ".join(
                 f"P({e}) = " + _pct(*(float(ds[f"p_{e}{side}"][p]) for side in ("", "_low", "_high"))) for e in EVENTS)
             lines.append(f"  {at}: {int(ds['n_completed'][p])} completed; {probs}")

@@ -10,15 +10,35 @@ every worker can write (a shared file system).
 
 from __future__ import annotations
 
+import asyncio
 import os
 import time
+import uuid
 from collections.abc import Callable
 from pathlib import Path
 
-from .spec import Plan
+from .spec import Plan, member_config
 from .stats import read_member, write_summary
 
 FINAL = ("completed", "failed")
+
+
+class EnsembleError(RuntimeError):
+    """The ensemble cannot run as asked (one line, for exit code 2): the scheduler cannot be reached, or the
+    folder holds members of a different ensemble."""
+
+
+def check_folder(pl: Plan, out, rows: list[dict] | None = None) -> None:
+    """Every existing member file must have been made from this member's config (same file, overrides, draws)."""
+    out = Path(out)
+    if rows is None:
+        rows = [read_member(out / f"{m.name}.nc") for m in pl.members]
+    for m, r in zip(pl.members, rows, strict=True):
+        if r["status"] == "not_run" or "config_toml" not in r:
+            continue
+        if r["config_toml"] != member_config(pl, m).text:
+            raise EnsembleError(f"{out / (m.name + '.nc')} was made by a different ensemble (another config, --set, "
+                                "seed or number of grid points); use another -o folder or remove its member files")
 
 
 def run_member(text: str, overrides: list[str], source: str, path: str, threads: int) -> dict:
@@ -63,6 +83,7 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     rows = [read_member(out / f"{m.name}.nc") for m in pl.members]
+    check_folder(pl, out, rows)
     todo = [i for i, r in enumerate(rows) if r["status"] not in FINAL]
     skipped = len(rows) - len(todo)
     if skipped:
@@ -71,20 +92,26 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
     cluster = None
     interrupted = False
     if todo:
-        if scheduler:
-            client = Client(scheduler, timeout="10s")
-        else:
-            k = workers or default_workers(threads)
-            cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                   dashboard_address="127.0.0.1:8787" if dashboard else None,
-                                   silence_logs=40)
-            client = Client(cluster)
+        client = None
         try:
+            try:
+                if scheduler:
+                    client = Client(scheduler, timeout="10s")
+                else:
+                    k = workers or default_workers(threads)
+                    cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                           dashboard_address="127.0.0.1:8787" if dashboard else None,
+                                           silence_logs=40)
+                    client = Client(cluster)
+            except (OSError, ValueError, TimeoutError) as e:
+                raise EnsembleError(f"--scheduler {scheduler}: cannot reach it ({e})" if scheduler else
+                                    f"cannot start a local Dask cluster ({e})") from None
             futures = {}
+            tag = uuid.uuid4().hex[:12]  # task keys unique on a shared scheduler
             for i in todo:
                 m = pl.members[i]
                 fut = client.submit(run_member, pl.text, pl.overrides + m.overrides, pl.base.source,
-                                    str((out / f"{m.name}.nc").resolve()), threads, key=f"mpsflood-{m.name}-{id(pl)}",
+                                    str((out / f"{m.name}.nc").resolve()), threads, key=f"mpsflood-{m.name}-{tag}",
                                     pure=False, retries=0)
                 futures[fut] = i
             try:
@@ -92,8 +119,8 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
                     i = futures[fut]
                     try:
                         rows[i] = fut.result()
-                    except Exception as e:  # the worker died or the task raised: recorded, the others go on
-                        rows[i] = read_member(out / f"{pl.members[i].name}.nc")
+                    except (Exception, asyncio.CancelledError) as e:  # a worker died, the task raised or was
+                        rows[i] = read_member(out / f"{pl.members[i].name}.nc")  # cancelled: the others go on
                         if rows[i]["status"] not in FINAL:
                             rows[i] = {"status": "failed", "failure": f"{type(e).__name__}: {e}"}
                     if on_done is not None:
@@ -101,8 +128,11 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
             except KeyboardInterrupt:
                 interrupted = True
                 client.cancel(list(futures))
+        except KeyboardInterrupt:
+            interrupted = True
         finally:
-            client.close()
+            if client is not None:
+                client.close()
             if cluster is not None:
                 cluster.close()
     if interrupted:

@@ -4,8 +4,11 @@ An ``[ensemble]`` table (``members``, ``seed``) with ``[[ensemble.vary]]`` entri
 ``key`` (``scene.timbers.*.KEY`` addresses every timber, each drawn apart) and either a random perturbation
 (``perturb = "uniform"`` with ``low``/``high``, or ``"normal"`` with ``mean``/``sigma``; ``mode = "add"`` to the
 config's value or ``"set"``) or ``values = [...]`` to sweep. Several sweeps make a grid; ``members`` members run
-at each grid point. Member ``m`` draws from ``numpy.random.default_rng([seed, m])`` alone, so the same seed gives
-the same members whatever the number of members or workers, and a grown ensemble keeps its first members.
+at each grid point. The members are numbered slot by slot: member ``j * P + p`` is slot ``j`` at grid point ``p``
+(of ``P``), and it draws from ``numpy.random.default_rng([seed, j])`` alone. So the same seed gives the same
+members whatever the number of workers; every grid point sees the same draws (common random numbers: a
+fragility curve compares like with like); and a grown ensemble (more ``members``) keeps its first members and
+their files. Without any random entry every member of a grid point would be the same run, so there is one.
 
 Every member's config is the base config plus its overrides, loaded through :func:`mpsflood.config.loads` (the
 same validation as ``--set``): a bad key or an out-of-range draw fails before anything runs, naming the entry.
@@ -41,6 +44,7 @@ class Vary:
 class Member:
     index: int
     point: int  # grid point
+    slot: int = 0  # the member's number within its grid point (its draws)
     overrides: list[str] = field(default_factory=list)
     drawn: dict = field(default_factory=dict)  # key -> value set in this member
 
@@ -129,8 +133,12 @@ def plan(text: str, overrides=(), source: str = "<string>", members: int | None 
         for key in _expand(cfg, i, e.key):
             try:
                 base = _lookup(cfg, key)
-            except (KeyError, AttributeError, IndexError, ValueError):
-                base = None
+            except (KeyError, AttributeError, IndexError, ValueError, TypeError):
+                try:  # let the config say what is wrong with the key (unknown key, no such timber)
+                    loads(text, list(overrides) + [f"{key}=0"], source=source)
+                except ConfigError as e:
+                    raise ConfigError(f"{_entry(i)}.key", f"got {key!r}: {e}") from None
+                raise ConfigError(f"{_entry(i)}.key", f"got {key!r}; allowed: a key of the config") from None
             if isinstance(base, (dict, list)) or hasattr(base, "to_dict"):
                 raise ConfigError(f"{_entry(i)}.key", f"got {key!r}, a table; allowed: a key that holds a value")
             if e.perturb != "none" and e.mode == "add" and not isinstance(base, (int, float)):
@@ -147,10 +155,12 @@ def plan(text: str, overrides=(), source: str = "<string>", members: int | None 
     points = [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*(v.values for v in sweeps))]
     seed = int(ens.seed)
     out: list[Member] = []
-    for p, point in enumerate(points):
-        for j in range(n_per):
-            m = Member(index=p * n_per + j, point=p)
-            rng = np.random.default_rng([seed, m.index])
+    if not any(v.values is None for v in varies):
+        n_per = 1  # nothing drawn: the members of a grid point would be the same run
+    for j in range(n_per):
+        for p, point in enumerate(points):
+            m = Member(index=j * len(points) + p, point=p, slot=j)
+            rng = np.random.default_rng([seed, j])
             for v in varies:
                 if v.values is not None:
                     val = point[v.key]

@@ -42,7 +42,8 @@ def read_member(path) -> dict:
     try:
         with netCDF4.Dataset(path) as ds:
             out = {"status": str(getattr(ds, "status", "interrupted")), "failure": str(getattr(ds, "failure", "")),
-                   "failure_check": str(getattr(ds, "failure_check", "")), "t": math.nan}
+                   "failure_check": str(getattr(ds, "failure_check", "")), "t": math.nan,
+                   "config_toml": str(getattr(ds, "config_toml", ""))}
             if out["status"] == "running":  # killed mid-run: resumable from its checkpoint
                 out["status"] = "interrupted"
             n = len(ds.dimensions["time"])
@@ -139,6 +140,12 @@ def write_summary(path, pl, rows: list[dict]) -> dict:
             vals = [pt[key] for pt in pl.points]
             if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
                 var(key, "f8", ("point",), _units(key), f"swept value of {key}", vals)
+            else:  # booleans and strings, as text
+                sv = ds.createVariable(key, str, ("point",))
+                sv.units = "1"
+                sv.long_name = f"swept value of {key}"
+                for j, val in enumerate(vals):
+                    sv[j] = ("true" if val else "false") if isinstance(val, bool) else str(val)
         for v in pl.varies:
             if v.values is None:
                 var(v.key, "f8", ("member",), _units(v.key), f"drawn value of {v.key} ({v.perturb}, {v.mode})",

@@ -57,10 +57,14 @@ class Run:
             self.ds.close()
             raise RunFileError(f"{self.path}: not an mpsflood run (no 'source = mpsflood ...' attribute and time "
                                "series); expected the output of `mpsflood run`")
-        t = _values(self.ds["time"]).astype(float)
-        self.n_records = int(np.count_nonzero(np.isfinite(t)))
-        self.times = t[: self.n_records]
-        self.config = tomllib.loads(str(getattr(self.ds, "config_toml", "")))
+        try:
+            t = _values(self.ds["time"]).astype(float)
+            self.n_records = int(np.count_nonzero(np.isfinite(t)))
+            self.times = t[: self.n_records]
+            self.config = tomllib.loads(str(getattr(self.ds, "config_toml", "")))
+        except (tomllib.TOMLDecodeError, ValueError, OSError) as e:
+            self.ds.close()
+            raise RunFileError(f"{self.path}: an mpsflood run this version cannot read ({e})") from None
 
     def __enter__(self):
         return self
@@ -119,10 +123,10 @@ class Run:
     def cfg(self):
         """The stored config, validated and with defaults filled in (None if this version cannot read it)."""
         if not hasattr(self, "_cfg"):
-            from ..config import ConfigError, loads
+            from ..config import ConfigError, from_embedded
 
-            try:
-                self._cfg = loads(str(getattr(self.ds, "config_toml", "")), source=self.path)
+            try:  # the run's own values: the file's text with its --set overrides applied again
+                self._cfg = from_embedded(str(getattr(self.ds, "config_toml", "")), source=self.path)
             except ConfigError:  # a file from another version: fewer decorations rather than no output
                 self._cfg = None
         return self._cfg

@@ -78,6 +78,8 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
         raise RunFileError(f"--fps {fps:g}: allowed is 0.1 to 60 frames per second")
     run.require_particles("animate")
     ks = list(indices) if indices is not None else list(range(run.n_records))
+    if not ks:
+        raise RunFileError("no record to animate: --span and --every leave none; allowed: a span that holds a record")
     bridge = run.bridge()
     window = tuple(window) if window is not None else default_window(run)
     ylo, yhi = _y_range(run, ks, window)

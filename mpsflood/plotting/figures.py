@@ -61,20 +61,17 @@ def figures(path, times=None, window=None):
             raise ValueError(f"{path} holds no records")
         if times is None:
             times = [t for t in PAPER_TIMES if t <= tt[-1] + 1e-9] or list(np.linspace(tt[0], tt[-1], 4))
-        bridge = None
-        if "bridge_force_x" in ds.variables:
-            import tomllib
+        from ..output.reader import Run
 
-            cfg = tomllib.loads(ds.config_toml)
-            b = cfg.get("scene", {}).get("bridge", {})
-            bx = b.get("x", 40.0)
-            bridge = bx
+        with Run(path) as run:  # the deck as the run had it (its --set overrides included)
+            deck = run.bridge()
+        bridge = deck.x0 if deck is not None else None
+        has_particles = "x" in ds.variables and "kind" in ds.variables
         if window is None:
             if bridge is not None:
                 window = (bridge - 10.0, bridge + 6.0)
-            else:
+            elif has_particles:
                 window = (float(np.nanmin(ds["x"][0])), float(np.nanmax(ds["x"][0])))
-        has_particles = "x" in ds.variables
         body = ds["body"][:] if "body" in ds.variables else None
         if has_particles:
             ks = [_nearest(tt, t) for t in times]
