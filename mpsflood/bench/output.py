@@ -8,6 +8,7 @@ and flush of one record), the size that of the finished file.
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -29,19 +30,30 @@ def _records(path):
 
 def output_costs(config_path, end: float, workdir=None) -> list[dict]:
     """Run ``config_path`` to ``end`` s once, then rewrite its records per setting; one row per setting."""
+    own = workdir is None
+    tmp = Path(workdir or tempfile.mkdtemp(prefix="mpsflood-output-"))
+    tmp.mkdir(parents=True, exist_ok=True)
+    try:
+        return _costs(config_path, end, tmp)
+    finally:
+        if own:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _costs(config_path, end, tmp: Path) -> list[dict]:
     from ..config import load
     from ..output.netcdf import Writer
     from ..scene import build
     from ..simulation import Simulation
 
-    tmp = Path(workdir or tempfile.mkdtemp(prefix="mpsflood-output-"))
-    tmp.mkdir(parents=True, exist_ok=True)
     src = tmp / "source.nc"
     cfg = load(config_path, [f"time.end={end}"])
     sim = Simulation(cfg)
     w = Writer(src, cfg, sim.scene, len(sim.scene.bodies), True)
-    sim.run(w)
-    w.close()
+    try:
+        sim.run(w)
+    finally:
+        w.close()
     rows = []
     scene = build(cfg)
     for label, on, level in SETTINGS:
