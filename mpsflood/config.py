@@ -74,6 +74,7 @@ def B(default, doc=""):
 VEC = "vec2"
 FLIST = "floatlist"
 SLIST = "strlist"
+POLY = "polygon"
 
 TIMBER_SCHEMA = {
     "x": F(None, units="m", doc="centroid x"),
@@ -82,6 +83,9 @@ TIMBER_SCHEMA = {
     "thickness": F(0.4, 0.0, 10.0, "m", "timber thickness", lo_open=True),
     "angle": F(0.0, -math.pi, math.pi, "rad", "initial angle, counter-clockwise from the bed direction"),
     "specific_gravity": F(0.7, 0.05, 2.0, "", "sigma / rho"),
+    "shape": S("rectangle", ("rectangle", "round"), "'rectangle' (length x thickness) or 'round' (a log lying "
+               "across the flow: a disk of the given diameter in the vertical plane; length and thickness unused)"),
+    "diameter": F(None, 0.0, 10.0, "m", "diameter of a round timber", lo_open=True),
     "u": F(None, units="m/s", doc="initial x velocity (default: the channel's initial velocity)"),
     "v": F(0.0, units="m/s", doc="initial y velocity"),
 }
@@ -89,6 +93,13 @@ TIMBER_SCHEMA = {
 TRAP_SCHEMA = {
     "timbers": Field(None, SLIST, doc="1-based timber numbers fixed by this rule"),
     "time": F(None, 0.0, 1e6, "s", "time from which the timbers are held fixed"),
+}
+
+SOLID_SCHEMA = {
+    "name": S(None, doc="name of the solid (letters, digits, _; unique); names the force series <name>_force_x/_y"),
+    "polygon": Field(None, POLY, "m", doc="vertices [[x, y], ...] in the scene frame (closed automatically): 3 to "
+                     "200 points, not self-intersecting, inside the domain"),
+    "force": B(False, "write the pressure force on the solid per metre of width, <name>_force_x/_y (N/m)"),
 }
 
 SCHEMA: dict[str, Any] = {
@@ -218,6 +229,7 @@ SCHEMA: dict[str, Any] = {
         },
         "timbers": [TIMBER_SCHEMA],
         "trap": [TRAP_SCHEMA],
+        "solids": [SOLID_SCHEMA],
     },
 }
 
@@ -327,6 +339,14 @@ def _check_value(path: str, f: Field, v):
         if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v) or not v:
             raise bad("a non-empty list of timber numbers (integers from 1)")
         return list(v)
+    elif f.kind == POLY:
+        ok = isinstance(v, list) and 3 <= len(v) <= 200 and all(
+            isinstance(p, list) and len(p) == 2 and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
+                and abs(float(x)) <= 1e5 for x in p) for p in v)
+        if not ok:
+            raise bad("a list of 3 to 200 points [[x, y], ...], each two finite numbers in m (|x|, |y| <= 1e5)")
+        return [[float(x), float(y)] for x, y in v]
     elif f.kind == VEC:
         ok = isinstance(v, list) and len(v) == 2 and all(
             isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
@@ -551,6 +571,10 @@ def _cross_check(c: Section):
     else:
         x_lo, x_hi, bridge = 0.0, s.channel.length, s.bridge
     _check_timbers(s, l0, x_lo, x_hi, bridge)
+    if s.solids:
+        from .scene.checks import check_solids  # numpy: only for scenes that draw solids
+
+        check_solids(c)
     nt = len(s.timbers)
     for i, tr in enumerate(s.trap):
         p = f"scene.trap[{i}]"
@@ -590,20 +614,33 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
         for key in ("x", "y"):
             if tb[key] is None:
                 raise ConfigError(f"{p}.{key}", "missing; allowed: a number in m (every timber needs x and y)")
-        for key in ("thickness", "length"):
-            if tb[key] < 2 * l0 - 1e-12:
-                raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most half the {key} of "
-                                  f"{p} ({tb[key]:g} m), so the timber is at least two particles across")
-        ca, sa = abs(math.cos(tb.angle)), abs(math.sin(tb.angle))
-        hx = 0.5 * (ca * tb.length + sa * tb.thickness)  # half extents of the rotated timber
-        hy = 0.5 * (sa * tb.length + ca * tb.thickness)
+        round_ = tb.shape == "round"
+        if round_ and tb.diameter is None:
+            raise ConfigError(f"{p}.diameter", "missing; allowed: a number in (0, 10] m (a round timber needs its "
+                              "diameter)")
+        if not round_ and tb.diameter is not None:
+            raise ConfigError(f"{p}.diameter", f"got {tb.diameter:g}; allowed: only with shape = 'round' (a "
+                              "rectangular timber has length and thickness)")
+        for key in (("diameter",) if round_ else ("thickness", "length")):
+            lim = 3 * l0 if round_ else 2 * l0
+            if tb[key] < lim - 1e-12:
+                raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most {'a third' if round_ else 'half'} "
+                                  f"the {key} of {p} ({tb[key]:g} m), so the timber is at least "
+                                  f"{'three' if round_ else 'two'} particles across")
+        if round_:  # the disk's bounding square stands for it in the overlap checks
+            hx = hy = 0.5 * tb.diameter
+        else:
+            ca, sa = abs(math.cos(tb.angle)), abs(math.sin(tb.angle))
+            hx = 0.5 * (ca * tb.length + sa * tb.thickness)  # half extents of the rotated timber
+            hy = 0.5 * (sa * tb.length + ca * tb.thickness)
         if tb.x - hx < x_lo - 1e-9 or tb.x + hx > x_hi + 1e-9:
             raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: the timber inside the domain, "
                               f"{x_lo + hx:g} <= x <= {x_hi - hx:g} m")
         if tb.y - hy < 0.5 * l0 - 1e-9:
             raise ConfigError(f"{p}.y", f"got {tb.y:g}; allowed: the timber above the bed, y >= "
                               f"{hy + 0.5 * l0:g} m")
-        rect = _corners(tb.x, tb.y, 0.5 * tb.length, 0.5 * tb.thickness, tb.angle)
+        rect = _corners(tb.x, tb.y, hx, hy, 0.0) if round_ else _corners(tb.x, tb.y, 0.5 * tb.length,
+                                                                           0.5 * tb.thickness, tb.angle)
         if b is not None and b.enabled:
             deck = _corners(b.x + 0.5 * b.length, b.clearance + 0.5 * b.thickness, 0.5 * b.length,
                             0.5 * b.thickness, 0.0)

@@ -1,10 +1,12 @@
 """Scene builders: particle lattices for tanks, columns, the sloped channel, bridge, weir, tank and timbers.
 
 All scenes use one square lattice of spacing l0 whose cell centres sit at ((i + 1/2) l0, (j + 1/2) l0), so
-solid faces lie on lattice lines (the bed at y = 0) and fluid starts at number density n0 everywhere. Solids are
-unions of rectangles; a solid lattice point is a wall particle when it lies within ``wall_layers`` lattice steps
-(Chebyshev distance) of the open space, a dummy particle within ``wall_layers + dummy_layers`` steps, and is
-left out deeper inside.
+solid faces lie on lattice lines (the bed at y = 0) and fluid starts at number density n0 everywhere. A scene is
+a base (the tank's walls, or the channel's bed, end walls, deck, weir and tank, as rectangles) plus the solids
+the user draws (``[[scene.solids]]`` polygons); both become particles the same way, by ``geometry``: a solid
+lattice point is a wall particle when it lies within ``wall_layers`` lattice steps (chessboard distance) of the
+open space, a dummy particle within ``wall_layers + dummy_layers`` steps, and is left out deeper inside. The
+initial water fills the tank or channel around every solid.
 """
 
 from __future__ import annotations
@@ -13,9 +15,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from ..kinds import DUMMY, FLUID, INFLOW, TIMBER, WALL
+from . import geometry as geo
+from .geometry import fluid_block
 
 
 @dataclass
@@ -47,52 +50,40 @@ class Scene:
     bridge_index: np.ndarray | None = None  # wall particles on the deck faces
     bridge_normal: np.ndarray | None = None  # (nb, 2) outward face normal per deck wall particle
     info: dict = field(default_factory=dict)
-    solids: list = field(default_factory=list)  # solid rectangles (x0, x1, y0, y1), m: no fluid may enter them
+    solids: list = field(default_factory=list)  # base solid rectangles (x0, x1, y0, y1), m: no fluid may enter them
+    polygons: list = field(default_factory=list)  # the user's solids (geometry.Solid), in config order
 
 
-def _lattice(x0, x1, y0, y1, l0):
-    """Cell centres of the global lattice inside [x0, x1) x [y0, y1)."""
-    i0 = math.floor(x0 / l0 + 1e-9)
-    i1 = math.ceil(x1 / l0 - 1e-9)
-    j0 = math.floor(y0 / l0 + 1e-9)
-    j1 = math.ceil(y1 / l0 - 1e-9)
-    xs = (np.arange(i0, i1) + 0.5) * l0
-    ys = (np.arange(j0, j1) + 0.5) * l0
-    return xs, ys
-
-
-def solid_particles(rects, l0, wall_layers, dummy_layers):
-    """Wall and dummy particles for a union of solid rectangles (x0, x1, y0, y1), m.
+def solid_particles(rects, l0, wall_layers, dummy_layers, extra=()):
+    """Wall and dummy particles for a union of solid rectangles (x0, x1, y0, y1), m, and polygons ``extra``.
 
     Returns (pos (n, 2), kind (n,) int8).
     """
-    nl = wall_layers + dummy_layers
-    xa = min(r[0] for r in rects) - (nl + 2) * l0
-    xb = max(r[1] for r in rects) + (nl + 2) * l0
-    ya = min(r[2] for r in rects) - (nl + 2) * l0
-    yb = max(r[3] for r in rects) + (nl + 2) * l0
-    xs, ys = _lattice(xa, xb, ya, yb, l0)
-    X, Y = np.meshgrid(xs, ys, indexing="ij")
-    solid = np.zeros(X.shape, bool)
-    for x0, x1, y0, y1 in rects:
-        solid |= (X > x0) & (X < x1) & (Y > y0) & (Y < y1)
-    depth = np.zeros(X.shape, np.int64)
-    cur = solid.copy()
-    st = np.ones((3, 3), bool)
-    for layer in range(1, nl + 1):
-        nxt = ndimage.binary_erosion(cur, structure=st, border_value=1)
-        depth[cur & ~nxt] = layer
-        cur = nxt
-    keep = solid & (depth > 0)
-    kind = np.where(depth[keep] <= wall_layers, WALL, DUMMY).astype(np.int8)
-    pos = np.column_stack([X[keep], Y[keep]])
-    return pos, kind
+    polys = [geo.rectangle(*r) for r in rects] + [np.asarray(v, float) for v in extra]
+    return geo.solid_particles(polys, l0, wall_layers, dummy_layers)
 
 
-def fluid_block(x0, x1, y0, y1, l0):
-    xs, ys = _lattice(x0, x1, y0, y1, l0)
-    X, Y = np.meshgrid(xs, ys, indexing="ij")
-    return np.column_stack([X.ravel(), Y.ravel()])
+def user_solids(cfg) -> list:
+    """The ``[[scene.solids]]`` of the config as geometry.Solid objects."""
+    return [geo.Solid(sd.name, np.asarray(sd.polygon, float), bool(sd.force), user=True) for sd in cfg.scene.solids]
+
+
+def tank_rects(cfg) -> list:
+    """The tank's walls and floor as rectangles (x0, x1, y0, y1), m."""
+    t = cfg.scene.tank
+    th = (cfg.particles.wall_layers + cfg.particles.dummy_layers + 1) * cfg.particles.l0
+    return [(-th, 0.0, -th, t.height), (t.width, t.width + th, -th, t.height), (-th, t.width + th, -th, 0.0)]
+
+
+def _finish_solids(sc: Scene, cfg) -> Scene:
+    """Attach the user's solids to a built scene and the face elements of those that report a force."""
+    sc.polygons = user_solids(cfg)
+    allp = [geo.rectangle(*r) for r in sc.solids] + [s.vertices for s in sc.polygons]
+    for s in sc.polygons:
+        if s.force:
+            s.faces = geo.face_weights(s.vertices, sc.pos, sc.kind, [p for p in allp if p is not s.vertices],
+                                       cfg.particles.l0)
+    return sc
 
 
 def gravity_vector(g: float, slope: float) -> tuple[float, float]:
@@ -111,11 +102,12 @@ def build_tank(cfg) -> Scene:
     """A tank with a fluid column at its left wall: the still tank (full width) or a dam break."""
     l0 = cfg.particles.l0
     t = cfg.scene.tank
-    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
-    th = (nl + 1) * l0
-    rects = [(-th, 0.0, -th, t.height), (t.width, t.width + th, -th, t.height), (-th, t.width + th, -th, 0.0)]
-    wpos, wkind = solid_particles(rects, l0, cfg.particles.wall_layers, cfg.particles.dummy_layers)
+    rects = tank_rects(cfg)
+    users = [sd.vertices for sd in user_solids(cfg)]
+    wpos, wkind = solid_particles(rects, l0, cfg.particles.wall_layers, cfg.particles.dummy_layers, users)
     fpos = fluid_block(0.0, t.fluid_width, 0.0, t.fluid_height, l0)
+    if users:  # the water fills the tank around the user's solids
+        fpos = fpos[geo.clear_of_solids(fpos, users, l0)]
     fpos, timbers = _add_timbers(cfg, fpos, 0.0)
     parts_pos = [fpos, wpos]
     parts_kind = [np.full(len(fpos), FLUID, np.int8), wkind]
@@ -130,13 +122,13 @@ def build_tank(cfg) -> Scene:
     kind[(kind == WALL) & outer] = DUMMY
     margin = 0.5 * l0
     stations = np.arange(0.5 * l0, t.width, max(cfg.output.station_dx, l0))
-    return Scene(
+    return _finish_solids(Scene(
         pos=pos, vel=np.vstack(parts_vel), kind=kind, body=np.concatenate(parts_body), bodies=bodies,
         bounds=(-margin, t.width + margin, -margin, math.inf), open_domain=False,
         stations=stations, solids=rects,
         info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": t.width,
               "tank_height": t.height},
-    )
+    ), cfg)
 
 
 def _timber(tb, l0, u0):
@@ -184,14 +176,13 @@ def _append_timbers(parts_pos, parts_kind, parts_vel, parts_body, timbers, n_bef
     return bodies
 
 
-def build_channel(cfg) -> Scene:
-    """The paper's sloped channel (bed-aligned frame), soluble-wall inflow, bridge deck, weir, tank, timbers."""
+def channel_layout(cfg) -> dict:
+    """The channel's base solids as rectangles (x0, x1, y0, y1), m, and the extents the builder needs."""
     l0 = cfg.particles.l0
-    wl, dl = cfg.particles.wall_layers, cfg.particles.dummy_layers
-    nl = wl + dl
+    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
     s = cfg.scene
     ch = s.channel
-    L, h, U = ch.length, ch.depth, ch.velocity
+    L = ch.length
     th = (nl + 1) * l0
     reach = (max(cfg.kernel.re_n, cfg.kernel.re_lap, cfg.kernel.re_grad) + 2.0) * l0
     x_up = -(reach + 2 * l0) if s.inflow.enabled else 0.0
@@ -201,6 +192,7 @@ def build_channel(cfg) -> Scene:
         x_up = -th
     o = s.outflow
     weir_len = max(5 * l0, 0.5)
+    x_tank0 = x_tank1 = None
     if o.enabled:
         x_tank0 = L + weir_len
         x_tank1 = x_tank0 + o.tank_length
@@ -221,7 +213,25 @@ def build_channel(cfg) -> Scene:
         b = s.bridge
         bridge_rect = (b.x, b.x + b.length, b.clearance, b.clearance + b.thickness)
         rects.append(bridge_rect)
-    wpos, wkind = solid_particles(rects, l0, wl, dl)
+    return {"rects": rects, "reach": reach, "x_up": x_up, "weir_len": weir_len, "x_tank0": x_tank0,
+            "x_tank1": x_tank1, "x_end": x_end, "ymin": ymin, "bridge": bridge_rect}
+
+
+def build_channel(cfg) -> Scene:
+    """The paper's sloped channel (bed-aligned frame), soluble-wall inflow, bridge deck, weir, tank, timbers,
+    and the user's solids."""
+    l0 = cfg.particles.l0
+    wl, dl = cfg.particles.wall_layers, cfg.particles.dummy_layers
+    nl = wl + dl
+    s = cfg.scene
+    ch = s.channel
+    L, h, U = ch.length, ch.depth, ch.velocity
+    lay = channel_layout(cfg)
+    rects, reach, x_up, weir_len = lay["rects"], lay["reach"], lay["x_up"], lay["weir_len"]
+    x_tank0, x_tank1, x_end, ymin, bridge_rect = (lay[k] for k in ("x_tank0", "x_tank1", "x_end", "ymin", "bridge"))
+    o = s.outflow
+    users = [sd.vertices for sd in user_solids(cfg)]
+    wpos, wkind = solid_particles(rects, l0, wl, dl, users)
     # faces no fluid can reach (under the bed, outside the tank) become dummies
     under = wpos[:, 1] < -nl * l0
     if o.enabled:
@@ -237,6 +247,8 @@ def build_channel(cfg) -> Scene:
     if bridge_rect is not None:
         x0, x1, y0, y1 = bridge_rect
         fpos = fpos[~((fpos[:, 0] > x0) & (fpos[:, 0] < x1) & (fpos[:, 1] > y0) & (fpos[:, 1] < y1))]
+    if users:  # the water fills the channel around the user's solids
+        fpos = fpos[geo.clear_of_solids(fpos, users, l0)]
     fvel = np.tile([U, 0.0], (len(fpos), 1))
     if o.enabled and o.tank_fill > 0:  # still water in the tank (the paper's particle count suggests one)
         tpos = fluid_block(x_tank0, x_tank1, -o.tank_depth, -o.tank_depth + o.tank_fill, l0)
@@ -286,10 +298,10 @@ def build_channel(cfg) -> Scene:
     x_remove = bounds[1]  # particles leave through the tank's far end, or ...
     if o.enabled and o.removal == "past_weir":  # ... once they have fallen past the weir
         x_remove = L + weir_len + o.removal_distance
-    return Scene(
+    return _finish_solids(Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=stations, inflow=inflow, friction=fr, solids=rects,
         bridge_index=bridge_index, bridge_normal=bridge_normal,
         info={"channel_length": L, "depth": h, "velocity": U,
               "bridge": bridge_rect, "weir_x": L if o.enabled else None, "x_remove": x_remove},
-    )
+    ), cfg)

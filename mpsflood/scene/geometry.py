@@ -1,0 +1,346 @@
+"""Solids as polygons on the particle lattice: wall and dummy layers by distance from the boundary.
+
+Every scene uses one square lattice of spacing l0 whose cell centres sit at ((i + 1/2) l0, (j + 1/2) l0). A
+solid is a closed polygon (metres, the scene frame). Its particles are the lattice points strictly inside the
+union of all solids of the scene; each is classed by its distance to the open space (the lattice points outside
+every solid), measured on the lattice in the chessboard (L-infinity) metric: a point k steps from the nearest
+open point is in layer k. Layers 1..wall_layers are wall particles (they enter the pressure solve), the next
+dummy_layers are dummies (number density only), deeper points are left out.
+
+Why the chessboard metric: a solid point that some fluid particle can see lies within re of an open point in
+the Euclidean metric, and the chessboard distance never exceeds the Euclidean one, so every solid point within
+(wall_layers + dummy_layers) l0 >= re of the water is kept: a sharp corner or a sloping face has its full wall
+and dummies behind it (at a concave corner or a 45 degree face a few more than strictly needed). For unions of
+lattice-aligned rectangles it is the erosion the scene builders used before polygons, so the paper's scenes
+keep exactly their particles (tests/test_geometry.py).
+
+Pure numpy; nothing here is compiled.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from ..kinds import DUMMY, WALL
+
+
+@dataclass
+class Solid:
+    """A closed polygon (n, 2), m; ``force``: report the pressure force on it; ``user``: drawn in the config."""
+
+    name: str
+    vertices: np.ndarray
+    force: bool = False
+    user: bool = False
+    faces: dict = field(default_factory=dict)  # filled by face_weights: {"index", "weight"}
+
+
+def rectangle(x0, x1, y0, y1) -> np.ndarray:
+    """The corners of an axis-aligned rectangle, counter-clockwise."""
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
+
+
+def as_rectangle(v: np.ndarray):
+    """(x0, x1, y0, y1) when the polygon is an axis-aligned rectangle, else None."""
+    v = np.asarray(v, float)
+    if len(v) != 4:
+        return None
+    xs, ys = np.unique(v[:, 0]), np.unique(v[:, 1])
+    if len(xs) != 2 or len(ys) != 2:
+        return None
+    for k in range(4):  # every edge axis-parallel
+        a, b = v[k], v[(k + 1) % 4]
+        if a[0] != b[0] and a[1] != b[1]:
+            return None
+    return float(xs[0]), float(xs[1]), float(ys[0]), float(ys[1])
+
+
+# --- polygon primitives --------------------------------------------------------------------------------------
+def signed_area(v) -> float:
+    v = np.asarray(v, float)
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def inside(v, pts) -> np.ndarray:
+    """Points (m, 2) strictly inside the polygon v (n, 2). Axis-aligned rectangles use the strict comparison
+    x0 < x < x1, y0 < y < y1; other polygons the even-odd crossing rule."""
+    pts = np.asarray(pts, float)
+    r = as_rectangle(v)
+    if r is not None:
+        x0, x1, y0, y1 = r
+        return (pts[:, 0] > x0) & (pts[:, 0] < x1) & (pts[:, 1] > y0) & (pts[:, 1] < y1)
+    v = np.asarray(v, float)
+    x, y = pts[:, 0], pts[:, 1]
+    res = np.zeros(len(pts), bool)
+    for k in range(len(v)):
+        (xa, ya), (xb, yb) = v[k], v[(k + 1) % len(v)]
+        if ya == yb:
+            continue
+        cross = (ya > y) != (yb > y)
+        xc = xa + (y - ya) * (xb - xa) / (yb - ya)
+        res ^= cross & (x < xc)
+    return res
+
+
+def boundary_distance(v, pts) -> np.ndarray:
+    """Euclidean distance of points (m, 2) from the polygon's boundary, m."""
+    v = np.asarray(v, float)
+    pts = np.asarray(pts, float)
+    d = np.full(len(pts), np.inf)
+    for k in range(len(v)):
+        a, b = v[k], v[(k + 1) % len(v)]
+        d = np.minimum(d, _seg_dist(pts, a, b))
+    return d
+
+
+def _seg_dist(pts, a, b):
+    ab = b - a
+    L2 = float(ab @ ab)
+    t = np.clip(((pts - a) @ ab) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(len(pts))
+    q = a + t[:, None] * ab
+    return np.hypot(pts[:, 0] - q[:, 0], pts[:, 1] - q[:, 1])
+
+
+def nearest_on_boundary(v, pts):
+    """For each point, the nearest boundary point (m, 2) and that edge's outward unit normal (m, 2)."""
+    v = np.asarray(v, float)
+    pts = np.asarray(pts, float)
+    ccw = signed_area(v) > 0
+    best = np.full(len(pts), np.inf)
+    q_out = np.zeros_like(pts)
+    n_out = np.zeros_like(pts)
+    for k in range(len(v)):
+        a, b = v[k], v[(k + 1) % len(v)]
+        ab = b - a
+        L = math.hypot(*ab)
+        if L == 0:
+            continue
+        t = np.clip(((pts - a) @ ab) / (L * L), 0.0, 1.0)
+        q = a + t[:, None] * ab
+        d = np.hypot(pts[:, 0] - q[:, 0], pts[:, 1] - q[:, 1])
+        nrm = np.array([ab[1], -ab[0]]) / L * (1.0 if ccw else -1.0)
+        sel = d < best
+        best[sel] = d[sel]
+        q_out[sel] = q[sel]
+        n_out[sel] = nrm
+    return q_out, n_out
+
+
+def _segments_cross(p1, p2, p3, p4) -> bool:
+    """Do the closed segments p1p2 and p3p4 intersect (touching included)?"""
+    def orient(a, b, c):
+        v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+        return 0 if abs(v) < 1e-12 else (1 if v > 0 else -1)
+
+    def on(a, b, c):
+        return min(a[0], b[0]) - 1e-12 <= c[0] <= max(a[0], b[0]) + 1e-12 and \
+            min(a[1], b[1]) - 1e-12 <= c[1] <= max(a[1], b[1]) + 1e-12
+
+    o1, o2, o3, o4 = orient(p1, p2, p3), orient(p1, p2, p4), orient(p3, p4, p1), orient(p3, p4, p2)
+    if o1 != o2 and o3 != o4:
+        return True
+    return (o1 == 0 and on(p1, p2, p3)) or (o2 == 0 and on(p1, p2, p4)) or (o3 == 0 and on(p3, p4, p1)) or \
+        (o4 == 0 and on(p3, p4, p2))
+
+
+def self_intersection(v):
+    """The first pair of non-adjacent edges (i, j) that meet, or None."""
+    n = len(v)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if j == i + 1 or (i == 0 and j == n - 1):
+                continue
+            if _segments_cross(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
+                return i, j
+    return None
+
+
+def polygon_distance(a, b) -> float:
+    """Distance between two polygons (0 when they overlap or touch)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    for i in range(len(a)):
+        for j in range(len(b)):
+            if _segments_cross(a[i], a[(i + 1) % len(a)], b[j], b[(j + 1) % len(b)]):
+                return 0.0
+    if inside(a, b[:1]).any() or inside(b, a[:1]).any():
+        return 0.0
+    return float(min(boundary_distance(a, b).min(), boundary_distance(b, a).min()))
+
+
+# --- the lattice ----------------------------------------------------------------------------------------------
+def lattice(x0, x1, y0, y1, l0):
+    """Cell centres of the global lattice inside [x0, x1) x [y0, y1)."""
+    i0 = math.floor(x0 / l0 + 1e-9)
+    i1 = math.ceil(x1 / l0 - 1e-9)
+    j0 = math.floor(y0 / l0 + 1e-9)
+    j1 = math.ceil(y1 / l0 - 1e-9)
+    xs = (np.arange(i0, i1) + 0.5) * l0
+    ys = (np.arange(j0, j1) + 0.5) * l0
+    return xs, ys
+
+
+def fluid_block(x0, x1, y0, y1, l0):
+    xs, ys = lattice(x0, x1, y0, y1, l0)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    return np.column_stack([X.ravel(), Y.ravel()])
+
+
+def _grid(polys, l0, margin_layers):
+    allv = np.vstack(polys)
+    m = (margin_layers + 2) * l0
+    xs, ys = lattice(allv[:, 0].min() - m, allv[:, 0].max() + m, allv[:, 1].min() - m, allv[:, 1].max() + m, l0)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    solid = np.zeros(X.shape, bool)
+    pts = np.column_stack([X.ravel(), Y.ravel()])
+    for v in polys:
+        solid |= inside(v, pts).reshape(X.shape)
+    return X, Y, solid
+
+
+def layer_depth(solid, n_layers):
+    """Chessboard lattice distance of each solid point to the nearest open point (1 = next to it), up to
+    n_layers; 0 for open points and for solid points deeper than n_layers."""
+    depth = np.zeros(solid.shape, np.int64)
+    cur = solid.copy()
+    st = np.ones((3, 3), bool)
+    for layer in range(1, n_layers + 1):
+        nxt = ndimage.binary_erosion(cur, structure=st, border_value=1)
+        depth[cur & ~nxt] = layer
+        cur = nxt
+    return depth
+
+
+def solid_particles(polys, l0, wall_layers, dummy_layers):
+    """Wall and dummy particles of a union of polygons. Returns (pos (n, 2), kind (n,) int8), in lattice order
+    (x major, then y)."""
+    nl = wall_layers + dummy_layers
+    X, Y, solid = _grid(polys, l0, nl)
+    depth = layer_depth(solid, nl)
+    keep = solid & (depth > 0)
+    kind = np.where(depth[keep] <= wall_layers, WALL, DUMMY).astype(np.int8)
+    pos = np.column_stack([X[keep], Y[keep]])
+    return pos, kind
+
+
+def clear_of_solids(pts, polys, l0):
+    """Mask of the points outside every polygon and not closer than l0 / 2 to one (the lattice spacing between a
+    fluid particle and the nearest face point)."""
+    keep = np.ones(len(pts), bool)
+    for v in polys:
+        allv = np.asarray(v, float)
+        near = ((pts[:, 0] > allv[:, 0].min() - l0) & (pts[:, 0] < allv[:, 0].max() + l0)
+                & (pts[:, 1] > allv[:, 1].min() - l0) & (pts[:, 1] < allv[:, 1].max() + l0))
+        if not near.any():
+            continue
+        q = pts[near]
+        bad = inside(v, q) | (boundary_distance(v, q) < 0.5 * l0 * (1 - 1e-9))
+        keep[np.flatnonzero(near)[bad]] = False
+    return keep
+
+
+def thin_spot(poly_index, polys, l0, wall_layers, dummy_layers):
+    """Where solid ``poly_index`` (within the union ``polys``) is thinner than (wall_layers + dummy_layers) l0 with
+    open space on both sides: (x, y, thickness m) of the thinnest such lattice point, or None.
+
+    The thickness at a solid lattice point is the shortest of its solid runs along x, y and the two diagonals
+    (a diagonal step is sqrt(2) l0) whose both ends are open: within 8 % of the true thickness for a plate at any
+    angle. Points within (wall_layers + dummy_layers) l0 of a vertex are not examined: a corner, however sharp,
+    gets its layers from the distance rule and is not a plate.
+    """
+    nl = wall_layers + dummy_layers
+    X, Y, solid = _grid(polys, l0, nl)
+    v = np.asarray(polys[poly_index], float)
+    pts = np.column_stack([X.ravel(), Y.ravel()])
+    mine = inside(v, pts).reshape(X.shape)
+    dv = np.min(np.hypot(pts[:, None, 0] - v[None, :, 0], pts[:, None, 1] - v[None, :, 1]), axis=1)
+    mine &= dv.reshape(X.shape) > nl * l0
+    if not mine.any():
+        return None
+    best = np.full(X.shape, np.inf)
+    for di, dj, step in ((1, 0, 1.0), (0, 1, 1.0), (1, 1, math.sqrt(2)), (1, -1, math.sqrt(2))):
+        best = np.minimum(best, _run_length(solid, di, dj) * step * l0)
+    cand = np.where(mine, best, np.inf)
+    k = np.unravel_index(np.argmin(cand), cand.shape)
+    if cand[k] < nl * l0 - 1e-9:
+        return float(X[k]), float(Y[k]), float(cand[k])
+    return None
+
+
+def _run_length(solid, di, dj):
+    """Length (in steps) of the solid run through each point along direction (di, dj); inf where the run reaches
+    the grid's edge (not open on both sides)."""
+    ni, nj = solid.shape
+    out = np.full(solid.shape, np.inf)
+    starts = [(i, j) for i in range(ni) for j in range(nj)
+              if not (0 <= i - di < ni and 0 <= j - dj < nj)]
+    for i0, j0 in starts:
+        line = []
+        i, j = i0, j0
+        while 0 <= i < ni and 0 <= j < nj:
+            line.append((i, j))
+            i += di
+            j += dj
+        vals = np.array([solid[p] for p in line])
+        k = 0
+        while k < len(vals):
+            if not vals[k]:
+                k += 1
+                continue
+            e = k
+            while e < len(vals) and vals[e]:
+                e += 1
+            if k > 0 and e < len(vals):  # open at both ends
+                for p in line[k:e]:
+                    out[p] = e - k
+            k = e
+    return out
+
+
+def face_weights(v, pos, kind, solid_polys, l0):
+    """Face elements of polygon v for its pressure force: for each wet face element (length <= l0 along an
+    edge, not inside another solid), the outermost wall particle nearest to it, the wall particle one layer
+    behind it, and n ds (outward normal times length, m). F = -sum p_face n ds with p_face extrapolated from the
+    two layers to the face (exact for a linear pressure field); see diagnostics.solid_force."""
+    v = np.asarray(v, float)
+    ccw = signed_area(v) > 0
+    mids, nds = [], []
+    for k in range(len(v)):
+        a, b = v[k], v[(k + 1) % len(v)]
+        ab = b - a
+        L = math.hypot(*ab)
+        if L == 0:
+            continue
+        m = max(int(math.ceil(L / l0 - 1e-9)), 1)
+        t = (np.arange(m) + 0.5) / m
+        nrm = np.array([ab[1], -ab[0]]) / L * (1.0 if ccw else -1.0)
+        mids.append(a + t[:, None] * ab)
+        nds.append(np.tile(nrm * (L / m), (m, 1)))
+    mids = np.vstack(mids)
+    nds = np.vstack(nds)
+    probe = mids + 0.5 * l0 * nds / np.hypot(nds[:, 0], nds[:, 1])[:, None]
+    wet = np.ones(len(mids), bool)
+    for w in solid_polys:
+        wet &= ~inside(w, probe)
+    mids, nds = mids[wet], nds[wet]
+    walls = np.flatnonzero(kind == WALL)
+    wp = pos[walls]
+    own = inside(v, wp)
+    walls, wp = walls[own], wp[own]
+    if len(walls) == 0 or len(mids) == 0:
+        return {"index": np.zeros(0, np.int64), "behind": np.zeros(0, np.int64), "nds": np.zeros((0, 2))}
+    i1 = np.empty(len(mids), np.int64)
+    i2 = np.empty(len(mids), np.int64)
+    for s in range(len(mids)):
+        d = np.hypot(wp[:, 0] - mids[s, 0], wp[:, 1] - mids[s, 1])
+        i1[s] = walls[np.argmin(d)]
+        unit = nds[s] / np.hypot(*nds[s])
+        target = pos[i1[s]] - l0 * unit  # one lattice step deeper along the normal
+        d2 = np.hypot(wp[:, 0] - target[0], wp[:, 1] - target[1])
+        j = np.argmin(d2)
+        i2[s] = walls[j] if d2[j] < 0.75 * l0 and walls[j] != i1[s] else -1
+    return {"index": i1, "behind": i2, "nds": nds}
