@@ -71,3 +71,18 @@ def discharge(pos, vel, kind, x0, x1, l0, y0=-np.inf, y1=np.inf):
     """
     sel = (kind == K.FLUID) & (pos[:, 0] >= x0) & (pos[:, 0] < x1) & (pos[:, 1] >= y0) & (pos[:, 1] < y1)
     return float(vel[sel, 0].sum() * l0 * l0 / (x1 - x0))
+
+
+def solid_force(p, faces, rho, g):
+    """Pressure force on a drawn solid per metre of width (N/m): F = -sum p_face n ds over its wet face elements
+    (scene.geometry.face_weights), as for the bridge deck, but with each outermost wall particle's pressure
+    carried hydrostatically from the particle (l0 / 2 inside the face on the lattice) to the face,
+    p_face = max(p_i + rho g . (x_face - x_i), 0): without it a body h high feels rho g (h - l0) w, not its
+    buoyancy rho g h w. Viscous shear is neglected, as for the deck."""
+    i1 = faces.get("index")
+    if i1 is None or len(i1) == 0:
+        return 0.0, 0.0
+    off = faces["offset"]
+    pf = np.maximum(p[i1] + rho * (off[:, 0] * g[0] + off[:, 1] * g[1]), 0.0)
+    f = -(pf[:, None] * faces["nds"]).sum(axis=0)
+    return float(f[0]), float(f[1])

@@ -104,6 +104,9 @@ class Simulation:
             rec["n_removed"] = m.outflow.removed if m.outflow is not None else 0
         if m.timbers is not None:
             rec.update(m.timbers.state())
+        for sd in self.scene.polygons:
+            if sd.force:
+                rec[f"{sd.name}_force_x"], rec[f"{sd.name}_force_y"] = dg.solid_force(m.p, sd.faces, m.rho, m.g)
         return rec
 
     # --- checks --------------------------------------------------------------------------------------------

@@ -142,6 +142,7 @@ class Writer:
                 v = ds.createVariable(name, "i1" if name == "timber_trapped" else "f8", ("time", "timber"))
                 v.units = units
                 v.long_name = ln
+        create_solid_force_vars(ds, scene)
         create_checkpoint_vars(ds, n_timbers)
         ds.sync()
 
@@ -236,3 +237,14 @@ def read_checkpoint(ds) -> dict | None:
     if "ckpt_body" in ds.variables:
         out["body"] = np.asarray(ds["ckpt_body"][slot], float)
     return out
+
+
+# --- drawn solids (scene.solids with force = true): one pair of force series each ---------------------------------
+def create_solid_force_vars(ds, scene) -> None:
+    for sd in getattr(scene, "polygons", ()):
+        if not sd.force:
+            continue
+        for axis in ("x", "y"):
+            v = ds.createVariable(f"{sd.name}_force_{axis}", "f8", ("time",))
+            v.units = "N m-1"
+            v.long_name = f"pressure force on solid {sd.name!r} per metre of width, {axis}"

@@ -175,3 +175,41 @@ class WallGuard:
                 moved = True
             if not moved:
                 break
+
+
+class PolygonGuard:
+    """WallGuard for the user's polygon solids (``[[scene.solids]]``): a fluid particle found more than
+    ``depth`` l0 inside a polygon is put back on the nearest point of its boundary and loses its velocity into
+    the solid (the outward normal of that edge)."""
+
+    def __init__(self, polygons, model, depth: float = 0.25):
+        self.model = model
+        self.polys = [np.asarray(s.vertices, float) for s in polygons]
+        self.boxes = [(v[:, 0].min(), v[:, 0].max(), v[:, 1].min(), v[:, 1].max()) for v in self.polys]
+        self.depth = depth * model.l0
+        self.corrections = 0
+
+    def apply(self) -> None:
+        from ..scene import geometry as geo
+
+        m = self.model
+        p = m.pos
+        for v, (x0, x1, y0, y1) in zip(self.polys, self.boxes, strict=True):
+            cand = np.flatnonzero((m.kind == K.FLUID) & (p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0)
+                                  & (p[:, 1] <= y1))
+            if cand.size == 0:
+                continue
+            q = p[cand]
+            ins = geo.inside(v, q)
+            if not ins.any():
+                continue
+            ids, q = cand[ins], q[ins]
+            deep = geo.boundary_distance(v, q) > self.depth
+            if not deep.any():
+                continue
+            ids, q = ids[deep], q[deep]
+            face, nrm = geo.nearest_on_boundary(v, q)
+            m.pos[ids] = face
+            vn = np.sum(m.vel[ids] * nrm, axis=1)
+            m.vel[ids] -= np.minimum(vn, 0.0)[:, None] * nrm
+            self.corrections += int(ids.size)

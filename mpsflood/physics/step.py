@@ -19,7 +19,7 @@ from .. import kinds as K
 from ..kernels import mps as km
 from ..kernels import neighbours as kn
 from .bodies import Timbers
-from .boundaries import BedResistance, Inflow, Outflow, WallGuard
+from .boundaries import BedResistance, Inflow, Outflow, PolygonGuard, WallGuard
 from .pressure import PPEAssembler, PressureSolver
 
 
@@ -92,6 +92,7 @@ class Model:
         self.outflow = Outflow(scene.bounds, self, scene.info.get("x_remove")) if scene.open_domain else None
         self.friction = BedResistance(scene.friction, self) if scene.friction else None
         self.wallguard = WallGuard(scene.solids, self) if scene.solids else None
+        self.polyguard = PolygonGuard(scene.polygons, self) if scene.polygons else None
         self._visc_coef = 2 * self.dim * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
         self.ppe_unknowns = 0
@@ -273,6 +274,8 @@ class Model:
         # 7. boundaries: walls, soluble wall, outflow
         if self.wallguard is not None:
             self.wallguard.apply()
+        if self.polyguard is not None:
+            self.polyguard.apply()
         if self.inflow is not None:
             self.inflow.advance(dt)
         if self.inflow is not None or self.outflow is not None:

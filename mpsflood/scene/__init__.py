@@ -65,7 +65,7 @@ def solid_particles(rects, l0, wall_layers, dummy_layers, extra=()):
 
 def user_solids(cfg) -> list:
     """The ``[[scene.solids]]`` of the config as geometry.Solid objects."""
-    return [geo.Solid(sd.name, np.asarray(sd.polygon, float), bool(sd.force), user=True) for sd in cfg.scene.solids]
+    return [geo.Solid(sd.name, geo.closed(sd.polygon), bool(sd.force), user=True) for sd in cfg.scene.solids]
 
 
 def tank_rects(cfg) -> list:
@@ -107,7 +107,7 @@ def build_tank(cfg) -> Scene:
     wpos, wkind = solid_particles(rects, l0, cfg.particles.wall_layers, cfg.particles.dummy_layers, users)
     fpos = fluid_block(0.0, t.fluid_width, 0.0, t.fluid_height, l0)
     if users:  # the water fills the tank around the user's solids
-        fpos = fpos[geo.clear_of_solids(fpos, users, l0)]
+        fpos = fpos[geo.clear_of_solids(fpos, users)]
     fpos, timbers = _add_timbers(cfg, fpos, 0.0)
     parts_pos = [fpos, wpos]
     parts_kind = [np.full(len(fpos), FLUID, np.int8), wkind]
@@ -131,13 +131,26 @@ def build_tank(cfg) -> Scene:
     ), cfg)
 
 
-def _timber(tb, l0, u0):
-    nx = max(int(round(tb.length / l0)), 1)
-    ny = max(int(round(tb.thickness / l0)), 1)
-    xi = (np.arange(nx) - (nx - 1) / 2) * l0
-    eta = (np.arange(ny) - (ny - 1) / 2) * l0
-    XI, ETA = np.meshgrid(xi, eta, indexing="ij")
+def round_offsets(diameter, l0):
+    """Body-frame offsets of a round timber: the points of an l0 grid centred on the disk (a particle at the
+    centre when round(D / l0) is odd, else the centre between four) that lie within D / 2 of it."""
+    n = max(int(round(diameter / l0)), 1) + 2
+    xi = (np.arange(n) - (n - 1) / 2) * l0
+    XI, ETA = np.meshgrid(xi, xi, indexing="ij")
     q0 = np.column_stack([XI.ravel(), ETA.ravel()])
+    return q0[np.hypot(q0[:, 0], q0[:, 1]) <= 0.5 * diameter + 1e-9 * l0]
+
+
+def _timber(tb, l0, u0):
+    if tb.shape == "round":
+        q0 = round_offsets(tb.diameter, l0)
+    else:
+        nx = max(int(round(tb.length / l0)), 1)
+        ny = max(int(round(tb.thickness / l0)), 1)
+        xi = (np.arange(nx) - (nx - 1) / 2) * l0
+        eta = (np.arange(ny) - (ny - 1) / 2) * l0
+        XI, ETA = np.meshgrid(xi, eta, indexing="ij")
+        q0 = np.column_stack([XI.ravel(), ETA.ravel()])
     c, s = math.cos(tb.angle), math.sin(tb.angle)
     rot = np.array([[c, -s], [s, c]])
     centre = np.array([tb.x, tb.y], float)
@@ -157,7 +170,14 @@ def _add_timbers(cfg, fpos, u0):
         d = fpos - centre
         xi = d[:, 0] * c + d[:, 1] * sn
         eta = -d[:, 0] * sn + d[:, 1] * c
-        keep &= ~((np.abs(xi) < 0.5 * tb.length) & (np.abs(eta) < 0.5 * tb.thickness))
+        if tb.shape == "round":  # the disk, and any lattice point closer than l0 / 2 to a timber particle
+            keep &= np.hypot(xi, eta) >= 0.5 * tb.diameter
+            near = np.flatnonzero(keep & (np.hypot(xi, eta) < 0.5 * tb.diameter + l0))
+            if near.size:
+                dd = np.hypot(*(fpos[near, None, :] - tp[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+                keep[near[dd < 0.5 * l0]] = False
+        else:
+            keep &= ~((np.abs(xi) < 0.5 * tb.length) & (np.abs(eta) < 0.5 * tb.thickness))
         out.append((tp, q0, centre, tb, tv))
     return fpos[keep], out
 
@@ -248,7 +268,7 @@ def build_channel(cfg) -> Scene:
         x0, x1, y0, y1 = bridge_rect
         fpos = fpos[~((fpos[:, 0] > x0) & (fpos[:, 0] < x1) & (fpos[:, 1] > y0) & (fpos[:, 1] < y1))]
     if users:  # the water fills the channel around the user's solids
-        fpos = fpos[geo.clear_of_solids(fpos, users, l0)]
+        fpos = fpos[geo.clear_of_solids(fpos, users)]
     fvel = np.tile([U, 0.0], (len(fpos), 1))
     if o.enabled and o.tank_fill > 0:  # still water in the tank (the paper's particle count suggests one)
         tpos = fluid_block(x_tank0, x_tank1, -o.tank_depth, -o.tank_depth + o.tank_fill, l0)

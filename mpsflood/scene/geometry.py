@@ -190,10 +190,20 @@ def fluid_block(x0, x1, y0, y1, l0):
     return np.column_stack([X.ravel(), Y.ravel()])
 
 
-def _grid(polys, l0, margin_layers):
-    allv = np.vstack(polys)
-    m = (margin_layers + 2) * l0
-    xs, ys = lattice(allv[:, 0].min() - m, allv[:, 0].max() + m, allv[:, 1].min() - m, allv[:, 1].max() + m, l0)
+def closed(v) -> np.ndarray:
+    """The polygon's vertices (n, 2) without a repeated first point at the end."""
+    v = np.asarray(v, float)
+    return v[:-1] if len(v) > 3 and np.allclose(v[0], v[-1]) else v
+
+
+def _grid(polys, l0, margin_layers, window=None):
+    if window is None:
+        allv = np.vstack(polys)
+        m = (margin_layers + 2) * l0
+        xs, ys = lattice(allv[:, 0].min() - m, allv[:, 0].max() + m, allv[:, 1].min() - m, allv[:, 1].max() + m, l0)
+    else:
+        (xa, ya), (xb, yb) = window
+        xs, ys = lattice(xa, xb, ya, yb, l0)
     X, Y = np.meshgrid(xs, ys, indexing="ij")
     solid = np.zeros(X.shape, bool)
     pts = np.column_stack([X.ravel(), Y.ravel()])
@@ -227,85 +237,76 @@ def solid_particles(polys, l0, wall_layers, dummy_layers):
     return pos, kind
 
 
-def clear_of_solids(pts, polys, l0):
-    """Mask of the points outside every polygon and not closer than l0 / 2 to one (the lattice spacing between a
-    fluid particle and the nearest face point)."""
+def clear_of_solids(pts, polys):
+    """Mask of the lattice points outside every polygon: the water's share of the lattice. Solid and water
+    particles are points of one lattice, so no water particle comes closer than l0 to a solid particle and none
+    is left a void (a rule by distance from the face would empty the lattice points beside a sloping face)."""
     keep = np.ones(len(pts), bool)
     for v in polys:
         allv = np.asarray(v, float)
-        near = ((pts[:, 0] > allv[:, 0].min() - l0) & (pts[:, 0] < allv[:, 0].max() + l0)
-                & (pts[:, 1] > allv[:, 1].min() - l0) & (pts[:, 1] < allv[:, 1].max() + l0))
-        if not near.any():
-            continue
-        q = pts[near]
-        bad = inside(v, q) | (boundary_distance(v, q) < 0.5 * l0 * (1 - 1e-9))
-        keep[np.flatnonzero(near)[bad]] = False
+        near = ((pts[:, 0] >= allv[:, 0].min()) & (pts[:, 0] <= allv[:, 0].max())
+                & (pts[:, 1] >= allv[:, 1].min()) & (pts[:, 1] <= allv[:, 1].max()))
+        if near.any():
+            keep[np.flatnonzero(near)[inside(v, pts[near])]] = False
     return keep
 
 
 def thin_spot(poly_index, polys, l0, wall_layers, dummy_layers):
-    """Where solid ``poly_index`` (within the union ``polys``) is thinner than (wall_layers + dummy_layers) l0 with
-    open space on both sides: (x, y, thickness m) of the thinnest such lattice point, or None.
+    """Where solid ``poly_index`` (within the union of ``polys``) is thinner than (wall_layers + dummy_layers) l0
+    with water on both sides: (x, y, thickness m) of the thinnest place found, or None.
 
-    The thickness at a solid lattice point is the shortest of its solid runs along x, y and the two diagonals
-    (a diagonal step is sqrt(2) l0) whose both ends are open: within 8 % of the true thickness for a plate at any
-    angle. Points within (wall_layers + dummy_layers) l0 of a vertex are not examined: a corner, however sharp,
-    gets its layers from the distance rule and is not a plate.
+    From points every l0 / 2 along each wet edge (one whose outside is not inside another solid), a ray goes in
+    along the edge's inward normal; the thickness there is where it first leaves the union of the solids
+    (sampled every l0 / 4). Points within (wall_layers + dummy_layers) l0 of a vertex are not examined: a
+    corner, however sharp, gets its layers from the distance rule and is not a plate.
     """
     nl = wall_layers + dummy_layers
-    X, Y, solid = _grid(polys, l0, nl)
+    need = nl * l0
     v = np.asarray(polys[poly_index], float)
-    pts = np.column_stack([X.ravel(), Y.ravel()])
-    mine = inside(v, pts).reshape(X.shape)
-    dv = np.min(np.hypot(pts[:, None, 0] - v[None, :, 0], pts[:, None, 1] - v[None, :, 1]), axis=1)
-    mine &= dv.reshape(X.shape) > nl * l0
-    if not mine.any():
+    others = [w for k, w in enumerate(polys) if k != poly_index]
+    ccw = signed_area(v) > 0
+    starts, inward = [], []
+    for k in range(len(v)):
+        a, b = v[k], v[(k + 1) % len(v)]
+        ab = b - a
+        L = math.hypot(*ab)
+        if L <= 2 * need:
+            continue
+        t = np.arange(need, L - need + 1e-12, 0.5 * l0) / L
+        nrm = np.array([ab[1], -ab[0]]) / L * (1.0 if ccw else -1.0)
+        starts.append(a + t[:, None] * ab)
+        inward.append(np.tile(-nrm, (len(t), 1)))
+    if not starts:
         return None
-    best = np.full(X.shape, np.inf)
-    for di, dj, step in ((1, 0, 1.0), (0, 1, 1.0), (1, 1, math.sqrt(2)), (1, -1, math.sqrt(2))):
-        best = np.minimum(best, _run_length(solid, di, dj) * step * l0)
-    cand = np.where(mine, best, np.inf)
-    k = np.unravel_index(np.argmin(cand), cand.shape)
-    if cand[k] < nl * l0 - 1e-9:
-        return float(X[k]), float(Y[k]), float(cand[k])
+    p0 = np.vstack(starts)
+    nin = np.vstack(inward)
+    wet = np.ones(len(p0), bool)
+    for w in others:
+        wet &= ~inside(w, p0 - 0.25 * l0 * nin)
+    p0, nin = p0[wet], nin[wet]
+    if len(p0) == 0:
+        return None
+    steps = np.concatenate([np.arange(1, 4 * nl) * 0.25 * l0, [need - 0.01 * l0]])
+    exit_at = np.full(len(p0), np.inf)
+    for s_ in steps:
+        q = p0 + s_ * nin
+        out = ~inside(v, q)
+        for w in others:
+            out &= ~inside(w, q)
+        exit_at = np.where(out & ~np.isfinite(exit_at), s_, exit_at)
+    k = int(np.argmin(exit_at))
+    if np.isfinite(exit_at[k]):
+        c = p0[k] + 0.5 * exit_at[k] * nin[k]
+        return float(c[0]), float(c[1]), float(exit_at[k])
     return None
 
 
-def _run_length(solid, di, dj):
-    """Length (in steps) of the solid run through each point along direction (di, dj); inf where the run reaches
-    the grid's edge (not open on both sides)."""
-    ni, nj = solid.shape
-    out = np.full(solid.shape, np.inf)
-    starts = [(i, j) for i in range(ni) for j in range(nj)
-              if not (0 <= i - di < ni and 0 <= j - dj < nj)]
-    for i0, j0 in starts:
-        line = []
-        i, j = i0, j0
-        while 0 <= i < ni and 0 <= j < nj:
-            line.append((i, j))
-            i += di
-            j += dj
-        vals = np.array([solid[p] for p in line])
-        k = 0
-        while k < len(vals):
-            if not vals[k]:
-                k += 1
-                continue
-            e = k
-            while e < len(vals) and vals[e]:
-                e += 1
-            if k > 0 and e < len(vals):  # open at both ends
-                for p in line[k:e]:
-                    out[p] = e - k
-            k = e
-    return out
-
-
 def face_weights(v, pos, kind, solid_polys, l0):
-    """Face elements of polygon v for its pressure force: for each wet face element (length <= l0 along an
-    edge, not inside another solid), the outermost wall particle nearest to it, the wall particle one layer
-    behind it, and n ds (outward normal times length, m). F = -sum p_face n ds with p_face extrapolated from the
-    two layers to the face (exact for a linear pressure field); see diagnostics.solid_force."""
+    """Face elements of polygon v for its pressure force, the way the bridge deck's is taken (each face element
+    carries the pressure of the outermost wall particle under it): for each wet face element (length <= l0
+    along an edge, not inside another solid), the nearest outermost wall particle of v, the offset from that
+    particle to the element's middle (m) and n ds (outward normal times length, m). See
+    diagnostics.solid_force."""
     v = np.asarray(v, float)
     ccw = signed_area(v) > 0
     mids, nds = [], []
@@ -332,15 +333,8 @@ def face_weights(v, pos, kind, solid_polys, l0):
     own = inside(v, wp)
     walls, wp = walls[own], wp[own]
     if len(walls) == 0 or len(mids) == 0:
-        return {"index": np.zeros(0, np.int64), "behind": np.zeros(0, np.int64), "nds": np.zeros((0, 2))}
+        return {"index": np.zeros(0, np.int64), "offset": np.zeros((0, 2)), "nds": np.zeros((0, 2))}
     i1 = np.empty(len(mids), np.int64)
-    i2 = np.empty(len(mids), np.int64)
     for s in range(len(mids)):
-        d = np.hypot(wp[:, 0] - mids[s, 0], wp[:, 1] - mids[s, 1])
-        i1[s] = walls[np.argmin(d)]
-        unit = nds[s] / np.hypot(*nds[s])
-        target = pos[i1[s]] - l0 * unit  # one lattice step deeper along the normal
-        d2 = np.hypot(wp[:, 0] - target[0], wp[:, 1] - target[1])
-        j = np.argmin(d2)
-        i2[s] = walls[j] if d2[j] < 0.75 * l0 and walls[j] != i1[s] else -1
-    return {"index": i1, "behind": i2, "nds": nds}
+        i1[s] = walls[np.argmin(np.hypot(wp[:, 0] - mids[s, 0], wp[:, 1] - mids[s, 1]))]
+    return {"index": i1, "offset": mids - pos[i1], "nds": nds}

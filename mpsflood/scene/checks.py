@@ -1,0 +1,122 @@
+"""Geometry checks of ``[[scene.solids]]`` before anything runs: each problem is one ConfigError naming the key.
+
+Called by ``config._cross_check`` once the values are valid one by one. A solid must be a simple polygon (3 or
+more points spanning an area, no two edges crossing), inside the domain (the tank's inside, or the channel from
+its inflow line to the weir and up to its wall height), clear of the timbers (by l0 / 2) and of the other solids;
+where it does not touch another solid or the scene's own walls (bed, tank walls, deck, weir) the gap must hold
+at least one particle row (l0); and wherever water can reach both sides it must be at least (wall_layers +
+dummy_layers) l0 thick, so each face has its full wall and dummy layers and no particle sees through it.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+
+from ..config import ConfigError, _corners
+from . import geometry as geo
+
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,39}")
+MAX_SAMPLES = 200_000  # perimeter of one solid in l0 (its thickness check samples it every l0 / 2)
+
+
+def _timber_outline(tb):
+    if tb.shape == "round":
+        r = 0.5 * tb.diameter
+        a = np.linspace(0, 2 * math.pi, 33)[:-1]
+        return np.column_stack([tb.x + r * np.cos(a), tb.y + r * np.sin(a)])
+    return np.array(_corners(tb.x, tb.y, 0.5 * tb.length, 0.5 * tb.thickness, tb.angle))
+
+
+def _domain(c):
+    s = c.scene
+    if s.type == "tank":
+        return 0.0, s.tank.width, 0.0, s.tank.height, "the tank's inside: 0 <= x <= scene.tank.width, 0 <= y <= " \
+            "scene.tank.height"
+    ch = s.channel
+    return 0.0, ch.length, 0.0, max(ch.wall_height, 10.0 * ch.depth), "the channel: 0 <= x <= " \
+        "scene.channel.length, 0 <= y <= scene.channel.wall_height (or 10 x depth)"
+
+
+def _base_rects(c):
+    from . import channel_layout, tank_rects
+
+    return tank_rects(c) if c.scene.type == "tank" else channel_layout(c)["rects"]
+
+
+def check_solids(c) -> None:
+    s = c.scene
+    p_ = c.particles
+    l0 = p_.l0
+    nl = p_.wall_layers + p_.dummy_layers
+    x0, x1, y0, y1, where = _domain(c)
+    names = {}
+    polys = []
+    for i, sd in enumerate(s.solids):
+        key = f"scene.solids[{i}]"
+        if sd.name is None:
+            raise ConfigError(f"{key}.name", "missing; allowed: a name of letters, digits and _ (every solid "
+                              "needs one)")
+        if not _NAME.fullmatch(sd.name) or sd.name == "bridge":
+            raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a letter, then up to 39 letters, digits "
+                              "or _, and not 'bridge' (it names the series <name>_force_x)")
+        if sd.name in names:
+            raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a name no other solid has "
+                              f"(scene.solids[{names[sd.name]}] has it)")
+        names[sd.name] = i
+        if sd.polygon is None:
+            raise ConfigError(f"{key}.polygon", "missing; allowed: a list of 3 to 200 points [[x, y], ...] in m")
+        v = geo.closed(sd.polygon)
+        cross = geo.self_intersection(v)
+        if cross is not None:
+            a, b = cross
+            raise ConfigError(f"{key}.polygon", f"edges {a} (points {a}-{(a + 1) % len(v)}) and {b} (points {b}-"
+                              f"{(b + 1) % len(v)}) cross; allowed: a simple polygon (no edge crossing another)")
+        area = abs(geo.signed_area(v))
+        if len(v) < 3 or area < 0.25 * l0 * l0:
+            raise ConfigError(f"{key}.polygon", f"got {len(v)} distinct points spanning {area:.3g} m^2; allowed: at "
+                              "least three points that span an area (not all on one line)")
+        if area / (l0 * l0) > 5_000_000:
+            raise ConfigError("particles.l0", f"got {l0:g}; {key} would need {area / l0 ** 2:.3g} particles; "
+                              "allowed: at most 5,000,000")
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        if lo[0] < x0 - 1e-9 or hi[0] > x1 + 1e-9 or lo[1] < y0 - 1e-9 or hi[1] > y1 + 1e-9:
+            raise ConfigError(f"{key}.polygon", f"spans x {lo[0]:g} to {hi[0]:g}, y {lo[1]:g} to {hi[1]:g} m; "
+                              f"allowed: every point inside {where} (x {x0:g} to {x1:g}, y {y0:g} to {y1:g} m)")
+        for k, tb in enumerate(s.timbers):
+            if geo.polygon_distance(v, _timber_outline(tb)) < 0.5 * l0 - 1e-9:
+                raise ConfigError(f"{key}.polygon", f"overlaps scene.timbers[{k}] (x = {tb.x:g}, y = {tb.y:g}); "
+                                  "allowed: a solid clear of every timber by l0 / 2")
+        for k, w in enumerate(polys):
+            d = geo.polygon_distance(v, w)
+            if d == 0.0:
+                raise ConfigError(f"{key}.polygon", f"overlaps or touches scene.solids[{k}]; allowed: solids apart "
+                                  f"by at least l0 = {l0:g} m (draw touching parts as one polygon)")
+            if d < l0 - 1e-9:
+                raise ConfigError(f"{key}.polygon", f"leaves a gap of {d:.3g} m to scene.solids[{k}]; allowed: a "
+                                  f"gap of at least l0 = {l0:g} m (one particle row) or one polygon")
+        for r in _base_rects(c):
+            d = geo.polygon_distance(v, geo.rectangle(*r))
+            if 0.0 < d < l0 - 1e-9:
+                raise ConfigError(f"{key}.polygon", f"leaves a gap of {d:.3g} m to the scene's wall or deck at x "
+                                  f"{r[0]:g} to {r[1]:g}, y {r[2]:g} to {r[3]:g} m; allowed: touching it, or a gap "
+                                  f"of at least l0 = {l0:g} m (one particle row)")
+        polys.append(v)
+    base = [geo.rectangle(*r) for r in _base_rects(c)]
+    for i, v in enumerate(polys):
+        key = f"scene.solids[{i}]"
+        lo, hi = v.min(axis=0) - (nl + 3) * l0, v.max(axis=0) + (nl + 3) * l0
+        perimeter = float(np.sum(np.hypot(*(np.roll(v, -1, axis=0) - v).T)))
+        if perimeter / l0 > MAX_SAMPLES:
+            raise ConfigError("particles.l0", f"got {l0:g}; {key} is {perimeter / l0:.3g} l0 around; allowed: "
+                              f"at most {MAX_SAMPLES:,} l0 (a coarser l0 or a smaller solid)")
+        near = [w for w in base + polys if (w.max(axis=0) >= lo).all() and (w.min(axis=0) <= hi).all()]
+        k = next(j for j, w in enumerate(near) if w is v)
+        spot = geo.thin_spot(k, near, l0, p_.wall_layers, p_.dummy_layers)
+        if spot is not None:
+            x, y, t = spot
+            raise ConfigError(f"{key}.polygon", f"is {t:.3g} m thick near ({x:.3g}, {y:.3g}) m with water on both "
+                              f"sides; allowed: at least (particles.wall_layers + particles.dummy_layers) l0 = "
+                              f"{nl * l0:.3g} m thick, so each face has its wall and dummy layers")
