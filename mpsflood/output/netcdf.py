@@ -142,6 +142,7 @@ class Writer:
                 v = ds.createVariable(name, "i1" if name == "timber_trapped" else "f8", ("time", "timber"))
                 v.units = units
                 v.long_name = ln
+        create_solid_force_vars(ds, scene)
         create_checkpoint_vars(ds, n_timbers)
         ds.sync()
 
@@ -336,3 +337,13 @@ def write_run_events(ds, cfg, n: int | None = None):
     out = detect(read_event_records(ds, n), settings)
     write_events(ds, out, settings.thresholds)
     return out
+
+# --- drawn solids (scene.solids with force = true): one pair of force series each ---------------------------------
+def create_solid_force_vars(ds, scene) -> None:
+    for sd in getattr(scene, "polygons", ()):
+        if not sd.force:
+            continue
+        for axis in ("x", "y"):
+            v = ds.createVariable(f"{sd.name}_force_{axis}", "f8", ("time",))
+            v.units = "N m-1"
+            v.long_name = f"pressure force on solid {sd.name!r} per metre of width, {axis}"
