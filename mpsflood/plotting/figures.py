@@ -90,6 +90,8 @@ def figures(path, times=None, window=None):
             left, right, gap, bottom, top = 0.9, 0.15, 0.15, 0.55, 0.15
             ax_h = (10.0 - left - right) * (yhi - ylo) / (window[1] - window[0])
             height = bottom + top + len(ks) * ax_h + (len(ks) - 1) * gap
+            l0_pt = 72.0 * (10.0 - left - right) * float(getattr(ds, "l0", 0.1)) / (window[1] - window[0])
+            dot = float(np.clip(0.3 * l0_pt ** 2, 1.0, 40.0))  # marker area (pt^2): a dot about half l0 across
             fig, axes = plt.subplots(len(ks), 1, figsize=(10, height), sharex=True, squeeze=False,
                                      gridspec_kw={"hspace": gap / ax_h})
             fig.subplots_adjust(left=left / 10.0, right=1 - right / 10.0, bottom=bottom / height, top=1 - top / height)
@@ -100,11 +102,12 @@ def figures(path, times=None, window=None):
                 sel = (x >= window[0]) & (x <= window[1])
                 for code, col in KIND_COLOURS.items():
                     m = sel & (kind == code)
-                    ax.scatter(x[m], y[m], s=1.5, c=col, linewidths=0)
+                    ax.scatter(x[m], y[m], s=dot, c=col, linewidths=0)
                 if body is not None:
                     for b in range(int(body.max()) + 1):
                         m = sel & (body == b) & (kind == 3)
-                        ax.scatter(x[m], y[m], s=2.5, c=TIMBER_COLOURS[b % len(TIMBER_COLOURS)], linewidths=0)
+                        ax.scatter(x[m], y[m], s=1.6 * dot, c=TIMBER_COLOURS[b % len(TIMBER_COLOURS)],
+                                   linewidths=0)
                 ax.set_xlim(*window)
                 ax.set_ylim(ylo, yhi)
                 ax.set_aspect("equal", adjustable="box")
