@@ -190,7 +190,7 @@ SCHEMA: dict[str, Any] = {
     },
     "ensemble": {
         "members": I(8, 1, 100000, "1", "members per grid point (mpsflood ensemble; --members overrides)"),
-        "seed": I(0, 0, 2**63 - 1, "1", "seed of the draws: member m draws from (seed, m) alone"),
+        "seed": I(0, 0, 2**63 - 1, "1", "seed of the draws: slot j of every grid point draws from (seed, j) alone"),
         "vary": [VARY_SCHEMA],
     },
     "output": {
