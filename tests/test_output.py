@@ -238,3 +238,24 @@ def test_every_figure_has_labelled_axes_inside_the_figure(sg07_nc):
         assert any(ax.get_xlabel() for ax in fig.axes), name
         matplotlib.pyplot.close(fig)
     assert seen == ["snapshots", "depth_profiles", "timber_tracks"]
+
+
+def test_a_round_timber_is_outlined_as_a_disk_of_its_diameter(tmp_path):
+    """The animation's outline of a round timber: 24 corners at D / 2 from the recorded centroid (to 1e-12 m)."""
+    from mpsflood.output.reader import Run
+
+    from .test_geometry import TANK
+
+    cfg = tmp_path / "round.toml"
+    cfg.write_text(TANK.format(l0=0.04, end=0.1, h=0.8) + '[[scene.timbers]]\nshape = "round"\ndiameter = 0.4\n'
+                   'x = 1.0\ny = 0.9\nspecific_gravity = 0.7\nu = 0.0\n')
+    out = tmp_path / "round.nc"
+    r = mpsflood("run", str(cfg), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    with Run(out) as run:
+        poly = run.timber_outlines(run.n_records - 1)[0]
+        cx, cy = (float(_nc(out, name, run.n_records - 1)[0]) for name in ("timber_x", "timber_y"))
+    assert poly.shape == (24, 2)
+    np.testing.assert_allclose(np.hypot(poly[:, 0] - cx, poly[:, 1] - cy), 0.2, atol=1e-12)
+    r = mpsflood("animate", str(out), "-o", str(tmp_path / "r.gif"), "--size", "320x200")
+    assert r.returncode == 0, r.stderr

@@ -132,7 +132,8 @@ class Run:
         return self._cfg
 
     def timber_outlines(self, k: int) -> list[np.ndarray]:
-        """Corner polygons (4 x 2, m) of the timbers at record ``k``, from their centroid, angle and size."""
+        """Outline polygons (m) of the timbers at record ``k``, from their centroid, angle and size: 4 corners of a
+        rectangle, 24 of a round timber."""
         cfg = self.cfg()
         if self.n_timbers == 0 or cfg is None or "timber_x" not in self.ds.variables:
             return []
@@ -141,6 +142,11 @@ class Run:
         ang = _values(self.ds["timber_angle"][k])
         out = []
         for b, tb in enumerate(cfg.scene.timbers[: self.n_timbers]):
+            if getattr(tb, "shape", "rectangle") == "round":  # a log across the flow: a disk, 24 corners
+                phi = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+                r = 0.5 * tb.diameter
+                out.append(np.column_stack([cx[b] + r * np.cos(phi), cy[b] + r * np.sin(phi)]))
+                continue
             hx, hy = 0.5 * tb.length, 0.5 * tb.thickness
             c, s = np.cos(ang[b]), np.sin(ang[b])
             loc = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])

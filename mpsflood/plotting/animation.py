@@ -122,7 +122,7 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
     if bridge is not None:
         ax.add_patch(Rectangle((bridge.x0, bridge.y0), bridge.x1 - bridge.x0, bridge.y1 - bridge.y0,
                                facecolor="#777777", edgecolor="k", lw=0.8, zorder=3, alpha=0.6))
-    outlines = [Polygon(np.zeros((4, 2)), closed=True, fill=False, lw=1.0, zorder=4,
+    outlines = [Polygon(np.zeros((3, 2)), closed=True, fill=False, lw=1.0, zorder=4,
                         edgecolor=TIMBER_COLOURS[b % len(TIMBER_COLOURS)]) for b in range(run.n_timbers)]
     for p in outlines:
         ax.add_patch(p)
