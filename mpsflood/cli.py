@@ -333,6 +333,15 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
 
     bar = None
     code = 0
+    import signal
+
+    caught = {"sig": signal.SIGINT}
+
+    def stop(signum, frame):  # SIGINT and SIGTERM stop the ensemble cleanly, as they stop `mpsflood run`, even
+        caught["sig"] = signum  # where the shell started us with SIGINT ignored (a background job)
+        raise KeyboardInterrupt
+
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         with _progress_bar(n, "members", progress) as bar:
             res = run_ensemble(pl, outdir, workers, threads, scheduler, dashboard, on_done=report,
@@ -340,11 +349,14 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
     except KeyboardInterrupt as e:
         res = e.args[0] if e.args and isinstance(e.args[0], dict) else None
         click.echo("\ninterrupted: finished members kept; run the same command again to resume", err=True)
-        code = 130
+        code = 130 if caught["sig"] == signal.SIGINT else 143
         if res is None:
             sys.exit(code)
     except EnsembleError as e:
         _fail(str(e))
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
     click.echo(summary_table(pl, res["stats"]))
     click.echo(f"{res['ran']} members run, {res['skipped']} skipped, wall {res['wall_s']:.1f} s -> "
                f"{Path(outdir) / 'ensemble.nc'}", err=True)

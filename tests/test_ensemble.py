@@ -205,8 +205,10 @@ def test_sigint_stops_the_ensemble_and_keeps_finished_members(tmp_path):
     out = tmp_path / "e"
     args = ["ensemble", str(TINY), "-o", str(out), "--workers", "1", "--no-progress", "--members", "3",
             "--set", "time.end=6"]
+    # started with SIGINT ignored, as a shell starts a background job: the ensemble still stops on it
     p = subprocess.Popen([sys.executable, "-m", "mpsflood.cli", *args], cwd=ROOT, env=ENV,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     deadline = time.time() + 180
     while time.time() < deadline and read_member(out / "member_0000.nc")["status"] != "completed":
         time.sleep(0.2)
