@@ -309,7 +309,7 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
     from .ensemble.run import EnsembleError, check_folder, run_ensemble
 
     try:
-        check_folder(pl, outdir)  # before anything is announced or run
+        rows = check_folder(pl, outdir)  # before anything is announced or run
     except EnsembleError as e:
         _fail(str(e))
 
@@ -345,7 +345,7 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
     try:
         with _progress_bar(n, "members", progress) as bar:
             res = run_ensemble(pl, outdir, workers, threads, scheduler, dashboard, on_done=report,
-                               log=lambda line: click.echo(line, err=True))
+                               log=lambda line: click.echo(line, err=True), rows=rows)
     except KeyboardInterrupt as e:
         res = e.args[0] if e.args and isinstance(e.args[0], dict) else None
         click.echo("\ninterrupted: finished members kept; run the same command again to resume", err=True)

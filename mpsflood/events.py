@@ -104,6 +104,20 @@ class Outcomes:
 
 
 # --- building blocks ----------------------------------------------------------------------------------------------
+def _runs(cond):
+    """(first, last) record index of each run of consecutive true records."""
+    k, n = 0, len(cond)
+    while k < n:
+        if not cond[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < n and cond[j + 1]:
+            j += 1
+        yield k, j
+        k = j + 1
+
+
 def sustained(t, cond, duration):
     """Records that belong to a run of consecutive true records spanning at least ``duration`` (s).
 
@@ -113,37 +127,19 @@ def sustained(t, cond, duration):
     cond = np.asarray(cond, bool)
     mask = np.zeros(len(cond), bool)
     start = math.nan
-    k, n = 0, len(cond)
     tol = 1e-9 * max(1.0, abs(duration))
-    while k < n:
-        if not cond[k]:
-            k += 1
-            continue
-        j = k
-        while j + 1 < n and cond[j + 1]:
-            j += 1
+    for k, j in _runs(cond):
         if t[j] - t[k] >= duration - tol:
             mask[k:j + 1] = True
             if math.isnan(start):
                 start = float(t[k])
-        k = j + 1
     return mask, start
 
 
 def longest_run(t, cond) -> float:
     """The longest span (s) of consecutive true records (first to last time; 0 for a single record or none)."""
     t = np.asarray(t, float)
-    best, k, n = 0.0, 0, len(cond)
-    while k < n:
-        if not cond[k]:
-            k += 1
-            continue
-        j = k
-        while j + 1 < n and cond[j + 1]:
-            j += 1
-        best = max(best, float(t[j] - t[k]))
-        k = j + 1
-    return best
+    return max((float(t[j] - t[k]) for k, j in _runs(cond)), default=0.0)
 
 
 def moving_average(t, values, window):

@@ -17,7 +17,7 @@ import uuid
 from collections.abc import Callable
 from pathlib import Path
 
-from .spec import Plan, member_config
+from .spec import Plan
 from .stats import read_member, write_summary
 
 FINAL = ("completed", "failed")
@@ -28,17 +28,19 @@ class EnsembleError(RuntimeError):
     folder holds members of a different ensemble."""
 
 
-def check_folder(pl: Plan, out, rows: list[dict] | None = None) -> None:
-    """Every existing member file must have been made from this member's config (same file, overrides, draws)."""
+def check_folder(pl: Plan, out, rows: list[dict] | None = None) -> list[dict]:
+    """Every existing member file must have been made from this member's config (same file, overrides, draws).
+    Returns the members' rows (:func:`read_member`), read here unless given."""
     out = Path(out)
     if rows is None:
         rows = [read_member(out / f"{m.name}.nc") for m in pl.members]
     for m, r in zip(pl.members, rows, strict=True):
         if r["status"] == "not_run" or "config_toml" not in r:
             continue
-        if r["config_toml"] != member_config(pl, m).text:
+        if r["config_toml"] != m.text:
             raise EnsembleError(f"{out / (m.name + '.nc')} was made by a different ensemble (another config, --set, "
                                 "seed or number of grid points); use another -o folder or remove its member files")
+    return rows
 
 
 def run_member(text: str, overrides: list[str], source: str, path: str, threads: int) -> dict:
@@ -72,8 +74,9 @@ def default_workers(threads: int) -> int:
 
 def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1, scheduler: str | None = None,
                  dashboard: bool = False, on_done: Callable[[int, dict], None] | None = None,
-                 log: Callable[[str], None] = print) -> dict:
-    """Run every unfinished member of ``pl`` into ``outdir`` and write ``outdir/ensemble.nc``.
+                 log: Callable[[str], None] = print, rows: list[dict] | None = None) -> dict:
+    """Run every unfinished member of ``pl`` into ``outdir`` and write ``outdir/ensemble.nc`` (``rows``: the
+    members' rows from :func:`check_folder`, if the caller has read them already).
 
     Returns ``{"rows", "stats", "ran", "skipped", "wall_s", "interrupted"}``. ``on_done(index, row)`` is called
     as each member finishes (a progress bar). KeyboardInterrupt cancels the members still running (their files
@@ -82,8 +85,7 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
 
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    rows = [read_member(out / f"{m.name}.nc") for m in pl.members]
-    check_folder(pl, out, rows)
+    rows = check_folder(pl, out, rows)
     todo = [i for i, r in enumerate(rows) if r["status"] not in FINAL]
     skipped = len(rows) - len(todo)
     if skipped:

@@ -45,6 +45,7 @@ class Member:
     index: int
     point: int  # grid point
     slot: int = 0  # the member's number within its grid point (its draws)
+    text: str = ""  # its config's text (file, overrides, draws), set when the plan validates it
     overrides: list[str] = field(default_factory=list)
     drawn: dict = field(default_factory=dict)  # key -> value set in this member
 
@@ -174,7 +175,7 @@ def plan(text: str, overrides=(), source: str = "<string>", members: int | None 
             out.append(m)
     result = Plan(cfg, text, list(overrides), varies, keys, points, n_per, out, seed)
     for m in out:  # the same validation as --set, before anything runs
-        member_config(result, m)
+        m.text = member_config(result, m).text
     return result
 
 

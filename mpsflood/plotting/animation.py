@@ -32,10 +32,14 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def _y_range(run: Run, ks, window) -> tuple[float, float]:
+def _sample(run: Run, ks) -> list[dict]:
+    """Up to about 8 records spread over ``ks``, read once for the view's y range and the colour limits."""
+    return [run.record(k) for k in ks[:: max(1, len(ks) // 8)]]
+
+
+def _y_range(sample, window) -> tuple[float, float]:
     lo, hi = np.inf, -np.inf
-    for k in ks[:: max(1, len(ks) // 8)]:
-        r = run.record(k)
+    for r in sample:
         sel = (r["x"] >= window[0]) & (r["x"] <= window[1]) & (r["kind"] != K.REMOVED)
         if sel.any():
             lo = min(lo, float(np.percentile(r["y"][sel], 0.1)))
@@ -43,11 +47,10 @@ def _y_range(run: Run, ks, window) -> tuple[float, float]:
     return (lo - 0.1, hi + 0.2) if np.isfinite(lo) else (0.0, 1.0)
 
 
-def _limits(run: Run, ks, field: str) -> tuple[float, float]:
+def _limits(sample, field: str) -> tuple[float, float]:
     name, _, scale, _ = _FIELD[field]
     vals = []
-    for k in ks[:: max(1, len(ks) // 8)]:
-        r = run.record(k)
+    for r in sample:
         m = r["kind"] == K.FLUID
         if m.any():
             vals.append(np.percentile(r[name][m], 99.0))
@@ -82,7 +85,8 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
         raise RunFileError("no record to animate: --span and --every leave none; allowed: a span that holds a record")
     bridge = run.bridge()
     window = tuple(window) if window is not None else default_window(run)
-    ylo, yhi = _y_range(run, ks, window)
+    sample = _sample(run, ks)
+    ylo, yhi = _y_range(sample, window)
     if size is None:
         w = 960
         h = int(np.clip(MARGIN[2] + MARGIN[3] + (w - MARGIN[0] - MARGIN[1]) * (yhi - ylo) / (window[1] - window[0]),
@@ -116,7 +120,7 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
     else:
         _, label, _, cmname = _FIELD[colour]
         cmap = matplotlib.colormaps[cmname]
-        norm = Normalize(*_limits(run, ks, colour))
+        norm = Normalize(*_limits(sample, colour))
         cb = fig.colorbar(ScalarMappable(norm, cmap), cax=cax, extend="max")
         cb.set_label(label)
     if bridge is not None:

@@ -98,32 +98,42 @@ def boundary_distance(v, pts) -> np.ndarray:
     return d
 
 
+def _closest(pts, a, ab, L2):
+    """The point of segment a + t ab (t in [0, 1], |ab|^2 = L2 > 0) nearest to each of pts, and its distance."""
+    t = np.clip(((pts - a) @ ab) / L2, 0.0, 1.0)
+    q = a + t[:, None] * ab
+    return q, np.hypot(pts[:, 0] - q[:, 0], pts[:, 1] - q[:, 1])
+
+
 def _seg_dist(pts, a, b):
     ab = b - a
     L2 = float(ab @ ab)
-    t = np.clip(((pts - a) @ ab) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(len(pts))
-    q = a + t[:, None] * ab
-    return np.hypot(pts[:, 0] - q[:, 0], pts[:, 1] - q[:, 1])
+    if L2 > 0:
+        return _closest(pts, a, ab, L2)[1]
+    return np.hypot(pts[:, 0] - a[0], pts[:, 1] - a[1])
 
 
-def nearest_on_boundary(v, pts):
-    """For each point, the nearest boundary point (m, 2) and that edge's outward unit normal (m, 2)."""
-    v = np.asarray(v, float)
-    pts = np.asarray(pts, float)
-    ccw = signed_area(v) > 0
-    best = np.full(len(pts), np.inf)
-    q_out = np.zeros_like(pts)
-    n_out = np.zeros_like(pts)
+def _edges(v):
+    """The polygon's edges of non-zero length, each as (a, ab, L, outward unit normal)."""
+    sign = 1.0 if signed_area(v) > 0 else -1.0
     for k in range(len(v)):
         a, b = v[k], v[(k + 1) % len(v)]
         ab = b - a
         L = math.hypot(*ab)
         if L == 0:
             continue
-        t = np.clip(((pts - a) @ ab) / (L * L), 0.0, 1.0)
-        q = a + t[:, None] * ab
-        d = np.hypot(pts[:, 0] - q[:, 0], pts[:, 1] - q[:, 1])
-        nrm = np.array([ab[1], -ab[0]]) / L * (1.0 if ccw else -1.0)
+        yield a, ab, L, np.array([ab[1], -ab[0]]) / L * sign
+
+
+def nearest_on_boundary(v, pts):
+    """For each point, the nearest boundary point (m, 2) and that edge's outward unit normal (m, 2)."""
+    v = np.asarray(v, float)
+    pts = np.asarray(pts, float)
+    best = np.full(len(pts), np.inf)
+    q_out = np.zeros_like(pts)
+    n_out = np.zeros_like(pts)
+    for a, ab, L, nrm in _edges(v):
+        q, d = _closest(pts, a, ab, L * L)
         sel = d < best
         best[sel] = d[sel]
         q_out[sel] = q[sel]
@@ -264,16 +274,11 @@ def thin_spot(poly_index, polys, l0, wall_layers, dummy_layers):
     need = nl * l0
     v = np.asarray(polys[poly_index], float)
     others = [w for k, w in enumerate(polys) if k != poly_index]
-    ccw = signed_area(v) > 0
     starts, inward = [], []
-    for k in range(len(v)):
-        a, b = v[k], v[(k + 1) % len(v)]
-        ab = b - a
-        L = math.hypot(*ab)
+    for a, ab, L, nrm in _edges(v):
         if L <= 2 * need:
             continue
         t = np.arange(need, L - need + 1e-12, 0.5 * l0) / L
-        nrm = np.array([ab[1], -ab[0]]) / L * (1.0 if ccw else -1.0)
         starts.append(a + t[:, None] * ab)
         inward.append(np.tile(-nrm, (len(t), 1)))
     if not starts:
@@ -308,17 +313,10 @@ def face_weights(v, pos, kind, solid_polys, l0):
     particle to the element's middle (m) and n ds (outward normal times length, m). See
     diagnostics.solid_force."""
     v = np.asarray(v, float)
-    ccw = signed_area(v) > 0
     mids, nds = [], []
-    for k in range(len(v)):
-        a, b = v[k], v[(k + 1) % len(v)]
-        ab = b - a
-        L = math.hypot(*ab)
-        if L == 0:
-            continue
+    for a, ab, L, nrm in _edges(v):
         m = max(int(math.ceil(L / l0 - 1e-9)), 1)
         t = (np.arange(m) + 0.5) / m
-        nrm = np.array([ab[1], -ab[0]]) / L * (1.0 if ccw else -1.0)
         mids.append(a + t[:, None] * ab)
         nds.append(np.tile(nrm * (L / m), (m, 1)))
     mids = np.vstack(mids)
