@@ -50,21 +50,18 @@ def figures(path, times=None, window=None):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import netCDF4
 
-    with netCDF4.Dataset(path) as ds:
-        tt = ds["time"][:].filled(np.nan) if hasattr(ds["time"][:], "filled") else ds["time"][:]
-        tt = np.asarray(tt, float)
-        ok = np.isfinite(tt)
-        tt = tt[ok]
+    from ..output.reader import Run
+
+    with Run(path) as run:
+        ds = run.ds
+        tt = run.times
+        ok = slice(0, run.n_records)  # the records written
         if len(tt) == 0:
             raise ValueError(f"{path} holds no records")
         if times is None:
             times = [t for t in PAPER_TIMES if t <= tt[-1] + 1e-9] or list(np.linspace(tt[0], tt[-1], 4))
-        from ..output.reader import Run
-
-        with Run(path) as run:  # the deck as the run had it (its --set overrides included)
-            deck = run.bridge()
+        deck = run.bridge()  # the deck as the run had it (its --set overrides included)
         bridge = deck.x0 if deck is not None else None
         has_particles = "x" in ds.variables and "kind" in ds.variables
         if window is None:
