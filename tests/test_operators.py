@@ -187,5 +187,5 @@ def test_fused_standard_gradient_matches_minimum_then_gradient():
     du1 = np.zeros_like(pos)
     km.pressure_gradient(pos, kind, -pmin, p, np.zeros_like(p), start, nbr, 3.1 * l0, 0.1, 1e-3, inv, du1)
     du2 = np.zeros_like(pos)
-    km.pressure_gradient_standard(pos, kind, p, np.zeros_like(p), start, nbr, 3.1 * l0, 0.1, 1e-3, inv, du2)
+    km.pressure_gradient_standard(pos, kind, p, start, nbr, 3.1 * l0, 0.1, 1e-3, inv, du2)
     assert np.allclose(du1, du2, rtol=1e-12, atol=1e-15)

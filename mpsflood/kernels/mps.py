@@ -206,20 +206,20 @@ def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
         diag = diag_add
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if kind[j] == DUMMY or kind[j] == REMOVED:
-                continue
             rx = pos[j, 0] - pos[i, 0]
             ry = pos[j, 1] - pos[i, 1]
             r2 = max(rx * rx + ry * ry, _TINY)
             if r2 >= re2:
                 continue
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
             r = np.sqrt(r2)
             c = a * (re_lap / r - 1.0) + a_hl * re_lap / (r2 * r)
             diag += c
-            if unk[j]:
-                buf_idx[q] = row_of[j]
-                buf_dat[q] = -c
-                q += 1
+            buf_idx[q] = row_of[j]  # written always, kept when j is an unknown (branch-free)
+            buf_dat[q] = -c
+            q += unk[j]
         buf_idx[p0] = row
         buf_dat[p0] = diag
         counts[row] = q - p0
@@ -241,16 +241,26 @@ def ppe_compact(rows, start, buf_idx, buf_dat, indptr, indices, data, unk, src, 
 
 
 @jit
-def scatter_pressure(rows, unk, x, clamp, p_out):
-    """p = x on the unknowns, 0 elsewhere (surface, walls out of the solve), clamped at 0 if asked."""
+def scatter_pressure(rows, unk, x, clamp, p_out, raw_out):
+    """p = x on the unknowns, 0 elsewhere (surface, walls out of the solve), clamped at 0 if asked; ``raw_out``
+    gets the same before the clamp (the solution itself, for the next warm start)."""
     for i in range(p_out.shape[0]):
         p_out[i] = 0.0
+        raw_out[i] = 0.0
     for r in range(rows.shape[0]):
         i = rows[r]
         v = x[r] if unk[i] else 0.0
+        raw_out[i] = v
         if clamp and v < 0.0:
             v = 0.0
         p_out[i] = v
+
+
+@jit
+def extrapolate(a, b, f, out):
+    """out = a + f (a - b): the next pressure from the last two solutions (linear in time)."""
+    for i in range(out.shape[0]):
+        out[i] = a[i] + f * (a[i] - b[i])
 
 
 @jit
@@ -519,10 +529,14 @@ def contact_surface(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset
 
 
 @pjit
-def pressure_gradient_standard(pos, kind, p, zeros, start, nbr, re_grad, coef, dt, inv_rho, du_out):
-    """Seed eq. 3 in one pass per particle: the neighbourhood minimum p^_i (as :func:`neighbourhood_min`) and
-    then du_i = -(dt / rho_i) (d / n0) sum_j (p_j - p^_i) r_ij w(r) / r^2 (as :func:`pressure_gradient` with
-    a = -p^, b = ``zeros``), reading the particle's neighbours twice while they are in cache."""
+def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+    """Seed eq. 3 in one pass over the neighbours of each particle:
+
+    du_i = -(dt / rho_i) (d / n0) sum_j (p_j - p^_i) r_ij w(r) / r^2
+         = -(dt / rho_i) (d / n0) (sum_j p_j e_ij - p^_i sum_j e_ij),   e_ij = r_ij w(r) / r^2,
+
+    with p^_i the minimum of p over i and its non-dummy neighbours inside re (as :func:`neighbourhood_min`), so
+    the minimum and both sums come from the same reading of the neighbours."""
     npart = pos.shape[0]
     re2 = re_grad * re_grad
     for i in prange(npart):
@@ -531,10 +545,29 @@ def pressure_gradient_standard(pos, kind, p, zeros, start, nbr, re_grad, coef, d
         ki = kind[i]
         if ki != FLUID and ki != TIMBER:
             continue
-        m = _min_near(pos, kind, p, start, nbr, re2, i)
-        gx, gy = _gradient_sum(pos, kind, p, zeros, -m, start, nbr, re_grad, i)
-        du_out[i, 0] = -dt * inv_rho[i] * coef * gx
-        du_out[i, 1] = -dt * inv_rho[i] * coef * gy
+        m = p[i]
+        ax = 0.0
+        ay = 0.0
+        ex = 0.0
+        ey = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            r2 = max(rx * rx + ry * ry, _TINY)
+            pj = p[j]
+            m = min(m, pj if r2 < re2 else m)
+            f = max(re_grad / np.sqrt(r2) - 1.0, 0.0) / r2
+            ax += pj * f * rx
+            ay += pj * f * ry
+            ex += f * rx
+            ey += f * ry
+        c = -dt * inv_rho[i] * coef
+        du_out[i, 0] = c * (ax - m * ex)
+        du_out[i, 1] = c * (ay - m * ey)
 
 
 @jit

@@ -12,6 +12,8 @@ import numpy as np
 from .jit import jit, pjit, prange
 
 NBR_DTYPE = np.uint32  # neighbour indices: unsigned, so kernels gather without numba's wrap-around test
+SUB = 2  # cells are radius / SUB wide and the search spans SUB cells each way: (2 SUB + 1)^2 / SUB^2 radius^2 of
+#          candidates (6.25 at 2, against 9 with cells one radius wide)
 
 
 @jit
@@ -48,22 +50,23 @@ def bin_particles(pos, active, cell, xmin, ymin, nx, ny, cell_of, order, cell_st
 
 
 @pjit
-def count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2max, counts):
-    """Neighbours of each particle; candidates come from three contiguous runs of cell-sorted particles."""
+def count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2max, owner, counts):
+    """Neighbours of each particle that owns a row (``owner``); candidates come from three contiguous runs of
+    cell-sorted particles."""
     n = pos.shape[0]
     for i in prange(n):
         c = cell_of[i]
-        if c < 0:
+        if c < 0 or not owner[i]:
             counts[i] = 0
             continue
         cx = c % nx
         cy = c // nx
-        x0 = max(cx - 1, 0)
-        x1 = min(cx + 1, nx - 1)
+        x0 = max(cx - SUB, 0)
+        x1 = min(cx + SUB, nx - 1)
         xi = pos[i, 0]
         yi = pos[i, 1]
         k = 0
-        for yy in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
+        for yy in range(max(cy - SUB, 0), min(cy + SUB, ny - 1) + 1):
             for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
                 rx = spos[s, 0] - xi
                 ry = spos[s, 1] - yi
@@ -72,31 +75,38 @@ def count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2max, counts):
 
 
 @pjit
-def fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2max, start, nbr):
+def fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2max, owner, start, nbr):
     n = pos.shape[0]
     for i in prange(n):
         c = cell_of[i]
-        if c < 0:
+        if c < 0 or not owner[i]:
             continue
         cx = c % nx
         cy = c // nx
-        x0 = max(cx - 1, 0)
-        x1 = min(cx + 1, nx - 1)
+        x0 = max(cx - SUB, 0)
+        x1 = min(cx + SUB, nx - 1)
         xi = pos[i, 0]
         yi = pos[i, 1]
         k = start[i]
-        for yy in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
+        end = start[i + 1]
+        for yy in range(max(cy - SUB, 0), min(cy + SUB, ny - 1) + 1):
             for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
                 j = order[s]
                 rx = spos[s, 0] - xi
                 ry = spos[s, 1] - yi
-                if rx * rx + ry * ry < r2max and j != i:
+                # branch-free compaction: every candidate is written at the next free slot, and the slot is
+                # kept only if it is a neighbour (the guard keeps a full row from spilling into the next)
+                if k < end:
                     nbr[k] = j
-                    k += 1
+                k += (rx * rx + ry * ry < r2max) & (j != i)
 
 
-def build(pos: np.ndarray, active: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+def build(pos: np.ndarray, active: np.ndarray, radius: float, owner: np.ndarray | None = None
+          ) -> tuple[np.ndarray, np.ndarray]:
     """Neighbour list of the active particles within ``radius`` (m).
+
+    ``owner`` (default: ``active``) says which active particles get a row of their own; the others (dummy
+    particles, which only ever appear as neighbours) get an empty row but are still found as neighbours.
 
     Returns ``(start, nbr)``: the neighbours of i are ``nbr[start[i]:start[i + 1]]`` (start int64; nbr uint32,
     so that kernels index with it without numba's negative-index wrap-around, and the list is half the bytes).
@@ -109,20 +119,22 @@ def build(pos: np.ndarray, active: np.ndarray, radius: float) -> tuple[np.ndarra
     p = pos[idx]
     xmin, ymin = p.min(axis=0) - 1e-9
     xmax, ymax = p.max(axis=0) + 1e-9
-    cell = radius
+    cell = radius / SUB
     nx = max(int((xmax - xmin) / cell) + 1, 1)
     ny = max(int((ymax - ymin) / cell) + 1, 1)
     cell_of = np.empty(n, np.int64)
     order = np.empty(n, np.int64)
     cell_start = np.empty(nx * ny + 1, np.int64)
     bin_particles(pos, active, cell, xmin, ymin, nx, ny, cell_of, order, cell_start)
+    if owner is None:
+        owner = active
     counts = np.empty(n, np.int64)
     r2 = radius * radius
     spos = pos[order[: idx.size]]
-    count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2, counts)
+    count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2, owner, counts)
     np.cumsum(counts, out=start[1:])
     nbr = np.empty(start[-1], NBR_DTYPE)
-    fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2, start, nbr)
+    fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2, owner, start, nbr)
     return start, nbr
 
 
@@ -165,8 +177,8 @@ class VerletList:
     def invalidate(self) -> None:
         self.start = None
 
-    def build(self, pos, active):
-        self.start, self.nbr = build(pos, active, self.rmax + self.skin)
+    def build(self, pos, active, owner=None):
+        self.start, self.nbr = build(pos, active, self.rmax + self.skin, owner)
         if self._ref is None or self._ref.shape != pos.shape:
             self._ref = pos.copy()
         else:

@@ -115,7 +115,11 @@ class Model:
         self._ppe = PPEAssembler()
         self._grad = getattr(self, f"_grad_{pr.gradient}")
         self.pmin = np.zeros(n)
-        self._zeros = np.zeros(n)
+        self._raw = np.zeros(n)  # the last two PPE solutions per particle (before the clamp) and the guess
+        self._raw_prev = np.zeros(n)
+        self._guess = np.zeros(n)
+        self._history = 0
+        self._dt_prev = 1.0
         self._fs_mode = {"number_density": 0, "neighbour_count": 1, "centroid": 2}[cfg.free_surface.criterion]
         self.centroid = np.zeros(n)
         # wetted solid-solid gaps: only when there are timbers to touch something
@@ -158,7 +162,8 @@ class Model:
                 self.outflow.remove(self._vstar)
             self._active = self.active()
             self.n_active = int(np.count_nonzero(self._active))  # particles in the kernels
-            nl.build(self.pos, self._active)
+            # dummies only ever appear as neighbours: no row of their own (their n* stays 0, unused)
+            nl.build(self.pos, self._active, self._active & (self.kind != K.DUMMY))
         return nl.start, nl.nbr
 
     def _numbering(self):
@@ -249,12 +254,15 @@ class Model:
         if self._contact is not None:  # a solid-solid gap pushes when it closes, never pulls
             np.maximum(src, 0.0, out=src, where=self._contact)
         A, b, x0 = self._ppe.assemble(pos, kind, row_of, rows, unk, start, nbr, self.re_lap, *self._fill_a,
-                                      diag_add, self._lap_a * self.n0_lap + diag_add, src, self.p)
+                                      diag_add, self._lap_a * self.n0_lap + diag_add, src, self._warm_start(dt))
         tm.lap("assembly")
         s0, v0 = self.solver.setup_time, self.solver.solve_time
         x, its, res, ok = self.solver.solve(A, b, x0)
         self.last_matrix = A
-        km.scatter_pressure(rows, unk, x, pr.clamp_negative, self.p)
+        self._raw, self._raw_prev = self._raw_prev, self._raw
+        km.scatter_pressure(rows, unk, x, pr.clamp_negative, self.p, self._raw)
+        self._history = min(self._history + 1, 2)
+        self._dt_prev = dt
         self.last_iters, self.last_residual, self.last_converged = its, res, ok
         self.ppe_unknowns = m
         tm.total["amg_setup"] += self.solver.setup_time - s0
@@ -282,6 +290,16 @@ class Model:
             tm.lap("boundaries")
         self.t += dt
         self.steps += 1
+
+    def _warm_start(self, dt):
+        """The CG's first guess: the pressure extrapolated linearly from the last two solutions (before the
+        clamp), which saves about one iteration in seven; the last pressure when there is less history. The
+        history starts again at every output record (:meth:`reset_caches`), so a resumed run makes the same
+        guesses."""
+        if self._history < 2:
+            return self.p
+        km.extrapolate(self._raw, self._raw_prev, dt / self._dt_prev, self._guess)
+        return self._guess
 
     # --- pressure source variants (chosen once; the hot loops carry no flags) --------------------------------
     # Each returns the source of every particle (the assembly takes the unknowns' rows).
@@ -314,7 +332,7 @@ class Model:
     # --- pressure gradient variants: the velocity correction into self._dv ------------------------------------
     def _grad_standard(self, start, nbr, dt):
         """Seed eq. 3 (Koshizuka & Oka 1996): p_j - p^_i, the minimum and the sum in one pass."""
-        km.pressure_gradient_standard(self.pos, self.kind, self.p, self._zeros, start, nbr, self.re_grad,
+        km.pressure_gradient_standard(self.pos, self.kind, self.p, start, nbr, self.re_grad,
                                       self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
 
     def _grad_cmps(self, start, nbr, dt):
@@ -354,3 +372,4 @@ class Model:
         self.nlist.invalidate()
         self.solver.reset()
         self._row = None
+        self._history = 0
