@@ -45,49 +45,145 @@ def dot(a, b):
     return t
 
 
-@pjit
-def residual(ap, ai, ad, x, b, r):
-    """r = b - A x on one level."""
-    for i in prange(b.shape[0]):
+@jit
+def _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, backward):
+    """Gauss-Seidel over rows [lo, hi), forward or backward; couplings outside the block read ``xo``."""
+    for t in range(hi - lo):
+        i = hi - 1 - t if backward else lo + t
         s = b[i]
         for k in range(ap[i], ap[i + 1]):
-            s -= ad[k] * x[ai[k]]
-        r[i] = s
+            j = ai[k]
+            if j >= lo and j < hi:
+                s -= ad[k] * x[j]
+            else:
+                s -= ad[k] * xo[j]
+        x[i] += s / dg[i]
 
 
 @pjit
 def smooth_sweep(ap, ai, ad, dg, x, b, xo, nb, backward):
     """One block Gauss-Seidel sweep on one level, forward or backward within each of ``nb`` row blocks;
-    couplings across blocks read the values before the sweep (``xo``)."""
+    couplings across blocks read the values before the sweep (``xo``), so the blocks run in parallel."""
     n = b.shape[0]
     for i in range(n):
         xo[i] = x[i]
     for c in prange(nb):
         lo, hi = _block(n, nb, c)
-        for t in range(hi - lo):
-            i = hi - 1 - t if backward else lo + t
-            s = b[i]
-            for k in range(ap[i], ap[i + 1]):
-                j = ai[k]
-                if j >= lo and j < hi:
-                    s -= ad[k] * x[j]
-                else:
-                    s -= ad[k] * xo[j]
-            x[i] += s / dg[i]
+        _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, backward)
 
 
 @jit
-def apply_operator(ptr, idx, dat, src, dst, add):
-    """dst (+)= M src for a restriction or interpolation operator M (one row per entry of dst; serial: a few
-    entries per row)."""
-    for i in range(dst.shape[0]):
+def _residual_restrict(ap, ai, ad, x, b, r, rp, ri, rd, bc, xc):
+    """r = b - A x, bc = R r, xc = 0 (serial)."""
+    for i in range(b.shape[0]):
+        s = b[i]
+        for k in range(ap[i], ap[i + 1]):
+            s -= ad[k] * x[ai[k]]
+        r[i] = s
+    for i in range(bc.shape[0]):
         s = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            s += dat[k] * src[idx[k]]
-        if add:
-            dst[i] += s
-        else:
-            dst[i] = s
+        for k in range(rp[i], rp[i + 1]):
+            s += rd[k] * r[ri[k]]
+        bc[i] = s
+        xc[i] = 0.0
+
+
+@jit
+def _prolong(pp, pi, pd, xc, x, xo):
+    """x += P xc, and xo = x (serial)."""
+    for i in range(x.shape[0]):
+        s = 0.0
+        for k in range(pp[i], pp[i + 1]):
+            s += pd[k] * xc[pi[k]]
+        x[i] += s
+        xo[i] = x[i]
+
+
+@pjit
+def pre_smooth_restrict(ap, ai, ad, dg, x, b, xo, r, nb, rp, ri, rd, bc, xc):
+    """The way down one level of the V-cycle, from a zero guess: one forward sweep from x = 0, r = b - A x,
+    bc = R r (the coarse right-hand side) and xc = 0 (the coarse guess). R is applied serially (a few entries
+    a row: 0.01 ms at 6,000 rows)."""
+    n = b.shape[0]
+    for i in range(n):
+        x[i] = 0.0
+        xo[i] = 0.0
+    for c in prange(nb):
+        lo, hi = _block(n, nb, c)
+        _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, False)
+    for i in prange(n):
+        s = b[i]
+        for k in range(ap[i], ap[i + 1]):
+            s -= ad[k] * x[ai[k]]
+        r[i] = s
+    for i in range(bc.shape[0]):
+        s = 0.0
+        for k in range(rp[i], rp[i + 1]):
+            s += rd[k] * r[ri[k]]
+        bc[i] = s
+        xc[i] = 0.0
+
+
+@jit
+def pre_smooth_restrict_serial(ap, ai, ad, dg, x, b, xo, r, nb, rp, ri, rd, bc, xc):
+    """:func:`pre_smooth_restrict` in one thread, for small levels."""
+    n = b.shape[0]
+    for i in range(n):
+        x[i] = 0.0
+        xo[i] = 0.0
+    for c in range(nb):
+        lo, hi = _block(n, nb, c)
+        _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, False)
+    _residual_restrict(ap, ai, ad, x, b, r, rp, ri, rd, bc, xc)
+
+
+@pjit
+def prolong_post_smooth(ap, ai, ad, dg, x, b, xo, nb, pp, pi, pd, xc):
+    """The way up one level: x += P xc (the coarse correction, serial), then one backward sweep."""
+    n = x.shape[0]
+    _prolong(pp, pi, pd, xc, x, xo)
+    for c in prange(nb):
+        lo, hi = _block(n, nb, c)
+        _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, True)
+
+
+@jit
+def prolong_post_smooth_serial(ap, ai, ad, dg, x, b, xo, nb, pp, pi, pd, xc):
+    """:func:`prolong_post_smooth` in one thread, for small levels."""
+    n = x.shape[0]
+    _prolong(pp, pi, pd, xc, x, xo)
+    for c in range(nb):
+        lo, hi = _block(n, nb, c)
+        _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, True)
+
+
+# Below SERIAL_ROWS rows a level runs in one thread: a parallel region costs more than it saves there, and with
+# two threads each waits on the other at every call.
+SERIAL_ROWS = 2048
+
+
+@jit
+def cg_update(x, r, p, q, alpha):
+    """x += alpha p, r -= alpha q; returns r . r (summed in order)."""
+    t = 0.0
+    for i in range(x.shape[0]):
+        x[i] += alpha * p[i]
+        ri = r[i] - alpha * q[i]
+        r[i] = ri
+        t += ri * ri
+    return t
+
+
+@jit
+def cg_direction(p, z, r, rz):
+    """The next search direction p = z + (r.z / rz) p; returns r . z (summed in order)."""
+    t = 0.0
+    for i in range(r.shape[0]):
+        t += r[i] * z[i]
+    beta = t / rz
+    for i in range(p.shape[0]):
+        p[i] = z[i] + beta * p[i]
+    return t
 
 
 @jit

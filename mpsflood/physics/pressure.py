@@ -83,6 +83,11 @@ class Hierarchy:
                 nb=max(1, min(la.NBLK, n // 256))))
         for k in range(len(levels) - 1):  # the coarse level's vectors, seen from the fine one
             self._lv[k]["xc"], self._lv[k]["bc"] = self._lv[k + 1]["x"], self._lv[k + 1]["b"]
+        self._plan = []  # per level above the coarsest: its two kernels (serial when small), the level, R, P
+        for L in self._lv[:-1]:
+            small = L["x"].shape[0] < la.SERIAL_ROWS
+            self._plan.append((la.pre_smooth_restrict_serial if small else la.pre_smooth_restrict,
+                               la.prolong_post_smooth_serial if small else la.prolong_post_smooth, L, L["R"], L["P"]))
         self.Cinv = np.linalg.inv(levels[-1].A.toarray())
         self.levels = len(levels)
         self.complexity = sum(lv.A.nnz for lv in levels) / levels[0].A.nnz
@@ -100,25 +105,21 @@ class Hierarchy:
         """M^-1 rhs: one V-cycle from a zero guess; level 0 is the current matrix ``op0`` (:meth:`finest`, its
         diagonal taken by :meth:`set_finest`), the coarser levels, R and P are the hierarchy's. Block
         Gauss-Seidel forward before the coarse correction and backward after it, so M is symmetric; the coarsest
-        level is solved with its inverse. Returns level 0's work vector (overwritten by the next cycle)."""
+        level is solved with its inverse. Two compiled calls a level (:func:`~mpsflood.kernels.linalg.
+        pre_smooth_restrict`, :func:`~mpsflood.kernels.linalg.prolong_post_smooth`), in one thread on small
+        levels. Returns level 0's work vector (overwritten by the next cycle)."""
         lvs = self._lv
         top = lvs[0]
         top["b"][:] = rhs
-        top["x"][:] = 0.0
-        for k in range(len(lvs) - 1):
-            L = lvs[k]
+        for k, (down, _, L, R, _) in enumerate(self._plan):
             ap, ai, ad = op0 if k == 0 else L["op"]
-            la.smooth_sweep(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], False)
-            la.residual(ap, ai, ad, L["x"], L["b"], L["r"])
-            la.apply_operator(*L["R"], L["r"], L["bc"], False)
-            L["xc"][:] = 0.0
+            down(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["r"], L["nb"], *R, L["bc"], L["xc"])
         last = lvs[-1]
         np.dot(self.Cinv, last["b"], out=last["x"])
-        for k in range(len(lvs) - 2, -1, -1):
-            L = lvs[k]
+        for k in range(len(self._plan) - 1, -1, -1):
+            _, up, L, _, P = self._plan[k]
             ap, ai, ad = op0 if k == 0 else L["op"]
-            la.apply_operator(*L["P"], L["xc"], L["x"], True)
-            la.smooth_sweep(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], True)
+            up(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], *P, L["xc"])
         return top["x"]
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray, x: np.ndarray, tol: float, maxiter: int):
@@ -145,17 +146,10 @@ class Hierarchy:
             pq = la.dot(p, q)
             if not pq > 0.0:
                 break
-            alpha = rz / pq
-            x += alpha * p
-            r -= alpha * q
-            rn = float(np.sqrt(la.dot(r, r)))
+            rn = float(np.sqrt(la.cg_update(x, r, p, q, rz / pq)))
             if rn <= tol * bnorm:
                 break
-            z = self.vcycle(op0, r)
-            rz1 = la.dot(r, z)
-            p *= rz1 / rz
-            p += z
-            rz = rz1
+            rz = la.cg_direction(p, self.vcycle(op0, r), r, rz)
         return its, rn / bnorm
 
 
