@@ -225,17 +225,19 @@ def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
         counts[row] = q - p0
 
 
-@jit
-def ppe_compact(rows, start, buf_idx, buf_dat, indptr, indices, data, unk, src, p, b_out, x0_out):
+@pjit
+def ppe_compact(rows, start, buf_idx, buf_dat, indptr, indices, data, unk, src, p, b_out, x0_out, diag_out):
     """Copy the padded rows into the CSR arrays (``indptr`` already summed from the row lengths), and gather
-    the right-hand side (the source where unknown, else 0) and the warm start (the last pressure)."""
-    for r in range(rows.shape[0]):
+    the right-hand side (the source where unknown, else 0), the warm start (the guess ``p``) and the diagonal
+    (the first entry of every row)."""
+    for r in prange(rows.shape[0]):
         i = rows[r]
         p0 = start[i] + i
         q0 = indptr[r]
         for t in range(indptr[r + 1] - q0):
             indices[q0 + t] = buf_idx[p0 + t]
             data[q0 + t] = buf_dat[p0 + t]
+        diag_out[r] = buf_dat[p0]
         b_out[r] = src[i] if unk[i] else 0.0
         x0_out[r] = p[i]
 

@@ -30,7 +30,8 @@ METHODS = ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct")
 class PPEAssembler:
     """Builds the CSR matrix of the pressure Poisson equation (:func:`mpsflood.kernels.mps.ppe_rows`) in one
     pass over the pairs into padded buffers kept between steps, then compacts it; also gathers the right-hand
-    side and the warm start. Rows are not sorted by column (nothing downstream needs it)."""
+    side and the warm start, and keeps the matrix's diagonal (``diagonal``, for the smoother). Rows are not
+    sorted by column (nothing downstream needs it)."""
 
     def __init__(self):
         self._idx = np.zeros(0, np.int32)
@@ -53,7 +54,8 @@ class PPEAssembler:
         data = np.empty(nnz)
         b = np.empty(nrow)
         x0 = np.empty(nrow)
-        km.ppe_compact(rows, start, self._idx, self._dat, indptr, indices, data, unk, src, p, b, x0)
+        self.diagonal = np.empty(nrow)
+        km.ppe_compact(rows, start, self._idx, self._dat, indptr, indices, data, unk, src, p, b, x0, self.diagonal)
         A = sp.csr_matrix((data, indices, indptr), shape=(nrow, nrow), copy=False)
         A.has_sorted_indices = False
         return A, b, x0
@@ -97,9 +99,12 @@ class Hierarchy:
         """The current matrix as the (indptr, indices, data) of level 0, indices viewed as uint32."""
         return A.indptr.view(np.uint32), A.indices.view(np.uint32), A.data
 
-    def set_finest(self, op0) -> None:
-        """Take level 0's diagonal from the current matrix (once per solve)."""
-        la.diagonal(*op0, self._lv[0]["dg"])
+    def set_finest(self, op0, diag=None) -> None:
+        """Take level 0's diagonal from the current matrix (once per solve), or copy it when known."""
+        if diag is None:
+            la.diagonal(*op0, self._lv[0]["dg"])
+        else:
+            self._lv[0]["dg"][:] = diag
 
     def vcycle(self, op0, rhs):
         """M^-1 rhs: one V-cycle from a zero guess; level 0 is the current matrix ``op0`` (:meth:`finest`, its
@@ -122,12 +127,12 @@ class Hierarchy:
             up(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], *P, L["xc"])
         return top["x"]
 
-    def solve(self, A: sp.csr_matrix, b: np.ndarray, x: np.ndarray, tol: float, maxiter: int):
-        """CG on the current matrix A from the guess x (updated in place) until ||r|| <= tol ||b||; returns
-        (iterations, ||r|| / ||b||), r the recursively updated residual."""
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, x: np.ndarray, tol: float, maxiter: int, diag=None):
+        """CG on the current matrix A (its diagonal ``diag`` if known) from the guess x (updated in place) until
+        ||r|| <= tol ||b||; returns (iterations, ||r|| / ||b||), r the recursively updated residual."""
         op0 = self.finest(A)
         ip, ii, ad = op0
-        self.set_finest(op0)
+        self.set_finest(op0, diag)
         n = b.shape[0]
         q = np.empty(n)
         la.spmv(ip, ii, ad, x, q)
@@ -203,11 +208,11 @@ class PressureSolver:
         self._size = A.shape[0]
         self.setups += 1
 
-    def _cg(self, A, b, x0):
+    def _cg(self, A, b, x0, diag=None):
         """One preconditioned CG solve with the current hierarchy: (x, iterations)."""
         if self._h is not None:
             x = x0.copy()
-            its, _ = self._h.solve(A, b, x, self.tol, self.maxiter)
+            its, _ = self._h.solve(A, b, x, self.tol, self.maxiter, diag)
             return x, int(its)
         residuals: list = []
         x = self._ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=residuals)
@@ -219,8 +224,8 @@ class PressureSolver:
         np.subtract(b, r, out=r)
         return float(np.sqrt(la.dot(r, r))) / bnorm
 
-    def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None):
-        """Returns (x, iterations, relative residual, converged)."""
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray | None, diag: np.ndarray | None = None):
+        """Returns (x, iterations, relative residual, converged); ``diag``: A's diagonal, if the caller has it."""
         m = A.shape[0]
         if m == 0:
             return np.zeros(0), 0, 0.0, True
@@ -244,7 +249,7 @@ class PressureSolver:
             self._ml.levels[0].A = A
         t1 = time.perf_counter()
         self.setup_time += t1 - t0
-        x, its = self._cg(A, b, x0)
+        x, its = self._cg(A, b, x0, diag)
         res = self._residual(A, b, x, bnorm)
         if not rebuild and (res > self.tol * 10 or (self._fresh_iters is not None and its > 2 * self._fresh_iters + 2)):
             # the reused hierarchy went stale: rebuild and solve again
@@ -253,7 +258,7 @@ class PressureSolver:
             self._setup(A)
             t3 = time.perf_counter()
             self.setup_time += t3 - t2
-            x, its2 = self._cg(A, b, x)
+            x, its2 = self._cg(A, b, x, diag)
             its += its2
             res = self._residual(A, b, x, bnorm)
             rebuild = True

@@ -257,7 +257,7 @@ class Model:
                                       diag_add, self._lap_a * self.n0_lap + diag_add, src, self._warm_start(dt))
         tm.lap("assembly")
         s0, v0 = self.solver.setup_time, self.solver.solve_time
-        x, its, res, ok = self.solver.solve(A, b, x0)
+        x, its, res, ok = self.solver.solve(A, b, x0, self._ppe.diagonal)
         self.last_matrix = A
         self._raw, self._raw_prev = self._raw_prev, self._raw
         km.scatter_pressure(rows, unk, x, pr.clamp_negative, self.p, self._raw)
