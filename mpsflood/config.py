@@ -76,6 +76,8 @@ FLIST = "floatlist"
 SLIST = "strlist"
 VLIST = "valuelist"
 POLY = "polygon"
+RANGE = "range"  # [lo, hi], each within the field's lo / hi
+SHAPES = "shapelist"  # a non-empty list of the field's choices
 
 TIMBER_SCHEMA = {
     "x": F(None, units="m", doc="centroid x"),
@@ -107,6 +109,32 @@ VARY_SCHEMA = {  # one [[ensemble.vary]] entry (mpsflood.ensemble.spec checks ho
     "mean": F(0.0, doc="mean of a normal draw (in the key's unit)"),
     "sigma": F(None, 0.0, 1e12, doc="standard deviation of a normal draw (in the key's unit)", lo_open=True),
     "values": Field(None, VLIST, doc="values to sweep: every member count runs at each (several sweeps: a grid)"),
+}
+
+SUPPLY_SCHEMA = {  # [scene.timber_supply]: timbers released near the inflow during the run (scene/supply.py)
+    "rate": F(None, 0.0, 100.0, "1/s", "timbers released per second, from start on (give rate or times, not both)",
+              lo_open=True),
+    "times": Field(None, FLIST, "s", doc="release times, s, ascending, 1 to 1000 of them (instead of rate)"),
+    "start": F(0.0, 0.0, 1e6, "s", "time of the first release with rate"),
+    "until": F(None, 0.0, 1e6, "s", "no release after this time (rate needs until or count)"),
+    "count": I(None, 1, 1000, "1", "at most this many timbers"),
+    "x": F(None, units="m", doc="release point x, the timber's centroid (default: channel: 1 m plus half the "
+           "longest drawn timber downstream of the inflow line; tank: the middle of the water column)"),
+    "y": F(None, units="m", doc="release point y, the centroid (default: each timber floating at its Archimedes "
+           "draft in the undisturbed surface: scene.channel.depth or scene.tank.fluid_height)"),
+    "shapes": Field(["rectangle"], SHAPES, choices=("rectangle", "round"),
+                    doc="shapes drawn from, each equally likely: 'rectangle' (length x thickness), 'round' (diameter)"),
+    "length": Field([2.0, 2.0], RANGE, "m", 0.0, 100.0, doc="[lo, hi] of the drawn length (uniform)", lo_open=True),
+    "thickness": Field([0.4, 0.4], RANGE, "m", 0.0, 10.0, doc="[lo, hi] of the drawn thickness (uniform)",
+                       lo_open=True),
+    "diameter": Field([0.4, 0.4], RANGE, "m", 0.0, 10.0, doc="[lo, hi] of the drawn diameter of a round timber "
+                      "(uniform)", lo_open=True),
+    "specific_gravity": Field([0.7, 0.7], RANGE, "", 0.05, 1.0, doc="[lo, hi] of the drawn sigma / rho (uniform); "
+                              "below 1: a supplied timber floats"),
+    "angle": Field([0.0, 0.0], RANGE, "rad", -math.pi, math.pi, doc="[lo, hi] of the drawn initial angle (uniform)"),
+    "u": F(None, -50.0, 50.0, "m/s", "x velocity at release (default: scene.channel.velocity; 0 in a tank)"),
+    "v": F(0.0, -50.0, 50.0, "m/s", "y velocity at release"),
+    "seed": I(0, 0, 2**63 - 1, "1", "seed of the draws: timber k's draws depend on (seed, k) alone"),
 }
 
 SOLID_SCHEMA = {
@@ -271,6 +299,7 @@ SCHEMA: dict[str, Any] = {
         "timbers": [TIMBER_SCHEMA],
         "trap": [TRAP_SCHEMA],
         "solids": [SOLID_SCHEMA],
+        "timber_supply": SUPPLY_SCHEMA,
     },
 }
 
@@ -351,6 +380,14 @@ def _suggest(name: str, options) -> str:
     return hint + ("; allowed: " + ", ".join(options) if options else "")
 
 
+def _finite(x) -> bool:
+    """A finite number (not a bool; an integer beyond the float range is not)."""
+    try:
+        return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
+    except OverflowError:
+        return False
+
+
 def _check_value(path: str, f: Field, v):
     def bad(allowed: str | None = None):
         return ConfigError(path, f"got {_show(v)}; allowed: {allowed or f.allowed()}")
@@ -407,6 +444,31 @@ def _check_value(path: str, f: Field, v):
         if not ok:
             raise bad("a list of two finite numbers [g_x, g_y] in m/s^2, each within +-100")
         return [float(x) for x in v]
+    elif f.kind == FLIST:
+        ok = isinstance(v, list) and 1 <= len(v) <= 1000 and all(_finite(x) and 0.0 <= float(x) <= 1e6 for x in v)
+        if not ok:
+            raise bad("a list of 1 to 1000 times in s, each in [0, 1e6]")
+        v = [float(x) for x in v]
+        if any(b < a for a, b in zip(v, v[1:], strict=False)):
+            raise bad("a list of times in s in ascending order")
+        return v
+    elif f.kind == SHAPES:
+        if not isinstance(v, list) or not v or not all(isinstance(x, str) and x in f.choices for x in v):
+            raise bad("a non-empty list of " + ", ".join(repr(c) for c in f.choices))
+        return list(v)
+    elif f.kind == RANGE:
+        units = f" {f.units}" if f.units else ""
+        lb = "(" if f.lo_open else "["
+        within = f"{lb}{f.lo:g}, {f.hi:g}]{units}"
+        ok = isinstance(v, list) and len(v) == 2 and all(_finite(x) for x in v)
+        if ok:
+            lo, hi = float(v[0]), float(v[1])
+            ok = all(f.lo < x if f.lo_open else f.lo <= x for x in (lo, hi)) and lo <= f.hi and hi <= f.hi
+        if not ok:
+            raise bad(f"a range [lo, hi] of two numbers in {within}")
+        if lo > hi:
+            raise bad(f"a range [lo, hi] with lo <= hi, both in {within}")
+        return [lo, hi]
     if f.lo is not None and (v < f.lo or (f.lo_open and v == f.lo)):
         raise bad()
     if f.hi is not None and v > f.hi:
@@ -540,6 +602,12 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
         parts, value = _parse_override(item)
         _apply_override(raw, parts, value, item)
     root = Section(_validate_table(raw, SCHEMA, ""), "")
+    sup = root.scene.timber_supply
+    scene_raw = raw.get("scene")
+    if (isinstance(scene_raw, dict) and "timber_supply" in scene_raw and sup.rate is None
+            and sup.times is None):
+        raise ConfigError("scene.timber_supply.rate", "missing; allowed: a rate in 1/s or a list of release times "
+                          "(scene.timber_supply.times), one of the two")
     _cross_check(root)
     full = text
     if overrides:
@@ -648,6 +716,10 @@ def _cross_check(c: Section):
 
         check_solids(c)
     nt = len(s.timbers)
+    if s.timber_supply.rate is not None or s.timber_supply.times is not None:
+        from .scene.supply import check_supply  # numpy: only for scenes with a supply
+
+        nt += check_supply(c)
     for i, tr in enumerate(s.trap):
         p = f"scene.trap[{i}]"
         for key, what in (("timbers", f"a list of timber numbers 1 to {nt}"), ("time", "a time in s")):

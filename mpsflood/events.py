@@ -324,8 +324,17 @@ def detect(rec: dict, s: Settings) -> Outcomes:
                     n_records=n, t_end=float(t[-1]) if n else math.nan)
 
 
+def _size(tb) -> tuple[float, float]:
+    """(length, thickness) of a timber's bounding box at angle 0: a supplied round one is its diameter square."""
+    if getattr(tb, "time", None) is not None and tb.shape == "round":
+        return tb.diameter, tb.diameter
+    return tb.length, tb.thickness
+
+
 def settings_from_config(cfg) -> Settings | None:
     """The settings of a channel run with a bridge and ``events.enabled``; None for any other run."""
+    from .scene.supply import timber_shapes
+
     s = cfg.scene
     if s.type != "channel" or not s.bridge.enabled or not cfg.events.enabled:
         return None
@@ -334,8 +343,8 @@ def settings_from_config(cfg) -> Settings | None:
     th = Thresholds(**{k: getattr(ev, k) for k in Thresholds.__dataclass_fields__})
     return Settings(
         deck=Deck(b.x, b.x + b.length, b.clearance, b.clearance + b.thickness),
-        timber_length=np.array([tb.length for tb in s.timbers], float),
-        timber_thickness=np.array([tb.thickness for tb in s.timbers], float),
+        timber_length=np.array([_size(tb)[0] for tb in timber_shapes(cfg)], float),
+        timber_thickness=np.array([_size(tb)[1] for tb in timber_shapes(cfg)], float),
         approach_velocity=s.channel.velocity,
         inflow_discharge=s.channel.velocity * s.channel.depth,
         thresholds=th,

@@ -55,6 +55,8 @@ TIMBER_VARS = {
     "timber_omega": ("rad s-1", "timber angular velocity, counter-clockwise"),
     "timber_trapped": ("1", "timber held fixed by a trap rule (1) or free (0)"),
 }
+# a supplied timber (scene.timber_supply, numbered after the [[scene.timbers]]) is NaN in timber_x ... timber_omega
+# (and 0 in timber_trapped) until its release
 
 
 class Writer:
@@ -143,7 +145,7 @@ class Writer:
                 v.units = units
                 v.long_name = ln
         create_solid_force_vars(ds, scene)
-        create_checkpoint_vars(ds, n_timbers)
+        create_checkpoint_vars(ds, n_timbers, supply=getattr(scene, "supply", None) is not None)
         ds.sync()
 
     def write(self, rec: dict) -> None:
@@ -185,7 +187,7 @@ class Writer:
 
 
 # --- checkpoints: two alternating float64 slots, so a crash while writing one leaves the other intact -----------
-def create_checkpoint_vars(ds, ntimber: int) -> None:
+def create_checkpoint_vars(ds, ntimber: int, supply: bool = False) -> None:
     ds.createDimension("ckpt_slot", 2)
     ds.createDimension("xy", 2)
     specs = {
@@ -202,6 +204,10 @@ def create_checkpoint_vars(ds, ntimber: int) -> None:
         ds.createDimension("body_state", 7)
         specs["ckpt_body"] = ("f8", ("ckpt_slot", "timber", "body_state"), "1",
                               "checkpoint: timber x, y, angle, u, v, omega, trapped")
+    if supply:
+        ds.createDimension("supply_state", 2)
+        specs["ckpt_supply"] = ("f8", ("ckpt_slot", "supply_state"), "1",
+                                "checkpoint: drift supply: fluid particles displaced by releases, timbers released")
     for name, (dt, dims, units, ln) in specs.items():
         v = ds.createVariable(name, dt, dims)
         v.units = units
@@ -222,6 +228,8 @@ def write_checkpoint(ds, model, record_index: int) -> None:
     if model.timbers is not None:
         ds["ckpt_body"][slot] = [[b.centre[0], b.centre[1], b.angle, b.vel[0], b.vel[1], b.omega, float(b.trapped)]
                                  for b in model.timbers.bodies]
+    if getattr(model, "supply", None) is not None:
+        ds["ckpt_supply"][slot] = model.supply.state()
     ds.sync()
     ds["ckpt_time"][slot] = model.t
     ds.sync()
@@ -241,6 +249,8 @@ def read_checkpoint(ds) -> dict | None:
            "state": np.asarray(ds["ckpt_state"][slot], float)}
     if "ckpt_body" in ds.variables:
         out["body"] = np.asarray(ds["ckpt_body"][slot], float)
+    if "ckpt_supply" in ds.variables:
+        out["supply"] = np.asarray(ds["ckpt_supply"][slot], float)
     return out
 
 

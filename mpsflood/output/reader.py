@@ -141,7 +141,9 @@ class Run:
         cy = _values(self.ds["timber_y"][k])
         ang = _values(self.ds["timber_angle"][k])
         out = []
-        for b, tb in enumerate(cfg.scene.timbers[: self.n_timbers]):
+        from ..scene.supply import timber_shapes
+
+        for b, tb in enumerate(timber_shapes(cfg)[: self.n_timbers]):
             if getattr(tb, "shape", "rectangle") == "round":  # a log across the flow: a disk, 24 corners
                 phi = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
                 r = 0.5 * tb.diameter

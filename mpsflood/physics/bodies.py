@@ -32,6 +32,8 @@ class Timbers:
                     self.bodies[k].trapped = True
         pos, vel = m.pos, m.vel
         for b in self.bodies:
+            if b.held:  # a supplied timber not yet released
+                continue
             idx = b.index
             if b.trapped:
                 b.vel[:] = 0.0
@@ -51,9 +53,10 @@ class Timbers:
             vel[idx, 1] = b.vel[1] + b.omega * q[:, 0]
 
     def state(self):
-        """Arrays (n_timber,) of x, y, angle, u, v, omega, trapped."""
+        """Arrays (n_timber,) of x, y, angle, u, v, omega, trapped; NaN (trapped 0) for a supplied timber not yet
+        released."""
         bs = self.bodies
-        return {
+        out = {
             "timber_x": np.array([b.centre[0] for b in bs]),
             "timber_y": np.array([b.centre[1] for b in bs]),
             "timber_angle": np.array([b.angle for b in bs]),
@@ -62,3 +65,9 @@ class Timbers:
             "timber_omega": np.array([b.omega for b in bs]),
             "timber_trapped": np.array([int(b.trapped) for b in bs], np.int8),
         }
+        held = np.array([b.held for b in bs])
+        if held.any():
+            for name in ("timber_x", "timber_y", "timber_angle", "timber_u", "timber_v", "timber_omega"):
+                out[name][held] = np.nan
+            out["timber_trapped"][held] = 0
+        return out

@@ -119,16 +119,25 @@ class Model:
         self._fs_mode = {"number_density": 0, "neighbour_count": 1, "centroid": 2}[cfg.free_surface.criterion]
         self.centroid = np.zeros(n)
         # wetted solid-solid gaps: only when there are timbers to touch something
-        self._timber_idx = np.flatnonzero(self.kind == K.TIMBER)
+        self._timber_idx = np.flatnonzero((self.kind == K.TIMBER) | (self.kind == K.DORMANT))
         wet = cfg.collision.wetted_contacts and self._timber_idx.size > 0
         self._contact = np.zeros(n, np.bool_) if wet else None
         self._seed = np.zeros(n, np.bool_) if wet else None
+        self.supply = None
+        if scene.supply:  # a drift supply: its timbers due at t = 0 are released now
+            from ..scene.supply import draws
+            from .supply import Supply
+
+            self.supply = Supply(scene.supply, self, draws(cfg))
+            self.supply.advance(0.0)
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
         a = self.kind != K.REMOVED
         if self.inflow is not None:
             a &= self.inflow.active_mask()
+        if self.supply is not None:
+            a &= self.kind != K.DORMANT
         return a
 
     def max_speed(self) -> float:
@@ -282,6 +291,8 @@ class Model:
             tm.lap("boundaries")
         self.t += dt
         self.steps += 1
+        if self.supply is not None:
+            self.supply.advance(self.t)
 
     # --- pressure source variants (chosen once; the hot loops carry no flags) --------------------------------
     # Each returns the source of every particle (the assembly takes the unknowns' rows).
@@ -337,8 +348,6 @@ class Model:
         if self.inflow is not None:
             self.inflow.block = np.flatnonzero(self.kind == K.INFLOW)
             self.inflow.converted = int(conv)
-        if self.outflow is not None:
-            self.outflow.removed = int(np.count_nonzero(self.kind == K.REMOVED))
         if self.timbers is not None:
             for b, row in zip(self.timbers.bodies, ck["body"], strict=True):
                 b.centre = row[:2].copy()
@@ -346,6 +355,12 @@ class Model:
                 b.vel = row[3:5].copy()
                 b.omega = float(row[5])
                 b.trapped = bool(row[6])
+        displaced = 0
+        if self.supply is not None:
+            self.supply.restore(ck["supply"])
+            displaced = self.supply.displaced
+        if self.outflow is not None:  # removed through the outflow, not displaced by a released timber
+            self.outflow.removed = int(np.count_nonzero(self.kind == K.REMOVED)) - displaced
         self.reset_caches()
 
     def reset_caches(self) -> None:

@@ -40,7 +40,7 @@ def _sample(run: Run, ks) -> list[dict]:
 def _y_range(sample, window) -> tuple[float, float]:
     lo, hi = np.inf, -np.inf
     for r in sample:
-        sel = (r["x"] >= window[0]) & (r["x"] <= window[1]) & (r["kind"] != K.REMOVED)
+        sel = (r["x"] >= window[0]) & (r["x"] <= window[1]) & ~np.isin(r["kind"], (K.REMOVED, K.DORMANT))
         if sel.any():
             lo = min(lo, float(np.percentile(r["y"][sel], 0.1)))
             hi = max(hi, float(np.percentile(r["y"][sel], 99.9)))
@@ -136,7 +136,7 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
 
     def draw(k: int) -> np.ndarray:
         r = run.record(k)
-        keep = r["kind"] != K.REMOVED
+        keep = ~np.isin(r["kind"], (K.REMOVED, K.DORMANT))
         sc.set_offsets(np.column_stack([r["x"][keep], r["y"][keep]]))
         rgba = solid_rgba[r["kind"]]
         if colour != "kind":

@@ -33,6 +33,7 @@ class Body:
     vel: np.ndarray = field(default_factory=lambda: np.zeros(2))  # m/s
     omega: float = 0.0  # rad/s
     trapped: bool = False
+    held: bool = False  # a supplied timber not yet released (its particles DORMANT)
 
 
 @dataclass
@@ -52,6 +53,7 @@ class Scene:
     info: dict = field(default_factory=dict)
     solids: list = field(default_factory=list)  # base solid rectangles (x0, x1, y0, y1), m: no fluid may enter them
     polygons: list = field(default_factory=list)  # the user's solids (geometry.Solid), in config order
+    supply: list | None = None  # release schedule [(time s, body number)] of scene.timber_supply, or None
 
 
 def solid_particles(rects, l0, wall_layers, dummy_layers, extra=()):
@@ -114,6 +116,7 @@ def build_tank(cfg) -> Scene:
     parts_vel = [np.zeros((len(fpos), 2)), np.zeros((len(wpos), 2))]
     parts_body = [np.full(len(fpos), -1, np.int32), np.full(len(wpos), -1, np.int32)]
     bodies = _append_timbers(parts_pos, parts_kind, parts_vel, parts_body, timbers, len(fpos) + len(wpos))
+    schedule = _append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies)
     pos = np.vstack(parts_pos)
     kind = np.concatenate(parts_kind)
     # only particles within wall_layers of the inner faces are walls; the outer faces become dummies
@@ -125,7 +128,7 @@ def build_tank(cfg) -> Scene:
     return _finish_solids(Scene(
         pos=pos, vel=np.vstack(parts_vel), kind=kind, body=np.concatenate(parts_body), bodies=bodies,
         bounds=(-margin, t.width + margin, -margin, math.inf), open_domain=False,
-        stations=stations, solids=rects,
+        stations=stations, solids=rects, supply=schedule,
         info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": t.width,
               "tank_height": t.height},
     ), cfg)
@@ -194,6 +197,16 @@ def _append_timbers(parts_pos, parts_kind, parts_vel, parts_body, timbers, n_bef
         bodies.append(Body(index=idx, q0=q0, centre=centre.copy(), angle=float(tb.angle),
                            sg=float(tb.specific_gravity), vel=tv.copy()))
     return bodies
+
+
+def _append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies):
+    """The supplied timbers (scene.timber_supply), allocated after every other particle; None without a supply."""
+    from . import supply
+
+    if not supply.given(cfg.scene.timber_supply):
+        return None
+    n_before = sum(len(p) for p in parts_pos)
+    return supply.append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, n_before)
 
 
 def channel_layout(cfg) -> dict:
@@ -289,6 +302,7 @@ def build_channel(cfg) -> Scene:
         inflow = {"x": 0.0, "u": U, "h": h, "reach": reach}
         n_before += len(bpos)
     bodies = _append_timbers(parts_pos, parts_kind, parts_vel, parts_body, timbers, n_before)
+    schedule = _append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies)
     pos = np.vstack(parts_pos)
     kind = np.concatenate(parts_kind)
     vel = np.vstack(parts_vel)
@@ -320,7 +334,7 @@ def build_channel(cfg) -> Scene:
         x_remove = L + weir_len + o.removal_distance
     return _finish_solids(Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
-        stations=stations, inflow=inflow, friction=fr, solids=rects,
+        stations=stations, inflow=inflow, friction=fr, solids=rects, supply=schedule,
         bridge_index=bridge_index, bridge_normal=bridge_normal,
         info={"channel_length": L, "depth": h, "velocity": U,
               "bridge": bridge_rect, "weir_x": L if o.enabled else None, "x_remove": x_remove},

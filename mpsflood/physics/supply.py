@@ -1,0 +1,105 @@
+"""Releases of a drift supply (``[scene.timber_supply]``, mpsflood/scene/supply.py) during the run.
+
+A supplied timber's particles exist from the start as DORMANT particles (out of the neighbour lists, the solve
+and every kernel) at the release point; its body is ``held`` (no motion, NaN in the ``timber_*`` series). At the
+end of the first step whose new time reaches its release time, the timber is released:
+
+- if a particle of another timber lies within l0 of its footprint, the release waits (checked after every step;
+  later timbers queue behind it, in order);
+- the fluid particles inside its footprint, or closer than 0.8 l0 to one of its particles, are removed (kind
+  REMOVED, as at the outflow; counted in ``displaced``, not in ``n_removed``): the timber takes the place of the
+  water it displaces, as a timber placed in the initial scene does;
+- its particles turn TIMBER with the body's velocity (the config's u, v; default the channel's velocity) and zero
+  pressure, and the neighbour list is rebuilt at the next step.
+
+Timbers due at t = 0 are released when the model is built, so the first record holds them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import kinds as K
+
+
+CLEAR = 0.8  # l0: fluid closer than this to a released timber's particle is displaced
+
+
+class Supply:
+    def __init__(self, schedule, model, shapes):
+        """``schedule``: [(time, body number)] in release order; ``shapes``: the Drawn of each, same order."""
+        self.model = model
+        self.times = np.array([t for t, _ in schedule], float)
+        self.numbers = [k for _, k in schedule]
+        self.shapes = list(shapes)
+        self.next = 0  # index into the schedule of the next timber to release
+        self.displaced = 0  # fluid particles removed from release footprints
+
+    def advance(self, t: float) -> None:
+        """Release every timber due by time ``t`` (s) whose footprint is free of other timbers."""
+        m = self.model
+        released = False
+        while self.next < len(self.times) and self.times[self.next] <= t + 1e-9:
+            j = self.next
+            b = m.timbers.bodies[self.numbers[j]]
+            if self._blocked(b, self.shapes[j]):
+                break
+            self._release(b, self.shapes[j])
+            self.next += 1
+            released = True
+        if released:
+            m.nlist.invalidate()
+
+    def _near(self, b, d, kinds, grow):
+        from ..scene.supply import footprint
+
+        m = self.model
+        cand = np.flatnonzero(np.isin(m.kind, kinds))
+        if cand.size == 0:
+            return cand
+        return cand[footprint(m.pos[cand], d, b.centre, b.angle, grow)]
+
+    def _blocked(self, b, d) -> bool:
+        return self._near(b, d, [K.TIMBER], self.model.l0).size > 0
+
+    def _release(self, b, d) -> None:
+        m = self.model
+        idx = b.index
+        c, s = np.cos(b.angle), np.sin(b.angle)
+        q = b.q0 @ np.array([[c, s], [-s, c]])
+        tp = b.centre + q
+        # the fluid in the footprint, and any closer than CLEAR l0 to a timber particle
+        cand = self._near(b, d, [K.FLUID], 2 * m.l0)
+        if cand.size:
+            inside = _footprint(m.pos[cand], d, b)
+            dmin = np.sqrt(((m.pos[cand, None, :] - tp[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+            gone = cand[inside | (dmin < CLEAR * m.l0)]
+            m.kind[gone] = K.REMOVED
+            m.vel[gone] = 0.0
+            m.p[gone] = 0.0
+            self.displaced += int(gone.size)
+        m.pos[idx] = tp
+        m.kind[idx] = K.TIMBER
+        m.vel[idx, 0] = b.vel[0] - b.omega * q[:, 1]
+        m.vel[idx, 1] = b.vel[1] + b.omega * q[:, 0]
+        m.p[idx] = 0.0
+        b.held = False
+
+    def restore(self, state) -> None:
+        """Set the supply's state after a checkpoint has restored the particle kinds: the timbers released are
+        those no longer DORMANT (releases go in order); ``state`` = (displaced, released)."""
+        m = self.model
+        held = [bool(m.kind[m.timbers.bodies[k].index[0]] == K.DORMANT) for k in self.numbers]
+        for k, h in zip(self.numbers, held, strict=True):
+            m.timbers.bodies[k].held = h
+        self.next = held.index(True) if True in held else len(held)
+        self.displaced = int(state[0])
+
+    def state(self) -> list[float]:
+        return [float(self.displaced), float(self.next)]
+
+
+def _footprint(pts, d, b):
+    from ..scene.supply import footprint
+
+    return footprint(pts, d, b.centre, b.angle)
