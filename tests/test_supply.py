@@ -212,7 +212,8 @@ BAD = [
     ("nothing-released", "rate = 1.0\nstart = 2.0\nuntil = 1.0\n", "scene.timber_supply.until", "releases nothing"),
     ("outside", "times = [0.5]\nx = 0.3\nlength = [1.0, 1.0]\n", "scene.timber_supply.x", "inside the tank"),
     ("under-the-bed", "times = [0.5]\ny = 0.1\n", "scene.timber_supply.y", "above the bed"),
-    ("into-a-solid", "times = [0.5]\nx = 1.0\ny = 0.5\nlength = [0.6, 0.6]\n", "scene.timber_supply.x", "into scene.solids[0]"),
+    ("into-a-solid", "times = [0.5]\nx = 1.0\ny = 0.5\nlength = [0.6, 0.6]\n", "scene.timber_supply.x",
+     "into scene.solids[0]"),
 ]
 
 

@@ -21,7 +21,6 @@ import numpy as np
 
 from .. import kinds as K
 
-
 CLEAR = 0.8  # l0: fluid closer than this to a released timber's particle is displaced
 
 
