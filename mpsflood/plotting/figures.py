@@ -77,7 +77,7 @@ def figures(path, times=None, window=None):
                 x = np.asarray(ds["x"][k], float)
                 y = np.asarray(ds["y"][k], float)
                 kk = np.asarray(ds["kind"][k])
-                sel = (x >= window[0]) & (x <= window[1]) & (kk != 5)
+                sel = (x >= window[0]) & (x <= window[1]) & (kk != 5) & (kk != 6)  # not removed, not dormant
                 if sel.any():
                     ylo = min(ylo, float(np.percentile(y[sel], 0.1)))
                     yhi = max(yhi, float(np.percentile(y[sel], 99.9)))
