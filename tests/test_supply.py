@@ -174,6 +174,7 @@ def test_channel_supply_drifts_with_the_flow_waits_for_a_clear_place_and_resumes
         np.testing.assert_array_equal(a["ckpt_pos"][:], b["ckpt_pos"][:])
         np.testing.assert_array_equal(a["ckpt_supply"][:], b["ckpt_supply"][:])
         assert len(a.dimensions["particle"]) == len(build(cfg).pos)
+        assert a["kind"].flag_meanings.split()[K.DORMANT] == "dormant"
         assert len(a.dimensions["timber"]) == 2 and len(a["timber_fate"][:]) == 2
         t = np.round(np.asarray(a["time"][:]), 9)
         body = np.asarray(a["body"][:])

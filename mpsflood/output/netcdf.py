@@ -119,8 +119,9 @@ class Writer:
             kv = ds.createVariable("kind", "i1", ("time", "particle"), chunksizes=(1, npart), **comp)
             kv.units = "1"
             kv.long_name = "particle kind"
-            kv.flag_values = np.arange(len(K.NAMES), dtype=np.int8)
-            kv.flag_meanings = " ".join(K.NAMES)
+            names = K.NAMES if getattr(scene, "supply", None) is not None else K.NAMES[: K.DORMANT]  # dormant: a supply
+            kv.flag_values = np.arange(len(names), dtype=np.int8)
+            kv.flag_meanings = " ".join(names)
             bv = ds.createVariable("body", "i2", ("particle",))
             bv.units = "1"
             bv.long_name = "timber number (0-based) of the particle, -1 for none"

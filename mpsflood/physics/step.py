@@ -357,7 +357,7 @@ class Model:
                 b.trapped = bool(row[6])
         displaced = 0
         if self.supply is not None:
-            self.supply.restore(ck["supply"])
+            self.supply.restore(ck.get("supply", (0.0, 0.0)))
             displaced = self.supply.displaced
         if self.outflow is not None:  # removed through the outflow, not displaced by a released timber
             self.outflow.removed = int(np.count_nonzero(self.kind == K.REMOVED)) - displaced
