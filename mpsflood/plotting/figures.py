@@ -8,7 +8,8 @@ import numpy as np
 
 PAPER_TIMES = (1.7, 2.2, 2.7, 3.2, 4.2, 5.2, 6.2)
 KIND_COLOURS = {0: "#3a7bd5", 1: "#444444", 2: "#bbbbbb", 3: "#8c6d46", 4: "#a7c4e5"}
-TIMBER_COLOURS = ("#d62728", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
+TIMBER_COLOURS = ("#d62728", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#1f77b4",
+                  "#7f7f7f")
 
 
 def default_window(run) -> tuple[float, float]:
