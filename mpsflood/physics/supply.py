@@ -71,7 +71,9 @@ class Supply:
         cand = self._near(b, d, [K.FLUID], 2 * m.l0)
         if cand.size:
             inside = _footprint(m.pos[cand], d, b)
-            dmin = np.sqrt(((m.pos[cand, None, :] - tp[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+            from scipy.spatial import cKDTree
+
+            dmin, _ = cKDTree(tp).query(m.pos[cand], distance_upper_bound=CLEAR * m.l0)
             gone = cand[inside | (dmin < CLEAR * m.l0)]
             m.kind[gone] = K.REMOVED
             m.vel[gone] = 0.0
