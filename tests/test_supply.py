@@ -247,3 +247,23 @@ def test_a_scene_without_a_supply_has_no_dormant_particles_and_no_supply_state()
     sim = Simulation(config.load(CONFIGS / "archimedes.toml"))
     assert sim.scene.supply is None and sim.model.supply is None
     assert not np.any(sim.model.kind == K.DORMANT)
+
+
+def test_a_dormant_supply_changes_nothing_before_its_first_release():
+    """Still water 0.8 m deep with a timber already floating (configs like archimedes.toml, l0 = 0.04 m): with a
+    supply due at 5 s the first 0.3 s are bit for bit those of the run without it (positions, velocities and
+    pressures of every particle both runs have, the timber's track): dormant particles are out of every kernel."""
+    tb = "[[scene.timbers]]\nx = 1.0\ny = 0.7\nlength = 0.8\nthickness = 0.2\nspecific_gravity = 0.6\nu = 0.0\n"
+    base = TANK.format(end=0.3).replace(SUP, "") + tb
+    runs = []
+    for text in (base, base + SUP + "times = [5.0]\nx = 0.4\nlength = [0.4, 0.6]\nthickness = [0.2, 0.3]\n"):
+        sim = Simulation(config.loads(text))
+        sim.run(None)
+        runs.append(sim)
+    a, b = (s.model for s in runs)
+    n = a.n
+    assert b.n > n and np.all(b.kind[n:] == K.DORMANT)
+    for name in ("pos", "vel", "p"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name)[:n], err_msg=name)
+    np.testing.assert_array_equal(a.timbers.bodies[0].centre, b.timbers.bodies[0].centre)
+    assert math.isnan(b.timbers.state()["timber_x"][1])
