@@ -22,3 +22,35 @@ def pjit(fn):
 
 
 prange = numba.prange
+# Parallel loops over particles or rows run over CHUNKS chunks of the index range, and loop iteration s takes
+# chunk spread(s) (s with its bits reversed): numba gives each of T threads a contiguous run of iterations, which
+# spread turns into every T-th chunk. The work is far from uniform along the index (a scene lists its fluid first,
+# walls and dummies after; only fluid rows do work in the viscosity and gradient passes): with one contiguous range
+# per thread, the first of two threads got 65-90 % of a pair pass. Each row is still computed by one thread in
+# one order, so results do not depend on the thread count.
+CHUNK_BITS = 6
+CHUNKS = 1 << CHUNK_BITS
+
+
+@jit
+def spread(s):
+    """The chunk of loop iteration s: s with its CHUNK_BITS bits reversed."""
+    r = 0
+    for _ in range(CHUNK_BITS):
+        r = (r << 1) | (s & 1)
+        s >>= 1
+    return r
+
+
+@jit
+def chunk_lo(n, c):
+    """First index of chunk c of CHUNKS over range(n)."""
+    return (n * c) // CHUNKS
+
+
+@jit
+def interleave(s, nb):
+    """Block of loop iteration s of nb: the first half of the iterations take the even blocks, the second half the
+    odd ones (so two threads share the blocks of every part of the range)."""
+    h = (nb + 1) // 2
+    return 2 * s if s < h else 2 * (s - h) + 1

@@ -15,7 +15,7 @@ product twice as fast as with int32 or int64 indices).
 
 from __future__ import annotations
 
-from .jit import jit, pjit, prange
+from .jit import CHUNKS, chunk_lo, interleave, jit, pjit, prange, spread
 
 NBLK = 32  # most row blocks of the block smoother
 
@@ -29,11 +29,13 @@ def _block(n, nb, c):
 @pjit
 def spmv(indptr, indices, data, x, y):
     """y = A x."""
-    for i in prange(indptr.shape[0] - 1):
-        s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            s += data[k] * x[indices[k]]
-        y[i] = s
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(indptr.shape[0] - 1, ch_), chunk_lo(indptr.shape[0] - 1, ch_ + 1)):
+            s = 0.0
+            for k in range(indptr[i], indptr[i + 1]):
+                s += data[k] * x[indices[k]]
+            y[i] = s
 
 
 @jit
@@ -67,7 +69,8 @@ def smooth_sweep(ap, ai, ad, dg, x, b, xo, nb, backward):
     n = b.shape[0]
     for i in range(n):
         xo[i] = x[i]
-    for c in prange(nb):
+    for s_ in prange(nb):  # odd and even blocks to the two halves of the range (jit.interleave)
+        c = interleave(s_, nb)
         lo, hi = _block(n, nb, c)
         _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, backward)
 
@@ -108,14 +111,17 @@ def pre_smooth_restrict(ap, ai, ad, dg, x, b, xo, r, nb, rp, ri, rd, bc, xc):
     for i in range(n):
         x[i] = 0.0
         xo[i] = 0.0
-    for c in prange(nb):
+    for s_ in prange(nb):  # odd and even blocks to the two halves of the range (jit.interleave)
+        c = interleave(s_, nb)
         lo, hi = _block(n, nb, c)
         _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, False)
-    for i in prange(n):
-        s = b[i]
-        for k in range(ap[i], ap[i + 1]):
-            s -= ad[k] * x[ai[k]]
-        r[i] = s
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+            s = b[i]
+            for k in range(ap[i], ap[i + 1]):
+                s -= ad[k] * x[ai[k]]
+            r[i] = s
     for i in range(bc.shape[0]):
         s = 0.0
         for k in range(rp[i], rp[i + 1]):
@@ -142,7 +148,8 @@ def prolong_post_smooth(ap, ai, ad, dg, x, b, xo, nb, pp, pi, pd, xc):
     """The way up one level: x += P xc (the coarse correction, serial), then one backward sweep."""
     n = x.shape[0]
     _prolong(pp, pi, pd, xc, x, xo)
-    for c in prange(nb):
+    for s_ in prange(nb):  # odd and even blocks to the two halves of the range (jit.interleave)
+        c = interleave(s_, nb)
         lo, hi = _block(n, nb, c)
         _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, True)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
-from .jit import jit, pjit, prange
+from .jit import CHUNKS, chunk_lo, jit, pjit, prange, spread
 
 _TINY = 1e-24
 
@@ -20,18 +20,20 @@ _TINY = 1e-24
 def number_density(pos, start, nbr, re, n_out, count_out):
     """n_i = sum_j w(r_ij) over every neighbour (seed eq. 7), and the count of neighbours within re."""
     npart = pos.shape[0]
-    for i in prange(npart):
-        s = 0.0
-        c = 0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r = np.sqrt(max(rx * rx + ry * ry, _TINY))
-            s += max(re / r - 1.0, 0.0)
-            c += r < re
-        n_out[i] = s
-        count_out[i] = c
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            s = 0.0
+            c = 0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r = np.sqrt(max(rx * rx + ry * ry, _TINY))
+                s += max(re / r - 1.0, 0.0)
+                c += r < re
+            n_out[i] = s
+            count_out[i] = c
 
 
 @pjit
@@ -41,26 +43,28 @@ def viscosity_gravity(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, dt, vel_
     ``coef`` = 2 d nu / (lambda n0). Walls and dummies keep their velocity; dummies do not enter the sum.
     """
     npart = pos.shape[0]
-    for i in prange(npart):
-        ki = kind[i]
-        if ki != FLUID and ki != TIMBER:
-            vel_out[i, 0] = vel[i, 0]
-            vel_out[i, 1] = vel[i, 1]
-            continue
-        lx = 0.0
-        ly = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if kind[j] == DUMMY:
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
+                vel_out[i, 0] = vel[i, 0]
+                vel_out[i, 1] = vel[i, 1]
                 continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r = np.sqrt(max(rx * rx + ry * ry, _TINY))
-            w = max(re_lap / r - 1.0, 0.0)
-            lx += (vel[j, 0] - vel[i, 0]) * w
-            ly += (vel[j, 1] - vel[i, 1]) * w
-        vel_out[i, 0] = vel[i, 0] + dt * (coef * lx + gx)
-        vel_out[i, 1] = vel[i, 1] + dt * (coef * ly + gy)
+            lx = 0.0
+            ly = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == DUMMY:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r = np.sqrt(max(rx * rx + ry * ry, _TINY))
+                w = max(re_lap / r - 1.0, 0.0)
+                lx += (vel[j, 0] - vel[i, 0]) * w
+                ly += (vel[j, 1] - vel[i, 1]) * w
+            vel_out[i, 0] = vel[i, 0] + dt * (coef * lx + gx)
+            vel_out[i, 1] = vel[i, 1] + dt * (coef * ly + gy)
 
 
 @pjit
@@ -76,45 +80,47 @@ def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out
     """
     npart = pos.shape[0]
     d2 = dist * dist
-    for i in prange(npart):
-        dv_out[i, 0] = 0.0
-        dv_out[i, 1] = 0.0
-        dx_out[i, 0] = 0.0
-        dx_out[i, 1] = 0.0
-        ki = kind[i]
-        if ki != FLUID and ki != TIMBER:
-            continue
-        bx = 0.0
-        by = 0.0
-        sx = 0.0
-        sy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = rx * rx + ry * ry
-            if r2 >= d2:
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            dv_out[i, 0] = 0.0
+            dv_out[i, 1] = 0.0
+            dx_out[i, 0] = 0.0
+            dx_out[i, 1] = 0.0
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
                 continue
-            if body[i] >= 0 and body[i] == body[j]:
-                continue
-            r = np.sqrt(max(r2, _TINY))
-            nx = rx / r
-            ny = ry / r
-            kj = kind[j]
-            if kj == FLUID or kj == TIMBER:
-                f = rho_i[j] / (rho_i[i] + rho_i[j])
-            else:
-                f = 1.0
-            sx -= f * (dist - r) * nx
-            sy -= f * (dist - r) * ny
-            vn = (vel[j, 0] - vel[i, 0]) * nx + (vel[j, 1] - vel[i, 1]) * ny
-            if vn < 0.0:
-                bx += (1.0 + restitution) * f * vn * nx
-                by += (1.0 + restitution) * f * vn * ny
-        dv_out[i, 0] = bx
-        dv_out[i, 1] = by
-        dx_out[i, 0] = sx
-        dx_out[i, 1] = sy
+            bx = 0.0
+            by = 0.0
+            sx = 0.0
+            sy = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = rx * rx + ry * ry
+                if r2 >= d2:
+                    continue
+                if body[i] >= 0 and body[i] == body[j]:
+                    continue
+                r = np.sqrt(max(r2, _TINY))
+                nx = rx / r
+                ny = ry / r
+                kj = kind[j]
+                if kj == FLUID or kj == TIMBER:
+                    f = rho_i[j] / (rho_i[i] + rho_i[j])
+                else:
+                    f = 1.0
+                sx -= f * (dist - r) * nx
+                sy -= f * (dist - r) * ny
+                vn = (vel[j, 0] - vel[i, 0]) * nx + (vel[j, 1] - vel[i, 1]) * ny
+                if vn < 0.0:
+                    bx += (1.0 + restitution) * f * vn * nx
+                    by += (1.0 + restitution) * f * vn * ny
+            dv_out[i, 0] = bx
+            dv_out[i, 1] = by
+            dx_out[i, 0] = sx
+            dx_out[i, 1] = sy
 
 
 @jit
@@ -192,37 +198,39 @@ def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
     """
     npart = pos.shape[0]
     re2 = re_lap * re_lap
-    for i in prange(npart):
-        row = row_of[i]
-        if row < 0:
-            continue
-        p0 = start[i] + i
-        if not unk[i]:
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            row = row_of[i]
+            if row < 0:
+                continue
+            p0 = start[i] + i
+            if not unk[i]:
+                buf_idx[p0] = row
+                buf_dat[p0] = diag_ident
+                counts[row] = 1
+                continue
+            q = p0 + 1
+            diag = diag_add
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = max(rx * rx + ry * ry, _TINY)
+                if r2 >= re2:
+                    continue
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                r = np.sqrt(r2)
+                c = a * (re_lap / r - 1.0) + a_hl * re_lap / (r2 * r)
+                diag += c
+                buf_idx[q] = row_of[j]  # written always, kept when j is an unknown (branch-free)
+                buf_dat[q] = -c
+                q += unk[j]
             buf_idx[p0] = row
-            buf_dat[p0] = diag_ident
-            counts[row] = 1
-            continue
-        q = p0 + 1
-        diag = diag_add
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            if r2 >= re2:
-                continue
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            r = np.sqrt(r2)
-            c = a * (re_lap / r - 1.0) + a_hl * re_lap / (r2 * r)
-            diag += c
-            buf_idx[q] = row_of[j]  # written always, kept when j is an unknown (branch-free)
-            buf_dat[q] = -c
-            q += unk[j]
-        buf_idx[p0] = row
-        buf_dat[p0] = diag
-        counts[row] = q - p0
+            buf_dat[p0] = diag
+            counts[row] = q - p0
 
 
 @pjit
@@ -230,16 +238,18 @@ def ppe_compact(rows, start, buf_idx, buf_dat, indptr, indices, data, unk, src, 
     """Copy the padded rows into the CSR arrays (``indptr`` already summed from the row lengths), and gather
     the right-hand side (the source where unknown, else 0), the warm start (the guess ``p``) and the diagonal
     (the first entry of every row)."""
-    for r in prange(rows.shape[0]):
-        i = rows[r]
-        p0 = start[i] + i
-        q0 = indptr[r]
-        for t in range(indptr[r + 1] - q0):
-            indices[q0 + t] = buf_idx[p0 + t]
-            data[q0 + t] = buf_dat[p0 + t]
-        diag_out[r] = buf_dat[p0]
-        b_out[r] = src[i] if unk[i] else 0.0
-        x0_out[r] = p[i]
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for r in range(chunk_lo(rows.shape[0], ch_), chunk_lo(rows.shape[0], ch_ + 1)):
+            i = rows[r]
+            p0 = start[i] + i
+            q0 = indptr[r]
+            for t in range(indptr[r + 1] - q0):
+                indices[q0 + t] = buf_idx[p0 + t]
+                data[q0 + t] = buf_dat[p0 + t]
+            diag_out[r] = buf_dat[p0]
+            b_out[r] = src[i] if unk[i] else 0.0
+            x0_out[r] = p[i]
 
 
 @jit
@@ -313,15 +323,17 @@ def pressure_gradient(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho
       so the pair terms are antisymmetric and pressure changes no total momentum (equal particle masses).
     """
     npart = pos.shape[0]
-    for i in prange(npart):
-        du_out[i, 0] = 0.0
-        du_out[i, 1] = 0.0
-        ki = kind[i]
-        if ki != FLUID and ki != TIMBER:
-            continue
-        gx, gy = _gradient_sum(pos, kind, p, b, a[i], start, nbr, re_grad, i)
-        du_out[i, 0] = -dt * inv_rho[i] * coef * gx
-        du_out[i, 1] = -dt * inv_rho[i] * coef * gy
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            du_out[i, 0] = 0.0
+            du_out[i, 1] = 0.0
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
+                continue
+            gx, gy = _gradient_sum(pos, kind, p, b, a[i], start, nbr, re_grad, i)
+            du_out[i, 0] = -dt * inv_rho[i] * coef * gx
+            du_out[i, 1] = -dt * inv_rho[i] * coef * gy
 
 
 @jit
@@ -370,19 +382,21 @@ def lattice_constants(re_n, re_lap, re_grad):
 def divergence(pos, vel, kind, start, nbr, re, coef, out):
     """Velocity divergence (div u)_i = (d / n0) sum_j (u_ij . r_ij / r^2) w(r), dummies left out."""
     npart = pos.shape[0]
-    for i in prange(npart):
-        s = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            w = max(re / np.sqrt(r2) - 1.0, 0.0)
-            s += ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry) * w / r2
-        out[i] = coef * s
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            s = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = max(rx * rx + ry * ry, _TINY)
+                w = max(re / np.sqrt(r2) - 1.0, 0.0)
+                s += ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry) * w / r2
+            out[i] = coef * s
 
 
 @pjit
@@ -390,19 +404,21 @@ def number_density_rate(pos, vel, kind, start, nbr, re, out):
     """Dn_i/Dt = -sum_j (re / r^3) (r_ij . u_ij) for w = re/r - 1 (Khayyer & Gotoh 2009), dummies included
     (they are fixed, so they count through r_ij . u_ij with u_j = 0)."""
     npart = pos.shape[0]
-    for i in prange(npart):
-        s = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if kind[j] == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            r = np.sqrt(r2)
-            if r < re:
-                s -= re / (r2 * r) * ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry)
-        out[i] = s
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            s = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = max(rx * rx + ry * ry, _TINY)
+                r = np.sqrt(r2)
+                if r < re:
+                    s -= re / (r2 * r) * ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry)
+            out[i] = s
 
 
 @jit
@@ -427,11 +443,13 @@ def neighbourhood_min(pos, kind, p, start, nbr, re, every, out):
     for the rest)."""
     npart = pos.shape[0]
     re2 = re * re
-    for i in prange(npart):
-        if not every and kind[i] != FLUID and kind[i] != TIMBER:
-            out[i] = p[i]
-        else:
-            out[i] = _min_near(pos, kind, p, start, nbr, re2, i)
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            if not every and kind[i] != FLUID and kind[i] != TIMBER:
+                out[i] = p[i]
+            else:
+                out[i] = _min_near(pos, kind, p, start, nbr, re2, i)
 
 
 @jit
@@ -458,8 +476,10 @@ def centroid_offset(pos, kind, start, nbr, re, out):
     """|sum_j w r_ij| / sum_j w: how far the weighted centre of i's neighbourhood lies from i (m); near zero
     inside the fluid, about a particle spacing or more at a free surface."""
     npart = pos.shape[0]
-    for i in prange(npart):
-        out[i] = _centroid(pos, kind, start, nbr, re, i)
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            out[i] = _centroid(pos, kind, start, nbr, re, i)
 
 
 @jit
@@ -521,13 +541,15 @@ def contact_surface(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset
     farther than ``offset`` (m). A gap between two solids lowers n* on both of its sides but leaves the
     neighbourhood two-sided, so the gap alone no longer flags; a dry face is one-sided and still does."""
     npart = pos.shape[0]
-    for i in prange(npart):
-        if not contact[i]:
-            continue
-        if n_star[i] >= beta * n0:
-            surface[i] = False
-            continue
-        surface[i] = _centroid(pos, kind, start, nbr, re, i) > offset
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            if not contact[i]:
+                continue
+            if n_star[i] >= beta * n0:
+                surface[i] = False
+                continue
+            surface[i] = _centroid(pos, kind, start, nbr, re, i) > offset
 
 
 @pjit
@@ -541,35 +563,37 @@ def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_
     the minimum and both sums come from the same reading of the neighbours."""
     npart = pos.shape[0]
     re2 = re_grad * re_grad
-    for i in prange(npart):
-        du_out[i, 0] = 0.0
-        du_out[i, 1] = 0.0
-        ki = kind[i]
-        if ki != FLUID and ki != TIMBER:
-            continue
-        m = p[i]
-        ax = 0.0
-        ay = 0.0
-        ex = 0.0
-        ey = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            du_out[i, 0] = 0.0
+            du_out[i, 1] = 0.0
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
                 continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            pj = p[j]
-            m = min(m, pj if r2 < re2 else m)
-            f = max(re_grad / np.sqrt(r2) - 1.0, 0.0) / r2
-            ax += pj * f * rx
-            ay += pj * f * ry
-            ex += f * rx
-            ey += f * ry
-        c = -dt * inv_rho[i] * coef
-        du_out[i, 0] = c * (ax - m * ex)
-        du_out[i, 1] = c * (ay - m * ey)
+            m = p[i]
+            ax = 0.0
+            ay = 0.0
+            ex = 0.0
+            ey = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = max(rx * rx + ry * ry, _TINY)
+                pj = p[j]
+                m = min(m, pj if r2 < re2 else m)
+                f = max(re_grad / np.sqrt(r2) - 1.0, 0.0) / r2
+                ax += pj * f * rx
+                ay += pj * f * ry
+                ex += f * rx
+                ey += f * ry
+            c = -dt * inv_rho[i] * coef
+            du_out[i, 0] = c * (ax - m * ex)
+            du_out[i, 1] = c * (ay - m * ey)
 
 
 @jit

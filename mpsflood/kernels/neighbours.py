@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import jit, pjit, prange
+from .jit import CHUNKS, chunk_lo, jit, pjit, prange, spread
 
 NBR_DTYPE = np.uint32  # neighbour indices: unsigned, so kernels gather without numba's wrap-around test
 SUB = 2  # cells are radius / SUB wide and the search spans SUB cells each way: (2 SUB + 1)^2 / SUB^2 radius^2 of
@@ -54,51 +54,55 @@ def count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2max, owner, count
     """Neighbours of each particle that owns a row (``owner``); candidates come from three contiguous runs of
     cell-sorted particles."""
     n = pos.shape[0]
-    for i in prange(n):
-        c = cell_of[i]
-        if c < 0 or not owner[i]:
-            counts[i] = 0
-            continue
-        cx = c % nx
-        cy = c // nx
-        x0 = max(cx - SUB, 0)
-        x1 = min(cx + SUB, nx - 1)
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        k = 0
-        for yy in range(max(cy - SUB, 0), min(cy + SUB, ny - 1) + 1):
-            for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
-                rx = spos[s, 0] - xi
-                ry = spos[s, 1] - yi
-                k += rx * rx + ry * ry < r2max
-        counts[i] = k - 1  # itself
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+            c = cell_of[i]
+            if c < 0 or not owner[i]:
+                counts[i] = 0
+                continue
+            cx = c % nx
+            cy = c // nx
+            x0 = max(cx - SUB, 0)
+            x1 = min(cx + SUB, nx - 1)
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            k = 0
+            for yy in range(max(cy - SUB, 0), min(cy + SUB, ny - 1) + 1):
+                for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
+                    rx = spos[s, 0] - xi
+                    ry = spos[s, 1] - yi
+                    k += rx * rx + ry * ry < r2max
+            counts[i] = k - 1  # itself
 
 
 @pjit
 def fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2max, owner, start, nbr):
     n = pos.shape[0]
-    for i in prange(n):
-        c = cell_of[i]
-        if c < 0 or not owner[i]:
-            continue
-        cx = c % nx
-        cy = c // nx
-        x0 = max(cx - SUB, 0)
-        x1 = min(cx + SUB, nx - 1)
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        k = start[i]
-        end = start[i + 1]
-        for yy in range(max(cy - SUB, 0), min(cy + SUB, ny - 1) + 1):
-            for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
-                j = order[s]
-                rx = spos[s, 0] - xi
-                ry = spos[s, 1] - yi
-                # branch-free compaction: every candidate is written at the next free slot, and the slot is
-                # kept only if it is a neighbour (the guard keeps a full row from spilling into the next)
-                if k < end:
-                    nbr[k] = j
-                k += (rx * rx + ry * ry < r2max) & (j != i)
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+            c = cell_of[i]
+            if c < 0 or not owner[i]:
+                continue
+            cx = c % nx
+            cy = c // nx
+            x0 = max(cx - SUB, 0)
+            x1 = min(cx + SUB, nx - 1)
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            k = start[i]
+            end = start[i + 1]
+            for yy in range(max(cy - SUB, 0), min(cy + SUB, ny - 1) + 1):
+                for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
+                    j = order[s]
+                    rx = spos[s, 0] - xi
+                    ry = spos[s, 1] - yi
+                    # branch-free compaction: every candidate is written at the next free slot, and the slot is
+                    # kept only if it is a neighbour (the guard keeps a full row from spilling into the next)
+                    if k < end:
+                        nbr[k] = j
+                    k += (rx * rx + ry * ry < r2max) & (j != i)
 
 
 def build(pos: np.ndarray, active: np.ndarray, radius: float, owner: np.ndarray | None = None
