@@ -163,9 +163,13 @@ SCHEMA: dict[str, Any] = {
         "source": S("standard", ("standard", "mixed", "hs", "hs_ecs"),
                     "PPE source: 'standard' (seed eq. 8, Koshizuka & Oka 1996), 'mixed' (Tanaka & Masunaga 2010), "
                     "'hs' (Khayyer & Gotoh 2009), 'hs_ecs' (with error compensation, Khayyer & Gotoh 2011)"),
-        "gradient": S("standard", ("standard", "cmps"),
-                      "pressure gradient: 'standard' (seed eq. 3, with the neighbourhood minimum) or 'cmps' "
-                      "(momentum conserving, Khayyer & Gotoh 2008)"),
+        "gradient": S("standard", ("standard", "cmps", "corrected"),
+                      "pressure gradient: 'standard' (seed eq. 3, with the neighbourhood minimum), 'cmps' "
+                      "(momentum conserving, Khayyer & Gotoh 2008) or 'corrected' (seed eq. 3 with the gradient "
+                      "correction matrix of Khayyer & Gotoh 2011: a linear field exact on any arrangement)"),
+        "correction_det": F(0.3, 0.0, 1.0, "", "gradient = 'corrected': a particle whose moment matrix has a "
+                            "determinant below this fraction of the lattice value (a truncated neighbourhood) "
+                            "keeps the standard operator"),
         "laplacian": S("standard", ("standard", "hl"),
                        "PPE Laplacian: 'standard' (seed eq. 4-5) or 'hl' (higher order, Khayyer & Gotoh 2010)"),
         "mixed_gamma": F(0.01, 0.0, 1.0, "", "density-deviation weight of the mixed source"),
@@ -179,6 +183,21 @@ SCHEMA: dict[str, Any] = {
         "amg_theta": F(0.5, 0.0, 0.99, "", "strength-of-connection threshold of the Ruge-Stuben coarsening"),
         "amg_reuse": I(16, 1, 1000, "steps", "rebuild the AMG hierarchy at most every this many steps (1: every step)"),
         "clamp_negative": B(True, "clamp negative pressure to zero after the solve"),
+    },
+    "shifting": {
+        "scheme": S("none", ("none", "lind", "ops"),
+                    "particle shifting after the pressure correction: 'lind' (Lind et al. 2012: -D grad C, the "
+                    "normal part removed on free-surface particles) or 'ops' (the optimized shifting of Khayyer, "
+                    "Gotoh & Shimizu 2017: the normal part removed on surface particles and their neighbours)"),
+        "coefficient": F(2.0, 0.0, 20.0, "", "A in the shifting diffusivity D = A l0 |u_i| dt (Lind et al.: 1-6)"),
+        "max_shift": F(0.1, 0.0, 0.5, "l0", "largest shift of a particle in one step", lo_open=True),
+        "velocity_update": B(True, "correct the velocity to the shifted position by a first-order Taylor step "
+                             "u += dr . grad u"),
+    },
+    "stabilization": {
+        "ds": B(False, "dynamic stabilization (after Tsuruta, Khayyer & Gotoh 2013): pairs closer than "
+                "ds_distance get the relative normal velocity that restores that distance within the step"),
+        "ds_distance": F(0.8, 0.3, 1.0, "l0", "dynamic stabilization: pair distance below which it acts"),
     },
     "time": {
         "end": F(1.0, 0.0, 1e6, "s", "end time", lo_open=True),

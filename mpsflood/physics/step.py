@@ -18,9 +18,11 @@ import numpy as np
 from .. import kinds as K
 from ..kernels import mps as km
 from ..kernels import neighbours as kn
+from ..kernels import stabilize as ks
 from .bodies import Timbers
 from .boundaries import BedResistance, Inflow, Outflow, PolygonGuard, WallGuard
 from .pressure import PPEAssembler, PressureSolver
+from .shifting import DynamicStabilization, Shifting
 
 
 class PhaseTimer:
@@ -93,6 +95,8 @@ class Model:
         self.friction = BedResistance(scene.friction, self) if scene.friction else None
         self.wallguard = WallGuard(scene.solids, self) if scene.solids else None
         self.polyguard = PolygonGuard(scene.polygons, self) if scene.polygons else None
+        self.shifting = Shifting(cfg.shifting, self) if cfg.shifting.scheme != "none" else None
+        self.ds = DynamicStabilization(cfg.stabilization, self) if cfg.stabilization.ds else None
         self._visc_coef = 2 * self.dim * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
         self.ppe_unknowns = 0
@@ -263,8 +267,13 @@ class Model:
 
         # 5. pressure gradient correction
         self._grad(start, nbr, dt)
+        if self.ds is not None:
+            self.ds.apply(vstar, self._dv, start, nbr, dt)
         km.apply_correction(pos, vel, vstar, self._dv, dt)
         tm.lap("correction")
+        if self.shifting is not None:
+            self.shifting.apply(start, nbr, dt)
+            tm.lap("shifting")
 
         # 6. rigid timbers (seed eqs. 10-14)
         if self.timbers is not None:
@@ -323,6 +332,13 @@ class Model:
         km.neighbourhood_min(self.pos, self.kind, self.p, start, nbr, self.re_grad, True, self.pmin)
         km.pressure_gradient(self.pos, self.kind, self.p - self.pmin, self.p, self.pmin, start, nbr, self.re_grad,
                              self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
+
+    def _grad_corrected(self, start, nbr, dt):
+        """Khayyer & Gotoh (2011): the gradient correction matrix C_i on seed eq. 3's (p_j - p^_i)
+        (:func:`mpsflood.kernels.stabilize.pressure_gradient_corrected`)."""
+        ks.pressure_gradient_corrected(self.pos, self.kind, self.p, start, nbr, self.re_grad, self.n0_grad,
+                                       self.dim, dt, self._inv_rho, self.cfg.pressure.correction_det, True,
+                                       self._dv)
 
     # --- checkpoints ---------------------------------------------------------------------------------------
     def restore(self, ck: dict) -> None:
