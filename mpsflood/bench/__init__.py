@@ -276,7 +276,7 @@ def plot_work_precision(points, err_key, path, title):
     plt.close(fig)
 
 
-# --- pressure-scheme variants (issue: improved schemes) -------------------------------------------------------
+# --- pressure-scheme variants (issue: improved schemes) and stabilisers (issue 15) -----------------------------
 VARIANTS = [
     ("standard", []),
     ("standard + hl", ["pressure.laplacian=hl"]),
@@ -288,11 +288,60 @@ VARIANTS = [
     ("cmps + hs_ecs + hl", ["pressure.gradient=cmps", "pressure.source=hs_ecs", "pressure.laplacian=hl"]),
     ("neighbour-count surface", ["free_surface.criterion=neighbour_count"]),
     ("centroid surface", ["free_surface.criterion=centroid"]),
+    ("corrected", ["pressure.gradient=corrected"]),
+    ("ds", ["stabilization.ds=true"]),
+    ("shifting lind", ["shifting.scheme=lind"]),
+    ("shifting ops", ["shifting.scheme=ops"]),
+    ("ds + ops", ["stabilization.ds=true", "shifting.scheme=ops"]),
+    ("corrected + ds", ["pressure.gradient=corrected", "stabilization.ds=true"]),
+    ("corrected + ds + lind", ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=lind"]),
+    ("corrected + ds + ops", ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops"]),
+    ("corrected + ds + ops + hs_ecs", ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops",
+                                       "pressure.source=hs_ecs"]),
 ]
 
 
-IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps", "cmps + hs")
-SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps")
+def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
+    """The still tank (configs/hydrostatic.toml, 20 x 40 particles) to ``t_end``, sampled every 0.02 s, in
+    windows of ``window`` s from ``t_first`` on: the RMS speed of all fluid particles, and the bottom fluid row's
+    pressure against rho g (H - y) (H the fluid height), its mean error and its RMS error, per window; the
+    worst window of each; and the cost per step (wall time / steps, compile excluded)."""
+    from .. import kinds as K
+
+    rows = []
+
+    def rec(sim):
+        m = sim.model
+        f = m.kind == K.FLUID
+        c = sim.cfg
+        bot = f & (m.pos[:, 1] < m.l0)
+        ref = c.physics.rho * c.physics.g * (c.scene.tank.fluid_height - m.pos[bot, 1])
+        rows.append((m.t, float(np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2)), float(np.mean(m.p[bot] / ref))))
+
+    sim, summ, h = _timed_run("hydrostatic.toml", [f"time.end={t_end}", "time.output_interval=0.02"] + overrides,
+                              rec)
+    a = np.array(rows)
+    wins = []
+    t0 = t_first
+    while t0 + window <= t_end + 1e-9:
+        s = (a[:, 0] > t0 + 1e-9) & (a[:, 0] <= t0 + window + 1e-9)
+        if s.any():
+            e = a[s, 2] - 1.0
+            wins.append({"t0": t0, "rms_speed": float(np.sqrt(a[s, 1].mean())), "p_mean_error": float(e.mean()),
+                         "p_rms_error": float(np.sqrt(np.mean(e ** 2)))})
+        t0 += window
+    wall = summ.wall - summ.compile_wall
+    worst = (lambda k: max(abs(w[k]) for w in wins)) if wins else (lambda k: float("nan"))
+    return {"case": "still_tank", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
+            "wall_s": wall, "compile_s": summ.compile_wall, "steps": summ.steps, "t_end": t_end,
+            "ms_per_step": 1e3 * wall / max(summ.steps, 1), "windows": wins,
+            "rms_speed_max": worst("rms_speed"), "mean_error": worst("p_mean_error"),
+            "rms_fluctuation": worst("p_rms_error")}
+
+
+IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps", "cmps + hs", "corrected", "ds",
+                   "shifting ops", "ds + ops", "corrected + ds", "corrected + ds + lind", "corrected + ds + ops")
+SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "corrected + ds + ops")
 
 
 def noise(series, window=5):
@@ -373,13 +422,18 @@ def sg07_force_point(overrides, t_end=4.0, t0=3.0):
 
 
 def variant_points(smoke=False, with_sg07=False):
-    """Each pressure-scheme variant on the still tank, the dam break with its far-wall impact pressure, and
-    (``with_sg07``) the bridge force of sg07."""
+    """Each pressure-scheme variant and stabiliser on the still tank over 10 s (per 1 s window from 1 s on, the
+    worst window reported; cost per step as a ratio to the default's), the dam break with its far-wall impact
+    pressure, and (``with_sg07``) the bridge force of the jam."""
     out = []
     names = VARIANTS[:2] if smoke else VARIANTS
+    base_ms = None
     for label, ov in names:
-        hs = _guarded(lambda o: hydrostatic_point(o, t_end=1.0 if smoke else 1.5), ov, "hydrostatic",
-                      ("mean_error", "rms_fluctuation"))
+        hs = _guarded(lambda o: still_tank_point(o, t_end=2.0 if smoke else 10.0), ov, "still_tank",
+                      ("mean_error", "rms_fluctuation", "rms_speed_max", "ms_per_step"))
+        if base_ms is None:
+            base_ms = hs["ms_per_step"]
+        hs["cost_ratio"] = hs["ms_per_step"] / base_ms if math.isfinite(hs["ms_per_step"]) else math.inf
         db = None
         if not smoke and label in IMPACT_VARIANTS:
             db = _guarded(dambreak_impact_point, ov, "dambreak_impact",
@@ -390,15 +444,16 @@ def variant_points(smoke=False, with_sg07=False):
                           ("force_x_mean", "force_y_mean", "force_x_noise", "force_y_noise"))
         row = {"label": label, "overrides": ov, "hydrostatic": hs, "dambreak": db, "sg07": sg}
         out.append(row)
-        line = (f"  {label:26s} still tank mean {100 * hs['mean_error']:6.2f} % "
-                f"rms {100 * hs['rms_fluctuation']:6.2f} % ({hs['wall_s']:.1f} s)")
+        line = (f"  {label:30s} still tank speed {1e3 * hs['rms_speed_max']:6.1f} mm/s p mean "
+                f"{100 * hs['mean_error']:5.2f} % rms {100 * hs['rms_fluctuation']:5.2f} % cost "
+                f"{hs['cost_ratio']:.2f} ({hs['wall_s']:.1f} s) {hs['status']}")
         if db:
             line += (f" | dam break front {100 * db['err_ko_mps']:5.2f} % impact peak {db['impact_peak']:.2f} "
                      f"noise {db['impact_noise']:.3f} rho g H ({db['wall_s']:.1f} s) {db['status']}")
         if sg:
             line += (f" | jam F_x {sg['force_x_mean']:.0f} N/m noise {sg['force_x_noise']:.0f} ({sg['wall_s']:.0f} s)"
                      f" {sg['status']}")
-        print(line)
+        print(line, flush=True)
     return out
 
 
@@ -418,8 +473,8 @@ def plot_variants(rows, path):
         if r["dambreak"] and "probe_t" in r["dambreak"]:
             axs[1].plot(r["dambreak"]["probe_t"], r["dambreak"]["probe_p"], lw=0.8, label=r["label"])
     axs[0].set_xlabel("wall time (s, compile excluded)")
-    axs[0].set_ylabel("still-tank bottom-pressure RMS / (rho g h)")
-    axs[0].set_title("pressure schemes: still tank 0.5-1.5 s", fontsize=9)
+    axs[0].set_ylabel("still-tank bottom-pressure RMS error, worst 1 s window")
+    axs[0].set_title("pressure schemes and stabilisers: still tank 1-10 s", fontsize=9)
     axs[1].set_xlabel("time (s)")
     axs[1].set_ylabel("far-wall pressure below L/4 / (rho g H)")
     axs[1].set_title("dam break (20 x 40): impact pressure on the far wall", fontsize=9)
@@ -693,8 +748,8 @@ def summary_markdown(res) -> dict:
     var = []
     for r in res.get("variants", []):
         hs, db, sg = r["hydrostatic"], r.get("dambreak"), r.get("sg07")
-        cells = [r["label"], f"{100 * hs['mean_error']:.2f} %", f"{100 * hs['rms_fluctuation']:.2f} %",
-                 f"{hs['wall_s']:.1f}"]
+        cells = [r["label"], f"{1e3 * hs.get('rms_speed_max', math.nan):.1f}", f"{100 * hs['mean_error']:.2f} %",
+                 f"{100 * hs['rms_fluctuation']:.2f} %", f"{hs.get('cost_ratio', math.nan):.2f}"]
         cells += ([f"{100 * db['err_ko_mps']:.2f} %", f"{db['impact_peak']:.2f}", f"{db['impact_noise']:.3f}",
                    f"{db['wall_s']:.1f}"] if db else ["", "", "", ""])
         cells += ([f"{sg['force_x_mean']:.0f}", f"{sg['force_x_noise']:.0f}", f"{sg['wall_s']:.0f}"] if sg

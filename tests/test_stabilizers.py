@@ -1,0 +1,132 @@
+"""Stabilisers (issue 15): particle shifting, dynamic stabilization, the corrected pressure gradient. Each test
+asserts a physical result with a stated tolerance."""
+
+import numpy as np
+import pytest
+
+from mpsflood import kinds as K
+from mpsflood.kernels import mps as km
+from mpsflood.kernels import neighbours as kn
+from mpsflood.kernels import stabilize as ks
+
+from .helpers import column_top, run
+from .test_operators import _lattice
+
+
+def _disordered(seed=1, amp=0.1):
+    pos, kind, interior, l0 = _lattice()
+    rng = np.random.default_rng(seed)
+    pos = pos + rng.uniform(-amp, amp, pos.shape) * l0
+    return pos, kind, interior, l0
+
+
+def test_corrected_gradient_is_exact_for_a_linear_field_on_a_disordered_lattice():
+    """Khayyer & Gotoh (2011): with the correction matrix, grad(a + b.x) = b to round-off at every interior
+    particle of a lattice disordered by +-0.1 l0; seed eq. 3 with p_i (the uncorrected operator) is off by more
+    than 1 % there."""
+    pos, kind, interior, l0 = _disordered()
+    re = 3.1 * l0
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), re)
+    b = np.array([3.0, -7.0])
+    p = 5.0 + pos @ b
+    n0 = km.lattice_constants(3.1, 3.1, 3.1)[3]
+    inv_rho = np.ones(len(pos))
+    du = np.zeros_like(pos)
+    ks.pressure_gradient_corrected(pos, kind, p, start, nbr, re, n0, 2, 1.0, inv_rho, 0.3, False, du)
+    assert np.abs(-du[interior] - b).max() < 1e-9 * np.abs(b).max()
+    km.pressure_gradient(pos, kind, -p, p, np.zeros(len(pos)), start, nbr, re, 2 / n0, 1.0, inv_rho, du)
+    assert np.abs(-du[interior] - b).max() > 1e-2 * np.abs(b).max()
+
+
+def test_dynamic_stabilization_restores_the_pair_distance_and_conserves_momentum():
+    """A fluid pair at rest 0.5 l0 apart gets exactly the relative normal velocity that brings it to l_DS in one
+    step, with equal and opposite changes (momentum conserved); a pair beyond l_DS gets nothing, and a fluid
+    particle near a fixed wall particle takes the whole change."""
+    l0, dt, lds = 0.01, 1e-3, 0.8 * 0.01
+    pos = np.array([[0.0, 0.0], [0.5 * l0, 0.0], [5 * l0, 0.0], [5.9 * l0, 0.0], [10 * l0, 0.0],
+                    [10.6 * l0, 0.0]])
+    kind = np.array([K.FLUID, K.FLUID, K.FLUID, K.FLUID, K.FLUID, K.WALL], np.int8)
+    vel = np.zeros_like(pos)
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), 2 * l0)
+    du = np.zeros_like(pos)
+    out = np.zeros_like(pos)
+    ks.dynamic_stabilization(pos, vel, kind, np.full(len(pos), 1000.0), start, nbr, lds, dt, du, out)
+    need = (lds - 0.5 * l0) / dt
+    assert out[1, 0] - out[0, 0] == pytest.approx(need, rel=1e-12)
+    assert out[0] + out[1] == pytest.approx([0.0, 0.0], abs=1e-12)
+    assert np.all(out[2:4] == 0.0)
+    assert out[4, 0] == pytest.approx(-(lds - 0.6 * l0) / dt, rel=1e-12) and np.all(out[5] == 0.0)
+
+
+@pytest.mark.parametrize("ops", [False, True])
+def test_shifting_regularises_a_disordered_lattice(ops):
+    """Shifting (-D grad C, D = A l0 |u| dt) moves a +-0.2 l0 disordered lattice towards uniformity: 100 steps at
+    1 m/s (A = 2, dt = 1 ms) cut the spread of the interior number density by more than half, and no particle
+    moves more than max_shift in a step."""
+    pos, kind, interior, l0 = _disordered(amp=0.2)
+    n = len(pos)
+    re = 3.1 * l0
+    n0 = km.lattice_constants(3.1, 3.1, 3.1)[0]
+    vel = np.zeros_like(pos)
+    vel[:, 0] = 1.0
+    nd = np.zeros(n)
+    cnt = np.zeros(n, np.int64)
+    lo, hi = pos.min(axis=0) + 0.5 * l0, pos.max(axis=0) - 0.5 * l0
+    surface = np.any((pos < lo) | (pos > hi), axis=1)  # the outer ring is the free surface
+    dr = np.zeros_like(pos)
+
+    def spread():
+        s, nb = kn.build(pos, np.ones(n, bool), re)
+        km.number_density(pos, s, nb, re, nd, cnt)
+        return np.std(nd[interior]) / n0, s, nb
+
+    s0, start, nbr = spread()
+    for _ in range(100):
+        _, start, nbr = spread()
+        ks.shift_vectors(pos, vel, kind, surface, start, nbr, re, 2 / n0, 2.1, 0.2, 2.0, l0, 1e-3, 0.1 * l0, ops,
+                         14, dr)
+        assert np.hypot(dr[:, 0], dr[:, 1]).max() <= 0.1 * l0 * (1 + 1e-12)
+        ks.shift_positions(pos, dr)
+    assert spread()[0] < 0.5 * s0
+
+
+@pytest.mark.parametrize("scheme", ["lind", "ops"])
+def test_shifting_conserves_in_the_still_tank(scheme):
+    """Still tank at 10 x 20 particles for 3 s with shifting (and dynamic stabilization, which it needs in this
+    tank): no fluid particle crosses a wall (all stay inside the wall particles' centre lines), the free surface
+    (median column top) drifts less than 0.5 l0, and the fluid count is unchanged."""
+    tops = []
+
+    def rec(sim):
+        m = sim.model
+        f = m.kind == K.FLUID
+        W = sim.cfg.scene.tank.width
+        assert np.all(m.pos[f, 0] > -0.5 * m.l0) and np.all(m.pos[f, 0] < W + 0.5 * m.l0)
+        assert np.all(m.pos[f, 1] > -0.5 * m.l0)
+        assert np.count_nonzero(f) == 200
+        tops.append(column_top(m.pos, m.kind, m.l0))
+
+    sim, _ = run("hydrostatic.toml", "particles.l0=0.04", "time.end=3.0", "time.output_interval=0.05",
+                 f"shifting.scheme={scheme}", "stabilization.ds=true", on_record=rec)
+    assert max(abs(t - tops[0]) for t in tops) < 0.5 * sim.model.l0
+
+
+def _tank_speed(*overrides):
+    rms = []
+
+    def rec(sim):
+        m = sim.model
+        if m.t > 2.0:
+            f = m.kind == K.FLUID
+            rms.append(np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2))
+
+    run("hydrostatic.toml", "time.end=3.0", "time.output_interval=0.02", *overrides, on_record=rec)
+    return float(np.sqrt(np.mean(rms)))
+
+
+def test_corrected_gradient_ds_and_shifting_quiet_the_still_tank():
+    """The still tank (20 x 40) over 2-3 s: the corrected gradient with dynamic stabilization and OPS shifting
+    cuts the RMS fluid speed to less than half the standard scheme's (measured 22 against 81 mm/s)."""
+    base = _tank_speed()
+    quiet = _tank_speed("pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops")
+    assert quiet < 0.5 * base
