@@ -1,10 +1,11 @@
 """One MPS time step as a recipe (Koshizuka & Oka 1996; seed paper, "Procedure of computation").
 
 explicit viscosity + gravity (+ bed resistance) -> collision -> number density n* and free surface ->
-pressure Poisson equation -> pressure gradient correction -> rigid timbers -> inflow / outflow / traps.
+pressure Poisson equation -> pressure gradient correction (+ dynamic stabilization) -> particle shifting ->
+rigid timbers -> inflow / outflow / traps.
 
-Optional parts (bed resistance, timbers, inflow, outflow, traps, viscosity) are present or absent objects, so a
-scene pays only for what it has.
+Optional parts (bed resistance, timbers, inflow, outflow, traps, viscosity, shifting, dynamic stabilization) are
+present or absent objects, so a scene pays only for what it has.
 """
 
 from __future__ import annotations
