@@ -196,8 +196,11 @@ SCHEMA: dict[str, Any] = {
     },
     "stabilization": {
         "ds": B(False, "dynamic stabilization (after Tsuruta, Khayyer & Gotoh 2013): pairs closer than "
-                "ds_distance get the relative normal velocity that restores that distance within the step"),
+                "ds_distance lose their approach velocity and regain ds_restoration of the distance"),
         "ds_distance": F(0.8, 0.3, 1.0, "l0", "dynamic stabilization: pair distance below which it acts"),
+        "ds_restoration": F(0.0, 0.0, 1.0, "", "dynamic stabilization: fraction of a pair's distance deficit "
+                            "(ds_distance - r) restored within the step on top of stopping its approach (1: all of "
+                            "it, as Tsuruta et al.; that launches particles in the dam-break impact here)"),
     },
     "time": {
         "end": F(1.0, 0.0, 1e6, "s", "end time", lo_open=True),

@@ -50,12 +50,16 @@ def test_dynamic_stabilization_restores_the_pair_distance_and_conserves_momentum
     start, nbr = kn.build(pos, np.ones(len(pos), bool), 2 * l0)
     du = np.zeros_like(pos)
     out = np.zeros_like(pos)
-    ks.dynamic_stabilization(pos, vel, kind, np.full(len(pos), 1000.0), start, nbr, lds, dt, du, out)
+    ks.dynamic_stabilization(pos, vel, kind, np.full(len(pos), 1000.0), start, nbr, lds, dt, 1.0, du, out)
     need = (lds - 0.5 * l0) / dt
     assert out[1, 0] - out[0, 0] == pytest.approx(need, rel=1e-12)
     assert out[0] + out[1] == pytest.approx([0.0, 0.0], abs=1e-12)
     assert np.all(out[2:4] == 0.0)
     assert out[4, 0] == pytest.approx(-(lds - 0.6 * l0) / dt, rel=1e-12) and np.all(out[5] == 0.0)
+    # restoration 0 (the default): a resting pair is left alone, an approaching one just stops approaching
+    vel[1, 0] = -0.3
+    ks.dynamic_stabilization(pos, vel, kind, np.full(len(pos), 1000.0), start, nbr, lds, dt, 0.0, du, out)
+    assert out[1, 0] - out[0, 0] == pytest.approx(0.3, rel=1e-12) and np.all(out[2:] == 0.0)
 
 
 @pytest.mark.parametrize("ops", [False, True])

@@ -296,8 +296,9 @@ VARIANTS = [
     ("corrected + ds", ["pressure.gradient=corrected", "stabilization.ds=true"]),
     ("corrected + ds + lind", ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=lind"]),
     ("corrected + ds + ops", ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops"]),
-    ("corrected + ds + ops + hs_ecs", ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops",
-                                       "pressure.source=hs_ecs"]),
+    ("corrected + ds + ops + mixed", ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops",
+                                      "pressure.source=mixed"]),
+    ("ds, full restoration", ["stabilization.ds=true", "stabilization.ds_restoration=1"]),
 ]
 
 
@@ -340,8 +341,9 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
 
 
 IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps", "cmps + hs", "corrected", "ds",
-                   "shifting ops", "ds + ops", "corrected + ds", "corrected + ds + lind", "corrected + ds + ops")
-SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "corrected + ds + ops")
+                   "shifting ops", "ds + ops", "corrected + ds", "corrected + ds + lind", "corrected + ds + ops",
+                   "corrected + ds + ops + mixed", "ds, full restoration")
+SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "corrected + ds + ops + mixed")
 
 
 def noise(series, window=5):

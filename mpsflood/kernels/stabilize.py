@@ -7,8 +7,9 @@
   particles and their neighbours), the normal taken from the kernel-weighted centroid of the neighbourhood.
   The velocity follows by a first-order Taylor step u_i += delta r_i . grad u_i.
 - Dynamic stabilization (after Tsuruta, Khayyer & Gotoh 2013): for every pair closer than l_DS, the relative
-  normal velocity that would bring it back to l_DS in one step, shared by density; added to the velocity
-  correction, so it is momentum conserving and acts only where particles come too close.
+  normal velocity that stops its approach and brings it back by a fraction of the deficit (1: to l_DS in one
+  step), shared by density; added to the velocity correction, so it is momentum conserving and acts only where
+  particles come too close.
 - Gradient correction (Khayyer & Gotoh 2011): <grad p>_i = (1 / n0) C_i sum_j (p_j - p^_i) r_ij w / r^2 with
   C_i = [(1 / n0) sum_j w r_ij (x) r_ij / r^2]^-1 over the same (non-dummy) neighbours. The (p_j - p_i) part is
   then exact for a linear field at any particle arrangement; the (p_i - p^_i) part keeps seed eq. 3's repulsion
@@ -141,12 +142,13 @@ def shift_positions(pos, dr):
 
 
 @pjit
-def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, du, ds_out):
+def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, restore, du, ds_out):
     """Writes into ``ds_out`` (to be added to ``du``, the velocity correction of the step) the dynamic
     stabilization of every fluid and timber particle: for each neighbour j closer than ``dist`` (l_DS, m), the part
-    of the relative normal velocity still missing to bring the pair back to l_DS within the step,
-    max(0, (l_DS - r) / dt - u_ij . e), shared in the ratio rho_j / (rho_i + rho_j) (a fixed wall or dummy takes
-    none). The velocities are those after the pressure correction (``vel`` + ``du``)."""
+    of the relative normal velocity still missing to stop the approach and bring the pair back by ``restore`` of
+    its distance deficit within the step, max(0, restore (l_DS - r) / dt - u_ij . e), shared in the ratio
+    rho_j / (rho_i + rho_j) (a fixed wall or dummy takes none; restore = 1 restores l_DS in one step). The
+    velocities are those after the pressure correction (``vel`` + ``du``)."""
     npart = pos.shape[0]
     d2 = dist * dist
     for i in prange(npart):
@@ -182,7 +184,7 @@ def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, du, ds_ou
                 ujy = vel[j, 1]
                 f = 1.0
             vn = (ujx - uix) * ex + (ujy - uiy) * ey
-            need = (dist - r) / dt - vn
+            need = restore * (dist - r) / dt - vn
             if need > 0.0:
                 bx -= f * need * ex
                 by -= f * need * ey

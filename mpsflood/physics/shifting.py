@@ -41,14 +41,17 @@ class Shifting:
 
 
 class DynamicStabilization:
-    """``[stabilization] ds``: the pair velocity that restores l_DS, added to the pressure correction."""
+    """``[stabilization] ds``: for pairs closer than l_DS, the relative normal velocity that stops the approach and
+    restores ``ds_restoration`` of the distance deficit within the step, added to the pressure correction."""
 
     def __init__(self, spec, model):
         self.model = model
         self.dist = spec.ds_distance * model.l0
+        self.restore = spec.ds_restoration
         self._ds = np.zeros((model.n, 2))
 
     def apply(self, vstar, du, start, nbr, dt):
         m = self.model
-        ks.dynamic_stabilization(m.pos, vstar, m.kind, m.rho_i, start, nbr, self.dist, dt, du, self._ds)
+        ks.dynamic_stabilization(m.pos, vstar, m.kind, m.rho_i, start, nbr, self.dist, dt, self.restore, du,
+                                 self._ds)
         du += self._ds
