@@ -191,8 +191,9 @@ SCHEMA: dict[str, Any] = {
                     "Gotoh & Shimizu 2017: the normal part removed on surface particles and their neighbours)"),
         "coefficient": F(2.0, 0.0, 20.0, "", "A in the shifting diffusivity D = A l0 |u_i| dt (Lind et al.: 1-6)"),
         "max_shift": F(0.1, 0.0, 0.5, "l0", "largest shift of a particle in one step", lo_open=True),
-        "velocity_update": B(True, "correct the velocity to the shifted position by a first-order Taylor step "
-                             "u += dr . grad u"),
+        "velocity_update": B(False, "correct the velocity to the shifted position by a first-order Taylor step "
+                             "u += dr . grad u (off by default: at the dam-break impact the one-sided velocity "
+                             "gradient of splash particles launches them over the 1 m walls)"),
     },
     "stabilization": {
         "ds": B(False, "dynamic stabilization (after Tsuruta, Khayyer & Gotoh 2013): pairs closer than "
