@@ -28,7 +28,6 @@ class Shifting:
         n = model.n
         self.dr = np.zeros((n, 2))
         self._vel = np.zeros((n, 2))
-        self.total = 0.0  # sum over steps of the largest shift (m), for diagnostics
 
     def apply(self, start, nbr, dt):
         m = self.model
