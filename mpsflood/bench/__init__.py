@@ -302,11 +302,24 @@ VARIANTS = [
 ]
 
 
+def _column_top(pos, kind, l0):
+    """Median over lattice columns of the highest fluid particle centre (m)."""
+    from .. import kinds as K
+
+    sel = kind == K.FLUID
+    col = np.floor(pos[sel, 0] / l0).astype(int)
+    top = np.full(col.max() - col.min() + 1, -np.inf)
+    np.maximum.at(top, col - col.min(), pos[sel, 1])
+    return float(np.median(top[np.isfinite(top)]))
+
+
 def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
     """The still tank (configs/hydrostatic.toml, 20 x 40 particles) to ``t_end``, sampled every 0.02 s, in
     windows of ``window`` s from ``t_first`` on: the RMS speed of all fluid particles, and the bottom fluid row's
-    pressure against rho g (H - y) (H the fluid height), its mean error and its RMS error, per window; the
-    worst window of each; and the cost per step (wall time / steps, compile excluded)."""
+    pressure against rho g (H - y) (H the fluid height), its mean error and its RMS error, and its mean error
+    against rho g (y_s - y) with y_s the surface particles' centres (median column top, where p = 0 is imposed:
+    l0 / 2 below H at rest), per window; the worst window of each; and the cost per step (wall time / steps,
+    compile excluded)."""
     from .. import kinds as K
 
     rows = []
@@ -317,7 +330,10 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
         c = sim.cfg
         bot = f & (m.pos[:, 1] < m.l0)
         ref = c.physics.rho * c.physics.g * (c.scene.tank.fluid_height - m.pos[bot, 1])
-        rows.append((m.t, float(np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2)), float(np.mean(m.p[bot] / ref))))
+        top = _column_top(m.pos, m.kind, m.l0)  # the surface particles' centres, where p = 0 is imposed
+        ref_top = c.physics.rho * c.physics.g * (top - m.pos[bot, 1])
+        rows.append((m.t, float(np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2)), float(np.mean(m.p[bot] / ref)),
+                     float(np.mean(m.p[bot] / ref_top))))
 
     sim, summ, h = _timed_run("hydrostatic.toml", [f"time.end={t_end}", "time.output_interval=0.02"] + overrides,
                               rec)
@@ -329,7 +345,8 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
         if s.any():
             e = a[s, 2] - 1.0
             wins.append({"t0": t0, "rms_speed": float(np.sqrt(a[s, 1].mean())), "p_mean_error": float(e.mean()),
-                         "p_rms_error": float(np.sqrt(np.mean(e ** 2)))})
+                         "p_rms_error": float(np.sqrt(np.mean(e ** 2))),
+                         "p_mean_error_top": float(a[s, 3].mean() - 1.0)})
         t0 += window
     wall = summ.wall - summ.compile_wall
     worst = (lambda k: max(abs(w[k]) for w in wins)) if wins else (lambda k: float("nan"))
@@ -337,7 +354,7 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
             "wall_s": wall, "compile_s": summ.compile_wall, "steps": summ.steps, "t_end": t_end,
             "ms_per_step": 1e3 * wall / max(summ.steps, 1), "windows": wins,
             "rms_speed_max": worst("rms_speed"), "mean_error": worst("p_mean_error"),
-            "rms_fluctuation": worst("p_rms_error")}
+            "rms_fluctuation": worst("p_rms_error"), "mean_error_top": worst("p_mean_error_top")}
 
 
 IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps", "cmps + hs", "corrected", "ds",
