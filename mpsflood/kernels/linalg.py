@@ -166,7 +166,7 @@ def prolong_post_smooth_serial(ap, ai, ad, dg, x, b, xo, nb, pp, pi, pd, xc):
 
 # Below SERIAL_ROWS rows a level runs in one thread: a parallel region costs more than it saves there, and with
 # two threads each waits on the other at every call.
-SERIAL_ROWS = 2048
+SERIAL_ROWS = 1000
 
 
 @jit
