@@ -62,19 +62,6 @@ def _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, backward):
         x[i] += s / dg[i]
 
 
-@pjit
-def smooth_sweep(ap, ai, ad, dg, x, b, xo, nb, backward):
-    """One block Gauss-Seidel sweep on one level, forward or backward within each of ``nb`` row blocks;
-    couplings across blocks read the values before the sweep (``xo``), so the blocks run in parallel."""
-    n = b.shape[0]
-    for i in range(n):
-        xo[i] = x[i]
-    for s_ in prange(nb):  # odd and even blocks to the two halves of the range (jit.interleave)
-        c = interleave(s_, nb)
-        lo, hi = _block(n, nb, c)
-        _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, backward)
-
-
 @jit
 def _residual_restrict(ap, ai, ad, x, b, r, rp, ri, rd, bc, xc):
     """r = b - A x, bc = R r, xc = 0 (serial)."""
