@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, REMOVED, TIMBER
-from .jit import pjit, prange
+from .jit import CHUNKS, chunk_lo, pjit, prange, spread
 
 _TINY = 1e-24
 
@@ -41,60 +41,62 @@ def shift_vectors(pos, vel, kind, surface, start, nbr, re, coef, w0, r_anti, amp
     """
     npart = pos.shape[0]
     re2 = re * re
-    for i in prange(npart):
-        dr_out[i, 0] = 0.0
-        dr_out[i, 1] = 0.0
-        if kind[i] != FLUID:
-            continue
-        gx = 0.0
-        gy = 0.0
-        cx = 0.0
-        cy = 0.0
-        near = surface[i]
-        cnt = 0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == REMOVED:
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            dr_out[i, 0] = 0.0
+            dr_out[i, 1] = 0.0
+            if kind[i] != FLUID:
                 continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            if r2 >= re2:
+            gx = 0.0
+            gy = 0.0
+            cx = 0.0
+            cy = 0.0
+            near = surface[i]
+            cnt = 0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = max(rx * rx + ry * ry, _TINY)
+                if r2 >= re2:
+                    continue
+                cnt += 1
+                w = re / np.sqrt(r2) - 1.0
+                q = w / w0
+                q2 = q * q
+                f = (1.0 + r_anti * q2 * q2) * w / r2
+                gx += f * rx
+                gy += f * ry
+                cx += w * rx
+                cy += w * ry
+                if ops and kj == FLUID and surface[j]:
+                    near = True
+            if cnt < min_count:
                 continue
-            cnt += 1
-            w = re / np.sqrt(r2) - 1.0
-            q = w / w0
-            q2 = q * q
-            f = (1.0 + r_anti * q2 * q2) * w / r2
-            gx += f * rx
-            gy += f * ry
-            cx += w * rx
-            cy += w * ry
-            if ops and kj == FLUID and surface[j]:
-                near = True
-        if cnt < min_count:
-            continue
-        gx *= coef
-        gy *= coef
-        spd = np.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1])
-        d = amp * l0 * spd * dt
-        sx = -d * gx
-        sy = -d * gy
-        if near:
-            cn = np.sqrt(cx * cx + cy * cy)
-            if cn > 0.0:
-                nx = cx / cn
-                ny = cy / cn
-                dot = sx * nx + sy * ny
-                sx -= dot * nx
-                sy -= dot * ny
-        s = np.sqrt(sx * sx + sy * sy)
-        if s > max_shift:
-            sx *= max_shift / s
-            sy *= max_shift / s
-        dr_out[i, 0] = sx
-        dr_out[i, 1] = sy
+            gx *= coef
+            gy *= coef
+            spd = np.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1])
+            d = amp * l0 * spd * dt
+            sx = -d * gx
+            sy = -d * gy
+            if near:
+                cn = np.sqrt(cx * cx + cy * cy)
+                if cn > 0.0:
+                    nx = cx / cn
+                    ny = cy / cn
+                    dot = sx * nx + sy * ny
+                    sx -= dot * nx
+                    sy -= dot * ny
+            s = np.sqrt(sx * sx + sy * sy)
+            if s > max_shift:
+                sx *= max_shift / s
+                sy *= max_shift / s
+            dr_out[i, 0] = sx
+            dr_out[i, 1] = sy
 
 
 @pjit
@@ -104,34 +106,36 @@ def shift_apply(pos, vel, kind, start, nbr, re, coef, taylor, dr, vel_out):
     into ``vel_out`` (then copied back by the caller)."""
     npart = pos.shape[0]
     re2 = re * re
-    for i in prange(npart):
-        vel_out[i, 0] = vel[i, 0]
-        vel_out[i, 1] = vel[i, 1]
-        if not taylor or (dr[i, 0] == 0.0 and dr[i, 1] == 0.0):
-            continue
-        axx = 0.0
-        axy = 0.0
-        ayx = 0.0
-        ayy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            vel_out[i, 0] = vel[i, 0]
+            vel_out[i, 1] = vel[i, 1]
+            if not taylor or (dr[i, 0] == 0.0 and dr[i, 1] == 0.0):
                 continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            if r2 >= re2:
-                continue
-            f = (re / np.sqrt(r2) - 1.0) / r2
-            du = vel[j, 0] - vel[i, 0]
-            dv = vel[j, 1] - vel[i, 1]
-            axx += f * du * rx
-            axy += f * du * ry
-            ayx += f * dv * rx
-            ayy += f * dv * ry
-        vel_out[i, 0] = vel[i, 0] + coef * (axx * dr[i, 0] + axy * dr[i, 1])
-        vel_out[i, 1] = vel[i, 1] + coef * (ayx * dr[i, 0] + ayy * dr[i, 1])
+            axx = 0.0
+            axy = 0.0
+            ayx = 0.0
+            ayy = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = max(rx * rx + ry * ry, _TINY)
+                if r2 >= re2:
+                    continue
+                f = (re / np.sqrt(r2) - 1.0) / r2
+                du = vel[j, 0] - vel[i, 0]
+                dv = vel[j, 1] - vel[i, 1]
+                axx += f * du * rx
+                axy += f * du * ry
+                ayx += f * dv * rx
+                ayy += f * dv * ry
+            vel_out[i, 0] = vel[i, 0] + coef * (axx * dr[i, 0] + axy * dr[i, 1])
+            vel_out[i, 1] = vel[i, 1] + coef * (ayx * dr[i, 0] + ayy * dr[i, 1])
 
 
 @pjit
@@ -151,45 +155,47 @@ def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, restore, 
     velocities are those after the pressure correction (``vel`` + ``du``)."""
     npart = pos.shape[0]
     d2 = dist * dist
-    for i in prange(npart):
-        ds_out[i, 0] = 0.0
-        ds_out[i, 1] = 0.0
-        ki = kind[i]
-        if ki != FLUID and ki != TIMBER:
-            continue
-        bx = 0.0
-        by = 0.0
-        uix = vel[i, 0] + du[i, 0]
-        uiy = vel[i, 1] + du[i, 1]
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == REMOVED:
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            ds_out[i, 0] = 0.0
+            ds_out[i, 1] = 0.0
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
                 continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = rx * rx + ry * ry
-            if r2 >= d2:
-                continue
-            r = np.sqrt(max(r2, _TINY))
-            ex = rx / r
-            ey = ry / r
-            mobile = kj == FLUID or kj == TIMBER
-            if mobile:
-                ujx = vel[j, 0] + du[j, 0]
-                ujy = vel[j, 1] + du[j, 1]
-                f = rho_i[j] / (rho_i[i] + rho_i[j])
-            else:
-                ujx = vel[j, 0]
-                ujy = vel[j, 1]
-                f = 1.0
-            vn = (ujx - uix) * ex + (ujy - uiy) * ey
-            need = restore * (dist - r) / dt - vn
-            if need > 0.0:
-                bx -= f * need * ex
-                by -= f * need * ey
-        ds_out[i, 0] = bx
-        ds_out[i, 1] = by
+            bx = 0.0
+            by = 0.0
+            uix = vel[i, 0] + du[i, 0]
+            uiy = vel[i, 1] + du[i, 1]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = rx * rx + ry * ry
+                if r2 >= d2:
+                    continue
+                r = np.sqrt(max(r2, _TINY))
+                ex = rx / r
+                ey = ry / r
+                mobile = kj == FLUID or kj == TIMBER
+                if mobile:
+                    ujx = vel[j, 0] + du[j, 0]
+                    ujy = vel[j, 1] + du[j, 1]
+                    f = rho_i[j] / (rho_i[i] + rho_i[j])
+                else:
+                    ujx = vel[j, 0]
+                    ujy = vel[j, 1]
+                    f = 1.0
+                vn = (ujx - uix) * ex + (ujy - uiy) * ey
+                need = restore * (dist - r) / dt - vn
+                if need > 0.0:
+                    bx -= f * need * ex
+                    by -= f * need * ey
+            ds_out[i, 0] = bx
+            ds_out[i, 1] = by
 
 
 @pjit
@@ -201,19 +207,30 @@ def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, 
     p^_i = p_i. Where det M_i < ``det_min`` / d^2 (a truncated neighbourhood) the standard d I is used."""
     npart = pos.shape[0]
     re2 = re_grad * re_grad
-    for i in prange(npart):
-        du_out[i, 0] = 0.0
-        du_out[i, 1] = 0.0
-        ki = kind[i]
-        if ki != FLUID and ki != TIMBER:
-            continue
-        gx = 0.0
-        gy = 0.0
-        mxx = 0.0
-        mxy = 0.0
-        myy = 0.0
-        pi = p[i]
-        if use_min:
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            du_out[i, 0] = 0.0
+            du_out[i, 1] = 0.0
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
+                continue
+            gx = 0.0
+            gy = 0.0
+            mxx = 0.0
+            mxy = 0.0
+            myy = 0.0
+            pi = p[i]
+            if use_min:
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED:
+                        continue
+                    rx = pos[j, 0] - pos[i, 0]
+                    ry = pos[j, 1] - pos[i, 1]
+                    if rx * rx + ry * ry < re2:
+                        pi = min(pi, p[j])
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 kj = kind[j]
@@ -221,36 +238,27 @@ def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, 
                     continue
                 rx = pos[j, 0] - pos[i, 0]
                 ry = pos[j, 1] - pos[i, 1]
-                if rx * rx + ry * ry < re2:
-                    pi = min(pi, p[j])
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if kj == DUMMY or kj == REMOVED:
-                continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            r2 = max(rx * rx + ry * ry, _TINY)
-            if r2 >= re2:
-                continue
-            w = (re_grad / np.sqrt(r2) - 1.0) / r2
-            f = (p[j] - pi) * w
-            gx += f * rx
-            gy += f * ry
-            mxx += w * rx * rx
-            mxy += w * rx * ry
-            myy += w * ry * ry
-        mxx /= n0
-        mxy /= n0
-        myy /= n0
-        gx /= n0
-        gy /= n0
-        det = mxx * myy - mxy * mxy
-        if det > det_min / (dim * dim):
-            cx = (myy * gx - mxy * gy) / det
-            cy = (-mxy * gx + mxx * gy) / det
-        else:
-            cx = dim * gx
-            cy = dim * gy
-        du_out[i, 0] = -dt * inv_rho[i] * cx
-        du_out[i, 1] = -dt * inv_rho[i] * cy
+                r2 = max(rx * rx + ry * ry, _TINY)
+                if r2 >= re2:
+                    continue
+                w = (re_grad / np.sqrt(r2) - 1.0) / r2
+                f = (p[j] - pi) * w
+                gx += f * rx
+                gy += f * ry
+                mxx += w * rx * rx
+                mxy += w * rx * ry
+                myy += w * ry * ry
+            mxx /= n0
+            mxy /= n0
+            myy /= n0
+            gx /= n0
+            gy /= n0
+            det = mxx * myy - mxy * mxy
+            if det > det_min / (dim * dim):
+                cx = (myy * gx - mxy * gy) / det
+                cy = (-mxy * gx + mxx * gy) / det
+            else:
+                cx = dim * gx
+                cy = dim * gy
+            du_out[i, 0] = -dt * inv_rho[i] * cx
+            du_out[i, 1] = -dt * inv_rho[i] * cy
