@@ -77,3 +77,42 @@ def test_dot_is_exact_to_round_off():
     rng = np.random.default_rng(0)
     a, b = rng.normal(size=(2, 100_003))
     assert abs(la.dot(a, b) - float(np.dot(a, b))) < 1e-10 * np.abs(a * b).sum()
+
+
+def test_parallel_chunks_cover_every_row_once_and_spread_over_the_range():
+    """The chunk order of the parallel loops (kernels.jit.spread) is a permutation of the chunks, and a
+    contiguous half of the loop's iterations (one of two threads) takes every other chunk."""
+    from mpsflood.kernels.jit import CHUNKS, chunk_lo, interleave, spread
+
+    order = [spread(s) for s in range(CHUNKS)]
+    assert sorted(order) == list(range(CHUNKS))
+    assert sorted(order[: CHUNKS // 2]) == list(range(0, CHUNKS, 2))
+    n = 1001
+    rows = [i for c in order for i in range(chunk_lo(n, c), chunk_lo(n, c + 1))]
+    assert sorted(rows) == list(range(n))
+    for nb in (1, 2, 7, 23, 32):
+        assert sorted(interleave(s, nb) for s in range(nb)) == list(range(nb))
+
+
+def test_one_and_two_threads_give_the_same_run_bit_for_bit():
+    """A dam break to 0.05 s (neighbour rebuilds, AMG setups, the solve, the gradient: every parallel loop) in a
+    fresh process with one thread and with two: identical positions, velocities and pressures."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import hashlib; from pathlib import Path; from mpsflood.config import loads; "
+            "from mpsflood.simulation import Simulation; "
+            "c = loads(Path('configs/dambreak.toml').read_text(), ['time.end=0.05'], source='dambreak'); "
+            "s = Simulation(c); s.run(None); m = s.model; "
+            "print(m.steps, hashlib.sha256(m.pos.tobytes() + m.vel.tobytes() + m.p.tobytes()).hexdigest())")
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = []
+    for th in ("1", "2"):
+        env = dict(os.environ, NUMBA_NUM_THREADS=th, OPENBLAS_NUM_THREADS="1")
+        r = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, capture_output=True, text=True,
+                           timeout=600)
+        assert r.returncode == 0, r.stderr[-2000:]
+        out.append(r.stdout.split()[-2:])
+    assert int(out[0][0]) > 10
+    assert out[0] == out[1]
