@@ -90,7 +90,7 @@ def test_shifting_regularises_a_disordered_lattice(ops):
         ks.shift_vectors(pos, vel, kind, surface, start, nbr, re, 2 / n0, 2.1, 0.2, 2.0, l0, 1e-3, 0.1 * l0, ops,
                          14, dr)
         assert np.hypot(dr[:, 0], dr[:, 1]).max() <= 0.1 * l0 * (1 + 1e-12)
-        ks.shift_positions(pos, dr)
+        km.advance_mobile(pos, dr, kind, 1.0)
     assert spread()[0] < 0.5 * s0
 
 

@@ -63,13 +63,25 @@ def _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, backward):
 
 
 @jit
-def _residual_restrict(ap, ai, ad, x, b, r, rp, ri, rd, bc, xc):
-    """r = b - A x, bc = R r, xc = 0 (serial)."""
-    for i in range(b.shape[0]):
-        s = b[i]
-        for k in range(ap[i], ap[i + 1]):
-            s -= ad[k] * x[ai[k]]
-        r[i] = s
+def _row_residual(ap, ai, ad, x, b, i):
+    """b_i - (A x)_i."""
+    s = b[i]
+    for k in range(ap[i], ap[i + 1]):
+        s -= ad[k] * x[ai[k]]
+    return s
+
+
+@jit
+def _zero_guess(x, xo):
+    for i in range(x.shape[0]):
+        x[i] = 0.0
+        xo[i] = 0.0
+
+
+@jit
+def _restrict(rp, ri, rd, r, bc, xc):
+    """bc = R r (the coarse right-hand side) and xc = 0 (the coarse guess), serially: a few entries a row (0.01 ms
+    at 6,000 rows)."""
     for i in range(bc.shape[0]):
         s = 0.0
         for k in range(rp[i], rp[i + 1]):
@@ -92,12 +104,9 @@ def _prolong(pp, pi, pd, xc, x, xo):
 @pjit
 def pre_smooth_restrict(ap, ai, ad, dg, x, b, xo, r, nb, rp, ri, rd, bc, xc):
     """The way down one level of the V-cycle, from a zero guess: one forward sweep from x = 0, r = b - A x,
-    bc = R r (the coarse right-hand side) and xc = 0 (the coarse guess). R is applied serially (a few entries
-    a row: 0.01 ms at 6,000 rows)."""
+    bc = R r and xc = 0."""
     n = b.shape[0]
-    for i in range(n):
-        x[i] = 0.0
-        xo[i] = 0.0
+    _zero_guess(x, xo)
     for s_ in prange(nb):  # odd and even blocks to the two halves of the range (jit.interleave)
         c = interleave(s_, nb)
         lo, hi = _block(n, nb, c)
@@ -105,29 +114,21 @@ def pre_smooth_restrict(ap, ai, ad, dg, x, b, xo, r, nb, rp, ri, rd, bc, xc):
     for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
         ch_ = spread(s_)
         for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
-            s = b[i]
-            for k in range(ap[i], ap[i + 1]):
-                s -= ad[k] * x[ai[k]]
-            r[i] = s
-    for i in range(bc.shape[0]):
-        s = 0.0
-        for k in range(rp[i], rp[i + 1]):
-            s += rd[k] * r[ri[k]]
-        bc[i] = s
-        xc[i] = 0.0
+            r[i] = _row_residual(ap, ai, ad, x, b, i)
+    _restrict(rp, ri, rd, r, bc, xc)
 
 
 @jit
 def pre_smooth_restrict_serial(ap, ai, ad, dg, x, b, xo, r, nb, rp, ri, rd, bc, xc):
     """:func:`pre_smooth_restrict` in one thread, for small levels."""
     n = b.shape[0]
-    for i in range(n):
-        x[i] = 0.0
-        xo[i] = 0.0
+    _zero_guess(x, xo)
     for c in range(nb):
         lo, hi = _block(n, nb, c)
         _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, False)
-    _residual_restrict(ap, ai, ad, x, b, r, rp, ri, rd, bc, xc)
+    for i in range(n):
+        r[i] = _row_residual(ap, ai, ad, x, b, i)
+    _restrict(rp, ri, rd, r, bc, xc)
 
 
 @pjit

@@ -49,10 +49,18 @@ def bin_particles(pos, active, cell, xmin, ymin, nx, ny, cell_of, order, cell_st
             fill[c] += 1
 
 
+@jit
+def _stencil(c, nx, ny):
+    """The cells searched around cell c: columns x0..x1 and rows y0..y1 (SUB cells each way, clipped)."""
+    cx = c % nx
+    cy = c // nx
+    return max(cx - SUB, 0), min(cx + SUB, nx - 1), max(cy - SUB, 0), min(cy + SUB, ny - 1)
+
+
 @pjit
 def count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2max, owner, counts):
-    """Neighbours of each particle that owns a row (``owner``); candidates come from three contiguous runs of
-    cell-sorted particles."""
+    """Neighbours of each particle that owns a row (``owner``); candidates come from 2 SUB + 1 contiguous runs
+    of cell-sorted particles (one per row of cells)."""
     n = pos.shape[0]
     for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
         ch_ = spread(s_)
@@ -61,14 +69,11 @@ def count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2max, owner, count
             if c < 0 or not owner[i]:
                 counts[i] = 0
                 continue
-            cx = c % nx
-            cy = c // nx
-            x0 = max(cx - SUB, 0)
-            x1 = min(cx + SUB, nx - 1)
+            x0, x1, y0, y1 = _stencil(c, nx, ny)
             xi = pos[i, 0]
             yi = pos[i, 1]
             k = 0
-            for yy in range(max(cy - SUB, 0), min(cy + SUB, ny - 1) + 1):
+            for yy in range(y0, y1 + 1):
                 for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
                     rx = spos[s, 0] - xi
                     ry = spos[s, 1] - yi
@@ -85,15 +90,12 @@ def fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2max, owner,
             c = cell_of[i]
             if c < 0 or not owner[i]:
                 continue
-            cx = c % nx
-            cy = c // nx
-            x0 = max(cx - SUB, 0)
-            x1 = min(cx + SUB, nx - 1)
+            x0, x1, y0, y1 = _stencil(c, nx, ny)
             xi = pos[i, 0]
             yi = pos[i, 1]
             k = start[i]
             end = start[i + 1]
-            for yy in range(max(cy - SUB, 0), min(cy + SUB, ny - 1) + 1):
+            for yy in range(y0, y1 + 1):
                 for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
                     j = order[s]
                     rx = spos[s, 0] - xi

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..kinds import DUMMY, FLUID, REMOVED, TIMBER
 from .jit import CHUNKS, chunk_lo, pjit, prange, spread
+from .mps import _min_near
 
 _TINY = 1e-24
 
@@ -139,13 +140,6 @@ def shift_apply(pos, vel, kind, start, nbr, re, coef, taylor, dr, vel_out):
 
 
 @pjit
-def shift_positions(pos, dr):
-    for i in prange(pos.shape[0]):
-        pos[i, 0] += dr[i, 0]
-        pos[i, 1] += dr[i, 1]
-
-
-@pjit
 def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, restore, du, ds_out):
     """Writes into ``ds_out`` (to be added to ``du``, the velocity correction of the step) the dynamic
     stabilization of every fluid and timber particle: for each neighbour j closer than ``dist`` (l_DS, m), the part
@@ -222,15 +216,7 @@ def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, 
             myy = 0.0
             pi = p[i]
             if use_min:
-                for k in range(start[i], start[i + 1]):
-                    j = nbr[k]
-                    kj = kind[j]
-                    if kj == DUMMY or kj == REMOVED:
-                        continue
-                    rx = pos[j, 0] - pos[i, 0]
-                    ry = pos[j, 1] - pos[i, 1]
-                    if rx * rx + ry * ry < re2:
-                        pi = min(pi, p[j])
+                pi = _min_near(pos, kind, p, start, nbr, re2, i)
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 kj = kind[j]

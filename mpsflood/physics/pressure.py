@@ -85,11 +85,11 @@ class Hierarchy:
                 nb=max(1, min(la.NBLK, n // 256))))
         for k in range(len(levels) - 1):  # the coarse level's vectors, seen from the fine one
             self._lv[k]["xc"], self._lv[k]["bc"] = self._lv[k + 1]["x"], self._lv[k + 1]["b"]
-        self._plan = []  # per level above the coarsest: its two kernels (serial when small), the level, R, P
+        self._plan = []  # per level above the coarsest: its two kernels (serial when small) and the level
         for L in self._lv[:-1]:
             small = L["x"].shape[0] < la.SERIAL_ROWS
             self._plan.append((la.pre_smooth_restrict_serial if small else la.pre_smooth_restrict,
-                               la.prolong_post_smooth_serial if small else la.prolong_post_smooth, L, L["R"], L["P"]))
+                               la.prolong_post_smooth_serial if small else la.prolong_post_smooth, L))
         self.Cinv = np.linalg.inv(levels[-1].A.toarray())
         self.levels = len(levels)
         self.complexity = sum(lv.A.nnz for lv in levels) / levels[0].A.nnz
@@ -116,15 +116,15 @@ class Hierarchy:
         lvs = self._lv
         top = lvs[0]
         top["b"][:] = rhs
-        for k, (down, _, L, R, _) in enumerate(self._plan):
+        for k, (down, _, L) in enumerate(self._plan):
             ap, ai, ad = op0 if k == 0 else L["op"]
-            down(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["r"], L["nb"], *R, L["bc"], L["xc"])
+            down(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["r"], L["nb"], *L["R"], L["bc"], L["xc"])
         last = lvs[-1]
         np.dot(self.Cinv, last["b"], out=last["x"])
         for k in range(len(self._plan) - 1, -1, -1):
-            _, up, L, _, P = self._plan[k]
+            _, up, L = self._plan[k]
             ap, ai, ad = op0 if k == 0 else L["op"]
-            up(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], *P, L["xc"])
+            up(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], *L["P"], L["xc"])
         return top["x"]
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray, x: np.ndarray, tol: float, maxiter: int, diag=None):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernels import mps as km
 from ..kernels import stabilize as ks
 
 _R_ANTI = 0.2  # Lind et al. (2012)'s anti-clumping term R (w_ij / w(l0))^4
@@ -36,7 +37,7 @@ class Shifting:
         if self.taylor:
             ks.shift_apply(m.pos, m.vel, m.kind, start, nbr, m.re_grad, m.dim / m.n0_grad, True, self.dr, self._vel)
             m.vel[:] = self._vel
-        ks.shift_positions(m.pos, self.dr)
+        km.advance_mobile(m.pos, self.dr, m.kind, 1.0)  # dr is zero but for fluid
 
 
 class DynamicStabilization:
