@@ -208,7 +208,10 @@ SCHEMA: dict[str, Any] = {
                     "PyAMG's own Ruge-Stuben cycle and CG, or SuperLU"),
         "tol": F(1e-6, 1e-14, 1e-2, "", "relative residual tolerance", lo_open=True),
         "maxiter": I(200, 1, 10000, "", "Krylov iteration limit"),
-        "amg_theta": F(0.5, 0.0, 0.99, "", "strength-of-connection threshold of the Ruge-Stuben coarsening"),
+        "amg_theta": F(0.15, 0.0, 0.99, "", "strength-of-connection threshold of the Ruge-Stuben coarsening"),
+        "amg_interpolation": S("direct", ("classical", "direct"),
+                               "Ruge-Stuben interpolation: 'classical' (PyAMG's default) or 'direct' (cheaper to "
+                               "build)"),
         "amg_reuse": I(16, 1, 1000, "steps", "rebuild the AMG hierarchy at most every this many steps (1: every step)"),
         "clamp_negative": B(True, "clamp negative pressure to zero after the solve"),
     },
@@ -250,6 +253,10 @@ SCHEMA: dict[str, Any] = {
         "compress": B(True, "zlib-compress the per-particle fields (lossless): on sg07 a third of the size for "
                       "2 ms more per record (0.3 % of the run); false writes them raw"),
         "complevel": I(1, 1, 9, "1", "zlib level of output.compress (1 fastest; 9 is 4x slower and 3 % smaller)"),
+        "checkpoint_every": I(10, 1, 1000000, "records", "write the checkpoint a resume starts from at every this "
+                              "many output records (record 0 included); the neighbour list, AMG hierarchy and warm "
+                              "start are rebuilt there, so a resumed run continues bit for bit. 1: at every record "
+                              "(the hierarchy then rebuilt at every record: 4-5 % slower on the peer dam break)"),
     },
     "events": {
         "enabled": B(True, "detect the outcomes of a channel run with a bridge (timber fates, jam, blocked, "

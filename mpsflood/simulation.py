@@ -162,6 +162,7 @@ class Simulation:
         m = self.model
         t_end = cfg.time.end if t_end is None else t_end
         interval = cfg.time.output_interval
+        every = cfg.output.checkpoint_every
         summ = Summary(path=getattr(writer, "path", ""))
         old = {}
         for s in (signal.SIGINT, signal.SIGTERM):
@@ -195,12 +196,17 @@ class Simulation:
                 self.check(dt)
                 if m.t >= target - 1e-12:
                     m.t = target
+                    # a checkpoint on the grid of output.checkpoint_every records; the caches are rebuilt there only
+                    # (a resume rebuilds them too), so a resumed run makes the same steps as the uninterrupted one
+                    ckpt = target == next_out and (krec + 1) % every == 0
                     if writer is not None:
                         tw = time.perf_counter()
                         writer.write(self.record())
-                        writer.checkpoint(m, writer.n - 1)
+                        if ckpt:
+                            writer.checkpoint(m, writer.n - 1)
                         m.timers.total["output"] += time.perf_counter() - tw
-                    m.reset_caches()
+                    if ckpt:
+                        m.reset_caches()
                     summ.records += 1
                     if on_record is not None:
                         on_record(self)

@@ -145,19 +145,23 @@ def test_sigkill_leaves_a_readable_file(tmp_path):
 
 
 def test_resume_matches_an_uninterrupted_run_with_inflow_and_outflow(tmp_path):
-    """Channel (soluble wall inflow, outflow active): a run stopped at 0.3 s and resumed to 0.6 s ends bit for
-    bit where the uninterrupted run does (caches are rebuilt at every record in both)."""
+    """Channel (soluble wall inflow, outflow active), a checkpoint every 2 records: a run stopped at 0.3 s holds
+    its newest checkpoint at 0.2 s; resumed from there to 0.6 s (record 0.3 s written again) it ends bit for bit
+    where the uninterrupted run does (caches are rebuilt at every checkpoint in both)."""
     base = [str(CONFIGS / "channel.toml"), "--set", "time.output_interval=0.1", "--set", "scene.channel.length=20",
             "--set", "scene.bridge.x=12", "--set", "scene.inflow.block_length=5",
-            "--set", "scene.outflow.tank_length=5"]
+            "--set", "scene.outflow.tank_length=5", "--set", "output.checkpoint_every=2"]
     full, part = tmp_path / "full.nc", tmp_path / "part.nc"
     r = mpsflood("run", *base, "--set", "time.end=0.6", "-o", str(full))
     assert r.returncode == 0, r.stderr
     r = mpsflood("run", *base, "--set", "time.end=0.3", "-o", str(part))
     assert r.returncode == 0, r.stderr
+    with netCDF4.Dataset(part) as b:
+        assert len(b["time"]) == 4
+        np.testing.assert_allclose(np.sort(b["ckpt_time"][:]), [0.0, 0.2], atol=1e-12)
     r = mpsflood("run", *base, "--set", "time.end=0.6", "--resume", str(part))
     assert r.returncode == 0, r.stderr
-    assert "resuming" in r.stderr
+    assert "resuming" in r.stderr and "(record 2)" in r.stderr
     with netCDF4.Dataset(full) as a, netCDF4.Dataset(part) as b:
         assert len(a["time"]) == len(b["time"]) == 7
         for name in ("x", "y", "u", "v", "p", "kind", "depth"):

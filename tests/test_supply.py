@@ -161,9 +161,10 @@ def test_channel_supply_drifts_with_the_flow_waits_for_a_clear_place_and_resumes
     scene's; n_removed counts only the outflow, not the water displaced by releases."""
     text = (CONFIGS / "channel.toml").read_text() + CHANNEL_SUPPLY
     full, part = tmp_path / "full.nc", tmp_path / "part.nc"
-    cfg = config.loads(text, CHANNEL + ["time.end=0.6"])
+    ck = ["output.checkpoint_every=3"]  # a checkpoint at 0.3 s, the second timber still waiting
+    cfg = config.loads(text, CHANNEL + ck + ["time.end=0.6"])
     assert run_to_file(cfg, full).exit_code == 0
-    assert run_to_file(config.loads(text, CHANNEL + ["time.end=0.3"]), part).exit_code == 0
+    assert run_to_file(config.loads(text, CHANNEL + ck + ["time.end=0.3"]), part).exit_code == 0
     assert run_to_file(cfg, part, resume=True).exit_code == 0
     d1, d2 = draws(cfg)
     assert d1.x == d2.x == pytest.approx(1.0 + max(0.05 * round(e.length / 0.1) for e in (d1, d2)))

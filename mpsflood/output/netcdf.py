@@ -216,8 +216,15 @@ def create_checkpoint_vars(ds, ntimber: int, supply: bool = False) -> None:
     ds["ckpt_time"][:] = np.nan
 
 
+def _ckpt_times(ds) -> np.ndarray:
+    t = ds["ckpt_time"][:]
+    return np.asarray(t.filled(np.nan) if np.ma.isMaskedArray(t) else t, float)
+
+
 def write_checkpoint(ds, model, record_index: int) -> None:
-    slot = record_index % 2
+    """Into the slot of the older checkpoint (an empty slot first), so the newest one stays intact meanwhile."""
+    times = _ckpt_times(ds)
+    slot = 0 if not np.isfinite(times[0]) else 1 if not np.isfinite(times[1]) else int(np.argmin(times))
     ds["ckpt_time"][slot] = np.nan
     ds.sync()
     ds["ckpt_pos"][slot] = model.pos
@@ -240,8 +247,7 @@ def read_checkpoint(ds) -> dict | None:
     """The newest complete checkpoint slot of an open dataset, or None."""
     if "ckpt_time" not in ds.variables:
         return None
-    times = np.asarray(ds["ckpt_time"][:].filled(np.nan) if np.ma.isMaskedArray(ds["ckpt_time"][:])
-                       else ds["ckpt_time"][:], float)
+    times = _ckpt_times(ds)
     if not np.isfinite(times).any():
         return None
     slot = int(np.nanargmax(times))

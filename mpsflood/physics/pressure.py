@@ -160,10 +160,11 @@ class Hierarchy:
 
 class PressureSolver:
     def __init__(self, method: str = "rs_cg", tol: float = 1e-8, maxiter: int = 200, reuse: int = 1,
-                 theta: float = 0.5):
+                 theta: float = 0.15, interpolation: str = "direct"):
         if method not in METHODS:
             raise ValueError(f"pressure solver {method!r}; allowed: {', '.join(METHODS)}")
         self.theta = theta
+        self.interpolation = interpolation
         self.method = method
         self.tol = tol
         self.maxiter = maxiter
@@ -202,7 +203,8 @@ class PressureSolver:
         if self.method == "sa_cg":
             self._ml = pyamg.smoothed_aggregation_solver(A, max_coarse=200)
         else:
-            self._ml = pyamg.ruge_stuben_solver(A, max_coarse=200, strength=("classical", {"theta": self.theta}))
+            self._ml = pyamg.ruge_stuben_solver(A, max_coarse=200, strength=("classical", {"theta": self.theta}),
+                                                interpolation=self.interpolation)
         self._h = None if self.method == "rs_cg_pyamg" else Hierarchy(self._ml)
         self._age = 0
         self._size = A.shape[0]

@@ -83,7 +83,8 @@ class Model:
         self.steps = 0
         self.timers = PhaseTimer()
         pr = cfg.pressure
-        self.solver = PressureSolver(pr.solver, pr.tol, pr.maxiter, pr.amg_reuse, pr.amg_theta)
+        self.solver = PressureSolver(pr.solver, pr.tol, pr.maxiter, pr.amg_reuse, pr.amg_theta,
+                                     pr.amg_interpolation)
         self.last_iters = 0
         self.last_residual = 0.0
         self.last_converged = True
@@ -315,7 +316,7 @@ class Model:
     def _warm_start(self, dt):
         """The CG's first guess: the pressure extrapolated linearly from the last two solutions (before the
         clamp), which saves about one iteration in seven; the last pressure when there is less history. The
-        history starts again at every output record (:meth:`reset_caches`), so a resumed run makes the same
+        history starts again at every checkpoint (:meth:`reset_caches`), so a resumed run makes the same
         guesses."""
         if self._history < 2:
             return self.p
@@ -399,8 +400,8 @@ class Model:
         self.reset_caches()
 
     def reset_caches(self) -> None:
-        """Forget the neighbour list and the AMG hierarchy. Done at every output record, so a run resumed from a
-        record continues exactly as the uninterrupted run did."""
+        """Forget the neighbour list, the AMG hierarchy and the warm start's history. Done at every checkpoint
+        (``output.checkpoint_every``), so a run resumed from one continues exactly as the uninterrupted run did."""
         self.nlist.invalidate()
         self.solver.reset()
         self._row = None
