@@ -212,6 +212,13 @@ SCHEMA: dict[str, Any] = {
         "amg_interpolation": S("direct", ("classical", "direct"),
                                "Ruge-Stuben interpolation: 'classical' (PyAMG's default) or 'direct' (cheaper to "
                                "build)"),
+        "amg_smoother": S("jacobi", ("jacobi", "gauss_seidel"),
+                          "smoother of the finest AMG level (the coarser ones: block Gauss-Seidel): 'jacobi' "
+                          "(damped, one pass before and after the coarse correction; every row independent, so it "
+                          "runs at the speed of a product on any thread count) or 'gauss_seidel' (block "
+                          "Gauss-Seidel, forward then backward)"),
+        "amg_jacobi_omega": F(0.9, 0.0, 0.99, "", "damping of amg_smoother = 'jacobi' (below 1 keeps the "
+                              "preconditioner positive definite)", lo_open=True),
         "amg_reuse": I(16, 1, 1000, "steps", "rebuild the AMG hierarchy at most every this many steps (1: every step)"),
         "clamp_negative": B(True, "clamp negative pressure to zero after the solve"),
     },

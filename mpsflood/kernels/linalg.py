@@ -4,7 +4,8 @@ PyAMG builds the Ruge-Stuben hierarchy (levels of CSR operators A, interpolation
 :class:`mpsflood.physics.pressure.Hierarchy` copies it and drives the V-cycle and the CG with these kernels.
 
 Determinism: every sum over rows is formed in order (the parallel loops write one row each), so results do
-not depend on how threads are scheduled, nor on the thread count. The smoother is a block ("hybrid")
+not depend on how threads are scheduled, nor on the thread count. The finest level is smoothed by damped
+Jacobi (default) or like the coarser levels; their smoother is a block ("hybrid")
 Gauss-Seidel over row blocks fixed by the level's size (at most ``NBLK``, none under 256 rows): inside a block
 it is Gauss-Seidel, across blocks it reads the values of the previous sweep (Jacobi), so blocks run in
 parallel and the result again does not depend on the thread count.
@@ -150,6 +151,41 @@ def prolong_post_smooth_serial(ap, ai, ad, dg, x, b, xo, nb, pp, pi, pd, xc):
     for c in range(nb):
         lo, hi = _block(n, nb, c)
         _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, True)
+
+
+@pjit
+def jacobi_down(ap, ai, ad, dg, omega, x, b, r, rp, ri, rd, bc, xc):
+    """The way down the finest level with a damped Jacobi smoother, from a zero guess: x = omega D^-1 b,
+    r = b - A x, bc = R r and xc = 0. Every row is independent (no sweep order), so both passes are plain parallel
+    row loops, at the cost of one product in all."""
+    n = b.shape[0]
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+            x[i] = omega * b[i] / dg[i]
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+            r[i] = _row_residual(ap, ai, ad, x, b, i)
+    _restrict(rp, ri, rd, r, bc, xc)
+
+
+@pjit
+def jacobi_up(ap, ai, ad, dg, omega, x, b, xo, pp, pi, pd, xc):
+    """The way up the finest level with damped Jacobi: x += P xc, then xo = x + omega D^-1 (b - A x) (the result
+    is in ``xo``)."""
+    n = x.shape[0]
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+            s = 0.0
+            for k in range(pp[i], pp[i + 1]):
+                s += pd[k] * xc[pi[k]]
+            x[i] += s
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+            xo[i] = x[i] + omega * _row_residual(ap, ai, ad, x, b, i) / dg[i]
 
 
 # Below SERIAL_ROWS rows a level runs in one thread: a parallel region costs more than it saves there, and with

@@ -65,8 +65,9 @@ class Hierarchy:
     """A PyAMG hierarchy as uint32/float64 arrays per level, and the V-cycle and CG over them
     (:mod:`mpsflood.kernels.linalg`)."""
 
-    def __init__(self, ml):
+    def __init__(self, ml, omega: float = 0.0):
         levels = ml.levels
+        self.omega = omega  # > 0: the finest level smoothed by Jacobi with this damping (else block Gauss-Seidel)
         u = np.uint32
 
         def csr(M):
@@ -109,20 +110,29 @@ class Hierarchy:
     def vcycle(self, op0, rhs):
         """M^-1 rhs: one V-cycle from a zero guess; level 0 is the current matrix ``op0`` (:meth:`finest`, its
         diagonal taken by :meth:`set_finest`), the coarser levels, R and P are the hierarchy's. Block
-        Gauss-Seidel forward before the coarse correction and backward after it, so M is symmetric; the coarsest
-        level is solved with its inverse. Two compiled calls a level (:func:`~mpsflood.kernels.linalg.
+        Gauss-Seidel forward before the coarse correction and backward after it, so M is symmetric; the finest
+        level with damped Jacobi before and after instead when ``omega`` > 0 (symmetric too, and positive
+        definite for omega < 1: the PPE matrix is diagonally dominant, so the eigenvalues of D^-1 A lie in (0, 2]);
+        the coarsest level is solved with its inverse. Two compiled calls a level (:func:`~mpsflood.kernels.linalg.
         pre_smooth_restrict`, :func:`~mpsflood.kernels.linalg.prolong_post_smooth`), in one thread on small
         levels. Returns level 0's work vector (overwritten by the next cycle)."""
         lvs = self._lv
         top = lvs[0]
         top["b"][:] = rhs
+        jac = self.omega > 0.0
         for k, (down, _, L) in enumerate(self._plan):
+            if k == 0 and jac:
+                la.jacobi_down(*op0, L["dg"], self.omega, L["x"], L["b"], L["r"], *L["R"], L["bc"], L["xc"])
+                continue
             ap, ai, ad = op0 if k == 0 else L["op"]
             down(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["r"], L["nb"], *L["R"], L["bc"], L["xc"])
         last = lvs[-1]
         np.dot(self.Cinv, last["b"], out=last["x"])
         for k in range(len(self._plan) - 1, -1, -1):
             _, up, L = self._plan[k]
+            if k == 0 and jac:
+                la.jacobi_up(*op0, L["dg"], self.omega, L["x"], L["b"], L["xo"], *L["P"], L["xc"])
+                return top["xo"]
             ap, ai, ad = op0 if k == 0 else L["op"]
             up(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], *L["P"], L["xc"])
         return top["x"]
@@ -160,11 +170,12 @@ class Hierarchy:
 
 class PressureSolver:
     def __init__(self, method: str = "rs_cg", tol: float = 1e-8, maxiter: int = 200, reuse: int = 1,
-                 theta: float = 0.15, interpolation: str = "direct"):
+                 theta: float = 0.15, interpolation: str = "direct", smoother: str = "jacobi", omega: float = 0.9):
         if method not in METHODS:
             raise ValueError(f"pressure solver {method!r}; allowed: {', '.join(METHODS)}")
         self.theta = theta
         self.interpolation = interpolation
+        self.omega = omega if smoother == "jacobi" else 0.0
         self.method = method
         self.tol = tol
         self.maxiter = maxiter
@@ -205,7 +216,7 @@ class PressureSolver:
         else:
             self._ml = pyamg.ruge_stuben_solver(A, max_coarse=200, strength=("classical", {"theta": self.theta}),
                                                 interpolation=self.interpolation)
-        self._h = None if self.method == "rs_cg_pyamg" else Hierarchy(self._ml)
+        self._h = None if self.method == "rs_cg_pyamg" else Hierarchy(self._ml, self.omega)
         self._age = 0
         self._size = A.shape[0]
         self.setups += 1

@@ -84,7 +84,7 @@ class Model:
         self.timers = PhaseTimer()
         pr = cfg.pressure
         self.solver = PressureSolver(pr.solver, pr.tol, pr.maxiter, pr.amg_reuse, pr.amg_theta,
-                                     pr.amg_interpolation)
+                                     pr.amg_interpolation, pr.amg_smoother, pr.amg_jacobi_omega)
         self.last_iters = 0
         self.last_residual = 0.0
         self.last_converged = True
