@@ -221,15 +221,17 @@ class PressureSolver:
         self._size = A.shape[0]
         self.setups += 1
 
-    def _cg(self, A, b, x0, diag=None):
-        """One preconditioned CG solve with the current hierarchy: (x, iterations)."""
+    def _cg(self, A, b, x0, bnorm, diag=None):
+        """One preconditioned CG solve with the current hierarchy: (x, iterations, relative residual). The compiled
+        CG's residual is its recursively updated one (it matches b - A x to round-off, about 1e-14 of ||b|| after
+        the few iterations here, and saves a product); PyAMG's own is recomputed."""
         if self._h is not None:
             x = x0.copy()
-            its, _ = self._h.solve(A, b, x, self.tol, self.maxiter, diag)
-            return x, int(its)
+            its, res = self._h.solve(A, b, x, self.tol, self.maxiter, diag)
+            return x, int(its), float(res)
         residuals: list = []
         x = self._ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=residuals)
-        return x, max(len(residuals) - 1, 0)
+        return x, max(len(residuals) - 1, 0), self._residual(A, b, x, bnorm)
 
     def _residual(self, A, b, x, bnorm):
         r = np.empty_like(b)
@@ -262,8 +264,7 @@ class PressureSolver:
             self._ml.levels[0].A = A
         t1 = time.perf_counter()
         self.setup_time += t1 - t0
-        x, its = self._cg(A, b, x0, diag)
-        res = self._residual(A, b, x, bnorm)
+        x, its, res = self._cg(A, b, x0, bnorm, diag)
         if not rebuild and (res > self.tol * 10 or (self._fresh_iters is not None and its > 2 * self._fresh_iters + 2)):
             # the reused hierarchy went stale: rebuild and solve again
             self.stale_setups += 1
@@ -271,9 +272,8 @@ class PressureSolver:
             self._setup(A)
             t3 = time.perf_counter()
             self.setup_time += t3 - t2
-            x, its2 = self._cg(A, b, x, diag)
+            x, its2, res = self._cg(A, b, x, bnorm, diag)
             its += its2
-            res = self._residual(A, b, x, bnorm)
             rebuild = True
         if rebuild:
             self._fresh_iters = its
