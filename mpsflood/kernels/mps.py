@@ -198,6 +198,7 @@ def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
     """
     npart = pos.shape[0]
     re2 = re_lap * re_lap
+    hl = a_hl != 0.0
     for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
         ch_ = spread(s_)
         for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
@@ -223,7 +224,9 @@ def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
                 if kj == DUMMY or kj == REMOVED:
                     continue
                 r = np.sqrt(r2)
-                c = a * (re_lap / r - 1.0) + a_hl * re_lap / (r2 * r)
+                c = a * (re_lap / r - 1.0)
+                if hl:  # loop-invariant: the standard Laplacian skips the second division
+                    c += a_hl * re_lap / (r2 * r)
                 diag += c
                 buf_idx[q] = row_of[j]  # written always, kept when j is an unknown (branch-free)
                 buf_dat[q] = -c
