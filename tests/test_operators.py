@@ -93,16 +93,24 @@ def test_divergence_of_linear_expansion():
     assert np.allclose(out[interior], 1.0, rtol=1e-10)
 
 
-def test_neighbour_list_matches_brute_force():
+@pytest.mark.parametrize("cap", [3, 64])
+def test_neighbour_list_matches_brute_force(cap):
+    """Every active pair within the radius and nothing else, rows only for the owners (the others are still found
+    as neighbours); a first guess of 3 neighbours a particle (most have about 20 here) overflows its slots and is
+    retried wider, with the same list."""
     rng = np.random.default_rng(1)
     pos = rng.uniform(0, 1, size=(400, 2))
     active = rng.uniform(size=400) > 0.1
-    start, nbr = kn.build(pos, active, 0.13)
+    owner = active & (rng.uniform(size=400) > 0.2)
+    start, nbr, most = kn.build_sized(pos, active, 0.13, owner, cap)
     d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
+    want_all = [set(np.flatnonzero((d[i] < 0.13) & active & (np.arange(400) != i)).tolist()) for i in range(400)]
+    assert most == max(len(w) for w, o in zip(want_all, owner) if o)
+    assert most > cap or cap == 64
     for i in range(400):
         got = set(nbr[start[i]:start[i + 1]].tolist())
-        want = set(np.flatnonzero((d[i] < 0.13) & active & (np.arange(400) != i)).tolist()) if active[i] else set()
-        assert got == want
+        assert got == (want_all[i] if owner[i] else set())
+        assert len(got) == start[i + 1] - start[i]
 
 
 def _two_blocks(gap, l0=0.1):

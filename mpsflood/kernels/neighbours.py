@@ -57,10 +57,27 @@ def _stencil(c, nx, ny):
     return max(cx - SUB, 0), min(cx + SUB, nx - 1), max(cy - SUB, 0), min(cy + SUB, ny - 1)
 
 
+@jit
+def active_bounds(pos, active):
+    """(xmin, ymin, xmax, ymax) over the active particles."""
+    x0 = y0 = np.inf
+    x1 = y1 = -np.inf
+    for i in range(pos.shape[0]):
+        if active[i]:
+            x0 = min(x0, pos[i, 0])
+            x1 = max(x1, pos[i, 0])
+            y0 = min(y0, pos[i, 1])
+            y1 = max(y1, pos[i, 1])
+    return x0, y0, x1, y1
+
+
 @pjit
-def count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2max, owner, counts):
-    """Neighbours of each particle that owns a row (``owner``); candidates come from 2 SUB + 1 contiguous runs
-    of cell-sorted particles (one per row of cells)."""
+def fill_strided(pos, spos, cell_of, order, cell_start, nx, ny, r2max, owner, cap, buf, counts):
+    """Neighbours of each particle that owns a row (``owner``) into its fixed-width slot of ``buf`` (``cap`` + 1
+    entries from i (cap + 1)), in one pass; ``counts[i]`` gets their number, which may exceed ``cap`` (the caller
+    then retries wider). Candidates come from 2 SUB + 1 contiguous runs of cell-sorted particles (one per row of
+    cells). Branch-free: every candidate is written at the next free slot, clamped to the slot's last entry, and
+    the slot is kept only if it is a neighbour."""
     n = pos.shape[0]
     for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
         ch_ = spread(s_)
@@ -72,39 +89,29 @@ def count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2max, owner, count
             x0, x1, y0, y1 = _stencil(c, nx, ny)
             xi = pos[i, 0]
             yi = pos[i, 1]
+            base = i * (cap + 1)
             k = 0
-            for yy in range(y0, y1 + 1):
-                for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
-                    rx = spos[s, 0] - xi
-                    ry = spos[s, 1] - yi
-                    k += rx * rx + ry * ry < r2max
-            counts[i] = k - 1  # itself
-
-
-@pjit
-def fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2max, owner, start, nbr):
-    n = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
-            c = cell_of[i]
-            if c < 0 or not owner[i]:
-                continue
-            x0, x1, y0, y1 = _stencil(c, nx, ny)
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            k = start[i]
-            end = start[i + 1]
             for yy in range(y0, y1 + 1):
                 for s in range(cell_start[yy * nx + x0], cell_start[yy * nx + x1 + 1]):
                     j = order[s]
                     rx = spos[s, 0] - xi
                     ry = spos[s, 1] - yi
-                    # branch-free compaction: every candidate is written at the next free slot, and the slot is
-                    # kept only if it is a neighbour (the guard keeps a full row from spilling into the next)
-                    if k < end:
-                        nbr[k] = j
+                    buf[base + min(k, cap)] = j
                     k += (rx * rx + ry * ry < r2max) & (j != i)
+            counts[i] = k
+
+
+@pjit
+def compact_rows(buf, cap, start, nbr):
+    """nbr[start[i]:start[i + 1]] = the first entries of particle i's slot of ``buf``."""
+    n = start.shape[0] - 1
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+            base = i * (cap + 1)
+            k0 = start[i]
+            for t in range(start[i + 1] - k0):
+                nbr[k0 + t] = buf[base + t]
 
 
 def build(pos: np.ndarray, active: np.ndarray, radius: float, owner: np.ndarray | None = None
@@ -117,17 +124,22 @@ def build(pos: np.ndarray, active: np.ndarray, radius: float, owner: np.ndarray 
     Returns ``(start, nbr)``: the neighbours of i are ``nbr[start[i]:start[i + 1]]`` (start int64; nbr uint32,
     so that kernels index with it without numba's negative-index wrap-around, and the list is half the bytes).
     """
+    return build_sized(pos, active, radius, owner)[:2]
+
+
+def build_sized(pos, active, radius, owner=None, cap: int = 64):
+    """:func:`build` with a first guess ``cap`` of the most neighbours of a particle; returns (start, nbr, most),
+    ``most`` the most found (a good guess for the next build)."""
     n = pos.shape[0]
-    idx = np.flatnonzero(active)
     start = np.zeros(n + 1, np.int64)
-    if idx.size == 0:
-        return start, np.zeros(0, np.uint32)
-    p = pos[idx]
-    xmin, ymin = p.min(axis=0) - 1e-9
-    xmax, ymax = p.max(axis=0) + 1e-9
+    xmin, ymin, xmax, ymax = active_bounds(pos, active)
+    if not xmin <= xmax:  # no active particle
+        return start, np.zeros(0, np.uint32), 0
+    xmin -= 1e-9
+    ymin -= 1e-9
     cell = radius / SUB
-    nx = max(int((xmax - xmin) / cell) + 1, 1)
-    ny = max(int((ymax - ymin) / cell) + 1, 1)
+    nx = max(int((xmax + 1e-9 - xmin) / cell) + 1, 1)
+    ny = max(int((ymax + 1e-9 - ymin) / cell) + 1, 1)
     cell_of = np.empty(n, np.int64)
     order = np.empty(n, np.int64)
     cell_start = np.empty(nx * ny + 1, np.int64)
@@ -135,13 +147,20 @@ def build(pos: np.ndarray, active: np.ndarray, radius: float, owner: np.ndarray 
     if owner is None:
         owner = active
     counts = np.empty(n, np.int64)
+    spos = pos[order[: cell_start[-1]]]
     r2 = radius * radius
-    spos = pos[order[: idx.size]]
-    count_neighbours(pos, spos, cell_of, cell_start, nx, ny, r2, owner, counts)
+    cap = max(int(cap), 8)
+    while True:  # one pass into fixed-width slots; wider and again in the rare case that one overflowed
+        buf = np.empty(n * (cap + 1), NBR_DTYPE)
+        fill_strided(pos, spos, cell_of, order, cell_start, nx, ny, r2, owner, cap, buf, counts)
+        most = int(counts.max())
+        if most <= cap:
+            break
+        cap = int(most * 1.25) + 1
     np.cumsum(counts, out=start[1:])
     nbr = np.empty(start[-1], NBR_DTYPE)
-    fill_neighbours(pos, spos, cell_of, order, cell_start, nx, ny, r2, owner, start, nbr)
-    return start, nbr
+    compact_rows(buf, cap, start, nbr)
+    return start, nbr, most
 
 
 @jit
@@ -175,6 +194,7 @@ class VerletList:
         self._ref = None
         self._active = None
         self.builds = 0
+        self._cap = 64  # first guess of the most neighbours of a particle (the last build's most, plus a margin)
 
     def valid(self, pos) -> bool:
         """No active particle has moved half the skin since the build."""
@@ -184,7 +204,8 @@ class VerletList:
         self.start = None
 
     def build(self, pos, active, owner=None):
-        self.start, self.nbr = build(pos, active, self.rmax + self.skin, owner)
+        self.start, self.nbr, most = build_sized(pos, active, self.rmax + self.skin, owner, self._cap)
+        self._cap = most + most // 8 + 2
         if self._ref is None or self._ref.shape != pos.shape:
             self._ref = pos.copy()
         else:
