@@ -81,9 +81,14 @@ def _zero_guess(x, xo):
 
 @jit
 def _restrict(rp, ri, rd, r, bc, xc):
-    """bc = R r (the coarse right-hand side) and xc = 0 (the coarse guess), serially: a few entries a row (0.01 ms
-    at 6,000 rows)."""
-    for i in range(bc.shape[0]):
+    """bc = R r (the coarse right-hand side) and xc = 0 (the coarse guess), serially (small levels)."""
+    _restrict_rows(rp, ri, rd, r, bc, xc, 0, bc.shape[0])
+
+
+@jit
+def _restrict_rows(rp, ri, rd, r, bc, xc, lo, hi):
+    """Rows [lo, hi) of bc = R r, and xc = 0 there."""
+    for i in range(lo, hi):
         s = 0.0
         for k in range(rp[i], rp[i + 1]):
             s += rd[k] * r[ri[k]]
@@ -116,7 +121,10 @@ def pre_smooth_restrict(ap, ai, ad, dg, x, b, xo, r, nb, rp, ri, rd, bc, xc):
         ch_ = spread(s_)
         for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
             r[i] = _row_residual(ap, ai, ad, x, b, i)
-    _restrict(rp, ri, rd, r, bc, xc)
+    nc = bc.shape[0]
+    for s_ in prange(CHUNKS):  # the restriction in parallel too
+        ch_ = spread(s_)
+        _restrict_rows(rp, ri, rd, r, bc, xc, chunk_lo(nc, ch_), chunk_lo(nc, ch_ + 1))
 
 
 @jit
@@ -167,7 +175,10 @@ def jacobi_down(ap, ai, ad, dg, omega, x, b, r, rp, ri, rd, bc, xc):
         ch_ = spread(s_)
         for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
             r[i] = _row_residual(ap, ai, ad, x, b, i)
-    _restrict(rp, ri, rd, r, bc, xc)
+    nc = bc.shape[0]
+    for s_ in prange(CHUNKS):  # the restriction in parallel too
+        ch_ = spread(s_)
+        _restrict_rows(rp, ri, rd, r, bc, xc, chunk_lo(nc, ch_), chunk_lo(nc, ch_ + 1))
 
 
 @pjit
