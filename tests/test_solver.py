@@ -33,11 +33,15 @@ def _ppe(nside=41, seed=0):
     return A, b
 
 
-@pytest.mark.parametrize("method", ["rs_cg", "sa_cg", "rs_cg_pyamg"])
-def test_amg_cg_matches_direct_solve(method):
-    """Relative residual at the tolerance asked, solution within 10x the tolerance of SuperLU's."""
+@pytest.mark.parametrize("method,smoother,interpolation,theta", [
+    ("rs_cg", "jacobi", "direct", 0.15), ("rs_cg", "gauss_seidel", "direct", 0.15),
+    ("rs_cg", "jacobi", "classical", 0.5), ("rs_cg", "gauss_seidel", "classical", 0.5),
+    ("sa_cg", "jacobi", "direct", 0.15), ("rs_cg_pyamg", "jacobi", "direct", 0.15)])
+def test_amg_cg_matches_direct_solve(method, smoother, interpolation, theta):
+    """Relative residual at the tolerance asked, solution within 10x the tolerance of SuperLU's, for either
+    smoother of the finest level and either Ruge-Stuben setting (today's default first, the earlier one third)."""
     A, b = _ppe()
-    s = PressureSolver(method, tol=1e-8, maxiter=200)
+    s = PressureSolver(method, tol=1e-8, maxiter=200, theta=theta, interpolation=interpolation, smoother=smoother)
     x, its, res, ok = s.solve(A, b, np.zeros_like(b))
     xd = spla.spsolve(A.tocsc(), b)
     assert ok and res <= 1e-8 * 10
@@ -56,10 +60,14 @@ def test_reused_hierarchy_still_solves_a_changed_matrix():
     assert np.linalg.norm(A2 @ x - b) / np.linalg.norm(b) < 1e-7
 
 
-def test_vcycle_is_a_symmetric_preconditioner():
-    """CG needs a symmetric M: forward block Gauss-Seidel before, backward after: <M u, v> = <u, M v>."""
+@pytest.mark.parametrize("omega", [0.0, 0.9])
+def test_vcycle_is_a_symmetric_preconditioner(omega):
+    """CG needs a symmetric positive definite M: forward block Gauss-Seidel before, backward after (omega 0), or
+    damped Jacobi before and after on the finest level (omega 0.9): <M u, v> = <u, M v>, <M u, u> > 0."""
     A, _ = _ppe()
-    h = Hierarchy(pyamg.ruge_stuben_solver(A.sorted_indices(), max_coarse=200))
+    ml = pyamg.ruge_stuben_solver(A.sorted_indices(), max_coarse=200, strength=("classical", {"theta": 0.15}),
+                                  interpolation="direct")
+    h = Hierarchy(ml, omega)
     rng = np.random.default_rng(5)
     u, v = rng.normal(size=(2, A.shape[0]))
     op0 = h.finest(A)
