@@ -105,7 +105,7 @@ def test_neighbour_list_matches_brute_force(cap):
     start, nbr, most = kn.build_sized(pos, active, 0.13, owner, cap)
     d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
     want_all = [set(np.flatnonzero((d[i] < 0.13) & active & (np.arange(400) != i)).tolist()) for i in range(400)]
-    assert most == max(len(w) for w, o in zip(want_all, owner) if o)
+    assert most == max(len(w) for w, o in zip(want_all, owner, strict=True) if o)
     assert most > cap or cap == 64
     for i in range(400):
         got = set(nbr[start[i]:start[i + 1]].tolist())
