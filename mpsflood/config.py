@@ -173,6 +173,12 @@ SCHEMA: dict[str, Any] = {
         "count_ratio": F(0.85, 0.3, 1.0, "", "neighbour-count test: surface when N_i < ratio N0"),
         "centroid_offset": F(0.2, 0.01, 2.0, "l0", "centroid test: surface when the neighbourhood centroid lies "
                              "farther than this from the particle"),
+        "pressure": S("zero", ("zero", "extrapolated"),
+                      "Dirichlet value of a fluid surface particle: 'zero' at its centre (seed eq. 9), or "
+                      "'extrapolated': the linear profile through its interior neighbours' mean pressure that is "
+                      "zero surface_offset beyond it along its outward normal (the previous step's pressures)"),
+        "surface_offset": F(0.5, 0.0, 1.0, "l0", "free_surface.pressure = 'extrapolated': distance from a surface "
+                            "particle's centre to the surface, where p = 0"),
     },
     "collision": {
         "enabled": B(True, "pairwise collision model"),

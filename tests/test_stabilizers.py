@@ -8,6 +8,7 @@ from mpsflood import kinds as K
 from mpsflood.kernels import mps as km
 from mpsflood.kernels import neighbours as kn
 from mpsflood.kernels import stabilize as ks
+from mpsflood.kernels import surface as kf
 
 from .helpers import column_top, run
 from .test_operators import _lattice
@@ -32,7 +33,8 @@ def test_corrected_gradient_is_exact_for_a_linear_field_on_a_disordered_lattice(
     n0 = km.lattice_constants(3.1, 3.1, 3.1)[3]
     inv_rho = np.ones(len(pos))
     du = np.zeros_like(pos)
-    ks.pressure_gradient_corrected(pos, kind, p, start, nbr, re, n0, 2, 1.0, inv_rho, 0.3, False, du)
+    ks.pressure_gradient_corrected(pos, kind, p, start, nbr, re, n0, 2, 1.0, inv_rho, 0.3, False,
+                                   np.zeros(len(pos), bool), du)
     assert np.abs(-du[interior] - b).max() < 1e-9 * np.abs(b).max()
     km.pressure_gradient(pos, kind, -p, p, np.zeros(len(pos)), start, nbr, re, 2 / n0, 1.0, inv_rho, du)
     assert np.abs(-du[interior] - b).max() > 1e-2 * np.abs(b).max()
@@ -134,3 +136,52 @@ def test_corrected_gradient_ds_and_shifting_quiet_the_still_tank():
     base = _tank_speed()
     quiet = _tank_speed("pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops")
     assert quiet < 0.5 * base
+
+
+def test_extrapolated_surface_pressure_is_exact_for_a_hydrostatic_profile():
+    """free_surface.pressure = "extrapolated": on a lattice whose top row is the free surface and whose other
+    particles carry p = rho g (y_s + l0 / 2 - y) (zero l0 / 2 above the top row's centres), each top-row particle
+    more than re from the sides gets p_s = rho g l0 / 2 to 1e-9; a particle with no interior neighbour keeps 0."""
+    l0 = 0.02
+    nx, ny = 20, 10
+    ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    pos = np.column_stack([ix.ravel() * l0, iy.ravel() * l0]).astype(float)
+    pos = np.vstack([pos, [[0.5 * nx * l0, 30 * l0]]])  # a lone splash particle far above
+    n = len(pos)
+    kind = np.full(n, K.FLUID, np.int8)
+    ys = (ny - 1) * l0
+    surface = np.isclose(pos[:, 1], ys) | (pos[:, 1] > ys + l0)
+    rho_g = 1000.0 * 9.81
+    p = np.where(surface, 0.0, rho_g * (ys + 0.5 * l0 - pos[:, 1]))
+    re = 3.1 * l0
+    start, nbr = kn.build(pos, np.ones(n, bool), re)
+    ps = np.zeros(n)
+    kf.surface_values(pos, kind, surface, p, start, nbr, re, 0.5 * l0, 0.25 * l0, ps)
+    top = np.isclose(pos[:, 1], ys) & (pos[:, 0] > re) & (pos[:, 0] < (nx - 1) * l0 - re)
+    assert top.sum() >= 10
+    assert np.abs(ps[top] / (0.5 * rho_g * l0) - 1.0).max() < 1e-9
+    assert ps[-1] == 0.0 and np.all(ps[~surface] == 0.0)
+
+
+def test_extrapolated_surface_pressure_removes_the_dirichlet_offset_in_the_still_tank():
+    """The still tank (20 x 40) with the quiet set over 2-3 s: with p = 0 at the surface particles' centres the
+    bottom row reads about 1 % below rho g (H - y) (the surface sits l0 / 2 above those centres); with the
+    extrapolated surface pressure its time-mean error is within 0.6 % (measured +0.3 %) and its RMS error below
+    1 % (measured 0.3-0.4 %)."""
+    err = []
+
+    def rec(sim):
+        m = sim.model
+        if m.t > 2.0:
+            f = m.kind == K.FLUID
+            bot = f & (m.pos[:, 1] < m.l0)
+            c = sim.cfg
+            ref = c.physics.rho * c.physics.g * (c.scene.tank.fluid_height - m.pos[bot, 1])
+            err.append(np.mean(m.p[bot] / ref) - 1.0)
+
+    run("hydrostatic.toml", "time.end=3.0", "time.output_interval=0.02", "pressure.gradient=corrected",
+        "stabilization.ds=true", "shifting.scheme=ops", "pressure.source=mixed", "free_surface.pressure=extrapolated",
+        on_record=rec)
+    e = np.array(err)
+    assert abs(e.mean()) < 0.006
+    assert np.sqrt(np.mean(e ** 2)) < 0.01

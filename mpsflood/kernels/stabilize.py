@@ -193,9 +193,10 @@ def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, restore, 
 
 
 @pjit
-def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, inv_rho, det_min, use_min, du_out):
+def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, inv_rho, det_min, use_min, own,
+                                du_out):
     """du_i = -(dt / rho_i) (1 / n0) C_i sum_j (p_j - q_i) r_ij w / r^2 for fluid and timber particles, q_i = p^_i
-    (the neighbourhood minimum, seed eq. 3) when ``use_min``, else p_i; with the
+    (the neighbourhood minimum, seed eq. 3) when ``use_min`` and not ``own[i]``, else p_i; with the
     correction matrix C_i = M_i^-1, M_i = (1 / n0) sum_j w r_ij (x) r_ij / r^2 over the non-dummy neighbours
     (Khayyer & Gotoh 2011). On the initial lattice M = I / d, so C = d I and the operator is the standard one with
     p^_i = p_i. Where det M_i < ``det_min`` / d^2 (a truncated neighbourhood) the standard d I is used."""
@@ -215,7 +216,7 @@ def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, 
             mxy = 0.0
             myy = 0.0
             pi = p[i]
-            if use_min:
+            if use_min and not own[i]:
                 pi = _min_near(pos, kind, p, start, nbr, re2, i)
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]

@@ -24,6 +24,7 @@ from .bodies import Timbers
 from .boundaries import BedResistance, Inflow, Outflow, PolygonGuard, WallGuard
 from .pressure import PPEAssembler, PressureSolver
 from .shifting import DynamicStabilization, Shifting
+from .surface import SurfacePressure
 
 
 class PhaseTimer:
@@ -97,6 +98,10 @@ class Model:
         self.wallguard = WallGuard(scene.solids, self) if scene.solids else None
         self.polyguard = PolygonGuard(scene.polygons, self) if scene.polygons else None
         self.shifting = Shifting(cfg.shifting, self) if cfg.shifting.scheme != "none" else None
+        self.surface_p = SurfacePressure(cfg.free_surface, self) if cfg.free_surface.pressure != "zero" else None
+        # particles whose corrected gradient takes (p_j - p_i) rather than (p_j - p^_i): the fluid surface
+        # particles when their pressure is extrapolated (self.surface, whose flags are those of the step)
+        self._own_ref = self.surface if self.surface_p is not None else np.zeros(n, np.bool_)
         self.ds = DynamicStabilization(cfg.stabilization, self) if cfg.stabilization.ds else None
         self._visc_coef = 2 * self.dim * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
@@ -267,6 +272,9 @@ class Model:
         src = self._source(pos, vstar, kind, start, nbr, dt)
         if self._contact is not None:  # a solid-solid gap pushes when it closes, never pulls
             np.maximum(src, 0.0, out=src, where=self._contact)
+        if self.surface_p is not None:  # the surface particles' known pressures
+            self.surface_p.values(start, nbr)
+            self.surface_p.add_rhs(unk, start, nbr, *self._fill_a, src)
         A, b, x0 = self._ppe.assemble(pos, kind, row_of, rows, unk, start, nbr, self.re_lap, *self._fill_a,
                                       diag_add, self._lap_a * self.n0_lap + diag_add, src, self._warm_start(dt))
         tm.lap("assembly")
@@ -275,6 +283,8 @@ class Model:
         self.last_matrix = A
         self._raw, self._raw_prev = self._raw_prev, self._raw
         km.scatter_pressure(rows, unk, x, pr.clamp_negative, self.p, self._raw)
+        if self.surface_p is not None:
+            self.surface_p.impose()
         self._history = min(self._history + 1, 2)
         self._dt_prev = dt
         self.last_iters, self.last_residual, self.last_converged = its, res, ok
@@ -368,7 +378,7 @@ class Model:
         (:func:`mpsflood.kernels.stabilize.pressure_gradient_corrected`)."""
         ks.pressure_gradient_corrected(self.pos, self.kind, self.p, start, nbr, self.re_grad, self.n0_grad,
                                        self.dim, dt, self._inv_rho, self.cfg.pressure.correction_det, True,
-                                       self._dv)
+                                       self._own_ref, self._dv)
 
     # --- checkpoints ---------------------------------------------------------------------------------------
     def restore(self, ck: dict) -> None:

@@ -1,0 +1,100 @@
+"""Free-surface pressure placed at the surface itself rather than at the surface particles' centres.
+
+Seed eq. 9 gives a surface particle p = 0 at its centre, but the water it stands for reaches about l0 / 2
+beyond it (a particle is the volume l0^2 around its centre), so the whole pressure field is shifted by
+rho g l0 / 2 (a still tank of 40 rows reads 1.3 % low at the bottom). With ``free_surface.pressure =
+"extrapolated"`` each fluid surface particle i instead gets the Dirichlet value of the linear profile that is
+zero a distance delta (``free_surface.surface_offset``, 0.5 l0) beyond it along its outward normal and passes
+through its interior neighbours' kernel-weighted mean pressure pbar_i at their mean depth dbar_i below it:
+
+    p_s,i = pbar_i delta / (delta + dbar_i),
+
+n_i = -sum_j w r_ij / |sum_j w r_ij| (the side away from the neighbourhood centroid), dbar_i = -sum_j w r_ij . n_i
+/ sum_j w, both over the non-surface, non-dummy neighbours, with the pressures of the previous step (lagged by
+one step, so the matrix stays symmetric). A particle with no such neighbour, or with dbar_i < 0.25 l0 (a
+splash, a sideways neighbourhood), keeps p = 0; p_s,i is never above pbar_i. The known values enter the
+unknowns' rows as sum_j c_ij p_s,j on the right-hand side (:func:`dirichlet_rhs`).
+
+Conventions as in :mod:`mpsflood.kernels.mps`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
+from .jit import CHUNKS, chunk_lo, pjit, prange, spread
+
+_TINY = 1e-24
+
+
+@pjit
+def surface_values(pos, kind, surface, p_prev, start, nbr, re, delta, dmin, ps_out):
+    """p_s of every fluid surface particle into ``ps_out`` (0 for the rest), from the previous pressures
+    ``p_prev``; ``re`` the kernel radius, ``delta`` and ``dmin`` in m."""
+    npart = pos.shape[0]
+    re2 = re * re
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            ps_out[i] = 0.0
+            if kind[i] != FLUID or not surface[i]:
+                continue
+            cx = 0.0
+            cy = 0.0
+            sw = 0.0
+            sp = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED or surface[j]:
+                    continue
+                if kj != FLUID and kj != TIMBER and kj != WALL and kj != INFLOW:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = max(rx * rx + ry * ry, _TINY)
+                if r2 >= re2:
+                    continue
+                w = re / np.sqrt(r2) - 1.0
+                cx += w * rx
+                cy += w * ry
+                sw += w
+                sp += w * p_prev[j]
+            cn = np.sqrt(cx * cx + cy * cy)
+            if sw <= 0.0 or cn <= 0.0:
+                continue
+            dbar = cn / sw  # -sum w r_ij . n / sum w with n = -c / |c|
+            pbar = sp / sw
+            if dbar < dmin or pbar <= 0.0:
+                continue
+            ps_out[i] = pbar * delta / (delta + dbar)
+
+
+@pjit
+def dirichlet_rhs(pos, kind, unk, ps, start, nbr, re_lap, a, a_hl, src):
+    """src_i += sum_j c_ij ps_j for every unknown i over its non-unknown neighbours j with a known value ps_j
+    (c_ij = a w + a_hl re / r^3, the pair coefficient of :func:`mpsflood.kernels.mps.ppe_rows`)."""
+    npart = pos.shape[0]
+    re2 = re_lap * re_lap
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            if not unk[i]:
+                continue
+            acc = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if unk[j] or ps[j] == 0.0:
+                    continue
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = max(rx * rx + ry * ry, _TINY)
+                if r2 >= re2:
+                    continue
+                r = np.sqrt(r2)
+                acc += (a * (re_lap / r - 1.0) + a_hl * re_lap / (r2 * r)) * ps[j]
+            src[i] += acc
