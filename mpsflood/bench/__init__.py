@@ -277,6 +277,7 @@ def plot_work_precision(points, err_key, path, title):
 
 
 # --- pressure-scheme variants (issue: improved schemes) and stabilisers (issue 15) -----------------------------
+QUIET = ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops", "pressure.source=mixed"]
 VARIANTS = [
     ("standard", []),
     ("standard + hl", ["pressure.laplacian=hl"]),
@@ -299,6 +300,11 @@ VARIANTS = [
     ("corrected + ds + ops + mixed", ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops",
                                       "pressure.source=mixed"]),
     ("ds, full restoration", ["stabilization.ds=true", "stabilization.ds_restoration=1"]),
+    ("quiet + extrapolated surface", QUIET + ["free_surface.pressure=extrapolated"]),
+    ("quiet + extrapolated, ds 0.9 l0", QUIET + ["free_surface.pressure=extrapolated",
+                                                 "stabilization.ds_distance=0.9"]),
+    ("quiet + extrapolated, ds 1.0 l0", QUIET + ["free_surface.pressure=extrapolated",
+                                                 "stabilization.ds_distance=1.0"]),
 ]
 
 
@@ -359,8 +365,10 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
 
 IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps", "cmps + hs", "corrected", "ds",
                    "shifting ops", "ds + ops", "corrected + ds", "corrected + ds + lind", "corrected + ds + ops",
-                   "corrected + ds + ops + mixed", "ds, full restoration")
-SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "corrected + ds + ops + mixed")
+                   "corrected + ds + ops + mixed", "ds, full restoration", "quiet + extrapolated surface",
+                   "quiet + extrapolated, ds 0.9 l0", "quiet + extrapolated, ds 1.0 l0")
+SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "corrected + ds + ops + mixed",
+                 "quiet + extrapolated surface", "quiet + extrapolated, ds 0.9 l0")
 
 
 def noise(series, window=5):
