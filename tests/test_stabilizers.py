@@ -138,10 +138,12 @@ def test_corrected_gradient_ds_and_shifting_quiet_the_still_tank():
     assert quiet < 0.5 * base
 
 
-def test_extrapolated_surface_pressure_is_exact_for_a_hydrostatic_profile():
+@pytest.mark.parametrize("offset", [0.5, 0.25])
+def test_extrapolated_surface_pressure_is_exact_for_a_hydrostatic_profile(offset):
     """free_surface.pressure = "extrapolated": on a lattice whose top row is the free surface and whose other
-    particles carry p = rho g (y_s + l0 / 2 - y) (zero l0 / 2 above the top row's centres), each top-row particle
-    more than re from the sides gets p_s = rho g l0 / 2 to 1e-9; a particle with no interior neighbour keeps 0."""
+    particles carry p = rho g (y_s + delta - y) (zero delta = surface_offset l0 above the top row's centres), each
+    top-row particle more than re from the sides gets p_s = rho g delta to 1e-9; a particle with no interior
+    neighbour keeps 0."""
     l0 = 0.02
     nx, ny = 20, 10
     ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
@@ -152,14 +154,15 @@ def test_extrapolated_surface_pressure_is_exact_for_a_hydrostatic_profile():
     ys = (ny - 1) * l0
     surface = np.isclose(pos[:, 1], ys) | (pos[:, 1] > ys + l0)
     rho_g = 1000.0 * 9.81
-    p = np.where(surface, 0.0, rho_g * (ys + 0.5 * l0 - pos[:, 1]))
+    delta = offset * l0
+    p = np.where(surface, 0.0, rho_g * (ys + delta - pos[:, 1]))
     re = 3.1 * l0
     start, nbr = kn.build(pos, np.ones(n, bool), re)
     ps = np.zeros(n)
-    kf.surface_values(pos, kind, surface, p, start, nbr, re, 0.5 * l0, 0.25 * l0, ps)
+    kf.surface_values(pos, kind, surface, p, start, nbr, re, delta, 0.25 * l0, ps)
     top = np.isclose(pos[:, 1], ys) & (pos[:, 0] > re) & (pos[:, 0] < (nx - 1) * l0 - re)
     assert top.sum() >= 10
-    assert np.abs(ps[top] / (0.5 * rho_g * l0) - 1.0).max() < 1e-9
+    assert np.abs(ps[top] / (rho_g * delta) - 1.0).max() < 1e-9
     assert ps[-1] == 0.0 and np.all(ps[~surface] == 0.0)
 
 
