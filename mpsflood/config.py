@@ -204,6 +204,10 @@ SCHEMA: dict[str, Any] = {
         "correction_det": F(0.3, 0.0, 1.0, "", "gradient = 'corrected': a particle whose moment matrix has a "
                             "determinant below this fraction of the lattice value (a truncated neighbourhood) "
                             "keeps the standard operator"),
+        "min_radius": F(0.0, 0.0, 5.0, "l0", "gradient = 'corrected': radius of the neighbourhood minimum p^_i "
+                        "of the repulsion (p_i - p^_i) (0: the gradient radius re_grad, as seed eq. 3; 1.2: the four "
+                        "nearest lattice neighbours, a repulsion of rho g l0 instead of about 3 rho g l0 in still "
+                        "water)"),
         "laplacian": S("standard", ("standard", "hl"),
                        "PPE Laplacian: 'standard' (seed eq. 4-5) or 'hl' (higher order, Khayyer & Gotoh 2010)"),
         "mixed_gamma": F(0.01, 0.0, 1.0, "", "density-deviation weight of the mixed source"),

@@ -34,7 +34,7 @@ def test_corrected_gradient_is_exact_for_a_linear_field_on_a_disordered_lattice(
     inv_rho = np.ones(len(pos))
     du = np.zeros_like(pos)
     ks.pressure_gradient_corrected(pos, kind, p, start, nbr, re, n0, 2, 1.0, inv_rho, 0.3, False,
-                                   np.zeros(len(pos), bool), du)
+                                   np.zeros(len(pos), bool), re, du)
     assert np.abs(-du[interior] - b).max() < 1e-9 * np.abs(b).max()
     km.pressure_gradient(pos, kind, -p, p, np.zeros(len(pos)), start, nbr, re, 2 / n0, 1.0, inv_rho, du)
     assert np.abs(-du[interior] - b).max() > 1e-2 * np.abs(b).max()
@@ -188,3 +188,26 @@ def test_extrapolated_surface_pressure_removes_the_dirichlet_offset_in_the_still
     e = np.array(err)
     assert abs(e.mean()) < 0.006
     assert np.sqrt(np.mean(e ** 2)) < 0.01
+
+
+def test_a_near_minimum_quiets_the_still_tank():
+    """pressure.min_radius: with p^_i of the corrected gradient's repulsion taken over the four nearest lattice
+    neighbours (1.2 l0) instead of the whole 3.1 l0 neighbourhood, the repulsion in still water is rho g l0
+    instead of about 3 rho g l0, and the still tank's RMS fluid speed over 1-3 s (quiet set, extrapolated surface,
+    dynamic stabilization at 0.9 l0) drops to below 0.8 of the full-radius figure (measured 12 against 18 mm/s)."""
+    quiet = ("pressure.gradient=corrected", "stabilization.ds=true", "stabilization.ds_distance=0.9",
+             "shifting.scheme=ops", "pressure.source=mixed", "free_surface.pressure=extrapolated")
+    rms = {}
+    for r in (0.0, 1.2):
+        v = []
+
+        def rec(sim, v=v):
+            m = sim.model
+            if m.t > 1.0:
+                f = m.kind == K.FLUID
+                v.append(np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2))
+
+        run("hydrostatic.toml", "time.end=3.0", "time.output_interval=0.02", *quiet, f"pressure.min_radius={r}",
+            on_record=rec)
+        rms[r] = float(np.sqrt(np.mean(v)))
+    assert rms[1.2] < 0.8 * rms[0.0]

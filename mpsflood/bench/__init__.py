@@ -305,6 +305,12 @@ VARIANTS = [
                                                  "stabilization.ds_distance=0.9"]),
     ("quiet + extrapolated, ds 1.0 l0", QUIET + ["free_surface.pressure=extrapolated",
                                                  "stabilization.ds_distance=1.0"]),
+    ("quiet + extrapolated, ds 0.9 l0, min 1.2 l0", QUIET + ["free_surface.pressure=extrapolated",
+                                                             "stabilization.ds_distance=0.9",
+                                                             "pressure.min_radius=1.2"]),
+    ("quiet + extrapolated, ds 1.0 l0, min 1.2 l0", QUIET + ["free_surface.pressure=extrapolated",
+                                                             "stabilization.ds_distance=1.0",
+                                                             "pressure.min_radius=1.2"]),
 ]
 
 
@@ -366,9 +372,11 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
 IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps", "cmps + hs", "corrected", "ds",
                    "shifting ops", "ds + ops", "corrected + ds", "corrected + ds + lind", "corrected + ds + ops",
                    "corrected + ds + ops + mixed", "ds, full restoration", "quiet + extrapolated surface",
-                   "quiet + extrapolated, ds 0.9 l0", "quiet + extrapolated, ds 1.0 l0")
+                   "quiet + extrapolated, ds 0.9 l0", "quiet + extrapolated, ds 1.0 l0",
+                   "quiet + extrapolated, ds 0.9 l0, min 1.2 l0", "quiet + extrapolated, ds 1.0 l0, min 1.2 l0")
 SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "corrected + ds + ops + mixed",
-                 "quiet + extrapolated surface", "quiet + extrapolated, ds 0.9 l0")
+                 "quiet + extrapolated surface", "quiet + extrapolated, ds 0.9 l0",
+                 "quiet + extrapolated, ds 0.9 l0, min 1.2 l0")
 
 
 def noise(series, window=5):

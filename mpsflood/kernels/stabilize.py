@@ -194,14 +194,16 @@ def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, restore, 
 
 @pjit
 def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, inv_rho, det_min, use_min, own,
-                                du_out):
+                                re_min, du_out):
     """du_i = -(dt / rho_i) (1 / n0) C_i sum_j (p_j - q_i) r_ij w / r^2 for fluid and timber particles, q_i = p^_i
-    (the neighbourhood minimum, seed eq. 3) when ``use_min`` and not ``own[i]``, else p_i; with the
+    (the neighbourhood minimum of seed eq. 3, taken over the neighbours closer than ``re_min``, m) when
+    ``use_min`` and not ``own[i]``, else p_i; with the
     correction matrix C_i = M_i^-1, M_i = (1 / n0) sum_j w r_ij (x) r_ij / r^2 over the non-dummy neighbours
     (Khayyer & Gotoh 2011). On the initial lattice M = I / d, so C = d I and the operator is the standard one with
     p^_i = p_i. Where det M_i < ``det_min`` / d^2 (a truncated neighbourhood) the standard d I is used."""
     npart = pos.shape[0]
     re2 = re_grad * re_grad
+    rm2 = min(re_min, re_grad) ** 2
     for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
         ch_ = spread(s_)
         for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
@@ -217,7 +219,7 @@ def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, 
             myy = 0.0
             pi = p[i]
             if use_min and not own[i]:
-                pi = _min_near(pos, kind, p, start, nbr, re2, i)
+                pi = _min_near(pos, kind, p, start, nbr, rm2, i)
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 kj = kind[j]

@@ -124,6 +124,7 @@ class Model:
         self._unk = np.zeros(n, np.bool_)
         self._ppe = PPEAssembler()
         self._grad = getattr(self, f"_grad_{pr.gradient}")
+        self._re_min = pr.min_radius * l0 if pr.min_radius > 0 else self.re_grad  # p^ of the corrected gradient
         self.pmin = np.zeros(n)
         self._raw = np.zeros(n)  # the last two PPE solutions per particle (before the clamp) and the guess
         self._raw_prev = np.zeros(n)
@@ -378,7 +379,7 @@ class Model:
         (:func:`mpsflood.kernels.stabilize.pressure_gradient_corrected`)."""
         ks.pressure_gradient_corrected(self.pos, self.kind, self.p, start, nbr, self.re_grad, self.n0_grad,
                                        self.dim, dt, self._inv_rho, self.cfg.pressure.correction_det, True,
-                                       self._own_ref, self._dv)
+                                       self._own_ref, self._re_min, self._dv)
 
     # --- checkpoints ---------------------------------------------------------------------------------------
     def restore(self, ck: dict) -> None:
