@@ -369,6 +369,30 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
             "rms_fluctuation": worst("p_rms_error"), "mean_error_top": worst("p_mean_error_top")}
 
 
+def variant_costs(labels, t_end=0.6, repeats=3):
+    """Cost per step of each variant of :data:`VARIANTS` named in ``labels`` as a ratio to the default's: the
+    still tank to ``t_end``, the default and the variants alternated ``repeats`` times in one process after a
+    warm-up run each (compile excluded), the median of each; returns {label: (ms per step, ratio)}."""
+    from ..simulation import Simulation
+
+    sets = dict(VARIANTS)
+    names = ["standard"] + [n for n in labels if n != "standard"]
+
+    def one(ov):
+        cfg, _ = _config("hydrostatic.toml", [f"time.end={t_end}", f"time.output_interval={t_end}"] + ov)
+        summ = Simulation(cfg).run(None)
+        return 1e3 * (summ.wall - summ.compile_wall) / max(summ.steps, 1)
+
+    for n in names:
+        one(sets[n])
+    ms = {n: [] for n in names}
+    for _ in range(repeats):
+        for n in names:
+            ms[n].append(one(sets[n]))
+    base = float(np.median(ms["standard"]))
+    return {n: (float(np.median(ms[n])), float(np.median(ms[n])) / base) for n in names}
+
+
 IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps", "cmps + hs", "corrected", "ds",
                    "shifting ops", "ds + ops", "corrected + ds", "corrected + ds + lind", "corrected + ds + ops",
                    "corrected + ds + ops + mixed", "ds, full restoration", "quiet + extrapolated surface",
