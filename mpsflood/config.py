@@ -241,6 +241,14 @@ SCHEMA: dict[str, Any] = {
                             "(ds_distance - r) restored within the step on top of stopping its approach (1: all of "
                             "it, as Tsuruta et al.; that launches particles in the dam-break impact here)"),
     },
+    "initial": {
+        "relax_time": F(0.0, 0.0, 100.0, "s", "before t = 0, run the scene this long with the fluid velocities "
+                        "damped by relax_damping every step, then start from the relaxed arrangement at rest (the "
+                        "pressure kept); 0: start from the lattice. Closed scenes only (no inflow, drift supply, "
+                        "timbers or trap rules)"),
+        "relax_damping": F(0.01, 0.0, 1.0, "", "initial relaxation: fraction of the fluid velocity removed after "
+                           "every step", lo_open=True),
+    },
     "time": {
         "end": F(1.0, 0.0, 1e6, "s", "end time", lo_open=True),
         "cfl": F(0.2, 0.01, 0.5, "", "Courant number u_max dt / l0"),

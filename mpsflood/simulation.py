@@ -34,6 +34,8 @@ class Summary:
     status: str = "completed"
     phases: dict = field(default_factory=dict)
     compile_wall: float = 0.0
+    relax_wall: float = 0.0  # [initial] relaxation before t = 0 (compile included), not part of wall
+    relax_steps: int = 0
 
     @property
     def rate(self) -> float:
@@ -62,6 +64,13 @@ class Simulation:
         if self.model.timbers is not None:
             for tr in cfg.scene.trap:
                 self.model.timbers.add_trap(tr.time, list(tr.timbers))
+        self._relax_pending = cfg.initial.relax_time > 0.0
+        if self._relax_pending and (self.model.inflow is not None or self.model.supply is not None
+                                    or self.model.timbers is not None or cfg.scene.trap):
+            from .config import ConfigError
+
+            raise ConfigError("initial.relax_time", "needs a closed scene: no inflow, drift supply, timbers or "
+                              "trap rules")
         self.progress = progress
         self.log = log or (lambda s: print(s, file=sys.stderr))
         self._stop_signal = None
@@ -108,6 +117,32 @@ class Simulation:
             if sd.force:
                 rec[f"{sd.name}_force_x"], rec[f"{sd.name}_force_y"] = dg.solid_force(m.p, sd.faces, m.rho, m.g)
         return rec
+
+    # --- initial relaxation ---------------------------------------------------------------------------------
+    def relax(self) -> int:
+        """``[initial] relax_time``: run the model for relax_time with the fluid velocities multiplied by
+        (1 - relax_damping) after every step, then set them to zero and the clock and step count back to 0; the
+        particle arrangement (and the pressure, the next solve's first guess) is what the scheme settled into.
+        Done once, before the first record. Returns the steps it took."""
+        cfg = self.cfg.initial
+        m = self.model
+        keep = 1.0 - cfg.relax_damping
+        fluid = m.kind == K.FLUID
+        t = 0.0
+        n = 0
+        while t < cfg.relax_time - 1e-12:
+            dt = min(m.stable_dt(), cfg.relax_time - t)
+            m.step(dt)
+            self.check(dt)
+            m.vel[fluid] *= keep
+            t += dt
+            n += 1
+        m.vel[fluid] = 0.0
+        m.t = 0.0
+        m.steps = 0
+        m.reset_caches()
+        self._relax_pending = False
+        return n
 
     # --- checks --------------------------------------------------------------------------------------------
     def check(self, step_dt: float) -> None:
@@ -169,6 +204,10 @@ class Simulation:
                 old[s] = signal.signal(s, self._on_signal)
             except ValueError:  # not the main thread
                 pass
+        if self._relax_pending and m.steps == 0 and m.t == 0.0:
+            tr = time.perf_counter()
+            summ.relax_steps = self.relax()
+            summ.relax_wall = time.perf_counter() - tr
         t_wall0 = time.perf_counter()
         krec = round(m.t / interval)  # output times are krec * interval, computed the same way after a resume
         next_out = (krec + 1) * interval

@@ -278,6 +278,8 @@ def plot_work_precision(points, err_key, path, title):
 
 # --- pressure-scheme variants (issue: improved schemes) and stabilisers (issue 15) -----------------------------
 QUIET = ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops", "pressure.source=mixed"]
+# the quietest set that keeps the dam-break front (issue 15), and with the initial relaxation (closed scenes only)
+STILL = QUIET + ["free_surface.pressure=extrapolated", "stabilization.ds_distance=0.9", "pressure.min_radius=1.2"]
 VARIANTS = [
     ("standard", []),
     ("standard + hl", ["pressure.laplacian=hl"]),
@@ -311,6 +313,7 @@ VARIANTS = [
     ("quiet + extrapolated, ds 1.0 l0, min 1.2 l0", QUIET + ["free_surface.pressure=extrapolated",
                                                              "stabilization.ds_distance=1.0",
                                                              "pressure.min_radius=1.2"]),
+    ("still-water set, relaxed 2 s", STILL + ["initial.relax_time=2"]),
 ]
 
 
@@ -365,6 +368,7 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
     return {"case": "still_tank", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
             "wall_s": wall, "compile_s": summ.compile_wall, "steps": summ.steps, "t_end": t_end,
             "ms_per_step": 1e3 * wall / max(summ.steps, 1), "windows": wins,
+            "relax_s": summ.relax_wall, "relax_steps": summ.relax_steps,
             "rms_speed_max": worst("rms_speed"), "mean_error": worst("p_mean_error"),
             "rms_fluctuation": worst("p_rms_error"), "mean_error_top": worst("p_mean_error_top")}
 
