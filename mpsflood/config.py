@@ -173,6 +173,12 @@ SCHEMA: dict[str, Any] = {
         "count_ratio": F(0.85, 0.3, 1.0, "", "neighbour-count test: surface when N_i < ratio N0"),
         "centroid_offset": F(0.2, 0.01, 2.0, "l0", "centroid test: surface when the neighbourhood centroid lies "
                              "farther than this from the particle"),
+        "pressure": S("zero", ("zero", "extrapolated"),
+                      "Dirichlet value of a fluid surface particle: 'zero' at its centre (seed eq. 9), or "
+                      "'extrapolated': the linear profile through its interior neighbours' mean pressure that is "
+                      "zero surface_offset beyond it along its outward normal (the previous step's pressures)"),
+        "surface_offset": F(0.5, 0.0, 1.0, "l0", "free_surface.pressure = 'extrapolated': distance from a surface "
+                            "particle's centre to the surface, where p = 0"),
     },
     "collision": {
         "enabled": B(True, "pairwise collision model"),
@@ -198,6 +204,10 @@ SCHEMA: dict[str, Any] = {
         "correction_det": F(0.3, 0.0, 1.0, "", "gradient = 'corrected': a particle whose moment matrix has a "
                             "determinant below this fraction of the lattice value (a truncated neighbourhood) "
                             "keeps the standard operator"),
+        "min_radius": F(0.0, 0.0, 5.0, "l0", "gradient = 'corrected': radius of the neighbourhood minimum p^_i "
+                        "of the repulsion (p_i - p^_i) (0: the gradient radius re_grad, as seed eq. 3; 1.2: the four "
+                        "nearest lattice neighbours, a repulsion of rho g l0 instead of about 3 rho g l0 in still "
+                        "water)"),
         "laplacian": S("standard", ("standard", "hl"),
                        "PPE Laplacian: 'standard' (seed eq. 4-5) or 'hl' (higher order, Khayyer & Gotoh 2010)"),
         "mixed_gamma": F(0.01, 0.0, 1.0, "", "density-deviation weight of the mixed source"),
@@ -240,6 +250,14 @@ SCHEMA: dict[str, Any] = {
         "ds_restoration": F(0.0, 0.0, 1.0, "", "dynamic stabilization: fraction of a pair's distance deficit "
                             "(ds_distance - r) restored within the step on top of stopping its approach (1: all of "
                             "it, as Tsuruta et al.; that launches particles in the dam-break impact here)"),
+    },
+    "initial": {
+        "relax_time": F(0.0, 0.0, 100.0, "s", "before t = 0, run the scene this long with the fluid velocities "
+                        "damped by relax_damping every step, then start from the relaxed arrangement at rest (the "
+                        "pressure kept); 0: start from the lattice. Closed scenes only (no inflow, drift supply, "
+                        "timbers or trap rules)"),
+        "relax_damping": F(0.01, 0.0, 1.0, "", "initial relaxation: fraction of the fluid velocity removed after "
+                           "every step", lo_open=True),
     },
     "time": {
         "end": F(1.0, 0.0, 1e6, "s", "end time", lo_open=True),

@@ -8,6 +8,7 @@ from mpsflood import kinds as K
 from mpsflood.kernels import mps as km
 from mpsflood.kernels import neighbours as kn
 from mpsflood.kernels import stabilize as ks
+from mpsflood.kernels import surface as kf
 
 from .helpers import column_top, run
 from .test_operators import _lattice
@@ -32,7 +33,8 @@ def test_corrected_gradient_is_exact_for_a_linear_field_on_a_disordered_lattice(
     n0 = km.lattice_constants(3.1, 3.1, 3.1)[3]
     inv_rho = np.ones(len(pos))
     du = np.zeros_like(pos)
-    ks.pressure_gradient_corrected(pos, kind, p, start, nbr, re, n0, 2, 1.0, inv_rho, 0.3, False, du)
+    ks.pressure_gradient_corrected(pos, kind, p, start, nbr, re, n0, 2, 1.0, inv_rho, 0.3, False,
+                                   np.zeros(len(pos), bool), re, du)
     assert np.abs(-du[interior] - b).max() < 1e-9 * np.abs(b).max()
     km.pressure_gradient(pos, kind, -p, p, np.zeros(len(pos)), start, nbr, re, 2 / n0, 1.0, inv_rho, du)
     assert np.abs(-du[interior] - b).max() > 1e-2 * np.abs(b).max()
@@ -134,3 +136,122 @@ def test_corrected_gradient_ds_and_shifting_quiet_the_still_tank():
     base = _tank_speed()
     quiet = _tank_speed("pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops")
     assert quiet < 0.5 * base
+
+
+@pytest.mark.parametrize("offset", [0.5, 0.25])
+def test_extrapolated_surface_pressure_is_exact_for_a_hydrostatic_profile(offset):
+    """free_surface.pressure = "extrapolated": on a lattice whose top row is the free surface and whose other
+    particles carry p = rho g (y_s + delta - y) (zero delta = surface_offset l0 above the top row's centres), each
+    top-row particle more than re from the sides gets p_s = rho g delta to 1e-9; a particle with no interior
+    neighbour keeps 0."""
+    l0 = 0.02
+    nx, ny = 20, 10
+    ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    pos = np.column_stack([ix.ravel() * l0, iy.ravel() * l0]).astype(float)
+    pos = np.vstack([pos, [[0.5 * nx * l0, 30 * l0]]])  # a lone splash particle far above
+    n = len(pos)
+    kind = np.full(n, K.FLUID, np.int8)
+    ys = (ny - 1) * l0
+    surface = np.isclose(pos[:, 1], ys) | (pos[:, 1] > ys + l0)
+    rho_g = 1000.0 * 9.81
+    delta = offset * l0
+    p = np.where(surface, 0.0, rho_g * (ys + delta - pos[:, 1]))
+    re = 3.1 * l0
+    start, nbr = kn.build(pos, np.ones(n, bool), re)
+    ps = np.zeros(n)
+    kf.surface_values(pos, kind, surface, p, start, nbr, re, delta, 0.25 * l0, ps)
+    top = np.isclose(pos[:, 1], ys) & (pos[:, 0] > re) & (pos[:, 0] < (nx - 1) * l0 - re)
+    assert top.sum() >= 10
+    assert np.abs(ps[top] / (rho_g * delta) - 1.0).max() < 1e-9
+    assert ps[-1] == 0.0 and np.all(ps[~surface] == 0.0)
+
+
+def test_extrapolated_surface_pressure_removes_the_dirichlet_offset_in_the_still_tank():
+    """The still tank (20 x 40) with the quiet set over 2-3 s: with p = 0 at the surface particles' centres the
+    bottom row reads about 1 % below rho g (H - y) (the surface sits l0 / 2 above those centres); with the
+    extrapolated surface pressure its time-mean error is within 0.6 % (measured +0.3 %) and its RMS error below
+    1 % (measured 0.3-0.4 %)."""
+    err = []
+
+    def rec(sim):
+        m = sim.model
+        if m.t > 2.0:
+            f = m.kind == K.FLUID
+            bot = f & (m.pos[:, 1] < m.l0)
+            c = sim.cfg
+            ref = c.physics.rho * c.physics.g * (c.scene.tank.fluid_height - m.pos[bot, 1])
+            err.append(np.mean(m.p[bot] / ref) - 1.0)
+
+    run("hydrostatic.toml", "time.end=3.0", "time.output_interval=0.02", "pressure.gradient=corrected",
+        "stabilization.ds=true", "shifting.scheme=ops", "pressure.source=mixed", "free_surface.pressure=extrapolated",
+        on_record=rec)
+    e = np.array(err)
+    assert abs(e.mean()) < 0.006
+    assert np.sqrt(np.mean(e ** 2)) < 0.01
+
+
+def test_a_near_minimum_quiets_the_still_tank():
+    """pressure.min_radius: with p^_i of the corrected gradient's repulsion taken over the four nearest lattice
+    neighbours (1.2 l0) instead of the whole 3.1 l0 neighbourhood, the repulsion in still water is rho g l0
+    instead of about 3 rho g l0, and the still tank's RMS fluid speed over 1-3 s (quiet set, extrapolated surface,
+    dynamic stabilization at 0.9 l0) drops to below 0.8 of the full-radius figure (measured 12 against 18 mm/s)."""
+    quiet = ("pressure.gradient=corrected", "stabilization.ds=true", "stabilization.ds_distance=0.9",
+             "shifting.scheme=ops", "pressure.source=mixed", "free_surface.pressure=extrapolated")
+    rms = {}
+    for r in (0.0, 1.2):
+        v = []
+
+        def rec(sim, v=v):
+            m = sim.model
+            if m.t > 1.0:
+                f = m.kind == K.FLUID
+                v.append(np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2))
+
+        run("hydrostatic.toml", "time.end=3.0", "time.output_interval=0.02", *quiet, f"pressure.min_radius={r}",
+            on_record=rec)
+        rms[r] = float(np.sqrt(np.mean(v)))
+    assert rms[1.2] < 0.8 * rms[0.0]
+
+
+STILL = ("pressure.gradient=corrected", "stabilization.ds=true", "stabilization.ds_distance=0.9",
+         "shifting.scheme=ops", "pressure.source=mixed", "free_surface.pressure=extrapolated",
+         "pressure.min_radius=1.2")
+
+
+def test_initial_relaxation_keeps_the_still_tank_still():
+    """[initial] relax_time: the still tank (20 x 40) with the still-water set, relaxed for 2 s before t = 0,
+    starts at t = 0 at rest and stays under the issue's 10 mm/s RMS fluid speed in every 0.5 s window of 0.5-3 s
+    (measured 7-9 mm/s; unrelaxed the same set reaches 12-14 mm/s in 1-2 s), with the bottom-row mean pressure
+    within 1 % of rho g (H - y) (measured +0.3 %) and the fluid count unchanged."""
+    rows = []
+
+    def rec(sim):
+        m = sim.model
+        f = m.kind == K.FLUID
+        assert np.count_nonzero(f) == 800
+        bot = f & (m.pos[:, 1] < m.l0)
+        c = sim.cfg
+        ref = c.physics.rho * c.physics.g * (c.scene.tank.fluid_height - m.pos[bot, 1])
+        rows.append((m.t, np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2), np.mean(m.p[bot] / ref) - 1.0))
+
+    sim, summ = run("hydrostatic.toml", "time.end=3.0", "time.output_interval=0.02", *STILL,
+                    "initial.relax_time=2.0", on_record=rec)
+    assert summ.relax_steps >= 2000 and summ.t == pytest.approx(3.0)
+    a = np.array(rows)
+    assert a[0, 0] == pytest.approx(0.02)
+    for t0 in np.arange(0.5, 3.0, 0.5):
+        s = (a[:, 0] > t0 + 1e-9) & (a[:, 0] <= t0 + 0.5 + 1e-9)
+        assert np.sqrt(a[s, 1].mean()) < 0.010
+    assert abs(a[a[:, 0] > 0.5, 2].mean()) < 0.01
+
+
+def test_initial_relaxation_refuses_an_open_scene():
+    """A scene with an inflow (the soluble wall would advance during the relaxation) is refused, naming the key."""
+    from mpsflood import config
+    from mpsflood.simulation import Simulation
+
+    from .helpers import CONFIGS
+
+    cfg = config.load(CONFIGS / "channel.toml", ["initial.relax_time=1"])
+    with pytest.raises(config.ConfigError, match="initial.relax_time"):
+        Simulation(cfg)

@@ -277,6 +277,9 @@ def plot_work_precision(points, err_key, path, title):
 
 
 # --- pressure-scheme variants (issue: improved schemes) and stabilisers (issue 15) -----------------------------
+QUIET = ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops", "pressure.source=mixed"]
+# the quietest set that keeps the dam-break front (issue 15), and with the initial relaxation (closed scenes only)
+STILL = QUIET + ["free_surface.pressure=extrapolated", "stabilization.ds_distance=0.9", "pressure.min_radius=1.2"]
 VARIANTS = [
     ("standard", []),
     ("standard + hl", ["pressure.laplacian=hl"]),
@@ -299,6 +302,18 @@ VARIANTS = [
     ("corrected + ds + ops + mixed", ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops",
                                       "pressure.source=mixed"]),
     ("ds, full restoration", ["stabilization.ds=true", "stabilization.ds_restoration=1"]),
+    ("quiet + extrapolated surface", QUIET + ["free_surface.pressure=extrapolated"]),
+    ("quiet + extrapolated, ds 0.9 l0", QUIET + ["free_surface.pressure=extrapolated",
+                                                 "stabilization.ds_distance=0.9"]),
+    ("quiet + extrapolated, ds 1.0 l0", QUIET + ["free_surface.pressure=extrapolated",
+                                                 "stabilization.ds_distance=1.0"]),
+    ("quiet + extrapolated, ds 0.9 l0, min 1.2 l0", QUIET + ["free_surface.pressure=extrapolated",
+                                                             "stabilization.ds_distance=0.9",
+                                                             "pressure.min_radius=1.2"]),
+    ("quiet + extrapolated, ds 1.0 l0, min 1.2 l0", QUIET + ["free_surface.pressure=extrapolated",
+                                                             "stabilization.ds_distance=1.0",
+                                                             "pressure.min_radius=1.2"]),
+    ("still-water set, relaxed 2 s", STILL + ["initial.relax_time=2"]),
 ]
 
 
@@ -353,14 +368,43 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
     return {"case": "still_tank", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
             "wall_s": wall, "compile_s": summ.compile_wall, "steps": summ.steps, "t_end": t_end,
             "ms_per_step": 1e3 * wall / max(summ.steps, 1), "windows": wins,
+            "relax_s": summ.relax_wall, "relax_steps": summ.relax_steps,
             "rms_speed_max": worst("rms_speed"), "mean_error": worst("p_mean_error"),
             "rms_fluctuation": worst("p_rms_error"), "mean_error_top": worst("p_mean_error_top")}
 
 
+def variant_costs(labels, t_end=0.6, repeats=3):
+    """Cost per step of each variant of :data:`VARIANTS` named in ``labels`` as a ratio to the default's: the
+    still tank to ``t_end``, the default and the variants alternated ``repeats`` times in one process after a
+    warm-up run each (compile excluded), the median of each; returns {label: (ms per step, ratio)}."""
+    from ..simulation import Simulation
+
+    sets = dict(VARIANTS)
+    names = ["standard"] + [n for n in labels if n != "standard"]
+
+    def one(ov):
+        cfg, _ = _config("hydrostatic.toml", [f"time.end={t_end}", f"time.output_interval={t_end}"] + ov)
+        summ = Simulation(cfg).run(None)
+        return 1e3 * (summ.wall - summ.compile_wall) / max(summ.steps, 1)
+
+    for n in names:
+        one(sets[n])
+    ms = {n: [] for n in names}
+    for _ in range(repeats):
+        for n in names:
+            ms[n].append(one(sets[n]))
+    base = float(np.median(ms["standard"]))
+    return {n: (float(np.median(ms[n])), float(np.median(ms[n])) / base) for n in names}
+
+
 IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps", "cmps + hs", "corrected", "ds",
                    "shifting ops", "ds + ops", "corrected + ds", "corrected + ds + lind", "corrected + ds + ops",
-                   "corrected + ds + ops + mixed", "ds, full restoration")
-SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "corrected + ds + ops + mixed")
+                   "corrected + ds + ops + mixed", "ds, full restoration", "quiet + extrapolated surface",
+                   "quiet + extrapolated, ds 0.9 l0", "quiet + extrapolated, ds 1.0 l0",
+                   "quiet + extrapolated, ds 0.9 l0, min 1.2 l0", "quiet + extrapolated, ds 1.0 l0, min 1.2 l0")
+SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "corrected + ds + ops + mixed",
+                 "quiet + extrapolated surface", "quiet + extrapolated, ds 0.9 l0",
+                 "quiet + extrapolated, ds 0.9 l0, min 1.2 l0")
 
 
 def noise(series, window=5):
