@@ -59,7 +59,7 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
             writer.close()
             raise RunRequestError(f"--resume: {out} has {len(ck['pos'])} particles but {config_label} builds {m.n}; "
                                   "use the config the run was started with")
-        m.restore(ck)
+        sim.restore(ck)
         writer.truncate_to(int(ck["state"][3]) + 1)
         writer.set_attrs(status="running", resumed_from=m.t)
         if log is not None:

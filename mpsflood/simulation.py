@@ -118,6 +118,12 @@ class Simulation:
                 rec[f"{sd.name}_force_x"], rec[f"{sd.name}_force_y"] = dg.solid_force(m.p, sd.faces, m.rho, m.g)
         return rec
 
+    def restore(self, ck: dict) -> None:
+        """Continue from a checkpoint (:func:`mpsflood.output.netcdf.read_checkpoint`). Its state is already
+        relaxed (record 0's checkpoint is written after the relaxation), so there is no relaxation again."""
+        self.model.restore(ck)
+        self._relax_pending = False
+
     # --- initial relaxation ---------------------------------------------------------------------------------
     def relax(self) -> int:
         """``[initial] relax_time``: run the model for relax_time with the fluid velocities multiplied by

@@ -1,6 +1,7 @@
 """Stabilisers (issue 15): particle shifting, dynamic stabilization, the corrected pressure gradient. Each test
 asserts a physical result with a stated tolerance."""
 
+import netCDF4
 import numpy as np
 import pytest
 
@@ -243,6 +244,26 @@ def test_initial_relaxation_keeps_the_still_tank_still():
         s = (a[:, 0] > t0 + 1e-9) & (a[:, 0] <= t0 + 0.5 + 1e-9)
         assert np.sqrt(a[s, 1].mean()) < 0.010
     assert abs(a[a[:, 0] > 0.5, 2].mean()) < 0.01
+
+
+def test_a_relaxed_run_resumed_from_its_first_checkpoint_is_not_relaxed_again(tmp_path):
+    """Record 0's checkpoint holds the relaxed state at t = 0: a run stopped at 0.2 s (checkpoints every 10
+    records: only record 0's) and resumed to 0.4 s ends bit for bit where the uninterrupted run does."""
+    from mpsflood import config
+    from mpsflood.runner import run_to_file
+
+    from .helpers import CONFIGS
+
+    base = ["initial.relax_time=0.2", "time.output_interval=0.1", "output.checkpoint_every=10"]
+    full, part = tmp_path / "full.nc", tmp_path / "part.nc"
+    assert run_to_file(config.load(CONFIGS / "hydrostatic.toml", base + ["time.end=0.4"]), full).exit_code == 0
+    assert run_to_file(config.load(CONFIGS / "hydrostatic.toml", base + ["time.end=0.2"]), part).exit_code == 0
+    assert run_to_file(config.load(CONFIGS / "hydrostatic.toml", base + ["time.end=0.4"]), part,
+                       resume=True).exit_code == 0
+    with netCDF4.Dataset(full) as a, netCDF4.Dataset(part) as b:
+        assert len(a["time"]) == len(b["time"]) == 5
+        for name in ("x", "y", "u", "v", "p"):
+            np.testing.assert_array_equal(a[name][:], b[name][:], err_msg=name)
 
 
 def test_initial_relaxation_refuses_an_open_scene():
