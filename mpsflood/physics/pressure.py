@@ -3,14 +3,18 @@
 The matrix is symmetric positive definite (the quasi-compressibility term makes it definite even for a fluid
 group with no free-surface particle), so an AMG-preconditioned conjugate gradient is used. PyAMG builds the
 Ruge-Stuben (``rs_cg``) or smoothed-aggregation (``sa_cg``) hierarchy; it is copied once per setup into
-uint32/float64 arrays per level, and the V-cycle (block Gauss-Seidel, dense coarsest solve) and the CG run over
-them with the kernels of :mod:`mpsflood.kernels.linalg`, a dozen calls per iteration. (One compiled call for the whole
-CG was measured: 2-6 % faster a step, but 5 s more of first-time compilation, over the 15 s budget.)
+uint32/float64 arrays per level, and the V-cycle (damped Jacobi on the finest level by default, block
+Gauss-Seidel on the coarser ones, dense coarsest solve) and the CG run over them with the kernels of
+:mod:`mpsflood.kernels.linalg`, about ten calls per iteration. The Ruge-Stuben defaults (direct interpolation,
+strength threshold 0.15) coarsen aggressively: at 7,500 particles three levels of operator complexity 1.1.
+(One compiled call for the whole CG was measured: 2-6 % faster a step, but 5 s more of first-time compilation,
+over the 15 s budget.)
 ``rs_cg_pyamg`` keeps PyAMG's own cycle and CG, for comparison.
 
 The hierarchy is kept and reused as a preconditioner while the unknown count is unchanged and the iteration
 count stays within ``2 x`` the count right after a rebuild, at most ``reuse`` steps; the finest level is always
-the current matrix, and the previous pressure is the warm start.
+the current matrix, and the pressure extrapolated from the last two solutions is the warm start. The CG reports
+its recursively updated residual.
 """
 
 from __future__ import annotations
