@@ -80,14 +80,8 @@ def _zero_guess(x, xo):
 
 
 @jit
-def _restrict(rp, ri, rd, r, bc, xc):
-    """bc = R r (the coarse right-hand side) and xc = 0 (the coarse guess), serially (small levels)."""
-    _restrict_rows(rp, ri, rd, r, bc, xc, 0, bc.shape[0])
-
-
-@jit
 def _restrict_rows(rp, ri, rd, r, bc, xc, lo, hi):
-    """Rows [lo, hi) of bc = R r, and xc = 0 there."""
+    """Rows [lo, hi) of bc = R r (the coarse right-hand side), and xc = 0 there (the coarse guess)."""
     for i in range(lo, hi):
         s = 0.0
         for k in range(rp[i], rp[i + 1]):
@@ -97,13 +91,19 @@ def _restrict_rows(rp, ri, rd, r, bc, xc, lo, hi):
 
 
 @jit
+def _prolong_row(pp, pi, pd, xc, i):
+    """(P xc)_i."""
+    s = 0.0
+    for k in range(pp[i], pp[i + 1]):
+        s += pd[k] * xc[pi[k]]
+    return s
+
+
+@jit
 def _prolong(pp, pi, pd, xc, x, xo):
     """x += P xc, and xo = x (serial)."""
     for i in range(x.shape[0]):
-        s = 0.0
-        for k in range(pp[i], pp[i + 1]):
-            s += pd[k] * xc[pi[k]]
-        x[i] += s
+        x[i] += _prolong_row(pp, pi, pd, xc, i)
         xo[i] = x[i]
 
 
@@ -137,7 +137,7 @@ def pre_smooth_restrict_serial(ap, ai, ad, dg, x, b, xo, r, nb, rp, ri, rd, bc, 
         _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, False)
     for i in range(n):
         r[i] = _row_residual(ap, ai, ad, x, b, i)
-    _restrict(rp, ri, rd, r, bc, xc)
+    _restrict_rows(rp, ri, rd, r, bc, xc, 0, bc.shape[0])
 
 
 @pjit
@@ -189,10 +189,7 @@ def jacobi_up(ap, ai, ad, dg, omega, x, b, xo, pp, pi, pd, xc):
     for s_ in prange(CHUNKS):
         ch_ = spread(s_)
         for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
-            s = 0.0
-            for k in range(pp[i], pp[i + 1]):
-                s += pd[k] * xc[pi[k]]
-            x[i] += s
+            x[i] += _prolong_row(pp, pi, pd, xc, i)
     for s_ in prange(CHUNKS):
         ch_ = spread(s_)
         for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):

@@ -181,6 +181,16 @@ def number_rows(mask, row_out):
     return m
 
 
+@jit
+def lap_coef(a, a_hl, hl, re_lap, r, r2):
+    """The PPE pair coefficient c_ij = a w(r) + a_hl re / r^3 of a pair inside re_lap (:func:`ppe_rows`); ``hl``:
+    a_hl != 0 (the standard Laplacian skips the second division)."""
+    c = a * (re_lap / r - 1.0)
+    if hl:
+        c += a_hl * re_lap / (r2 * r)
+    return c
+
+
 @pjit
 def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, buf_idx, buf_dat,
              counts):
@@ -224,9 +234,7 @@ def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
                 if kj == DUMMY or kj == REMOVED:
                     continue
                 r = np.sqrt(r2)
-                c = a * (re_lap / r - 1.0)
-                if hl:  # loop-invariant: the standard Laplacian skips the second division
-                    c += a_hl * re_lap / (r2 * r)
+                c = lap_coef(a, a_hl, hl, re_lap, r, r2)
                 diag += c
                 buf_idx[q] = row_of[j]  # written always, kept when j is an unknown (branch-free)
                 buf_dat[q] = -c

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
 from .jit import CHUNKS, chunk_lo, pjit, prange, spread
+from .mps import lap_coef
 
 _TINY = 1e-24
 
@@ -74,9 +75,10 @@ def surface_values(pos, kind, surface, p_prev, start, nbr, re, delta, dmin, ps_o
 @pjit
 def dirichlet_rhs(pos, kind, unk, ps, start, nbr, re_lap, a, a_hl, src):
     """src_i += sum_j c_ij ps_j for every unknown i over its non-unknown neighbours j with a known value ps_j
-    (c_ij = a w + a_hl re / r^3, the pair coefficient of :func:`mpsflood.kernels.mps.ppe_rows`)."""
+    (c_ij: :func:`mpsflood.kernels.mps.lap_coef`, the pair coefficient of the PPE rows)."""
     npart = pos.shape[0]
     re2 = re_lap * re_lap
+    hl = a_hl != 0.0
     for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
         ch_ = spread(s_)
         for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
@@ -96,5 +98,5 @@ def dirichlet_rhs(pos, kind, unk, ps, start, nbr, re_lap, a, a_hl, src):
                 if r2 >= re2:
                     continue
                 r = np.sqrt(r2)
-                acc += (a * (re_lap / r - 1.0) + a_hl * re_lap / (r2 * r)) * ps[j]
+                acc += lap_coef(a, a_hl, hl, re_lap, r, r2) * ps[j]
             src[i] += acc

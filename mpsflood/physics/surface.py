@@ -17,14 +17,11 @@ class SurfacePressure:
         self.delta = spec.surface_offset * model.l0
         self.dmin = 0.25 * model.l0
         self.ps = np.zeros(model.n)
-        self._prev = np.zeros(model.n)
 
     def values(self, start, nbr):
-        """p_s from the pressures of the last step (before they are overwritten)."""
+        """p_s from the pressures of the last step (read only; the solve overwrites them later)."""
         m = self.model
-        self._prev[:] = m.p
-        kf.surface_values(m.pos, m.kind, m.surface, self._prev, start, nbr, m.re_lap, self.delta, self.dmin,
-                          self.ps)
+        kf.surface_values(m.pos, m.kind, m.surface, m.p, start, nbr, m.re_lap, self.delta, self.dmin, self.ps)
 
     def add_rhs(self, unk, start, nbr, a, a_hl, src):
         m = self.model
