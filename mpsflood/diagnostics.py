@@ -86,3 +86,13 @@ def solid_force(p, faces, rho, g):
     pf = np.maximum(p[i1] + rho * (off[:, 0] * g[0] + off[:, 1] * g[1]), 0.0)
     f = -(pf[:, None] * faces["nds"]).sum(axis=0)
     return float(f[0]), float(f[1])
+
+
+def column_top(pos, kind, l0, x0=-np.inf, x1=np.inf):
+    """Median over lattice columns (l0 wide) in x0 < x < x1 of the highest fluid particle centre (m): the still
+    surface's particle row, l0 / 2 below the water's top."""
+    sel = (kind == K.FLUID) & (pos[:, 0] > x0) & (pos[:, 0] < x1)
+    col = np.floor(pos[sel, 0] / l0).astype(int)
+    top = np.full(col.max() - col.min() + 1, -np.inf)
+    np.maximum.at(top, col - col.min(), pos[sel, 1])
+    return float(np.median(top[np.isfinite(top)]))

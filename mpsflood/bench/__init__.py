@@ -317,17 +317,6 @@ VARIANTS = [
 ]
 
 
-def _column_top(pos, kind, l0):
-    """Median over lattice columns of the highest fluid particle centre (m)."""
-    from .. import kinds as K
-
-    sel = kind == K.FLUID
-    col = np.floor(pos[sel, 0] / l0).astype(int)
-    top = np.full(col.max() - col.min() + 1, -np.inf)
-    np.maximum.at(top, col - col.min(), pos[sel, 1])
-    return float(np.median(top[np.isfinite(top)]))
-
-
 def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
     """The still tank (configs/hydrostatic.toml, 20 x 40 particles) to ``t_end``, sampled every 0.02 s, in
     windows of ``window`` s from ``t_first`` on: the RMS speed of all fluid particles, and the bottom fluid row's
@@ -336,6 +325,7 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
     l0 / 2 below H at rest), per window; the worst window of each; and the cost per step (wall time / steps,
     compile excluded)."""
     from .. import kinds as K
+    from ..diagnostics import column_top
 
     rows = []
 
@@ -345,7 +335,7 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
         c = sim.cfg
         bot = f & (m.pos[:, 1] < m.l0)
         ref = c.physics.rho * c.physics.g * (c.scene.tank.fluid_height - m.pos[bot, 1])
-        top = _column_top(m.pos, m.kind, m.l0)  # the surface particles' centres, where p = 0 is imposed
+        top = column_top(m.pos, m.kind, m.l0)  # the surface particles' centres, where p = 0 is imposed
         ref_top = c.physics.rho * c.physics.g * (top - m.pos[bot, 1])
         rows.append((m.t, float(np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2)), float(np.mean(m.p[bot] / ref)),
                      float(np.mean(m.p[bot] / ref_top))))
