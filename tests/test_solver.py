@@ -8,6 +8,7 @@ import scipy.sparse.linalg as spla
 from mpsflood.kernels import linalg as la
 from mpsflood.kernels import mps as km
 from mpsflood.kernels import neighbours as kn
+from mpsflood.physics.amg import ruge_stuben
 from mpsflood.physics.pressure import Hierarchy, PPEAssembler, PressureSolver
 
 from .test_operators import _lattice
@@ -47,6 +48,27 @@ def test_amg_cg_matches_direct_solve(method, smoother, interpolation, theta):
     assert ok and res <= 1e-8 * 10
     assert np.linalg.norm(x - xd) / np.linalg.norm(xd) < 1e-6
     assert its < 30  # AMG: a handful of iterations, not hundreds
+
+
+@pytest.mark.parametrize("theta", [0.15, 0.5])
+def test_ruge_stuben_levels_are_pyamgs(theta):
+    """physics.amg builds PyAMG's own hierarchy: the same C/F splitting on every level (exactly), P, R = P^T and
+    the Galerkin operators R A P equal to PyAMG's within 1e-12 of their largest entry (the sums run in another
+    order); from the unsorted matrix the assembler gives as from its sorted copy."""
+    A, _ = _ppe(nside=61)
+    assert not A.has_sorted_indices
+    ref = pyamg.ruge_stuben_solver(A.sorted_indices(), max_coarse=200, strength=("classical", {"theta": theta}),
+                                   interpolation="direct")
+    for M in (A, A.sorted_indices()):
+        ours = ruge_stuben(M, theta, max_coarse=200)
+        assert [lv.A.shape for lv in ours.levels] == [lv.A.shape for lv in ref.levels]
+        assert len(ref.levels) >= 3
+        for k, (a, b) in enumerate(zip(ours.levels, ref.levels)):
+            scale = abs(b.A).max()
+            assert abs(a.A - b.A).max() <= 1e-12 * scale, k
+            if k < len(ref.levels) - 1:
+                assert np.array_equal(a.splitting.astype(bool), b.splitting)
+                assert abs(a.P - b.P).max() <= 1e-12 and abs(a.R - b.P.T).max() <= 1e-12
 
 
 def test_reused_hierarchy_still_solves_a_changed_matrix():

@@ -27,6 +27,7 @@ import scipy.sparse.linalg as spla
 
 from ..kernels import linalg as la
 from ..kernels import mps as km
+from .amg import ruge_stuben
 
 METHODS = ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct")
 
@@ -74,9 +75,10 @@ class Hierarchy:
         self.omega = omega  # > 0: the finest level smoothed by Jacobi with this damping (else block Gauss-Seidel)
         u = np.uint32
 
-        def csr(M):
+        def csr(M):  # int32 indices viewed as uint32 (no copy); others converted
             M = M.tocsr()
-            return M.indptr.astype(u), M.indices.astype(u), M.data.astype(np.float64)
+            idx = [a.view(u) if a.dtype == np.int32 else a.astype(u) for a in (M.indptr, M.indices)]
+            return idx[0], idx[1], np.asarray(M.data, np.float64)
 
         self._lv = []
         for k, level in enumerate(levels):
@@ -211,15 +213,18 @@ class PressureSolver:
         self._fresh_iters = None
 
     def _setup(self, A):
-        import pyamg
-
-        if not A.has_sorted_indices:
-            A = A.sorted_indices()
-        if self.method == "sa_cg":
-            self._ml = pyamg.smoothed_aggregation_solver(A, max_coarse=200)
+        if self.method == "rs_cg" and self.interpolation == "direct":
+            self._ml = ruge_stuben(A, self.theta, max_coarse=200)  # PyAMG's levels, faster glue (physics.amg)
         else:
-            self._ml = pyamg.ruge_stuben_solver(A, max_coarse=200, strength=("classical", {"theta": self.theta}),
-                                                interpolation=self.interpolation)
+            import pyamg
+
+            if not A.has_sorted_indices:
+                A = A.sorted_indices()
+            if self.method == "sa_cg":
+                self._ml = pyamg.smoothed_aggregation_solver(A, max_coarse=200)
+            else:
+                self._ml = pyamg.ruge_stuben_solver(A, max_coarse=200, strength=("classical", {"theta": self.theta}),
+                                                    interpolation=self.interpolation)
         self._h = None if self.method == "rs_cg_pyamg" else Hierarchy(self._ml, self.omega)
         self._age = 0
         self._size = A.shape[0]
