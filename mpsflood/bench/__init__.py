@@ -131,7 +131,9 @@ def run_throughput(sizes, threads, steps):
 
 
 def growth_exponents(rows):
-    """Fit time ~ N^k per phase (log-log least squares), per thread count."""
+    """Fit time ~ N^k per phase (log-log least squares), per thread count; ``step_per_nnz``: the step against the
+    PPE's non-zeros instead of the particle count (the work: in this scene the fluid's share, and with it the
+    pairs per particle, grows with N, as the walls' three layers are a shrinking part of a finer lattice)."""
     out = {}
     for th in sorted({r["threads"] for r in rows}):
         rs = [r for r in rows if r["threads"] == th]
@@ -144,6 +146,8 @@ def growth_exponents(rows):
             if np.all(t > 0):
                 ex[ph] = float(np.polyfit(n, np.log(t), 1)[0])
         ex["step"] = float(np.polyfit(n, np.log([r["step_ms"] for r in rs]), 1)[0])
+        ex["step_per_nnz"] = float(np.polyfit(np.log([r["ppe_nnz"] for r in rs]),
+                                              np.log([r["step_ms"] for r in rs]), 1)[0])
         out[str(th)] = ex
     return out
 
