@@ -2,15 +2,16 @@
 the strength matrix, a transpose, and the Galerkin product R A P (R = P^T) of the next level.
 
 Index arrays are int32 (PyAMG's core takes them so), given to the products as uint32 views (numba then skips
-the wrap-around test of every gather); every sum over a row is formed in one order, so results do
-not depend on the thread count.
+the wrap-around test of every gather). The kernels are serial: run in parallel, the products took 1.4 instead of
+2.6 ms a setup at 6,000 rows on 2 threads (0.08 ms a step at one setup in 16 steps), for 1 s more of first-time
+compilation.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .jit import CHUNKS, chunk_lo, jit, pjit, prange, spread
+from .jit import jit
 
 
 @jit
@@ -61,44 +62,40 @@ def transpose(nrow, ncol, ap, aj, ax, tp, tj, tx):
             nxt[j] += 1
 
 
-@pjit
+@jit
 def product_counts(nrow, ncol, ap, aj, bp, bj, counts):
     """Entries per row of A B (A nrow x m, B m x ncol), by marking each row's columns."""
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        mark = np.full(ncol, -1, np.int64)
-        for i in range(chunk_lo(nrow, ch_), chunk_lo(nrow, ch_ + 1)):
-            c = 0
-            for k in range(ap[i], ap[i + 1]):
-                j = aj[k]
-                for q in range(bp[j], bp[j + 1]):
-                    col = bj[q]
-                    if mark[col] != i:
-                        mark[col] = i
-                        c += 1
-            counts[i] = c
+    mark = np.full(ncol, -1, np.int64)
+    for i in range(nrow):
+        c = 0
+        for k in range(ap[i], ap[i + 1]):
+            j = aj[k]
+            for q in range(bp[j], bp[j + 1]):
+                col = bj[q]
+                if mark[col] != i:
+                    mark[col] = i
+                    c += 1
+        counts[i] = c
 
 
-@pjit
+@jit
 def product_fill(nrow, ncol, ap, aj, ax, bp, bj, bx, cp, cj, cx):
     """The entries of C = A B into the offsets cp (from :func:`product_counts`); columns in order of first
     appearance in a row."""
-    for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        slot = np.full(ncol, -1, np.int64)
-        for i in range(chunk_lo(nrow, ch_), chunk_lo(nrow, ch_ + 1)):
-            e0 = cp[i]
-            e = e0
-            for k in range(ap[i], ap[i + 1]):
-                j = aj[k]
-                a = ax[k]
-                for q in range(bp[j], bp[j + 1]):
-                    col = bj[q]
-                    t = slot[col]
-                    if t < e0:  # not yet in this row (slots of earlier rows are below its first)
-                        slot[col] = e
-                        cj[e] = col
-                        cx[e] = a * bx[q]
-                        e += 1
-                    else:
-                        cx[t] += a * bx[q]
+    slot = np.full(ncol, -1, np.int64)
+    for i in range(nrow):
+        e0 = cp[i]
+        e = e0
+        for k in range(ap[i], ap[i + 1]):
+            j = aj[k]
+            a = ax[k]
+            for q in range(bp[j], bp[j + 1]):
+                col = bj[q]
+                t = slot[col]
+                if t < e0:  # not yet in this row (slots of earlier rows are below its first)
+                    slot[col] = e
+                    cj[e] = col
+                    cx[e] = a * bx[q]
+                    e += 1
+                else:
+                    cx[t] += a * bx[q]

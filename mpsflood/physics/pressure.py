@@ -1,14 +1,16 @@
 """Pressure Poisson solve (seed eq. 8): PyAMG builds the hierarchy, compiled kernels run the cycle and the CG.
 
 The matrix is symmetric positive definite (the quasi-compressibility term makes it definite even for a fluid
-group with no free-surface particle), so an AMG-preconditioned conjugate gradient is used. PyAMG builds the
-Ruge-Stuben (``rs_cg``) or smoothed-aggregation (``sa_cg``) hierarchy; it is copied once per setup into
-uint32/float64 arrays per level, and the V-cycle (damped Jacobi on the finest level by default, block
+group with no free-surface particle), so an AMG-preconditioned conjugate gradient is used. The Ruge-Stuben
+hierarchy (``rs_cg``) comes from PyAMG's kernels (with direct interpolation, the default, through
+:mod:`mpsflood.physics.amg`, which forms the Galerkin products itself; else from PyAMG's own setup), the
+smoothed-aggregation one (``sa_cg``) from PyAMG; it is copied once per setup into uint32/float64 arrays per
+level, and the V-cycle (damped Jacobi on the finest level by default, block
 Gauss-Seidel on the coarser ones, dense coarsest solve) and the CG run over them with the kernels of
 :mod:`mpsflood.kernels.linalg`, about ten calls per iteration. The Ruge-Stuben defaults (direct interpolation,
 strength threshold 0.15) coarsen aggressively: at 7,500 particles three levels of operator complexity 1.1.
-(One compiled call for the whole CG was measured: 2-6 % faster a step, but 5 s more of first-time compilation,
-over the 15 s budget.)
+(One compiled call for the whole CG was measured twice: 2-6 % faster a step, but 5 s more of first-time
+compilation, over the 15 s budget: numba optimizes every kernel it calls once more inside it.)
 ``rs_cg_pyamg`` keeps PyAMG's own cycle and CG, for comparison.
 
 The hierarchy is kept and reused as a preconditioner while the unknown count is unchanged and the iteration
