@@ -63,7 +63,7 @@ def test_ruge_stuben_levels_are_pyamgs(theta):
         ours = ruge_stuben(M, theta, max_coarse=200)
         assert [lv.A.shape for lv in ours.levels] == [lv.A.shape for lv in ref.levels]
         assert len(ref.levels) >= 3
-        for k, (a, b) in enumerate(zip(ours.levels, ref.levels)):
+        for k, (a, b) in enumerate(zip(ours.levels, ref.levels, strict=True)):
             scale = abs(b.A).max()
             assert abs(a.A - b.A).max() <= 1e-12 * scale, k
             if k < len(ref.levels) - 1:

@@ -4,7 +4,7 @@ The same levels as ``pyamg.ruge_stuben_solver(A, strength=("classical", {"theta"
 interpolation="direct", max_coarse=...)``: PyAMG's compiled kernels choose the strong connections, the C/F
 splitting (Ruge-Stuben's first pass) and the direct interpolation P, so the splitting of a given matrix is PyAMG's
 own. What is done here instead of in PyAMG's Python layer is the glue around them and the Galerkin product
-A_c = R A P (R = P^T, :mod:`mpsflood.kernels.amg`, both threads): PyAMG takes the absolute values, scales the rows
+A_c = R A P (R = P^T, :mod:`mpsflood.kernels.amg`): PyAMG takes the absolute values, scales the rows
 and removes the diagonal of the strength matrix in separate passes and forms R A P with two serial scipy
 products, which together were two thirds of its setup time (10-11 ms of a 14 ms setup at 6,000 rows). The
 operators agree with PyAMG's to round-off (the sums run in another order; tested in tests/test_solver.py).
@@ -40,7 +40,8 @@ class RugeStuben:
     levels: list
 
 
-def _csr(data, indices, indptr, shape):
+def csr_unsorted(data, indices, indptr, shape):
+    """A CSR matrix over the given arrays (no copy), marked as having unsorted rows."""
     A = sp.csr_matrix((data, indices, indptr), shape=shape, copy=False)
     A.has_sorted_indices = False
     return A
@@ -72,7 +73,7 @@ def _next_level(A, theta):
     amg_core.rs_direct_interpolation_pass2(n, ap, aj, ax, cp, cj[:kc], cx[:kc], splitting, pp, pj, px)
     rp, rj, rx = np.empty(nc + 1, I32), np.empty(pj.shape[0], I32), np.empty(pj.shape[0])
     ka.transpose(n, nc, pp, pj, px, rp, rj, rx)
-    return splitting, _csr(px, pj, pp, (n, nc)), _csr(rx, rj, rp, (nc, n))
+    return splitting, csr_unsorted(px, pj, pp, (n, nc)), csr_unsorted(rx, rj, rp, (nc, n))
 
 
 def _product(A, B):
@@ -86,14 +87,14 @@ def _product(A, B):
     np.cumsum(counts, out=cp[1:])
     cj, cx = np.empty(int(cp[nrow]), I32), np.empty(int(cp[nrow]))
     ka.product_fill(nrow, ncol, ap, aj, A.data, bp, bj, B.data, cp.view(u), cj.view(u), cx)
-    return _csr(cx, cj, cp, (nrow, ncol))
+    return csr_unsorted(cx, cj, cp, (nrow, ncol))
 
 
 def ruge_stuben(A: sp.csr_matrix, theta: float, max_coarse: int = 200, max_levels: int = 10) -> RugeStuben:
     """Levels of A (CSR, int32 indices, rows in any order) until one has at most ``max_coarse`` rows, or
     ``max_levels`` levels, or a level does not coarsen."""
     if A.indptr.dtype != I32 or A.indices.dtype != I32:
-        A = _csr(A.data, A.indices.astype(I32), A.indptr.astype(I32), A.shape)
+        A = csr_unsorted(A.data, A.indices.astype(I32), A.indptr.astype(I32), A.shape)
     levels = [Level(A)]
     while len(levels) < max_levels and levels[-1].A.shape[0] > max_coarse:
         lv = levels[-1]

@@ -29,7 +29,7 @@ import scipy.sparse.linalg as spla
 
 from ..kernels import linalg as la
 from ..kernels import mps as km
-from .amg import ruge_stuben
+from .amg import csr_unsorted, ruge_stuben
 
 METHODS = ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct")
 
@@ -63,9 +63,7 @@ class PPEAssembler:
         x0 = np.empty(nrow)
         self.diagonal = np.empty(nrow)
         km.ppe_compact(rows, start, self._idx, self._dat, indptr, indices, data, unk, src, p, b, x0, self.diagonal)
-        A = sp.csr_matrix((data, indices, indptr), shape=(nrow, nrow), copy=False)
-        A.has_sorted_indices = False
-        return A, b, x0
+        return csr_unsorted(data, indices, indptr, (nrow, nrow)), b, x0
 
 
 class Hierarchy:
