@@ -27,6 +27,13 @@ def test_bench_smoke_writes_complete_finite_results(tmp_path):
         assert (tmp_path / png).stat().st_size > 1000
     assert res["variants"] and all(math.isfinite(v["hydrostatic"]["rms_fluctuation"]) for v in res["variants"])
     assert (tmp_path / "variants.png").stat().st_size > 1000
+    # the time-step section (coarse smoke lattices): a larger Courant number takes fewer steps for about the same
+    # front (the peer case at l0 = 0.05 m to 0.4 s: 0.099 against 0.101 L in 184 and 128 steps)
+    lo, hi = res["timestep"]
+    assert (lo["cfl"], hi["cfl"]) == (0.2, 0.35) and hi["peer_steps"] < 0.8 * lo["peer_steps"]
+    assert abs(hi["peer_front_mae_L"]["mean"] - lo["peer_front_mae_L"]["mean"]) < 0.01
+    assert all(math.isfinite(r[k]["mean"]) for r in (lo, hi) for k in ("wp_err_ko_mps", "wp_err_experiment"))
+    assert (tmp_path / "timestep.md").read_text().count("\n") == 4
     # the output section: the same records, lossless zlib makes the file smaller at every level
     off, *zl = res["output"]
     assert off["setting"] == "off" and len(zl) == 3

@@ -614,7 +614,8 @@ def scene_costs(t_end: float = 0.5) -> list[dict]:
 
 
 # --- the suite ----------------------------------------------------------------------------------------------
-SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability", "output")
+SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability", "output", "timestep")
+ON_REQUEST = ("timestep",)  # run with --full, --smoke or --only only (the time-step ensembles take minutes)
 
 
 def check_sections(names) -> list[str]:
@@ -630,7 +631,7 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    sections = check_sections(only) if only else list(SECTIONS)
+    sections = check_sections(only) if only else [s for s in SECTIONS if full or smoke or s not in ON_REQUEST]
     res = {}
     if only and (out / "results.json").exists():
         res = json.loads((out / "results.json").read_text())
@@ -708,6 +709,19 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
             print(f"  {r['setting']:8s} {r['size_mb']:7.1f} MB  {r['write_ms_per_record']:6.1f} ms/record")
         save()
         (out / "output.md").write_text(markdown(res["output"]) + "\n")
+    if "timestep" in sections:
+        from .timestep import markdown as ts_markdown
+        from .timestep import timestep_ensembles
+
+        print("time step: Courant number against the dam-break fronts, as ensembles (mean +- sd):")
+        if smoke:
+            res["timestep"] = timestep_ensembles((0.2, 0.35), (1e-6, 5e-7), (3e-3,),
+                                                 peer_extra=["particles.l0=0.05", "time.end=0.4", "time.dt_max=0.004"],
+                                                 wp_extra=["particles.l0=0.0146", "time.end=0.15"])
+        else:
+            res["timestep"] = timestep_ensembles()
+        save()
+        (out / "timestep.md").write_text(ts_markdown(res["timestep"]) + "\n")
     print(f"results in {out} ({res['total_wall_s']:.0f} s)")
     return res
 
