@@ -715,8 +715,8 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
 
         print("time step: Courant number against the dam-break fronts, as ensembles (mean +- sd):")
         if smoke:
-            res["timestep"] = timestep_ensembles((0.2, 0.35), (1e-6, 5e-7), (3e-3,),
-                                                 peer_extra=["particles.l0=0.05", "time.end=0.4", "time.dt_max=0.004"],
+            res["timestep"] = timestep_ensembles((0.2, 0.35), (4e-3, 3e-3),
+                                                 peer_extra=["particles.l0=0.05", "time.end=0.4"],
                                                  wp_extra=["particles.l0=0.0146", "time.end=0.15"])
         else:
             res["timestep"] = timestep_ensembles()

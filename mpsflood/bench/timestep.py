@@ -2,14 +2,15 @@
 
 One dam-break run is a rough function of its numerical settings: a front error moves by 0.1-0.2 % when the
 early steps are cut differently, with no trend. So a Courant number is judged by an ensemble of runs that differ
-only in settings that should not matter:
-- the peer case (``configs/dambreak_pysph.toml``, 1 x 2 m column, l0 = 0.02 m, to 0.7 s), over PPE tolerances:
-  the front's mean absolute error in units of L against the Koshizuka et al. (1995) experiment, as
-  ``../shared/peers/pysph/side_by_side.sh`` measures it (the leading fluid particle's x + l0 / 2 at each record);
-- the work-precision dam break (``configs/dambreak.toml``, 40 x 80 particles, to 0.27 s), over ``time.dt_max``
-  (the early steps, held at dt_max until the flow is fast enough for the Courant limit, then take 3 to 7 steps a
-  5 ms record): the front's mean relative error against Koshizuka & Oka's MPS curve and the experiment
-  (:func:`mpsflood.bench.dambreak_point`). The PPE tolerance does not move this case, the time step does.
+only in a setting that should not matter, ``time.dt_max`` (the early steps are held at dt_max until the flow is
+fast enough for the Courant limit; 1 ms, the configs' value, is the first member). The PPE tolerance moves the
+fronts far less (0.0001-0.0007 L over 5e-7 to 2e-6 in the peer case, nothing in the 40 x 80 case).
+- the peer case (``configs/dambreak_pysph.toml``, 1 x 2 m column, l0 = 0.02 m, to 0.7 s): the front's mean
+  absolute error in units of L against the Koshizuka et al. (1995) experiment
+  (``mpsflood/reference_data``), measured as ``../shared/peers/pysph/side_by_side.sh`` does (the leading fluid
+  particle's x + l0 / 2 at each record; that script's own digitization of the experiment reads 0.0023 L higher);
+- the work-precision dam break (``configs/dambreak.toml``, 40 x 80 particles, to 0.27 s): the front's mean
+  relative error against Koshizuka & Oka's MPS curve and the experiment (:func:`mpsflood.bench.dambreak_point`).
 """
 
 from __future__ import annotations
@@ -18,8 +19,7 @@ import time
 
 import numpy as np
 
-PEER_TOLS = (1e-6, 7e-7, 1.4e-6, 5e-7, 2e-6)
-WP_DT_MAX = (1e-3, 7.2e-4, 8.34e-4, 1.25e-3, 1.67e-3)
+DT_MAX = (1e-3, 7.2e-4, 8.34e-4, 1.25e-3, 1.67e-3)  # s; 5 ms records of the 40 x 80 case in 5, 7, 6, 4, 3 steps
 
 
 def peer_front_point(overrides: list[str]) -> dict:
@@ -53,23 +53,21 @@ def _stats(v):
             "max": float(a.max())}
 
 
-def timestep_ensembles(cfls=(0.2, 0.3, 0.35), peer_tols=PEER_TOLS, wp_dt_max=WP_DT_MAX, peer_extra=(),
-                       wp_extra=(), log=print) -> list[dict]:
-    """Per Courant number: the peer ensemble (one member per PPE tolerance) and the work-precision ensemble (one
-    per dt_max), each as mean, sample standard deviation, min and max, with the members themselves."""
+def timestep_ensembles(cfls=(0.2, 0.3, 0.35), dt_max=DT_MAX, peer_extra=(), wp_extra=(), log=print) -> list[dict]:
+    """Per Courant number: the peer and the work-precision ensembles (one member per ``dt_max``), each as mean,
+    sample standard deviation, min and max, with the members themselves; steps of the first member."""
     from . import dambreak_point
 
     rows = []
     for c in cfls:
         t0 = time.perf_counter()
-        peer = [peer_front_point([f"time.cfl={c}", f"pressure.tol={tol}", *peer_extra]) for tol in peer_tols]
-        wp = [dambreak_point([f"time.cfl={c}", f"time.dt_max={dm}", *wp_extra]) for dm in wp_dt_max]
+        peer = [peer_front_point([f"time.cfl={c}", f"time.dt_max={dm}", *peer_extra]) for dm in dt_max]
+        wp = [dambreak_point([f"time.cfl={c}", f"time.dt_max={dm}", *wp_extra]) for dm in dt_max]
         row = {"cfl": c, "peer_front_mae_L": _stats([p["front_mae_L"] for p in peer]),
-               "peer_steps": float(np.mean([p["steps"] for p in peer])),
-               "peer_wall_s": float(np.mean([p["wall_s"] for p in peer])),
+               "peer_steps": peer[0]["steps"], "peer_wall_s": peer[0]["wall_s"],
                "wp_err_ko_mps": _stats([w["err_ko_mps"] for w in wp]),
                "wp_err_experiment": _stats([w["err_experiment"] for w in wp]),
-               "wp_steps": float(np.mean([w["steps"] for w in wp])), "peer": peer, "wp": wp}
+               "wp_steps": wp[0]["steps"], "peer": peer, "wp": wp}
         rows.append(row)
         if log is not None:
             p, k, e = row["peer_front_mae_L"], row["wp_err_ko_mps"], row["wp_err_experiment"]
@@ -81,8 +79,8 @@ def timestep_ensembles(cfls=(0.2, 0.3, 0.35), peer_tols=PEER_TOLS, wp_dt_max=WP_
 
 
 def markdown(rows) -> str:
-    head = ("| CFL | peer front (L), mean +- sd (min-max) | peer steps | 40 x 80 front vs K&O MPS | vs experiment | "
-            "40 x 80 steps |\n|---|---|---|---|---|---|")
+    head = ("| CFL | peer front (L), mean +- sd (min-max) | peer steps (first member) | 40 x 80 front vs K&O MPS | "
+            "vs experiment | 40 x 80 steps |\n|---|---|---|---|---|---|")
     out = [head]
     for r in rows:
         p, k, e = r["peer_front_mae_L"], r["wp_err_ko_mps"], r["wp_err_experiment"]
