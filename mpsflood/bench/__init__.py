@@ -112,22 +112,33 @@ def _sub_throughput(name, overrides, steps, threads):
 
 
 def dambreak_l0(n_particles: int) -> float:
-    """l0 of the Koshizuka & Oka dam break with about ``n_particles`` in all (fluid is ~0.62 of them)."""
-    nf = 0.72 * n_particles
-    return 0.146 / math.sqrt(nf / 2.0)
+    """l0 of the Koshizuka & Oka dam break with about ``n_particles`` in all: 2 a^2 fluid particles and about 50 a
+    wall and dummy particles, a = L / l0 (L = 0.146 m; within 1 % from 5 k to 160 k)."""
+    a = (-50.0 + math.sqrt(2500.0 + 8.0 * n_particles)) / 4.0
+    return 0.146 / a
 
 
-def run_throughput(sizes, threads, steps):
-    rows = []
-    for n in sizes:
-        for th in threads:
-            ov = [f"particles.l0={dambreak_l0(n):.6g}"]
-            r = _sub_throughput("dambreak.toml", ov, steps, th)
-            r["target_particles"] = n
-            rows.append(r)
-            print(f"  throughput N={r['particles']:7d} threads={th}: {r['step_ms']:8.2f} ms/step "
-                  f"{r['particle_steps_per_s'] / 1e6:6.3f} M particle-steps/s (first step {r['first_step_s']:.2f} s)")
-    return rows
+def run_throughput(sizes, threads, steps, repeats=1):
+    """Each (size, thread count) point ``repeats`` times in fresh processes, the rounds one after the other (so a
+    slow stretch of a shared machine hits one round, not all repeats of a point), and the fastest kept: the runs
+    are deterministic, the same steps with the same work, so the fastest is the one least disturbed
+    (``step_ms_runs`` lists them all)."""
+    best: dict = {}
+    for rep in range(repeats):
+        for n in sizes:
+            for th in threads:
+                ov = [f"particles.l0={dambreak_l0(n):.6g}"]
+                r = _sub_throughput("dambreak.toml", ov, steps, th)
+                r["target_particles"] = n
+                runs = best[(n, th)]["step_ms_runs"] if (n, th) in best else []
+                runs.append(r["step_ms"])
+                if (n, th) not in best or r["step_ms"] < best[(n, th)]["step_ms"]:
+                    best[(n, th)] = r
+                best[(n, th)]["step_ms_runs"] = runs
+                print(f"  throughput N={r['particles']:7d} threads={th}: {r['step_ms']:8.2f} ms/step "
+                      f"{r['particle_steps_per_s'] / 1e6:6.3f} M particle-steps/s (first step "
+                      f"{r['first_step_s']:.2f} s)" + (f"  [round {rep + 1} of {repeats}]" if repeats > 1 else ""))
+    return [best[(n, th)] for n in sizes for th in threads]
 
 
 def growth_exponents(rows):
@@ -651,13 +662,13 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
 
     if "throughput" in sections:
         if smoke:
-            sizes, steps = [5000], 5
+            sizes, steps, repeats = [5000], 5, 1
         elif full:
-            sizes, steps = [5000, 10000, 20000, 40000, 80000, 160000], 20
+            sizes, steps, repeats = [5000, 10000, 20000, 40000, 80000, 160000], 20, 3
         else:
-            sizes, steps = [10000, 20000, 40000], 15
-        print("throughput (dam break, Koshizuka & Oka 1996 geometry):")
-        res["throughput"] = run_throughput(sizes, threads, steps)
+            sizes, steps, repeats = [10000, 20000, 40000], 15, 2
+        print(f"throughput (dam break, Koshizuka & Oka 1996 geometry; the fastest of {repeats} runs a point):")
+        res["throughput"] = run_throughput(sizes, threads, steps, repeats)
         res["growth_exponents"] = growth_exponents(res["throughput"])
         with (out / "throughput.csv").open("w", newline="") as f:
             w = csv.writer(f)
