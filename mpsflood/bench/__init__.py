@@ -124,21 +124,20 @@ def run_throughput(sizes, threads, steps, repeats=1):
     are deterministic, the same steps with the same work, so the fastest is the one least disturbed
     (``step_ms_runs`` lists them all)."""
     best: dict = {}
+    runs: dict = {}
     for rep in range(repeats):
         for n in sizes:
             for th in threads:
                 ov = [f"particles.l0={dambreak_l0(n):.6g}"]
                 r = _sub_throughput("dambreak.toml", ov, steps, th)
                 r["target_particles"] = n
-                runs = best[(n, th)]["step_ms_runs"] if (n, th) in best else []
-                runs.append(r["step_ms"])
+                runs.setdefault((n, th), []).append(r["step_ms"])
                 if (n, th) not in best or r["step_ms"] < best[(n, th)]["step_ms"]:
                     best[(n, th)] = r
-                best[(n, th)]["step_ms_runs"] = runs
                 print(f"  throughput N={r['particles']:7d} threads={th}: {r['step_ms']:8.2f} ms/step "
                       f"{r['particle_steps_per_s'] / 1e6:6.3f} M particle-steps/s (first step "
                       f"{r['first_step_s']:.2f} s)" + (f"  [round {rep + 1} of {repeats}]" if repeats > 1 else ""))
-    return [best[(n, th)] for n in sizes for th in threads]
+    return [dict(best[(n, th)], step_ms_runs=runs[(n, th)]) for n in sizes for th in threads]
 
 
 def growth_exponents(rows):
