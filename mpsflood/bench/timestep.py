@@ -15,6 +15,7 @@ fronts far less (0.0001-0.0007 L over 5e-7 to 2e-6 in the peer case, nothing in 
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -48,21 +49,28 @@ def peer_front_point(overrides: list[str]) -> dict:
 
 
 def _stats(v):
+    """Mean, sample sd, min and max of the finite values (a member the detectors stopped has an infinite error) and
+    how many were left out."""
     a = np.asarray(v, float)
-    return {"mean": float(a.mean()), "sd": float(a.std(ddof=1)) if a.size > 1 else 0.0, "min": float(a.min()),
-            "max": float(a.max())}
+    ok = a[np.isfinite(a)]
+    if ok.size == 0:
+        return {"mean": math.inf, "sd": math.nan, "min": math.inf, "max": math.inf, "failed": int(a.size)}
+    return {"mean": float(ok.mean()), "sd": float(ok.std(ddof=1)) if ok.size > 1 else 0.0, "min": float(ok.min()),
+            "max": float(ok.max()), "failed": int(a.size - ok.size)}
 
 
 def timestep_ensembles(cfls=(0.2, 0.3, 0.35), dt_max=DT_MAX, peer_extra=(), wp_extra=(), log=print) -> list[dict]:
     """Per Courant number: the peer and the work-precision ensembles (one member per ``dt_max``), each as mean,
     sample standard deviation, min and max, with the members themselves; steps of the first member."""
-    from . import dambreak_point
+    from . import _guarded, dambreak_point
 
     rows = []
     for c in cfls:
         t0 = time.perf_counter()
-        peer = [peer_front_point([f"time.cfl={c}", f"time.dt_max={dm}", *peer_extra]) for dm in dt_max]
-        wp = [dambreak_point([f"time.cfl={c}", f"time.dt_max={dm}", *wp_extra]) for dm in dt_max]
+        peer = [_guarded(peer_front_point, [f"time.cfl={c}", f"time.dt_max={dm}", *peer_extra], "peer",
+                         ("front_mae_L", "steps")) for dm in dt_max]
+        wp = [_guarded(dambreak_point, [f"time.cfl={c}", f"time.dt_max={dm}", *wp_extra], "dambreak",
+                       ("err_ko_mps", "err_experiment", "steps")) for dm in dt_max]
         row = {"cfl": c, "peer_front_mae_L": _stats([p["front_mae_L"] for p in peer]),
                "peer_steps": peer[0]["steps"], "peer_wall_s": peer[0]["wall_s"],
                "wp_err_ko_mps": _stats([w["err_ko_mps"] for w in wp]),
@@ -84,7 +92,10 @@ def markdown(rows) -> str:
     out = [head]
     for r in rows:
         p, k, e = r["peer_front_mae_L"], r["wp_err_ko_mps"], r["wp_err_experiment"]
-        out.append(f"| {r['cfl']:g} | {p['mean']:.4f} +- {p['sd']:.4f} ({p['min']:.4f}-{p['max']:.4f}) | "
+        fp = f", {p['failed']} failed" if p["failed"] else ""
+        fk = f", {k['failed']} failed" if k["failed"] else ""
+        out.append(f"| {r['cfl']:g} | {p['mean']:.4f} +- {p['sd']:.4f} ({p['min']:.4f}-{p['max']:.4f}{fp}) | "
                    f"{r['peer_steps']:.0f} | {100 * k['mean']:.3f} +- {100 * k['sd']:.3f} % ({100 * k['min']:.3f}-"
-                   f"{100 * k['max']:.3f}) | {100 * e['mean']:.2f} +- {100 * e['sd']:.2f} % | {r['wp_steps']:.0f} |")
+                   f"{100 * k['max']:.3f}{fk}) | {100 * e['mean']:.2f} +- {100 * e['sd']:.2f} % | "
+                   f"{r['wp_steps']:.0f} |")
     return "\n".join(out)
