@@ -1,7 +1,7 @@
 """The time step's cost in accuracy, measured as ensembles (``mpsflood bench --only timestep``).
 
-One dam-break run is a rough function of its numerical settings: a front error moves by 0.1-0.2 % when the
-early steps are cut differently, with no trend. So a Courant number is judged by an ensemble of runs that differ
+One dam-break run is a rough function of its numerical settings: a front error moves (by 0.1-0.3 % in the 40 x 80
+case, by up to 0.006 L in the peer case) when the early steps are cut differently, with no trend. So a Courant number is judged by an ensemble of runs that differ
 only in a setting that should not matter, ``time.dt_max`` (the early steps are held at dt_max until the flow is
 fast enough for the Courant limit; 1 ms, the configs' value, is the first member). The PPE tolerance moves the
 fronts far less (0.0001-0.0007 L over 5e-7 to 2e-6 in the peer case, nothing in the 40 x 80 case).
