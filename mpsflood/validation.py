@@ -24,12 +24,14 @@ def load_front(name: str, n2: int | None = None) -> tuple[np.ndarray, np.ndarray
 
 
 def front_error(t: np.ndarray, x_front: np.ndarray, L: float, g: float, ref: tuple, T_max: float = 3.0,
-                time_scale: str = "2g/L") -> float:
-    """Mean relative error of the simulated front Z = x/L against a reference (T, Z) up to T_max."""
+                time_scale: str = "2g/L", relative: bool = True) -> float:
+    """Mean relative error of the simulated front Z = x/L against a reference (T, Z) up to T_max (``relative``
+    False: the mean absolute error of Z, in units of L)."""
     scale = math.sqrt(2 * g / L) if time_scale == "2g/L" else math.sqrt(g / L)
     T = t * scale
     Z = x_front / L
     Tr, Zr = ref
     sel = (Tr <= T_max) & (Tr >= T.min()) & (Tr <= T.max())
     Zs = np.interp(Tr[sel], T, Z)
-    return float(np.mean(np.abs(Zs - Zr[sel]) / Zr[sel]))
+    err = np.abs(Zs - Zr[sel])
+    return float(np.mean(err / Zr[sel] if relative else err))

@@ -1,10 +1,11 @@
 """The time step's cost in accuracy, measured as ensembles (``mpsflood bench --only timestep``).
 
-One dam-break run is a rough function of its numerical settings: a front error moves (by 0.1-0.3 % in the 40 x 80
-case, by up to 0.006 L in the peer case) when the early steps are cut differently, with no trend. So a Courant number is judged by an ensemble of runs that differ
-only in a setting that should not matter, ``time.dt_max`` (the early steps are held at dt_max until the flow is
-fast enough for the Courant limit; 1 ms, the configs' value, is the first member). The PPE tolerance moves the
-fronts far less (0.0001-0.0007 L over 5e-7 to 2e-6 in the peer case, nothing in the 40 x 80 case).
+One dam-break run is a rough function of its numerical settings: a front error moves (by 0.1-0.3 % in the
+40 x 80 case, by up to 0.006 L in the peer case) when the early steps are cut differently, with no trend. So a
+Courant number is judged by an ensemble of runs that differ only in a setting that should not matter,
+``time.dt_max`` (the early steps are held at dt_max until the flow is fast enough for the Courant limit; 1 ms,
+the configs' value, is the first member). The PPE tolerance moves the fronts far less (0.0001-0.0007 L over 5e-7
+to 2e-6 in the peer case, nothing in the 40 x 80 case).
 - the peer case (``configs/dambreak_pysph.toml``, 1 x 2 m column, l0 = 0.02 m, to 0.7 s): the front's mean
   absolute error in units of L against the Koshizuka et al. (1995) experiment
   (``mpsflood/reference_data``), measured as ``../shared/peers/pysph/side_by_side.sh`` does (the leading fluid
@@ -39,11 +40,9 @@ def peer_front_point(overrides: list[str]) -> dict:
     sim, summ, h = _timed_run("dambreak_pysph.toml", overrides, rec)
     L = sim.cfg.scene.tank.fluid_width
     t = np.array([0.0] + ts)  # at t = 0 the column's face is at x = L (particle centres l0 / 2 inside it)
-    z = np.array([L] + zs) / L
-    Tr, Zr = V.load_front("koshizuka_1995_dambreak_front")
-    T = t * np.sqrt(2 * 9.81 / L)
-    sel = (Zr < 3.95) & (Tr <= T.max())
-    mae = float(np.mean(np.abs(np.interp(Tr[sel], T, z) - Zr[sel])))
+    x = np.array([L] + zs)
+    mae = V.front_error(t, x, L, 9.81, V.load_front("koshizuka_1995_dambreak_front"), T_max=math.inf,
+                        relative=False)
     return {"case": "peer", "overrides": overrides, "config_hash": h, "steps": summ.steps,
             "wall_s": summ.wall - summ.compile_wall, "front_mae_L": mae}
 

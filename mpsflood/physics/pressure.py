@@ -143,9 +143,11 @@ class Hierarchy:
             up(ap, ai, ad, L["dg"], L["x"], L["b"], L["xo"], L["nb"], *L["P"], L["xc"])
         return top["x"]
 
-    def solve(self, A: sp.csr_matrix, b: np.ndarray, x: np.ndarray, tol: float, maxiter: int, diag=None):
-        """CG on the current matrix A (its diagonal ``diag`` if known) from the guess x (updated in place) until
-        ||r|| <= tol ||b||; returns (iterations, ||r|| / ||b||), r the recursively updated residual."""
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, x: np.ndarray, tol: float, maxiter: int, diag=None,
+              bnorm: float | None = None):
+        """CG on the current matrix A (its diagonal ``diag`` and ||b|| = ``bnorm`` if known) from the guess x
+        (updated in place) until ||r|| <= tol ||b||; returns (iterations, ||r|| / ||b||), r the recursively
+        updated residual."""
         op0 = self.finest(A)
         ip, ii, ad = op0
         self.set_finest(op0, diag)
@@ -153,7 +155,9 @@ class Hierarchy:
         q = np.empty(n)
         la.spmv(ip, ii, ad, x, q)
         r = b - q
-        bnorm = float(np.sqrt(la.dot(b, b))) or 1.0
+        if bnorm is None:
+            bnorm = float(np.sqrt(la.dot(b, b)))
+        bnorm = bnorm or 1.0
         rn = float(np.sqrt(la.dot(r, r)))
         if rn <= tol * bnorm:
             return 0, rn / bnorm
@@ -236,7 +240,7 @@ class PressureSolver:
         the few iterations here, and saves a product); PyAMG's own is recomputed."""
         if self._h is not None:
             x = x0.copy()
-            its, res = self._h.solve(A, b, x, self.tol, self.maxiter, diag)
+            its, res = self._h.solve(A, b, x, self.tol, self.maxiter, diag, bnorm)
             return x, int(its), float(res)
         residuals: list = []
         x = self._ml.solve(b, x0=x0, tol=self.tol, maxiter=self.maxiter, accel="cg", residuals=residuals)
