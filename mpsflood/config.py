@@ -213,6 +213,15 @@ SCHEMA: dict[str, Any] = {
         "mixed_gamma": F(0.01, 0.0, 1.0, "", "density-deviation weight of the mixed source"),
         "relaxation": F(0.2, 0.01, 1.0, "", "relaxation gamma on the PPE source"),
         "compressibility": F(0.45e-9, 0.0, 1e-5, "1/Pa", "quasi-compressibility on the PPE diagonal"),
+        "sound_speed": F(0.0, 0.0, 1e4, "m/s", "artificial sound speed c of a weakly compressible PPE (0: see "
+                         "sound_speed_factor): the diagonal gets w / (rho c^2 dt^2), w the source's number-density "
+                         "weight (relaxation, or mixed_gamma), so that at rest the fluid is compressed by "
+                         "p / (rho c^2); damps the pressure oscillation of impacts (README, issue 15); standard or "
+                         "mixed source only"),
+        "sound_speed_factor": F(0.0, 0.0, 100.0, "", "where sound_speed is 0: c = this factor x sqrt(2 g H), H the "
+                                "scene's water depth (scene.tank.fluid_height, scene.channel.depth); 0: off, "
+                                "incompressible as seed eq. 8. About 4 halves the dam-break impact noise, "
+                                "compressing the bottom of a still column by 1 / (2 factor^2) = 3 %"),
         "solver": S("rs_cg", ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct"),
                     "Ruge-Stuben or smoothed-aggregation AMG-CG (PyAMG hierarchy, compiled cycle and CG), "
                     "PyAMG's own Ruge-Stuben cycle and CG, or SuperLU"),
@@ -708,6 +717,12 @@ def _cross_check(c: Section):
             f"got {c.particles.dummy_layers}; allowed: wall_layers + dummy_layers >= the largest radius "
             f"({max(k.re_n, k.re_grad, k.re_lap):g} l0), so n0 is recovered at walls",
         )
+    pr = c.pressure
+    for key in ("sound_speed", "sound_speed_factor"):
+        if getattr(pr, key) > 0 and pr.source not in ("standard", "mixed"):
+            raise ConfigError(f"pressure.{key}", f"got {getattr(pr, key):g} with pressure.source = '{pr.source}'; "
+                              "allowed: 0, or pressure.source = 'standard' or 'mixed' (the sound speed acts "
+                              "through the source's number-density term, which the hs sources do not have)")
     s = c.scene
     if s.type == "tank":
         tk = s.tank

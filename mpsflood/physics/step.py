@@ -41,6 +41,16 @@ class PhaseTimer:
         self._t = t
 
 
+def sound_speed(cfg, info) -> float:
+    """The weakly compressible PPE's sound speed in m/s: ``pressure.sound_speed``, else ``sound_speed_factor``
+    times sqrt(2 g H) with H the scene's water depth (a tank's fluid height, a channel's depth); 0 for off."""
+    pr = cfg.pressure
+    if pr.sound_speed > 0 or pr.sound_speed_factor <= 0:
+        return pr.sound_speed
+    depth = info.get("depth", info.get("fluid_height"))
+    return pr.sound_speed_factor * math.sqrt(2.0 * cfg.physics.g * depth)
+
+
 class Model:
     """Particle state plus the method's constants; ``step(dt)`` advances it."""
 
@@ -114,6 +124,13 @@ class Model:
         self.dndt = np.zeros(n)
         self.dndt_k = np.zeros(n)
         self._source = getattr(self, f"_source_{pr.source}")
+        # PPE diagonal kappa / dt^2 (1/Pa): the quasi-compressibility, plus w / (rho c^2) for a sound speed c, w
+        # the weight of the source's (n - n0) / n0 term, so that at rest (n - n0) / n0 = p / (rho c^2)
+        self._kappa = pr.compressibility
+        self.sound_speed = sound_speed(cfg, scene.info)
+        if self.sound_speed > 0:
+            w = pr.relaxation if pr.source == "standard" else pr.mixed_gamma
+            self._kappa += w / (self.rho * self.sound_speed ** 2)
         if pr.laplacian == "hl":  # pair coefficients (standard, HL) of km.ppe_rows
             self._fill_a = (0.0, 4.0 / (km.hl_lattice_sum(cfg.kernel.re_lap) * self.rho))
         else:
@@ -270,7 +287,7 @@ class Model:
             km.number_rows(unk, self.idx)
             row_of, rows = self.idx, np.flatnonzero(unk)
         pr = cfg.pressure
-        diag_add = pr.compressibility / dt ** 2
+        diag_add = self._kappa / dt ** 2
         src = self._source(pos, vstar, kind, start, nbr, dt)
         if self._contact is not None:  # a solid-solid gap pushes when it closes, never pulls
             np.maximum(src, 0.0, out=src, where=self._contact)
