@@ -16,8 +16,8 @@ def test_sound_speed_compresses_still_water_by_p_over_rho_c2():
     """The still tank (20 x 40, H = 0.8 m) with `sound_speed_factor = 4` (c = 4 sqrt(2 g H) = 15.8 m/s) over 1-2 s:
     the interior fluid particles' number-density excess (n* - n0) / n0 is p / (rho c^2) within 5 % (the
     equilibrium of the PPE row: the source's w (n* - n0) / n0 balances the diagonal's w p / (rho c^2); measured
-    1.7 % against 1.7 %, ratio 1.002 at c = 16 m/s), and the bottom row still carries the column's weight: its mean pressure is within 2 % of rho g (H - y)
-    (measured -0.56 %; -0.89 % incompressible)."""
+    1.7 % against 1.7 %, ratio 1.002 at c = 16 m/s), and the bottom row still carries the column's weight: its
+    mean pressure is within 2 % of rho g (H - y) (measured -0.56 %; -0.89 % incompressible)."""
     excess, expected, bottom = [], [], []
 
     def rec(sim):

@@ -294,6 +294,8 @@ def plot_work_precision(points, err_key, path, title):
 QUIET = ["pressure.gradient=corrected", "stabilization.ds=true", "shifting.scheme=ops", "pressure.source=mixed"]
 # the quietest set that keeps the dam-break front (issue 15), and with the initial relaxation (closed scenes only)
 STILL = QUIET + ["free_surface.pressure=extrapolated", "stabilization.ds_distance=0.9", "pressure.min_radius=1.2"]
+# the weakly compressible PPE at the sound speed that halves the dam-break impact noise (issue 15)
+WEAK = ["pressure.sound_speed_factor=4.2"]
 VARIANTS = [
     ("standard", []),
     ("standard + hl", ["pressure.laplacian=hl"]),
@@ -328,6 +330,8 @@ VARIANTS = [
                                                              "stabilization.ds_distance=1.0",
                                                              "pressure.min_radius=1.2"]),
     ("still-water set, relaxed 2 s", STILL + ["initial.relax_time=2"]),
+    ("weakly compressible (c = 4.2 sqrt(2 g H))", WEAK),
+    ("still-water set, weakly compressible", STILL + WEAK),
 ]
 
 
@@ -405,10 +409,11 @@ IMPACT_VARIANTS = ("standard", "standard + hl", "mixed", "hs", "hs_ecs", "cmps",
                    "shifting ops", "ds + ops", "corrected + ds", "corrected + ds + lind", "corrected + ds + ops",
                    "corrected + ds + ops + mixed", "ds, full restoration", "quiet + extrapolated surface",
                    "quiet + extrapolated, ds 0.9 l0", "quiet + extrapolated, ds 1.0 l0",
-                   "quiet + extrapolated, ds 0.9 l0, min 1.2 l0", "quiet + extrapolated, ds 1.0 l0, min 1.2 l0")
+                   "quiet + extrapolated, ds 0.9 l0, min 1.2 l0", "quiet + extrapolated, ds 1.0 l0, min 1.2 l0",
+                   "weakly compressible (c = 4.2 sqrt(2 g H))", "still-water set, weakly compressible")
 SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "corrected + ds + ops + mixed",
                  "quiet + extrapolated surface", "quiet + extrapolated, ds 0.9 l0",
-                 "quiet + extrapolated, ds 0.9 l0, min 1.2 l0")
+                 "quiet + extrapolated, ds 0.9 l0, min 1.2 l0", "weakly compressible (c = 4.2 sqrt(2 g H))")
 
 
 def noise(series, window=5):
