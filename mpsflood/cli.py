@@ -371,12 +371,13 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
 @click.option("--threads", default=None, help="comma-separated thread counts (default 1,2)")
 @click.option("--only", default=None,
               help="comma-separated sections to run (throughput, work_precision, variants, scene_costs, stability, "
-                   "output, timestep); their results are merged into the folder's results.json. timestep (the "
-                   "Courant number against the dam-break fronts, as ensembles, minutes) runs only when named, or "
-                   "with --full or --smoke")
+                   "output, timestep, sound_speed); their results are merged into the folder's results.json. "
+                   "timestep (the Courant number against the dam-break fronts, as ensembles, minutes) and "
+                   "sound_speed (the weakly compressible PPE against the dam-break impact and fronts, ensembles, "
+                   "minutes) run only when named, or with --full or --smoke")
 def bench(full, smoke, outdir, threads, only):
     """Benchmarks: throughput by phase, work-precision, pressure-scheme variants, scene costs, stability map, output
-    costs, and (on request) the time step's cost in accuracy."""
+    costs, and (on request) the time step's cost in accuracy and the weakly compressible PPE's ensembles."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     from .bench import check_sections, run_bench
 

@@ -34,6 +34,13 @@ def test_bench_smoke_writes_complete_finite_results(tmp_path):
     assert abs(hi["peer_front_mae_L"]["mean"] - lo["peer_front_mae_L"]["mean"]) < 0.01
     assert all(math.isfinite(r[k]["mean"]) for r in (lo, hi) for k in ("wp_err_ko_mps", "wp_err_experiment"))
     assert (tmp_path / "timestep.md").read_text().count("\n") == 4
+    # the sound-speed section (two impact members, the 40 x 80 front at 20 x 40): the weakly compressible PPE
+    # quiets the far-wall impact (measured 0.097 and 0.126 against 0.291 and 0.301 rho g H)
+    off, weak = res["sound_speed"]
+    assert (off["factor"], weak["factor"]) == (0.0, 4.2)
+    assert weak["impact_noise"]["max"] < off["impact_noise"]["min"]
+    assert all(math.isfinite(r[k]["mean"]) for r in (off, weak) for k in ("front_20x40", "front_40x80"))
+    assert (tmp_path / "sound_speed.md").read_text().count("\n") == 4
     # the output section: the same records, lossless zlib makes the file smaller at every level
     off, *zl = res["output"]
     assert off["setting"] == "off" and len(zl) == 3

@@ -629,8 +629,10 @@ def scene_costs(t_end: float = 0.5) -> list[dict]:
 
 
 # --- the suite ----------------------------------------------------------------------------------------------
-SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability", "output", "timestep")
-ON_REQUEST = ("timestep",)  # run with --full, --smoke or --only only (the time-step ensembles take minutes)
+SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability", "output", "timestep",
+            "sound_speed")
+# run with --full, --smoke or --only only (the ensembles take minutes)
+ON_REQUEST = ("timestep", "sound_speed")
 
 
 def check_sections(names) -> list[str]:
@@ -737,6 +739,18 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
             res["timestep"] = timestep_ensembles()
         save()
         (out / "timestep.md").write_text(ts_markdown(res["timestep"]) + "\n")
+    if "sound_speed" in sections:
+        from .sound_speed import markdown as ss_markdown
+        from .sound_speed import sound_speed_ensembles
+
+        print("sound speed: the weakly compressible PPE against the dam-break impact and fronts, as ensembles:")
+        if smoke:
+            res["sound_speed"] = sound_speed_ensembles((0.0, 4.2), ("time.dt_max=0.002", "time.dt_max=0.0008"),
+                                                       (1e-3,), wp_extra=["particles.l0=0.0073"])
+        else:
+            res["sound_speed"] = sound_speed_ensembles()
+        save()
+        (out / "sound_speed.md").write_text(ss_markdown(res["sound_speed"]) + "\n")
     print(f"results in {out} ({res['total_wall_s']:.0f} s)")
     return res
 
