@@ -110,6 +110,10 @@ def check(config_path, overrides):
     m = Model(cfg, scene)
     click.echo(f"  n0 = {m.n0:.4f}, lambda = {m.lam / m.l0 ** 2:.4f} l0^2, first dt = {m.stable_dt():.4g} s, "
                f"end = {cfg.time.end:g} s")
+    if m.sound_speed > 0:
+        depth = scene.info.get("depth", scene.info.get("fluid_height"))
+        click.echo(f"  weakly compressible PPE: c = {m.sound_speed:.4g} m/s; still water of depth {depth:g} m is "
+                   f"compressed by {100 * cfg.physics.g * depth / m.sound_speed ** 2:.2g} % at its bottom")
 
 
 @main.command()

@@ -59,3 +59,13 @@ def test_sound_speed_refuses_a_source_without_a_density_term(source):
     with pytest.raises(config.ConfigError) as e:
         config.load(CONFIGS / "dambreak.toml", ["pressure.sound_speed=10", f"pressure.source={source}"])
     assert "pressure.sound_speed" in str(e.value) and "standard" in str(e.value)
+
+
+def test_check_reports_the_sound_speed_and_the_compression():
+    """`mpsflood check` names the sound speed a factor gives (4.2 sqrt(2 g 0.292 m) = 10.05 m/s) and the still
+    column's bottom compression g H / c^2 (2.8 %)."""
+    from .test_cli import mpsflood
+
+    r = mpsflood("check", str(CONFIGS / "dambreak.toml"), "--set", "pressure.sound_speed_factor=4.2")
+    assert r.returncode == 0, r.stderr
+    assert "c = 10.05 m/s" in r.stdout and "compressed by 2.8 %" in r.stdout
