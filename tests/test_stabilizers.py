@@ -214,13 +214,9 @@ def test_a_near_minimum_quiets_the_still_tank():
     assert rms[1.2] < 0.8 * rms[0.0]
 
 
-STILL = ("pressure.gradient=corrected", "stabilization.ds=true", "stabilization.ds_distance=0.9",
-         "shifting.scheme=ops", "pressure.source=mixed", "free_surface.pressure=extrapolated",
-         "pressure.min_radius=1.2")
-
-
 def test_initial_relaxation_keeps_the_still_tank_still():
-    """[initial] relax_time: the still tank (20 x 40) with the still-water set, relaxed for 2 s before t = 0,
+    """[initial] relax_time: the still tank (20 x 40) with the still-water set, relaxed for 2 s before t = 0
+    (`configs/still_water.toml`: configs/hydrostatic.toml with the still-water set and relax_time = 2),
     starts at t = 0 at rest and stays under the issue's 10 mm/s RMS fluid speed in every 0.5 s window of 0.5-3 s
     (measured 7-9 mm/s; unrelaxed the same set reaches 12-14 mm/s in 1-2 s), with the bottom-row mean pressure
     within 1 % of rho g (H - y) (measured +0.3 %) and the fluid count unchanged."""
@@ -235,8 +231,7 @@ def test_initial_relaxation_keeps_the_still_tank_still():
         ref = c.physics.rho * c.physics.g * (c.scene.tank.fluid_height - m.pos[bot, 1])
         rows.append((m.t, np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2), np.mean(m.p[bot] / ref) - 1.0))
 
-    sim, summ = run("hydrostatic.toml", "time.end=3.0", "time.output_interval=0.02", *STILL,
-                    "initial.relax_time=2.0", on_record=rec)
+    sim, summ = run("still_water.toml", "time.end=3.0", "time.output_interval=0.02", on_record=rec)
     assert summ.relax_steps >= 2000 and summ.t == pytest.approx(3.0)
     a = np.array(rows)
     assert a[0, 0] == pytest.approx(0.02)
