@@ -105,13 +105,13 @@ def check(config_path, overrides):
     if scene.bodies:
         sizes = ", ".join(str(len(b.index)) for b in scene.bodies)
         click.echo(f"  timbers      {len(scene.bodies)} ({sizes} particles)")
-    from .physics.step import Model
+    from .physics.step import Model, water_depth
 
     m = Model(cfg, scene)
     click.echo(f"  n0 = {m.n0:.4f}, lambda = {m.lam / m.l0 ** 2:.4f} l0^2, first dt = {m.stable_dt():.4g} s, "
                f"end = {cfg.time.end:g} s")
     if m.sound_speed > 0:
-        depth = scene.info.get("depth", scene.info.get("fluid_height"))
+        depth = water_depth(scene.info)
         click.echo(f"  weakly compressible PPE: c = {m.sound_speed:.4g} m/s; still water of depth {depth:g} m is "
                    f"compressed by {100 * cfg.physics.g * depth / m.sound_speed ** 2:.2g} % at its bottom")
 

@@ -45,24 +45,23 @@ def sound_speed_ensembles(factors=FACTORS, impact_members=IMPACT_MEMBERS, dt_max
                "front_40x80": _stats([r["err_ko_mps"] for r in wp]), "impact": imp, "wp": wp}
         rows.append(row)
         if log is not None:
-            n, a, b = row["impact_noise"], row["front_20x40"], row["front_40x80"]
-            log(f"  factor {f:<4g} impact noise {n['mean']:.3f} ({n['min']:.3f}-{n['max']:.3f}) rho g H | front "
-                f"20 x 40 {100 * a['mean']:.2f} ({100 * a['min']:.2f}-{100 * a['max']:.2f}) %, 40 x 80 "
-                f"{100 * b['mean']:.3f} ({100 * b['min']:.3f}-{100 * b['max']:.3f}) %  "
+            log(f"  factor {f:<4g} impact noise {_cell(row['impact_noise'])} rho g H | front 20 x 40 "
+                f"{_cell(row['front_20x40'], 100, 2)} %, 40 x 80 {_cell(row['front_40x80'], 100, 3)} %  "
                 f"[{time.perf_counter() - t0:.0f} s]")
     return rows
 
 
-def markdown(rows) -> str:
-    def cell(s, scale=1.0, digits=3):
-        fail = f", {s['failed']} failed" if s["failed"] else ""
-        return (f"{scale * s['mean']:.{digits}f} ({scale * s['min']:.{digits}f}-{scale * s['max']:.{digits}f}"
-                f"{fail})")
+def _cell(s, scale=1.0, digits=3):
+    """``mean (min-max)`` of one :func:`~mpsflood.bench.timestep._stats` entry, with the failed members named."""
+    fail = f", {s['failed']} failed" if s["failed"] else ""
+    return f"{scale * s['mean']:.{digits}f} ({scale * s['min']:.{digits}f}-{scale * s['max']:.{digits}f}{fail})"
 
+
+def markdown(rows) -> str:
     head = ("| sound_speed_factor | impact noise (rho g H), mean (min-max) | impact peak | front 20 x 40 vs K&O MPS "
             "(%) | front 40 x 80 (%) |\n|---|---|---|---|---|")
     out = [head]
     for r in rows:
-        out.append(f"| {r['factor']:g} | {cell(r['impact_noise'])} | {cell(r['impact_peak'], digits=2)} | "
-                   f"{cell(r['front_20x40'], 100, 2)} | {cell(r['front_40x80'], 100, 3)} |")
+        out.append(f"| {r['factor']:g} | {_cell(r['impact_noise'])} | {_cell(r['impact_peak'], digits=2)} | "
+                   f"{_cell(r['front_20x40'], 100, 2)} | {_cell(r['front_40x80'], 100, 3)} |")
     return "\n".join(out)

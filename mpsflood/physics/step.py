@@ -41,14 +41,18 @@ class PhaseTimer:
         self._t = t
 
 
+def water_depth(info) -> float:
+    """The scene's water depth H in m (``Scene.info``): a channel's depth, a tank's fluid height."""
+    return info.get("depth", info.get("fluid_height"))
+
+
 def sound_speed(cfg, info) -> float:
     """The weakly compressible PPE's sound speed in m/s: ``pressure.sound_speed``, else ``sound_speed_factor``
-    times sqrt(2 g H) with H the scene's water depth (a tank's fluid height, a channel's depth); 0 for off."""
+    times sqrt(2 g H) with H the scene's :func:`water_depth`; 0 for off."""
     pr = cfg.pressure
     if pr.sound_speed > 0 or pr.sound_speed_factor <= 0:
         return pr.sound_speed
-    depth = info.get("depth", info.get("fluid_height"))
-    return pr.sound_speed_factor * math.sqrt(2.0 * cfg.physics.g * depth)
+    return pr.sound_speed_factor * math.sqrt(2.0 * cfg.physics.g * water_depth(info))
 
 
 class Model:
