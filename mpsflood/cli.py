@@ -112,8 +112,15 @@ def check(config_path, overrides):
                f"end = {cfg.time.end:g} s")
     if m.sound_speed > 0:
         depth = water_depth(scene.info)
+        strain = cfg.physics.g * depth / m.sound_speed ** 2  # at the bottom, against the surface
+        if m.p_ref > 0:  # the lattice density at rho g H / 2: compressed below mid-depth, expanded above
+            where = (f"compressed by {50 * strain:.2g} % at its bottom and expanded by as much at its surface "
+                     f"(compression_reference = 'mean': the surface keeps its height)")
+        else:
+            where = (f"compressed by {100 * strain:.2g} % at its bottom (its surface {25 * strain:.2g} % of the "
+                     f"depth lower)")
         click.echo(f"  weakly compressible PPE: c = {m.sound_speed:.4g} m/s; still water of depth {depth:g} m is "
-                   f"compressed by {100 * cfg.physics.g * depth / m.sound_speed ** 2:.2g} % at its bottom")
+                   + where)
 
 
 @main.command()
@@ -375,10 +382,11 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
 @click.option("--threads", default=None, help="comma-separated thread counts (default 1,2)")
 @click.option("--only", default=None,
               help="comma-separated sections to run (throughput, work_precision, variants, scene_costs, stability, "
-                   "output, timestep, sound_speed); their results are merged into the folder's results.json. "
-                   "timestep (the Courant number against the dam-break fronts, as ensembles, minutes) and "
-                   "sound_speed (the weakly compressible PPE against the dam-break impact and fronts, ensembles, "
-                   "minutes) run only when named, or with --full or --smoke")
+                   "output, timestep, sound_speed, paper_cases); their results are merged into the folder's "
+                   "results.json. timestep (the Courant number against the dam-break fronts, as ensembles, "
+                   "minutes) and sound_speed (the weakly compressible PPE against the dam-break impact and fronts, "
+                   "ensembles, minutes) run only when named, or with --full or --smoke; paper_cases (the paper's "
+                   "three cases as placement ensembles per pressure setting, about 40 minutes) only when named")
 def bench(full, smoke, outdir, threads, only):
     """Benchmarks: throughput by phase, work-precision, pressure-scheme variants, scene costs, stability map, output
     costs, and (on request) the time step's cost in accuracy and the weakly compressible PPE's ensembles."""

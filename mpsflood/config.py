@@ -222,6 +222,13 @@ SCHEMA: dict[str, Any] = {
                                 "scene's water depth (scene.tank.fluid_height, scene.channel.depth); 0: off, "
                                 "incompressible as seed eq. 8. About 4 halves the dam-break impact noise, "
                                 "compressing the bottom of a still column by 1 / (2 factor^2) = 3 %"),
+        "compression_reference": S("surface", ("surface", "mean"),
+                                   "weakly compressible PPE: the pressure at which the fluid has its lattice "
+                                   "density. 'surface': p = 0, so the fluid is compressed by p / (rho c^2) and a "
+                                   "still column's surface drops by H / (4 factor^2); 'mean': the scene's mean "
+                                   "hydrostatic pressure rho g H / 2, compressed by (p - rho g H / 2) / (rho c^2), "
+                                   "so that a column keeps its volume and its surface height (README, 'The "
+                                   "compressible PPE and the paper's cases')"),
         "solver": S("rs_cg", ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct"),
                     "Ruge-Stuben or smoothed-aggregation AMG-CG (PyAMG hierarchy, compiled cycle and CG), "
                     "PyAMG's own Ruge-Stuben cycle and CG, or SuperLU"),

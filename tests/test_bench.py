@@ -57,3 +57,24 @@ def test_bench_only_merges_sections_and_rejects_unknown(tmp_path):
     assert res["marker"] == 1 and res["stability"] and "dambreak" not in res
     bad = mpsflood("bench", "--only", "speed", "-o", str(tmp_path))
     assert bad.returncode == 2 and "speed" in bad.stderr and "allowed" in bad.stderr
+
+
+@pytest.mark.smoke
+def test_bench_paper_cases_runs_only_when_named_and_counts_outcomes(tmp_path):
+    """`--only paper_cases` (smoke: one sg05 member per pressure setting, to 0.5 s): every member completes and
+    none shows an outcome yet, as it must: the nearest timber starts 8.7 m upstream of the deck and at the
+    flow's 3.6 m/s needs 2.4 s to reach it, so no jam, no block, no timber on the deck or past it. The section
+    is left out of --smoke without --only (its full run takes about 35 minutes)."""
+    r = mpsflood("bench", "--smoke", "--only", "paper_cases", "-o", str(tmp_path))
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = json.loads((tmp_path / "results.json").read_text())["paper_cases"]
+    from mpsflood.bench import ONLY, SECTIONS
+    from mpsflood.bench.paper_cases import SETTINGS
+
+    assert [row["setting"] for row in rows] == [label for label, _ in SETTINGS]
+    for row in rows:
+        assert row["case"] == "sg05" and row["completed"] == row["members"] == 1
+        assert row["paper"] == row["jam"] == row["blocked"] == row["through"] == 0
+        assert row["onto_deck"] == [0, 0, 0, 0]
+    assert (tmp_path / "paper_cases.md").read_text().count("\n") == 2 + len(SETTINGS)
+    assert "paper_cases" in SECTIONS and "paper_cases" in ONLY

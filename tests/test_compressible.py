@@ -69,3 +69,57 @@ def test_check_reports_the_sound_speed_and_the_compression():
     r = mpsflood("check", str(CONFIGS / "dambreak.toml"), "--set", "pressure.sound_speed_factor=4.2")
     assert r.returncode == 0, r.stderr
     assert "c = 10.05 m/s" in r.stdout and "compressed by 2.8 %" in r.stdout
+
+
+def _column_top(m):
+    """Median over the l0-wide columns of the highest fluid particle centre (m)."""
+    f = m.kind == K.FLUID
+    col = np.floor(m.pos[f, 0] / m.l0).astype(np.int64)
+    y = m.pos[f, 1]
+    return float(np.median([y[col == c].max() for c in np.unique(col)]))
+
+
+@pytest.mark.parametrize("reference", ["surface", "mean"])
+def test_compression_reference_sets_where_the_still_surface_settles(reference):
+    """The still tank (H = 0.8 m, l0 = 0.02 m) with c = 4 sqrt(2 g H), mean over 1-2 s. 'surface' (fluid at its
+    lattice density where p = 0): the column is compressed by p / (rho c^2), its mean strain g H / (2 c^2) =
+    1 / (4 * 4^2), so the surface drops by H / 64 = 12.5 mm (0.62 l0): measured 13.0 mm, tolerance 30 %. 'mean' (at
+    rho g H / 2): the bottom half is compressed and the top half expanded by as much, the volume is kept and the
+    surface stays within 0.15 l0 of where it was placed (measured 0.6 mm lower). In both the bottom row carries
+    the column's weight within 2 % (measured -0.17 % and +0.37 %: the pressure is set by the load above, not by
+    the reference)."""
+    tops, bottom = [], []
+
+    def rec(sim):
+        m = sim.model
+        if m.t <= 1.0:
+            return
+        tops.append(_column_top(m))
+        f = m.kind == K.FLUID
+        bot = f & (m.pos[:, 1] < m.l0)
+        ref = sim.cfg.physics.rho * sim.cfg.physics.g * (sim.cfg.scene.tank.fluid_height - m.pos[bot, 1])
+        bottom.append(np.mean(m.p[bot] / ref) - 1.0)
+
+    sim, _ = run("hydrostatic.toml", "time.end=2.0", "time.output_interval=0.02", "pressure.sound_speed_factor=4",
+                 f"pressure.compression_reference={reference}", on_record=rec)
+    m = sim.model
+    h, l0 = sim.cfg.scene.tank.fluid_height, m.l0
+    drop = (h - 0.5 * l0) - np.mean(tops)  # the lattice's top row sits at H - l0 / 2
+    if reference == "surface":
+        assert m.p_ref == 0.0
+        assert abs(drop / (h / 64.0) - 1.0) < 0.3
+    else:
+        assert abs(m.p_ref - 0.5 * sim.cfg.physics.rho * sim.cfg.physics.g * h) < 1e-9
+        assert abs(drop) < 0.15 * l0
+    assert abs(np.mean(bottom)) < 0.02
+
+
+def test_check_reports_the_mean_reference():
+    """With `compression_reference = 'mean'`, `mpsflood check` says the still column is compressed by g H / (2 c^2)
+    (1.4 % at factor 4.2) at the bottom and expanded by as much at the surface."""
+    from .test_cli import mpsflood
+
+    r = mpsflood("check", str(CONFIGS / "dambreak.toml"), "--set", "pressure.sound_speed_factor=4.2", "--set",
+                 "pressure.compression_reference=mean")
+    assert r.returncode == 0, r.stderr
+    assert "compressed by 1.4 % at its bottom and expanded by as much" in r.stdout

@@ -630,9 +630,11 @@ def scene_costs(t_end: float = 0.5) -> list[dict]:
 
 # --- the suite ----------------------------------------------------------------------------------------------
 SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability", "output", "timestep",
-            "sound_speed")
+            "sound_speed", "paper_cases")
 # run with --full, --smoke or --only only (the ensembles take minutes)
-ON_REQUEST = ("timestep", "sound_speed")
+ON_REQUEST = ("timestep", "sound_speed", "paper_cases")
+# run with --only only: the paper's cases as ensembles per pressure setting take about 40 minutes on 2 cores
+ONLY = ("paper_cases",)
 
 
 def check_sections(names) -> list[str]:
@@ -648,7 +650,8 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    sections = check_sections(only) if only else [s for s in SECTIONS if full or smoke or s not in ON_REQUEST]
+    sections = check_sections(only) if only else [s for s in SECTIONS
+                                                   if (full or smoke or s not in ON_REQUEST) and s not in ONLY]
     res = {}
     if only and (out / "results.json").exists():
         res = json.loads((out / "results.json").read_text())
@@ -751,6 +754,17 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
             res["sound_speed"] = sound_speed_ensembles()
         save()
         (out / "sound_speed.md").write_text(ss_markdown(res["sound_speed"]) + "\n")
+    if "paper_cases" in sections:
+        from .paper_cases import markdown as pc_markdown
+        from .paper_cases import paper_case_ensembles
+
+        print("paper cases: sg07, sg05 and sg07_jam as placement ensembles per pressure setting:")
+        if smoke:  # one member of sg05 per setting, 0.5 s: no timber reaches the deck yet
+            res["paper_cases"] = paper_case_ensembles(("sg05",), members=1, extra=["time.end=0.5"], workers=1)
+        else:
+            res["paper_cases"] = paper_case_ensembles()
+        save()
+        (out / "paper_cases.md").write_text(pc_markdown(res["paper_cases"]) + "\n")
     print(f"results in {out} ({res['total_wall_s']:.0f} s)")
     return res
 

@@ -135,6 +135,12 @@ class Model:
         if self.sound_speed > 0:
             w = pr.relaxation if pr.source == "standard" else pr.mixed_gamma
             self._kappa += w / (self.rho * self.sound_speed ** 2)
+        # the source's shift w p_ref / (rho c^2) / dt^2: at rest (n - n0) / n0 = (p - p_ref) / (rho c^2), so that
+        # with p_ref the mean hydrostatic pressure the water keeps its volume (its surface stays where it was put)
+        self.p_ref = 0.0
+        if self.sound_speed > 0 and pr.compression_reference == "mean":
+            self.p_ref = 0.5 * self.rho * abs(self.g[1]) * water_depth(scene.info)
+        self._src_shift = (self._kappa - pr.compressibility) * self.p_ref
         if pr.laplacian == "hl":  # pair coefficients (standard, HL) of km.ppe_rows
             self._fill_a = (0.0, 4.0 / (km.hl_lattice_sum(cfg.kernel.re_lap) * self.rho))
         else:
@@ -293,6 +299,8 @@ class Model:
         pr = cfg.pressure
         diag_add = self._kappa / dt ** 2
         src = self._source(pos, vstar, kind, start, nbr, dt)
+        if self._src_shift:
+            src += self._src_shift / dt ** 2
         if self._contact is not None:  # a solid-solid gap pushes when it closes, never pulls
             np.maximum(src, 0.0, out=src, where=self._contact)
         if self.surface_p is not None:  # the surface particles' known pressures
