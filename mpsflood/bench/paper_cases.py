@@ -70,7 +70,8 @@ def member_outcome(path) -> dict:
             "peak_backwater": scalar("peak_backwater"), "peak_bridge_force": scalar("peak_bridge_force"),
             "pitch_deg": float(np.degrees(np.median(np.nanmax(np.abs(ang), axis=0)))),
             "force_mean": float(np.mean(fx)) if fx.size else math.nan,
-            "force_noise": noise(fx) if fx.size > 5 else math.nan,
+            # the noise needs records a few steps apart (the jam's 0.01 s); 0.1 s records would alias it
+            "force_noise": noise(fx) if fx.size > 5 and np.median(np.diff(t)) <= 0.02 + 1e-9 else math.nan,
         })
     return out
 
