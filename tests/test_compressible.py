@@ -12,6 +12,14 @@ from mpsflood.bench import dambreak_impact_point
 from .helpers import CONFIGS, run
 
 
+def _bottom_error(sim):
+    """The bottom fluid row's mean pressure against rho g (H - y), as a relative error."""
+    m, c = sim.model, sim.cfg
+    bot = (m.kind == K.FLUID) & (m.pos[:, 1] < m.l0)
+    ref = c.physics.rho * c.physics.g * (c.scene.tank.fluid_height - m.pos[bot, 1])
+    return np.mean(m.p[bot] / ref) - 1.0
+
+
 def test_sound_speed_compresses_still_water_by_p_over_rho_c2():
     """The still tank (20 x 40, H = 0.8 m) with `sound_speed_factor = 4` (c = 4 sqrt(2 g H) = 15.8 m/s) over 1-2 s:
     the interior fluid particles' number-density excess (n* - n0) / n0 is p / (rho c^2) within 5 % (the
@@ -29,9 +37,7 @@ def test_sound_speed_compresses_still_water_by_p_over_rho_c2():
         inner = f & ~m.surface & (x > 4 * m.l0) & (x < 0.4 - 4 * m.l0) & (y > 4 * m.l0) & (y < 0.6)
         excess.append(np.mean(m.n_star[inner] / m.n0 - 1.0))
         expected.append(np.mean(m.p[inner]) / (sim.cfg.physics.rho * m.sound_speed ** 2))
-        bot = f & (y < m.l0)
-        ref = sim.cfg.physics.rho * sim.cfg.physics.g * (sim.cfg.scene.tank.fluid_height - y[bot])
-        bottom.append(np.mean(m.p[bot] / ref) - 1.0)
+        bottom.append(_bottom_error(sim))
 
     sim, _ = run("hydrostatic.toml", "time.end=2.0", "time.output_interval=0.02", "pressure.sound_speed_factor=4",
                  on_record=rec)
@@ -95,10 +101,7 @@ def test_compression_reference_sets_where_the_still_surface_settles(reference):
         if m.t <= 1.0:
             return
         tops.append(_column_top(m))
-        f = m.kind == K.FLUID
-        bot = f & (m.pos[:, 1] < m.l0)
-        ref = sim.cfg.physics.rho * sim.cfg.physics.g * (sim.cfg.scene.tank.fluid_height - m.pos[bot, 1])
-        bottom.append(np.mean(m.p[bot] / ref) - 1.0)
+        bottom.append(_bottom_error(sim))
 
     sim, _ = run("hydrostatic.toml", "time.end=2.0", "time.output_interval=0.02", "pressure.sound_speed_factor=4",
                  f"pressure.compression_reference={reference}", on_record=rec)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import importlib
 import json
 import math
 import os
@@ -635,6 +636,8 @@ SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stabilit
 ON_REQUEST = ("timestep", "sound_speed", "paper_cases")
 # run with --only only: the paper's cases as ensembles per pressure setting take about 40 minutes on 2 cores
 ONLY = ("paper_cases",)
+# the sections that are modules of their own (mpsflood/bench/<name>.py), run after the others in this order
+ENSEMBLE_SECTIONS = ("timestep", "sound_speed", "paper_cases")
 
 
 def check_sections(names) -> list[str]:
@@ -729,42 +732,13 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
             print(f"  {r['setting']:8s} {r['size_mb']:7.1f} MB  {r['write_ms_per_record']:6.1f} ms/record")
         save()
         (out / "output.md").write_text(markdown(res["output"]) + "\n")
-    if "timestep" in sections:
-        from .timestep import markdown as ts_markdown
-        from .timestep import timestep_ensembles
-
-        print("time step: Courant number against the dam-break fronts, as ensembles (mean +- sd):")
-        if smoke:
-            res["timestep"] = timestep_ensembles((0.2, 0.35), (4e-3, 3e-3),
-                                                 peer_extra=["particles.l0=0.05", "time.end=0.4"],
-                                                 wp_extra=["particles.l0=0.0146", "time.end=0.15"])
-        else:
-            res["timestep"] = timestep_ensembles()
-        save()
-        (out / "timestep.md").write_text(ts_markdown(res["timestep"]) + "\n")
-    if "sound_speed" in sections:
-        from .sound_speed import markdown as ss_markdown
-        from .sound_speed import sound_speed_ensembles
-
-        print("sound speed: the weakly compressible PPE against the dam-break impact and fronts, as ensembles:")
-        if smoke:
-            res["sound_speed"] = sound_speed_ensembles((0.0, 4.2), ("time.dt_max=0.002", "time.dt_max=0.0008"),
-                                                       (1e-3,), wp_extra=["particles.l0=0.0073"])
-        else:
-            res["sound_speed"] = sound_speed_ensembles()
-        save()
-        (out / "sound_speed.md").write_text(ss_markdown(res["sound_speed"]) + "\n")
-    if "paper_cases" in sections:
-        from .paper_cases import markdown as pc_markdown
-        from .paper_cases import paper_case_ensembles
-
-        print("paper cases: sg07, sg05 and sg07_jam as placement ensembles per pressure setting:")
-        if smoke:  # one member of sg05 per setting, 0.5 s: no timber reaches the deck yet
-            res["paper_cases"] = paper_case_ensembles(("sg05",), members=1, extra=["time.end=0.5"], workers=1)
-        else:
-            res["paper_cases"] = paper_case_ensembles()
-        save()
-        (out / "paper_cases.md").write_text(pc_markdown(res["paper_cases"]) + "\n")
+    for name in ENSEMBLE_SECTIONS:  # each module: TITLE, section(smoke) -> rows, markdown(rows)
+        if name in sections:
+            mod = importlib.import_module(f".{name}", __name__)
+            print(mod.TITLE)
+            res[name] = mod.section(smoke)
+            save()
+            (out / f"{name}.md").write_text(mod.markdown(res[name]) + "\n")
     print(f"results in {out} ({res['total_wall_s']:.0f} s)")
     return res
 

@@ -42,37 +42,34 @@ def member_outcome(path) -> dict:
     import netCDF4
 
     from ..config import from_embedded
+    from ..ensemble.stats import read_member
     from ..scene import channel_layout
     from . import noise
 
+    m = read_member(path)  # status, events, event times and peaks, as the ensemble summary reads them
+    out = {"status": m["status"]}
+    if out["status"] != "completed":
+        return out
+    cfg = from_embedded(m["config_toml"])
+    x0, x1, y0, y1 = channel_layout(cfg)["bridge"]
     with netCDF4.Dataset(path) as ds:
-        out = {"status": str(getattr(ds, "status", "interrupted"))}
-        if out["status"] != "completed":
-            return out
-        cfg = from_embedded(str(ds.config_toml))
-        x0, x1, y0, y1 = channel_layout(cfg)["bridge"]
         t = np.ma.filled(ds["time"][:], np.nan)
-        tx, ty = (np.ma.filled(ds[k][:], np.nan) for k in ("timber_x", "timber_y"))
-        ang = np.ma.filled(ds["timber_angle"][:], np.nan)
-        on = (tx > x0) & (tx < x1) & (ty > y1)  # centre over the deck and above its top
-        tenth = np.abs(t * 10 - np.round(t * 10)) < 1e-6  # the 0.1 s records (the slow tests' record times)
-        w = (t >= 3.0 - 1e-9) & (t <= 4.0 + 1e-9)
-        fx = np.ma.filled(ds["bridge_force_x"][:], np.nan)[w]
-
-        def scalar(name):
-            return float(np.ma.filled(ds[name][...], np.nan))
-
-        out.update({
-            "through": bool(((tx[-1] > x0) & (ty[-1] < y0)).all() and not on.any()),
-            "onto_deck": [bool(v) for v in on[tenth].any(axis=0)],
-            "jam": scalar("jam") > 0.5, "blocked_time": scalar("blocked_time"),
-            "overtopped": scalar("overtopped") > 0.5, "overtopped_time": scalar("overtopped_time"),
-            "peak_backwater": scalar("peak_backwater"), "peak_bridge_force": scalar("peak_bridge_force"),
-            "pitch_deg": float(np.degrees(np.median(np.nanmax(np.abs(ang), axis=0)))),
-            "force_mean": float(np.mean(fx)) if fx.size else math.nan,
-            # the noise needs records a few steps apart (the jam's 0.01 s); 0.1 s records would alias it
-            "force_noise": noise(fx) if fx.size > 5 and np.median(np.diff(t)) <= 0.02 + 1e-9 else math.nan,
-        })
+        tx, ty, ang, fx = (np.ma.filled(ds[k][:], np.nan)
+                           for k in ("timber_x", "timber_y", "timber_angle", "bridge_force_x"))
+    on = (tx > x0) & (tx < x1) & (ty > y1)  # centre over the deck and above its top
+    tenth = np.abs(t * 10 - np.round(t * 10)) < 1e-6  # the 0.1 s records (the slow tests' record times)
+    fx = fx[(t >= 3.0 - 1e-9) & (t <= 4.0 + 1e-9)]
+    out.update({
+        "through": bool(((tx[-1] > x0) & (ty[-1] < y0)).all() and not on.any()),
+        "onto_deck": [bool(v) for v in on[tenth].any(axis=0)],
+        "jam": m["jam"] > 0.5, "blocked_time": m["blocked_time"],
+        "overtopped": m["overtopped"] > 0.5, "overtopped_time": m["overtopped_time"],
+        "peak_backwater": m["peak_backwater"], "peak_bridge_force": m["peak_bridge_force"],
+        "pitch_deg": float(np.degrees(np.median(np.nanmax(np.abs(ang), axis=0)))),
+        "force_mean": float(np.mean(fx)) if fx.size else math.nan,
+        # the noise needs records a few steps apart (the jam's 0.01 s); 0.1 s records would alias it
+        "force_noise": noise(fx) if fx.size > 5 and np.median(np.diff(t)) <= 0.02 + 1e-9 else math.nan,
+    })
     return out
 
 
@@ -153,3 +150,14 @@ def markdown(rows) -> str:
 def _q(outs, key, fmt):
     v = [o[key] for o in outs if o.get("status") == "completed" and math.isfinite(o[key])]
     return f"{min(v):{fmt}}-{max(v):{fmt}}" if v else "-"
+
+
+TITLE = "paper cases: sg07, sg05 and sg07_jam as placement ensembles per pressure setting:"
+
+
+def section(smoke: bool) -> list:
+    """The bench section: every case and setting, or (smoke) one sg05 member per setting to 0.5 s, when no timber
+    has reached the deck yet."""
+    if smoke:
+        return paper_case_ensembles(("sg05",), members=1, extra=["time.end=0.5"], workers=1)
+    return paper_case_ensembles()

@@ -65,3 +65,14 @@ def markdown(rows) -> str:
         out.append(f"| {r['factor']:g} | {_cell(r['impact_noise'])} | {_cell(r['impact_peak'], digits=2)} | "
                    f"{_cell(r['front_20x40'], 100, 2)} | {_cell(r['front_40x80'], 100, 3)} |")
     return "\n".join(out)
+
+
+TITLE = "sound speed: the weakly compressible PPE against the dam-break impact and fronts, as ensembles:"
+
+
+def section(smoke: bool) -> list[dict]:
+    """The bench section: every factor, or (smoke) off and 4.2 with two impact members and a 20 x 40 front."""
+    if smoke:
+        return sound_speed_ensembles((0.0, 4.2), ("time.dt_max=0.002", "time.dt_max=0.0008"), (1e-3,),
+                                     wp_extra=["particles.l0=0.0073"])
+    return sound_speed_ensembles()

@@ -98,3 +98,14 @@ def markdown(rows) -> str:
                    f"{100 * k['max']:.3f}{fk}) | {100 * e['mean']:.2f} +- {100 * e['sd']:.2f} % | "
                    f"{r['wp_steps']:.0f} |")
     return "\n".join(out)
+
+
+TITLE = "time step: Courant number against the dam-break fronts, as ensembles (mean +- sd):"
+
+
+def section(smoke: bool) -> list[dict]:
+    """The bench section: every Courant number, or (smoke) two on coarse lattices."""
+    if smoke:
+        return timestep_ensembles((0.2, 0.35), (4e-3, 3e-3), peer_extra=["particles.l0=0.05", "time.end=0.4"],
+                                  wp_extra=["particles.l0=0.0146", "time.end=0.15"])
+    return timestep_ensembles()
