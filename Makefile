@@ -4,17 +4,17 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: install test test-all bench bench-full lint setup-run run-main regen-reference clean
+.PHONY: install test test-all bench bench-full lint setup-run run-main regen-reference docs docs-ref clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
 
 install: $(BIN)/python
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e ".[dev]"
+	$(BIN)/pip install -q -e ".[dev,docs]"
 
 test: install
-	$(BIN)/python -m pytest -q -m "not slow" tests
+	$(BIN)/python -m pytest -q -m "not slow" --durations=15 tests
 
 test-all: install
 	$(BIN)/python -m pytest -q tests
@@ -34,8 +34,16 @@ run-main: install
 
 setup-run: run-main
 
+# the docs site (docs/, mkdocs.yml) into site/; --strict: a broken link or a page missing from the nav fails
+docs: install
+	$(BIN)/mkdocs build --strict --site-dir site
+
+# regenerate the config reference page from mpsflood.config.SCHEMA (tests/test_keys.py fails when it is stale)
+docs-ref: install
+	$(BIN)/mpsflood keys --markdown > docs/reference/config.md
+
 regen-reference: install
 	$(BIN)/python -m tests.regen_reference
 
 clean:
-	rm -rf out plots .pytest_cache
+	rm -rf out plots site .pytest_cache

@@ -1,4 +1,4 @@
-"""Command-line interface: ``mpsflood run | check | plot | export | animate | info | ensemble | bench``.
+"""Command-line interface: ``mpsflood run | check | plot | export | animate | info | ensemble | bench | keys``.
 
 Heavy imports (numpy, numba, netCDF4, matplotlib) live inside the commands so ``mpsflood --help`` is instant.
 Exit codes: 0 success, 2 bad config or option, 3 the run blew up (diagnosis printed, file kept), 130 / 143
@@ -405,6 +405,25 @@ def bench(full, smoke, outdir, threads, only):
         except ValueError as e:
             raise click.BadParameter(str(e), param_hint="--only") from None
     run_bench(outdir, full=full, smoke=smoke, threads=tl, only=sel)
+
+
+@main.command()
+@click.argument("prefix", required=False, default="")
+@click.option("--markdown", is_flag=True, help="the whole reference as the docs page (docs/reference/config.md)")
+def keys(prefix, markdown):
+    """Config keys with their default, unit, allowed values and meaning; PREFIX selects a table or a key
+    (e.g. pressure, scene.timbers, time.cfl)."""
+    from . import keys as ref
+
+    if markdown:
+        if prefix:
+            _fail("--markdown writes every key; give no PREFIX with it")
+        click.echo(ref.markdown(), nl=False)
+        return
+    try:
+        click.echo(ref.text(ref.select(prefix)))
+    except ValueError as e:
+        _fail(str(e))
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -7,7 +7,6 @@ loader turns a TOML file (plus ``--set`` overrides) into a nested, read-only :cl
 
 from __future__ import annotations
 
-import datetime
 import difflib
 import math
 import re
@@ -16,14 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-
-class ConfigError(ValueError):
-    """A config problem, reported as one line naming the key path."""
-
-    def __init__(self, key: str, message: str):
-        self.key = key
-        text = f"{key}: {message}" if key else message
-        super().__init__(text.replace("\r", "\\r").replace("\n", "\\n"))  # always one line
+from .errors import ConfigError
+from .errors import show as _show
+from .errors import toml_key as _key
+from .shapes import corners as _corners
 
 
 @dataclass(frozen=True)
@@ -406,40 +401,6 @@ class Section:
         return {k: conv(v) for k, v in self._data.items()}
 
 
-_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
-
-
-def _show(v, depth: int = 0) -> str:
-    """A short, one-line, TOML-like rendering of a value for error messages."""
-    if isinstance(v, bool):
-        out = "true" if v else "false"
-    elif isinstance(v, int):
-        out = str(v) if v.bit_length() <= 128 else f"<an integer of {v.bit_length()} bits>"
-    elif isinstance(v, float):
-        out = repr(v)
-    elif isinstance(v, str):
-        out = repr(v[:60] + "..." if len(v) > 60 else v)
-    elif isinstance(v, (datetime.date, datetime.time)):  # datetime is a subclass of date
-        out = v.isoformat()
-    elif isinstance(v, list):
-        if depth > 3:
-            return "[...]"
-        out = "[" + ", ".join(_show(x, depth + 1) for x in v[:6]) + (", ..." if len(v) > 6 else "") + "]"
-    elif isinstance(v, dict):
-        if depth > 3:
-            return "{...}"
-        items = [f"{_key(str(k))} = {_show(x, depth + 1)}" for k, x in list(v.items())[:6]]
-        out = "a table {" + ", ".join(items) + (", ..." if len(v) > 6 else "") + "}"
-    else:
-        out = repr(v)
-    return out if len(out) <= 100 else out[:97] + "..."
-
-
-def _key(k: str) -> str:
-    """One key as TOML writes it: bare, or quoted when it has other characters."""
-    return k if _BARE_KEY.fullmatch(k) else _show(k)
-
-
 def _join(path: str, k: str) -> str:
     return f"{path}.{_key(k)}" if path else _key(k)
 
@@ -808,11 +769,6 @@ def _cross_check(c: Section):
                 allowed = f"timber numbers 1 to {nt}" if nt else "none: the scene has no [[scene.timbers]]"
                 raise ConfigError(f"{p}.timbers", f"got {_show(n)} in {_show(tr.timbers)}; allowed: {allowed}")
     _check_events(c)
-
-
-def _corners(cx, cy, hx, hy, angle):
-    c, sn = math.cos(angle), math.sin(angle)
-    return [(cx + a * c - b * sn, cy + a * sn + b * c) for a, b in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
 
 
 def _overlap(r1, r2, gap=0.0) -> bool:

@@ -82,7 +82,7 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
     code = 0
     if summ.status == "interrupted":
         writer.set_attrs(status="interrupted", interrupted_at=m.t)
-        code = 130 if sim._stop_signal == signal.SIGINT else 143
+        code = 130 if sim.stop_signal == signal.SIGINT else 143
     else:
         writer.set_attrs(status="completed")
     outcomes = writer.write_events(cfg)  # from every record in the file, a resumed run's earlier ones included

@@ -197,6 +197,11 @@ class Simulation:
     def _on_signal(self, signum, frame):
         self._stop_signal = signum
 
+    @property
+    def stop_signal(self):
+        """The signal (SIGINT / SIGTERM) that stopped the last run, or None."""
+        return self._stop_signal
+
     def run(self, writer=None, t_end: float | None = None, on_record=None) -> Summary:
         configure_threads()
         cfg = self.cfg

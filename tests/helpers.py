@@ -1,9 +1,14 @@
-"""Shared helpers for the physics tests: run a config with a per-record callback."""
+"""Shared helpers for the physics tests: run a config with a per-record callback; a square lattice and its PPE
+matrix for the operator tests."""
 
 from pathlib import Path
 
+import numpy as np
+
 from mpsflood import config
+from mpsflood import kinds as K
 from mpsflood.diagnostics import column_top  # noqa: F401  (the tests' surface height)
+from mpsflood.physics.pressure import PPEAssembler
 from mpsflood.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -17,3 +22,20 @@ def run(name, *overrides, on_record=None):
     return sim, summ
 
 
+def ppe_matrix(pos, kind, start, nbr, re_lap, a, a_hl):
+    """The PPE matrix over every particle of a lattice (all unknowns), as the step assembles it."""
+    n = len(pos)
+    rows = np.arange(n, dtype=np.int64)
+    A, _, _ = PPEAssembler().assemble(pos, kind, rows, rows, np.ones(n, bool), start, nbr, re_lap, a, a_hl, 0.0,
+                                      1.0, np.zeros(n), np.zeros(n))
+    return A
+
+
+def lattice(nside=21, l0=0.1):
+    """A square fluid lattice of nside^2 particles: (positions, kinds, the interior beyond 5 l0 of its edge, l0)."""
+    ix, iy = np.meshgrid(np.arange(nside), np.arange(nside), indexing="ij")
+    pos = np.column_stack([ix.ravel(), iy.ravel()]).astype(float) * l0
+    kind = np.full(len(pos), K.FLUID, np.int8)
+    centre = (nside - 1) / 2 * l0
+    interior = np.max(np.abs(pos - centre), axis=1) < (nside / 2 - 5) * l0
+    return pos, kind, interior, l0

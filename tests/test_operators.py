@@ -6,7 +6,8 @@ import pytest
 from mpsflood import kinds as K
 from mpsflood.kernels import mps as km
 from mpsflood.kernels import neighbours as kn
-from mpsflood.physics.pressure import PPEAssembler
+
+from .helpers import lattice, ppe_matrix
 
 # mps_methods.md section 1, l0 = 1
 TABLE = [(2.1, 12, 6.5397, 1.3884), (3.1, 28, 18.9764, 2.4485), (4.0, 44, 35.6092, 3.7071)]
@@ -20,27 +21,9 @@ def test_lattice_constants_match_table(re, count, n0, lam):
     assert abs(lam_l - lam) < 1e-4
 
 
-def ppe_matrix(pos, kind, start, nbr, re_lap, a, a_hl):
-    """The PPE matrix over every particle of a lattice (all unknowns), as the step assembles it."""
-    n = len(pos)
-    rows = np.arange(n, dtype=np.int64)
-    A, _, _ = PPEAssembler().assemble(pos, kind, rows, rows, np.ones(n, bool), start, nbr, re_lap, a, a_hl, 0.0,
-                                      1.0, np.zeros(n), np.zeros(n))
-    return A
-
-
-def _lattice(nside=21, l0=0.1):
-    ix, iy = np.meshgrid(np.arange(nside), np.arange(nside), indexing="ij")
-    pos = np.column_stack([ix.ravel(), iy.ravel()]).astype(float) * l0
-    kind = np.full(len(pos), K.FLUID, np.int8)
-    centre = (nside - 1) / 2 * l0
-    interior = np.max(np.abs(pos - centre), axis=1) < (nside / 2 - 5) * l0
-    return pos, kind, interior, l0
-
-
 @pytest.mark.parametrize("re", [2.1, 3.1, 4.0])
 def test_number_density_is_n0_inside_lattice(re):
-    pos, kind, interior, l0 = _lattice()
+    pos, kind, interior, l0 = lattice()
     start, nbr = kn.build(pos, np.ones(len(pos), bool), re * l0 + 1e-9)
     n = np.zeros(len(pos))
     c = np.zeros(len(pos), np.int64)
@@ -51,7 +34,7 @@ def test_number_density_is_n0_inside_lattice(re):
 
 @pytest.mark.parametrize("re", [2.1, 3.1])
 def test_gradient_of_linear_field_is_exact(re):
-    pos, kind, interior, l0 = _lattice()
+    pos, kind, interior, l0 = lattice()
     start, nbr = kn.build(pos, np.ones(len(pos), bool), re * l0 + 1e-9)
     a = np.array([3.0, -2.0])
     p = 100.0 + pos @ a
@@ -69,7 +52,7 @@ def test_gradient_of_linear_field_is_exact(re):
 @pytest.mark.parametrize("re", [2.1, 3.1, 4.0])
 def test_laplacian_of_quadratic_is_four(re):
     """The PPE matrix applied to x^2 + y^2 gives -(1/rho) lap = -4 / rho on interior rows."""
-    pos, kind, interior, l0 = _lattice()
+    pos, kind, interior, l0 = lattice()
     npart = len(pos)
     start, nbr = kn.build(pos, np.ones(npart, bool), re * l0 + 1e-9)
     _, n0l, lam, _, _ = km.lattice_constants(re, re, re)
@@ -84,7 +67,7 @@ def test_laplacian_of_quadratic_is_four(re):
 
 
 def test_divergence_of_linear_expansion():
-    pos, kind, interior, l0 = _lattice()
+    pos, kind, interior, l0 = lattice()
     start, nbr = kn.build(pos, np.ones(len(pos), bool), 2.1 * l0 + 1e-9)
     vel = 0.5 * pos + np.array([1.0, 2.0])
     n0 = km.lattice_constants(2.1, 2.1, 2.1)[0]
@@ -184,7 +167,7 @@ def test_contact_surface_keeps_a_dry_face_and_drops_a_gap():
 
 def test_fused_standard_gradient_matches_minimum_then_gradient():
     """km.pressure_gradient_standard (minimum and sum in one pass) equals neighbourhood_min + pressure_gradient."""
-    pos, kind, interior, l0 = _lattice()
+    pos, kind, interior, l0 = lattice()
     rng = np.random.default_rng(7)
     pos = pos + rng.uniform(-0.2, 0.2, pos.shape) * l0
     p = rng.uniform(0.0, 1e3, len(pos))

@@ -11,13 +11,13 @@ from mpsflood.kernels import neighbours as kn
 from mpsflood.physics.amg import ruge_stuben
 from mpsflood.physics.pressure import Hierarchy, PPEAssembler, PressureSolver
 
-from .test_operators import _lattice
+from .helpers import lattice
 
 
 def _ppe(nside=41, seed=0):
     """A PPE matrix of a lattice whose outer row is free surface (Dirichlet p = 0 there), lightly perturbed so
     it is not a pure lattice operator, and a source."""
-    pos, kind, _, l0 = _lattice(nside)
+    pos, kind, _, l0 = lattice(nside)
     rng = np.random.default_rng(seed)
     pos = pos + rng.uniform(-0.1, 0.1, pos.shape) * l0
     re = 3.1 * l0

@@ -11,12 +11,11 @@ from mpsflood.kernels import neighbours as kn
 from mpsflood.kernels import stabilize as ks
 from mpsflood.kernels import surface as kf
 
-from .helpers import column_top, run
-from .test_operators import _lattice
+from .helpers import column_top, lattice, run
 
 
 def _disordered(seed=1, amp=0.1):
-    pos, kind, interior, l0 = _lattice()
+    pos, kind, interior, l0 = lattice()
     rng = np.random.default_rng(seed)
     pos = pos + rng.uniform(-amp, amp, pos.shape) * l0
     return pos, kind, interior, l0

@@ -13,8 +13,9 @@ from mpsflood import config
 from mpsflood import kinds as K
 from mpsflood.config import ConfigError
 from mpsflood.runner import run_to_file
-from mpsflood.scene import build, round_offsets
+from mpsflood.scene import build
 from mpsflood.scene.supply import draws, release_times, segment_draft
+from mpsflood.scene.timbers import round_offsets
 from mpsflood.simulation import Simulation
 
 from .helpers import CONFIGS, column_top

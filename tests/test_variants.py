@@ -10,8 +10,7 @@ from mpsflood.kernels import neighbours as kn
 from mpsflood.physics.step import Model
 from mpsflood.scene import build
 
-from .helpers import CONFIGS
-from .test_operators import _lattice, ppe_matrix
+from .helpers import CONFIGS, lattice, ppe_matrix
 
 
 @pytest.mark.parametrize("re", [2.1, 3.1])
@@ -20,7 +19,7 @@ def test_hl_laplacian_of_quadratic_is_four(re):
 
     (re = 4.0 l0 puts lattice points exactly on the cut-off, where the HL weight re / r^3 does not vanish, so
     round-off decides whether they count: avoid radii on lattice distances with this Laplacian.)"""
-    pos, kind, interior, l0 = _lattice()
+    pos, kind, interior, l0 = lattice()
     n = len(pos)
     start, nbr = kn.build(pos, np.ones(n, bool), re * l0 + 1e-9)
     rho = 1000.0
@@ -33,7 +32,7 @@ def test_hl_laplacian_of_quadratic_is_four(re):
 
 def test_number_density_rate_matches_finite_difference():
     """Dn/Dt (Khayyer & Gotoh 2009) equals the change of n along the motion, to first order in dt."""
-    pos, kind, interior, l0 = _lattice()
+    pos, kind, interior, l0 = lattice()
     rng = np.random.default_rng(3)
     vel = rng.normal(size=pos.shape)
     start, nbr = kn.build(pos, np.ones(len(pos), bool), 3.2 * l0)
@@ -81,7 +80,7 @@ def test_cmps_pair_forces_conserve_momentum():
     """Khayyer & Gotoh (2008): the CMPS pair coefficient is symmetric, so the pressure changes the total momentum
     of an isolated, disordered cloud by nothing but round-off (< 1e-12 of the summed magnitudes); the standard
     gradient with the one-sided minimum does not (checked, so the test can tell the two apart)."""
-    pos, kind, _, l0 = _lattice()
+    pos, kind, _, l0 = lattice()
     rng = np.random.default_rng(7)
     pos = pos + rng.uniform(-0.2, 0.2, pos.shape) * l0
     p = rng.uniform(0.0, 5e3, len(pos))
@@ -97,7 +96,7 @@ def test_cmps_pair_forces_conserve_momentum():
 
 def test_cmps_ignores_a_constant_pressure_offset():
     """Adding a constant to p changes neither p - p^ term, so the CMPS correction is unchanged (to 1e-9)."""
-    pos, kind, _, l0 = _lattice()
+    pos, kind, _, l0 = lattice()
     rng = np.random.default_rng(8)
     pos = pos + rng.uniform(-0.2, 0.2, pos.shape) * l0
     p = rng.uniform(0.0, 5e3, len(pos))
@@ -109,7 +108,7 @@ def test_cmps_ignores_a_constant_pressure_offset():
 def test_cmps_pushes_out_of_a_compressed_spot():
     """A pressure peak in the middle of a disordered cloud accelerates the particles around it outwards
     (radial component of du positive for 95 % of them), as a pressure gradient must."""
-    pos, kind, _, l0 = _lattice()
+    pos, kind, _, l0 = lattice()
     rng = np.random.default_rng(9)
     pos = pos + rng.uniform(-0.1, 0.1, pos.shape) * l0
     c = pos.mean(axis=0)
@@ -124,7 +123,7 @@ def test_cmps_pushes_out_of_a_compressed_spot():
 def test_centroid_test_flags_the_boundary_rows_only():
     """On a square lattice block, the centroid offset is zero inside and above 0.2 l0 on the outer row, so the
     centroid criterion keeps every interior particle out of the free surface and flags the whole outer row."""
-    pos, kind, interior, l0 = _lattice()
+    pos, kind, interior, l0 = lattice()
     n = len(pos)
     re = 3.1 * l0
     start, nbr = kn.build(pos, np.ones(n, bool), re + 1e-9)

@@ -8,8 +8,6 @@ Thread counts are set per subprocess (numba reads NUMBA_NUM_THREADS at start-up)
 from __future__ import annotations
 
 import csv
-import hashlib
-import importlib
 import json
 import math
 import os
@@ -22,8 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-
-ROOT_CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+from .common import ROOT_CONFIGS, dambreak_impact_point, dambreak_point, guarded, load_config, noise, timed_run
 
 
 def _machine():
@@ -37,18 +34,6 @@ def _machine():
             "date": time.strftime("%Y-%m-%d %H:%M:%S")}
 
 
-def _config(name, overrides, replace=()):
-    """Load a stored config with overrides; ``replace`` is a list of (old, new) text edits (for arrays of
-    tables, which --set cannot reach)."""
-    from ..config import loads
-
-    text = (ROOT_CONFIGS / name).read_text()
-    for old, new in replace:
-        text = text.replace(old, new)
-    cfg = loads(text, overrides, source=str(ROOT_CONFIGS / name))
-    return cfg, hashlib.sha256(cfg.text.encode()).hexdigest()[:12]
-
-
 # --- one throughput measurement (runs in a subprocess with a fixed thread count) ------------------------------
 def throughput_point(name: str, overrides: list[str], steps: int) -> dict:
     from ..physics.step import Model
@@ -56,7 +41,7 @@ def throughput_point(name: str, overrides: list[str], steps: int) -> dict:
     from ..simulation import configure_threads
 
     configure_threads()
-    cfg, h = _config(name, overrides)
+    cfg, h = load_config(name, overrides)
     t0 = time.perf_counter()
     m = Model(cfg, build(cfg))
     t_build = time.perf_counter() - t0
@@ -164,34 +149,6 @@ def growth_exponents(rows):
 
 
 # --- work-precision -----------------------------------------------------------------------------------------
-def _timed_run(name, overrides, on_record):
-    from ..simulation import Simulation
-
-    cfg, h = _config(name, overrides)
-    sim = Simulation(cfg)
-    summ = sim.run(None, on_record=on_record)
-    return sim, summ, h
-
-
-def dambreak_point(overrides):
-    from .. import diagnostics as dg
-    from .. import validation as V
-
-    ts, xs = [], []
-
-    def rec(sim):
-        ts.append(sim.model.t)
-        xs.append(dg.surge_front(sim.model.pos, sim.model.kind, sim.model.l0))
-
-    sim, summ, h = _timed_run("dambreak.toml", ["time.end=0.27"] + overrides, rec)
-    L = sim.cfg.scene.tank.fluid_width
-    t, x = np.array(ts), np.array(xs)
-    return {"case": "dambreak", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
-            "wall_s": summ.wall - summ.compile_wall, "compile_s": summ.compile_wall, "steps": summ.steps,
-            "err_ko_mps": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_oka_1996_mps_front")),
-            "err_experiment": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_1995_dambreak_front"))}
-
-
 def hydrostatic_point(overrides, t_end=1.5):
     from .. import kinds as K
 
@@ -205,7 +162,7 @@ def hydrostatic_point(overrides, t_end=1.5):
                 m.pos[:, 0] < 0.75 * W)
             ps.append(m.p[bot].mean())
 
-    sim, summ, h = _timed_run("hydrostatic.toml", [f"time.end={t_end}", "time.output_interval=0.01"] + overrides,
+    sim, summ, h = timed_run("hydrostatic.toml", [f"time.end={t_end}", "time.output_interval=0.01"] + overrides,
                               rec)
     c = sim.cfg
     pref = c.physics.rho * c.physics.g * c.scene.tank.fluid_height
@@ -228,7 +185,7 @@ def channel_profiles(overrides, t_end=2.0, name="channel.toml"):
         sel = (st >= 10.0) & (st <= sim.cfg.scene.bridge.x)
         prof.append(dg.depth_profile(m.pos, m.kind, st, sim.station_dx, m.l0, with_timbers=True)[sel])
 
-    sim, summ, h = _timed_run(name, [f"time.end={t_end}", "time.output_interval=0.1"] + overrides, rec)
+    sim, summ, h = timed_run(name, [f"time.end={t_end}", "time.output_interval=0.1"] + overrides, rec)
     return np.array(prof), summ, h
 
 
@@ -359,7 +316,7 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
         rows.append((m.t, float(np.mean(m.vel[f, 0] ** 2 + m.vel[f, 1] ** 2)), float(np.mean(m.p[bot] / ref)),
                      float(np.mean(m.p[bot] / ref_top))))
 
-    sim, summ, h = _timed_run("hydrostatic.toml", [f"time.end={t_end}", "time.output_interval=0.02"] + overrides,
+    sim, summ, h = timed_run("hydrostatic.toml", [f"time.end={t_end}", "time.output_interval=0.02"] + overrides,
                               rec)
     a = np.array(rows)
     wins = []
@@ -392,7 +349,7 @@ def variant_costs(labels, t_end=0.6, repeats=3):
     names = ["standard"] + [n for n in labels if n != "standard"]
 
     def one(ov):
-        cfg, _ = _config("hydrostatic.toml", [f"time.end={t_end}", f"time.output_interval={t_end}"] + ov)
+        cfg, _ = load_config("hydrostatic.toml", [f"time.end={t_end}", f"time.output_interval={t_end}"] + ov)
         summ = Simulation(cfg).run(None)
         return 1e3 * (summ.wall - summ.compile_wall) / max(summ.steps, 1)
 
@@ -417,58 +374,6 @@ SG07_VARIANTS = ("standard", "standard + hl", "mixed", "hs_ecs", "cmps", "correc
                  "quiet + extrapolated, ds 0.9 l0, min 1.2 l0", "weakly compressible (c = 4.2 sqrt(2 g H))")
 
 
-def noise(series, window=5):
-    """RMS of a series about its centred moving average over ``window`` samples (the high-frequency part)."""
-    s = np.asarray(series, float)
-    if s.size <= window:
-        return float("nan")
-    k = np.ones(window) / window
-    smooth = np.convolve(s, k, mode="valid")
-    h = window // 2
-    return float(np.sqrt(np.mean((s[h:h + smooth.size] - smooth) ** 2)))
-
-
-def dambreak_impact_point(overrides, t_end=0.6):
-    """Dam break (20 x 40 particles) with a pressure probe on the far wall: front error against K&O's MPS curve
-    and the experiment, and the impact pressure history (mean wall pressure below y = L / 4, every 2 ms) as its
-    peak and its noise, both in units of rho g H."""
-    from .. import diagnostics as dg
-    from .. import kinds as K
-    from .. import validation as V
-
-    ts, xs, tp, pp = [], [], [], []
-
-    def rec(sim):
-        m = sim.model
-        c = sim.cfg.scene.tank
-        if m.t <= 0.27 + 1e-9:
-            ts.append(m.t)
-            xs.append(dg.surge_front(m.pos, m.kind, m.l0))
-        probe = (m.kind == K.WALL) & (np.abs(m.pos[:, 0] - c.width - 0.5 * m.l0) < 0.1 * m.l0) & (
-            m.pos[:, 1] > 0) & (m.pos[:, 1] < 0.25 * c.fluid_width)
-        tp.append(m.t)
-        pp.append(m.p[probe].mean())
-
-    # walls 1 m high: the run-up on the far wall splashes over the 0.4 m walls of dambreak.toml
-    ov = ["particles.l0=0.0073", "time.dt_max=0.002", f"time.end={t_end}", "time.output_interval=0.002",
-          "scene.tank.height=1.0"]
-    sim, summ, h = _timed_run("dambreak.toml", ov + overrides, rec)
-    c = sim.cfg
-    L, H = c.scene.tank.fluid_width, c.scene.tank.fluid_height
-    pref = c.physics.rho * c.physics.g * H
-    p = np.array(pp) / pref
-    hit = np.flatnonzero(p > 0.05)
-    after = p[hit[0]:] if hit.size else p
-    t, x = np.array(ts), np.array(xs)
-    return {"case": "dambreak_impact", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
-            "wall_s": summ.wall - summ.compile_wall, "compile_s": summ.compile_wall, "steps": summ.steps,
-            "err_ko_mps": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_oka_1996_mps_front")),
-            "err_experiment": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_1995_dambreak_front")),
-            "impact_time_s": float(tp[hit[0]]) if hit.size else float("nan"),
-            "impact_peak": float(after.max()), "impact_noise": noise(after),
-            "probe_t": [float(v) for v in tp], "probe_p": [float(v) for v in p]}
-
-
 def sg07_force_point(overrides, t_end=4.0, t0=3.0):
     """sg07_jam (sg07's flow with timbers 1 and 2 fixed at the deck from 2.2 s) to ``t_end`` with the bridge
     force sampled every 0.01 s: its mean and its noise (RMS about the 0.05 s moving average, N/m) over
@@ -486,7 +391,7 @@ def sg07_force_point(overrides, t_end=4.0, t0=3.0):
             fx.append(a)
             fy.append(b)
 
-    sim, summ, h = _timed_run("sg07_jam.toml", [f"time.end={t_end}", "time.output_interval=0.01"] + overrides,
+    sim, summ, h = timed_run("sg07_jam.toml", [f"time.end={t_end}", "time.output_interval=0.01"] + overrides,
                               rec)
     return {"case": "sg07_force", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
             "wall_s": summ.wall - summ.compile_wall, "compile_s": summ.compile_wall, "steps": summ.steps,
@@ -502,18 +407,18 @@ def variant_points(smoke=False, with_sg07=False):
     names = VARIANTS[:2] if smoke else VARIANTS
     base_ms = None
     for label, ov in names:
-        hs = _guarded(lambda o: still_tank_point(o, t_end=2.0 if smoke else 10.0), ov, "still_tank",
+        hs = guarded(lambda o: still_tank_point(o, t_end=2.0 if smoke else 10.0), ov, "still_tank",
                       ("mean_error", "rms_fluctuation", "rms_speed_max", "ms_per_step"))
         if base_ms is None:
             base_ms = hs["ms_per_step"]
         hs["cost_ratio"] = hs["ms_per_step"] / base_ms if math.isfinite(hs["ms_per_step"]) else math.inf
         db = None
         if not smoke and label in IMPACT_VARIANTS:
-            db = _guarded(dambreak_impact_point, ov, "dambreak_impact",
+            db = guarded(dambreak_impact_point, ov, "dambreak_impact",
                           ("err_ko_mps", "err_experiment", "impact_peak", "impact_noise"))
         sg = None
         if with_sg07 and label in SG07_VARIANTS:
-            sg = _guarded(sg07_force_point, ov, "sg07_force",
+            sg = guarded(sg07_force_point, ov, "sg07_force",
                           ("force_x_mean", "force_y_mean", "force_x_noise", "force_y_noise"))
         row = {"label": label, "overrides": ov, "hydrostatic": hs, "dambreak": db, "sg07": sg}
         out.append(row)
@@ -561,7 +466,7 @@ def plot_variants(rows, path):
 def stability_case(label, name, overrides, perturb=0.0, replace=()):
     from ..simulation import Simulation, SimulationError
 
-    cfg, h = _config(name, overrides, replace)
+    cfg, h = load_config(name, overrides, replace)
     sim = Simulation(cfg)
     if perturb > 0:  # hard start: overlapping particles at t = 0
         from .. import kinds as K
@@ -616,7 +521,7 @@ def scene_costs(t_end: float = 0.5) -> list[dict]:
              ("sg07 (+ 4 timbers)", "sg07.toml", [f"time.end={t_end}"], False),
              ("sg07, whole soluble-wall block searched", "sg07.toml", [f"time.end={t_end}"], True)]
     for label, name, ov, all_active in cases:
-        cfg, h = _config(name, ov)
+        cfg, h = load_config(name, ov)
         sim = Simulation(cfg)
         if all_active and sim.model.inflow is not None:
             sim.model.inflow.reach = 1e9  # every block particle stays in the neighbour search
@@ -732,9 +637,12 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
             print(f"  {r['setting']:8s} {r['size_mb']:7.1f} MB  {r['write_ms_per_record']:6.1f} ms/record")
         save()
         (out / "output.md").write_text(markdown(res["output"]) + "\n")
+    from . import paper_cases, sound_speed, timestep
+
+    modules = {"timestep": timestep, "sound_speed": sound_speed, "paper_cases": paper_cases}
     for name in ENSEMBLE_SECTIONS:  # each module: TITLE, section(smoke) -> rows, markdown(rows)
         if name in sections:
-            mod = importlib.import_module(f".{name}", __name__)
+            mod = modules[name]
             print(mod.TITLE)
             res[name] = mod.section(smoke)
             save()
@@ -745,21 +653,6 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
 
 RADII_KO = ["kernel.re_n=2.1", "kernel.re_grad=2.1", "kernel.re_lap=4.0"]  # Koshizuka & Oka (1996)
 RADII_4 = ["kernel.re_n=4.0", "kernel.re_grad=4.0", "kernel.re_lap=4.0"]
-
-
-def _guarded(fn, ov, case, err_keys):
-    """One work-precision point; a run the simulator's detectors stop is recorded as failed (error = inf)."""
-    from ..simulation import SimulationError
-
-    t0 = time.perf_counter()
-    try:
-        r = fn(ov)
-        r["status"] = "ok"
-    except SimulationError as e:
-        r = {"case": case, "overrides": ov, "wall_s": time.perf_counter() - t0, "status": f"failed ({e.check})",
-             "detail": str(e)}
-        r.update({k: math.inf for k in err_keys})
-    return r
 
 
 def _work_precision(res, out, smoke, full):
@@ -778,13 +671,13 @@ def _work_precision(res, out, smoke, full):
                         ["pressure.source=mixed"]]
     res["dambreak"] = []
     for ov in db_sets:
-        r = _guarded(dambreak_point, ov, "dambreak", ("err_ko_mps", "err_experiment"))
+        r = guarded(dambreak_point, ov, "dambreak", ("err_ko_mps", "err_experiment"))
         res["dambreak"].append(r)
         print(f"  dam break {' '.join(ov) or 'default':45s} wall {r['wall_s']:7.1f} s  err vs K&O MPS "
               f"{100 * r['err_ko_mps']:5.2f} %  vs experiment {100 * r['err_experiment']:5.2f} %  {r['status']}")
     res["hydrostatic"] = []
     for ov in hs_sets:
-        r = _guarded(lambda o: hydrostatic_point(o, t_end=1.0 if smoke else 1.5), ov, "hydrostatic",
+        r = guarded(lambda o: hydrostatic_point(o, t_end=1.0 if smoke else 1.5), ov, "hydrostatic",
                      ("mean_error", "rms_fluctuation"))
         res["hydrostatic"].append(r)
         print(f"  hydrostatic {' '.join(ov) or 'default':43s} wall {r['wall_s']:7.1f} s  mean error "

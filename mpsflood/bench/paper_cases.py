@@ -44,7 +44,7 @@ def member_outcome(path) -> dict:
     from ..config import from_embedded
     from ..ensemble.stats import read_member
     from ..scene import channel_layout
-    from . import noise
+    from .common import noise
 
     m = read_member(path)  # status, events, event times and peaks, as the ensemble summary reads them
     out = {"status": m["status"]}
@@ -89,7 +89,7 @@ def paper_case_ensembles(cases=CASES, settings=SETTINGS, members=None, extra=(),
     every run (the smoke slice shortens them)."""
     from ..ensemble.run import run_ensemble
     from ..ensemble.spec import plan
-    from . import ROOT_CONFIGS
+    from .common import ROOT_CONFIGS
 
     rows = []
     for case in cases:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 
-from .timestep import DT_MAX, _stats
+from .timestep import DT_MAX, spread
 
 # 1.2 ms and 1 ms give the 1.5 ms run (the Courant limit binds), so they are not members
 IMPACT_MEMBERS = ("time.dt_max=0.002", "time.dt_max=0.0015", "time.dt_max=0.0008", "time.dt_max=0.0006",
@@ -26,23 +26,23 @@ def sound_speed_ensembles(factors=FACTORS, impact_members=IMPACT_MEMBERS, dt_max
                           wp_extra=(), log=print) -> list[dict]:
     """Per factor: impact noise, impact peak, 20 x 40 and 40 x 80 front errors as mean, sd, min and max over the
     members (a member the detectors stop is counted as failed and left out), with the members themselves."""
-    from . import _guarded, dambreak_impact_point, dambreak_point
+    from .common import dambreak_impact_point, dambreak_point, guarded
 
     rows = []
     for f in factors:
         t0 = time.perf_counter()
         ov = [f"pressure.sound_speed_factor={f:g}"] if f > 0 else []
-        imp = [_guarded(dambreak_impact_point, [*ov, m, *impact_extra], "dambreak_impact",
+        imp = [guarded(dambreak_impact_point, [*ov, m, *impact_extra], "dambreak_impact",
                         ("err_ko_mps", "impact_peak", "impact_noise")) for m in impact_members]
-        wp = [_guarded(dambreak_point, [*ov, f"time.dt_max={d}", *wp_extra], "dambreak", ("err_ko_mps",))
+        wp = [guarded(dambreak_point, [*ov, f"time.dt_max={d}", *wp_extra], "dambreak", ("err_ko_mps",))
               for d in dt_max]
         for r in imp:  # the probe's history is kept by the variants section; here it would only bloat results.json
             r.pop("probe_t", None)
             r.pop("probe_p", None)
-        row = {"factor": f, "impact_noise": _stats([r["impact_noise"] for r in imp]),
-               "impact_peak": _stats([r["impact_peak"] for r in imp]),
-               "front_20x40": _stats([r["err_ko_mps"] for r in imp]),
-               "front_40x80": _stats([r["err_ko_mps"] for r in wp]), "impact": imp, "wp": wp}
+        row = {"factor": f, "impact_noise": spread([r["impact_noise"] for r in imp]),
+               "impact_peak": spread([r["impact_peak"] for r in imp]),
+               "front_20x40": spread([r["err_ko_mps"] for r in imp]),
+               "front_40x80": spread([r["err_ko_mps"] for r in wp]), "impact": imp, "wp": wp}
         rows.append(row)
         if log is not None:
             log(f"  factor {f:<4g} impact noise {_cell(row['impact_noise'])} rho g H | front 20 x 40 "
@@ -52,7 +52,7 @@ def sound_speed_ensembles(factors=FACTORS, impact_members=IMPACT_MEMBERS, dt_max
 
 
 def _cell(s, scale=1.0, digits=3):
-    """``mean (min-max)`` of one :func:`~mpsflood.bench.timestep._stats` entry, with the failed members named."""
+    """``mean (min-max)`` of one :func:`~mpsflood.bench.timestep.spread` entry, with the failed members named."""
     fail = f", {s['failed']} failed" if s["failed"] else ""
     return f"{scale * s['mean']:.{digits}f} ({scale * s['min']:.{digits}f}-{scale * s['max']:.{digits}f}{fail})"
 

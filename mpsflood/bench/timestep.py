@@ -28,7 +28,7 @@ def peer_front_point(overrides: list[str]) -> dict:
     """The peer case with ``overrides``: front error (L) against the experiment, steps, wall time."""
     from .. import kinds as K
     from .. import validation as V
-    from . import _timed_run
+    from .common import timed_run
 
     ts, zs = [], []
 
@@ -37,7 +37,7 @@ def peer_front_point(overrides: list[str]) -> dict:
         ts.append(m.t)
         zs.append(float(m.pos[m.kind == K.FLUID, 0].max()) + 0.5 * m.l0)
 
-    sim, summ, h = _timed_run("dambreak_pysph.toml", overrides, rec)
+    sim, summ, h = timed_run("dambreak_pysph.toml", overrides, rec)
     L = sim.cfg.scene.tank.fluid_width
     t = np.array([0.0] + ts)  # at t = 0 the column's face is at x = L (particle centres l0 / 2 inside it)
     x = np.array([L] + zs)
@@ -47,7 +47,7 @@ def peer_front_point(overrides: list[str]) -> dict:
             "wall_s": summ.wall - summ.compile_wall, "front_mae_L": mae}
 
 
-def _stats(v):
+def spread(v):
     """Mean, sample sd, min and max of the finite values (a member the detectors stopped has an infinite error) and
     how many were left out."""
     a = np.asarray(v, float)
@@ -61,19 +61,19 @@ def _stats(v):
 def timestep_ensembles(cfls=(0.2, 0.3, 0.35), dt_max=DT_MAX, peer_extra=(), wp_extra=(), log=print) -> list[dict]:
     """Per Courant number: the peer and the work-precision ensembles (one member per ``dt_max``), each as mean,
     sample standard deviation, min and max, with the members themselves; steps of the first member."""
-    from . import _guarded, dambreak_point
+    from .common import dambreak_point, guarded
 
     rows = []
     for c in cfls:
         t0 = time.perf_counter()
-        peer = [_guarded(peer_front_point, [f"time.cfl={c}", f"time.dt_max={dm}", *peer_extra], "peer",
+        peer = [guarded(peer_front_point, [f"time.cfl={c}", f"time.dt_max={dm}", *peer_extra], "peer",
                          ("front_mae_L", "steps")) for dm in dt_max]
-        wp = [_guarded(dambreak_point, [f"time.cfl={c}", f"time.dt_max={dm}", *wp_extra], "dambreak",
+        wp = [guarded(dambreak_point, [f"time.cfl={c}", f"time.dt_max={dm}", *wp_extra], "dambreak",
                        ("err_ko_mps", "err_experiment", "steps")) for dm in dt_max]
-        row = {"cfl": c, "peer_front_mae_L": _stats([p["front_mae_L"] for p in peer]),
+        row = {"cfl": c, "peer_front_mae_L": spread([p["front_mae_L"] for p in peer]),
                "peer_steps": peer[0]["steps"], "peer_wall_s": peer[0]["wall_s"],
-               "wp_err_ko_mps": _stats([w["err_ko_mps"] for w in wp]),
-               "wp_err_experiment": _stats([w["err_experiment"] for w in wp]),
+               "wp_err_ko_mps": spread([w["err_ko_mps"] for w in wp]),
+               "wp_err_experiment": spread([w["err_experiment"] for w in wp]),
                "wp_steps": wp[0]["steps"], "peer": peer, "wp": wp}
         rows.append(row)
         if log is not None:

@@ -307,7 +307,7 @@ def _gradient_sum(pos, kind, p, b, ai, start, nbr, re_grad, i):
 
 
 @jit
-def _min_near(pos, kind, p, start, nbr, re2, i):
+def min_near(pos, kind, p, start, nbr, re2, i):
     """min of p over i and its non-dummy neighbours closer than sqrt(re2)."""
     m = p[i]
     for k in range(start[i], start[i + 1]):
@@ -460,7 +460,7 @@ def neighbourhood_min(pos, kind, p, start, nbr, re, every, out):
             if not every and kind[i] != FLUID and kind[i] != TIMBER:
                 out[i] = p[i]
             else:
-                out[i] = _min_near(pos, kind, p, start, nbr, re2, i)
+                out[i] = min_near(pos, kind, p, start, nbr, re2, i)
 
 
 @jit

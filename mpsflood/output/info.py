@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from .reader import Run, _values
+from .reader import Run, var_values
 
 
 def _size(nbytes: int) -> str:
@@ -33,7 +33,7 @@ def _events(run: Run) -> list[str]:
     for name, var in ds.variables.items():
         if not set(var.dimensions) <= {"timber"} or name in ds.dimensions:
             continue
-        vals = _values(var)
+        vals = var_values(var)
         units = getattr(var, "units", "")
         if hasattr(var, "flag_values"):
             shown = ", ".join(_flag_text(var, vals))
@@ -59,7 +59,7 @@ def summary(run: Run) -> str:
     scene = cfg.get("scene", {}).get("type", "tank")
     lines.append(f"  config      {getattr(ds, 'config_source', '?')}; scene {scene}, l0 = {run.l0:g} m")
     if run.n_records:
-        steps = int(_values(ds["steps"][run.n_records - 1])) if "steps" in ds.variables else -1
+        steps = int(var_values(ds["steps"][run.n_records - 1])) if "steps" in ds.variables else -1
         dt_rec = np.diff(run.times)
         every = f", every {float(np.median(dt_rec)):.4g} s" if len(dt_rec) else ""
         lines.append(f"  records     {run.n_records}, t = {run.times[0]:.4g} to {run.times[-1]:.4g} s{every}; "
@@ -75,7 +75,7 @@ def summary(run: Run) -> str:
     if run.n_timbers:
         lines.append(f"  timbers     {run.n_timbers}")
     if "x_station" in ds.variables:
-        xs = _values(ds["x_station"])
+        xs = var_values(ds["x_station"])
         lines.append(f"  stations    {len(xs)}, x = {xs[0]:.4g} to {xs[-1]:.4g} m")
     ev = _events(run)
     if ev:

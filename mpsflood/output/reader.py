@@ -21,7 +21,7 @@ class RunFileError(ValueError):
     """The file is not a readable mpsflood run, or a request does not fit it."""
 
 
-def _values(var) -> np.ndarray:
+def var_values(var) -> np.ndarray:
     """A netCDF4 variable's values (or an already read array) as a plain array, masked values filled."""
     a = var[...] if hasattr(var, "dimensions") else var
     if np.ma.isMaskedArray(a):
@@ -58,7 +58,7 @@ class Run:
             raise RunFileError(f"{self.path}: not an mpsflood run (no 'source = mpsflood ...' attribute and time "
                                "series); expected the output of `mpsflood run`")
         try:
-            t = _values(self.ds["time"]).astype(float)
+            t = var_values(self.ds["time"]).astype(float)
             self.n_records = int(np.count_nonzero(np.isfinite(t)))
             self.times = t[: self.n_records]
             self.config = tomllib.loads(str(getattr(self.ds, "config_toml", "")))
@@ -100,7 +100,7 @@ class Run:
     @property
     def body(self) -> np.ndarray:
         if "body" in self.ds.variables:
-            return _values(self.ds["body"]).astype(np.int16)
+            return var_values(self.ds["body"]).astype(np.int16)
         return np.full(self.n_particles, -1, np.int16)
 
     @property
@@ -137,9 +137,9 @@ class Run:
         cfg = self.cfg()
         if self.n_timbers == 0 or cfg is None or "timber_x" not in self.ds.variables:
             return []
-        cx = _values(self.ds["timber_x"][k])
-        cy = _values(self.ds["timber_y"][k])
-        ang = _values(self.ds["timber_angle"][k])
+        cx = var_values(self.ds["timber_x"][k])
+        cy = var_values(self.ds["timber_y"][k])
+        ang = var_values(self.ds["timber_angle"][k])
         out = []
         from ..scene.supply import timber_shapes
 
@@ -186,12 +186,12 @@ class Run:
     def record(self, k: int) -> dict:
         """Particle fields of record ``k``: x, y, u, v, p (float64), kind (int8), speed."""
         ds = self.ds
-        rec = {name: _values(ds[name][k]).astype(float) for name in ("x", "y", "u", "v", "p")}
-        rec["kind"] = _values(ds["kind"][k]).astype(np.int8)
+        rec = {name: var_values(ds[name][k]).astype(float) for name in ("x", "y", "u", "v", "p")}
+        rec["kind"] = var_values(ds["kind"][k]).astype(np.int8)
         rec["speed"] = np.hypot(rec["u"], rec["v"])
         rec["time"] = float(self.times[k])
         return rec
 
     def kind_counts(self, k: int) -> dict[str, int]:
-        kind = _values(self.ds["kind"][k])
+        kind = var_values(self.ds["kind"][k])
         return {name: int(np.count_nonzero(kind == code)) for code, name in enumerate(K.NAMES)}

@@ -19,21 +19,8 @@ import numpy as np
 from ..kinds import DUMMY, FLUID, INFLOW, TIMBER, WALL
 from . import geometry as geo
 from .geometry import fluid_block
-
-
-@dataclass
-class Body:
-    """A rigid timber: particle indices, body-frame offsets, centroid, angle and velocities."""
-
-    index: np.ndarray  # int64 particle indices
-    q0: np.ndarray  # (n, 2) body-frame offsets from the centroid, m
-    centre: np.ndarray  # (2,) m
-    angle: float  # rad, counter-clockwise from the bed direction
-    sg: float  # specific gravity sigma / rho
-    vel: np.ndarray = field(default_factory=lambda: np.zeros(2))  # m/s
-    omega: float = 0.0  # rad/s
-    trapped: bool = False
-    held: bool = False  # a supplied timber not yet released (its particles DORMANT)
+from .layout import channel_layout, tank_rects
+from .timbers import Body, timber_particles
 
 
 @dataclass
@@ -68,13 +55,6 @@ def solid_particles(rects, l0, wall_layers, dummy_layers, extra=()):
 def user_solids(cfg) -> list:
     """The ``[[scene.solids]]`` of the config as geometry.Solid objects."""
     return [geo.Solid(sd.name, geo.closed(sd.polygon), bool(sd.force), user=True) for sd in cfg.scene.solids]
-
-
-def tank_rects(cfg) -> list:
-    """The tank's walls and floor as rectangles (x0, x1, y0, y1), m."""
-    t = cfg.scene.tank
-    th = (cfg.particles.wall_layers + cfg.particles.dummy_layers + 1) * cfg.particles.l0
-    return [(-th, 0.0, -th, t.height), (t.width, t.width + th, -th, t.height), (-th, t.width + th, -th, 0.0)]
 
 
 def _finish_solids(sc: Scene, cfg) -> Scene:
@@ -134,41 +114,13 @@ def build_tank(cfg) -> Scene:
     ), cfg)
 
 
-def round_offsets(diameter, l0):
-    """Body-frame offsets of a round timber: the points of an l0 grid centred on the disk (a particle at the
-    centre when round(D / l0) is odd, else the centre between four) that lie within D / 2 of it."""
-    n = max(int(round(diameter / l0)), 1) + 2
-    xi = (np.arange(n) - (n - 1) / 2) * l0
-    XI, ETA = np.meshgrid(xi, xi, indexing="ij")
-    q0 = np.column_stack([XI.ravel(), ETA.ravel()])
-    return q0[np.hypot(q0[:, 0], q0[:, 1]) <= 0.5 * diameter + 1e-9 * l0]
-
-
-def _timber(tb, l0, u0):
-    if tb.shape == "round":
-        q0 = round_offsets(tb.diameter, l0)
-    else:
-        nx = max(int(round(tb.length / l0)), 1)
-        ny = max(int(round(tb.thickness / l0)), 1)
-        xi = (np.arange(nx) - (nx - 1) / 2) * l0
-        eta = (np.arange(ny) - (ny - 1) / 2) * l0
-        XI, ETA = np.meshgrid(xi, eta, indexing="ij")
-        q0 = np.column_stack([XI.ravel(), ETA.ravel()])
-    c, s = math.cos(tb.angle), math.sin(tb.angle)
-    rot = np.array([[c, -s], [s, c]])
-    centre = np.array([tb.x, tb.y], float)
-    pos = centre + q0 @ rot.T
-    u = u0 if tb.u is None else tb.u
-    return pos, q0, centre, np.array([u, tb.v], float)
-
-
 def _add_timbers(cfg, fpos, u0):
     """Timber particles and bodies; removes the fluid they occupy. Returns (fpos, [(pos, q0, centre, tb, vel)])."""
     l0 = cfg.particles.l0
     out = []
     keep = np.ones(len(fpos), bool)
     for tb in cfg.scene.timbers:
-        tp, q0, centre, tv = _timber(tb, l0, u0)
+        tp, q0, centre, tv = timber_particles(tb, l0, u0)
         c, sn = math.cos(tb.angle), math.sin(tb.angle)
         d = fpos - centre
         xi = d[:, 0] * c + d[:, 1] * sn
@@ -207,47 +159,6 @@ def _append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies):
         return None
     n_before = sum(len(p) for p in parts_pos)
     return supply.append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, n_before)
-
-
-def channel_layout(cfg) -> dict:
-    """The channel's base solids as rectangles (x0, x1, y0, y1), m, and the extents the builder needs."""
-    l0 = cfg.particles.l0
-    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
-    s = cfg.scene
-    ch = s.channel
-    L = ch.length
-    th = (nl + 1) * l0
-    reach = (max(cfg.kernel.re_n, cfg.kernel.re_lap, cfg.kernel.re_grad) + 2.0) * l0
-    x_up = -(reach + 2 * l0) if s.inflow.enabled else 0.0
-    rects = []
-    if not s.inflow.enabled:  # a closed upstream end wall instead of the soluble wall
-        rects.append((-th, 0.0, -th, ch.wall_height))
-        x_up = -th
-    o = s.outflow
-    weir_len = max(5 * l0, 0.5)
-    x_tank0 = x_tank1 = None
-    if o.enabled:
-        x_tank0 = L + weir_len
-        x_tank1 = x_tank0 + o.tank_length
-        rects += [
-            (x_up, L, -th, 0.0),  # channel bed
-            (L, x_tank0, -o.tank_depth - th, o.weir_height),  # weir and the tank's upstream wall
-            (x_tank0, x_tank1, -o.tank_depth - th, -o.tank_depth),  # tank floor
-            (x_tank1, x_tank1 + th, -o.tank_depth - th, o.weir_height + 1.0),  # tank end wall
-        ]
-        x_end = x_tank1 + th
-        ymin = -o.tank_depth - th
-    else:
-        rects += [(x_up, L, -th, 0.0), (L, L + th, -th, ch.wall_height)]
-        x_end = L + th
-        ymin = -th
-    bridge_rect = None
-    if s.bridge.enabled:
-        b = s.bridge
-        bridge_rect = (b.x, b.x + b.length, b.clearance, b.clearance + b.thickness)
-        rects.append(bridge_rect)
-    return {"rects": rects, "reach": reach, "x_up": x_up, "weir_len": weir_len, "x_tank0": x_tank0,
-            "x_tank1": x_tank1, "x_end": x_end, "ymin": ymin, "bridge": bridge_rect}
 
 
 def build_channel(cfg) -> Scene:

@@ -15,8 +15,10 @@ import re
 
 import numpy as np
 
-from ..config import ConfigError, _corners
+from ..errors import ConfigError
+from ..shapes import corners
 from . import geometry as geo
+from .layout import base_rects
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,39}")
 MAX_SAMPLES = 200_000  # perimeter of one solid in l0 (its thickness check samples it every l0 / 2)
@@ -27,7 +29,7 @@ def _timber_outline(tb):
         r = 0.5 * tb.diameter
         a = np.linspace(0, 2 * math.pi, 33)[:-1]
         return np.column_stack([tb.x + r * np.cos(a), tb.y + r * np.sin(a)])
-    return np.array(_corners(tb.x, tb.y, 0.5 * tb.length, 0.5 * tb.thickness, tb.angle))
+    return np.array(corners(tb.x, tb.y, 0.5 * tb.length, 0.5 * tb.thickness, tb.angle))
 
 
 def _domain(c):
@@ -38,12 +40,6 @@ def _domain(c):
     ch = s.channel
     return 0.0, ch.length, 0.0, max(ch.wall_height, 10.0 * ch.depth), "the channel: 0 <= x <= " \
         "scene.channel.length, 0 <= y <= scene.channel.wall_height (or 10 x depth)"
-
-
-def _base_rects(c):
-    from . import channel_layout, tank_rects
-
-    return tank_rects(c) if c.scene.type == "tank" else channel_layout(c)["rects"]
 
 
 def check_solids(c) -> None:
@@ -97,14 +93,14 @@ def check_solids(c) -> None:
             if d < l0 - 1e-9:
                 raise ConfigError(f"{key}.polygon", f"leaves a gap of {d:.3g} m to scene.solids[{k}]; allowed: a "
                                   f"gap of at least l0 = {l0:g} m (one particle row) or one polygon")
-        for r in _base_rects(c):
+        for r in base_rects(c):
             d = geo.polygon_distance(v, geo.rectangle(*r))
             if 0.0 < d < l0 - 1e-9:
                 raise ConfigError(f"{key}.polygon", f"leaves a gap of {d:.3g} m to the scene's wall or deck at x "
                                   f"{r[0]:g} to {r[1]:g}, y {r[2]:g} to {r[3]:g} m; allowed: touching it, or a gap "
                                   f"of at least l0 = {l0:g} m (one particle row)")
         polys.append(v)
-    base = [geo.rectangle(*r) for r in _base_rects(c)]
+    base = [geo.rectangle(*r) for r in base_rects(c)]
     for i, v in enumerate(polys):
         key = f"scene.solids[{i}]"
         lo, hi = v.min(axis=0) - (nl + 3) * l0, v.max(axis=0) + (nl + 3) * l0

@@ -15,9 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import ConfigError, _corners, _show
+from ..errors import ConfigError
+from ..errors import show as _show
 from ..kinds import DORMANT
+from ..shapes import corners
 from . import geometry as geo
+from .layout import base_rects
+from .timbers import Body, round_offsets, timber_particles
 
 MAX_TIMBERS = 1000
 MAX_PARTICLES = 2_000_000
@@ -128,7 +132,7 @@ def outline(d) -> np.ndarray:
         r = 0.5 * d.diameter
         a = np.linspace(0, 2 * math.pi, 33)[:-1]
         return np.column_stack([d.x + r * np.cos(a), d.y + r * np.sin(a)])
-    return np.array(_corners(d.x, d.y, 0.5 * d.length, 0.5 * d.thickness, d.angle))
+    return np.array(corners(d.x, d.y, 0.5 * d.length, 0.5 * d.thickness, d.angle))
 
 
 def footprint(pts, d, centre, angle, grow: float = 0.0) -> np.ndarray:
@@ -155,12 +159,10 @@ def append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, n_b
     """Allocate the supplied timbers' particles (DORMANT, at the release point, at rest) and their bodies (held).
 
     Returns the release schedule [(time, body number)]."""
-    from . import Body, _timber
-
     l0 = cfg.particles.l0
     schedule = []
     for d in draws(cfg):
-        tp, q0, centre, tv = _timber(d, l0, d.u)
+        tp, q0, centre, tv = timber_particles(d, l0, d.u)
         k = len(bodies)
         idx = np.arange(n_before, n_before + len(tp))
         n_before += len(tp)
@@ -219,15 +221,11 @@ def check_supply(c) -> int:
 
 
 def _round_count(diameter, l0):
-    from . import round_offsets
-
     return round_offsets(diameter, l0)
 
 
 def _check_places(c, ds) -> None:
     """Each drawn timber at the release point must lie inside the domain and clear of every solid by l0 / 2."""
-    from .checks import _base_rects
-
     s = c.scene
     sup = s.timber_supply
     l0 = c.particles.l0
@@ -235,7 +233,7 @@ def _check_places(c, ds) -> None:
         x_lo, x_hi, y_hi, where = 0.0, s.tank.width, s.tank.height, "the tank"
     else:
         x_lo, x_hi, y_hi, where = 0.0, s.channel.length, math.inf, "the channel, downstream of the inflow line"
-    solids = [("the scene's walls, bed, deck or weir", geo.rectangle(*r)) for r in _base_rects(c)]
+    solids = [("the scene's walls, bed, deck or weir", geo.rectangle(*r)) for r in base_rects(c)]
     solids += [(f"scene.solids[{i}]", geo.closed(sd.polygon)) for i, sd in enumerate(s.solids)]
     for k, d in enumerate(ds):
         hx, hy = half_extents(d.shape, d.length, d.thickness, d.diameter, d.angle, l0)

@@ -1,0 +1,57 @@
+"""The base solids of a scene as rectangles (x0, x1, y0, y1), m: the tank's walls, or the channel's bed, end
+walls, weir, tank and deck (pure Python: the builders and the checks both read them)."""
+
+from __future__ import annotations
+
+
+def tank_rects(cfg) -> list:
+    """The tank's walls and floor as rectangles (x0, x1, y0, y1), m."""
+    t = cfg.scene.tank
+    th = (cfg.particles.wall_layers + cfg.particles.dummy_layers + 1) * cfg.particles.l0
+    return [(-th, 0.0, -th, t.height), (t.width, t.width + th, -th, t.height), (-th, t.width + th, -th, 0.0)]
+
+
+def channel_layout(cfg) -> dict:
+    """The channel's base solids as rectangles (x0, x1, y0, y1), m, and the extents the builder needs."""
+    l0 = cfg.particles.l0
+    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
+    s = cfg.scene
+    ch = s.channel
+    L = ch.length
+    th = (nl + 1) * l0
+    reach = (max(cfg.kernel.re_n, cfg.kernel.re_lap, cfg.kernel.re_grad) + 2.0) * l0
+    x_up = -(reach + 2 * l0) if s.inflow.enabled else 0.0
+    rects = []
+    if not s.inflow.enabled:  # a closed upstream end wall instead of the soluble wall
+        rects.append((-th, 0.0, -th, ch.wall_height))
+        x_up = -th
+    o = s.outflow
+    weir_len = max(5 * l0, 0.5)
+    x_tank0 = x_tank1 = None
+    if o.enabled:
+        x_tank0 = L + weir_len
+        x_tank1 = x_tank0 + o.tank_length
+        rects += [
+            (x_up, L, -th, 0.0),  # channel bed
+            (L, x_tank0, -o.tank_depth - th, o.weir_height),  # weir and the tank's upstream wall
+            (x_tank0, x_tank1, -o.tank_depth - th, -o.tank_depth),  # tank floor
+            (x_tank1, x_tank1 + th, -o.tank_depth - th, o.weir_height + 1.0),  # tank end wall
+        ]
+        x_end = x_tank1 + th
+        ymin = -o.tank_depth - th
+    else:
+        rects += [(x_up, L, -th, 0.0), (L, L + th, -th, ch.wall_height)]
+        x_end = L + th
+        ymin = -th
+    bridge_rect = None
+    if s.bridge.enabled:
+        b = s.bridge
+        bridge_rect = (b.x, b.x + b.length, b.clearance, b.clearance + b.thickness)
+        rects.append(bridge_rect)
+    return {"rects": rects, "reach": reach, "x_up": x_up, "weir_len": weir_len, "x_tank0": x_tank0,
+            "x_tank1": x_tank1, "x_end": x_end, "ymin": ymin, "bridge": bridge_rect}
+
+
+def base_rects(c) -> list:
+    """The scene's base solids (tank or channel) as rectangles."""
+    return tank_rects(c) if c.scene.type == "tank" else channel_layout(c)["rects"]

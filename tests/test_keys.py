@@ -1,0 +1,51 @@
+"""The config reference: generated from config.SCHEMA, complete, and the committed docs page up to date."""
+
+from click.testing import CliRunner
+
+from mpsflood import keys
+from mpsflood.cli import main
+from mpsflood.config import SCHEMA, Field
+
+from .helpers import ROOT
+
+PAGE = ROOT / "docs" / "reference" / "config.md"
+
+
+def _schema_keys(schema, prefix=""):
+    """Every key of the schema, walked here independently of mpsflood.keys (arrays of tables as table[i].key)."""
+    out = []
+    for k, spec in schema.items():
+        if isinstance(spec, Field):
+            out.append(f"{prefix}{k}")
+        elif isinstance(spec, dict):
+            out += _schema_keys(spec, f"{prefix}{k}.")
+        else:
+            out += _schema_keys(spec[0], f"{prefix}{k}[i].")
+    return out
+
+
+def test_the_docs_page_is_the_generated_reference():
+    """Fails when a key was added, removed or changed without regenerating the page: run `make docs-ref`."""
+    assert PAGE.read_text() == keys.markdown(), "docs/reference/config.md is stale: run `make docs-ref`"
+
+
+def test_every_schema_key_is_in_the_reference_with_its_default_and_range():
+    page = PAGE.read_text()
+    rows = {line.split("|")[1].strip().strip("`"): line for line in page.splitlines() if line.startswith("| `")}
+    names = _schema_keys(SCHEMA)
+    assert len(names) > 100 and sorted(rows) == sorted(names)
+    assert "| `time.cfl` | number |  | `0.2` | [0.01, 0.5] |" in rows["time.cfl"]
+    assert "| `scene.timbers[i].specific_gravity` | number |  | `0.7` | [0.05, 2] |" in rows[
+        "scene.timbers[i].specific_gravity"]
+    assert "| m | `0.01` | (1e-5, 10] |" in rows["particles.l0"]
+
+
+def test_keys_command_selects_by_prefix_and_refuses_an_unknown_one():
+    r = CliRunner().invoke(main, ["keys", "pressure"])
+    assert r.exit_code == 0
+    listed = [line.split(" = ")[0] for line in r.output.splitlines() if not line.startswith(" ")]
+    assert listed == [k for k in _schema_keys(SCHEMA) if k.startswith("pressure.")]
+    one = CliRunner().invoke(main, ["keys", "time.cfl"])
+    assert one.output.splitlines()[0] == "time.cfl = 0.2  (number; allowed [0.01, 0.5])"
+    bad = CliRunner().invoke(main, ["keys", "presure"])
+    assert bad.exit_code == 2 and "no config key starts with 'presure'" in bad.output and "pressure" in bad.output
