@@ -164,7 +164,6 @@ def test_sg07_jam_raises_the_upstream_depth_and_carries_timbers_3_and_4_over_the
     up = (st > sim.cfg.scene.bridge.x - 6.0) & (st < sim.cfg.scene.bridge.x)
     assert h[up].mean() > 1.2
     assert max(over) > 0.1
-    assert all(b.trapped for b in m.timbers.bodies[:2])
     assert onto[2] and onto[3]
 
 

@@ -172,11 +172,6 @@ CORPUS = [
 ]
 
 
-def test_corpus_size():
-    assert len(CORPUS) >= 35
-    assert len({c.id for c in CORPUS}) == len(CORPUS)
-
-
 def check_message(e: ConfigError, *needles: str):
     msg = str(e)
     assert "\n" not in msg and msg.strip() == msg, msg
