@@ -163,7 +163,7 @@ def hydrostatic_point(overrides, t_end=1.5):
             ps.append(m.p[bot].mean())
 
     sim, summ, h = timed_run("hydrostatic.toml", [f"time.end={t_end}", "time.output_interval=0.01"] + overrides,
-                              rec)
+                             rec)
     c = sim.cfg
     pref = c.physics.rho * c.physics.g * c.scene.tank.fluid_height
     p = np.array(ps) / pref
@@ -317,7 +317,7 @@ def still_tank_point(overrides, t_end=10.0, window=1.0, t_first=1.0):
                      float(np.mean(m.p[bot] / ref_top))))
 
     sim, summ, h = timed_run("hydrostatic.toml", [f"time.end={t_end}", "time.output_interval=0.02"] + overrides,
-                              rec)
+                             rec)
     a = np.array(rows)
     wins = []
     t0 = t_first
@@ -392,7 +392,7 @@ def sg07_force_point(overrides, t_end=4.0, t0=3.0):
             fy.append(b)
 
     sim, summ, h = timed_run("sg07_jam.toml", [f"time.end={t_end}", "time.output_interval=0.01"] + overrides,
-                              rec)
+                             rec)
     return {"case": "sg07_force", "overrides": overrides, "config_hash": h, "particles": sim.model.n,
             "wall_s": summ.wall - summ.compile_wall, "compile_s": summ.compile_wall, "steps": summ.steps,
             "force_x_mean": float(np.mean(fx)), "force_y_mean": float(np.mean(fy)),
@@ -408,18 +408,18 @@ def variant_points(smoke=False, with_sg07=False):
     base_ms = None
     for label, ov in names:
         hs = guarded(lambda o: still_tank_point(o, t_end=2.0 if smoke else 10.0), ov, "still_tank",
-                      ("mean_error", "rms_fluctuation", "rms_speed_max", "ms_per_step"))
+                     ("mean_error", "rms_fluctuation", "rms_speed_max", "ms_per_step"))
         if base_ms is None:
             base_ms = hs["ms_per_step"]
         hs["cost_ratio"] = hs["ms_per_step"] / base_ms if math.isfinite(hs["ms_per_step"]) else math.inf
         db = None
         if not smoke and label in IMPACT_VARIANTS:
             db = guarded(dambreak_impact_point, ov, "dambreak_impact",
-                          ("err_ko_mps", "err_experiment", "impact_peak", "impact_noise"))
+                         ("err_ko_mps", "err_experiment", "impact_peak", "impact_noise"))
         sg = None
         if with_sg07 and label in SG07_VARIANTS:
             sg = guarded(sg07_force_point, ov, "sg07_force",
-                          ("force_x_mean", "force_y_mean", "force_x_noise", "force_y_noise"))
+                         ("force_x_mean", "force_y_mean", "force_x_noise", "force_y_noise"))
         row = {"label": label, "overrides": ov, "hydrostatic": hs, "dambreak": db, "sg07": sg}
         out.append(row)
         line = (f"  {label:30s} still tank speed {1e3 * hs['rms_speed_max']:6.1f} mm/s p mean "
@@ -678,7 +678,7 @@ def _work_precision(res, out, smoke, full):
     res["hydrostatic"] = []
     for ov in hs_sets:
         r = guarded(lambda o: hydrostatic_point(o, t_end=1.0 if smoke else 1.5), ov, "hydrostatic",
-                     ("mean_error", "rms_fluctuation"))
+                    ("mean_error", "rms_fluctuation"))
         res["hydrostatic"].append(r)
         print(f"  hydrostatic {' '.join(ov) or 'default':43s} wall {r['wall_s']:7.1f} s  mean error "
               f"{100 * r['mean_error']:5.2f} %  rms {100 * r['rms_fluctuation']:5.2f} %  {r['status']}")

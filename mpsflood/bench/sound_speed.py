@@ -33,7 +33,7 @@ def sound_speed_ensembles(factors=FACTORS, impact_members=IMPACT_MEMBERS, dt_max
         t0 = time.perf_counter()
         ov = [f"pressure.sound_speed_factor={f:g}"] if f > 0 else []
         imp = [guarded(dambreak_impact_point, [*ov, m, *impact_extra], "dambreak_impact",
-                        ("err_ko_mps", "impact_peak", "impact_noise")) for m in impact_members]
+                       ("err_ko_mps", "impact_peak", "impact_noise")) for m in impact_members]
         wp = [guarded(dambreak_point, [*ov, f"time.dt_max={d}", *wp_extra], "dambreak", ("err_ko_mps",))
               for d in dt_max]
         for r in imp:  # the probe's history is kept by the variants section; here it would only bloat results.json

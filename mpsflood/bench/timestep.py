@@ -67,9 +67,9 @@ def timestep_ensembles(cfls=(0.2, 0.3, 0.35), dt_max=DT_MAX, peer_extra=(), wp_e
     for c in cfls:
         t0 = time.perf_counter()
         peer = [guarded(peer_front_point, [f"time.cfl={c}", f"time.dt_max={dm}", *peer_extra], "peer",
-                         ("front_mae_L", "steps")) for dm in dt_max]
+                        ("front_mae_L", "steps")) for dm in dt_max]
         wp = [guarded(dambreak_point, [f"time.cfl={c}", f"time.dt_max={dm}", *wp_extra], "dambreak",
-                       ("err_ko_mps", "err_experiment", "steps")) for dm in dt_max]
+                      ("err_ko_mps", "err_experiment", "steps")) for dm in dt_max]
         row = {"cfl": c, "peer_front_mae_L": spread([p["front_mae_L"] for p in peer]),
                "peer_steps": peer[0]["steps"], "peer_wall_s": peer[0]["wall_s"],
                "wp_err_ko_mps": spread([w["err_ko_mps"] for w in wp]),
