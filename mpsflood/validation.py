@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
-DATA = Path(__file__).parent / "reference_data"
+from .resources import reference_data
 
 
 def load_front(name: str, n2: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(T, Z) of a stored front curve; ``name`` is the CSV stem; ``n2`` selects a Martin & Moyce aspect."""
     rows = []
-    for line in (DATA / f"{name}.csv").read_text().splitlines():
+    for line in reference_data(f"{name}.csv").read_text(encoding="utf-8").splitlines():
         if not line or line.startswith("#") or line[0].isalpha():
             continue
         rows.append([float(v) for v in line.split(",")])

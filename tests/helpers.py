@@ -2,12 +2,12 @@
 
 from pathlib import Path
 
-from mpsflood import config
+from mpsflood import config, resources
 from mpsflood.diagnostics import column_top  # noqa: F401  (the tests' surface height)
 from mpsflood.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
+CONFIGS = resources.configs()  # the shipped configs, as package data (the checkout's configs/ through the symlink)
 
 
 def run(name, *overrides, on_record=None):

@@ -21,11 +21,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mpsflood import config
+from mpsflood import config, resources
 from mpsflood.config import SCHEMA, ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
+CONFIGS = resources.configs()
 HYDRO = (CONFIGS / "hydrostatic.toml").read_text()  # tank, l0 = 0.02, 0.4 x 1.0 tank full width 0.8 deep
 SG07 = (CONFIGS / "sg07.toml").read_text()  # channel, l0 = 0.1, bridge at x = 40, four timbers
 JAM = (CONFIGS / "sg07_jam.toml").read_text()  # sg07 with a trap rule
@@ -515,7 +515,7 @@ def test_fuzz_overrides_on_valid_configs(base, overrides):
 def test_set_addresses_one_timber_by_its_number():
     """--set scene.timbers.N.KEY changes timber N (1-based, as in the output) and only it; the change is
     validated like any other (the overlap check included) and recorded in the embedded text."""
-    path = Path(__file__).resolve().parents[1] / "configs" / "sg07.toml"
+    path = CONFIGS / "sg07.toml"
     base = config.load(path)
     cfg = config.load(path, ["scene.timbers.3.x=24.9"])
     assert [t.x for t in cfg.scene.timbers] == [base.scene.timbers[0].x, base.scene.timbers[1].x, 24.9,

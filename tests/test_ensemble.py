@@ -17,7 +17,7 @@ from mpsflood.config import ConfigError
 from mpsflood.ensemble.spec import member_config, plan
 from mpsflood.ensemble.stats import point_stats, wilson
 
-from .helpers import ROOT
+from .helpers import CONFIGS, ROOT
 from .test_cli import ENV, mpsflood
 
 TINY = ROOT / "tests" / "data" / "ensemble_tiny.toml"
@@ -80,7 +80,7 @@ def test_nothing_drawn_means_one_member_per_grid_point():
 
 
 def test_a_draw_over_every_timber_draws_each_apart():
-    text = (ROOT / "configs" / "sg07.toml").read_text().split("[ensemble]")[0] + (
+    text = (CONFIGS / "sg07.toml").read_text().split("[ensemble]")[0] + (
         "\n[ensemble]\nmembers = 3\n\n[[ensemble.vary]]\nkey = \"scene.timbers.*.y\"\nperturb = \"normal\"\n"
         "sigma = 0.01\n")
     pl = plan(text, [], "sg07+ensemble")

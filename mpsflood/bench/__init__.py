@@ -22,8 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from ..resources import configs as _shipped_configs
 
-ROOT_CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+ROOT_CONFIGS = _shipped_configs()  # the shipped configs (package data: found in an installed wheel too)
 
 
 def _machine():
