@@ -1,4 +1,4 @@
-"""Command-line interface: ``mpsflood run | check | plot | export | animate | info | ensemble | bench``.
+"""Command-line interface: ``mpsflood run | check | plot | export | animate | info | ensemble | bench | example``.
 
 Heavy imports (numpy, numba, netCDF4, matplotlib) live inside the commands so ``mpsflood --help`` is instant.
 Exit codes: 0 success, 2 bad config or option, 3 the run blew up (diagnosis printed, file kept), 130 / 143
@@ -23,12 +23,73 @@ def _fail(msg: str, code: int = EXIT_CONFIG):
 
 
 def _load(config_path, overrides):
-    from .config import ConfigError, load
+    """CONFIG of ``run`` and ``check``: a TOML file; a run file (its config with its recorded overrides, then
+    ``overrides``); or, where no such file exists, a shipped config by name (``mpsflood example`` lists them)."""
+    from .config import ConfigError, from_embedded, load, loads
 
+    p = Path(config_path)
     try:
+        if p.is_file() and _is_netcdf(p):
+            return from_embedded(_embedded_config(p), source=str(p), extra=list(overrides))
+        if not p.exists():
+            from . import resources
+
+            shipped = resources.config(str(config_path))
+            if shipped is not None:
+                name = shipped.name[:-5]
+                if Path(f"{name}.toml").is_file() and str(config_path) != f"{name}.toml":
+                    click.echo(f"mpsflood: note: running the shipped config {name}, not ./{name}.toml (name the "
+                               "file to run it)", err=True)
+                return loads(shipped.read_text(encoding="utf-8"), list(overrides), source=f"{name}.toml (shipped)")
+            if os.sep not in str(config_path) and "/" not in str(config_path):
+                _fail(f"config file not found: {config_path}, nor a shipped config of that name (mpsflood example "
+                      "lists them)")
         return load(config_path, list(overrides))
     except ConfigError as e:
         _fail(str(e))
+
+
+def _is_netcdf(path) -> bool:
+    """A NetCDF-4 (HDF5) or classic NetCDF file, by its first bytes."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(8)
+    except OSError:
+        return False
+    return head.startswith(b"\x89HDF\r\n\x1a\n") or head.startswith(b"CDF")
+
+
+def _embedded_config(path) -> str:
+    """The ``config_toml`` of an mpsflood run file (exit 2 for any other file)."""
+    from .ensemble.report import is_ensemble_file
+
+    if is_ensemble_file(path):
+        _fail(f"{path} is an ensemble summary; rerun one of its member files (member_NNNN.nc), or run "
+              "`mpsflood ensemble` on `mpsflood info ensemble.nc --config`")
+    with _open_run(path) as r:
+        text = str(getattr(r.ds, "config_toml", ""))
+    if not text.strip():
+        _fail(f"{path}: an mpsflood run file without its config (no config_toml attribute)")
+    return text
+
+
+def _rerun_notes(path) -> list[str]:
+    """What differs between the run that made ``path`` and this rerun (versions, threads, platform)."""
+    import netCDF4
+
+    from .output.netcdf import provenance
+
+    now = provenance()
+    with netCDF4.Dataset(path) as ds:
+        was = {k: getattr(ds, k) for k in now if k in ds.ncattrs()}
+    diff = [f"{k} {was[k]} -> {now[k]}" for k in now if k in was and str(was[k]) != str(now[k])]
+    if not was:
+        return [f"note: {path} does not record its software versions and thread count (made before they were "
+                "recorded)"]
+    if diff:
+        return [f"note: this rerun differs from the run of {path} in " + "; ".join(diff)
+                + " (records are bit for bit the same only with the same versions and thread count)"]
+    return []
 
 
 class _Group(click.Group):
@@ -57,8 +118,21 @@ def main():
 @click.option("--resume", "resume", type=click.Path(dir_okay=False), default=None,
               help="continue the run in this output file from its last checkpointed record")
 def run(config_path, output, overrides, overwrite, progress, resume):
-    """Run the scene in CONFIG and write a NetCDF time series."""
+    """Run the scene in CONFIG and write a NetCDF time series.
+
+    CONFIG is a TOML file; a shipped config by name (e.g. sg07; mpsflood example lists them); or a run file
+    RUN.nc, to rerun the run that made it: its config with its recorded --set overrides, then these."""
     cfg = _load(config_path, overrides)
+    rerun = Path(config_path).is_file() and _is_netcdf(config_path)
+    if rerun and not resume:
+        if output is None:
+            _fail(f"rerunning {config_path}: pass -o NEW.nc (the file to write)")
+        if Path(output).resolve() == Path(config_path).resolve():
+            _fail(f"-o {output}: that is the run file being rerun; choose another file (or --resume {output} to "
+                  "continue it)")
+    if rerun:
+        for line in _rerun_notes(config_path):
+            click.echo(f"mpsflood: {line}", err=True)
     if resume:
         out = Path(resume)
         if not out.is_file():
@@ -264,16 +338,69 @@ def animate(path, output, colour, window, fps, span, every, size, progress):
 
 @main.command()
 @click.argument("path", metavar="RUN.nc", type=click.Path(dir_okay=False))
-def info(path):
-    """What a run holds at a glance: title, status, times, particles by kind, events, size."""
+@click.option("--config", "show_config", is_flag=True,
+              help="print the run's config (its --set overrides applied) as TOML that `mpsflood run` accepts")
+def info(path, show_config):
+    """What a run holds at a glance: title, status, times, particles by kind, events, size, software."""
     from .ensemble.report import ensemble_info, is_ensemble_file
     from .output.info import summary
 
+    if show_config:
+        from .config import ConfigError, resolved_toml
+
+        text = _embedded_ensemble_config(path) if is_ensemble_file(path) else _embedded_config(path)
+        try:
+            click.echo(resolved_toml(text, source=str(path)), nl=False)
+        except ConfigError as e:
+            _fail(str(e))
+        return
     if is_ensemble_file(path):
         click.echo(ensemble_info(path))
         return
     with _open_run(path) as run:
         click.echo(summary(run))
+
+
+def _embedded_ensemble_config(path) -> str:
+    import netCDF4
+
+    with netCDF4.Dataset(path) as ds:
+        return str(getattr(ds, "config_toml", ""))
+
+
+@main.command()
+@click.argument("name", required=False)
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+              help="write the config to this file (default: print it)")
+@click.option("--overwrite", is_flag=True, help="replace an existing file")
+def example(name, output, overwrite):
+    """The shipped configs: without NAME, list them with their titles; with NAME, print it or write it to a file
+    (-o) to edit and run."""
+    from . import resources
+
+    names = resources.config_names()
+    if name is None:
+        if output:
+            _fail("-o needs a NAME: mpsflood example NAME -o FILE")
+        width = max(len(n) for n in names)
+        for n in names:
+            click.echo(f"{n:{width}s}  {resources.config_title(resources.config_text(n))}")
+        click.echo(f"\n{len(names)} shipped configs: mpsflood run NAME runs one, mpsflood example NAME -o FILE "
+                   "writes one out to edit", err=True)
+        return
+    if resources.config(name) is None:
+        _fail(f"no shipped config {name!r}; allowed: {', '.join(names)}")
+    text = resources.config_text(name)
+    if output is None:
+        click.echo(text, nl=False)
+        return
+    out = Path(output)
+    if out.exists() and not overwrite:
+        _fail(f"{out} exists; pass --overwrite to replace it")
+    if out.parent != Path("") and not out.parent.exists():
+        out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding="utf-8")
+    click.echo(f"{name} -> {out} (mpsflood run {out})", err=True)
 
 
 @main.command()

@@ -651,16 +651,8 @@ def _where(text: str, message: str) -> str:
     return message
 
 
-def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = "<string>") -> Config:
-    if isinstance(text, (bytes, bytearray)):
-        try:
-            text = bytes(text).decode("utf-8")
-        except UnicodeDecodeError as e:
-            raise ConfigError("", f"{source}: not UTF-8 text: {e}") from None
-    if not isinstance(text, str):
-        raise ConfigError("", f"{source}: got {type(text).__name__}; allowed: TOML text (str)")
-    if isinstance(overrides, str):
-        overrides = [overrides]
+def _raw(text: str, overrides, source: str) -> dict:
+    """The TOML ``text`` parsed, with the ``--set`` ``overrides`` applied in order (not yet validated)."""
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -672,6 +664,20 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
     for item in overrides:
         parts, value = _parse_override(item)
         _apply_override(raw, parts, value, item)
+    return raw
+
+
+def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = "<string>") -> Config:
+    if isinstance(text, (bytes, bytearray)):
+        try:
+            text = bytes(text).decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise ConfigError("", f"{source}: not UTF-8 text: {e}") from None
+    if not isinstance(text, str):
+        raise ConfigError("", f"{source}: got {type(text).__name__}; allowed: TOML text (str)")
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    raw = _raw(text, overrides, source)
     root = Section(_validate_table(raw, SCHEMA, ""), "")
     sup = root.scene.timber_supply
     scene_raw = raw.get("scene")
@@ -689,12 +695,107 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
 OVERRIDES_MARK = "\n# --set overrides\n"
 
 
-def from_embedded(text: str, source: str = "<embedded>") -> Config:
-    """The config of a run file's ``config_toml``: the file's text with its ``--set`` overrides (kept as the
-    comment lines after ``# --set overrides``) applied again, so that the values are the ones the run used."""
+def split_embedded(text: str) -> tuple[str, list[str]]:
+    """A run file's ``config_toml`` as (the config file's text, its ``--set`` overrides in order)."""
     base, mark, tail = text.partition(OVERRIDES_MARK)
     overrides = [line[2:] for line in tail.splitlines() if line.startswith("# ")] if mark else []
-    return loads(base, overrides, source=source)
+    return base, overrides
+
+
+def from_embedded(text: str, source: str = "<embedded>", extra=()) -> Config:
+    """The config of a run file's ``config_toml``: the file's text with its ``--set`` overrides (kept as the
+    comment lines after ``# --set overrides``) applied again, so that the values are the ones the run used; then
+    the ``extra`` overrides on top (its text records them all, so a rerun of the rerun is the same run)."""
+    base, overrides = split_embedded(text)
+    return loads(base, overrides + list(extra), source=source)
+
+
+def resolved_toml(text: str, source: str = "<embedded>", extra=()) -> str:
+    """A run file's ``config_toml`` (or any config text) with its recorded overrides and then ``extra`` applied,
+    as plain TOML without overrides: ``mpsflood run`` on it runs the same config. Validated first, so a bad
+    ``extra`` override raises :class:`ConfigError`. The text's head comment is kept, then a line saying what
+    was applied."""
+    base, overrides = split_embedded(text)
+    overrides += list(extra)
+    loads(base, overrides, source=source)
+    head = []
+    for line in base.splitlines():
+        if not line.startswith("#"):
+            break
+        head.append(line)
+    note = f"# the config of {source} with its --set overrides applied" if overrides else f"# the config of {source}"
+    note += " (mpsflood info --config)"
+    if overrides:
+        note += ":\n" + "\n".join("#   " + o.replace("\n", "\\n") for o in overrides)
+    return "\n".join([*head, note, "", ""]) + dumps(_raw(base, overrides, source))
+
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+_ESCAPES = {"\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r", '"': '\\"', "\\": "\\\\"}
+
+
+def _toml_key(k: str) -> str:
+    return k if _BARE_KEY.match(k) else _toml_str(k)
+
+
+def _toml_str(s: str) -> str:
+    out = []
+    for ch in s:
+        if ch in _ESCAPES:
+            out.append(_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)  # the shortest text that reads back as the same float
+    if isinstance(v, str):
+        return _toml_str(v)
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if hasattr(v, "isoformat"):  # TOML dates and times
+        return v.isoformat()
+    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+
+def _is_table_array(v) -> bool:
+    return isinstance(v, list) and len(v) > 0 and all(isinstance(x, dict) for x in v)
+
+
+def dumps(data: dict) -> str:
+    """TOML text of a dict as :func:`tomllib.loads` gives it (tables, arrays of tables, values); reads back equal."""
+    lines: list[str] = []
+
+    def table(d: dict, path: list[str]):
+        for k, v in d.items():
+            if not isinstance(v, dict) and not _is_table_array(v):
+                lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
+        for k, v in d.items():
+            sub = [*path, _toml_key(k)]
+            if isinstance(v, dict):
+                lines.extend(["", f"[{'.'.join(sub)}]"])
+                table(v, sub)
+            elif _is_table_array(v):
+                for item in v:
+                    lines.extend(["", f"[[{'.'.join(sub)}]]"])
+                    table(item, sub)
+
+    table(data, [])
+    return "\n".join(lines).lstrip("\n") + "\n"
 
 
 def load(path: str | Path, overrides=()) -> Config:

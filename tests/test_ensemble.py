@@ -7,6 +7,7 @@ import socket
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import netCDF4
@@ -173,6 +174,33 @@ def test_a_member_file_equals_a_single_run_of_its_drawn_config(local_ensemble, t
                        capture_output=True, text=True, cwd=ROOT, env=dict(ENV, NUMBA_NUM_THREADS="1"), timeout=600)
     assert r.returncode == 0, r.stderr
     _same_run(out / f"{m.name}.nc", single)
+
+
+def test_a_member_reruns_from_its_own_file(local_ensemble, tmp_path):
+    """`mpsflood run member.nc -o NEW.nc` runs the member's drawn config (not the base config of its text) and
+    gives its records bit for bit; `mpsflood info member.nc --config` is TOML that runs the same."""
+    out, _ = local_ensemble
+    env = dict(ENV, NUMBA_NUM_THREADS="1")  # the members ran with --threads 1
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "mpsflood.cli", *map(str, args)], capture_output=True,
+                              text=True, cwd=tmp_path, env=env, timeout=600)
+
+    member = out / "member_0000.nc"
+    r = cli("run", member, "-o", "again.nc")
+    assert r.returncode == 0, r.stderr
+    _same_run(member, tmp_path / "again.nc")  # the config text with the member's draws included
+    r = cli("info", member, "--config")
+    assert r.returncode == 0, r.stderr
+    drawn = float(_plan().members[0].overrides[0].split("=")[1])
+    assert tomllib.loads(r.stdout)["scene"]["timbers"][0]["x"] == drawn != 5.0  # the member's, not the base's
+    (tmp_path / "c.toml").write_text(r.stdout, encoding="utf-8")
+    r = cli("run", "c.toml", "-o", "c.nc")
+    assert r.returncode == 0, r.stderr
+    with netCDF4.Dataset(member) as da, netCDF4.Dataset(tmp_path / "c.nc") as db:
+        assert set(da.variables) == set(db.variables)
+        for name in da.variables:
+            np.testing.assert_array_equal(np.asarray(da[name][...]), np.asarray(db[name][...]), err_msg=name)
 
 
 def test_a_rerun_skips_finished_members_and_resumes_the_rest(local_ensemble, tmp_path):

@@ -45,6 +45,24 @@ def _events(run: Run) -> list[str]:
     return lines
 
 
+def _software(ds) -> list[str]:
+    """The versions, thread count and platform the run was made with (what a rerun is judged against)."""
+    from .netcdf import SOFTWARE
+
+    attrs = set(ds.ncattrs())
+    names = [f"{n} {getattr(ds, n + '_version')}" for n in SOFTWARE if f"{n}_version" in attrs]
+    if not names:
+        return []
+    if "python_version" in attrs:
+        names.append(f"Python {ds.python_version}")
+    out = [f"  software    {', '.join(names)}"]
+    if "numba_threads" in attrs:
+        out.append(f"  threads     {int(ds.numba_threads)} (numba)")
+    if "platform" in attrs:
+        out.append(f"  platform    {ds.platform}")
+    return out
+
+
 def summary(run: Run) -> str:
     ds = run.ds
     cfg = run.config
@@ -58,6 +76,7 @@ def summary(run: Run) -> str:
     lines.append(f"  status      {status}")
     scene = cfg.get("scene", {}).get("type", "tank")
     lines.append(f"  config      {getattr(ds, 'config_source', '?')}; scene {scene}, l0 = {run.l0:g} m")
+    lines += _software(ds)
     if run.n_records:
         steps = int(_values(ds["steps"][run.n_records - 1])) if "steps" in ds.variables else -1
         dt_rec = np.diff(run.times)

@@ -4,8 +4,10 @@ Dimensions: ``time`` (unlimited), ``particle`` (every particle the scene ever ha
 ``x_station`` (depth stations), ``timber``. Each dimension has a coordinate variable of its name (``x_station``
 holds the stations' x, so xarray indexes the depth series by it: ``ds.depth.sel(x_station=40.0,
 method="nearest")``). Every variable has ``units`` and ``long_name``; the full TOML text is in the global
-attribute ``config_toml``. Each record is flushed to disk as soon as it is written. ``output.compress`` (default on,
-level ``output.complevel`` = 1) stores the per-particle fields with lossless zlib and shuffle.
+attribute ``config_toml``; the versions, numba thread count and platform of the run in ``<name>_version``,
+``numba_threads`` and ``platform`` (:func:`provenance`). Each record is flushed to disk as soon as it is written.
+``output.compress`` (default on, level ``output.complevel`` = 1) stores the per-particle fields with lossless zlib
+and shuffle.
 """
 
 from __future__ import annotations
@@ -59,6 +61,29 @@ TIMBER_VARS = {
 # (and 0 in timber_trapped) until its release
 
 
+SOFTWARE = ("mpsflood", "numba", "numpy", "scipy", "pyamg", "netCDF4")
+
+
+def provenance() -> dict:
+    """What a rerun is judged against, as global attributes: the versions of mpsflood and of the libraries on the
+    step's path (``<name>_version``), Python's, the numba thread count and the platform."""
+    import platform
+    from importlib import metadata
+
+    import numba
+
+    out = {}
+    for name in SOFTWARE:
+        try:
+            out[f"{name}_version"] = __version__ if name == "mpsflood" else metadata.version(name)
+        except metadata.PackageNotFoundError:  # pragma: no cover
+            out[f"{name}_version"] = "not installed"
+    out["python_version"] = platform.python_version()
+    out["numba_threads"] = np.int32(numba.get_num_threads())
+    out["platform"] = f"{platform.platform()} ({platform.machine()}, {os.cpu_count()} CPUs)"
+    return out
+
+
 class Writer:
     def __init__(self, path, cfg, scene, n_timbers: int, write_particles: bool = True, mode: str = "w"):
         import netCDF4
@@ -81,6 +106,8 @@ class Writer:
         ds.l0 = cfg.particles.l0
         ds.frame = "bed-aligned: x down the bed, y normal to it; gravity tilted by the slope"
         ds.status = "running"
+        for key, val in provenance().items():
+            setattr(ds, key, val)
         npart = len(scene.pos)
         ds.createDimension("time", None)
         ds.createDimension("particle", npart)
