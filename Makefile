@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: install test test-all bench bench-full lint setup-run run-main regen-reference clean
+.PHONY: install test test-all check-wheel bench bench-full lint setup-run run-main regen-reference clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -15,6 +15,10 @@ install: $(BIN)/python
 
 test: install
 	$(BIN)/python -m pytest -q -m "not slow" tests
+
+# the wheel installed into a fresh venv outside the checkout, used from an empty folder (.ci/check_wheel)
+check-wheel: install
+	.ci/check_wheel $(BIN)/python
 
 test-all: install
 	$(BIN)/python -m pytest -q tests
