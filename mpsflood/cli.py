@@ -423,7 +423,11 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
 
     path = Path(config_path)
     if not path.is_file():
-        _fail(f"config file not found: {config_path}")
+        from . import resources
+
+        path = resources.config(str(config_path)) if not path.exists() else None  # a shipped config by name
+        if path is None:
+            _fail(f"config file not found: {config_path}")
     try:
         pl = plan(path.read_text(encoding="utf-8"), list(overrides), str(config_path), members)
     except ConfigError as e:
