@@ -88,7 +88,7 @@ def _rerun_notes(path) -> list[str]:
                 "recorded)"]
     if diff:
         return [f"note: this rerun differs from the run of {path} in " + "; ".join(diff)
-                + " (records are bit for bit the same only with the same versions and thread count)"]
+                + " (the same records bit for bit are checked at the same versions and thread count)"]
     return []
 
 
