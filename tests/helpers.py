@@ -5,14 +5,14 @@ from pathlib import Path
 
 import numpy as np
 
-from mpsflood import config
+from mpsflood import config, resources
 from mpsflood import kinds as K
 from mpsflood.diagnostics import column_top  # noqa: F401  (the tests' surface height)
 from mpsflood.physics.pressure import PPEAssembler
 from mpsflood.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
+CONFIGS = resources.configs()  # the shipped configs, as package data (the checkout's configs/ through the symlink)
 
 
 def run(name, *overrides, on_record=None):

@@ -6,11 +6,12 @@ from __future__ import annotations
 import hashlib
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT_CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+from ..resources import configs
+
+ROOT_CONFIGS = configs()  # the shipped configs (package data: found in an installed wheel too)
 
 
 def load_config(name, overrides, replace=()):
