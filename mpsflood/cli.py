@@ -1,4 +1,5 @@
-"""Command-line interface: ``mpsflood run | check | plot | export | animate | info | ensemble | bench | example | keys``.
+"""Command-line interface: ``mpsflood run | check | plot | export | animate | info | ensemble | bench | example |
+keys``.
 
 Heavy imports (numpy, numba, netCDF4, matplotlib) live inside the commands so ``mpsflood --help`` is instant.
 Exit codes: 0 success, 2 bad config or option, 3 the run blew up (diagnosis printed, file kept), 130 / 143
