@@ -283,6 +283,16 @@ SCHEMA: dict[str, Any] = {
         "gravity_number": F(0.1, 0.001, 1.0, "", "dt <= gravity_number * sqrt(l0 / g)"),
         "output_interval": F(0.05, 0.0, 1e6, "s", "simulated time between output records", lo_open=True),
     },
+    "escapes": {
+        "action": S("remove", ("remove", "fail"),
+                    "a fluid particle that leaves the domain other than through the outflow, over a wall top of a "
+                    "tank or above the domain's top (a splash): 'remove' marks it removed (as the outflow does) and "
+                    "counts it in n_escaped, and the run goes on; 'fail' stops the run with the diagnosis "
+                    "(overtop, domain). A particle through a wall or the bed, or a timber leaving, always stops it"),
+        "max_fraction": F(0.05, 0.0, 1.0, "", "with action = 'remove': the run stops with the diagnosis once the "
+                          "escaped particles exceed this fraction of the fluid (the fluid now plus every particle "
+                          "removed or escaped so far)"),
+    },
     "ensemble": {
         "members": I(8, 1, 100000, "1", "members per grid point (mpsflood ensemble; --members overrides)"),
         "seed": I(0, 0, 2**63 - 1, "1", "seed of the draws: slot j of every grid point draws from (seed, j) alone"),

@@ -74,6 +74,8 @@ class Simulation:
         self.progress = progress
         self.log = log or (lambda s: print(s, file=sys.stderr))
         self._stop_signal = None
+        self._remove_escapes = cfg.escapes.action == "remove"
+        self._escaped_seen = 0  # m.n_escaped when the escapes were last looked at
         st = self.scene.stations
         self.station_dx = float(st[1] - st[0]) if len(st) > 1 else cfg.output.station_dx
 
@@ -87,6 +89,7 @@ class Simulation:
             "ppe_residual": m.last_residual,
             "n_fluid": int(np.count_nonzero(m.kind == K.FLUID)),
             "steps": m.steps,
+            "n_escaped": m.n_escaped,
             "x": m.pos[:, 0],
             "y": m.pos[:, 1],
             "u": m.vel[:, 0],
@@ -122,6 +125,7 @@ class Simulation:
         """Continue from a checkpoint (:func:`mpsflood.output.netcdf.read_checkpoint`). Its state is already
         relaxed (record 0's checkpoint is written after the relaxation), so there is no relaxation again."""
         self.model.restore(ck)
+        self._escaped_seen = self.model.n_escaped
         self._relax_pending = False
 
     # --- initial relaxation ---------------------------------------------------------------------------------
@@ -172,19 +176,32 @@ class Simulation:
             raise SimulationError("domain", f"particles left the domain without passing the outflow at "
                                   f"t = {m.t:.6g} s, step {m.steps}: {ids.tolist()} at "
                                   f"{np.round(m.pos[ids], 3).tolist()}")
+        if m.outflow is not None and m.n_escaped > self._escaped_seen:  # removed at the outflow's last pass
+            self._escaped(m.outflow.splashed, "above the domain's top", "domain")
         if not self.scene.open_domain and any_out:
             p = m.pos[mob]
             out = (p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0)
             if out.any():
-                ids = np.flatnonzero(mob)[out][:5]
+                oi = np.flatnonzero(mob)[out]
                 top = self.scene.info.get("tank_height", math.inf)
-                if np.all(m.pos[ids, 1] > top):
+                over = m.pos[oi, 1] > top
+                ids = oi[~over][:5]
+                if ids.size:
+                    raise SimulationError("wall", f"particles through a wall at t = {m.t:.6g} s, step {m.steps}: "
+                                          f"{ids.tolist()} at {np.round(m.pos[ids], 4).tolist()}")
+                splash = oi[m.kind[oi] == K.FLUID] if self._remove_escapes else oi[:0]
+                if splash.size < oi.size:  # a timber over the top, or escapes.action = 'fail'
+                    ids = oi[:5]
                     raise SimulationError("overtop", f"particles left the tank over the top of a wall at "
                                           f"t = {m.t:.6g} s, step {m.steps}: {ids.tolist()} at "
                                           f"{np.round(m.pos[ids], 4).tolist()} (walls end at scene.tank.height = "
                                           f"{top:g} m; raise it to keep the splash in)")
-                raise SimulationError("wall", f"particles through a wall at t = {m.t:.6g} s, step {m.steps}: "
-                                      f"{ids.tolist()} at {np.round(m.pos[ids], 4).tolist()}")
+                m.kind[splash] = K.REMOVED  # frozen where they left, out of every kernel from the next step on
+                m.vel[splash] = 0.0
+                m.p[splash] = 0.0
+                m.n_escaped += int(splash.size)
+                m.nlist.invalidate()  # the active set changes at a rebuild only
+                self._escaped(splash, f"over the top of a wall (scene.tank.height = {top:g} m)", "overtop")
         if step_dt < self.cfg.time.dt_min:
             raise SimulationError("dt", f"time step {step_dt:.3g} s fell below time.dt_min = "
                                   f"{self.cfg.time.dt_min:g} s at t = {m.t:.6g} s (max speed {m.max_speed():.3g} m/s)")
@@ -192,6 +209,25 @@ class Simulation:
             i = int(np.flatnonzero(mob)[np.argmax(m.n_star[mob])])
             raise SimulationError("density", f"number density blow-up at t = {m.t:.6g} s: n* = {nmax:.3g} "
                                   f"(n0 = {m.n0:.3g}) at particle {i}, {np.round(m.pos[i], 4).tolist()}")
+
+    def _escaped(self, ids, where: str, check: str) -> None:
+        """Fluid particles ``ids`` escaped (already marked removed): one line on the log for the first escape,
+        and the run stops once the escaped exceed escapes.max_fraction of the fluid."""
+        m = self.model
+        first = self._escaped_seen == 0
+        self._escaped_seen = m.n_escaped
+        removed = int(np.count_nonzero(m.kind == K.REMOVED))
+        fluid = int(np.count_nonzero(m.kind == K.FLUID)) + removed  # every fluid particle so far
+        limit = self.cfg.escapes.max_fraction
+        shown = np.asarray(ids)[:5]
+        at = f"{shown.tolist()} at {np.round(m.pos[shown], 3).tolist()}"
+        if m.n_escaped > limit * fluid:
+            raise SimulationError(check, f"particles left {where} at t = {m.t:.6g} s, step {m.steps}: {at}; "
+                                  f"{m.n_escaped} escaped of {fluid} fluid particles, more than "
+                                  f"escapes.max_fraction = {limit:g} of them")
+        if first:
+            self.log(f"t = {m.t:.6g} s: fluid particles left {where}, removed and counted in n_escaped "
+                     f"(escapes.action = 'remove'): {at}")
 
     # --- loop ----------------------------------------------------------------------------------------------
     def _on_signal(self, signum, frame):

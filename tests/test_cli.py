@@ -81,14 +81,15 @@ def test_blow_up_stops_with_exit_3_and_keeps_a_readable_file(tmp_path):
 
 
 def test_splash_over_a_wall_top_is_diagnosed_as_overtopping(tmp_path):
-    """The run-up of a dam break on the far wall splashes over walls barely higher than the column: the run
-    stops (exit 3) naming the overtopping and the key to raise, not a particle 'through a wall'. The column is
+    """The run-up of a dam break on the far wall splashes over walls barely higher than the column: with
+    escapes.action = 'fail' the run stops (exit 3) naming the overtopping and the key to raise, not a particle
+    'through a wall' (the default removes and counts the splash: tests/test_reliability.py). The column is
     twice the standard width, so the run-up overtops at about 0.34 s whatever the round-off (with the standard
     column a single particle may or may not fall outside, by chance)."""
     out = tmp_path / "spill.nc"
     r = mpsflood("run", str(CONFIGS / "dambreak.toml"), "-o", str(out), "--set", "particles.l0=0.0146",
                  "--set", "scene.tank.height=0.3", "--set", "scene.tank.fluid_width=0.3", "--set", "time.end=0.8",
-                 "--set", "time.dt_max=0.003")
+                 "--set", "time.dt_max=0.003", "--set", "escapes.action=fail")
     assert r.returncode == 3, r.stderr
     assert "over the top of a wall" in r.stderr and "scene.tank.height" in r.stderr
     with netCDF4.Dataset(out) as ds:

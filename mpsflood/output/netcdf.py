@@ -35,6 +35,9 @@ SERIES_VARS = {
     "ppe_residual": ("1", "relative residual of the last pressure solve"),
     "n_fluid": ("1", "number of fluid particles"),
     "steps": ("1", "time steps taken since the start"),
+    "n_escaped": ("1", "fluid particles removed after leaving the domain elsewhere than through the outflow (a "
+                  "splash over a wall top or above the domain; escapes.action): kind 'removed', frozen where they "
+                  "left"),
 }
 
 CHANNEL_SERIES = {
@@ -258,6 +261,10 @@ def read_checkpoint(ds) -> dict | None:
         out["body"] = np.asarray(ds["ckpt_body"][slot], float)
     if "ckpt_supply" in ds.variables:
         out["supply"] = np.asarray(ds["ckpt_supply"][slot], float)
+    if "n_escaped" in ds.variables:  # the checkpoint's record holds the escapes up to it
+        k = int(out["state"][3])
+        if k < len(ds.dimensions["time"]):
+            out["escaped"] = int(np.ma.filled(ds["n_escaped"][k], 0))
     return out
 
 

@@ -53,14 +53,17 @@ class Outflow:
     """Particles that pass the outflow line ``x_remove`` (the downstream end of the domain box, or a line in the
     tank past the weir: ``scene.outflow.removal``) are marked REMOVED (never dropped) and leave every kernel. A
     particle leaving the box anywhere else (through the bed, upstream, or far above) did not pass an outflow: it
-    is reported in ``escaped`` and the run stops with a diagnosis."""
+    is reported in ``escaped`` and the run stops with a diagnosis; with ``remove_escapes`` a fluid particle above
+    the box's top (a splash) is marked REMOVED as well and counted in the model's ``n_escaped`` instead."""
 
-    def __init__(self, bounds, model, x_remove=None):
+    def __init__(self, bounds, model, x_remove=None, remove_escapes=False):
         self.model = model
         self.bounds = bounds
         self.x_remove = bounds[1] if x_remove is None else min(x_remove, bounds[1])
         self.removed = 0
         self.escaped = np.zeros(0, np.int64)
+        self.remove_escapes = remove_escapes
+        self.splashed = np.zeros(0, np.int64)  # the fluid particles escaped at the last removal
 
     def remove(self, vstar=None) -> None:
         """Mark the particles past the outflow removed (velocity, predicted velocity ``vstar`` if given, and
@@ -78,7 +81,20 @@ class Outflow:
                 vstar[ids] = 0.0
             m.p[ids] = 0.0
             self.removed += int(ids.size)
-        self.escaped = np.flatnonzero(live & ~passed & ((p[:, 0] < x0) | (p[:, 1] < y0) | (p[:, 1] > y1)))
+        out = live & ~passed & ((p[:, 0] < x0) | (p[:, 1] < y0) | (p[:, 1] > y1))
+        if self.remove_escapes and out.any():
+            splash = out & (m.kind == K.FLUID) & (p[:, 1] > y1) & (p[:, 0] >= x0)
+            if splash.any():
+                ids = np.flatnonzero(splash)
+                m.kind[ids] = K.REMOVED
+                m.vel[ids] = 0.0
+                if vstar is not None:
+                    vstar[ids] = 0.0
+                m.p[ids] = 0.0
+                m.n_escaped += int(ids.size)
+                self.splashed = ids
+                out &= ~splash
+        self.escaped = np.flatnonzero(out)
 
 
 class BedResistance:

@@ -108,7 +108,9 @@ class Model:
         self.nlist = kn.VerletList(max(self.re_n, self.re_grad, self.re_lap), cfg.kernel.skin * l0)
         self.timbers = Timbers(scene.bodies, self) if scene.bodies else None
         self.inflow = Inflow(scene.inflow, self) if scene.inflow else None
-        self.outflow = Outflow(scene.bounds, self, scene.info.get("x_remove")) if scene.open_domain else None
+        self.n_escaped = 0  # fluid particles removed after a splash out of the domain (escapes.action = 'remove')
+        self.outflow = Outflow(scene.bounds, self, scene.info.get("x_remove"),
+                               cfg.escapes.action == "remove") if scene.open_domain else None
         self.friction = BedResistance(scene.friction, self) if scene.friction else None
         self.wallguard = WallGuard(scene.solids, self) if scene.solids else None
         self.polyguard = PolygonGuard(scene.polygons, self) if scene.polygons else None
@@ -435,8 +437,9 @@ class Model:
         if self.supply is not None:
             self.supply.restore(ck.get("supply", (0.0, 0.0)))
             displaced = self.supply.displaced
-        if self.outflow is not None:  # removed through the outflow, not displaced by a released timber
-            self.outflow.removed = int(np.count_nonzero(self.kind == K.REMOVED)) - displaced
+        self.n_escaped = int(ck.get("escaped", 0))
+        if self.outflow is not None:  # removed through the outflow, not displaced by a released timber or escaped
+            self.outflow.removed = int(np.count_nonzero(self.kind == K.REMOVED)) - displaced - self.n_escaped
         self.reset_caches()
 
     def reset_caches(self) -> None:

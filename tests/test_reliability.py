@@ -1,0 +1,112 @@
+"""Reliability (issue 27): splashes that leave the domain are removed and counted, not failures; a full disk or
+a file-size limit while writing a record is survived (clear message, earlier records readable, ``--resume``
+finishes the run); no input ends in a traceback (tests/test_fuzz.py)."""
+
+import netCDF4
+import numpy as np
+import pytest
+
+from mpsflood import config
+from mpsflood import kinds as K
+from mpsflood.simulation import Simulation, SimulationError
+
+from .helpers import CONFIGS, ROOT
+from .test_cli import mpsflood
+
+# the wide dam break of test_cli's overtopping test: the run-up splashes over walls barely above the column
+SPILL = [str(CONFIGS / "dambreak.toml"), "--set", "particles.l0=0.0146", "--set", "scene.tank.height=0.3",
+         "--set", "scene.tank.fluid_width=0.3", "--set", "time.end=0.8", "--set", "time.dt_max=0.003",
+         "--set", "time.output_interval=0.02"]
+
+
+# --- escapes ----------------------------------------------------------------------------------------------------
+def test_a_splash_over_a_wall_top_is_removed_and_counted_and_the_run_completes(tmp_path):
+    """Fluid conserved record by record: n_fluid + n_escaped = the initial fluid, exactly; every escaped
+    particle is frozen (kind 'removed', at rest) where it left: outside the tank's x range, above its walls."""
+    out = tmp_path / "spill.nc"
+    r = mpsflood("run", *SPILL, "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "over the top of a wall" in r.stderr and "removed and counted in n_escaped" in r.stderr
+    assert "Traceback" not in r.stderr
+    with netCDF4.Dataset(out) as ds:
+        assert ds.status == "completed"
+        assert float(ds["time"][-1]) == pytest.approx(0.8)
+        nf, ne = np.asarray(ds["n_fluid"][:]), np.asarray(ds["n_escaped"][:])
+        assert ne[0] == 0 and ne[-1] > 0 and np.all(np.diff(ne) >= 0)
+        np.testing.assert_array_equal(nf + ne, nf[0])
+        assert ne[-1] < 0.05 * nf[0]  # within the default escapes.max_fraction
+        kind, x, y = ds["kind"][-1], ds["x"][-1], ds["y"][-1]
+        gone = kind == K.REMOVED
+        assert np.count_nonzero(gone) == ne[-1]
+        assert np.all(y[gone] > 0.3)  # over the walls' top, scene.tank.height
+        assert np.all((x[gone] < 0.0) | (x[gone] > 0.584))  # past a wall's inner face
+        np.testing.assert_array_equal(ds["u"][-1][gone], 0.0)
+        # frozen: an escaped particle stays where it left, record after record
+        k = int(np.flatnonzero(ne > 0)[0])
+        first = np.flatnonzero(ds["kind"][k] == K.REMOVED)
+        np.testing.assert_array_equal(ds["x"][k][first], x[first])
+        np.testing.assert_array_equal(ds["y"][k][first], y[first])
+
+
+def test_escapes_beyond_the_limit_stop_the_run_with_the_diagnosis(tmp_path):
+    out = tmp_path / "spill.nc"
+    r = mpsflood("run", *SPILL, "-o", str(out), "--set", "escapes.max_fraction=0.001")
+    assert r.returncode == 3, r.stderr
+    assert "escapes.max_fraction = 0.001" in r.stderr and "over the top of a wall" in r.stderr
+    with netCDF4.Dataset(out) as ds:
+        assert ds.status == "failed" and ds.failure_check == "overtop"
+
+
+def _tiny_channel(*overrides):
+    cfg = config.load(ROOT / "tests" / "data" / "ensemble_tiny.toml", ["time.dt_min=1e-6", *overrides])
+    return Simulation(cfg, log=lambda line: None)
+
+
+def test_a_splash_above_the_channel_domain_is_removed_and_a_timber_leaving_still_fails():
+    """A fluid particle thrown above the open domain's top (the fragility ensemble's 10 m splash) is removed at
+    the next neighbour-list rebuild and counted apart from the outflow's removals; the run goes on. A timber
+    leaving the same way is still a failure ('domain'), and so is the splash with escapes.action = 'fail'."""
+    sim = _tiny_channel("time.end=0.2")
+    m = sim.model
+    top = sim.scene.bounds[3]
+    i = int(np.flatnonzero(m.kind == K.FLUID)[-1])
+    m.pos[i] = [6.0, top + 0.5]
+    m.vel[i] = [0.0, 2.0]
+    m.nlist.invalidate()
+    summ = sim.run(t_end=0.2)
+    assert summ.status == "completed" and m.t == pytest.approx(0.2)
+    assert m.n_escaped == 1 and m.kind[i] == K.REMOVED
+    assert m.outflow.removed == int(np.count_nonzero(m.kind == K.REMOVED)) - 1
+    np.testing.assert_array_equal(m.pos[i], [6.0, top + 0.5])  # frozen where it left
+    assert sim.record()["n_escaped"] == 1
+
+    sim = _tiny_channel("time.end=0.2", "escapes.action=fail")
+    m = sim.model
+    m.pos[i] = [6.0, top + 0.5]
+    m.nlist.invalidate()
+    with pytest.raises(SimulationError) as e:
+        sim.run(t_end=0.2)
+    assert e.value.check == "domain"
+
+    sim = _tiny_channel("time.end=0.2")
+    m = sim.model
+    j = int(np.flatnonzero(m.kind == K.TIMBER)[0])
+    m.pos[m.body == m.body[j]] += [0.0, top + 1.0]
+    m.nlist.invalidate()
+    with pytest.raises(SimulationError) as e:
+        sim.run(t_end=0.2)
+    assert e.value.check == "domain" and m.n_escaped == 0
+
+
+@pytest.mark.slow
+def test_the_low_tank_dam_break_completes_with_its_escapes_counted(tmp_path):
+    """The issue's case: the standard dam break in a tank 0.32 m high (the column is 0.292 m) to 1 s."""
+    out = tmp_path / "low.nc"
+    r = mpsflood("run", str(CONFIGS / "dambreak.toml"), "--set", "scene.tank.height=0.32", "--set", "time.end=1",
+                 "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    with netCDF4.Dataset(out) as ds:
+        assert ds.status == "completed" and float(ds["time"][-1]) == pytest.approx(1.0)
+        nf, ne = np.asarray(ds["n_fluid"][:]), np.asarray(ds["n_escaped"][:])
+        assert ne[-1] > 0
+        np.testing.assert_array_equal(nf + ne, nf[0])
