@@ -8,11 +8,13 @@ and on the way out sets ``status`` (completed / interrupted / failed, with the d
 
 from __future__ import annotations
 
+import shlex
 import signal
 from dataclasses import dataclass, field
 from pathlib import Path
 
 EXIT_BLOWUP = 3
+EXIT_OUTPUT = 4  # the output file could not be written (a full disk, a file-size limit): resumable
 
 
 class RunRequestError(ValueError):
@@ -40,6 +42,7 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
     ``log`` (a function of one line) gets the resume notice and the simulation's progress lines; the lines of the
     final report come back in ``RunResult.messages``."""
     from .output.netcdf import Writer, read_checkpoint
+    from .output.space import OutputError
     from .simulation import Simulation, SimulationError
 
     out = Path(out)
@@ -61,32 +64,53 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
                                   "use the config the run was started with")
         sim.restore(ck)
         writer.truncate_to(int(ck["state"][3]) + 1)
-        writer.set_attrs(status="running", resumed_from=m.t)
+        try:
+            writer.set_attrs(status="running", resumed_from=m.t)
+        except OutputError as e:
+            writer.abandon()
+            return _output_failed(e, out, m, writer.n, writer.n - 1, config_label, messages)
         if log is not None:
             log(f"resuming {out} at t = {m.t:.6g} s (record {writer.n - 1})")
     else:
         out.parent.mkdir(parents=True, exist_ok=True)
-        writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles)
+        try:
+            writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles)
+        except OutputError as e:  # not even the header fits: no file is left
+            out.unlink(missing_ok=True)
+            messages.append(f"mpsflood: error: {e}; free some room (or raise the limit) and run it again")
+            return RunResult(str(out), "failed", EXIT_OUTPUT, 0.0, 0, None, None, "output", str(e), messages)
     try:
         summ = sim.run(writer)
     except SimulationError as e:
-        writer.set_attrs(status="failed", failure_check=e.check, failure=str(e))
-        outcomes = writer.write_events(cfg)  # outcomes from the records kept (mpsflood.events)
-        writer.close()
+        try:
+            writer.set_attrs(status="failed", failure_check=e.check, failure=str(e))
+            outcomes = writer.write_events(cfg)  # outcomes from the records kept (mpsflood.events)
+            writer.close()
+        except OutputError as oe:
+            writer.abandon()
+            messages.append(f"mpsflood: run failed ({e.check}): {e}")
+            return _output_failed(oe, out, m, writer.n, writer.checkpoint_record, config_label, messages)
         messages += [f"mpsflood: run failed ({e.check}): {e}",
                      f"mpsflood: {writer.n} records up to the last good one kept in {out}"]
         return RunResult(str(out), "failed", EXIT_BLOWUP, m.t, writer.n, None, outcomes, e.check, str(e), messages)
+    except OutputError as e:  # a full disk, a file-size limit: the records before it kept, resumable
+        writer.abandon()
+        return _output_failed(e, out, m, writer.n, writer.checkpoint_record, config_label, messages)
     except BaseException:  # anything else (a bug, a worker being stopped): the file closed, readable, resumable
         writer.close()
         raise
     code = 0
-    if summ.status == "interrupted":
-        writer.set_attrs(status="interrupted", interrupted_at=m.t)
-        code = 130 if sim._stop_signal == signal.SIGINT else 143
-    else:
-        writer.set_attrs(status="completed")
-    outcomes = writer.write_events(cfg)  # from every record in the file, a resumed run's earlier ones included
-    writer.close()
+    try:
+        if summ.status == "interrupted":
+            writer.set_attrs(status="interrupted", interrupted_at=m.t)
+            code = 130 if sim._stop_signal == signal.SIGINT else 143
+        else:
+            writer.set_attrs(status="completed")
+        outcomes = writer.write_events(cfg)  # from every record in the file, a resumed run's earlier ones included
+        writer.close()
+    except OutputError as e:
+        writer.abandon()
+        return _output_failed(e, out, m, writer.n, writer.checkpoint_record, config_label, messages)
     messages.append(
         f"{summ.status}: t = {m.t:.4g} s, {summ.steps} steps, {summ.records} records, wall {summ.wall:.1f} s "
         f"(first step incl. compile {summ.compile_wall:.1f} s), {summ.rate / 1e6:.3f} M particle-steps/s -> {out}")
@@ -96,3 +120,22 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
     if outcomes is not None:
         messages.append(f"outcomes: {outcomes.summary()}")
     return RunResult(str(out), summ.status, code, m.t, writer.n, summ, outcomes, messages=messages)
+
+
+def _output_failed(e, out, m, n_records: int, ckpt_record, config_label: str, messages: list[str]) -> RunResult:
+    """The result of a run whose output could not be written (exit 4): the message names the file, what is kept
+    and how to go on. The file's status stays 'running', so an ensemble runs the member again (resumed)."""
+    if e.kept:
+        kept = (f"the {n_records} records before it are kept and readable" if n_records else "no record was written")
+    else:
+        kept = f"the write failed part-way: the file may be damaged after its {n_records} records"
+    from .config import OVERRIDES_MARK
+
+    sets = "".join(f" --set {shlex.quote(line[2:])}" for line in m.cfg.text.partition(OVERRIDES_MARK)[2].splitlines()
+                   if line.startswith("# "))
+    again = (f"free some room (or raise the limit) and continue with `mpsflood run {shlex.quote(config_label)}{sets} "
+             f"--resume {shlex.quote(str(out))}` (from its last checkpoint, record {ckpt_record})"
+             if ckpt_record is not None else "free some room (or raise the limit) and run it again")
+    text = f"{e}; {kept}; {again}"
+    messages.append(f"mpsflood: error: {text}")
+    return RunResult(str(out), "failed", EXIT_OUTPUT, m.t, n_records, None, None, "output", text, messages)

@@ -110,3 +110,63 @@ def test_the_low_tank_dam_break_completes_with_its_escapes_counted(tmp_path):
         nf, ne = np.asarray(ds["n_fluid"][:]), np.asarray(ds["n_escaped"][:])
         assert ne[-1] > 0
         np.testing.assert_array_equal(nf + ne, nf[0])
+
+
+# --- a full disk, imitated by a file-size limit -------------------------------------------------------------------
+def _limited(nbytes):
+    """preexec_fn of a child under a file-size limit of ``nbytes``: a write past it fails with EFBIG (SIGXFSZ
+    ignored, as Python does anyway, so the process is not killed by it)."""
+    import resource
+    import signal
+
+    def set_limit():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, nbytes))
+
+    return set_limit
+
+
+DAMBREAK = [str(CONFIGS / "dambreak.toml"), "--set", "particles.l0=0.0073", "--set", "time.end=0.3",
+            "--set", "time.output_interval=0.005", "--set", "output.checkpoint_every=5"]
+
+
+def _records_equal(a, b, n=None):
+    with netCDF4.Dataset(a) as da, netCDF4.Dataset(b) as db:
+        n = len(db["time"]) if n is None else n
+        for name in ("time", "x", "y", "u", "v", "p", "kind", "depth", "n_fluid", "n_escaped", "steps"):
+            np.testing.assert_array_equal(da[name][:n], db[name][:n], err_msg=name)
+
+
+def test_a_file_size_limit_stops_the_run_cleanly_and_resume_finishes_it(tmp_path):
+    """The run meets the limit mid-way: exit 4 with one line naming the file and the command that continues it,
+    no traceback; the records before the limit read back bit for bit equal to an unlimited run's; `--resume`
+    once there is room ends where the unlimited run ends, record for record."""
+    full, part = tmp_path / "full.nc", tmp_path / "part.nc"
+    r = mpsflood("run", *DAMBREAK, "-o", str(full))
+    assert r.returncode == 0, r.stderr
+    size = full.stat().st_size
+    r = mpsflood("run", *DAMBREAK, "-o", str(part), preexec_fn=_limited(3 * size // 4))
+    assert r.returncode == 4, r.stderr
+    assert "Traceback" not in r.stderr
+    err = [line for line in r.stderr.splitlines() if line.startswith("mpsflood: error:")]
+    assert len(err) == 1 and str(part) in err[0] and "File too large" in err[0], r.stderr
+    assert "are kept and readable" in err[0] and f"--resume {part}" in err[0]
+    assert part.stat().st_size <= 3 * size // 4
+    with netCDF4.Dataset(part) as ds:
+        n = len(ds["time"])
+        assert ds.status == "running"  # not finished: an ensemble resumes it
+        assert 5 < n < 61
+    _records_equal(full, part)
+    r = mpsflood("run", *DAMBREAK, "--resume", str(part))
+    assert r.returncode == 0, r.stderr
+    with netCDF4.Dataset(part) as ds:
+        assert ds.status == "completed" and len(ds["time"]) == 61
+    _records_equal(full, part)
+
+
+def test_no_room_for_even_the_header_leaves_no_file(tmp_path):
+    out = tmp_path / "none.nc"
+    r = mpsflood("run", *DAMBREAK, "-o", str(out), preexec_fn=_limited(4096))
+    assert r.returncode == 4, r.stderr
+    assert "Traceback" not in r.stderr and str(out) in r.stderr
+    assert not out.exists()

@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import __version__
 from .. import kinds as K
+from .space import NO_ROOM, OutputError, OutputSpaceError, reserve, trim
 
 PARTICLE_VARS = {
     "x": ("m", "particle x (bed-aligned, downstream)"),
@@ -62,16 +63,52 @@ TIMBER_VARS = {
 # (and 0 in timber_trapped) until its release
 
 
+def _room(npart: int, nstations: int, n_timbers: int, write_particles: bool) -> int:
+    """Bytes one record and one checkpoint may add to the file at most: the raw (uncompressed) values, twice, and
+    256 KiB for HDF5's own structures (chunk indices, headers, attributes, the outcomes)."""
+    record = (21 * npart if write_particles else 0) + 24 * nstations + 64 * n_timbers + 1024
+    ckpt = 41 * npart + 56 * n_timbers + 64
+    return 2 * (record + ckpt) + 2 ** 18
+
+
 class Writer:
+    """The run's NetCDF file. Every write first reserves on disk the room it may need (:mod:`.space`), so a
+    full disk or a file-size limit stops the run with :class:`~.space.OutputSpaceError` before the record, the
+    file holding every record before it intact; any other failure of a write raises :class:`~.space.OutputError`
+    (the file may then be damaged)."""
+
     def __init__(self, path, cfg, scene, n_timbers: int, write_particles: bool = True, mode: str = "w"):
         import netCDF4
 
         self.path = str(path)
         self.write_particles = write_particles
+        self.room = _room(len(scene.pos), len(scene.stations), n_timbers, write_particles)
+        self.checkpoint_record = None  # the record of the newest checkpoint this writer wrote or resumed from
         if mode == "a":
             self.ds = netCDF4.Dataset(self.path, "a")
             self.n = len(self.ds.dimensions["time"])
             return
+        self.ds = None
+        try:
+            self._create(cfg, scene, n_timbers, write_particles)
+        except OutputError:
+            raise
+        except (OSError, RuntimeError) as e:  # the file cannot even be created: nothing committed, nothing kept
+            self.abandon()
+            raise OutputSpaceError(self.path, "the new file", e, kept=False) if getattr(e, "errno", None) in NO_ROOM \
+                else OutputError(self.path, "the new file", e, kept=False) from None
+
+    def _guard(self, what: str, fn, *args):
+        """Reserve the room of a record, then do ``fn``; a failure of the write itself is an OutputError."""
+        reserve(self.path, self.room, what)
+        try:
+            return fn(*args)
+        except (OSError, RuntimeError) as e:
+            raise OutputError(self.path, what, e, kept=False) from None
+
+    def _create(self, cfg, scene, n_timbers, write_particles):
+        import netCDF4
+
         ds = netCDF4.Dataset(self.path, "w", format="NETCDF4")
         self.ds = ds
         self.n = 0
@@ -150,10 +187,13 @@ class Writer:
                 v.long_name = ln
         create_solid_force_vars(ds, scene)
         create_checkpoint_vars(ds, n_timbers, supply=getattr(scene, "supply", None) is not None)
-        ds.sync()
+        ds.sync()  # the header is small: the file's first room is reserved at its first record
 
     def write(self, rec: dict) -> None:
         """Write one record (a dict of arrays and scalars keyed by variable name) and flush it."""
+        self._guard(f"record {self.n} (t = {rec['time']:.6g} s)", self._write, rec)
+
+    def _write(self, rec: dict) -> None:
         k = self.n
         ds = self.ds
         for name, val in rec.items():
@@ -169,25 +209,40 @@ class Writer:
         ds.sync()
 
     def checkpoint(self, model, record_index: int) -> None:
-        write_checkpoint(self.ds, model, record_index)
+        self._guard(f"the checkpoint of record {record_index}", write_checkpoint, self.ds, model, record_index)
+        self.checkpoint_record = record_index
 
     def truncate_to(self, n: int) -> None:
-        """Continue writing at record ``n`` (records after it are overwritten)."""
+        """Continue writing at record ``n`` (records after it are overwritten), resuming from the checkpoint of
+        record n - 1."""
         self.n = n
+        self.checkpoint_record = n - 1
 
     def set_attrs(self, **attrs) -> None:
+        self._guard("the run's status", self._set_attrs, attrs)
+
+    def _set_attrs(self, attrs) -> None:
         for key, val in attrs.items():
             setattr(self.ds, key, val)
         self.ds.sync()
 
     def close(self) -> None:
+        """Close the file and give back the room reserved past its end."""
         if self.ds is not None and self.ds.isopen():
             self.ds.close()
+            trim(self.path)
+
+    def abandon(self) -> None:
+        """Close after a failed write, writing nothing more (what the close itself cannot write is let go)."""
+        try:
+            self.close()
+        except (OSError, RuntimeError):
+            pass
 
     def write_events(self, cfg):
         """Detect the outcomes of the run from its records so far (all ``self.n`` of them, a resumed run's
         included) and write them into the file; None (and nothing written) for a run without a bridge."""
-        return write_run_events(self.ds, cfg, self.n)
+        return self._guard("the run's outcomes", write_run_events, self.ds, cfg, self.n)
 
 
 # --- checkpoints: two alternating float64 slots, so a crash while writing one leaves the other intact -----------
