@@ -1,7 +1,8 @@
 """Command-line interface: ``mpsflood run | check | plot | export | animate | info | ensemble | bench``.
 
 Heavy imports (numpy, numba, netCDF4, matplotlib) live inside the commands so ``mpsflood --help`` is instant.
-Exit codes: 0 success, 2 bad config or option, 3 the run blew up (diagnosis printed, file kept), 130 / 143
+Exit codes: 0 success, 2 bad config or option, 3 the run blew up (diagnosis printed, file kept), 4 the output
+could not be written (a full disk, a file-size limit: the records before kept, resumable), 130 / 143
 interrupted by SIGINT / SIGTERM (file closed cleanly).
 """
 
@@ -371,6 +372,11 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
     click.echo(summary_table(pl, res["stats"]))
     click.echo(f"{res['ran']} members run, {res['skipped']} skipped, wall {res['wall_s']:.1f} s -> "
                f"{Path(outdir) / 'ensemble.nc'}", err=True)
+    full = sum(r.get("failure_check") == "output" for r in res["rows"])
+    if full:  # exit 4, as `mpsflood run` does
+        click.echo(f"mpsflood: error: {full} members could not write their files (a full disk or a file-size "
+                   "limit); free some room and run the same command again to finish them", err=True)
+        code = code or 4
     sys.exit(code)
 
 

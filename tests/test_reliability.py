@@ -170,3 +170,28 @@ def test_no_room_for_even_the_header_leaves_no_file(tmp_path):
     assert r.returncode == 4, r.stderr
     assert "Traceback" not in r.stderr and str(out) in r.stderr
     assert not out.exists()
+
+
+def test_an_ensemble_member_without_room_is_failed_with_the_message_and_rerun_later(tmp_path):
+    """Under a file-size limit too small for any member file (ensemble.nc still fits), every member is
+    recorded failed with the run's message, the command exits 4; the same command once there is room runs
+    them again: the tiny ensemble's outcome (the member with the time-step floor fails, the other completes)."""
+    out = tmp_path / "e"
+    args = ["ensemble", str(ROOT / "tests" / "data" / "ensemble_tiny.toml"), "-o", str(out), "--workers", "1",
+            "--members", "1", "--no-progress"]
+    r = mpsflood(*args, preexec_fn=_limited(150_000))
+    assert r.returncode == 4, r.stderr
+    assert "Traceback" not in r.stderr and "run the same command again" in r.stderr
+    with netCDF4.Dataset(out / "ensemble.nc") as ds:
+        meanings = ds["status"].flag_meanings.split()
+        assert [meanings[s] for s in ds["status"][:]] == ["failed", "failed"]
+        for i in range(2):
+            assert "File too large" in ds["failure"][i] and f"member_{i:04d}.nc" in ds["failure"][i]
+    r = mpsflood(*args)
+    assert r.returncode == 0, r.stderr
+    with netCDF4.Dataset(out / "ensemble.nc") as ds:
+        meanings = ds["status"].flag_meanings.split()
+        assert [meanings[s] for s in ds["status"][:]] == ["completed", "failed"]
+        assert "fell below time.dt_min" in ds["failure"][1]
+    with netCDF4.Dataset(out / "member_0000.nc") as ds:
+        assert ds.status == "completed" and float(ds["time"][-1]) == pytest.approx(0.6)

@@ -59,11 +59,14 @@ def run_member(text: str, overrides: list[str], source: str, path: str, threads:
     cfg = loads(text, overrides, source=source)
     t0 = time.perf_counter()
     try:
-        run_to_file(cfg, p, resume=row["status"] == "interrupted", log=lambda line: None)
+        res = run_to_file(cfg, p, resume=row["status"] == "interrupted", log=lambda line: None)
     except RunRequestError:  # an interrupted file without a checkpoint: start it again
         p.unlink(missing_ok=True)
-        run_to_file(cfg, p, resume=False, log=lambda line: None)
-    row = read_member(p)
+        res = run_to_file(cfg, p, resume=False, log=lambda line: None)
+    if res.failure_check == "output":  # a full disk: failed in this summary; the file (status 'running', or none)
+        row = {"status": "failed", "failure_check": "output", "failure": res.failure, "t": res.t}  # is resumed
+    else:  # by the next run of the same command
+        row = read_member(p)
     row["wall_s"] = time.perf_counter() - t0
     return row
 
@@ -139,7 +142,12 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
                 cluster.close()
     if interrupted:
         rows = [read_member(out / f"{m.name}.nc") for m in pl.members]
-    stats = write_summary(out / "ensemble.nc", pl, rows)
+    try:
+        stats = write_summary(out / "ensemble.nc", pl, rows)
+    except (OSError, RuntimeError) as e:  # a full disk: the summary of the last run that could write it is kept
+        Path(str(out / "ensemble.nc") + ".tmp").unlink(missing_ok=True)
+        raise EnsembleError(f"cannot write {out / 'ensemble.nc'}: {e}; the member files are kept: free some room "
+                            "and run the same command again") from None
     res = {"rows": rows, "stats": stats["points"], "ran": len(todo), "skipped": skipped,
            "wall_s": time.perf_counter() - t0, "interrupted": interrupted}
     if interrupted:
