@@ -80,8 +80,8 @@ RANGE = "range"  # [lo, hi], each within the field's lo / hi
 SHAPES = "shapelist"  # a non-empty list of the field's choices
 
 TIMBER_SCHEMA = {
-    "x": F(None, units="m", doc="centroid x"),
-    "y": F(None, units="m", doc="centroid y (bed-aligned frame)"),
+    "x": F(None, -1e5, 1e5, "m", "centroid x"),
+    "y": F(None, -1e5, 1e5, "m", "centroid y (bed-aligned frame)"),
     "length": F(2.0, 0.0, 100.0, "m", "timber length", lo_open=True),
     "thickness": F(0.4, 0.0, 10.0, "m", "timber thickness", lo_open=True),
     "angle": F(0.0, -math.pi, math.pi, "rad", "initial angle, counter-clockwise from the bed direction"),
@@ -89,8 +89,8 @@ TIMBER_SCHEMA = {
     "shape": S("rectangle", ("rectangle", "round"), "'rectangle' (length x thickness) or 'round' (a log lying "
                "across the flow: a disk of the given diameter in the vertical plane; length and thickness unused)"),
     "diameter": F(None, 0.0, 10.0, "m", "diameter of a round timber", lo_open=True),
-    "u": F(None, units="m/s", doc="initial x velocity (default: the channel's initial velocity)"),
-    "v": F(0.0, units="m/s", doc="initial y velocity"),
+    "u": F(None, -50.0, 50.0, "m/s", "initial x velocity (default: the channel's initial velocity)"),
+    "v": F(0.0, -50.0, 50.0, "m/s", "initial y velocity"),
 }
 
 TRAP_SCHEMA = {
@@ -104,9 +104,9 @@ VARY_SCHEMA = {  # one [[ensemble.vary]] entry (mpsflood.ensemble.spec checks ho
     "perturb": S("none", ("none", "uniform", "normal"), "random draw per member: uniform in [low, high] or normal "
                  "(mean, sigma); 'none' with values = [...] for a sweep"),
     "mode": S("add", ("add", "set"), "a drawn number is added to the config's value ('add') or replaces it ('set')"),
-    "low": F(None, doc="lower end of a uniform draw (in the key's unit)"),
-    "high": F(None, doc="upper end of a uniform draw (in the key's unit)"),
-    "mean": F(0.0, doc="mean of a normal draw (in the key's unit)"),
+    "low": F(None, -1e12, 1e12, doc="lower end of a uniform draw (in the key's unit)"),
+    "high": F(None, -1e12, 1e12, doc="upper end of a uniform draw (in the key's unit)"),
+    "mean": F(0.0, -1e12, 1e12, doc="mean of a normal draw (in the key's unit)"),
     "sigma": F(None, 0.0, 1e12, doc="standard deviation of a normal draw (in the key's unit)", lo_open=True),
     "values": Field(None, VLIST, doc="values to sweep: every member count runs at each (several sweeps: a grid)"),
 }
@@ -118,9 +118,9 @@ SUPPLY_SCHEMA = {  # [scene.timber_supply]: timbers released near the inflow dur
     "start": F(0.0, 0.0, 1e6, "s", "time of the first release with rate"),
     "until": F(None, 0.0, 1e6, "s", "no release after this time (rate needs until or count)"),
     "count": I(None, 1, 1000, "1", "at most this many timbers"),
-    "x": F(None, units="m", doc="release point x, the timber's centroid (default: channel: 1 m plus half the "
+    "x": F(None, -1e5, 1e5, "m", "release point x, the timber's centroid (default: channel: 1 m plus half the "
            "longest drawn timber downstream of the inflow line; tank: the middle of the water column)"),
-    "y": F(None, units="m", doc="release point y, the centroid (default: each timber floating at its Archimedes "
+    "y": F(None, -1e5, 1e5, "m", "release point y, the centroid (default: each timber floating at its Archimedes "
            "draft in the undisturbed surface: scene.channel.depth or scene.tank.fluid_height)"),
     "shapes": Field(["rectangle"], SHAPES, choices=("rectangle", "round"),
                     doc="shapes drawn from, each equally likely: 'rectangle' (length x thickness), 'round' (diameter)"),
@@ -505,10 +505,11 @@ def _check_value(path: str, f: Field, v):
             except OverflowError:  # an integer beyond the float range
                 return False
 
-        same = isinstance(v, list) and v and (all(finite(x) for x in v) or all(isinstance(x, bool) for x in v)
+        same = isinstance(v, list) and v and (all(finite(x) and abs(float(x)) <= 1e12 for x in v)
+                                              or all(isinstance(x, bool) for x in v)
                                               or all(isinstance(x, str) for x in v))
         if not same:
-            raise bad("a non-empty list of finite numbers (or of booleans, or of strings)")
+            raise bad("a non-empty list of finite numbers within +-1e12 (or of booleans, or of strings)")
         return list(v)
     elif f.kind == POLY:
         ok = isinstance(v, list) and 3 <= len(v) <= 200 and all(
@@ -661,6 +662,38 @@ def _where(text: str, message: str) -> str:
     return message
 
 
+_HEADER = re.compile(r"^\[\[?\s*([^\]#]*?)\s*\]")
+
+
+def _key_at(text: str, message: str) -> str:
+    """The dotted key of the line a TOML error points at (its table's header and the key before '='), or ''."""
+    m = re.search(r"line (\d+), column (\d+)", message)
+    if not m:
+        return ""
+    lines = text.splitlines()
+    n = int(m.group(1))
+    if "Unclosed" in message:  # the array or inline table was opened on the last key line before where it says
+        n -= int(m.group(2)) == 1  # (at the start of a line: the line after the one it was opened on, or later)
+        n = min(n, len(lines))
+        while n > 1 and ("=" not in lines[n - 1] or _HEADER.match(lines[n - 1].strip())):
+            n -= 1
+    if not 1 <= n <= len(lines):
+        return ""
+    table = ""
+    for line in lines[: n - 1]:
+        h = _HEADER.match(line.strip())
+        if h:
+            table = h.group(1)
+    line = lines[n - 1].strip()
+    h = _HEADER.match(line)
+    if h:
+        return h.group(1)[:100]
+    key = line.partition("=")[0].strip() if "=" in line else re.match(r"[A-Za-z0-9_.-]*", line).group(0)
+    if not key or len(key) > 100:
+        return ""
+    return f"{table}.{key}" if table else key
+
+
 def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = "<string>") -> Config:
     if isinstance(text, (bytes, bytearray)):
         try:
@@ -674,7 +707,8 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ConfigError("", f"{source}: invalid TOML: {_where(text, str(e))}") from None
+        where = _where(text, str(e))
+        raise ConfigError(_key_at(text, where), f"{source}: invalid TOML: {where}") from None
     except ValueError as e:  # e.g. an integer literal beyond Python's digit limit
         raise ConfigError("", f"{source}: invalid TOML: {e}") from None
     except RecursionError:
@@ -831,6 +865,8 @@ def _overlap(r1, r2, gap=0.0) -> bool:
         for k in range(2):
             ex, ey = r[k + 1][0] - r[k][0], r[k + 1][1] - r[k][1]
             norm = math.hypot(ex, ey)
+            if not norm > 0.0:  # a degenerate edge (not reached: lengths and coordinates are bounded)
+                continue
             ax, ay = ex / norm, ey / norm
             p1 = [x * ax + y * ay for x, y in r1]
             p2 = [x * ax + y * ay for x, y in r2]
