@@ -292,7 +292,7 @@ def test_a_corrupted_ensemble_table_is_named_or_planned(data):
     assert not strict, f"{shown(path)} = {value!r} in {name} was accepted"
 
 
-# --- the whole grid (slow) ---------------------------------------------------------------------------------------------
+# --- the whole grid (slow) ----------------------------------------------------------------------------------------
 @pytest.mark.slow
 def test_the_whole_grid_of_corruptions_ends_in_no_traceback(tmp):
     """Every key of every shipped config with every strict and loose value, and every --set key with every
