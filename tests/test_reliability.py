@@ -195,3 +195,108 @@ def test_an_ensemble_member_without_room_is_failed_with_the_message_and_rerun_la
         assert "fell below time.dt_min" in ds["failure"][1]
     with netCDF4.Dataset(out / "member_0000.nc") as ds:
         assert ds.status == "completed" and float(ds["time"][-1]) == pytest.approx(0.6)
+
+
+# --- what already held: SIGKILL of a Dask worker, a truncated member file -------------------------------------------
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _records(path) -> int:
+    try:
+        with netCDF4.Dataset(path) as ds:
+            return len(ds["time"])
+    except (OSError, KeyError, IndexError):
+        return 0
+
+
+@pytest.mark.slow
+def test_sigkill_of_a_dask_worker_loses_no_member_and_a_truncated_member_is_rerun(tmp_path):
+    """A scheduler and two workers (no nanny: each worker is its own process) started here on 127.0.0.1; one
+    worker is killed (SIGKILL) while both run a member: the ensemble completes on the other, and each member
+    file equals an undisturbed single run of its config, bit for bit. A member file then cut to half its size
+    is run again by the same command (the others skipped) and again equals the single run. Every process is
+    stopped by its id, within bounded waits."""
+    import shutil
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    from mpsflood.ensemble.spec import plan
+
+    from .test_cli import ENV
+    from .test_ensemble import _same_run
+
+    tiny = ROOT / "tests" / "data" / "ensemble_tiny.toml"
+    dask = str(Path(sys.executable).parent / "dask")
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    env = dict(ENV, PYTHONPATH=str(ROOT))
+    out = tmp_path / "e"
+    args = [sys.executable, "-m", "mpsflood.cli", "ensemble", str(tiny), "-o", str(out), "--scheduler", addr,
+            "--no-progress", "--set", "time.end=2"]
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        import socket
+
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.2)
+        workers = [subprocess.Popen([dask, "worker", addr, "--nthreads", "1", "--no-nanny", "--no-dashboard",
+                                     "--host", "127.0.0.1"], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.DEVNULL) for _ in range(2)]
+        procs += workers
+        ens = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        procs.append(ens)
+        deadline = time.time() + 240
+        while time.time() < deadline and not (_records(out / "member_0000.nc") >= 2
+                                              and _records(out / "member_0002.nc") >= 2):
+            assert ens.poll() is None, ens.communicate()
+            time.sleep(0.2)
+        assert _records(out / "member_0000.nc") < 21 and _records(out / "member_0002.nc") < 21
+        workers[0].send_signal(signal.SIGKILL)
+        workers[0].wait(timeout=30)
+        _, err = ens.communicate(timeout=300)
+        assert ens.returncode == 0, err
+        with netCDF4.Dataset(out / "ensemble.nc") as ds:
+            meanings = ds["status"].flag_meanings.split()
+            assert [meanings[s] for s in ds["status"][:]] == ["completed", "failed", "completed", "failed"]
+        pl = plan(tiny.read_text(), ["time.end=2"], str(tiny), None)
+        for i in (0, 2):
+            single = tmp_path / f"single_{i}.nc"
+            sets = [a for o in ["time.end=2", *pl.members[i].overrides] for a in ("--set", o)]
+            r = subprocess.run([sys.executable, "-m", "mpsflood.cli", "run", str(tiny), "-o", str(single), *sets],
+                               capture_output=True, text=True, cwd=ROOT, env=dict(ENV, NUMBA_NUM_THREADS="1"),
+                               timeout=300)
+            assert r.returncode == 0, r.stderr
+            _same_run(out / f"member_{i:04d}.nc", single)
+        # a member file cut short (a disk that lost its tail): unreadable, so run again by the same command
+        f = out / "member_0002.nc"
+        keep = tmp_path / "member_0002_before.nc"
+        shutil.copy(f, keep)
+        with open(f, "r+b") as fh:
+            fh.truncate(f.stat().st_size // 2)
+        r = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
+        assert r.returncode == 0, r.stderr
+        assert "3 of 4 members already finished" in r.stderr and "1 members run, 3 skipped" in r.stderr
+        _same_run(f, tmp_path / "single_2.nc")
+    finally:
+        for p in reversed(procs):
+            if p.poll() is None:
+                p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=20)

@@ -49,6 +49,8 @@ def read_member(path) -> dict:
             n = len(ds.dimensions["time"])
             if n:
                 out["t"] = float(np.ma.filled(ds["time"][n - 1], np.nan))
+                if "n_escaped" in ds.variables:
+                    out["n_escaped"] = float(np.ma.filled(ds["n_escaped"][n - 1], np.nan))
             for name in EVENTS + TIMES + tuple(p for p, _ in PEAKS):
                 if name in ds.variables:
                     out[name] = float(np.ma.filled(ds[name][...], np.nan))
@@ -170,6 +172,9 @@ def write_summary(path, pl, rows: list[dict]) -> dict:
         for name, units in PEAKS:
             var(name, "f8", ("member",), units, f"{name.replace('_', ' ')} of the member's run",
                 [r.get(name, math.nan) for r in rows])
+        var("n_escaped", "f8", ("member",), "1", "fluid particles of the member's run removed after a splash out "
+            "of the domain, at its last record (NaN: no record; escapes.action)", [r.get("n_escaped", math.nan)
+                                                                                  for r in rows])
         nt = max((len(r["timber_fate"]) for r in rows if "timber_fate" in r), default=0)
         if nt:
             from ..events import FATES
