@@ -125,8 +125,12 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
 def _output_failed(e, out, m, n_records: int, ckpt_record, config_label: str, messages: list[str]) -> RunResult:
     """The result of a run whose output could not be written (exit 4): the message names the file, what is kept
     and how to go on. The file's status stays 'running', so an ensemble runs the member again (resumed)."""
-    if e.kept:
-        kept = (f"the {n_records} records before it are kept and readable" if n_records else "no record was written")
+    if n_records == 0:  # nothing but the header: the file goes, so that the same command runs it again
+        Path(out).unlink(missing_ok=True)
+        kept = "no record was written (the file is removed)"
+        ckpt_record = None
+    elif e.kept:
+        kept = f"the {n_records} records before it are kept and readable"
     else:
         kept = f"the write failed part-way: the file may be damaged after its {n_records} records"
     from .config import OVERRIDES_MARK

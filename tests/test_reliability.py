@@ -16,7 +16,7 @@ from .test_cli import mpsflood
 # the wide dam break of test_cli's overtopping test: the run-up splashes over walls barely above the column
 SPILL = [str(CONFIGS / "dambreak.toml"), "--set", "particles.l0=0.0146", "--set", "scene.tank.height=0.3",
          "--set", "scene.tank.fluid_width=0.3", "--set", "time.end=0.8", "--set", "time.dt_max=0.003",
-         "--set", "time.output_interval=0.02"]
+         "--set", "time.output_interval=0.02", "--set", "output.checkpoint_every=2"]
 
 
 # --- escapes ----------------------------------------------------------------------------------------------------
@@ -46,6 +46,16 @@ def test_a_splash_over_a_wall_top_is_removed_and_counted_and_the_run_completes(t
         first = np.flatnonzero(ds["kind"][k] == K.REMOVED)
         np.testing.assert_array_equal(ds["x"][k][first], x[first])
         np.testing.assert_array_equal(ds["y"][k][first], y[first])
+    # a run stopped after the first escapes and resumed from its checkpoint ends where the whole run does
+    part = tmp_path / "part.nc"
+    r = mpsflood("run", *SPILL, "-o", str(part), "--set", "time.end=0.6")
+    assert r.returncode == 0, r.stderr
+    r = mpsflood("run", *SPILL, "--resume", str(part))
+    assert r.returncode == 0, r.stderr
+    with netCDF4.Dataset(out) as a, netCDF4.Dataset(part) as b:
+        assert int(b["n_escaped"][30]) > 0  # the checkpoint resumed from (0.6 s) holds escapes
+        for name in ("x", "y", "u", "v", "p", "kind", "n_fluid", "n_escaped"):
+            np.testing.assert_array_equal(a[name][:], b[name][:], err_msg=name)
 
 
 def test_escapes_beyond_the_limit_stop_the_run_with_the_diagnosis(tmp_path):
