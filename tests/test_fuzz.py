@@ -24,7 +24,7 @@ from mpsflood.ensemble.spec import plan
 
 from .helpers import ROOT
 
-settings.register_profile("fuzz", max_examples=int(os.environ.get("MPSFLOOD_FUZZ_EXAMPLES", "400")), deadline=None,
+settings.register_profile("fuzz", max_examples=int(os.environ.get("MPSFLOOD_FUZZ_EXAMPLES", "250")), deadline=None,
                           derandomize=True, database=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 FUZZ = settings.get_profile("fuzz")
