@@ -69,6 +69,8 @@ def eoa(path) -> int | None:
 def reserve(path, nbytes: int, what: str = "") -> None:
     """Allocate ``nbytes`` on disk past the HDF5 end of allocated space of ``path``; OutputSpaceError (naming
     ``what`` was to be written) if the disk or the file-size limit has no room for them."""
+    if not hasattr(os, "posix_fallocate"):  # macOS, Windows: written unguarded
+        return
     end = eoa(path)
     if end is None:
         try:
