@@ -8,6 +8,7 @@ import pytest
 
 from mpsflood import config
 from mpsflood import kinds as K
+from mpsflood.output.space import eoa
 from mpsflood.simulation import Simulation, SimulationError
 
 from .helpers import CONFIGS, ROOT
@@ -155,6 +156,7 @@ def test_a_file_size_limit_stops_the_run_cleanly_and_resume_finishes_it(tmp_path
     r = mpsflood("run", *DAMBREAK, "-o", str(full))
     assert r.returncode == 0, r.stderr
     size = full.stat().st_size
+    assert eoa(full) == size  # the room reserved past HDF5's end of allocated space is cut off at close
     r = mpsflood("run", *DAMBREAK, "-o", str(part), preexec_fn=_limited(3 * size // 4))
     assert r.returncode == 4, r.stderr
     assert "Traceback" not in r.stderr
