@@ -75,8 +75,8 @@ RANGE = "range"  # [lo, hi], each within the field's lo / hi
 SHAPES = "shapelist"  # a non-empty list of the field's choices
 
 TIMBER_SCHEMA = {
-    "x": F(None, units="m", doc="centroid x"),
-    "y": F(None, units="m", doc="centroid y (bed-aligned frame)"),
+    "x": F(None, -1e5, 1e5, "m", "centroid x"),
+    "y": F(None, -1e5, 1e5, "m", "centroid y (bed-aligned frame)"),
     "length": F(2.0, 0.0, 100.0, "m", "timber length", lo_open=True),
     "thickness": F(0.4, 0.0, 10.0, "m", "timber thickness", lo_open=True),
     "angle": F(0.0, -math.pi, math.pi, "rad", "initial angle, counter-clockwise from the bed direction"),
@@ -84,8 +84,8 @@ TIMBER_SCHEMA = {
     "shape": S("rectangle", ("rectangle", "round"), "'rectangle' (length x thickness) or 'round' (a log lying "
                "across the flow: a disk of the given diameter in the vertical plane; length and thickness unused)"),
     "diameter": F(None, 0.0, 10.0, "m", "diameter of a round timber", lo_open=True),
-    "u": F(None, units="m/s", doc="initial x velocity (default: the channel's initial velocity)"),
-    "v": F(0.0, units="m/s", doc="initial y velocity"),
+    "u": F(None, -50.0, 50.0, "m/s", "initial x velocity (default: the channel's initial velocity)"),
+    "v": F(0.0, -50.0, 50.0, "m/s", "initial y velocity"),
 }
 
 TRAP_SCHEMA = {
@@ -99,9 +99,9 @@ VARY_SCHEMA = {  # one [[ensemble.vary]] entry (mpsflood.ensemble.spec checks ho
     "perturb": S("none", ("none", "uniform", "normal"), "random draw per member: uniform in [low, high] or normal "
                  "(mean, sigma); 'none' with values = [...] for a sweep"),
     "mode": S("add", ("add", "set"), "a drawn number is added to the config's value ('add') or replaces it ('set')"),
-    "low": F(None, doc="lower end of a uniform draw (in the key's unit)"),
-    "high": F(None, doc="upper end of a uniform draw (in the key's unit)"),
-    "mean": F(0.0, doc="mean of a normal draw (in the key's unit)"),
+    "low": F(None, -1e12, 1e12, doc="lower end of a uniform draw (in the key's unit)"),
+    "high": F(None, -1e12, 1e12, doc="upper end of a uniform draw (in the key's unit)"),
+    "mean": F(0.0, -1e12, 1e12, doc="mean of a normal draw (in the key's unit)"),
     "sigma": F(None, 0.0, 1e12, doc="standard deviation of a normal draw (in the key's unit)", lo_open=True),
     "values": Field(None, VLIST, doc="values to sweep: every member count runs at each (several sweeps: a grid)"),
 }
@@ -113,9 +113,9 @@ SUPPLY_SCHEMA = {  # [scene.timber_supply]: timbers released near the inflow dur
     "start": F(0.0, 0.0, 1e6, "s", "time of the first release with rate"),
     "until": F(None, 0.0, 1e6, "s", "no release after this time (rate needs until or count)"),
     "count": I(None, 1, 1000, "1", "at most this many timbers"),
-    "x": F(None, units="m", doc="release point x, the timber's centroid (default: channel: 1 m plus half the "
+    "x": F(None, -1e5, 1e5, "m", "release point x, the timber's centroid (default: channel: 1 m plus half the "
            "longest drawn timber downstream of the inflow line; tank: the middle of the water column)"),
-    "y": F(None, units="m", doc="release point y, the centroid (default: each timber floating at its Archimedes "
+    "y": F(None, -1e5, 1e5, "m", "release point y, the centroid (default: each timber floating at its Archimedes "
            "draft in the undisturbed surface: scene.channel.depth or scene.tank.fluid_height)"),
     "shapes": Field(["rectangle"], SHAPES, choices=("rectangle", "round"),
                     doc="shapes drawn from, each equally likely: 'rectangle' (length x thickness), 'round' (diameter)"),
@@ -277,6 +277,16 @@ SCHEMA: dict[str, Any] = {
         "dt_min": F(1e-7, 1e-12, 1.0, "s", "smallest time step; a run driven below it stops", lo_open=True),
         "gravity_number": F(0.1, 0.001, 1.0, "", "dt <= gravity_number * sqrt(l0 / g)"),
         "output_interval": F(0.05, 0.0, 1e6, "s", "simulated time between output records", lo_open=True),
+    },
+    "escapes": {
+        "action": S("remove", ("remove", "fail"),
+                    "a fluid particle that leaves the domain other than through the outflow, over a wall top of a "
+                    "tank or above the domain's top (a splash): 'remove' marks it removed (as the outflow does) and "
+                    "counts it in n_escaped, and the run goes on; 'fail' stops the run with the diagnosis "
+                    "(overtop, domain). A particle through a wall or the bed, or a timber leaving, always stops it"),
+        "max_fraction": F(0.05, 0.0, 1.0, "", "with action = 'remove': the run stops with the diagnosis once the "
+                          "escaped particles exceed this fraction of the fluid (the fluid now plus every particle "
+                          "removed or escaped so far)"),
     },
     "ensemble": {
         "members": I(8, 1, 100000, "1", "members per grid point (mpsflood ensemble; --members overrides)"),
@@ -456,10 +466,11 @@ def _check_value(path: str, f: Field, v):
             except OverflowError:  # an integer beyond the float range
                 return False
 
-        same = isinstance(v, list) and v and (all(finite(x) for x in v) or all(isinstance(x, bool) for x in v)
+        same = isinstance(v, list) and v and (all(finite(x) and abs(float(x)) <= 1e12 for x in v)
+                                              or all(isinstance(x, bool) for x in v)
                                               or all(isinstance(x, str) for x in v))
         if not same:
-            raise bad("a non-empty list of finite numbers (or of booleans, or of strings)")
+            raise bad("a non-empty list of finite numbers within +-1e12 (or of booleans, or of strings)")
         return list(v)
     elif f.kind == POLY:
         ok = isinstance(v, list) and 3 <= len(v) <= 200 and all(
@@ -612,12 +623,45 @@ def _where(text: str, message: str) -> str:
     return message
 
 
+_HEADER = re.compile(r"^\[\[?\s*([^\]#]*?)\s*\]")
+
+
+def _key_at(text: str, message: str) -> str:
+    """The dotted key of the line a TOML error points at (its table's header and the key before '='), or ''."""
+    m = re.search(r"line (\d+), column (\d+)", message)
+    if not m:
+        return ""
+    lines = text.splitlines()
+    n = int(m.group(1))
+    if "Unclosed" in message:  # the array or inline table was opened on the last key line before where it says
+        n -= int(m.group(2)) == 1  # (at the start of a line: the line after the one it was opened on, or later)
+        n = min(n, len(lines))
+        while n > 1 and ("=" not in lines[n - 1] or _HEADER.match(lines[n - 1].strip())):
+            n -= 1
+    if not 1 <= n <= len(lines):
+        return ""
+    table = ""
+    for line in lines[: n - 1]:
+        h = _HEADER.match(line.strip())
+        if h:
+            table = h.group(1)
+    line = lines[n - 1].strip()
+    h = _HEADER.match(line)
+    if h:
+        return h.group(1)[:100]
+    key = line.partition("=")[0].strip() if "=" in line else re.match(r"[A-Za-z0-9_.-]*", line).group(0)
+    if not key or len(key) > 100:
+        return ""
+    return f"{table}.{key}" if table else key
+
+
 def _raw(text: str, overrides, source: str) -> dict:
     """The TOML ``text`` parsed, with the ``--set`` ``overrides`` applied in order (not yet validated)."""
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ConfigError("", f"{source}: invalid TOML: {_where(text, str(e))}") from None
+        where = _where(text, str(e))
+        raise ConfigError(_key_at(text, where), f"{source}: invalid TOML: {where}") from None
     except ValueError as e:  # e.g. an integer literal beyond Python's digit limit
         raise ConfigError("", f"{source}: invalid TOML: {e}") from None
     except RecursionError:
@@ -878,6 +922,8 @@ def _overlap(r1, r2, gap=0.0) -> bool:
         for k in range(2):
             ex, ey = r[k + 1][0] - r[k][0], r[k + 1][1] - r[k][1]
             norm = math.hypot(ex, ey)
+            if not norm > 0.0:  # a degenerate edge (not reached: lengths and coordinates are bounded)
+                continue
             ax, ay = ex / norm, ey / norm
             p1 = [x * ax + y * ay for x, y in r1]
             p2 = [x * ax + y * ay for x, y in r2]
