@@ -56,13 +56,15 @@ class Scene:
     supply: list | None = None  # release schedule [(time s, body number)] of scene.timber_supply, or None
 
 
-def solid_particles(rects, l0, wall_layers, dummy_layers, extra=()):
-    """Wall and dummy particles for a union of solid rectangles (x0, x1, y0, y1), m, and polygons ``extra``.
+def solid_particles(rects, l0, wall_layers, dummy_layers, extra=(), faces=None):
+    """Wall and dummy particles for a union of solid rectangles (x0, x1, y0, y1), m, and polygons ``extra``;
+    ``faces``: per rectangle, the (x, y) of the faces its lattice is laid from (geometry.solid_layout).
 
     Returns (pos (n, 2), kind (n,) int8).
     """
     polys = [geo.rectangle(*r) for r in rects] + [np.asarray(v, float) for v in extra]
-    return geo.solid_particles(polys, l0, wall_layers, dummy_layers)
+    f = (list(faces) if faces is not None else [None] * len(rects)) + [None] * len(extra)
+    return geo.solid_particles(polys, l0, wall_layers, dummy_layers, f)
 
 
 def user_solids(cfg) -> list:
@@ -75,6 +77,11 @@ def tank_rects(cfg) -> list:
     t = cfg.scene.tank
     th = (cfg.particles.wall_layers + cfg.particles.dummy_layers + 1) * cfg.particles.l0
     return [(-th, 0.0, -th, t.height), (t.width, t.width + th, -th, t.height), (-th, t.width + th, -th, 0.0)]
+
+
+def tank_faces(cfg) -> list:
+    """The faces (x, y) the tank's walls and floor are laid from: the inside faces (x = 0, width; y = 0)."""
+    return [(0.0, 0.0), (cfg.scene.tank.width, 0.0), (0.0, 0.0)]
 
 
 def _finish_solids(sc: Scene, cfg) -> Scene:
@@ -106,10 +113,11 @@ def build_tank(cfg) -> Scene:
     t = cfg.scene.tank
     rects = tank_rects(cfg)
     users = [sd.vertices for sd in user_solids(cfg)]
-    wpos, wkind = solid_particles(rects, l0, cfg.particles.wall_layers, cfg.particles.dummy_layers, users)
+    wpos, wkind = solid_particles(rects, l0, cfg.particles.wall_layers, cfg.particles.dummy_layers, users,
+                                  tank_faces(cfg))
     fpos = fluid_block(0.0, t.fluid_width, 0.0, t.fluid_height, l0)
-    if users:  # the water fills the tank around the user's solids
-        fpos = fpos[geo.clear_of_solids(fpos, users)]
+    # the water fills the tank around the walls and the user's solids
+    fpos = fpos[geo.clear_of_solids(fpos, [geo.rectangle(*r) for r in rects] + users, wpos, l0)]
     fpos, timbers = _add_timbers(cfg, fpos, 0.0)
     parts_pos = [fpos, wpos]
     parts_kind = [np.full(len(fpos), FLUID, np.int8), wkind]
@@ -219,9 +227,10 @@ def channel_layout(cfg) -> dict:
     th = (nl + 1) * l0
     reach = (max(cfg.kernel.re_n, cfg.kernel.re_lap, cfg.kernel.re_grad) + 2.0) * l0
     x_up = -(reach + 2 * l0) if s.inflow.enabled else 0.0
-    rects = []
+    rects, faces = [], []  # faces: the (x, y) each rectangle's lattice is laid from (geometry.solid_layout)
     if not s.inflow.enabled:  # a closed upstream end wall instead of the soluble wall
         rects.append((-th, 0.0, -th, ch.wall_height))
+        faces.append((0.0, 0.0))
         x_up = -th
     o = s.outflow
     weir_len = max(5 * l0, 0.5)
@@ -235,10 +244,12 @@ def channel_layout(cfg) -> dict:
             (x_tank0, x_tank1, -o.tank_depth - th, -o.tank_depth),  # tank floor
             (x_tank1, x_tank1 + th, -o.tank_depth - th, o.weir_height + 1.0),  # tank end wall
         ]
+        faces += [(0.0, 0.0), (L, o.weir_height), (x_tank0, -o.tank_depth), (x_tank1, -o.tank_depth)]
         x_end = x_tank1 + th
         ymin = -o.tank_depth - th
     else:
         rects += [(x_up, L, -th, 0.0), (L, L + th, -th, ch.wall_height)]
+        faces += [(0.0, 0.0), (L, 0.0)]
         x_end = L + th
         ymin = -th
     bridge_rect = None
@@ -246,7 +257,8 @@ def channel_layout(cfg) -> dict:
         b = s.bridge
         bridge_rect = (b.x, b.x + b.length, b.clearance, b.clearance + b.thickness)
         rects.append(bridge_rect)
-    return {"rects": rects, "reach": reach, "x_up": x_up, "weir_len": weir_len, "x_tank0": x_tank0,
+        faces.append((b.x, b.clearance))  # the deck's upstream face and soffit where the config puts them
+    return {"rects": rects, "faces": faces, "reach": reach, "x_up": x_up, "weir_len": weir_len, "x_tank0": x_tank0,
             "x_tank1": x_tank1, "x_end": x_end, "ymin": ymin, "bridge": bridge_rect}
 
 
@@ -264,7 +276,7 @@ def build_channel(cfg) -> Scene:
     x_tank0, x_tank1, x_end, ymin, bridge_rect = (lay[k] for k in ("x_tank0", "x_tank1", "x_end", "ymin", "bridge"))
     o = s.outflow
     users = [sd.vertices for sd in user_solids(cfg)]
-    wpos, wkind = solid_particles(rects, l0, wl, dl, users)
+    wpos, wkind = solid_particles(rects, l0, wl, dl, users, lay["faces"])
     # faces no fluid can reach (under the bed, outside the tank) become dummies
     under = wpos[:, 1] < -nl * l0
     if o.enabled:
@@ -277,11 +289,8 @@ def build_channel(cfg) -> Scene:
     fpos = fluid_block(0.0, L, 0.0, h, l0)
     # timbers replace the fluid they occupy
     fpos, timbers = _add_timbers(cfg, fpos, U)
-    if bridge_rect is not None:
-        x0, x1, y0, y1 = bridge_rect
-        fpos = fpos[~((fpos[:, 0] > x0) & (fpos[:, 0] < x1) & (fpos[:, 1] > y0) & (fpos[:, 1] < y1))]
-    if users:  # the water fills the channel around the user's solids
-        fpos = fpos[geo.clear_of_solids(fpos, users)]
+    # the water fills the channel around the deck, the weir and the user's solids
+    fpos = fpos[geo.clear_of_solids(fpos, [geo.rectangle(*r) for r in rects] + users, wpos, l0)]
     fvel = np.tile([U, 0.0], (len(fpos), 1))
     if o.enabled and o.tank_fill > 0:  # still water in the tank (the paper's particle count suggests one)
         tpos = fluid_block(x_tank0, x_tank1, -o.tank_depth, -o.tank_depth + o.tank_fill, l0)
@@ -319,7 +328,9 @@ def build_channel(cfg) -> Scene:
         normals[p[:, 0] < x0 + wl * l0, 0] -= 1.0
         normals[p[:, 0] > x1 - wl * l0, 0] += 1.0
         # the outermost layer carries the face: l0 of face length per particle
-        outer = (p[:, 1] < y0 + l0) | (p[:, 1] > y1 - l0) | (p[:, 0] < x0 + l0) | (p[:, 0] > x1 - l0)
+        # (rows lie at the soffit and upstream face + l0 / 2; the top and downstream rows within l0 of theirs)
+        e = 1e-6 * l0
+        outer = (p[:, 1] < y0 + l0) | (p[:, 1] > y1 - l0 - e) | (p[:, 0] < x0 + l0) | (p[:, 0] > x1 - l0 - e)
         bridge_index = bi[outer]
         bridge_normal = normals[outer]
     fr = None

@@ -67,14 +67,14 @@ def signed_area(v) -> float:
 
 
 def inside(v, pts) -> np.ndarray:
-    """Points (m, 2) strictly inside the polygon v (n, 2). Axis-aligned rectangles use the strict comparison
-    x0 < x < x1, y0 < y < y1; other polygons the even-odd crossing rule."""
+    """Points (m, 2) strictly inside the polygon v (n, 2): the even-odd crossing rule, with points on the
+    boundary (within 1e-9 of the polygon's size) outside. One test for rectangles and polygons alike."""
     pts = np.asarray(pts, float)
+    v = np.asarray(v, float)
     r = as_rectangle(v)
-    if r is not None:
+    if r is not None:  # the same rule, in closed form
         x0, x1, y0, y1 = r
         return (pts[:, 0] > x0) & (pts[:, 0] < x1) & (pts[:, 1] > y0) & (pts[:, 1] < y1)
-    v = np.asarray(v, float)
     x, y = pts[:, 0], pts[:, 1]
     res = np.zeros(len(pts), bool)
     for k in range(len(v)):
@@ -84,6 +84,38 @@ def inside(v, pts) -> np.ndarray:
         cross = (ya > y) != (yb > y)
         xc = xa + (y - ya) * (xb - xa) / (yb - ya)
         res ^= cross & (x < xc)
+    if res.any():
+        tol = 1e-9 * max(float(np.ptp(v[:, 0])), float(np.ptp(v[:, 1])), 1e-300)
+        sel = np.flatnonzero(res)
+        res[sel[boundary_distance(v, pts[sel]) <= tol]] = False
+    return res
+
+
+def in_union(polys, pts, eps) -> np.ndarray:
+    """Points (m, 2) of the solid made by the union of polygons: strictly inside one of them, or on a face where
+    solids meet (every one of four diagonal probes ``eps`` away strictly inside some polygon), so two solids that
+    touch or overlap are one solid with no slot along their seam."""
+    pts = np.asarray(pts, float)
+    res = np.zeros(len(pts), bool)
+    for v in polys:
+        res |= inside(v, pts)
+    rest = np.flatnonzero(~res)
+    if len(rest) == 0 or len(polys) < 2:
+        return res
+    on = np.zeros(len(rest), bool)
+    for v in polys:
+        on |= boundary_distance(v, pts[rest]) <= eps
+    cand = rest[on]
+    if len(cand) == 0:
+        return res
+    ok = np.ones(len(cand), bool)
+    for dx, dy in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+        q = pts[cand] + eps * np.array([dx, dy], float)
+        hit = np.zeros(len(cand), bool)
+        for v in polys:
+            hit |= inside(v, q)
+        ok &= hit
+    res[cand[ok]] = True
     return res
 
 
@@ -235,29 +267,140 @@ def layer_depth(solid, n_layers):
     return depth
 
 
-def solid_particles(polys, l0, wall_layers, dummy_layers):
-    """Wall and dummy particles of a union of polygons. Returns (pos (n, 2), kind (n,) int8), in lattice order
-    (x major, then y)."""
+def _fraction(c, l0) -> float:
+    """Where c falls between lattice lines, as a fraction of l0 in [0, 1) (0 within 1e-9 of a line)."""
+    f = c / l0 - math.floor(c / l0 + 1e-9)
+    return 0.0 if f < 1e-9 or f > 1 - 1e-9 else f
+
+
+def lattice_offset(v, others, l0) -> tuple[float, float]:
+    """The shift (fx, fy), in l0, of the solid's own lattice ((i + 1/2 + fx) l0, (j + 1/2 + fy) l0), so its wall
+    rows lie at face + (k + 1/2) l0 from its lowest wet level face (a deck's soffit, a step's top) and its most
+    upstream wet upright face (0, 0 for a solid whose faces lie on lattice lines). A face is wet where the
+    point l0 / 4 outside its middle is in no other solid. A solid without such a face uses its lowest and its
+    most upstream vertex."""
+    v = np.asarray(v, float)
+    fy = fx = None
+    best_y = best_x = math.inf
+    for a_, ab, L, nrm in _edges(v):
+        mid = a_ + 0.5 * ab
+        probe = (mid + 0.25 * l0 * nrm)[None, :]
+        if any(inside(w, probe)[0] for w in others):
+            continue
+        if ab[1] == 0 and mid[1] < best_y:
+            best_y, fy = mid[1], _fraction(mid[1], l0)
+        if ab[0] == 0 and mid[0] < best_x:
+            best_x, fx = mid[0], _fraction(mid[0], l0)
+    if fy is None:
+        fy = _fraction(float(v[:, 1].min()), l0)
+    if fx is None:
+        fx = _fraction(float(v[:, 0].min()), l0)
+    return fx, fy
+
+
+def solid_layout(polys, l0, wall_layers, dummy_layers, faces=None):
+    """Wall and dummy particles of the union of polygons, each solid on its own lattice (``lattice_offset``).
+
+    Solids that share a lattice (all of them when every face lies on a lattice line, as in the paper's scenes)
+    are built together: their lattice points in the union (``in_union``: seams between touching solids
+    included) are classed by chessboard distance to the open lattice points (``layer_depth``). A solid on
+    another lattice is built the same way on its own lattice (the union of all solids decides what is open), and
+    keeps its points that lie in it, not strictly inside a solid built before it, and farther than l0 / 2 from
+    every particle kept before it (a seam between two lattices). Returns (pos (n, 2), kind (n,) int8, owner
+    (n,) int index of the polygon each particle was built for), the shared-lattice group with offset (0, 0)
+    first, each group in lattice order (x major, then y). ``faces``: per polygon, None or the (x, y) of the
+    upright and level face its lattice is laid from (the scene's own walls, bed and deck name theirs)."""
     nl = wall_layers + dummy_layers
-    X, Y, solid = _grid(polys, l0, nl)
-    depth = layer_depth(solid, nl)
-    keep = solid & (depth > 0)
-    kind = np.where(depth[keep] <= wall_layers, WALL, DUMMY).astype(np.int8)
-    pos = np.column_stack([X[keep], Y[keep]])
+    polys = [np.asarray(v, float) for v in polys]
+    faces = faces or [None] * len(polys)
+    offs = [lattice_offset(v, [w for w in polys if w is not v], l0) if f is None
+            else (_fraction(f[0], l0), _fraction(f[1], l0)) for v, f in zip(polys, faces)]
+    groups = {}
+    for i, o in enumerate(offs):
+        groups.setdefault(o, []).append(i)
+    order = sorted(groups, key=lambda o: (o != (0.0, 0.0), min(groups[o])))
+    eps = 1e-6 * l0
+    out_pos, out_kind, out_owner = [], [], []
+    done = []
+    for o in order:
+        members = groups[o]
+        allv = np.vstack([polys[i] for i in members])
+        m = (nl + 2) * l0
+        fx, fy = o
+        xs, ys = lattice(allv[:, 0].min() - m - fx * l0, allv[:, 0].max() + m - fx * l0,
+                         allv[:, 1].min() - m - fy * l0, allv[:, 1].max() + m - fy * l0, l0)
+        xs, ys = xs + fx * l0, ys + fy * l0
+        X, Y = np.meshgrid(xs, ys, indexing="ij")
+        pts = np.column_stack([X.ravel(), Y.ravel()])
+        lo, hi = pts.min(axis=0) - l0, pts.max(axis=0) + l0
+        near = [v for v in polys if (v.max(axis=0) >= lo).all() and (v.min(axis=0) <= hi).all()]
+        solid = in_union(near, pts, eps).reshape(X.shape)
+        depth = layer_depth(solid, nl)
+        keep = solid & (depth > 0)
+        cand = np.flatnonzero(keep.ravel())
+        cpos = pts[cand]
+        owner = np.full(len(cand), -1, np.int64)
+        for i in members:  # strictly inside one of the group's solids, else on a seam of one
+            free = owner < 0
+            owner[np.flatnonzero(free)[inside(polys[i], cpos[free])]] = i
+        for i in members:
+            free = np.flatnonzero(owner < 0)
+            if len(free):
+                owner[free[boundary_distance(polys[i], cpos[free]) <= eps]] = i
+        ok = owner >= 0
+        for j in done:
+            ok &= ~inside(polys[j], cpos)
+        if out_pos and ok.any():
+            from scipy.spatial import cKDTree
+
+            d, _ = cKDTree(np.vstack(out_pos)).query(cpos[ok], k=1)
+            sel = np.flatnonzero(ok)
+            ok[sel[d <= 0.5 * l0 + eps]] = False
+        dk = depth.ravel()[cand][ok]
+        out_pos.append(cpos[ok])
+        out_kind.append(np.where(dk <= wall_layers, WALL, DUMMY).astype(np.int8))
+        out_owner.append(owner[ok])
+        done += members
+    if not out_pos:
+        return np.zeros((0, 2)), np.zeros(0, np.int8), np.zeros(0, np.int64)
+    return np.vstack(out_pos), np.concatenate(out_kind), np.concatenate(out_owner)
+
+
+def solid_particles(polys, l0, wall_layers, dummy_layers, faces=None):
+    """Wall and dummy particles of a union of polygons (``solid_layout``). Returns (pos (n, 2), kind (n,) int8)."""
+    pos, kind, _ = solid_layout(polys, l0, wall_layers, dummy_layers, faces)
     return pos, kind
 
 
-def clear_of_solids(pts, polys):
-    """Mask of the lattice points outside every polygon: the water's share of the lattice. Solid and water
-    particles are points of one lattice, so no water particle comes closer than l0 to a solid particle and none
-    is left a void (a rule by distance from the face would empty the lattice points beside a sloping face)."""
+def clear_of_solids(pts, polys, solid_pos=None, l0=None):
+    """Mask of the lattice points the water may take: outside every polygon (``in_union``) and, given the solid
+    particles, farther than l0 / 2 from each (a face off the fluid's lattice: the water row nearest it is kept
+    where it is at least half a spacing clear of the wall row, so between them there is l0 / 2 to 3 l0 / 2,
+    l0 on average; on the lattice, exactly l0 as before). Solid and water particles of the paper's scenes are
+    points of one lattice, so no water particle comes closer than l0 to a solid particle and none is left a void
+    (a rule by distance from the face would empty the lattice points beside a sloping face)."""
     keep = np.ones(len(pts), bool)
+    if len(pts) == 0:
+        return keep
+    near_any = np.zeros(len(pts), bool)
+    near_polys = []
     for v in polys:
         allv = np.asarray(v, float)
         near = ((pts[:, 0] >= allv[:, 0].min()) & (pts[:, 0] <= allv[:, 0].max())
                 & (pts[:, 1] >= allv[:, 1].min()) & (pts[:, 1] <= allv[:, 1].max()))
         if near.any():
-            keep[np.flatnonzero(near)[inside(v, pts[near])]] = False
+            near_any |= near
+            near_polys.append(allv)
+    if near_any.any():
+        sel = np.flatnonzero(near_any)
+        scale = 1e-6 * (l0 if l0 else max(float(np.ptp(np.vstack(near_polys))), 1.0) * 1e-3)
+        keep[sel[in_union(near_polys, pts[sel], scale)]] = False
+    if solid_pos is not None and len(solid_pos) and l0:
+        from scipy.spatial import cKDTree
+
+        sel = np.flatnonzero(keep)
+        d, _ = cKDTree(solid_pos).query(pts[sel], k=1, distance_upper_bound=l0)
+        keep[sel[d <= 0.5 * l0 * (1 + 1e-6)]] = False
     return keep
 
 
