@@ -81,7 +81,8 @@ SHAPES = "shapelist"  # a non-empty list of the field's choices
 
 TIMBER_SCHEMA = {
     "x": F(None, units="m", doc="centroid x"),
-    "y": F(None, units="m", doc="centroid y (bed-aligned frame)"),
+    "y": F(None, units="m", doc="centroid y (bed-aligned frame; default: afloat at its Archimedes draft in the "
+           "undisturbed surface, scene.channel.depth or scene.tank.fluid_height; specific gravity >= 1: on the bed)"),
     "length": F(2.0, 0.0, 100.0, "m", "timber length", lo_open=True),
     "thickness": F(0.4, 0.0, 10.0, "m", "timber thickness", lo_open=True),
     "angle": F(0.0, -math.pi, math.pi, "rad", "initial angle, counter-clockwise from the bed direction"),
@@ -142,6 +143,10 @@ SOLID_SCHEMA = {
     "polygon": Field(None, POLY, "m", doc="vertices [[x, y], ...] in the scene frame (closed automatically): 3 to "
                      "200 points, not self-intersecting, inside the domain"),
     "force": B(False, "write the pressure force on the solid per metre of width, <name>_force_x/_y (N/m)"),
+    "bridge_part": B(False, "a part of the bridge (a girder, a drawn deck, a parapet): its force (written as "
+                     "<name>_force_x/_y, as with force = true) is summed into bridge_force_x/_y, and the outcomes "
+                     "(jam, blocked, overtopped, backwater, discharge under and over) are taken at the bridge made "
+                     "of the parts and scene.bridge's deck (when enabled)"),
 }
 
 SCHEMA: dict[str, Any] = {
@@ -829,13 +834,27 @@ def _overlap(r1, r2, gap=0.0) -> bool:
     return True
 
 
+def afloat_y(s, tb, l0) -> float:
+    """The centroid y of a placed timber floating at its Archimedes draft in the undisturbed surface
+    (scene.channel.depth or scene.tank.fluid_height), as the supply places its timbers: the submerged share of
+    its particle extent is its specific gravity (exact for a level rectangle; a disk's circular segment). A
+    timber of specific gravity 1 or more rests on the bed instead (its lowest particle l0 / 2 above it)."""
+    from .scene.supply import half_extents, segment_draft
+
+    surface = s.channel.depth if s.type == "channel" else s.tank.fluid_height
+    hy = half_extents(tb.shape, tb.length, tb.thickness, tb.diameter, tb.angle, l0)[1]
+    if tb.specific_gravity >= 1.0:
+        return hy + 0.5 * l0
+    draft = segment_draft(tb.diameter, tb.specific_gravity) if tb.shape == "round" else tb.specific_gravity * 2 * hy
+    return max(surface - draft + hy, hy + 0.5 * l0)
+
+
 def _check_timbers(s, l0, x_lo, x_hi, b):
     rects = []
     for i, tb in enumerate(s.timbers):
         p = f"scene.timbers[{i}]"
-        for key in ("x", "y"):
-            if tb[key] is None:
-                raise ConfigError(f"{p}.{key}", "missing; allowed: a number in m (every timber needs x and y)")
+        if tb["x"] is None:
+            raise ConfigError(f"{p}.x", "missing; allowed: a number in m (every timber needs x)")
         round_ = tb.shape == "round"
         if round_ and tb.diameter is None:
             raise ConfigError(f"{p}.diameter", "missing; allowed: a number in (0, 10] m (a round timber needs its "
@@ -849,6 +868,8 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
                 raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most {'a third' if round_ else 'half'} "
                                   f"the {key} of {p} ({tb[key]:g} m), so the timber is at least "
                                   f"{'three' if round_ else 'two'} particles across")
+        if tb["y"] is None:  # afloat at its Archimedes draft in the undisturbed surface
+            tb._data["y"] = afloat_y(s, tb, l0)
         if round_:  # the disk's bounding square stands for it in the overlap checks
             hx = hy = 0.5 * tb.diameter
         else:
@@ -880,12 +901,16 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
 
 def _check_events(c: Section):
     """The reach of peak_backwater must lie in the channel upstream of the deck and hold a depth station."""
+    from .events import bridge_deck
+
     s, ev = c.scene, c.events
-    if s.type != "channel" or not s.bridge.enabled or not ev.enabled:
+    deck = bridge_deck(c) if s.type == "channel" else None
+    if deck is None or not ev.enabled:
         return
-    if ev.backwater_reach > s.bridge.x + 1e-9:
+    if ev.backwater_reach > deck.x0 + 1e-9:
         raise ConfigError("events.backwater_reach", f"got {ev.backwater_reach:g}; allowed: at most the distance from "
-                          f"the inflow line to the deck, scene.bridge.x = {s.bridge.x:g} m")
+                          f"the inflow line to the bridge's upstream face (scene.bridge.x or its parts) = "
+                          f"{deck.x0:g} m")
     if ev.backwater_reach < c.output.station_dx - 1e-9:
         raise ConfigError("events.backwater_reach", f"got {ev.backwater_reach:g}; allowed: at least "
                           f"output.station_dx = {c.output.station_dx:g} m (one depth station)")

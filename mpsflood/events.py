@@ -14,7 +14,9 @@ Definitions (every threshold is an ``[events]`` key of the config, with its unit
   over at least ``blocked_duration`` (both averaged over ``average_window``);
 - **overtopped**: the discharge over the deck, averaged over ``average_window``, above ``overtop_discharge``;
 - **peak_backwater**: the highest mean depth over the ``backwater_reach`` upstream of the deck's face (m);
-- **peak_bridge_force**: the largest magnitude of the deck force per metre of width after a trailing moving
+- **the bridge** (the deck above): ``scene.bridge``'s deck and every ``[[scene.solids]]`` with ``bridge_part``,
+  taken as the box around them all (:func:`bridge_deck`); its force is the sum over the parts;
+- **peak_bridge_force**: the largest magnitude of the bridge force per metre of width after a trailing moving
   average over ``average_window`` (N/m);
 - **timber fate** at the end of the record: ``over_deck`` if its centroid was ever above the deck's top within the
   deck's length; else ``held_at_bridge`` if it is held at the last record; else ``passed_under`` if its centroid is
@@ -331,18 +333,48 @@ def _size(tb) -> tuple[float, float]:
     return tb.length, tb.thickness
 
 
+def bridge_parts(cfg) -> list:
+    """The parts of the channel's bridge as (name, (x0, x1, y0, y1) bounding box, m): ``deck`` for
+    ``scene.bridge`` when enabled, then each ``[[scene.solids]]`` with ``bridge_part = true`` (its polygon's
+    box). Empty for a tank or a channel without a bridge."""
+    s = cfg.scene
+    if s.type != "channel":
+        return []
+    out = []
+    b = s.bridge
+    if b.enabled:
+        out.append(("deck", (b.x, b.x + b.length, b.clearance, b.clearance + b.thickness)))
+    for sd in s.solids:
+        if sd.bridge_part and sd.polygon is not None:
+            v = np.asarray(sd.polygon, float)
+            out.append((sd.name, (float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()),
+                                  float(v[:, 1].max()))))
+    return out
+
+
+def bridge_deck(cfg) -> Deck | None:
+    """The bridge the outcomes are taken at: the box around all its parts (``bridge_parts``): upstream face,
+    downstream end, lowest soffit, highest top. None without a bridge."""
+    parts = bridge_parts(cfg)
+    if not parts:
+        return None
+    r = np.array([p[1] for p in parts], float)
+    return Deck(float(r[:, 0].min()), float(r[:, 1].max()), float(r[:, 2].min()), float(r[:, 3].max()))
+
+
 def settings_from_config(cfg) -> Settings | None:
-    """The settings of a channel run with a bridge and ``events.enabled``; None for any other run."""
+    """The settings of a channel run with a bridge (``scene.bridge`` or solids with ``bridge_part``) and
+    ``events.enabled``; None for any other run."""
     from .scene.supply import timber_shapes
 
     s = cfg.scene
-    if s.type != "channel" or not s.bridge.enabled or not cfg.events.enabled:
+    deck = bridge_deck(cfg)
+    if deck is None or not cfg.events.enabled:
         return None
-    b = s.bridge
     ev = cfg.events
     th = Thresholds(**{k: getattr(ev, k) for k in Thresholds.__dataclass_fields__})
     return Settings(
-        deck=Deck(b.x, b.x + b.length, b.clearance, b.clearance + b.thickness),
+        deck=deck,
         timber_length=np.array([_size(tb)[0] for tb in timber_shapes(cfg)], float),
         timber_thickness=np.array([_size(tb)[1] for tb in timber_shapes(cfg)], float),
         approach_velocity=s.channel.velocity,

@@ -101,6 +101,10 @@ class Simulation:
         rec["depth_mean_u"] = dg.depth_mean_velocity(m.pos, m.vel, m.kind, self.scene.stations, self.station_dx)
         if self.scene.open_domain:
             fx, fy = dg.bridge_force(m.p, self.scene.bridge_index, self.scene.bridge_normal, m.l0)
+            for sd in self.scene.polygons:  # the drawn parts of the bridge (bridge_part): the force is their sum
+                if sd.bridge:
+                    ax, ay = dg.solid_force(m.p, sd.faces, m.rho, m.g)
+                    fx, fy = fx + ax, fy + ay
             rec["bridge_force_x"], rec["bridge_force_y"] = fx, fy
             if m.inflow is not None:
                 rec["discharge_in"] = dg.discharge(m.pos, m.vel, m.kind, m.inflow.x + 0.5, m.inflow.x + 1.5, m.l0)

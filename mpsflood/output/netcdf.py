@@ -38,13 +38,17 @@ SERIES_VARS = {
 }
 
 CHANNEL_SERIES = {
-    "bridge_force_x": ("N m-1", "pressure force on the bridge deck per metre of width, x"),
-    "bridge_force_y": ("N m-1", "pressure force on the bridge deck per metre of width, y"),
+    "bridge_force_x": ("N m-1", "pressure force on the bridge per metre of width, x (the deck's and every "
+                       "bridge_part's, summed)"),
+    "bridge_force_y": ("N m-1", "pressure force on the bridge per metre of width, y (the deck's and every "
+                       "bridge_part's, summed)"),
     "discharge_in": ("m2 s-1", "discharge per metre width measured 0.5-1.5 m below the inflow line"),
     "discharge_under": ("m2 s-1", "discharge per metre width under the bridge deck, at its middle (1 m column)"),
     "discharge_over": ("m2 s-1", "discharge per metre width over the bridge deck, at its middle (1 m column)"),
     "n_removed": ("1", "particles removed through the outflow"),
 }
+
+BRIDGE_SERIES = ("bridge_force_x", "bridge_force_y", "discharge_under", "discharge_over")
 
 TIMBER_VARS = {
     "timber_x": ("m", "timber centroid x"),
@@ -131,8 +135,14 @@ class Writer:
             v.units = units
             v.long_name = ln
         if scene.open_domain:
+            has_bridge = scene.info.get("bridge") is not None
             for name, (units, ln) in CHANNEL_SERIES.items():
-                v = ds.createVariable(name, "i8" if name == "n_removed" else "f8", ("time",))
+                if name in BRIDGE_SERIES and not has_bridge:
+                    continue  # no bridge: no bridge series (absent, not a number that means nothing)
+                if name == "n_removed":
+                    v = ds.createVariable(name, "i8", ("time",))
+                else:
+                    v = ds.createVariable(name, "f8", ("time",), fill_value=np.nan)
                 v.units = units
                 v.long_name = ln
         if n_timbers:
@@ -209,8 +219,8 @@ def create_checkpoint_vars(ds, ntimber: int, supply: bool = False) -> None:
         ds.createDimension("supply_state", 2)
         specs["ckpt_supply"] = ("f8", ("ckpt_slot", "supply_state"), "1",
                                 "checkpoint: drift supply: fluid particles displaced by releases, timbers released")
-    for name, (dt, dims, units, ln) in specs.items():
-        v = ds.createVariable(name, dt, dims)
+    for name, (dt, dims, units, ln) in specs.items():  # between checkpoints: missing, not a fill number
+        v = ds.createVariable(name, dt, dims, fill_value=np.nan if dt == "f8" else np.int8(-1))
         v.units = units
         v.long_name = ln
     ds["ckpt_time"][:] = np.nan
@@ -361,6 +371,6 @@ def create_solid_force_vars(ds, scene) -> None:
         if not sd.force:
             continue
         for axis in ("x", "y"):
-            v = ds.createVariable(f"{sd.name}_force_{axis}", "f8", ("time",))
+            v = ds.createVariable(f"{sd.name}_force_{axis}", "f8", ("time",), fill_value=np.nan)
             v.units = "N m-1"
             v.long_name = f"pressure force on solid {sd.name!r} per metre of width, {axis}"

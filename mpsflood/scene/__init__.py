@@ -69,7 +69,8 @@ def solid_particles(rects, l0, wall_layers, dummy_layers, extra=(), faces=None):
 
 def user_solids(cfg) -> list:
     """The ``[[scene.solids]]`` of the config as geometry.Solid objects."""
-    return [geo.Solid(sd.name, geo.closed(sd.polygon), bool(sd.force), user=True) for sd in cfg.scene.solids]
+    return [geo.Solid(sd.name, geo.closed(sd.polygon), bool(sd.force or sd.bridge_part), user=True,
+                      bridge=bool(sd.bridge_part)) for sd in cfg.scene.solids]
 
 
 def tank_rects(cfg) -> list:
@@ -85,14 +86,88 @@ def tank_faces(cfg) -> list:
 
 
 def _finish_solids(sc: Scene, cfg) -> Scene:
-    """Attach the user's solids to a built scene and the face elements of those that report a force."""
+    """Attach the user's solids to a built scene and the face elements of those that report a force; for a
+    bridge with drawn parts, the column where discharge under and over it is measured."""
     sc.polygons = user_solids(cfg)
     allp = [geo.rectangle(*r) for r in sc.solids] + [s.vertices for s in sc.polygons]
     for s in sc.polygons:
         if s.force:
             s.faces = geo.face_weights(s.vertices, sc.pos, sc.kind, [p for p in allp if p is not s.vertices],
                                        cfg.particles.l0)
+    parts = [s for s in sc.polygons if s.bridge]
+    if parts and cfg.scene.type == "channel":
+        sc.info["bridge"] = _bridge_column(cfg, sc, parts)
+        sc.info["bridge_parts"] = ([("deck",)] if cfg.scene.bridge.enabled else []) + [(s.name,) for s in parts]
+    sc.info["notes"] = built_notes(cfg, sc)
     return sc
+
+
+def _bridge_column(cfg, sc, parts) -> tuple:
+    """(x0, x1, y0, y1) for the discharge series of a bridge with drawn parts: x0, x1 the bridge's extent (its
+    middle metre is measured), y0, y1 the lowest and highest face of the bridge's particles in that metre."""
+    from ..events import bridge_deck
+
+    d = bridge_deck(cfg)
+    l0 = cfg.particles.l0
+    xm = 0.5 * (d.x0 + d.x1)
+    col = (sc.pos[:, 0] >= xm - 0.5) & (sc.pos[:, 0] < xm + 0.5) & ((sc.kind == WALL) | (sc.kind == DUMMY))
+    mine = np.zeros(len(sc.pos), bool)
+    sel = np.flatnonzero(col)
+    polys = [s.vertices for s in parts]
+    if cfg.scene.bridge.enabled:
+        polys.append(geo.rectangle(*sc.info["bridge_rect"]))
+    for v in polys:
+        mine[sel[geo.inside(v, sc.pos[sel])]] = True
+    if not mine.any():
+        return d.x0, d.x1, d.y_under, d.y_top
+    y = sc.pos[mine, 1]
+    return d.x0, d.x1, float(y.min() - 0.5 * l0), float(y.max() + 0.5 * l0)
+
+
+def built_notes(cfg, sc) -> list:
+    """Lines for ``check`` and ``run``: where a face of the deck or of a drawn rectangle was built elsewhere than
+    the config puts it (a length or thickness that is no whole number of l0: the face opposite the one the
+    lattice is laid from moves to the nearest row), and where a part is thinner than its wall and dummy layers."""
+    l0 = cfg.particles.l0
+    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
+    solid = (sc.kind == WALL) | (sc.kind == DUMMY)
+    sp = sc.pos[solid]
+    items = []
+    br = sc.info.get("bridge_rect")
+    if br is not None:
+        items.append(("scene.bridge", br))
+    for i, s in enumerate(sc.polygons):
+        r = geo.as_rectangle(s.vertices)
+        if r is not None:
+            items.append((f"scene.solids[{i}] ({s.name})", r))
+    out = []
+    for key, (x0, x1, y0, y1) in items:
+        own = sp[geo.inside(geo.rectangle(x0, x1, y0, y1), sp)]
+        if len(own) == 0:
+            out.append(f"{key}: x {x0:g} to {x1:g}, y {y0:g} to {y1:g} m holds no particle (thinner than l0 = "
+                       f"{l0:g} m)")
+            continue
+        bx0, bx1 = own[:, 0].min() - 0.5 * l0, own[:, 0].max() + 0.5 * l0
+        by0, by1 = own[:, 1].min() - 0.5 * l0, own[:, 1].max() + 0.5 * l0
+        tol = 1e-6 * l0
+        xm, ym = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+        others = [geo.rectangle(*r) for r in sc.solids if tuple(r) != (x0, x1, y0, y1)] + [
+            w.vertices for w in sc.polygons if geo.as_rectangle(w.vertices) != (x0, x1, y0, y1)]
+        moved = False
+        for asked, built, probe in ((x0, bx0, (x0 - 0.25 * l0, ym)), (x1, bx1, (x1 + 0.25 * l0, ym)),
+                                    (y0, by0, (xm, y0 - 0.25 * l0)), (y1, by1, (xm, y1 + 0.25 * l0))):
+            wet = not any(geo.inside(w, np.array([probe]))[0] for w in others)
+            moved |= wet and abs(built - asked) > tol
+        if moved:
+            out.append(f"{key}: built at x {bx0:.6g} to {bx1:.6g}, y {by0:.6g} to {by1:.6g} m (the config gives "
+                       f"x {x0:g} to {x1:g}, y {y0:g} to {y1:g} m; a face whose distance from the opposite one is "
+                       f"no whole number of l0 = {l0:g} m moves to the nearest particle row)")
+        thin = min(x1 - x0, y1 - y0)
+        if key == "scene.bridge" and thin < nl * l0 - tol:  # (a drawn solid that thin is refused by check)
+            out.append(f"{key}: {thin:g} m thick, thinner than (particles.wall_layers + particles.dummy_layers) "
+                       f"l0 = {nl * l0:g} m: built with {int(round(min(bx1 - bx0, by1 - by0) / l0))} particle rows across; where water "
+                       "lies on both sides its particles see through the part")
+    return out
 
 
 def gravity_vector(g: float, slope: float) -> tuple[float, float]:
@@ -348,5 +423,5 @@ def build_channel(cfg) -> Scene:
         stations=stations, inflow=inflow, friction=fr, solids=rects, supply=schedule,
         bridge_index=bridge_index, bridge_normal=bridge_normal,
         info={"channel_length": L, "depth": h, "velocity": U,
-              "bridge": bridge_rect, "weir_x": L if o.enabled else None, "x_remove": x_remove},
+              "bridge": bridge_rect, "bridge_rect": bridge_rect, "weir_x": L if o.enabled else None, "x_remove": x_remove},
     ), cfg)

@@ -2,8 +2,8 @@
 
 Called by ``config._cross_check`` once the values are valid one by one. A solid must be a simple polygon (3 or
 more points spanning an area, no two edges crossing), inside the domain (the tank's inside, or the channel from
-its inflow line to the weir and up to its wall height), clear of the timbers (by l0 / 2) and of the other solids;
-where it does not touch another solid or the scene's own walls (bed, tank walls, deck, weir) the gap must hold
+its inflow line to the weir and up to its wall height) and clear of the timbers (by l0 / 2); solids that touch or
+overlap make one wall (no slot along the seam); where it does not touch another solid or the scene's own walls (bed, tank walls, deck, weir) the gap must hold
 at least one particle row (l0); and wherever water can reach both sides it must be at least (wall_layers +
 dummy_layers) l0 thick, so each face has its full wall and dummy layers and no particle sees through it.
 """
@@ -91,10 +91,7 @@ def check_solids(c) -> None:
                                   "allowed: a solid clear of every timber by l0 / 2")
         for k, w in enumerate(polys):
             d = geo.polygon_distance(v, w)
-            if d == 0.0:
-                raise ConfigError(f"{key}.polygon", f"overlaps or touches scene.solids[{k}]; allowed: solids apart "
-                                  f"by at least l0 = {l0:g} m (draw touching parts as one polygon)")
-            if d < l0 - 1e-9:
+            if 0.0 < d < l0 - 1e-9:  # touching or overlapping solids make one wall (geometry.in_union)
                 raise ConfigError(f"{key}.polygon", f"leaves a gap of {d:.3g} m to scene.solids[{k}]; allowed: a "
                                   f"gap of at least l0 = {l0:g} m (one particle row) or one polygon")
         for r in _base_rects(c):

@@ -36,6 +36,7 @@ class Solid:
     vertices: np.ndarray
     force: bool = False
     user: bool = False
+    bridge: bool = False  # a part of the bridge (bridge_part): its force is summed into the bridge force
     faces: dict = field(default_factory=dict)  # filled by face_weights: {"index", "weight"}
 
 
