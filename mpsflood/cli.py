@@ -105,6 +105,10 @@ def check(config_path, overrides):
     if scene.bodies:
         sizes = ", ".join(str(len(b.index)) for b in scene.bodies)
         click.echo(f"  timbers      {len(scene.bodies)} ({sizes} particles)")
+    from .scene.report import lines as scene_lines  # built faces, timber starts, run length
+
+    for line in scene_lines(cfg, scene):
+        click.echo(f"  {line}")
     from .physics.step import Model, water_depth
 
     m = Model(cfg, scene)

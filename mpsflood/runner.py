@@ -92,4 +92,7 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
         f"(first step incl. compile {summ.compile_wall:.1f} s), {summ.rate / 1e6:.3f} M particle-steps/s -> {out}")
     if outcomes is not None:
         messages.append(f"outcomes: {outcomes.summary()}")
+    from .scene.report import lines as scene_lines  # built faces off the config's values, a run too short
+
+    messages += scene_lines(cfg, sim.scene, with_timbers=False)
     return RunResult(str(out), summ.status, code, m.t, writer.n, summ, outcomes, messages=messages)

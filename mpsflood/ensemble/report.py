@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -71,17 +72,32 @@ def plot_ensemble(path, outdir) -> list[str]:
             x = np.asarray(ds[xkey][:], float)
             xlabel = f"{xkey} ({ds[xkey].units})"
         else:
-            xkey, x, xlabel = None, np.arange(npnt, dtype=float), "grid point"
+            xkey, x, xlabel = None, np.arange(npnt, dtype=float), "point"
         others = [k for k in swept if k != xkey]
         label_of = [", ".join(f"{k} = {_show(ds[k][p])}" for k in others) for p in range(npnt)]
         groups = list(dict.fromkeys(label_of))
         n = np.asarray(ds["n_completed"][:])
         fig, ax = plt.subplots(figsize=(6.5, 4), layout="constrained")
+        colours = ("#d62728", "#1f77b4", "#2ca02c")
+        if xkey is None:  # no numeric sweep (one point, or a sweep of names): the probabilities as bars
+            w = 0.8 / max(npnt, 1)
+            for p in range(npnt):
+                pv = np.array([float(ds[f"p_{ev}"][p]) for ev in EVENTS])
+                lo = np.array([float(ds[f"p_{ev}_low"][p]) for ev in EVENTS])
+                hi = np.array([float(ds[f"p_{ev}_high"][p]) for ev in EVENTS])
+                pos = np.arange(len(EVENTS)) + (p - 0.5 * (npnt - 1)) * w
+                ax.bar(pos, pv, w * 0.9, yerr=[pv - lo, hi - pv], capsize=4, color=colours if npnt == 1 else None,
+                       alpha=0.8, label=label_of[p] if label_of[p] else None)
+                for xb, v, h in zip(pos, pv, hi, strict=True):
+                    ax.text(xb, min(h + 0.02, 0.97), f"{v:.2f}", ha="center", va="bottom", fontsize=7)
+            ax.set_xticks(np.arange(len(EVENTS)), [f"P({ev})" for ev in EVENTS])
+            if any(label_of):
+                ax.legend(fontsize=7)
         styles = ("o-", "s--", "^:", "d-.")
-        for g, group in enumerate(groups):
+        for g, group in enumerate(groups if xkey is not None else ()):
             sel = np.array([lab == group for lab in label_of])
             order = np.argsort(x[sel])
-            for j, (ev, c) in enumerate(zip(EVENTS, ("#d62728", "#1f77b4", "#2ca02c"), strict=True)):
+            for j, (ev, c) in enumerate(zip(EVENTS, colours, strict=True)):
                 p = np.asarray(ds[f"p_{ev}"][:], float)[sel][order]
                 lo = np.asarray(ds[f"p_{ev}_low"][:], float)[sel][order]
                 hi = np.asarray(ds[f"p_{ev}_high"][:], float)[sel][order]
@@ -90,10 +106,12 @@ def plot_ensemble(path, outdir) -> list[str]:
                 ax.errorbar(x[sel][order] + dx, p, yerr=[p - lo, hi - p], fmt=styles[g % len(styles)], color=c,
                             capsize=3, label=label)
         ax.set_ylim(-0.03, 1.03)
-        ax.set_xlabel(xlabel)
+        if xkey is not None:
+            ax.set_xlabel(xlabel)
+            ax.legend(fontsize=7)
         ax.set_ylabel("probability (95 % Wilson interval)")
-        ax.set_title(f"{ds.title}: {int(n.min())}-{int(n.max())} completed members per point", fontsize=8)
-        ax.legend(fontsize=7)
+        counts = f"{int(n.min())}" if n.min() == n.max() else f"{int(n.min())} to {int(n.max())}"
+        ax.set_title(textwrap.fill(f"{ds.title}: {counts} completed members per point", 75), fontsize=8)
         fig.savefig(out / "fragility.png", dpi=150)
         plt.close(fig)
         files.append(str(out / "fragility.png"))
@@ -112,7 +130,11 @@ def plot_ensemble(path, outdir) -> list[str]:
                            widths=0.5 * (float(gaps.min()) if len(gaps) else 1.0), manage_ticks=False)
                 for j in keep:
                     ax.plot(np.full(len(data[j]), x[j]), data[j], ".", color="#555555", alpha=0.6)
-            ax.set_xlabel(xlabel)
+            if xkey is None:  # the points by name (one point: its members)
+                ax.set_xticks(x, [label_of[p] or ("members" if npnt == 1 else f"point {p}") for p in range(npnt)])
+                ax.set_xlim(x.min() - 0.75, x.max() + 0.75)
+            else:
+                ax.set_xlabel(xlabel)
             ax.set_ylabel(label)
         fig.savefig(out / "peaks.png", dpi=150)
         plt.close(fig)

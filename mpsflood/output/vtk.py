@@ -75,12 +75,22 @@ def _write_vtp(poly, path: Path) -> None:
         raise OSError(f"VTK could not write {path}")
 
 
+def clean_digits(times) -> int:
+    """The fewest decimals (at most 9) that give every time within 1e-9 s of itself: the output interval's
+    precision (records every 0.1 s print as 0.3, not 0.30000000000000004)."""
+    for d in range(10):
+        if all(abs(round(float(t), d) - float(t)) <= 1e-9 * max(1.0, abs(float(t))) for t in times):
+            return d
+    return 12
+
+
 def _write_pvd(entries: list[tuple[float, str]], path: Path) -> None:
     """The collection file ParaView reads as a time series (a list of file names and times)."""
     root = ET.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
     coll = ET.SubElement(root, "Collection")
+    d = clean_digits([t for t, _ in entries])
     for t, name in entries:
-        ET.SubElement(coll, "DataSet", timestep=repr(float(t)), group="", part="0", file=name)
+        ET.SubElement(coll, "DataSet", timestep=repr(round(float(t), d)), group="", part="0", file=name)
     ET.indent(root)
     ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
 
