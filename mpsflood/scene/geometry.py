@@ -374,10 +374,11 @@ def solid_particles(polys, l0, wall_layers, dummy_layers, faces=None):
 
 
 def clear_of_solids(pts, polys, solid_pos=None, l0=None):
-    """Mask of the lattice points the water may take: outside every polygon (``in_union``) and, given the solid
-    particles, farther than l0 / 2 from each (a face off the fluid's lattice: the water row nearest it is kept
-    where it is at least half a spacing clear of the wall row, so between them there is l0 / 2 to 3 l0 / 2,
-    l0 on average; on the lattice, exactly l0 as before). Solid and water particles of the paper's scenes are
+    """Mask of the lattice points the water may take: outside every polygon (``in_union``; given l0, a point on
+    a face counts as the solid's) and, given the solid particles, farther than l0 / 2 from each. At a face off the
+    fluid's lattice the water row nearest it is the last one outside the face, so from it to the wall row
+    (l0 / 2 inside the face) there is more than l0 / 2 and at most 3 l0 / 2, l0 on average; on the lattice,
+    exactly l0 as before. Solid and water particles of the paper's scenes are
     points of one lattice, so no water particle comes closer than l0 to a solid particle and none is left a void
     (a rule by distance from the face would empty the lattice points beside a sloping face)."""
     keep = np.ones(len(pts), bool)
@@ -394,8 +395,12 @@ def clear_of_solids(pts, polys, solid_pos=None, l0=None):
             near_polys.append(allv)
     if near_any.any():
         sel = np.flatnonzero(near_any)
-        scale = 1e-6 * (l0 if l0 else max(float(np.ptp(np.vstack(near_polys))), 1.0) * 1e-3)
-        keep[sel[in_union(near_polys, pts[sel], scale)]] = False
+        eps = 1e-6 * (l0 if l0 else max(float(np.ptp(np.vstack(near_polys))), 1.0) * 1e-3)
+        out = in_union(near_polys, pts[sel], eps)
+        if l0:  # a lattice point on a face is the solid's (its wall row lies l0 / 2 inside)
+            for v in near_polys:
+                out |= boundary_distance(v, pts[sel]) <= eps
+        keep[sel[out]] = False
     if solid_pos is not None and len(solid_pos) and l0:
         from scipy.spatial import cKDTree
 
