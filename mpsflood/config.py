@@ -909,8 +909,9 @@ def _check_events(c: Section):
         return
     if ev.backwater_reach > deck.x0 + 1e-9:
         raise ConfigError("events.backwater_reach", f"got {ev.backwater_reach:g}; allowed: at most the distance from "
-                          f"the inflow line to the bridge's upstream face (scene.bridge.x or its parts) = "
-                          f"{deck.x0:g} m")
+                          "the inflow line to the bridge's upstream face, "
+                          + (f"scene.bridge.x = {deck.x0:g} m" if s.bridge.enabled and deck.x0 == s.bridge.x else
+                             f"x = {deck.x0:g} m (of its bridge_part solids)"))
     if ev.backwater_reach < c.output.station_dx - 1e-9:
         raise ConfigError("events.backwater_reach", f"got {ev.backwater_reach:g}; allowed: at least "
                           f"output.station_dx = {c.output.station_dx:g} m (one depth station)")

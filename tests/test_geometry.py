@@ -79,13 +79,14 @@ def _tank(extra, l0=0.04, end=3.0, h=1.0):
 
 
 def test_layers_follow_the_distance_from_the_boundary_and_the_water_fills_around():
-    """A triangle (corners of 50, 50 and 80 degrees): every solid lattice point within (wall + dummy layers) l0
+    """A triangle (corners of 49, 49 and 82 degrees; its base on a lattice line, so its lattice is the water's):
+    every solid lattice point within (wall + dummy layers) l0
     of the water
     (Euclidean: all a particle can see) is kept; wall particles are those within wall_layers chessboard steps
     of the water; no fluid particle lies inside the solid, none is closer than l0 to a solid particle, and the
     water fills every other lattice point of the tank (fluid count = lattice points of the water minus those in
     the triangle)."""
-    tri = '[[scene.solids]]\nname = "wedge"\npolygon = [[0.5, 0.3], [1.5, 0.3], [1.0, 0.9]]\n'
+    tri = '[[scene.solids]]\nname = "wedge"\npolygon = [[0.48, 0.32], [1.52, 0.32], [1.0, 0.92]]\n'
     cfg = _tank(tri)
     s = build(cfg)
     l0 = cfg.particles.l0

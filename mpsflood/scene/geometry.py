@@ -278,8 +278,9 @@ def lattice_offset(v, others, l0) -> tuple[float, float]:
     """The shift (fx, fy), in l0, of the solid's own lattice ((i + 1/2 + fx) l0, (j + 1/2 + fy) l0), so its wall
     rows lie at face + (k + 1/2) l0 from its lowest wet level face (a deck's soffit, a step's top) and its most
     upstream wet upright face (0, 0 for a solid whose faces lie on lattice lines). A face is wet where the
-    point l0 / 4 outside its middle is in no other solid. A solid without such a face uses its lowest and its
-    most upstream vertex."""
+    point l0 / 4 outside its middle is in no other solid. Without a wet level (upright) face the shift in y (x)
+    is 0: a sloping face is best built on the water's lattice, where no water point comes nearer than l0 to a
+    solid point and none is left a void."""
     v = np.asarray(v, float)
     fy = fx = None
     best_y = best_x = math.inf
@@ -292,11 +293,8 @@ def lattice_offset(v, others, l0) -> tuple[float, float]:
             best_y, fy = mid[1], _fraction(mid[1], l0)
         if ab[0] == 0 and mid[0] < best_x:
             best_x, fx = mid[0], _fraction(mid[0], l0)
-    if fy is None:
-        fy = _fraction(float(v[:, 1].min()), l0)
-    if fx is None:
-        fx = _fraction(float(v[:, 0].min()), l0)
-    return fx, fy
+    # no level (upright) wet face: the water's own lattice in y (x), which keeps sloping faces gap-free
+    return (0.0 if fx is None else fx), (0.0 if fy is None else fy)
 
 
 def solid_layout(polys, l0, wall_layers, dummy_layers, faces=None):
@@ -374,8 +372,9 @@ def solid_particles(polys, l0, wall_layers, dummy_layers, faces=None):
 
 
 def clear_of_solids(pts, polys, solid_pos=None, l0=None):
-    """Mask of the lattice points the water may take: outside every polygon (``in_union``; given l0, a point on
-    a face counts as the solid's) and, given the solid particles, farther than l0 / 2 from each. At a face off the
+    """Mask of the lattice points the water may take: outside every polygon (``in_union``; a point on a face
+    counts as the solid's where a solid particle is nearer than l0) and, given the solid particles, farther than
+    l0 / 2 from each. At a face off the
     fluid's lattice the water row nearest it is the last one outside the face, so from it to the wall row
     (l0 / 2 inside the face) there is more than l0 / 2 and at most 3 l0 / 2, l0 on average; on the lattice,
     exactly l0 as before. Solid and water particles of the paper's scenes are
@@ -397,9 +396,19 @@ def clear_of_solids(pts, polys, solid_pos=None, l0=None):
         sel = np.flatnonzero(near_any)
         eps = 1e-6 * (l0 if l0 else max(float(np.ptp(np.vstack(near_polys))), 1.0) * 1e-3)
         out = in_union(near_polys, pts[sel], eps)
-        if l0:  # a lattice point on a face is the solid's (its wall row lies l0 / 2 inside)
+        if l0 and solid_pos is not None and len(solid_pos):
+            # a point on a face is the solid's where a solid particle is nearer than l0 (an upright or level face
+            # off the water's lattice: its wall row lies l0 / 2 inside); it stays water where the solid's points
+            # are lattice neighbours (a sloping face through lattice points)
+            on = np.zeros(len(sel), bool)
             for v in near_polys:
-                out |= boundary_distance(v, pts[sel]) <= eps
+                on |= boundary_distance(v, pts[sel]) <= eps
+            on &= ~out
+            if on.any():
+                from scipy.spatial import cKDTree
+
+                d, _ = cKDTree(solid_pos).query(pts[sel[on]], k=1, distance_upper_bound=2 * l0)
+                out[np.flatnonzero(on)[d < l0 * (1 - 1e-6)]] = True
         keep[sel[out]] = False
     if solid_pos is not None and len(solid_pos) and l0:
         from scipy.spatial import cKDTree
