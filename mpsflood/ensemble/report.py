@@ -88,6 +88,7 @@ def plot_ensemble(path, outdir) -> list[str]:
                 pos = np.arange(len(EVENTS)) + (p - 0.5 * (npnt - 1)) * w
                 ax.bar(pos, pv, w * 0.9, yerr=[pv - lo, hi - pv], capsize=4, color=colours if npnt == 1 else None,
                        alpha=0.8, label=label_of[p] if label_of[p] else None)
+                ax.plot(pos, pv, "o", color="black", markersize=4)  # visible at 0 too
                 for xb, v, h in zip(pos, pv, hi, strict=True):
                     ax.text(xb, min(h + 0.02, 0.97), f"{v:.2f}", ha="center", va="bottom", fontsize=7)
             ax.set_xticks(np.arange(len(EVENTS)), [f"P({ev})" for ev in EVENTS])
