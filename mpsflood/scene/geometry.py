@@ -97,6 +97,7 @@ def in_union(polys, pts, eps) -> np.ndarray:
     solids meet (every one of four diagonal probes ``eps`` away strictly inside some polygon), so two solids that
     touch or overlap are one solid with no slot along their seam."""
     pts = np.asarray(pts, float)
+    polys = [np.asarray(v, float) for v in polys]
     res = np.zeros(len(pts), bool)
     for v in polys:
         res |= inside(v, pts)
@@ -104,8 +105,12 @@ def in_union(polys, pts, eps) -> np.ndarray:
     if len(rest) == 0 or len(polys) < 2:
         return res
     on = np.zeros(len(rest), bool)
+    q = pts[rest]
     for v in polys:
-        on |= boundary_distance(v, pts[rest]) <= eps
+        lo, hi = v.min(axis=0) - eps, v.max(axis=0) + eps
+        box = np.flatnonzero((q[:, 0] >= lo[0]) & (q[:, 0] <= hi[0]) & (q[:, 1] >= lo[1]) & (q[:, 1] <= hi[1]))
+        if len(box):
+            on[box[boundary_distance(v, q[box]) <= eps]] = True
     cand = rest[on]
     if len(cand) == 0:
         return res
