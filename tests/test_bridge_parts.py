@@ -308,3 +308,26 @@ def test_pvd_times_are_clean():
 
     assert clean_digits([0.0, 0.1, 0.30000000000000004]) == 1
     assert round(0.30000000000000004, clean_digits([0.30000000000000004, 0.05])) == 0.3
+
+
+def test_one_point_ensemble_plots_its_probabilities_as_bars(tmp_path):
+    """An ensemble without a sweep: fragility.png shows P(jam), P(blocked), P(overtopped) with their intervals as
+    bars (before: against a meaningless 'grid point' axis from -0.01 to 0.01), peaks.png its members."""
+    pytest.importorskip("distributed")
+    from PIL import Image
+
+    from .helpers import ROOT
+    from .test_cli import mpsflood
+
+    text = (ROOT / "tests" / "data" / "ensemble_tiny.toml").read_text()
+    text = text[:text.index('[[ensemble.vary]]\nkey = "time.dt_min"')]
+    cfg = tmp_path / "one.toml"
+    cfg.write_text(text)
+    r = mpsflood("ensemble", str(cfg), "-o", str(tmp_path / "e"), "--workers", "1", "--no-progress", "--set",
+                 "time.end=0.2")
+    assert r.returncode == 0, r.stderr
+    r = mpsflood("plot", str(tmp_path / "e" / "ensemble.nc"), "-o", str(tmp_path / "p"))
+    assert r.returncode == 0, r.stderr
+    for name in ("fragility.png", "peaks.png"):
+        with Image.open(tmp_path / "p" / name) as im:
+            assert im.size[0] > 500 and im.size[1] > 300
