@@ -274,9 +274,9 @@ def layer_depth(solid, n_layers):
 
 
 def _fraction(c, l0) -> float:
-    """Where c falls between lattice lines, as a fraction of l0 in [0, 1) (0 within 1e-9 of a line)."""
+    """Where c falls between lattice lines, as a fraction of l0 in [0, 1) (0 within 1e-6 of a line)."""
     f = c / l0 - math.floor(c / l0 + 1e-9)
-    return 0.0 if f < 1e-9 or f > 1 - 1e-9 else f
+    return 0.0 if f < 1e-6 or f > 1 - 1e-6 else f
 
 
 def lattice_offset(v, others, l0) -> tuple[float, float]:
@@ -319,9 +319,11 @@ def solid_layout(polys, l0, wall_layers, dummy_layers, faces=None):
     faces = faces or [None] * len(polys)
     offs = [lattice_offset(v, [w for w in polys if w is not v], l0) if f is None
             else (_fraction(f[0], l0), _fraction(f[1], l0)) for v, f in zip(polys, faces)]
-    groups = {}
+    groups, exact = {}, {}  # solids whose shifts agree to 1e-6 l0 share one lattice (1.05 and 41.35 m at 0.1 m)
     for i, o in enumerate(offs):
-        groups.setdefault(o, []).append(i)
+        key = (round(o[0], 6), round(o[1], 6))
+        groups.setdefault(key, []).append(i)
+        exact.setdefault(key, o)
     order = sorted(groups, key=lambda o: (o != (0.0, 0.0), min(groups[o])))
     eps = 1e-6 * l0
     out_pos, out_kind, out_owner = [], [], []
@@ -330,7 +332,7 @@ def solid_layout(polys, l0, wall_layers, dummy_layers, faces=None):
         members = groups[o]
         allv = np.vstack([polys[i] for i in members])
         m = (nl + 2) * l0
-        fx, fy = o
+        fx, fy = exact[o]
         xs, ys = lattice(allv[:, 0].min() - m - fx * l0, allv[:, 0].max() + m - fx * l0,
                          allv[:, 1].min() - m - fy * l0, allv[:, 1].max() + m - fy * l0, l0)
         xs, ys = xs + fx * l0, ys + fy * l0
