@@ -119,6 +119,9 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
                         f"(n_escaped in {out}; escapes.action = 'fail' stops the run instead)")
     if outcomes is not None:
         messages.append(f"outcomes: {outcomes.summary()}")
+    from .scene.report import lines as scene_lines  # built faces off the config's values, a run too short
+
+    messages += scene_lines(cfg, sim.scene, with_timbers=False)
     return RunResult(str(out), summ.status, code, m.t, writer.n, summ, outcomes, messages=messages)
 
 

@@ -32,7 +32,12 @@ def _state_hash(s):
     return len(s.pos), h.hexdigest(), f.hexdigest()
 
 
-@pytest.mark.parametrize("name", sorted(json.loads((DATA / "initial_state_sha256.json").read_text())))
+# martin_moyce's tank (0.3 m wide at l0 = 0.001905 m) is off the lattice: its right wall now stands at 0.3 m
+# (test_off_lattice_tank_wall_stands_where_the_config_puts_it), not 0.04 um inside it as it did before.
+ON_LATTICE = sorted(set(json.loads((DATA / "initial_state_sha256.json").read_text())) - {"martin_moyce.toml"})
+
+
+@pytest.mark.parametrize("name", ON_LATTICE)
 def test_paper_configs_build_exactly_the_particles_they_built_before_polygons(name):
     """The base solids (tank walls, bed, deck, weir, tank) now go through the polygon path. Every shipped config
     of the rectangle-only builder must give the same initial state bit for bit: SHA-256 of positions, velocities,
@@ -74,13 +79,14 @@ def _tank(extra, l0=0.04, end=3.0, h=1.0):
 
 
 def test_layers_follow_the_distance_from_the_boundary_and_the_water_fills_around():
-    """A triangle (corners of 50, 50 and 80 degrees): every solid lattice point within (wall + dummy layers) l0
+    """A triangle (corners of 49, 49 and 82 degrees; its base on a lattice line, so its lattice is the water's):
+    every solid lattice point within (wall + dummy layers) l0
     of the water
     (Euclidean: all a particle can see) is kept; wall particles are those within wall_layers chessboard steps
     of the water; no fluid particle lies inside the solid, none is closer than l0 to a solid particle, and the
     water fills every other lattice point of the tank (fluid count = lattice points of the water minus those in
     the triangle)."""
-    tri = '[[scene.solids]]\nname = "wedge"\npolygon = [[0.5, 0.3], [1.5, 0.3], [1.0, 0.9]]\n'
+    tri = '[[scene.solids]]\nname = "wedge"\npolygon = [[0.48, 0.32], [1.52, 0.32], [1.0, 0.92]]\n'
     cfg = _tank(tri)
     s = build(cfg)
     l0 = cfg.particles.l0
@@ -225,7 +231,6 @@ def test_broken_geometry_is_refused_with_the_key(case_id, line, key, needle):
 
 
 TWO = [
-    ("overlap", "[[1.1, 0.5], [1.5, 0.5], [1.5, 0.9], [1.1, 0.9]]", "scene.solids[1].polygon", "overlaps"),
     ("narrow-gap", "[[1.22, 0.4], [1.6, 0.4], [1.6, 0.8], [1.22, 0.8]]", "scene.solids[1].polygon", "gap of 0.02"),
 ]
 

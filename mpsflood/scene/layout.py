@@ -11,6 +11,11 @@ def tank_rects(cfg) -> list:
     return [(-th, 0.0, -th, t.height), (t.width, t.width + th, -th, t.height), (-th, t.width + th, -th, 0.0)]
 
 
+def tank_faces(cfg) -> list:
+    """The faces (x, y) the tank's walls and floor are laid from: the inside faces (x = 0, width; y = 0)."""
+    return [(0.0, 0.0), (cfg.scene.tank.width, 0.0), (0.0, 0.0)]
+
+
 def channel_layout(cfg) -> dict:
     """The channel's base solids as rectangles (x0, x1, y0, y1), m, and the extents the builder needs."""
     l0 = cfg.particles.l0
@@ -21,9 +26,10 @@ def channel_layout(cfg) -> dict:
     th = (nl + 1) * l0
     reach = (max(cfg.kernel.re_n, cfg.kernel.re_lap, cfg.kernel.re_grad) + 2.0) * l0
     x_up = -(reach + 2 * l0) if s.inflow.enabled else 0.0
-    rects = []
+    rects, faces = [], []  # faces: the (x, y) each rectangle's lattice is laid from (geometry.solid_layout)
     if not s.inflow.enabled:  # a closed upstream end wall instead of the soluble wall
         rects.append((-th, 0.0, -th, ch.wall_height))
+        faces.append((0.0, 0.0))
         x_up = -th
     o = s.outflow
     weir_len = max(5 * l0, 0.5)
@@ -37,10 +43,12 @@ def channel_layout(cfg) -> dict:
             (x_tank0, x_tank1, -o.tank_depth - th, -o.tank_depth),  # tank floor
             (x_tank1, x_tank1 + th, -o.tank_depth - th, o.weir_height + 1.0),  # tank end wall
         ]
+        faces += [(0.0, 0.0), (L, o.weir_height), (x_tank0, -o.tank_depth), (x_tank1, -o.tank_depth)]
         x_end = x_tank1 + th
         ymin = -o.tank_depth - th
     else:
         rects += [(x_up, L, -th, 0.0), (L, L + th, -th, ch.wall_height)]
+        faces += [(0.0, 0.0), (L, 0.0)]
         x_end = L + th
         ymin = -th
     bridge_rect = None
@@ -48,7 +56,8 @@ def channel_layout(cfg) -> dict:
         b = s.bridge
         bridge_rect = (b.x, b.x + b.length, b.clearance, b.clearance + b.thickness)
         rects.append(bridge_rect)
-    return {"rects": rects, "reach": reach, "x_up": x_up, "weir_len": weir_len, "x_tank0": x_tank0,
+        faces.append((b.x, b.clearance))  # the deck's upstream face and soffit where the config puts them
+    return {"rects": rects, "faces": faces, "reach": reach, "x_up": x_up, "weir_len": weir_len, "x_tank0": x_tank0,
             "x_tank1": x_tank1, "x_end": x_end, "ymin": ymin, "bridge": bridge_rect}
 
 
