@@ -107,6 +107,8 @@ def check(config_path, overrides):
         click.echo(f"  timbers      {len(scene.bodies)} ({sizes} particles)")
     from .physics.step import Model, water_depth
 
+    if cfg.scene.dimension == 3:
+        from .physics.step3d import Model3D as Model
     m = Model(cfg, scene)
     click.echo(f"  n0 = {m.n0:.4f}, lambda = {m.lam / m.l0 ** 2:.4f} l0^2, first dt = {m.stable_dt():.4g} s, "
                f"end = {cfg.time.end:g} s")

@@ -144,6 +144,27 @@ SOLID_SCHEMA = {
     "force": B(False, "write the pressure force on the solid per metre of width, <name>_force_x/_y (N/m)"),
 }
 
+BOX_SCHEMA = {  # one [[scene.boxes]] entry: an axis-aligned solid box of a 3-D scene (scene/tank3d.py)
+    "name": S("", doc="name of the box (free text)"),
+    "x": Field(None, RANGE, "m", -1e4, 1e4, doc="[x0, x1] of the box, along the tank"),
+    "y": Field(None, RANGE, "m", -1e4, 1e4, doc="[y0, y1] of the box, height (the tank floor at y = 0)"),
+    "z": Field(None, RANGE, "m", -1e4, 1e4, doc="[z0, z1] of the box, across the tank"),
+}
+
+PROBE_SCHEMA = {  # one [[output.probes]] entry (3-D scenes): a time series written at output.probe_interval
+    "name": S(None, doc="name of the probe (letters, digits, _; unique): the series probe_<name> of the output"),
+    "type": S("pressure", ("pressure", "gauge"), "'pressure': the pressure at the point (x, y, z) (Pa); 'gauge': "
+              "the water height above the floor on the vertical line through (x, z) (m)"),
+    "x": F(None, units="m", doc="x of the point or of the gauge's line"),
+    "y": F(None, units="m", doc="y (height) of a pressure probe's point"),
+    "z": F(None, units="m", doc="z (across) of the point or of the gauge's line"),
+    "radius": F(None, 0.0, 100.0, "l0", "pressure: the w-weighted mean over the fluid and wall particles within "
+                "this radius of the point (default kernel.re_n); gauge: the fluid particles within this horizontal "
+                "distance of the line (default 1.5)", lo_open=True),
+    "method": S("top", ("top", "volume"), "gauge: the height of the top fluid particle (its centre + l0 / 2), or "
+                "the fluid volume within radius over the disk's area"),
+}
+
 SCHEMA: dict[str, Any] = {
     "title": S("mpsflood run", doc="free text"),
     "particles": {
@@ -294,6 +315,9 @@ SCHEMA: dict[str, Any] = {
         "compress": B(True, "zlib-compress the per-particle fields (lossless): on sg07 a third of the size for "
                       "2 ms more per record (0.3 % of the run); false writes them raw"),
         "complevel": I(1, 1, 9, "1", "zlib level of output.compress (1 fastest; 9 is 4x slower and 3 % smaller)"),
+        "probes": [PROBE_SCHEMA],
+        "probe_interval": F(0.0, 0.0, 1e6, "s", "simulated time between probe samples (0: every step; impacts "
+                            "last milliseconds)"),
         "checkpoint_every": I(10, 1, 1000000, "records", "write the checkpoint a resume starts from at every this "
                               "many output records (record 0 included); the neighbour list, AMG hierarchy and warm "
                               "start are rebuilt there, so a resumed run continues bit for bit. 1: at every record "
@@ -323,12 +347,24 @@ SCHEMA: dict[str, Any] = {
     },
     "scene": {
         "type": S("tank", ("tank", "channel"), "scene builder"),
+        "dimension": I(2, 2, 3, "", "space dimensions: 2 (the x-y plane) or 3 (x along, y up, z across; a tank "
+                       "scene with [scene.tank3d] and [[scene.boxes]])"),
         "tank": {
             "width": F(0.584, 0.0, 1e4, "m", "inner tank width", lo_open=True),
             "height": F(0.584, 0.0, 1e4, "m", "inner tank height", lo_open=True),
             "fluid_width": F(0.146, 0.0, 1e4, "m", "fluid column width (from the left wall)", lo_open=True),
             "fluid_height": F(0.292, 0.0, 1e4, "m", "fluid column height", lo_open=True),
         },
+        "tank3d": {  # scene.dimension = 3: the tank's third extent and the water column's place
+            "span": F(1.0, 0.0, 1e4, "m", "inner tank extent across (z)", lo_open=True),
+            "fluid_x": F(0.0, 0.0, 1e4, "m", "x of the water column's near end (it runs to fluid_x + "
+                         "scene.tank.fluid_width)"),
+            "fluid_span": F(None, 0.0, 1e4, "m", "extent of the water column across, from z = 0 (default: the "
+                            "whole span)", lo_open=True),
+            "open_top": B(True, "no lid: particles that leave over the top of the walls (scene.tank.height) are "
+                          "removed and counted (n_removed); false: a lid at scene.tank.height"),
+        },
+        "boxes": [BOX_SCHEMA],
         "channel": {
             "length": F(60.0, 1.0, 1e4, "m", "channel length from the inflow line to the weir"),
             "depth": F(1.0, 0.05, 100.0, "m", "initial and inflow depth"),
@@ -787,6 +823,10 @@ def _cross_check(c: Section):
         x_lo, x_hi, bridge = 0.0, s.tank.width, None
     else:
         x_lo, x_hi, bridge = 0.0, s.channel.length, s.bridge
+    if s.dimension == 3 or s.boxes or c.output.probes:
+        from .scene.tank3d import check_3d  # 3-D scenes: their own geometry and the options they support
+
+        check_3d(c)
     _check_timbers(s, l0, x_lo, x_hi, bridge)
     if s.solids:
         from .scene.checks import check_solids  # numpy: only for scenes that draw solids

@@ -54,6 +54,15 @@ def configure_threads():
 
 
 class Simulation:
+    _after_step = None  # a callable run after every step's checks (the 3-D probes), or None
+
+    def __new__(cls, cfg, *args, **kwargs):
+        if cls is Simulation and cfg.scene.dimension == 3:  # a 3-D scene runs the 3-D model (simulation3d)
+            from .simulation3d import Simulation3D
+
+            cls = Simulation3D
+        return super().__new__(cls)
+
     def __init__(self, cfg, progress: bool = False, log=None):
         from .physics.step import Model
         from .scene import build
@@ -239,6 +248,8 @@ class Simulation:
                     summ.compile_wall = time.perf_counter() - ts
                 summ.particle_steps += m.n_active if m.steps > 1 else 0
                 self.check(dt)
+                if self._after_step is not None:
+                    self._after_step()
                 if m.t >= target - 1e-12:
                     m.t = target
                     # a checkpoint on the grid of output.checkpoint_every records; the caches are rebuilt there only

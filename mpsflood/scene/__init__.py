@@ -95,6 +95,10 @@ def gravity_vector(g: float, slope: float) -> tuple[float, float]:
 
 
 def build(cfg) -> Scene:
+    if cfg.scene.dimension == 3:
+        from .tank3d import build_tank3d
+
+        return build_tank3d(cfg)
     if cfg.scene.type == "tank":
         return build_tank(cfg)
     return build_channel(cfg)

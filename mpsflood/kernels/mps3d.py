@@ -1,0 +1,448 @@
+"""MPS particle interaction kernels in three dimensions (Koshizuka & Oka 1996; mps_methods.md section 7).
+
+The 3-D twins of the pair kernels of :mod:`.mps` (which stay two-dimensional, so the 2-D path is untouched):
+the same weight w(r) = max(re/r - 1, 0), the same operators with d = 3, (N, 3) float64 positions and velocities
+(x along, y up, z across), int8 kinds and the CSR neighbour list of :mod:`.neighbours3d`. The kernels that do
+not read coordinates (surface flags, row numbering, the PPE's compaction, the pressure scatter, the warm start)
+are the 2-D module's own. Outputs come last; nothing is allocated in a pair loop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
+from .jit import CHUNKS, chunk_lo, jit, pjit, prange, spread
+
+_TINY = 1e-24
+
+
+@jit
+def lattice_constants3d(re_n, re_lap, re_grad):
+    """n0 for each radius and lambda for the Laplacian, on the initial cubic lattice with spacing 1 (itself
+    excluded). Returns (n0_n, n0_lap, lambda_lap, n0_grad, count0_n), lambda in units of l0^2."""
+    m = int(max(re_n, re_lap, re_grad)) + 2
+    n0n = 0.0
+    n0l = 0.0
+    n0g = 0.0
+    lam = 0.0
+    cnt = 0
+    for ix in range(-m, m + 1):
+        for iy in range(-m, m + 1):
+            for iz in range(-m, m + 1):
+                if ix == 0 and iy == 0 and iz == 0:
+                    continue
+                r = np.sqrt(ix * ix + iy * iy + iz * iz)
+                if r < re_n:
+                    n0n += re_n / r - 1.0
+                    cnt += 1
+                if r < re_lap:
+                    w = re_lap / r - 1.0
+                    n0l += w
+                    lam += w * r * r
+                if r < re_grad:
+                    n0g += re_grad / r - 1.0
+    return n0n, n0l, lam / n0l, n0g, cnt
+
+
+@pjit
+def number_density3d(pos, start, nbr, re, n_out, count_out):
+    """n_i = sum_j w(r_ij) (seed eq. 7) and the count of neighbours within re."""
+    npart = pos.shape[0]
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            s = 0.0
+            c = 0
+            xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                rx = pos[j, 0] - xi
+                ry = pos[j, 1] - yi
+                rz = pos[j, 2] - zi
+                r = np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY))
+                s += max(re / r - 1.0, 0.0)
+                c += r < re
+            n_out[i] = s
+            count_out[i] = c
+
+
+@pjit
+def viscosity_gravity3d(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, gz, dt, vel_out):
+    """u* = u + dt (nu lap u + g) for fluid and timber particles (seed eq. 4), ``coef`` = 2 d nu / (lambda n0)
+    with d = 3; walls and dummies keep their velocity, dummies do not enter the sum."""
+    npart = pos.shape[0]
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
+                vel_out[i, 0] = vel[i, 0]
+                vel_out[i, 1] = vel[i, 1]
+                vel_out[i, 2] = vel[i, 2]
+                continue
+            lx = 0.0
+            ly = 0.0
+            lz = 0.0
+            xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            ui, vi, wi = vel[i, 0], vel[i, 1], vel[i, 2]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == DUMMY:
+                    continue
+                rx = pos[j, 0] - xi
+                ry = pos[j, 1] - yi
+                rz = pos[j, 2] - zi
+                r = np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY))
+                w = max(re_lap / r - 1.0, 0.0)
+                lx += (vel[j, 0] - ui) * w
+                ly += (vel[j, 1] - vi) * w
+                lz += (vel[j, 2] - wi) * w
+            vel_out[i, 0] = ui + dt * (coef * lx + gx)
+            vel_out[i, 1] = vi + dt * (coef * ly + gy)
+            vel_out[i, 2] = wi + dt * (coef * lz + gz)
+
+
+@pjit
+def collision3d(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out, dx_out):
+    """Pairwise collisions with overlap separation, as :func:`.mps.collision` in 3-D: for mobile i and j closer
+    than ``dist`` that approach, the impulse (1 + e) m_j / (m_i + m_j) (u_ij . n) n; i moves back by
+    m_j / (m_i + m_j) of the overlap. Particles of the same body are skipped."""
+    npart = pos.shape[0]
+    d2 = dist * dist
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            for a in range(3):
+                dv_out[i, a] = 0.0
+                dx_out[i, a] = 0.0
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
+                continue
+            bx = 0.0
+            by = 0.0
+            bz = 0.0
+            sx = 0.0
+            sy = 0.0
+            sz = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                rz = pos[j, 2] - pos[i, 2]
+                r2 = rx * rx + ry * ry + rz * rz
+                if r2 >= d2:
+                    continue
+                if body[i] >= 0 and body[i] == body[j]:
+                    continue
+                kj = kind[j]
+                if kj == REMOVED:
+                    continue
+                r = np.sqrt(max(r2, _TINY))
+                nx = rx / r
+                ny = ry / r
+                nz = rz / r
+                if kj == FLUID or kj == TIMBER:
+                    f = rho_i[j] / (rho_i[i] + rho_i[j])
+                else:
+                    f = 1.0
+                sx -= f * (dist - r) * nx
+                sy -= f * (dist - r) * ny
+                sz -= f * (dist - r) * nz
+                vn = (vel[j, 0] - vel[i, 0]) * nx + (vel[j, 1] - vel[i, 1]) * ny + (vel[j, 2] - vel[i, 2]) * nz
+                if vn < 0.0:
+                    c = (1.0 + restitution) * f * vn
+                    bx += c * nx
+                    by += c * ny
+                    bz += c * nz
+            dv_out[i, 0] = bx
+            dv_out[i, 1] = by
+            dv_out[i, 2] = bz
+            dx_out[i, 0] = sx
+            dx_out[i, 1] = sy
+            dx_out[i, 2] = sz
+
+
+@jit
+def ppe_unknown_flags3d(pos, kind, surface, start, nbr, re_lap, unk_out):
+    """The pressure unknowns (as :func:`.mps.ppe_unknown_flags`): non-surface fluid and timber particles, and
+    non-surface wall particles with a fluid or timber neighbour within ``re_lap``; returns their count."""
+    npart = pos.shape[0]
+    re2 = re_lap * re_lap
+    m = 0
+    for i in range(npart):
+        ki = kind[i]
+        u = False
+        if not surface[i]:
+            if ki == FLUID or ki == TIMBER:
+                u = True
+            elif ki == WALL or ki == INFLOW:
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == FLUID or kj == TIMBER:
+                        rx = pos[j, 0] - pos[i, 0]
+                        ry = pos[j, 1] - pos[i, 1]
+                        rz = pos[j, 2] - pos[i, 2]
+                        if rx * rx + ry * ry + rz * rz < re2:
+                            u = True
+                            break
+        unk_out[i] = u
+        m += u
+    return m
+
+
+@pjit
+def ppe_rows3d(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident, buf_idx, buf_dat, counts):
+    """Rows of the pressure Poisson matrix (seed eq. 8) with the standard Laplacian in 3-D: row of unknown i is
+    sum_j c_ij (p_i - p_j) + diag_add p_i, c_ij = a w(r), a = 2 d / (lambda n0 rho), d = 3. Layout, surface
+    neighbours, dummies and identity rows as :func:`.mps.ppe_rows` (compacted by :func:`.mps.ppe_compact`)."""
+    npart = pos.shape[0]
+    re2 = re_lap * re_lap
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            row = row_of[i]
+            if row < 0:
+                continue
+            p0 = start[i] + i
+            if not unk[i]:
+                buf_idx[p0] = row
+                buf_dat[p0] = diag_ident
+                counts[row] = 1
+                continue
+            q = p0 + 1
+            diag = diag_add
+            xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                rx = pos[j, 0] - xi
+                ry = pos[j, 1] - yi
+                rz = pos[j, 2] - zi
+                r2 = max(rx * rx + ry * ry + rz * rz, _TINY)
+                if r2 >= re2:
+                    continue
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                c = a * (re_lap / np.sqrt(r2) - 1.0)
+                diag += c
+                buf_idx[q] = row_of[j]
+                buf_dat[q] = -c
+                q += unk[j]
+            buf_idx[p0] = row
+            buf_dat[p0] = diag
+            counts[row] = q - p0
+
+
+@pjit
+def pressure_gradient_standard3d(pos, kind, p, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+    """Seed eq. 3 in 3-D, one pass: du_i = -(dt / rho_i) (d / n0) sum_j (p_j - p^_i) r_ij w(r) / r^2, p^_i the
+    minimum of p over i and its non-dummy neighbours inside re (``coef`` = d / n0, d = 3)."""
+    npart = pos.shape[0]
+    re2 = re_grad * re_grad
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            du_out[i, 0] = 0.0
+            du_out[i, 1] = 0.0
+            du_out[i, 2] = 0.0
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
+                continue
+            m = p[i]
+            ax = 0.0
+            ay = 0.0
+            az = 0.0
+            ex = 0.0
+            ey = 0.0
+            ez = 0.0
+            xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - xi
+                ry = pos[j, 1] - yi
+                rz = pos[j, 2] - zi
+                r2 = max(rx * rx + ry * ry + rz * rz, _TINY)
+                pj = p[j]
+                m = min(m, pj if r2 < re2 else m)
+                f = max(re_grad / np.sqrt(r2) - 1.0, 0.0) / r2
+                ax += pj * f * rx
+                ay += pj * f * ry
+                az += pj * f * rz
+                ex += f * rx
+                ey += f * ry
+                ez += f * rz
+            c = -dt * inv_rho[i] * coef
+            du_out[i, 0] = c * (ax - m * ex)
+            du_out[i, 1] = c * (ay - m * ey)
+            du_out[i, 2] = c * (az - m * ez)
+
+
+@pjit
+def divergence3d(pos, vel, kind, start, nbr, re, coef, out):
+    """(div u)_i = (d / n0) sum_j (u_ij . r_ij / r^2) w(r), dummies left out (``coef`` = d / n0)."""
+    npart = pos.shape[0]
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            s = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                rz = pos[j, 2] - pos[i, 2]
+                r2 = max(rx * rx + ry * ry + rz * rz, _TINY)
+                w = max(re / np.sqrt(r2) - 1.0, 0.0)
+                s += ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry
+                      + (vel[j, 2] - vel[i, 2]) * rz) * w / r2
+            out[i] = coef * s
+
+
+@jit
+def advance_mobile3d(pos, vel, kind, dt):
+    """r += dt u for the fluid and timber particles."""
+    for i in range(pos.shape[0]):
+        ki = kind[i]
+        if ki == FLUID or ki == TIMBER:
+            pos[i, 0] += dt * vel[i, 0]
+            pos[i, 1] += dt * vel[i, 1]
+            pos[i, 2] += dt * vel[i, 2]
+
+
+@jit
+def apply_correction3d(pos, vel, vstar, du, dt):
+    """u = u* + du, r += dt du."""
+    for i in range(pos.shape[0]):
+        for a in range(3):
+            vel[i, a] = vstar[i, a] + du[i, a]
+            pos[i, a] += dt * du[i, a]
+
+
+@jit
+def apply_collision3d(pos, vstar, dv, dx, dt, separate):
+    """u* += dv, r += dt dv (+ dx when overlaps are separated)."""
+    for i in range(pos.shape[0]):
+        for a in range(3):
+            vstar[i, a] += dv[i, a]
+            pos[i, a] += dt * dv[i, a]
+            if separate:
+                pos[i, a] += dx[i, a]
+
+
+@jit
+def max_speed3d(vel, kind):
+    """Largest speed of the fluid and timber particles."""
+    m = 0.0
+    for i in range(vel.shape[0]):
+        ki = kind[i]
+        s = 0.0
+        if ki == FLUID or ki == TIMBER:
+            s = vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1] + vel[i, 2] * vel[i, 2]
+        m = max(m, s)
+    return np.sqrt(m)
+
+
+@jit
+def mobile_health3d(pos, vel, kind, n_star, x0, x1, y0, z0, z1):
+    """One pass over the fluid and timber particles: (a position or velocity not finite, a particle outside
+    x0 < x < x1, y > y0, z0 < z < z1, the largest n*)."""
+    bad = False
+    out = False
+    nmax = 0.0
+    for i in range(pos.shape[0]):
+        ki = kind[i]
+        if ki != FLUID and ki != TIMBER:
+            continue
+        x = pos[i, 0]
+        y = pos[i, 1]
+        z = pos[i, 2]
+        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z) and np.isfinite(vel[i, 0])
+                and np.isfinite(vel[i, 1]) and np.isfinite(vel[i, 2])):
+            bad = True
+        if x < x0 or x > x1 or y < y0 or z < z0 or z > z1:
+            out = True
+        if n_star[i] > nmax:
+            nmax = n_star[i]
+    return bad, out, nmax
+
+
+@jit
+def probe_pressure3d(pos, kind, p, points, radius, out):
+    """Pressure at each point (x, y, z) of ``points``: the w-weighted mean, w = radius / r - 1, of the pressure
+    of the fluid and wall particles within ``radius`` of it (NaN when none is)."""
+    for q in range(points.shape[0]):
+        sw = 0.0
+        sp = 0.0
+        for i in range(pos.shape[0]):
+            ki = kind[i]
+            if ki != FLUID and ki != WALL:
+                continue
+            rx = pos[i, 0] - points[q, 0]
+            ry = pos[i, 1] - points[q, 1]
+            rz = pos[i, 2] - points[q, 2]
+            r = np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY))
+            if r < radius:
+                w = radius / r - 1.0
+                sw += w
+                sp += w * p[i]
+        out[q] = sp / sw if sw > 0.0 else np.nan
+
+
+@jit
+def gauge_height3d(pos, kind, gauges, radius, y_bed, l0, volume, out):
+    """Water height above ``y_bed`` at each vertical gauge (x, z) of ``gauges``, from the fluid particles whose
+    horizontal distance to the gauge's line is below ``radius``: with ``volume`` false the top one's centre plus
+    l0 / 2 (0 when there is none); with ``volume`` true their volume N l0^3 over the disk's area pi radius^2."""
+    for q in range(gauges.shape[0]):
+        top = -np.inf
+        cnt = 0
+        r2 = radius * radius
+        for i in range(pos.shape[0]):
+            if kind[i] != FLUID:
+                continue
+            rx = pos[i, 0] - gauges[q, 0]
+            rz = pos[i, 2] - gauges[q, 1]
+            if rx * rx + rz * rz < r2:
+                cnt += 1
+                top = max(top, pos[i, 1])
+        if volume:
+            out[q] = cnt * l0 * l0 * l0 / (np.pi * r2)
+        else:
+            out[q] = top + 0.5 * l0 - y_bed if cnt > 0 else 0.0
+
+
+@jit
+def near_fluid(kind, start, nbr, out):
+    """out[i]: wall particle i has a fluid or timber particle in its neighbour list."""
+    for i in range(kind.shape[0]):
+        u = False
+        if kind[i] == WALL:
+            for k in range(start[i], start[i + 1]):
+                kj = kind[nbr[k]]
+                if kj == FLUID or kj == TIMBER:
+                    u = True
+                    break
+        out[i] = u
+
+
+@jit
+def over_walls(pos, kind, x0, x1, top, z0, z1, out):
+    """Fluid particles above ``top`` and outside x0 < x < x1, z0 < z < z1 (gone over a wall) into ``out``;
+    returns their count."""
+    m = 0
+    for i in range(pos.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        x = pos[i, 0]
+        z = pos[i, 2]
+        if pos[i, 1] > top and (x < x0 or x > x1 or z < z0 or z > z1):
+            out[m] = i
+            m += 1
+    return m

@@ -1,0 +1,178 @@
+"""The NetCDF4 output of a 3-D run (``scene.dimension = 3``): the 2-D file's layout with ``z`` and ``w`` (across)
+and the probe series; 2-D files are written by :mod:`.netcdf`, unchanged.
+
+Dimensions: ``time`` (unlimited, the records), ``particle``, ``probe`` and ``probe_time`` (unlimited: the probes'
+samples, at every step or every ``output.probe_interval``, which is far denser than the records). Each probe is a
+variable ``probe_<name>`` over ``probe_time`` (Pa for a pressure point, m for a height gauge) with its position in
+attributes; ``probe_time`` holds the sample times. The full TOML is in ``config_toml``; ``dimension = 3``.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+
+os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
+
+import numpy as np
+
+from .. import __version__
+from .. import kinds as K
+from .netcdf import SERIES_VARS
+
+PARTICLE_VARS_3D = {
+    "x": ("m", "particle x (along the tank)"),
+    "y": ("m", "particle y (upward)"),
+    "z": ("m", "particle z (across the tank)"),
+    "u": ("m s-1", "particle x velocity"),
+    "v": ("m s-1", "particle y velocity"),
+    "w": ("m s-1", "particle z velocity"),
+    "p": ("Pa", "particle pressure"),
+}
+
+
+class Writer3D:
+    def __init__(self, path, cfg, scene, n_timbers: int = 0, write_particles: bool = True, mode: str = "w"):
+        import netCDF4
+
+        self.path = str(path)
+        self.write_particles = write_particles
+        if mode == "a":
+            self.ds = netCDF4.Dataset(self.path, "a")
+            self.n = len(self.ds.dimensions["time"])
+            self.np_ = len(self.ds.dimensions["probe_time"]) if "probe_time" in self.ds.dimensions else 0
+            return
+        ds = netCDF4.Dataset(self.path, "w", format="NETCDF4")
+        self.ds = ds
+        self.n = 0
+        self.np_ = 0
+        ds.Conventions = "CF-1.8"
+        ds.title = cfg.title
+        ds.source = f"mpsflood {__version__} (MPS, Koshizuka & Oka 1996; Gotoh, Sakai & Hayashi 2002)"
+        ds.history = f"{_dt.datetime.now(_dt.UTC).isoformat(timespec='seconds')} created"
+        ds.config_toml = cfg.text
+        ds.config_source = cfg.source
+        ds.l0 = cfg.particles.l0
+        ds.dimension = 3
+        ds.frame = "x along the tank, y up, z across"
+        ds.status = "running"
+        npart = len(scene.pos)
+        ds.createDimension("time", None)
+        ds.createDimension("particle", npart)
+        t = ds.createVariable("time", "f8", ("time",))
+        t.units = "s"
+        t.long_name = "simulated time"
+        t.standard_name = "time"
+        t.axis = "T"
+        pv = ds.createVariable("particle", "i4", ("particle",))
+        pv.units = "1"
+        pv.long_name = "particle index (0-based, fixed for the whole run)"
+        pv[:] = np.arange(npart, dtype=np.int32)
+        if write_particles:
+            out = cfg.output
+            comp = {"zlib": True, "complevel": int(out.complevel), "shuffle": True} if out.compress else {}
+            for name, (units, ln) in PARTICLE_VARS_3D.items():
+                v = ds.createVariable(name, "f4", ("time", "particle"), chunksizes=(1, npart), **comp)
+                v.units = units
+                v.long_name = ln
+            kv = ds.createVariable("kind", "i1", ("time", "particle"), chunksizes=(1, npart), **comp)
+            kv.units = "1"
+            kv.long_name = "particle kind"
+            names = K.NAMES[: K.DORMANT]
+            kv.flag_values = np.arange(len(names), dtype=np.int8)
+            kv.flag_meanings = " ".join(names)
+            bv = ds.createVariable("body", "i2", ("particle",))
+            bv.units = "1"
+            bv.long_name = "body number (0-based) of the particle, -1 for none"
+            bv[:] = scene.body
+        for name, (units, ln) in SERIES_VARS.items():
+            v = ds.createVariable(name, "f8" if name in ("dt", "ppe_residual") else "i8", ("time",))
+            v.units = units
+            v.long_name = ln
+        v = ds.createVariable("n_removed", "i8", ("time",))
+        v.units = "1"
+        v.long_name = "fluid particles removed after leaving over the top of the walls"
+        probes = cfg.output.probes
+        if probes:
+            ds.createDimension("probe", len(probes))
+            ds.createDimension("probe_time", None)
+            pt = ds.createVariable("probe_time", "f8", ("probe_time",))
+            pt.units = "s"
+            pt.long_name = "time of the probe samples"
+            for pb in probes:
+                v = ds.createVariable(f"probe_{pb.name}", "f8", ("probe_time",))
+                if pb.type == "pressure":
+                    v.units = "Pa"
+                    v.long_name = f"pressure at probe {pb.name} ({pb.x:g}, {pb.y:g}, {pb.z:g}) m"
+                    v.point = np.array([pb.x, pb.y, pb.z])
+                else:
+                    v.units = "m"
+                    v.long_name = f"water height above the floor at gauge {pb.name} (x = {pb.x:g}, z = {pb.z:g} m)"
+                    v.line = np.array([pb.x, pb.z])
+                    v.method = pb.method
+                v.probe_type = pb.type
+        ds.sync()
+
+    def write(self, rec: dict) -> None:
+        """One record (and the probe samples buffered since the last one), flushed."""
+        k = self.n
+        ds = self.ds
+        for name, val in rec.items():
+            if name == "probe_series" or name not in ds.variables:
+                continue
+            var = ds.variables[name]
+            if var.ndim == 1:
+                var[k] = val
+            else:
+                var[k, :] = val
+        ds.variables["time"][k] = rec["time"]
+        series = rec.get("probe_series")
+        if series is not None and len(series[0]):
+            t, vals = series
+            j0, j1 = self.np_, self.np_ + len(t)
+            ds.variables["probe_time"][j0:j1] = t
+            names = [n for n in ds.variables if n.startswith("probe_") and n != "probe_time"]
+            for q, name in enumerate(names):
+                ds.variables[name][j0:j1] = vals[:, q]
+            self.np_ = j1
+        self.n += 1
+        ds.sync()
+
+    def checkpoint(self, model, record_index: int) -> None:
+        """3-D runs keep no checkpoint yet (``--resume`` says so)."""
+
+    def truncate_to(self, n: int) -> None:
+        self.n = n
+
+    def set_attrs(self, **attrs) -> None:
+        for key, val in attrs.items():
+            setattr(self.ds, key, val)
+        self.ds.sync()
+
+    def close(self) -> None:
+        if self.ds is not None and self.ds.isopen():
+            self.ds.close()
+
+    def write_events(self, cfg):
+        """No outcome detectors for a tank."""
+        return None
+
+
+def read_probes(path_or_ds) -> dict:
+    """{"time": (k,), name: (k,) ...} of a 3-D run file's probes (names without the ``probe_`` prefix)."""
+    import netCDF4
+
+    own = not hasattr(path_or_ds, "variables")
+    ds = netCDF4.Dataset(str(path_or_ds), "r") if own else path_or_ds
+    try:
+        if "probe_time" not in ds.variables:
+            return {}
+        out = {"time": np.asarray(ds["probe_time"][:], float)}
+        for name, var in ds.variables.items():
+            if name.startswith("probe_") and name != "probe_time":
+                a = var[:]
+                out[name[len("probe_"):]] = np.asarray(np.ma.filled(a.astype(float), np.nan), float)
+        return out
+    finally:
+        if own:
+            ds.close()

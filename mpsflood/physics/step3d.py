@@ -1,0 +1,311 @@
+"""One MPS time step in three dimensions, as a recipe (Koshizuka & Oka 1996; mps_methods.md section 7).
+
+explicit viscosity + gravity -> collision -> number density n* and free surface -> pressure Poisson equation
+(PyAMG hierarchy, compiled CG: :class:`~mpsflood.physics.pressure.PressureSolver`) -> pressure gradient correction
+-> particles over the top of an open tank removed.
+
+The 2-D :class:`~mpsflood.physics.step.Model` is left as it is (its kernels are two-dimensional and its results
+are pinned bit for bit); this model runs on a :class:`~mpsflood.state.ParticleState` of (N, 3) arrays with the
+3-D kernels of :mod:`mpsflood.kernels.mps3d` and :mod:`mpsflood.kernels.neighbours3d`, and the 2-D module's
+kernels where they read no coordinates. The options 3-D does not support are refused by the config
+(:func:`mpsflood.scene.tank3d.check_3d`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import kinds as K
+from ..kernels import mps as km
+from ..kernels import mps3d as k3
+from ..kernels.neighbours3d import VerletList3D
+from ..state import ParticleState
+from .amg import csr_unsorted
+from .pressure import PPEAssembler, PressureSolver
+from .step import PhaseTimer, sound_speed, water_depth
+
+
+def lattice_constants(kernel, l0):
+    """(n0 number density, n0 Laplacian, lambda m^2, n0 gradient, neighbour count) on the cubic lattice."""
+    n0n, n0l, lam, n0g, cnt = k3.lattice_constants3d(kernel.re_n, kernel.re_lap, kernel.re_grad)
+    return n0n, n0l, lam * l0 * l0, n0g, cnt
+
+
+class PPEAssembler3D(PPEAssembler):
+    """:class:`~mpsflood.physics.pressure.PPEAssembler` with the 3-D rows (:func:`~mpsflood.kernels.mps3d.
+    ppe_rows3d`); the compaction is the 2-D one."""
+
+    def assemble(self, pos, kind, row_of, rows, unk, start, nbr, re_lap, a, diag_add, diag_ident, src, p):
+        need = nbr.shape[0] + pos.shape[0]
+        if self._idx.shape[0] < need:
+            self._idx = np.empty(int(need * 1.25) + 16, np.int32)
+            self._dat = np.empty(self._idx.shape[0])
+        nrow = rows.shape[0]
+        counts = np.empty(nrow, np.int32)
+        k3.ppe_rows3d(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident, self._idx, self._dat,
+                      counts)
+        indptr = np.zeros(nrow + 1, np.int32)
+        np.cumsum(counts, out=indptr[1:])
+        nnz = int(indptr[-1])
+        indices = np.empty(nnz, np.int32)
+        data = np.empty(nnz)
+        b = np.empty(nrow)
+        x0 = np.empty(nrow)
+        self.diagonal = np.empty(nrow)
+        km.ppe_compact(rows, start, self._idx, self._dat, indptr, indices, data, unk, src, p, b, x0, self.diagonal)
+        return csr_unsorted(data, indices, indptr, (nrow, nrow)), b, x0
+
+
+class Model3D:
+    """The 3-D particle state plus the method's constants; ``step(dt)`` advances it. The interface the run loop
+    uses is the 2-D Model's (pos, vel, kind, p, n_star, t, steps, stable_dt, step, timers, reset_caches)."""
+
+    dim = 3
+
+    def __init__(self, cfg, scene):
+        self.cfg = cfg
+        l0 = cfg.particles.l0
+        self.l0 = l0
+        k = cfg.kernel
+        self.re_n, self.re_grad, self.re_lap = k.re_n * l0, k.re_grad * l0, k.re_lap * l0
+        self.n0, self.n0_lap, self.lam, self.n0_grad, self.count0 = lattice_constants(k, l0)
+        ph = cfg.physics
+        self.rho = ph.rho
+        self.nu = ph.nu
+        from ..scene import gravity_vector
+
+        gx, gy = gravity_vector(ph.g, ph.slope)
+        self.g = (gx, gy, 0.0)
+        self.state = ParticleState.from_scene(scene)
+        st = self.state
+        self.pos, self.vel, self.kind, self.body = st.pos, st.vel, st.kind, st.body
+        self.p, self.n_star = st.p, st.n_star
+        n = st.n
+        self.n = n
+        self.scene = scene
+        self.count = np.zeros(n, np.int64)
+        self.surface = np.zeros(n, np.bool_)
+        self.idx = np.full(n, -1, np.int64)
+        self.rho_i = np.full(n, self.rho)
+        self._inv_rho = 1.0 / self.rho_i
+        self._vstar = st.vector()
+        self._dv = st.vector()
+        self._dx = st.vector()
+        self.n_k = np.zeros(n)
+        self.div = np.zeros(n)
+        self.t = 0.0
+        self.steps = 0
+        self.timers = PhaseTimer()
+        pr = cfg.pressure
+        self.solver = PressureSolver(pr.solver, pr.tol, pr.maxiter, pr.amg_reuse, pr.amg_theta,
+                                     pr.amg_interpolation, pr.amg_smoother, pr.amg_jacobi_omega)
+        self.last_iters = 0
+        self.last_residual = 0.0
+        self.last_converged = True
+        self.last_matrix = None
+        self.nlist = VerletList3D(max(self.re_n, self.re_grad, self.re_lap), k.skin * l0)
+        # the optional parts of the 2-D model that a 3-D tank does not have (yet)
+        self.timbers = self.inflow = self.outflow = self.supply = None
+        d = self.dim
+        self._visc_coef = 2 * d * self.nu / (self.lam * self.n0_lap)
+        self._lap_a = 2 * d / (self.lam * self.n0_lap * self.rho)
+        self._fs_mode = {"number_density": 0, "neighbour_count": 1}[cfg.free_surface.criterion]
+        self._centroid = np.zeros(n)  # unused by modes 0 and 1 (km.surface_flags' argument)
+        self._source = getattr(self, f"_source_{pr.source}")
+        self._kappa = pr.compressibility
+        self.sound_speed = sound_speed(cfg, scene.info)
+        if self.sound_speed > 0:
+            w = pr.relaxation if pr.source == "standard" else pr.mixed_gamma
+            self._kappa += w / (self.rho * self.sound_speed ** 2)
+        self.p_ref = 0.0
+        if self.sound_speed > 0 and pr.compression_reference == "mean":
+            self.p_ref = 0.5 * self.rho * abs(self.g[1]) * water_depth(scene.info)
+        self._src_shift = (self._kappa - pr.compressibility) * self.p_ref
+        self._fixed_rows = pr.amg_reuse > 1
+        self._row = None
+        self._rows = None
+        self._numbered_at = -1
+        self._unk = np.zeros(n, np.bool_)
+        self._near = np.zeros(n, np.bool_)
+        self._ppe = PPEAssembler3D()
+        self._raw = np.zeros(n)
+        self._raw_prev = np.zeros(n)
+        self._guess = np.zeros(n)
+        self._history = 0
+        self._dt_prev = 1.0
+        self.ppe_unknowns = 0
+        self.n_active = 0
+        self._active = None
+        info = scene.info
+        self._open_top = bool(info.get("open_top", False))
+        self._box = (0.0, info["tank_width"], info["tank_height"], 0.0, info["tank_span"])
+        self.removed = 0
+
+    # --- helpers -------------------------------------------------------------------------------------------
+    def active(self) -> np.ndarray:
+        return self.kind != K.REMOVED
+
+    def max_speed(self) -> float:
+        return float(k3.max_speed3d(self.vel, self.kind))
+
+    def stable_dt(self) -> float:
+        """Largest dt allowed by Courant, gravity and viscous limits and the configured bounds (as 2-D)."""
+        t = self.cfg.time
+        u = self.max_speed()
+        dt = t.dt_max
+        if u > 0:
+            dt = min(dt, t.cfl * self.l0 / u)
+        gmag = math.sqrt(sum(g * g for g in self.g))
+        if gmag > 0:
+            dt = min(dt, t.gravity_number * math.sqrt(self.l0 / gmag))
+        if self.nu > 0:
+            dt = min(dt, 0.2 * self.l0 ** 2 / self.nu)
+        return dt
+
+    def _neighbours(self):
+        nl = self.nlist
+        if not nl.valid(self.pos):
+            self._active = self.active()
+            self.n_active = int(np.count_nonzero(self._active))
+            nl.build(self.pos, self._active, self._active & (self.kind != K.DUMMY))
+        return nl.start, nl.nbr
+
+    def _numbering(self, start, nbr):
+        """Fixed row numbering so that the AMG hierarchy can be reused (as the 2-D model's): the fluid particles
+        and the wall particles with a fluid particle in their neighbour list (radius plus skin); renumbered when
+        a particle outside it becomes an unknown, or when the hierarchy is due and rows have gone stale."""
+        due = self.solver.due()
+        if self._row is not None and not due and self._numbered_at == self.nlist.builds:
+            if not np.any(self._unk & (self._row < 0)):
+                return self._row, self._rows
+        self._numbered_at = self.nlist.builds
+        kind = self.kind
+        _near_fluid(kind, start, nbr, self._near)
+        keep = (kind == K.FLUID) | self._near
+        row = self._row
+        if row is None or np.any(self._unk & (row < 0)) or (due and np.any(~keep & (row >= 0))):
+            row = np.empty(self.n, np.int64)
+            km.number_rows(keep | self._unk, row)
+            self._row, self._rows = row, np.flatnonzero(row >= 0)
+        return self._row, self._rows
+
+    # --- the step ------------------------------------------------------------------------------------------
+    def step(self, dt: float) -> None:
+        cfg = self.cfg
+        tm = self.timers
+        tm.start()
+        pos, vel, kind = self.pos, self.vel, self.kind
+        start, nbr = self._neighbours()
+        tm.lap("neighbours")
+        if cfg.pressure.source == "mixed":
+            k3.number_density3d(pos, start, nbr, self.re_n, self.n_k, self.count)
+
+        # 1. explicit: viscosity and gravity
+        gx, gy, gz = self.g
+        vstar = self._vstar
+        k3.viscosity_gravity3d(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, gz, dt, vstar)
+        k3.advance_mobile3d(pos, vstar, kind, dt)
+        tm.lap("explicit")
+        start, nbr = self._neighbours()
+        tm.lap("neighbours")
+
+        # 2. collision
+        co = cfg.collision
+        if co.enabled:
+            k3.collision3d(pos, vstar, kind, self.body, self.rho_i, start, nbr, co.distance * self.l0,
+                           co.restitution, self._dv, self._dx)
+            k3.apply_collision3d(pos, vstar, self._dv, self._dx, dt, co.separate)
+            tm.lap("collision")
+
+        # 3. number density n* and free surface (seed eqs. 7, 9)
+        k3.number_density3d(pos, start, nbr, self.re_n, self.n_star, self.count)
+        fs = cfg.free_surface
+        km.surface_flags(kind, self.n_star, self.count, self.n0, fs.beta, self.count0, fs.count_ratio,
+                         self._fs_mode, self._centroid, 0.0, self.surface)
+        tm.lap("number_density")
+
+        # 4. pressure Poisson equation (seed eq. 8)
+        unk = self._unk
+        m = k3.ppe_unknown_flags3d(pos, kind, self.surface, start, nbr, self.re_lap, unk)
+        if self._fixed_rows:
+            row_of, rows = self._numbering(start, nbr)
+        else:
+            km.number_rows(unk, self.idx)
+            row_of, rows = self.idx, np.flatnonzero(unk)
+        diag_add = self._kappa / dt ** 2
+        src = self._source(pos, vstar, kind, start, nbr, dt)
+        if self._src_shift:
+            src += self._src_shift / dt ** 2
+        A, b, x0 = self._ppe.assemble(pos, kind, row_of, rows, unk, start, nbr, self.re_lap, self._lap_a,
+                                      diag_add, self._lap_a * self.n0_lap + diag_add, src, self._warm_start(dt))
+        tm.lap("assembly")
+        s0, v0 = self.solver.setup_time, self.solver.solve_time
+        x, its, res, ok = self.solver.solve(A, b, x0, self._ppe.diagonal)
+        self.last_matrix = A
+        self._raw, self._raw_prev = self._raw_prev, self._raw
+        km.scatter_pressure(rows, unk, x, cfg.pressure.clamp_negative, self.p, self._raw)
+        self._history = min(self._history + 1, 2)
+        self._dt_prev = dt
+        self.last_iters, self.last_residual, self.last_converged = its, res, ok
+        self.ppe_unknowns = m
+        tm.total["amg_setup"] += self.solver.setup_time - s0
+        tm.total["solve"] += self.solver.solve_time - v0
+        tm.start()
+
+        # 5. pressure gradient correction (seed eq. 3)
+        k3.pressure_gradient_standard3d(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
+                                        self._inv_rho, self._dv)
+        k3.apply_correction3d(pos, vel, vstar, self._dv, dt)
+        tm.lap("correction")
+
+        # 6. an open tank: water that left over the top of the walls is removed
+        if self._open_top:
+            x0_, x1_, top, z0_, z1_ = self._box
+            gone = _over_walls(pos, kind, x0_, x1_, top, z0_, z1_)
+            if gone.size:
+                kind[gone] = K.REMOVED
+                vel[gone] = 0.0
+                self.p[gone] = 0.0
+                self.removed += gone.size
+                self.nlist.invalidate()
+                self._row = None
+            tm.lap("boundaries")
+        self.t += dt
+        self.steps += 1
+
+    def _warm_start(self, dt):
+        if self._history < 2:
+            return self.p
+        km.extrapolate(self._raw, self._raw_prev, dt / self._dt_prev, self._guess)
+        return self._guess
+
+    # --- pressure sources ------------------------------------------------------------------------------------
+    def _source_standard(self, pos, vstar, kind, start, nbr, dt):
+        """Seed eq. 8 with relaxation: gamma / dt^2 (n* - n0) / n0."""
+        return self.cfg.pressure.relaxation / dt ** 2 * (self.n_star - self.n0) / self.n0
+
+    def _source_mixed(self, pos, vstar, kind, start, nbr, dt):
+        """Tanaka & Masunaga (2010): -(div u*) / dt + gamma / dt^2 (n^k - n0) / n0."""
+        k3.divergence3d(pos, vstar, kind, start, nbr, self.re_n, self.dim / self.n0, self.div)
+        g = self.cfg.pressure.mixed_gamma
+        return -self.div / dt + g / dt ** 2 * (self.n_k - self.n0) / self.n0
+
+    def reset_caches(self) -> None:
+        self.nlist.invalidate()
+        self.solver.reset()
+        self._row = None
+        self._history = 0
+
+    def restore(self, ck: dict) -> None:  # pragma: no cover - the 3-D writer keeps no checkpoint yet
+        raise NotImplementedError("3-D runs cannot be resumed yet")
+
+
+def _over_walls(pos, kind, x0, x1, top, z0, z1) -> np.ndarray:
+    """Fluid particles above the walls' top and outside the tank's footprint (they went over a wall)."""
+    buf = np.empty(pos.shape[0], np.int64)
+    return buf[: k3.over_walls(pos, kind, x0, x1, top, z0, z1, buf)]
+
+
+_near_fluid = k3.near_fluid

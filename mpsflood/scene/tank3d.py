@@ -1,0 +1,214 @@
+"""3-D tank scenes (``scene.dimension = 3``): a rectangular tank, open or closed on top, with box solids
+(``[[scene.boxes]]``) and a water column filling the tank around them; and the checks of the options a 3-D run
+supports (:func:`check_3d`).
+
+Axes: x along the tank, y up (the floor at y = 0), z across. One cubic lattice of spacing l0 with points at
+((i + 1/2) l0, (j + 1/2) l0, (k + 1/2) l0), so the inner faces lie on lattice planes and water starts at n0. A solid
+lattice point (the floor, the four walls, a lid when the top is closed, the boxes) is a wall particle within
+``wall_layers`` lattice steps (chessboard distance) of the tank's inside, a dummy within ``wall_layers +
+dummy_layers`` steps, and left out deeper (as the 2-D scenes, :mod:`mpsflood.scene.geometry`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import ConfigError
+from ..kinds import DUMMY, FLUID, WALL
+
+
+def _lattice(lo, hi, l0):
+    """Lattice coordinates (i + 1/2) l0 inside [lo, hi) (as geometry.lattice)."""
+    i0 = math.floor(lo / l0 + 1e-9)
+    i1 = math.ceil(hi / l0 - 1e-9)
+    return (np.arange(i0, i1) + 0.5) * l0
+
+
+def _in_box(pts, box):
+    (x0, x1), (y0, y1), (z0, z1) = box
+    return ((pts[..., 0] > x0) & (pts[..., 0] < x1) & (pts[..., 1] > y0) & (pts[..., 1] < y1)
+            & (pts[..., 2] > z0) & (pts[..., 2] < z1))
+
+
+def boxes(cfg) -> list:
+    """The ``[[scene.boxes]]`` as ((x0, x1), (y0, y1), (z0, z1)), m."""
+    return [(tuple(b.x), tuple(b.y), tuple(b.z)) for b in cfg.scene.boxes]
+
+
+def _layer_depth(solid, n_layers):
+    """Chessboard lattice distance of each solid point to the nearest open point, up to n_layers (0: open, or
+    deeper)."""
+    from scipy import ndimage
+
+    depth = np.zeros(solid.shape, np.int8)
+    cur = solid.copy()
+    st = np.ones((3, 3, 3), bool)
+    for layer in range(1, n_layers + 1):
+        nxt = ndimage.binary_erosion(cur, structure=st, border_value=1)
+        depth[cur & ~nxt] = layer
+        cur = nxt
+    return depth
+
+
+def build_tank3d(cfg):
+    """The 3-D tank: walls, floor (and lid), boxes and the water column. Returns a :class:`~mpsflood.scene.Scene`
+    with (N, 3) arrays."""
+    from . import Scene
+
+    l0 = cfg.particles.l0
+    wl, dl = cfg.particles.wall_layers, cfg.particles.dummy_layers
+    nl = wl + dl
+    t, t3 = cfg.scene.tank, cfg.scene.tank3d
+    W, H, S = t.width, t.height, t3.span
+    th = (nl + 1) * l0
+    top = H if t3.open_top else H + th
+    xs = _lattice(-th, W + th, l0)
+    ys = _lattice(-th, top, l0)
+    zs = _lattice(-th, S + th, l0)
+    X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
+    P = np.stack([X, Y, Z], axis=-1)
+    inner = (X > 0) & (X < W) & (Y > 0) & (Z > 0) & (Z < S)
+    if not t3.open_top:
+        inner &= Y < H
+    solid = ~inner
+    bx = boxes(cfg)
+    for b in bx:
+        solid |= _in_box(P, b)
+    # the open space above an open tank lies outside the grid: count it as open beyond the top plane
+    pad = np.pad(solid, ((0, 0), (0, 1), (0, 0)), constant_values=not t3.open_top)
+    if t3.open_top:  # above the walls is open only over the tank's inside (the walls' tops are not faces)
+        pad[:, -1, :] = ~inner[:, -1, :]
+    depth = _layer_depth(pad, nl)[:, :-1, :]
+    keep = solid & (depth > 0)
+    wpos = P[keep]
+    wkind = np.where(depth[keep] <= wl, WALL, DUMMY).astype(np.int8)
+    # water: the column's lattice points outside every box
+    fz1 = S if t3.fluid_span is None else t3.fluid_span
+    fx0 = t3.fluid_x
+    fxs = _lattice(fx0, fx0 + t.fluid_width, l0)
+    fys = _lattice(0.0, t.fluid_height, l0)
+    fzs = _lattice(0.0, fz1, l0)
+    FX, FY, FZ = np.meshgrid(fxs, fys, fzs, indexing="ij")
+    fpos = np.column_stack([FX.ravel(), FY.ravel(), FZ.ravel()])
+    fpos = fpos[(fpos[:, 0] > 0) & (fpos[:, 0] < W) & (fpos[:, 2] > 0) & (fpos[:, 2] < S)]
+    for b in bx:
+        fpos = fpos[~_in_box(fpos, b)]
+    pos = np.vstack([fpos, wpos])
+    kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind])
+    n = len(pos)
+    margin = 0.5 * l0
+    ytop = math.inf if t3.open_top else H
+    return Scene(
+        pos=pos, vel=np.zeros((n, 3)), kind=kind, body=np.full(n, -1, np.int32), bodies=[],
+        bounds=(-margin, W + margin, -margin, ytop), open_domain=False, stations=np.zeros(0),
+        info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": W, "tank_height": H,
+              "tank_span": S, "open_top": bool(t3.open_top), "boxes": bx, "dimension": 3,
+              "bounds3d": (-margin, W + margin, -margin, ytop, -margin, S + margin)},
+    )
+
+
+def count_estimate(cfg) -> int:
+    """About how many particles the 3-D tank has (water plus wall and dummy layers), for the size check."""
+    l0 = cfg.particles.l0
+    t, t3 = cfg.scene.tank, cfg.scene.tank3d
+    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
+    fs = t3.span if t3.fluid_span is None else t3.fluid_span
+    water = (t.fluid_width / l0) * (t.fluid_height / l0) * (fs / l0)
+    shell = 2 * (t.width * t3.span + t.width * t.height + t3.span * t.height) / l0 ** 2 * nl
+    return int(water + shell)
+
+
+# options that do not (yet) generalize to three dimensions: key -> (allowed value, why)
+_REFUSED = {
+    "pressure.gradient": ("standard", "the 3-D gradient is seed eq. 3's"),
+    "pressure.laplacian": ("standard", "the 3-D PPE has the standard Laplacian"),
+    "free_surface.pressure": ("zero", "3-D surface particles take p = 0"),
+    "shifting.scheme": ("none", "particle shifting is 2-D only so far"),
+}
+
+
+def check_3d(c) -> None:
+    """The cross-checks of a 3-D scene (called by mpsflood.config); refuses, naming the key, what 3-D does not
+    support yet, and the 3-D keys in a 2-D scene."""
+    s = c.scene
+    if s.dimension != 3:
+        if s.boxes:
+            raise ConfigError("scene.boxes", "given with scene.dimension = 2; allowed: only in a 3-D scene "
+                              "(scene.dimension = 3); a 2-D scene draws solids with [[scene.solids]]")
+        if c.output.probes:
+            raise ConfigError("output.probes", "given with scene.dimension = 2; allowed: only in a 3-D scene "
+                              "(scene.dimension = 3) so far")
+        return
+    if s.type != "tank":
+        raise ConfigError("scene.type", f"got {s.type!r} with scene.dimension = 3; allowed: 'tank' (the 3-D "
+                          "channel is not built yet)")
+    for key, items in (("scene.timbers", s.timbers), ("scene.trap", s.trap), ("scene.solids", s.solids)):
+        if items:
+            hint = "; use [[scene.boxes]]" if key == "scene.solids" else " (3-D timbers: issue 29)"
+            raise ConfigError(key, f"given with scene.dimension = 3; allowed: none in a 3-D scene yet{hint}")
+    sup = s.timber_supply
+    if sup.rate is not None or sup.times is not None:
+        raise ConfigError("scene.timber_supply.rate", "given with scene.dimension = 3; allowed: no drift supply "
+                          "in a 3-D scene yet")
+    if c.physics.gravity is not None:
+        raise ConfigError("physics.gravity", "given with scene.dimension = 3; allowed: not set (3-D gravity is "
+                          "physics.g along -y, tilted by physics.slope in the x-y plane)")
+    pr = c.pressure
+    if pr.source in ("hs", "hs_ecs"):
+        raise ConfigError("pressure.source", f"got {pr.source!r} with scene.dimension = 3; allowed: 'standard' "
+                          "or 'mixed' in 3-D")
+    fs = c.free_surface
+    if fs.criterion == "centroid":
+        raise ConfigError("free_surface.criterion", "got 'centroid' with scene.dimension = 3; allowed: "
+                          "'number_density' or 'neighbour_count' in 3-D")
+    for key, (ok, why) in _REFUSED.items():
+        sec, name = key.split(".")
+        v = getattr(getattr(c, sec), name)
+        if v != ok:
+            raise ConfigError(key, f"got {v!r} with scene.dimension = 3; allowed: {ok!r} ({why})")
+    if c.stabilization.ds:
+        raise ConfigError("stabilization.ds", "got true with scene.dimension = 3; allowed: false (dynamic "
+                          "stabilization is 2-D only so far)")
+    l0 = c.particles.l0
+    t, t3 = s.tank, s.tank3d
+    if t3.fluid_x + t.fluid_width > t.width + 1e-9:
+        raise ConfigError("scene.tank3d.fluid_x", f"got {t3.fluid_x:g}; allowed: 0 to scene.tank.width - "
+                          f"scene.tank.fluid_width = {t.width - t.fluid_width:g} m (the column inside the tank)")
+    if t3.fluid_span is not None and t3.fluid_span > t3.span + 1e-9:
+        raise ConfigError("scene.tank3d.fluid_span", f"got {t3.fluid_span:g}; allowed: <= scene.tank3d.span = "
+                          f"{t3.span:g} m")
+    for key, val in (("scene.tank3d.span", t3.span), ("scene.tank3d.fluid_span", t3.fluid_span)):
+        if val is not None and val < 2 * l0:
+            raise ConfigError(key, f"got {val:g}; allowed: at least 2 l0 = {2 * l0:g} m")
+    n = count_estimate(c)
+    if n > 5_000_000:
+        raise ConfigError("particles.l0", f"got {l0:g}; this 3-D scene would need about {n} particles; allowed: "
+                          "at most 5,000,000")
+    lim = ((0.0, t.width), (0.0, t.height), (0.0, t3.span))
+    for i, b in enumerate(s.boxes):
+        for ax, (lo, hi) in zip("xyz", lim, strict=True):
+            v = b[ax]
+            if v is None:
+                raise ConfigError(f"scene.boxes[{i}].{ax}", f"missing; allowed: [{ax}0, {ax}1] in m within the "
+                                  f"tank, {lo:g} to {hi:g}")
+            if v[1] - v[0] < l0 - 1e-12:
+                raise ConfigError(f"scene.boxes[{i}].{ax}", f"got {v}; allowed: at least l0 = {l0:g} m thick")
+            if v[0] < lo - 1e-9 or v[1] > hi + 1e-9:
+                raise ConfigError(f"scene.boxes[{i}].{ax}", f"got {v}; allowed: within the tank, {lo:g} to {hi:g} m")
+    names = set()
+    for i, pb in enumerate(c.output.probes):
+        p = f"output.probes[{i}]"
+        if pb.name is None or not pb.name.replace("_", "a").isalnum() or not pb.name.isascii():
+            raise ConfigError(f"{p}.name", f"got {pb.name!r}; allowed: letters, digits and _")
+        if pb.name in names:
+            raise ConfigError(f"{p}.name", f"got {pb.name!r} twice; allowed: unique probe names")
+        names.add(pb.name)
+        need = ("x", "y", "z") if pb.type == "pressure" else ("x", "z")
+        for key in need:
+            if pb[key] is None:
+                raise ConfigError(f"{p}.{key}", f"missing; allowed: a number in m (a {pb.type} probe needs "
+                                  f"{', '.join(need)})")
+        if pb.type == "gauge" and pb.y is not None:
+            raise ConfigError(f"{p}.y", "given for a gauge; allowed: only x and z (a gauge is a vertical line)")

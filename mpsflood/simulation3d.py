@@ -1,0 +1,145 @@
+"""The run loop of a 3-D scene: :class:`~mpsflood.simulation.Simulation`'s loop (adaptive dt, output schedule,
+progress, stop) with the 3-D model, records with z and w, the blow-up checks in 3-D, and the probes.
+
+``Simulation(cfg)`` with ``scene.dimension = 3`` gives a :class:`Simulation3D`. Probes (``[[output.probes]]``) are
+output objects sampled by the loop after every step (``output.probe_interval`` = 0) or every interval, buffered,
+and written with each record (:class:`mpsflood.output.netcdf3d.Writer3D`).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+
+from . import kinds as K
+from .kernels import mps3d as k3
+from .simulation import Simulation, SimulationError
+
+
+class Probes:
+    """Pressure points and water-height gauges of ``[[output.probes]]``, sampled into a buffer."""
+
+    def __init__(self, cfg, model):
+        self.names = [pb.name for pb in cfg.output.probes]
+        self.types = [pb.type for pb in cfg.output.probes]
+        l0 = cfg.particles.l0
+        self.l0 = l0
+        self._p_idx = [i for i, pb in enumerate(cfg.output.probes) if pb.type == "pressure"]
+        self._g_idx = [i for i, pb in enumerate(cfg.output.probes) if pb.type == "gauge"]
+        pbs = cfg.output.probes
+        self._points = np.array([[pbs[i].x, pbs[i].y, pbs[i].z] for i in self._p_idx], float).reshape(-1, 3)
+        self._p_rad = np.array([(pbs[i].radius or cfg.kernel.re_n) * l0 for i in self._p_idx], float)
+        self._gauges = np.array([[pbs[i].x, pbs[i].z] for i in self._g_idx], float).reshape(-1, 2)
+        self._g_rad = np.array([(pbs[i].radius or 1.5) * l0 for i in self._g_idx], float)
+        self._g_vol = [pbs[i].method == "volume" for i in self._g_idx]
+        self.interval = cfg.output.probe_interval
+        self.model = model
+        self.times: list[float] = []
+        self.values: list[np.ndarray] = []
+        self._next = 0.0
+        self._one = np.zeros(1)
+
+    def __len__(self):
+        return len(self.names)
+
+    def sample(self) -> np.ndarray:
+        """The probes' values now, in config order (Pa for pressure, m for gauges)."""
+        m = self.model
+        out = np.empty(len(self.names))
+        for q, i in enumerate(self._p_idx):
+            k3.probe_pressure3d(m.pos, m.kind, m.p, self._points[q:q + 1], self._p_rad[q], self._one)
+            out[i] = self._one[0]
+        for q, i in enumerate(self._g_idx):
+            k3.gauge_height3d(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0, self._g_vol[q],
+                              self._one)
+            out[i] = self._one[0]
+        return out
+
+    def maybe_sample(self) -> None:
+        t = self.model.t
+        if t >= self._next - 1e-12:
+            self.times.append(t)
+            self.values.append(self.sample())
+            self._next = (math.floor(t / self.interval + 1e-9) + 1) * self.interval if self.interval > 0 else t
+
+    def drain(self):
+        """(times (k,), values (k, probes)) buffered since the last drain."""
+        t = np.array(self.times, float)
+        v = np.array(self.values, float).reshape(len(t), len(self.names))
+        self.times, self.values = [], []
+        return t, v
+
+
+class Simulation3D(Simulation):
+    def __init__(self, cfg, progress: bool = False, log=None):
+        from .physics.step3d import Model3D
+        from .scene import build
+
+        self.cfg = cfg
+        self.scene = build(cfg)
+        self.model = Model3D(cfg, self.scene)
+        self._relax_pending = cfg.initial.relax_time > 0.0
+        self.progress = progress
+        self.log = log or (lambda s: print(s, file=sys.stderr))
+        self._stop_signal = None
+        self.station_dx = cfg.output.station_dx
+        self.probes = Probes(cfg, self.model) if cfg.output.probes else None
+        if self.probes is not None:
+            self._after_step = self.probes.maybe_sample
+
+    def record(self) -> dict:
+        m = self.model
+        rec = {
+            "time": m.t,
+            "dt": getattr(self, "_dt", 0.0),
+            "ppe_iterations": m.last_iters,
+            "ppe_residual": m.last_residual,
+            "n_fluid": int(np.count_nonzero(m.kind == K.FLUID)),
+            "n_removed": m.removed,
+            "steps": m.steps,
+            "x": m.pos[:, 0], "y": m.pos[:, 1], "z": m.pos[:, 2],
+            "u": m.vel[:, 0], "v": m.vel[:, 1], "w": m.vel[:, 2],
+            "p": m.p,
+            "kind": m.kind,
+        }
+        if self.probes is not None:
+            if m.steps == 0 and not self.probes.times:  # the initial state (the loop samples after each step)
+                self.probes.maybe_sample()
+            rec["probe_series"] = self.probes.drain()
+        return rec
+
+    def check(self, step_dt: float) -> None:
+        m = self.model
+        x0, x1, y0, y1, z0, z1 = self.scene.info["bounds3d"]
+        bad, out, nmax = k3.mobile_health3d(m.pos, m.vel, m.kind, m.n_star, x0, x1, y0, z0, z1)
+        mob = None
+        if bad or out or nmax > 5.0 * m.n0 or (math.isfinite(y1) and out):
+            mob = (m.kind == K.FLUID) | (m.kind == K.TIMBER)
+        if bad:
+            ok = np.isfinite(m.pos).all(axis=1) & np.isfinite(m.vel).all(axis=1)
+            ids = np.flatnonzero(mob & ~ok)[:5]
+            raise SimulationError("nan", f"non-finite position or velocity at t = {m.t:.6g} s, step {m.steps}, "
+                                  f"particles {ids.tolist()}")
+        if not m.last_converged:
+            raise SimulationError("ppe", f"pressure solve did not converge at t = {m.t:.6g} s, step {m.steps}: "
+                                  f"{m.last_iters} iterations, relative residual {m.last_residual:.3g} "
+                                  f"(pressure.tol = {self.cfg.pressure.tol:g}, maxiter = {self.cfg.pressure.maxiter})")
+        if out:
+            p = m.pos
+            o = mob & ((p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0) | (p[:, 2] < z0) | (p[:, 2] > z1))
+            ids = np.flatnonzero(o)[:5]
+            if ids.size:
+                raise SimulationError("wall", f"particles through a wall at t = {m.t:.6g} s, step {m.steps}: "
+                                      f"{ids.tolist()} at {np.round(m.pos[ids], 4).tolist()}")
+        if step_dt < self.cfg.time.dt_min:
+            raise SimulationError("dt", f"time step {step_dt:.3g} s fell below time.dt_min = "
+                                  f"{self.cfg.time.dt_min:g} s at t = {m.t:.6g} s (max speed {m.max_speed():.3g} m/s)")
+        if nmax > 5.0 * m.n0:
+            i = int(np.flatnonzero(mob)[np.argmax(m.n_star[mob])])
+            raise SimulationError("density", f"number density blow-up at t = {m.t:.6g} s: n* = {nmax:.3g} "
+                                  f"(n0 = {m.n0:.3g}) at particle {i}, {np.round(m.pos[i], 4).tolist()}")
+
+    def restore(self, ck: dict) -> None:  # pragma: no cover
+        raise SimulationError("resume", "3-D runs cannot be resumed yet")
