@@ -446,3 +446,90 @@ def over_walls(pos, kind, x0, x1, top, z0, z1, out):
             out[m] = i
             m += 1
     return m
+
+
+@jit
+def guard_tank3d(pos, vel, kind, x1, y1, z1, lid, e, boxes):
+    """Keeps fluid out of the tank's walls and boxes (the 3-D WallGuard of :mod:`mpsflood.physics.boundaries`): a
+    fluid particle more than ``e`` past an inner face (the floor y = 0, the walls x = 0, x1, z = 0, z1, a lid at
+    y1 when ``lid``; the faces of each box (x0, x1, y0, y1, z0, z1) of ``boxes``) is put back at ``e`` past it and
+    loses its velocity into the solid. A box is left through its nearest face that is not on the floor. Returns
+    the count of particles put back."""
+    n = 0
+    for i in range(pos.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        hit = False
+        if pos[i, 0] < -e:
+            pos[i, 0] = -e
+            vel[i, 0] = max(vel[i, 0], 0.0)
+            hit = True
+        elif pos[i, 0] > x1 + e:
+            pos[i, 0] = x1 + e
+            vel[i, 0] = min(vel[i, 0], 0.0)
+            hit = True
+        if pos[i, 2] < -e:
+            pos[i, 2] = -e
+            vel[i, 2] = max(vel[i, 2], 0.0)
+            hit = True
+        elif pos[i, 2] > z1 + e:
+            pos[i, 2] = z1 + e
+            vel[i, 2] = min(vel[i, 2], 0.0)
+            hit = True
+        if pos[i, 1] < -e:
+            pos[i, 1] = -e
+            vel[i, 1] = max(vel[i, 1], 0.0)
+            hit = True
+        elif lid and pos[i, 1] > y1 + e:
+            pos[i, 1] = y1 + e
+            vel[i, 1] = min(vel[i, 1], 0.0)
+            hit = True
+        for b in range(boxes.shape[0]):
+            bx0 = boxes[b, 0] + e
+            bx1 = boxes[b, 1] - e
+            by0 = boxes[b, 2] + e
+            by1 = boxes[b, 3] - e
+            bz0 = boxes[b, 4] + e
+            bz1 = boxes[b, 5] - e
+            x = pos[i, 0]
+            y = pos[i, 1]
+            z = pos[i, 2]
+            if x > bx0 and x < bx1 and y > by0 and y < by1 and z > bz0 and z < bz1:
+                # distances to the six faces (the bottom face only when the box does not stand on the floor)
+                best = x - bx0
+                face = 0
+                if bx1 - x < best:
+                    best = bx1 - x
+                    face = 1
+                if boxes[b, 2] > 0.0 and y - by0 < best:
+                    best = y - by0
+                    face = 2
+                if by1 - y < best:
+                    best = by1 - y
+                    face = 3
+                if z - bz0 < best:
+                    best = z - bz0
+                    face = 4
+                if bz1 - z < best:
+                    face = 5
+                if face == 0:
+                    pos[i, 0] = bx0
+                    vel[i, 0] = min(vel[i, 0], 0.0)
+                elif face == 1:
+                    pos[i, 0] = bx1
+                    vel[i, 0] = max(vel[i, 0], 0.0)
+                elif face == 2:
+                    pos[i, 1] = by0
+                    vel[i, 1] = min(vel[i, 1], 0.0)
+                elif face == 3:
+                    pos[i, 1] = by1
+                    vel[i, 1] = max(vel[i, 1], 0.0)
+                elif face == 4:
+                    pos[i, 2] = bz0
+                    vel[i, 2] = min(vel[i, 2], 0.0)
+                else:
+                    pos[i, 2] = bz1
+                    vel[i, 2] = max(vel[i, 2], 0.0)
+                hit = True
+        n += hit
+    return n

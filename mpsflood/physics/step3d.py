@@ -142,6 +142,10 @@ class Model3D:
         self._open_top = bool(info.get("open_top", False))
         self._box = (0.0, info["tank_width"], info["tank_height"], 0.0, info["tank_span"])
         self.removed = 0
+        # a particle more than a quarter spacing past a face is put back (as the 2-D WallGuard)
+        self._guard_depth = 0.25 * l0
+        self._boxes = np.array([[*b[0], *b[1], *b[2]] for b in info.get("boxes", [])], float).reshape(-1, 6)
+        self.guard_corrections = 0
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
@@ -260,9 +264,11 @@ class Model3D:
         k3.apply_correction3d(pos, vel, vstar, self._dv, dt)
         tm.lap("correction")
 
-        # 6. an open tank: water that left over the top of the walls is removed
+        # 6. walls: fluid that tunnelled into a wall or box is put back; over the top of an open tank, removed
+        x0_, x1_, top, z0_, z1_ = self._box
+        self.guard_corrections += k3.guard_tank3d(pos, vel, kind, x1_, top, z1_, not self._open_top,
+                                                  self._guard_depth, self._boxes)
         if self._open_top:
-            x0_, x1_, top, z0_, z1_ = self._box
             gone = _over_walls(pos, kind, x0_, x1_, top, z0_, z1_)
             if gone.size:
                 kind[gone] = K.REMOVED

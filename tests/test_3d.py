@@ -1,0 +1,219 @@
+"""Three dimensions (scene.dimension = 3): lattice identities, operator patch tests, the neighbour search, the
+refusal of options 3-D does not support, the scene and the output file. Each asserts a result against an
+analytic value or an independent computation, with a stated tolerance."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mpsflood import config
+from mpsflood import kinds as K
+from mpsflood.config import ConfigError
+from mpsflood.kernels import mps as km
+from mpsflood.kernels import mps3d as k3
+from mpsflood.kernels.neighbours3d import build3d
+from mpsflood.state import ParticleState
+
+from .helpers import CONFIGS
+
+
+def _brute_lattice(re):
+    """n0, lambda (l0 = 1) and the neighbour count by a plain numpy sum over the cubic lattice."""
+    m = int(re) + 1
+    g = np.arange(-m, m + 1)
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    r = np.sqrt(X ** 2 + Y ** 2 + Z ** 2).ravel()
+    r = r[(r > 0) & (r < re)]
+    w = re / r - 1
+    return w.sum(), (w * r ** 2).sum() / w.sum(), r.size
+
+
+@pytest.mark.parametrize("re", [2.1, 3.1, 4.0])
+def test_lattice_constants_3d_match_brute_force_sums(re):
+    n0, n0l, lam, n0g, cnt = k3.lattice_constants3d(re, re, re)
+    bn0, blam, bcnt = _brute_lattice(re)
+    assert n0 == pytest.approx(bn0, rel=1e-12) and n0l == pytest.approx(bn0, rel=1e-12)
+    assert n0g == pytest.approx(bn0, rel=1e-12)
+    assert lam == pytest.approx(blam, rel=1e-12)
+    assert cnt == bcnt
+    # the counts of the cubic lattice shells inside re: 2.1 -> 6 + 12 + 8 + 6 (r = 1, sqrt 2, sqrt 3, 2)
+    if re == 2.1:
+        assert cnt == 32
+
+
+def _cube(n, l0=1.0, jitter=0.0, seed=0):
+    g = (np.arange(n) + 0.5) * l0
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    if jitter:
+        pos += np.random.default_rng(seed).uniform(-jitter, jitter, pos.shape) * l0
+    return np.ascontiguousarray(pos)
+
+
+def test_neighbour_search_3d_matches_brute_force():
+    pos = _cube(9, 0.1, jitter=0.3)
+    active = np.ones(len(pos), bool)
+    active[::17] = False
+    start, nbr = build3d(pos, active, 0.26)
+    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
+    for i in range(len(pos)):
+        want = set(np.flatnonzero(active & (d[i] < 0.26) & (np.arange(len(pos)) != i))) if active[i] else set()
+        assert set(nbr[start[i]:start[i + 1]].tolist()) == want
+
+
+def _centre(n):
+    """Index of the particle nearest the middle of an n^3 cube (its neighbourhood is a full lattice one)."""
+    return (n // 2) * n * n + (n // 2) * n + n // 2
+
+
+def test_gradient_of_a_linear_field_is_exact_on_the_3d_lattice():
+    """Seed eq. 3 with d = 3 on the lattice: (3 / n0) sum (p_j - p^_i) r_ij w / r^2 = grad p for p linear."""
+    n, re = 9, 2.1
+    pos = _cube(n)
+    kind = np.zeros(len(pos), np.int8)
+    start, nbr = build3d(pos, np.ones(len(pos), bool), re)
+    a = np.array([3.0, -2.0, 0.5])
+    p = pos @ a + 10.0
+    n0 = k3.lattice_constants3d(re, re, re)[0]
+    du = np.zeros_like(pos)
+    k3.pressure_gradient_standard3d(pos, kind, p, start, nbr, re, 3 / n0, 1.0, np.ones(len(pos)), du)
+    assert np.allclose(-du[_centre(n)], a, rtol=0, atol=1e-12)
+
+
+def test_laplacian_of_a_quadratic_is_exact_on_the_3d_lattice():
+    """2 d / (lambda n0) sum (phi_j - phi_i) w = lap phi = 6 for phi = x^2 + y^2 + z^2, in the viscosity and in
+    the PPE's rows."""
+    n, re = 9, 2.1
+    pos = _cube(n)
+    N = len(pos)
+    kind = np.zeros(N, np.int8)
+    start, nbr = build3d(pos, np.ones(N, bool), re)
+    _, n0, lam, _, _ = k3.lattice_constants3d(re, re, re)
+    phi = (pos ** 2).sum(axis=1)
+    c = _centre(n)
+    # viscosity: u* = u + dt coef sum (u_j - u_i) w, coef = 2 d nu / (lambda n0); nu = 1, dt = 1, no gravity
+    vel = np.zeros_like(pos)
+    vel[:, 0] = phi
+    out = np.zeros_like(pos)
+    k3.viscosity_gravity3d(pos, vel, kind, start, nbr, re, 6 / (lam * n0), 0.0, 0.0, 0.0, 1.0, out)
+    assert out[c, 0] - phi[c] == pytest.approx(6.0, abs=1e-10)
+    # PPE row (rho = 1): sum c_ij (phi_i - phi_j) = -lap phi
+    unk = np.ones(N, np.bool_)
+    row_of = np.arange(N, dtype=np.int64)
+    buf_i = np.zeros(len(nbr) + N, np.int32)
+    buf_d = np.zeros(len(nbr) + N)
+    counts = np.zeros(N, np.int32)
+    k3.ppe_rows3d(pos, kind, row_of, unk, start, nbr, re, 6 / (lam * n0), 0.0, 1.0, buf_i, buf_d, counts)
+    p0 = start[c] + c
+    cols = buf_i[p0:p0 + counts[c]]
+    vals = buf_d[p0:p0 + counts[c]]
+    assert cols[0] == c
+    assert float(vals @ phi[cols]) == pytest.approx(-6.0, abs=1e-10)
+
+
+def test_number_density_of_the_lattice_is_n0():
+    n, re = 7, 2.1
+    pos = _cube(n, 0.02)
+    start, nbr = build3d(pos, np.ones(len(pos), bool), re * 0.02)
+    nd = np.zeros(len(pos))
+    cnt = np.zeros(len(pos), np.int64)
+    k3.number_density3d(pos, start, nbr, re * 0.02, nd, cnt)
+    n0, _, _, _, c0 = k3.lattice_constants3d(re, re, re)
+    assert nd[_centre(n)] == pytest.approx(n0, rel=1e-12)
+    assert cnt[_centre(n)] == c0
+
+
+def test_particle_state_dimension():
+    s = ParticleState(np.zeros((4, 3)), np.zeros((4, 3)), np.zeros(4), np.full(4, -1))
+    assert s.dim == 3 and s.n == 4 and s.vector().shape == (4, 3)
+    assert ParticleState(np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(2), np.zeros(2)).dim == 2
+    with pytest.raises(ValueError):
+        ParticleState(np.zeros((2, 4)), np.zeros((2, 4)), np.zeros(2), np.zeros(2))
+
+
+BASE3D = """
+[scene]
+type = "tank"
+dimension = 3
+[scene.tank]
+width = 0.2
+height = 0.3
+fluid_width = 0.2
+fluid_height = 0.1
+[scene.tank3d]
+span = 0.2
+[particles]
+l0 = 0.02
+[kernel]
+re_n = 2.1
+re_grad = 2.1
+re_lap = 2.1
+"""
+
+
+@pytest.mark.parametrize("override, key", [
+    ("shifting.scheme=lind", "shifting.scheme"),
+    ("pressure.gradient=cmps", "pressure.gradient"),
+    ("pressure.laplacian=hl", "pressure.laplacian"),
+    ("pressure.source=hs", "pressure.source"),
+    ("free_surface.pressure=extrapolated", "free_surface.pressure"),
+    ("free_surface.criterion=centroid", "free_surface.criterion"),
+    ("stabilization.ds=true", "stabilization.ds"),
+    ("scene.type=channel", "scene.type"),
+    ("physics.gravity=[0.0, -9.81]", "physics.gravity"),
+])
+def test_options_3d_does_not_support_are_refused_naming_the_key(override, key):
+    with pytest.raises(ConfigError) as e:
+        config.loads(BASE3D, [override])
+    assert e.value.key == key
+    assert "scene.dimension = 3" in str(e.value)
+
+
+def test_3d_keys_in_a_2d_scene_are_refused():
+    text = BASE3D.replace("dimension = 3", "dimension = 2") + '[[scene.boxes]]\nx = [0.0, 0.1]\ny = [0.0, 0.1]\n' \
+        'z = [0.0, 0.1]\n'
+    with pytest.raises(ConfigError) as e:
+        config.loads(text)
+    assert e.value.key == "scene.boxes"
+
+
+def test_box_outside_the_tank_is_refused():
+    text = BASE3D + '[[scene.boxes]]\nx = [0.05, 0.1]\ny = [0.0, 0.1]\nz = [0.1, 0.3]\n'
+    with pytest.raises(ConfigError) as e:
+        config.loads(text)
+    assert e.value.key == "scene.boxes[0].z"
+
+
+def test_spheric_scene_geometry():
+    """The SPHERIC test 2 scene at l0 = 0.04 m: the water column's lattice (31 x 14 x 25 points from x = 1.992 m
+    to the far wall), no fluid inside the box, every fluid particle inside the tank, and walls to the full radius."""
+    from mpsflood.scene import build
+
+    cfg = config.load(CONFIGS / "spheric_test2.toml")
+    sc = build(cfg)
+    f = sc.pos[sc.kind == K.FLUID]
+    assert len(f) == 31 * 14 * 25
+    # lattice points of the cells the column overlaps, each inside the tank (3.22 m = 80.5 l0: the last cell's
+    # centre lies on the far wall's face and is a wall particle)
+    assert 1.992 - 0.02 <= f[:, 0].min() < 1.992 and f[:, 0].max() < 3.22 - 0.02 + 1e-9
+    box = (f[:, 0] > 0.6635) & (f[:, 0] < 0.8245) & (f[:, 2] > 0.2985) & (f[:, 2] < 0.7015) & (f[:, 1] < 0.161)
+    assert not box.any()
+    # a fluid particle at the floor sees the lattice's n0 (floor walls and dummies fill its sphere)
+    start, nbr = build3d(sc.pos, np.ones(len(sc.pos), bool), 2.1 * 0.04)
+    nd = np.zeros(len(sc.pos))
+    cnt = np.zeros(len(sc.pos), np.int64)
+    k3.number_density3d(sc.pos, start, nbr, 2.1 * 0.04, nd, cnt)
+    fl = np.flatnonzero(sc.kind == K.FLUID)
+    low = fl[(sc.pos[fl, 1] < 0.03) & (np.abs(sc.pos[fl, 2] - 0.5) < 0.1) & (np.abs(sc.pos[fl, 0] - 2.6) < 0.1)]
+    n0 = k3.lattice_constants3d(2.1, 2.1, 2.1)[0]
+    assert low.size and np.allclose(nd[low], n0, rtol=1e-12)
+
+
+def test_surface_flags_are_dimension_free():
+    """The 2-D kernel for the surface flags reads no coordinates: the 3-D model uses it as is."""
+    kind = np.zeros(3, np.int8)
+    nd = np.array([10.0, 14.0, 14.4])
+    out = np.zeros(3, np.bool_)
+    km.surface_flags(kind, nd, np.zeros(3, np.int64), 14.4186, 0.97, 32, 0.85, 0, np.zeros(3), 0.0, out)
+    assert out.tolist() == [True, False, False]
