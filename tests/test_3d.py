@@ -217,3 +217,47 @@ def test_surface_flags_are_dimension_free():
     out = np.zeros(3, np.bool_)
     km.surface_flags(kind, nd, np.zeros(3, np.int64), 14.4186, 0.97, 32, 0.85, 0, np.zeros(3), 0.0, out)
     assert out.tolist() == [True, False, False]
+
+
+def test_3d_run_file_has_z_w_and_probe_series(tmp_path):
+    """A short 3-D run through `mpsflood run`'s path: the file holds x, y, z, u, v, w per particle, one probe
+    sample per step plus the initial one, and `mpsflood info` reads it. The gauge starts at the column's height
+    (the top particle's centre + l0 / 2 = 0.1 m) and the bottom probe at 0 (no solve yet)."""
+    from mpsflood.output.info import summary
+    from mpsflood.output.netcdf3d import read_probes
+    from mpsflood.output.reader import Run
+    from mpsflood.runner import run_to_file
+
+    text = BASE3D + """
+[time]
+end = 0.01
+output_interval = 0.005
+[[output.probes]]
+name = "bottom"
+type = "pressure"
+x = 0.1
+y = 0.01
+z = 0.1
+[[output.probes]]
+name = "level"
+type = "gauge"
+x = 0.1
+z = 0.1
+"""
+    cfg = config.loads(text)
+    res = run_to_file(cfg, tmp_path / "r.nc")
+    assert res.status == "completed"
+    import netCDF4
+
+    with netCDF4.Dataset(tmp_path / "r.nc") as ds:
+        for name in ("x", "y", "z", "u", "v", "w", "p", "kind"):
+            assert ds[name].shape == (3, len(ds.dimensions["particle"]))
+        steps = int(ds["steps"][-1])
+        assert ds.dimension == 3
+    pr = read_probes(tmp_path / "r.nc")
+    assert len(pr["time"]) == steps + 1
+    assert pr["level"][0] == pytest.approx(0.1, abs=1e-12)
+    assert pr["bottom"][0] == 0.0
+    with Run(tmp_path / "r.nc") as run:
+        text = summary(run)
+    assert "fluid 500" in text and "probes      2 (bottom, level)" in text

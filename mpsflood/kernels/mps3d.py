@@ -396,26 +396,44 @@ def probe_pressure3d(pos, kind, p, points, radius, out):
 
 
 @jit
-def gauge_height3d(pos, kind, gauges, radius, y_bed, l0, volume, out):
+def gauge_height3d(pos, kind, gauges, radius, y_bed, l0, method, gap, out):
     """Water height above ``y_bed`` at each vertical gauge (x, z) of ``gauges``, from the fluid particles whose
-    horizontal distance to the gauge's line is below ``radius``: with ``volume`` false the top one's centre plus
-    l0 / 2 (0 when there is none); with ``volume`` true their volume N l0^3 over the disk's area pi radius^2."""
+    horizontal distance to the gauge's line is below ``radius``. ``method`` 0 ('column'): the top of the water
+    column standing on the floor, the highest particle reached from the floor without a vertical gap wider than
+    ``gap`` between successive particles (centre + l0 / 2; 0 when the lowest is more than ``gap`` above the
+    floor), so that drops flying over the gauge do not count, as they do not wet a wave gauge; 1 ('top'): the
+    highest particle's centre + l0 / 2; 2 ('volume'): their volume N l0^3 over the disk's area pi radius^2."""
+    buf = np.empty(pos.shape[0])
+    r2 = radius * radius
     for q in range(gauges.shape[0]):
-        top = -np.inf
         cnt = 0
-        r2 = radius * radius
         for i in range(pos.shape[0]):
             if kind[i] != FLUID:
                 continue
             rx = pos[i, 0] - gauges[q, 0]
             rz = pos[i, 2] - gauges[q, 1]
             if rx * rx + rz * rz < r2:
+                buf[cnt] = pos[i, 1]
                 cnt += 1
-                top = max(top, pos[i, 1])
-        if volume:
+        if method == 2:
             out[q] = cnt * l0 * l0 * l0 / (np.pi * r2)
-        else:
-            out[q] = top + 0.5 * l0 - y_bed if cnt > 0 else 0.0
+            continue
+        if cnt == 0:
+            out[q] = 0.0
+            continue
+        ys = np.sort(buf[:cnt])
+        if method == 1:
+            out[q] = ys[cnt - 1] + 0.5 * l0 - y_bed
+            continue
+        if ys[0] - y_bed > gap:
+            out[q] = 0.0
+            continue
+        top = ys[0]
+        for k in range(1, cnt):
+            if ys[k] - top > gap:
+                break
+            top = ys[k]
+        out[q] = top + 0.5 * l0 - y_bed
 
 
 @jit
