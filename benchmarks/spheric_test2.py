@@ -66,7 +66,8 @@ def score(args) -> dict:
         print(f"  {pn} peak {res[pn + '_peak'] / 1e3:.2f} kPa at {res[pn + '_peak_time']:.3f} s (experiment "
               f"{res[pn + '_peak_ref'] / 1e3:.2f} kPa at {res[pn + '_peak_time_ref']:.3f} s); 10 ms running mean's "
               f"peak {res[pn + '_peak_filtered'] / 1e3:.2f} kPa (experiment "
-              f"{res[pn + '_peak_filtered_ref'] / 1e3:.2f}); mean from 1 s {res[pn + '_mean_1s'] / 1e3:.2f} kPa (experiment {res[pn + '_mean_1s_ref'] / 1e3:.2f})")
+              f"{res[pn + '_peak_filtered_ref'] / 1e3:.2f}); mean from 1 s {res[pn + '_mean_1s'] / 1e3:.2f} kPa "
+              f"(experiment {res[pn + '_mean_1s_ref'] / 1e3:.2f})")
     if args.records:
         rec = gauges_from_records(args.run)
         res["records"] = {}
