@@ -163,32 +163,35 @@ def collision3d(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_o
             dx_out[i, 2] = sz
 
 
-@jit
+@pjit
 def ppe_unknown_flags3d(pos, kind, surface, start, nbr, re_lap, unk_out):
     """The pressure unknowns (as :func:`.mps.ppe_unknown_flags`): non-surface fluid and timber particles, and
     non-surface wall particles with a fluid or timber neighbour within ``re_lap``; returns their count."""
     npart = pos.shape[0]
     re2 = re_lap * re_lap
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            ki = kind[i]
+            u = False
+            if not surface[i]:
+                if ki == FLUID or ki == TIMBER:
+                    u = True
+                elif ki == WALL or ki == INFLOW:
+                    for k in range(start[i], start[i + 1]):
+                        j = nbr[k]
+                        kj = kind[j]
+                        if kj == FLUID or kj == TIMBER:
+                            rx = pos[j, 0] - pos[i, 0]
+                            ry = pos[j, 1] - pos[i, 1]
+                            rz = pos[j, 2] - pos[i, 2]
+                            if rx * rx + ry * ry + rz * rz < re2:
+                                u = True
+                                break
+            unk_out[i] = u
     m = 0
     for i in range(npart):
-        ki = kind[i]
-        u = False
-        if not surface[i]:
-            if ki == FLUID or ki == TIMBER:
-                u = True
-            elif ki == WALL or ki == INFLOW:
-                for k in range(start[i], start[i + 1]):
-                    j = nbr[k]
-                    kj = kind[j]
-                    if kj == FLUID or kj == TIMBER:
-                        rx = pos[j, 0] - pos[i, 0]
-                        ry = pos[j, 1] - pos[i, 1]
-                        rz = pos[j, 2] - pos[i, 2]
-                        if rx * rx + ry * ry + rz * rz < re2:
-                            u = True
-                            break
-        unk_out[i] = u
-        m += u
+        m += unk_out[i]
     return m
 
 
@@ -436,18 +439,21 @@ def gauge_height3d(pos, kind, gauges, radius, y_bed, l0, method, gap, out):
         out[q] = top + 0.5 * l0 - y_bed
 
 
-@jit
+@pjit
 def near_fluid(kind, start, nbr, out):
     """out[i]: wall particle i has a fluid or timber particle in its neighbour list."""
-    for i in range(kind.shape[0]):
-        u = False
-        if kind[i] == WALL:
-            for k in range(start[i], start[i + 1]):
-                kj = kind[nbr[k]]
-                if kj == FLUID or kj == TIMBER:
-                    u = True
-                    break
-        out[i] = u
+    npart = kind.shape[0]
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            u = False
+            if kind[i] == WALL:
+                for k in range(start[i], start[i + 1]):
+                    kj = kind[nbr[k]]
+                    if kj == FLUID or kj == TIMBER:
+                        u = True
+                        break
+            out[i] = u
 
 
 @jit

@@ -277,7 +277,7 @@ class Model3D:
                 self.removed += gone.size
                 self.nlist.invalidate()
                 self._row = None
-            tm.lap("boundaries")
+        tm.lap("boundaries")
         self.t += dt
         self.steps += 1
 
