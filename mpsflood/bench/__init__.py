@@ -631,13 +631,15 @@ def scene_costs(t_end: float = 0.5) -> list[dict]:
 
 # --- the suite ----------------------------------------------------------------------------------------------
 SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability", "output", "timestep",
-            "sound_speed", "paper_cases")
+            "sound_speed", "paper_cases", "throughput3d")
 # run with --full, --smoke or --only only (the ensembles take minutes)
-ON_REQUEST = ("timestep", "sound_speed", "paper_cases")
+ON_REQUEST = ("timestep", "sound_speed", "paper_cases", "throughput3d")
 # run with --only only: the paper's cases as ensembles per pressure setting take about 40 minutes on 2 cores
 ONLY = ("paper_cases",)
+# run with --full or --only, not in --smoke (the CI slice): the 3-D sizes take minutes
+NOT_SMOKE = ("throughput3d",)
 # the sections that are modules of their own (mpsflood/bench/<name>.py), run after the others in this order
-ENSEMBLE_SECTIONS = ("timestep", "sound_speed", "paper_cases")
+ENSEMBLE_SECTIONS = ("timestep", "sound_speed", "paper_cases", "throughput3d")
 
 
 def check_sections(names) -> list[str]:
@@ -654,7 +656,8 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     sections = check_sections(only) if only else [s for s in SECTIONS
-                                                   if (full or smoke or s not in ON_REQUEST) and s not in ONLY]
+                                                   if (full or smoke or s not in ON_REQUEST) and s not in ONLY
+                                                   and not (smoke and s in NOT_SMOKE)]
     res = {}
     if only and (out / "results.json").exists():
         res = json.loads((out / "results.json").read_text())
