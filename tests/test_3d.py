@@ -118,7 +118,7 @@ def test_number_density_of_the_lattice_is_n0():
     start, nbr = build3d(pos, np.ones(len(pos), bool), re * 0.02)
     nd = np.zeros(len(pos))
     cnt = np.zeros(len(pos), np.int64)
-    k3.number_density3d(pos, start, nbr, re * 0.02, nd, cnt)
+    k3.number_density3d(pos, start, nbr, re * 0.02, np.ones(len(pos), bool), nd, cnt)
     n0, _, _, _, c0 = k3.lattice_constants3d(re, re, re)
     assert nd[_centre(n)] == pytest.approx(n0, rel=1e-12)
     assert cnt[_centre(n)] == c0
@@ -203,7 +203,7 @@ def test_spheric_scene_geometry():
     start, nbr = build3d(sc.pos, np.ones(len(sc.pos), bool), 2.1 * 0.04)
     nd = np.zeros(len(sc.pos))
     cnt = np.zeros(len(sc.pos), np.int64)
-    k3.number_density3d(sc.pos, start, nbr, 2.1 * 0.04, nd, cnt)
+    k3.number_density3d(sc.pos, start, nbr, 2.1 * 0.04, np.ones(len(sc.pos), bool), nd, cnt)
     fl = np.flatnonzero(sc.kind == K.FLUID)
     low = fl[(sc.pos[fl, 1] < 0.03) & (np.abs(sc.pos[fl, 2] - 0.5) < 0.1) & (np.abs(sc.pos[fl, 0] - 2.6) < 0.1)]
     n0 = k3.lattice_constants3d(2.1, 2.1, 2.1)[0]

@@ -46,14 +46,19 @@ def lattice_constants3d(re_n, re_lap, re_grad):
 
 
 @pjit
-def number_density3d(pos, start, nbr, re, n_out, count_out):
-    """n_i = sum_j w(r_ij) (seed eq. 7) and the count of neighbours within re."""
+def number_density3d(pos, start, nbr, re, rows, n_out, count_out):
+    """n_i = sum_j w(r_ij) (seed eq. 7) and the count of neighbours within re, for the particles i in ``rows``
+    (0 for the others: walls with no fluid near enough to be an unknown of the PPE)."""
     npart = pos.shape[0]
     for s_ in prange(CHUNKS):
         ch_ = spread(s_)
         for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
             s = 0.0
             c = 0
+            if not rows[i]:
+                n_out[i] = 0.0
+                count_out[i] = 0
+                continue
             xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]

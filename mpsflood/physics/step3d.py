@@ -129,6 +129,7 @@ class Model3D:
         self._numbered_at = -1
         self._unk = np.zeros(n, np.bool_)
         self._near = np.zeros(n, np.bool_)
+        self._nd_rows = np.ones(n, np.bool_)
         self._ppe = PPEAssembler3D()
         self._raw = np.zeros(n)
         self._raw_prev = np.zeros(n)
@@ -174,6 +175,10 @@ class Model3D:
             self._active = self.active()
             self.n_active = int(np.count_nonzero(self._active))
             nl.build(self.pos, self._active, self._active & (self.kind != K.DUMMY))
+            # the particles whose number density matters until the next build: the fluid, and the walls with
+            # fluid in their list (radius plus skin), the only walls that can become unknowns before then
+            k3.near_fluid(self.kind, nl.start, nl.nbr, self._near)
+            self._nd_rows = self._near | (self.kind == K.FLUID)
         return nl.start, nl.nbr
 
     def _numbering(self, start, nbr):
@@ -186,8 +191,7 @@ class Model3D:
                 return self._row, self._rows
         self._numbered_at = self.nlist.builds
         kind = self.kind
-        _near_fluid(kind, start, nbr, self._near)
-        keep = (kind == K.FLUID) | self._near
+        keep = (kind == K.FLUID) | self._near  # self._near: from the last neighbour-list build
         row = self._row
         if row is None or np.any(self._unk & (row < 0)) or (due and np.any(~keep & (row >= 0))):
             row = np.empty(self.n, np.int64)
@@ -204,7 +208,7 @@ class Model3D:
         start, nbr = self._neighbours()
         tm.lap("neighbours")
         if cfg.pressure.source == "mixed":
-            k3.number_density3d(pos, start, nbr, self.re_n, self.n_k, self.count)
+            k3.number_density3d(pos, start, nbr, self.re_n, self._nd_rows, self.n_k, self.count)
 
         # 1. explicit: viscosity and gravity
         gx, gy, gz = self.g
@@ -224,7 +228,7 @@ class Model3D:
             tm.lap("collision")
 
         # 3. number density n* and free surface (seed eqs. 7, 9)
-        k3.number_density3d(pos, start, nbr, self.re_n, self.n_star, self.count)
+        k3.number_density3d(pos, start, nbr, self.re_n, self._nd_rows, self.n_star, self.count)
         fs = cfg.free_surface
         km.surface_flags(kind, self.n_star, self.count, self.n0, fs.beta, self.count0, fs.count_ratio,
                          self._fs_mode, self._centroid, 0.0, self.surface)
@@ -313,5 +317,3 @@ def _over_walls(pos, kind, x0, x1, top, z0, z1) -> np.ndarray:
     buf = np.empty(pos.shape[0], np.int64)
     return buf[: k3.over_walls(pos, kind, x0, x1, top, z0, z1, buf)]
 
-
-_near_fluid = k3.near_fluid
