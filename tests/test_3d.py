@@ -301,3 +301,26 @@ def test_still_tank_3d_keeps_hydrostatic_pressure():
     assert np.sqrt(np.mean((p / p_ref - 1) ** 2)) < 0.05
     assert np.abs(top - (H - 0.5 * l0)).max() < 1.0 * l0
     assert np.count_nonzero(sim.model.kind == K.FLUID) == 1000
+
+
+def test_3d_export_writes_the_across_coordinate(tmp_path):
+    """`mpsflood export` of a 3-D run: the VTK points carry z (ParaView shows the 3-D run)."""
+    pytest.importorskip("vtkmodules")
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+
+    from mpsflood.output.reader import Run
+    from mpsflood.output.vtk import export
+    from mpsflood.runner import run_to_file
+
+    cfg = config.loads(BASE3D + "[time]\nend = 0.002\noutput_interval = 0.002\n")
+    run_to_file(cfg, tmp_path / "r.nc")
+    with Run(tmp_path / "r.nc") as run:
+        files = export(run, tmp_path / "vtk", [0], "vtk")
+        rec = run.record(0)
+    rd = vtkXMLPolyDataReader()
+    rd.SetFileName(str(files[0]))
+    rd.Update()
+    pts = vtk_to_numpy(rd.GetOutput().GetPoints().GetData())
+    assert np.allclose(pts[:, 2], rec["z"], atol=1e-6)
+    assert pts[:, 2].min() < 0 < 0.2 < pts[:, 2].max()  # walls on both sides across

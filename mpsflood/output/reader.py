@@ -184,11 +184,15 @@ class Run:
         return out
 
     def record(self, k: int) -> dict:
-        """Particle fields of record ``k``: x, y, u, v, p (float64), kind (int8), speed."""
+        """Particle fields of record ``k``: x, y, u, v, p (float64), kind (int8), speed; z and w in 3-D."""
         ds = self.ds
         rec = {name: _values(ds[name][k]).astype(float) for name in ("x", "y", "u", "v", "p")}
         rec["kind"] = _values(ds["kind"][k]).astype(np.int8)
         rec["speed"] = np.hypot(rec["u"], rec["v"])
+        if "z" in ds.variables:  # a 3-D run (output.netcdf3d): the across coordinate and velocity
+            rec["z"] = _values(ds["z"][k]).astype(float)
+            rec["w"] = _values(ds["w"][k]).astype(float)
+            rec["speed"] = np.sqrt(rec["u"] ** 2 + rec["v"] ** 2 + rec["w"] ** 2)
         rec["time"] = float(self.times[k])
         return rec
 

@@ -4,7 +4,8 @@ VTK: one XML PolyData file (``.vtp``, written by VTK's own ``vtkXMLPolyDataWrite
 with one vertex cell per particle, and a ``.pvd`` collection listing the files with their times, so ParaView
 opens the whole run as one time series. Point data: ``kind`` (flag values as in the NetCDF file), ``body``
 (timber number, -1 for none), ``pressure`` (Pa), ``velocity`` (m/s, a 3-vector with z = 0), ``speed`` (m/s).
-Points lie in the bed-aligned frame (x down the bed, y normal to it, z = 0). Timbers and walls are told apart
+Points lie in the bed-aligned frame (x down the bed, y normal to it, z = 0; a 3-D run: z across, the velocity's
+third component w). Timbers and walls are told apart
 by ``kind`` and ``body`` (ParaView: Threshold on ``kind``).
 
 CSV: one file per record, columns x, y, u, v, speed, p, kind, body.
@@ -34,6 +35,8 @@ def _polydata(rec: dict, body: np.ndarray):
     xyz = np.zeros((n, 3))
     xyz[:, 0] = rec["x"]
     xyz[:, 1] = rec["y"]
+    if "z" in rec:  # a 3-D run
+        xyz[:, 2] = rec["z"]
     pts = vtkPoints()
     pts.SetData(numpy_to_vtk(xyz, deep=True))
     verts = vtkCellArray()
@@ -46,6 +49,8 @@ def _polydata(rec: dict, body: np.ndarray):
     vel = np.zeros((n, 3))
     vel[:, 0] = rec["u"]
     vel[:, 1] = rec["v"]
+    if "w" in rec:
+        vel[:, 2] = rec["w"]
     fields = {
         "kind": rec["kind"].astype(np.int8),
         "body": body.astype(np.int16),
