@@ -89,8 +89,12 @@ def speed(args) -> dict:
 
     cfg = config.load(ROOT / "configs" / "spheric_test2.toml",
                       [f"time.end={args.end}", "output.particles=false", *args.set])
+    import time
+
     sim = Simulation(cfg)
+    c0 = time.process_time()
     s = sim.run(None)
+    cpu = time.process_time() - c0  # all threads' CPU time, compile included: a figure less sensitive to load
     m = sim.model
     w = s.wall - s.compile_wall
     per = w / s.t  # the first step (compile) left out of the wall time; its ~1 ms of flow kept in t (0.1 %)
@@ -99,12 +103,12 @@ def speed(args) -> dict:
            "steps": s.steps, "t": s.t, "wall_s": s.wall, "first_step_s": s.compile_wall,
            "wall_s_per_sim_s": per, "ms_per_step": 1e3 * w / max(s.steps - 1, 1),
            "particle_steps_per_s": s.rate, "ppe_iterations_per_solve": m.solver.iterations / max(m.solver.solves, 1),
-           "amg_setups": m.solver.setups, "phases": s.phases}
+           "amg_setups": m.solver.setups, "phases": s.phases, "cpu_s": cpu, "cpu_s_per_sim_s": cpu / s.t}
     print(f"SPHERIC test 2, l0 = {cfg.particles.l0:g} m, {m.n} particles ({nf} fluid), {numba.get_num_threads()} "
           f"thread(s): {s.steps} steps to t = {s.t:.3g} s in {s.wall:.1f} s (first step {s.compile_wall:.1f} s): "
           f"{per:.1f} wall s per simulated s, {res['ms_per_step']:.1f} ms a step, {s.rate / 1e6:.3f} M "
           f"particle-steps/s; PPE {res['ppe_iterations_per_solve']:.1f} iterations a solve, {m.solver.setups} AMG "
-          "setups")
+          f"setups; CPU {cpu:.1f} s (all threads, first step included)")
     tot = sum(s.phases.values())
     for k, v in sorted(s.phases.items(), key=lambda kv: -kv[1]):
         print(f"  {k:15s} {v:7.2f} s {100 * v / tot:5.1f} %")
