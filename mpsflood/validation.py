@@ -43,15 +43,15 @@ SPHERIC2_PROBES = ("H2", "H4", "P1", "P3")
 
 def load_spheric_test2() -> dict:
     """The experiment's series: {"time": s, "P1", "P3": Pa, "H2", "H4": m} at about 1 kHz over 0-6 s."""
-    path = DATA / f"{SPHERIC2}.csv"
-    a = np.loadtxt(path, delimiter=",", skiprows=_header_rows(path), ndmin=2)
+    text = reference_data(f"{SPHERIC2}.csv").read_text(encoding="utf-8")
+    a = np.loadtxt(text.splitlines(), delimiter=",", skiprows=_header_rows(text), ndmin=2)
     return {"time": a[:, 0], "P1": a[:, 1], "P3": a[:, 2], "H2": a[:, 3], "H4": a[:, 4]}
 
 
-def _header_rows(path) -> int:
-    """Comment lines plus the column-name line at the top of a CSV."""
+def _header_rows(text: str) -> int:
+    """Comment lines plus the column-name line at the top of a CSV's text."""
     n = 0
-    for line in Path(path).read_text().splitlines():
+    for line in text.splitlines():
         if line.startswith("#") or (line and line[0].isalpha()):
             n += 1
         else:
