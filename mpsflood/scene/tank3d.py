@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ..config import ConfigError
+from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, WALL
 
 
