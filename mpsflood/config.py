@@ -446,6 +446,10 @@ class Section:
     def __getitem__(self, name):
         return self._data[name]
 
+    def set(self, name, value):
+        """Fill a value the validator derives (a timber's afloat ``y``); the sections are read-only otherwise."""
+        self._data[name] = value
+
     def to_dict(self) -> dict:
         def conv(v):
             if isinstance(v, Section):
@@ -1017,7 +1021,7 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
                                   f"the {key} of {p} ({tb[key]:g} m), so the timber is at least "
                                   f"{'three' if round_ else 'two'} particles across")
         if tb["y"] is None:  # afloat at its Archimedes draft in the undisturbed surface
-            tb._data["y"] = afloat_y(s, tb, l0)
+            tb.set("y", afloat_y(s, tb, l0))
         if round_:  # the disk's bounding square stands for it in the overlap checks
             hx = hy = 0.5 * tb.diameter
         else:

@@ -1,4 +1,4 @@
-"""The run loop of a 3-D scene: :class:`~mpsflood.simulation.Simulation`'s loop (adaptive dt, output schedule,
+"""The run loop of a 3-D scene: :class:`~mpsflood.simulation2d.Simulation2D`'s loop (adaptive dt, output schedule,
 progress, stop) with the 3-D model, records with z and w, the blow-up checks in 3-D, and the probes.
 
 ``Simulation(cfg)`` with ``scene.dimension = 3`` gives a :class:`Simulation3D`. Probes (``[[output.probes]]``) are
@@ -15,7 +15,7 @@ import numpy as np
 
 from . import kinds as K
 from .kernels import mps3d as k3
-from .simulation import Simulation, SimulationError
+from .simulation2d import Simulation2D, SimulationError
 
 
 class Probes:
@@ -73,7 +73,7 @@ class Probes:
         return t, v
 
 
-class Simulation3D(Simulation):
+class Simulation3D(Simulation2D):
     def __init__(self, cfg, progress: bool = False, log=None):
         from .physics.step3d import Model3D
         from .scene import build

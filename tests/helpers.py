@@ -3,6 +3,7 @@ matrix for the operator tests."""
 
 from pathlib import Path
 
+import netCDF4
 import numpy as np
 
 from mpsflood import config, resources
@@ -39,3 +40,13 @@ def lattice(nside=21, l0=0.1):
     centre = (nside - 1) / 2 * l0
     interior = np.max(np.abs(pos - centre), axis=1) < (nside / 2 - 5) * l0
     return pos, kind, interior, l0
+
+
+def same_run(a, b):
+    """Every variable of two run files equal, bit for bit (the config text and times included)."""
+    with netCDF4.Dataset(a) as da, netCDF4.Dataset(b) as db:
+        assert da.config_toml == db.config_toml
+        assert set(da.variables) == set(db.variables)
+        for name in da.variables:
+            x, y = np.asarray(da[name][...]), np.asarray(db[name][...])
+            np.testing.assert_array_equal(x, y, err_msg=name)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from mpsflood import config
-from mpsflood import kinds as K
 from mpsflood import diagnostics as dg
+from mpsflood import kinds as K
 from mpsflood.events import bridge_deck
 from mpsflood.scene import build, geometry
 from mpsflood.scene.report import run_length, run_length_warning

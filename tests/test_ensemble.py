@@ -18,7 +18,7 @@ from mpsflood.config import ConfigError
 from mpsflood.ensemble.spec import member_config, plan
 from mpsflood.ensemble.stats import point_stats, wilson
 
-from .helpers import CONFIGS, ROOT
+from .helpers import CONFIGS, ROOT, same_run
 from .test_cli import ENV, mpsflood
 
 TINY = ROOT / "tests" / "data" / "ensemble_tiny.toml"
@@ -126,16 +126,6 @@ def test_more_workers_than_cores_is_refused(tmp_path):
 
 
 # --- runs on a local cluster ----------------------------------------------------------------------------------------
-def _same_run(a, b):
-    """Every variable of two run files equal, bit for bit (the config text and times included)."""
-    with netCDF4.Dataset(a) as da, netCDF4.Dataset(b) as db:
-        assert da.config_toml == db.config_toml
-        assert set(da.variables) == set(db.variables)
-        for name in da.variables:
-            x, y = np.asarray(da[name][...]), np.asarray(db[name][...])
-            np.testing.assert_array_equal(x, y, err_msg=name)
-
-
 @pytest.fixture(scope="module")
 def local_ensemble(tmp_path_factory):
     out = tmp_path_factory.mktemp("ens") / "e"
@@ -173,7 +163,7 @@ def test_a_member_file_equals_a_single_run_of_its_drawn_config(local_ensemble, t
     r = subprocess.run([sys.executable, "-m", "mpsflood.cli", "run", str(TINY), "-o", str(single), *sets],
                        capture_output=True, text=True, cwd=ROOT, env=dict(ENV, NUMBA_NUM_THREADS="1"), timeout=600)
     assert r.returncode == 0, r.stderr
-    _same_run(out / f"{m.name}.nc", single)
+    same_run(out / f"{m.name}.nc", single)
 
 
 def test_a_member_reruns_from_its_own_file(local_ensemble, tmp_path):
@@ -189,7 +179,7 @@ def test_a_member_reruns_from_its_own_file(local_ensemble, tmp_path):
     member = out / "member_0000.nc"
     r = cli("run", member, "-o", "again.nc")
     assert r.returncode == 0, r.stderr
-    _same_run(member, tmp_path / "again.nc")  # the config text with the member's draws included
+    same_run(member, tmp_path / "again.nc")  # the config text with the member's draws included
     r = cli("info", member, "--config")
     assert r.returncode == 0, r.stderr
     drawn = float(_plan().members[0].overrides[0].split("=")[1])

@@ -242,8 +242,8 @@ def test_sigkill_of_a_dask_worker_loses_no_member_and_a_truncated_member_is_reru
 
     from mpsflood.ensemble.spec import plan
 
+    from .helpers import same_run
     from .test_cli import ENV
-    from .test_ensemble import _same_run
 
     tiny = ROOT / "tests" / "data" / "ensemble_tiny.toml"
     dask = str(Path(sys.executable).parent / "dask")
@@ -291,7 +291,7 @@ def test_sigkill_of_a_dask_worker_loses_no_member_and_a_truncated_member_is_reru
                                capture_output=True, text=True, cwd=ROOT, env=dict(ENV, NUMBA_NUM_THREADS="1"),
                                timeout=300)
             assert r.returncode == 0, r.stderr
-            _same_run(out / f"member_{i:04d}.nc", single)
+            same_run(out / f"member_{i:04d}.nc", single)
         # a member file cut short (a disk that lost its tail): unreadable, so run again by the same command
         f = out / "member_0002.nc"
         keep = tmp_path / "member_0002_before.nc"
@@ -301,7 +301,7 @@ def test_sigkill_of_a_dask_worker_loses_no_member_and_a_truncated_member_is_reru
         r = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
         assert r.returncode == 0, r.stderr
         assert "3 of 4 members already finished" in r.stderr and "1 members run, 3 skipped" in r.stderr
-        _same_run(f, tmp_path / "single_2.nc")
+        same_run(f, tmp_path / "single_2.nc")
     finally:
         for p in reversed(procs):
             if p.poll() is None:

@@ -123,7 +123,7 @@ class Run:
     def cfg(self):
         """The stored config, validated and with defaults filled in (None if this version cannot read it)."""
         if not hasattr(self, "_cfg"):
-            from ..config import ConfigError, from_embedded
+            from ..errors import ConfigError, from_embedded
 
             try:  # the run's own values: the file's text with its --set overrides applied again
                 self._cfg = from_embedded(str(getattr(self.ds, "config_toml", "")), source=self.path)
@@ -190,8 +190,8 @@ class Run:
         rec["kind"] = var_values(ds["kind"][k]).astype(np.int8)
         rec["speed"] = np.hypot(rec["u"], rec["v"])
         if "z" in ds.variables:  # a 3-D run (output.netcdf3d): the across coordinate and velocity
-            rec["z"] = _values(ds["z"][k]).astype(float)
-            rec["w"] = _values(ds["w"][k]).astype(float)
+            rec["z"] = var_values(ds["z"][k]).astype(float)
+            rec["w"] = var_values(ds["w"][k]).astype(float)
             rec["speed"] = np.sqrt(rec["u"] ** 2 + rec["v"] ** 2 + rec["w"] ** 2)
         rec["time"] = float(self.times[k])
         return rec

@@ -12,35 +12,15 @@ initial water fills the tank or channel around every solid.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, TIMBER, WALL
 from . import geometry as geo
+from .base import Scene
 from .geometry import fluid_block
 from .layout import channel_layout, tank_faces, tank_rects
 from .timbers import Body, timber_particles
-
-
-@dataclass
-class Scene:
-    pos: np.ndarray
-    vel: np.ndarray
-    kind: np.ndarray
-    body: np.ndarray  # int32 body number per particle, -1 for none
-    bodies: list
-    bounds: tuple  # (xmin, xmax, ymin, ymax): particles leaving it are removed (channel) or flagged (tank)
-    open_domain: bool  # True when particles may leave (outflow); False for closed tanks
-    stations: np.ndarray  # x of depth stations, m
-    inflow: dict | None = None  # {"x": line, "u": speed, "h": depth}
-    friction: dict | None = None  # {"x0", "x1", "n", "bin", "min_depth"}
-    bridge_index: np.ndarray | None = None  # wall particles on the deck faces
-    bridge_normal: np.ndarray | None = None  # (nb, 2) outward face normal per deck wall particle
-    info: dict = field(default_factory=dict)
-    solids: list = field(default_factory=list)  # base solid rectangles (x0, x1, y0, y1), m: no fluid may enter them
-    polygons: list = field(default_factory=list)  # the user's solids (geometry.Solid), in config order
-    supply: list | None = None  # release schedule [(time s, body number)] of scene.timber_supply, or None
 
 
 def solid_particles(rects, l0, wall_layers, dummy_layers, extra=(), faces=None):
@@ -140,8 +120,8 @@ def built_notes(cfg, sc) -> list:
         thin = min(x1 - x0, y1 - y0)
         if key == "scene.bridge" and thin < nl * l0 - tol:  # (a drawn solid that thin is refused by check)
             out.append(f"{key}: {thin:g} m thick, thinner than (particles.wall_layers + particles.dummy_layers) "
-                       f"l0 = {nl * l0:g} m: built with {int(round(min(bx1 - bx0, by1 - by0) / l0))} particle rows across; where water "
-                       "lies on both sides its particles see through the part")
+                       f"l0 = {nl * l0:g} m: built with {int(round(min(bx1 - bx0, by1 - by0) / l0))} particle rows "
+                       "across; where water lies on both sides its particles see through the part")
     return out
 
 
@@ -329,5 +309,6 @@ def build_channel(cfg) -> Scene:
         stations=stations, inflow=inflow, friction=fr, solids=rects, supply=schedule,
         bridge_index=bridge_index, bridge_normal=bridge_normal,
         info={"channel_length": L, "depth": h, "velocity": U,
-              "bridge": bridge_rect, "bridge_rect": bridge_rect, "weir_x": L if o.enabled else None, "x_remove": x_remove},
+              "bridge": bridge_rect, "bridge_rect": bridge_rect, "weir_x": L if o.enabled else None,
+              "x_remove": x_remove},
     ), cfg)

@@ -289,7 +289,7 @@ def lattice_offset(v, others, l0) -> tuple[float, float]:
     v = np.asarray(v, float)
     fy = fx = None
     best_y = best_x = math.inf
-    for a_, ab, L, nrm in _edges(v):
+    for a_, ab, _len, nrm in _edges(v):
         mid = a_ + 0.5 * ab
         probe = (mid + 0.25 * l0 * nrm)[None, :]
         if any(inside(w, probe)[0] for w in others):
@@ -318,7 +318,7 @@ def solid_layout(polys, l0, wall_layers, dummy_layers, faces=None):
     polys = [np.asarray(v, float) for v in polys]
     faces = faces or [None] * len(polys)
     offs = [lattice_offset(v, [w for w in polys if w is not v], l0) if f is None
-            else (_fraction(f[0], l0), _fraction(f[1], l0)) for v, f in zip(polys, faces)]
+            else (_fraction(f[0], l0), _fraction(f[1], l0)) for v, f in zip(polys, faces, strict=True)]
     groups, exact = {}, {}  # solids whose shifts agree to 1e-6 l0 share one lattice (1.05 and 41.35 m at 0.1 m)
     for i, o in enumerate(offs):
         key = (round(o[0], 6), round(o[1], 6))

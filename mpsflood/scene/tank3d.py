@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, WALL
+from .base import Scene
 
 
 def _lattice(lo, hi, l0):
@@ -55,8 +56,6 @@ def _layer_depth(solid, n_layers):
 def build_tank3d(cfg):
     """The 3-D tank: walls, floor (and lid), boxes and the water column. Returns a :class:`~mpsflood.scene.Scene`
     with (N, 3) arrays."""
-    from . import Scene
-
     l0 = cfg.particles.l0
     wl, dl = cfg.particles.wall_layers, cfg.particles.dummy_layers
     nl = wl + dl
