@@ -5,7 +5,8 @@ more points spanning an area, no two edges crossing), inside the domain (the tan
 its inflow line to the weir and up to its wall height) and clear of the timbers (by l0 / 2); solids that touch or
 overlap make one wall (no slot along the seam); where it does not touch another solid or the scene's own walls
 (bed, tank walls, deck, weir) the gap must hold at least one particle row (l0); and wherever water can reach
-both sides it must be at least (wall_layers + dummy_layers) l0 thick, so each face has its full wall and dummy layers and no particle sees through it.
+both sides it must be at least (wall_layers + dummy_layers) l0 thick, so each face has its full wall and dummy
+layers and no particle sees through it.
 """
 
 from __future__ import annotations
