@@ -13,6 +13,7 @@ nav:
   - Usage: usage.md
   - Scenes: scenes.md
   - Ensembles: ensembles.md
+  - Three dimensions: three_d.md
   - The model: model.md
   - Validation: validation.md
   - Performance: performance.md
