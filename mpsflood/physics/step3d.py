@@ -285,6 +285,12 @@ class Model3D:
         self.t += dt
         self.steps += 1
 
+    @property
+    def n_escaped(self) -> int:
+        """Fluid particles removed after leaving over the top of an open tank (``n_removed`` in the 3-D file): the
+        3-D tank's escapes, read where the 2-D model's ``n_escaped`` is."""
+        return self.removed
+
     def _warm_start(self, dt):
         if self._history < 2:
             return self.p
