@@ -123,7 +123,8 @@ class Run:
     def cfg(self):
         """The stored config, validated and with defaults filled in (None if this version cannot read it)."""
         if not hasattr(self, "_cfg"):
-            from ..errors import ConfigError, from_embedded
+            from ..config import from_embedded
+            from ..errors import ConfigError
 
             try:  # the run's own values: the file's text with its --set overrides applied again
                 self._cfg = from_embedded(str(getattr(self.ds, "config_toml", "")), source=self.path)
