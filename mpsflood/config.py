@@ -80,14 +80,26 @@ TIMBER_SCHEMA = {
            "undisturbed surface, scene.channel.depth or scene.tank.fluid_height; specific gravity >= 1: on the bed)"),
     "length": F(2.0, 0.0, 100.0, "m", "timber length", lo_open=True),
     "thickness": F(0.4, 0.0, 10.0, "m", "timber thickness", lo_open=True),
-    "angle": F(0.0, -math.pi, math.pi, "rad", "initial angle, counter-clockwise from the bed direction"),
+    "angle": F(0.0, -math.pi, math.pi, "rad", "initial angle, counter-clockwise from the bed direction (3-D: the "
+               "pitch, about z)"),
     "specific_gravity": F(0.7, 0.05, 2.0, "", "sigma / rho"),
     "shape": S("rectangle", ("rectangle", "round"), "'rectangle' (length x thickness) or 'round' (a log lying "
                "across the flow: a disk of the given diameter in the vertical plane; length and thickness unused)"),
     "diameter": F(None, 0.0, 10.0, "m", "diameter of a round timber", lo_open=True),
     "u": F(None, -50.0, 50.0, "m/s", "initial x velocity (default: the channel's initial velocity)"),
     "v": F(0.0, -50.0, 50.0, "m/s", "initial y velocity"),
+    # 3-D scenes only (scene.dimension = 3; docs/three_d.md, 3-D timbers)
+    "z": F(None, -1e5, 1e5, "m", "3-D: centroid z, across (default: the middle of scene.tank3d.span)"),
+    "width": F(None, 0.0, 10.0, "m", "3-D: extent across (body z) of a rectangular timber, a box of length (body "
+               "x) x thickness (body y) x width (default: the thickness)", lo_open=True),
+    "axis": S(None, ("z", "x"), "3-D: the axis of a round log (a cylinder of the given diameter and length) before "
+              "the rotations: 'z' (the default: across the flow, the 2-D disk drawn out) or 'x' (along the flow)"),
+    "yaw": F(None, -math.pi, math.pi, "rad", "3-D: initial rotation about y (up), applied after roll and angle "
+             "(default 0)"),
+    "roll": F(None, -math.pi, math.pi, "rad", "3-D: initial rotation about x, applied first (default 0)"),
 }
+
+TIMBER_3D_KEYS = ("z", "width", "axis", "yaw", "roll")  # TIMBER_SCHEMA keys (default None) a 2-D scene refuses
 
 TRAP_SCHEMA = {
     "timbers": Field(None, SLIST, doc="1-based timber numbers fixed by this rule"),
@@ -947,7 +959,8 @@ def _cross_check(c: Section):
         from .scene.tank3d import check_3d  # 3-D scenes: their own geometry and the options they support
 
         check_3d(c)
-    _check_timbers(s, l0, x_lo, x_hi, bridge)
+    if s.dimension != 3:  # 3-D timbers: check_3d
+        _check_timbers(s, l0, x_lo, x_hi, bridge)
     if s.solids:
         from .scene.checks import check_solids  # numpy: only for scenes that draw solids
 
@@ -1005,6 +1018,10 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
     rects = []
     for i, tb in enumerate(s.timbers):
         p = f"scene.timbers[{i}]"
+        for key in TIMBER_3D_KEYS:
+            if tb[key] is not None:  # every 3-D key defaults to None: given, whatever its value
+                raise ConfigError(f"{p}.{key}", f"got {_show(tb[key])} with scene.dimension = 2; allowed: only in a "
+                                  "3-D scene (scene.dimension = 3)")
         if tb["x"] is None:
             raise ConfigError(f"{p}.x", "missing; allowed: a number in m (every timber needs x)")
         round_ = tb.shape == "round"

@@ -105,6 +105,8 @@ class Simulation3D(Simulation2D):
             "p": m.p,
             "kind": m.kind,
         }
+        if m.timbers is not None:
+            rec.update(m.timbers.state())
         if self.probes is not None:
             if m.steps == 0 and not self.probes.times:  # the initial state (the loop samples after each step)
                 self.probes.maybe_sample()

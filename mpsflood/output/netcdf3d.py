@@ -31,6 +31,23 @@ PARTICLE_VARS_3D = {
 }
 
 
+# per timber (dimension timber), one value per record; y up, z across; the angles of R = R_y(yaw) R_z(pitch) R_x(roll)
+TIMBER_VARS_3D = {
+    "timber_x": ("m", "timber centroid x"),
+    "timber_y": ("m", "timber centroid y"),
+    "timber_z": ("m", "timber centroid z"),
+    "timber_u": ("m s-1", "timber centroid x velocity"),
+    "timber_v": ("m s-1", "timber centroid y velocity"),
+    "timber_w": ("m s-1", "timber centroid z velocity"),
+    "timber_omega_x": ("rad s-1", "timber angular velocity, x component (right-handed)"),
+    "timber_omega_y": ("rad s-1", "timber angular velocity, y component (right-handed)"),
+    "timber_omega_z": ("rad s-1", "timber angular velocity, z component (right-handed)"),
+    "timber_yaw": ("rad", "timber yaw, about y (heading of the body x axis)"),
+    "timber_pitch": ("rad", "timber pitch, about z (elevation of the body x axis; the 2-D angle)"),
+    "timber_roll": ("rad", "timber roll, about x (twist about the body x axis)"),
+}
+
+
 class Writer3D:
     def __init__(self, path, cfg, scene, n_timbers: int = 0, write_particles: bool = True, mode: str = "w"):
         import netCDF4
@@ -85,6 +102,21 @@ class Writer3D:
             bv.units = "1"
             bv.long_name = "body number (0-based) of the particle, -1 for none"
             bv[:] = scene.body
+        if n_timbers:
+            ds.createDimension("timber", n_timbers)
+            ds.createDimension("quaternion", 4)
+            tv = ds.createVariable("timber", "i4", ("timber",))
+            tv.units = "1"
+            tv.long_name = "timber number (1-based, as in the config)"
+            tv[:] = np.arange(1, n_timbers + 1)
+            for name, (units, ln) in TIMBER_VARS_3D.items():
+                v = ds.createVariable(name, "f8", ("time", "timber"))
+                v.units = units
+                v.long_name = ln
+            v = ds.createVariable("timber_q", "f8", ("time", "timber", "quaternion"))
+            v.units = "1"
+            v.long_name = "timber orientation, unit quaternion (w, x, y, z), body frame to world"
+            ds.euler_convention = "R = R_y(yaw) R_z(pitch) R_x(roll); x along, y up, z across"
         for name, (units, ln) in SERIES_VARS.items():
             v = ds.createVariable(name, "f8" if name in ("dt", "ppe_residual") else "i8", ("time",))
             v.units = units
@@ -123,8 +155,10 @@ class Writer3D:
             var = ds.variables[name]
             if var.ndim == 1:
                 var[k] = val
-            else:
+            elif var.ndim == 2:
                 var[k, :] = val
+            else:
+                var[k, :, :] = val
         ds.variables["time"][k] = rec["time"]
         series = rec.get("probe_series")
         if series is not None and len(series[0]):

@@ -89,6 +89,11 @@ class Model3D:
         self.surface = np.zeros(n, np.bool_)
         self.idx = np.full(n, -1, np.int64)
         self.rho_i = np.full(n, self.rho)
+        self.timbers = None
+        if scene.bodies:  # rigid timbers: their density sigma in the correction and the collisions
+            from .bodies3d import Timbers3D
+
+            self.timbers = Timbers3D(scene.bodies, self)
         self._inv_rho = 1.0 / self.rho_i
         self._vstar = st.vector()
         self._dv = st.vector()
@@ -107,7 +112,7 @@ class Model3D:
         self.last_matrix = None
         self.nlist = VerletList3D(max(self.re_n, self.re_grad, self.re_lap), k.skin * l0)
         # the optional parts of the 2-D model that a 3-D tank does not have (yet)
-        self.timbers = self.inflow = self.outflow = self.supply = None
+        self.inflow = self.outflow = self.supply = None
         d = self.dim
         self._visc_coef = 2 * d * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * d / (self.lam * self.n0_lap * self.rho)
@@ -143,10 +148,14 @@ class Model3D:
         self._open_top = bool(info.get("open_top", False))
         self._box = (0.0, info["tank_width"], info["tank_height"], 0.0, info["tank_span"])
         self.removed = 0
+        self.n_escaped = 0  # the 2-D model's splash removals (escapes.action); a 3-D tank counts self.removed
         # a particle more than a quarter spacing past a face is put back (as the 2-D WallGuard)
         self._guard_depth = 0.25 * l0
         self._boxes = np.array([[*b[0], *b[1], *b[2]] for b in info.get("boxes", [])], float).reshape(-1, 6)
         self.guard_corrections = 0
+        # what the timbers' rigid guard needs (x1, top, z1, lid, depth, boxes): mpsflood.physics.bodies3d
+        self.tank_faces = (self._box[1], self._box[2], self._box[4], not self._open_top, self._guard_depth,
+                           self._boxes)
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
@@ -179,6 +188,8 @@ class Model3D:
             # fluid in their list (radius plus skin), the only walls that can become unknowns before then
             k3.near_fluid(self.kind, nl.start, nl.nbr, self._near)
             self._nd_rows = self._near | (self.kind == K.FLUID)
+            if self.timbers is not None:
+                self._nd_rows |= self.kind == K.TIMBER
         return nl.start, nl.nbr
 
     def _numbering(self, start, nbr):
@@ -192,6 +203,8 @@ class Model3D:
         self._numbered_at = self.nlist.builds
         kind = self.kind
         keep = (kind == K.FLUID) | self._near  # self._near: from the last neighbour-list build
+        if self.timbers is not None:
+            keep |= kind == K.TIMBER
         row = self._row
         if row is None or np.any(self._unk & (row < 0)) or (due and np.any(~keep & (row >= 0))):
             row = np.empty(self.n, np.int64)
@@ -268,7 +281,12 @@ class Model3D:
         k3.apply_correction3d(pos, vel, vstar, self._dv, dt)
         tm.lap("correction")
 
-        # 6. walls: fluid that tunnelled into a wall or box is put back; over the top of an open tank, removed
+        # 6. rigid timbers (the seed's eqs. 10-14 in 3-D)
+        if self.timbers is not None:
+            self.timbers.update(dt)
+            tm.lap("bodies")
+
+        # 7. walls: fluid that tunnelled into a wall or box is put back; over the top of an open tank, removed
         x0_, x1_, top, z0_, z1_ = self._box
         self.guard_corrections += k3.guard_tank3d(pos, vel, kind, x1_, top, z1_, not self._open_top,
                                                   self._guard_depth, self._boxes)

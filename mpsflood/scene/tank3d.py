@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..errors import ConfigError
-from ..kinds import DUMMY, FLUID, WALL
+from ..kinds import DUMMY, FLUID, TIMBER, WALL
 from .base import Scene
 
 
@@ -94,18 +94,55 @@ def build_tank3d(cfg):
     fpos = fpos[(fpos[:, 0] > 0) & (fpos[:, 0] < W) & (fpos[:, 2] > 0) & (fpos[:, 2] < S)]
     for b in bx:
         fpos = fpos[~_in_box(fpos, b)]
-    pos = np.vstack([fpos, wpos])
-    kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind])
+    fpos, tpos, bodies = _timbers(cfg, fpos, len(fpos) + len(wpos))
+    pos = np.vstack([fpos, wpos, tpos])
+    kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(len(tpos), TIMBER, np.int8)])
     n = len(pos)
+    body = np.full(n, -1, np.int32)
+    vel = np.zeros((n, 3))
+    for k, b in enumerate(bodies):
+        body[b.index] = k
+        vel[b.index] = b.vel
     margin = 0.5 * l0
     ytop = math.inf if t3.open_top else H
     return Scene(
-        pos=pos, vel=np.zeros((n, 3)), kind=kind, body=np.full(n, -1, np.int32), bodies=[],
+        pos=pos, vel=vel, kind=kind, body=body, bodies=bodies,
         bounds=(-margin, W + margin, -margin, ytop), open_domain=False, stations=np.zeros(0),
         info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": W, "tank_height": H,
               "tank_span": S, "open_top": bool(t3.open_top), "boxes": bx, "dimension": 3,
               "bounds3d": (-margin, W + margin, -margin, ytop, -margin, S + margin)},
     )
+
+
+def _timbers(cfg, fpos, n_before):
+    """The 3-D timbers' particles (after every other particle) and bodies; the water lattice points inside a
+    timber or closer than l0 / 2 to one of its particles are removed. Returns (fpos, timber positions, bodies)."""
+    from scipy.spatial import cKDTree
+
+    from .timbers3d import Body3D, inside, matrix_quat, timber_particles3d
+
+    l0 = cfg.particles.l0
+    keep = np.ones(len(fpos), bool)
+    parts, bodies = [], []
+    for tb in cfg.scene.timbers:
+        centre = np.array([tb.x, tb.y, tb.z], float)
+        tp, q0, rot, ax = timber_particles3d(tb, l0, centre)
+        keep &= ~inside(tb, l0, centre, rot, fpos)
+        if len(fpos):
+            d, _ = cKDTree(tp).query(fpos, distance_upper_bound=0.5 * l0)
+            keep &= ~np.isfinite(d)
+        idx = np.arange(n_before, n_before + len(tp))
+        n_before += len(tp)
+        u = 0.0 if tb.u is None else tb.u
+        bodies.append(Body3D(index=idx, q0=q0, centre=centre, quat=matrix_quat(rot), sg=float(tb.specific_gravity),
+                             vel=np.array([u, tb.v, 0.0]), axis=ax))
+        parts.append(tp)
+    tpos = np.vstack(parts) if parts else np.zeros((0, 3))
+    # the removed water shifts the timbers' indices down
+    shift = int(np.count_nonzero(~keep))
+    for b in bodies:
+        b.index = b.index - shift
+    return fpos[keep], tpos, bodies
 
 
 def count_estimate(cfg) -> int:
@@ -143,9 +180,9 @@ def check_3d(c) -> None:
     if s.type != "tank":
         raise ConfigError("scene.type", f"got {s.type!r} with scene.dimension = 3; allowed: 'tank' (the 3-D "
                           "channel is not built yet)")
-    for key, items in (("scene.timbers", s.timbers), ("scene.trap", s.trap), ("scene.solids", s.solids)):
+    for key, items in (("scene.trap", s.trap), ("scene.solids", s.solids)):
         if items:
-            hint = "; use [[scene.boxes]]" if key == "scene.solids" else " (3-D timbers: issue 29)"
+            hint = "; use [[scene.boxes]]" if key == "scene.solids" else " (a 3-D timber moves freely)"
             raise ConfigError(key, f"given with scene.dimension = 3; allowed: none in a 3-D scene yet{hint}")
     sup = s.timber_supply
     if sup.rate is not None or sup.times is not None:
@@ -196,6 +233,7 @@ def check_3d(c) -> None:
                 raise ConfigError(f"scene.boxes[{i}].{ax}", f"got {v}; allowed: at least l0 = {l0:g} m thick")
             if v[0] < lo - 1e-9 or v[1] > hi + 1e-9:
                 raise ConfigError(f"scene.boxes[{i}].{ax}", f"got {v}; allowed: within the tank, {lo:g} to {hi:g} m")
+    check_timbers3d(c)
     names = set()
     for i, pb in enumerate(c.output.probes):
         p = f"output.probes[{i}]"
@@ -211,3 +249,81 @@ def check_3d(c) -> None:
                                   f"{', '.join(need)})")
         if pb.type == "gauge" and pb.y is not None:
             raise ConfigError(f"{p}.y", "given for a gauge; allowed: only x and z (a gauge is a vertical line)")
+
+
+def afloat_y3d(c, tb) -> float:
+    """The centroid y of a 3-D timber floating at its Archimedes draft in the undisturbed surface
+    (scene.tank.fluid_height), as :func:`mpsflood.config.afloat_y` in 2-D: the submerged share of its vertical
+    particle extent is its specific gravity (a box: exact when level), or, for a round log whose axis is
+    horizontal, the circular segment holding that share of the section's area; specific gravity 1 or more: on the
+    floor (its lowest particle l0 / 2 above it). None for a round log with a tilted axis (give y)."""
+    from .supply import segment_draft
+    from .timbers3d import half_sizes, log_axis, orientation
+
+    l0 = c.particles.l0
+    rot = orientation(tb)
+    hy = float(np.abs(rot[1]) @ half_sizes(tb, l0))
+    if tb.specific_gravity >= 1.0:
+        return hy + 0.5 * l0
+    if tb.shape == "round":
+        ax = 2 if log_axis(tb) == "z" else 0
+        if abs(rot[1, ax]) > 1e-9:
+            return None
+        draft = segment_draft(tb.diameter, tb.specific_gravity)
+    else:
+        draft = tb.specific_gravity * 2 * hy
+    return max(c.scene.tank.fluid_height - draft + hy, hy + 0.5 * l0)
+
+
+def check_timbers3d(c) -> None:
+    """The [[scene.timbers]] of a 3-D tank: sizes against l0, the afloat y, each inside the tank, clear of the
+    boxes and of each other (their bounding boxes, at the particle extent)."""
+    from .timbers3d import half_sizes, orientation
+
+    s = c.scene
+    l0 = c.particles.l0
+    t, t3 = s.tank, s.tank3d
+    placed = []
+    for i, tb in enumerate(s.timbers):
+        p = f"scene.timbers[{i}]"
+        if tb["x"] is None:
+            raise ConfigError(f"{p}.x", "missing; allowed: a number in m (every timber needs x)")
+        round_ = tb.shape == "round"
+        if round_ and tb.diameter is None:
+            raise ConfigError(f"{p}.diameter", "missing; allowed: a number in (0, 10] m (a round timber needs its "
+                              "diameter)")
+        if not round_ and tb.diameter is not None:
+            raise ConfigError(f"{p}.diameter", f"got {tb.diameter:g}; allowed: only with shape = 'round' (a "
+                              "rectangular timber has length, thickness and width)")
+        if round_ and tb.width is not None:
+            raise ConfigError(f"{p}.width", f"got {tb.width:g}; allowed: only with shape = 'rectangle' (a round "
+                              "timber has diameter and length)")
+        sizes = (("diameter", 3), ("length", 2)) if round_ else (("length", 2), ("thickness", 2), ("width", 2))
+        for key, k in sizes:
+            v = tb.thickness if key == "width" and tb.width is None else tb[key]
+            if v < k * l0 - 1e-12:
+                raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most 1/{k} of the {key} of {p} "
+                                  f"({v:g} m), so the timber is at least {k} particles across")
+        if tb["z"] is None:
+            tb.set("z", 0.5 * t3.span)
+        if tb["y"] is None:
+            y = afloat_y3d(c, tb)
+            if y is None:
+                raise ConfigError(f"{p}.y", "missing with the log's axis tilted (roll or angle); allowed: a number "
+                                  "in m (afloat needs a horizontal axis)")
+            tb.set("y", y)
+        h = np.abs(orientation(tb)) @ half_sizes(tb, l0)  # half extents of the rotated timber
+        c0 = np.array([tb.x, tb.y, tb.z])
+        lim = ((0.0, t.width), (0.5 * l0, t.height), (0.0, t3.span))
+        for a, (ax, (lo, hi)) in enumerate(zip("xyz", lim, strict=True)):
+            if c0[a] - h[a] < lo - 1e-9 or c0[a] + h[a] > hi + 1e-9:
+                raise ConfigError(f"{p}.{ax}", f"got {c0[a]:g}; allowed: the timber inside the tank, "
+                                  f"{lo + h[a]:g} <= {ax} <= {hi - h[a]:g} m")
+        for k, b in enumerate(boxes(c)):
+            if all(c0[a] + h[a] > b[a][0] and c0[a] - h[a] < b[a][1] for a in range(3)):
+                raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: a timber clear of scene.boxes[{k}]")
+        for k, (o, oh) in enumerate(placed):
+            if np.all(np.abs(c0 - o) < h + oh - 1e-9):
+                raise ConfigError(f"{p}.x", f"got {tb.x:g} (y = {tb.y:g}, z = {tb.z:g}); allowed: a timber clear "
+                                  f"of scene.timbers[{k}]; their bounding boxes overlap")
+        placed.append((c0, h))
