@@ -148,7 +148,6 @@ class Model3D:
         self._open_top = bool(info.get("open_top", False))
         self._box = (0.0, info["tank_width"], info["tank_height"], 0.0, info["tank_span"])
         self.removed = 0
-        self.n_escaped = 0  # the 2-D model's splash removals (escapes.action); a 3-D tank counts self.removed
         # a particle more than a quarter spacing past a face is put back (as the 2-D WallGuard)
         self._guard_depth = 0.25 * l0
         self._boxes = np.array([[*b[0], *b[1], *b[2]] for b in info.get("boxes", [])], float).reshape(-1, 6)
