@@ -18,6 +18,7 @@ from typing import Any
 from .errors import ConfigError
 from .errors import show as _show
 from .errors import toml_key as _key
+from .shapes import check_timber_shape
 from .shapes import corners as _corners
 
 
@@ -1022,15 +1023,7 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
             if tb[key] is not None:  # every 3-D key defaults to None: given, whatever its value
                 raise ConfigError(f"{p}.{key}", f"got {_show(tb[key])} with scene.dimension = 2; allowed: only in a "
                                   "3-D scene (scene.dimension = 3)")
-        if tb["x"] is None:
-            raise ConfigError(f"{p}.x", "missing; allowed: a number in m (every timber needs x)")
-        round_ = tb.shape == "round"
-        if round_ and tb.diameter is None:
-            raise ConfigError(f"{p}.diameter", "missing; allowed: a number in (0, 10] m (a round timber needs its "
-                              "diameter)")
-        if not round_ and tb.diameter is not None:
-            raise ConfigError(f"{p}.diameter", f"got {tb.diameter:g}; allowed: only with shape = 'round' (a "
-                              "rectangular timber has length and thickness)")
+        round_ = check_timber_shape(p, tb, "length and thickness")
         for key in (("diameter",) if round_ else ("thickness", "length")):
             lim = 3 * l0 if round_ else 2 * l0
             if tb[key] < lim - 1e-12:

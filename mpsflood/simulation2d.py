@@ -86,8 +86,11 @@ class Simulation2D:
         self.station_dx = float(st[1] - st[0]) if len(st) > 1 else cfg.output.station_dx
 
     # --- records -------------------------------------------------------------------------------------------
-    def record(self) -> dict:
+    def particle_record(self) -> dict:
+        """What every record holds in 2-D and 3-D: the time, the step's solver figures, the removed fluid and the
+        particles (x, y[, z], u, v[, w], p, kind)."""
         m = self.model
+        d = m.pos.shape[1]
         rec = {
             "time": m.t,
             "dt": getattr(self, "_dt", 0.0),
@@ -95,14 +98,17 @@ class Simulation2D:
             "ppe_residual": m.last_residual,
             "n_fluid": int(np.count_nonzero(m.kind == K.FLUID)),
             "steps": m.steps,
-            "n_escaped": m.n_escaped,
-            "x": m.pos[:, 0],
-            "y": m.pos[:, 1],
-            "u": m.vel[:, 0],
-            "v": m.vel[:, 1],
-            "p": m.p,
-            "kind": m.kind,
         }
+        rec.update({ax: m.pos[:, i] for i, ax in enumerate("xyz"[:d])})
+        rec.update({c: m.vel[:, i] for i, c in enumerate("uvw"[:d])})
+        rec["p"] = m.p
+        rec["kind"] = m.kind
+        return rec
+
+    def record(self) -> dict:
+        m = self.model
+        rec = self.particle_record()
+        rec["n_escaped"] = m.n_escaped
         rec["depth"] = dg.depth_profile(m.pos, m.kind, self.scene.stations, self.station_dx, m.l0)
         if m.timbers is not None:
             rec["depth_total"] = dg.depth_profile(m.pos, m.kind, self.scene.stations, self.station_dx, m.l0,

@@ -92,19 +92,8 @@ class Simulation3D(Simulation2D):
 
     def record(self) -> dict:
         m = self.model
-        rec = {
-            "time": m.t,
-            "dt": getattr(self, "_dt", 0.0),
-            "ppe_iterations": m.last_iters,
-            "ppe_residual": m.last_residual,
-            "n_fluid": int(np.count_nonzero(m.kind == K.FLUID)),
-            "n_removed": m.removed,
-            "steps": m.steps,
-            "x": m.pos[:, 0], "y": m.pos[:, 1], "z": m.pos[:, 2],
-            "u": m.vel[:, 0], "v": m.vel[:, 1], "w": m.vel[:, 2],
-            "p": m.p,
-            "kind": m.kind,
-        }
+        rec = self.particle_record()
+        rec["n_removed"] = m.removed
         if m.timbers is not None:
             rec.update(m.timbers.state())
         if self.probes is not None:

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, TIMBER, WALL
+from ..shapes import check_timber_shape
 from .base import Scene
 
 
@@ -286,15 +287,7 @@ def check_timbers3d(c) -> None:
     placed = []
     for i, tb in enumerate(s.timbers):
         p = f"scene.timbers[{i}]"
-        if tb["x"] is None:
-            raise ConfigError(f"{p}.x", "missing; allowed: a number in m (every timber needs x)")
-        round_ = tb.shape == "round"
-        if round_ and tb.diameter is None:
-            raise ConfigError(f"{p}.diameter", "missing; allowed: a number in (0, 10] m (a round timber needs its "
-                              "diameter)")
-        if not round_ and tb.diameter is not None:
-            raise ConfigError(f"{p}.diameter", f"got {tb.diameter:g}; allowed: only with shape = 'round' (a "
-                              "rectangular timber has length, thickness and width)")
+        round_ = check_timber_shape(p, tb, "length, thickness and width")
         if round_ and tb.width is not None:
             raise ConfigError(f"{p}.width", f"got {tb.width:g}; allowed: only with shape = 'rectangle' (a round "
                               "timber has diameter and length)")
