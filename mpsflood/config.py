@@ -205,7 +205,7 @@ SCHEMA: dict[str, Any] = {
         "skin": F(0.6, 0.05, 3.0, "l0", "neighbour-list skin: the list is rebuilt when a particle moves skin/2"),
     },
     "free_surface": {
-        "beta": F(0.97, 0.5, 0.999, "", "surface when n* < beta n0 (seed eq. 9)"),
+        "beta": F(0.97, 0.5, 0.999, "", "surface when n* < beta n0 (Gotoh et al. (2002) eq. 9)"),
         "criterion": S("number_density", ("number_density", "neighbour_count", "centroid"),
                        "number-density test alone, or also a neighbour-count test (N_i < count_ratio N0) or a "
                        "centroid test (|sum w r_ij| / sum w > centroid_offset)"),
@@ -213,9 +213,9 @@ SCHEMA: dict[str, Any] = {
         "centroid_offset": F(0.2, 0.01, 2.0, "l0", "centroid test: surface when the neighbourhood centroid lies "
                              "farther than this from the particle"),
         "pressure": S("zero", ("zero", "extrapolated"),
-                      "Dirichlet value of a fluid surface particle: 'zero' at its centre (seed eq. 9), or "
-                      "'extrapolated': the linear profile through its interior neighbours' mean pressure that is "
-                      "zero surface_offset beyond it along its outward normal (the previous step's pressures)"),
+                      "Dirichlet value of a fluid surface particle: 'zero' at its centre (Gotoh et al. (2002) eq. "
+                      "9), or 'extrapolated': the linear profile through its interior neighbours' mean pressure "
+                      "that is zero surface_offset beyond it along its outward normal (the previous step's pressures)"),
         "surface_offset": F(0.5, 0.0, 1.0, "l0", "free_surface.pressure = 'extrapolated': distance from a surface "
                             "particle's centre to the surface, where p = 0"),
     },
@@ -234,33 +234,36 @@ SCHEMA: dict[str, Any] = {
     },
     "pressure": {
         "source": S("standard", ("standard", "mixed", "hs", "hs_ecs"),
-                    "PPE source: 'standard' (seed eq. 8, Koshizuka & Oka 1996), 'mixed' (Tanaka & Masunaga 2010), "
-                    "'hs' (Khayyer & Gotoh 2009), 'hs_ecs' (with error compensation, Khayyer & Gotoh 2011)"),
+                    "PPE source: 'standard' (Gotoh et al. (2002) eq. 8, Koshizuka & Oka 1996), 'mixed' (Tanaka & "
+                    "Masunaga 2010), 'hs' (Khayyer & Gotoh 2009), 'hs_ecs' (with error compensation, Khayyer & "
+                    "Gotoh 2011)"),
         "gradient": S("standard", ("standard", "cmps", "corrected"),
-                      "pressure gradient: 'standard' (seed eq. 3, with the neighbourhood minimum), 'cmps' "
-                      "(momentum conserving, Khayyer & Gotoh 2008) or 'corrected' (seed eq. 3 with the gradient "
-                      "correction matrix of Khayyer & Gotoh 2011: a linear field exact on any arrangement)"),
+                      "pressure gradient: 'standard' (Gotoh et al. (2002) eq. 3, with the neighbourhood minimum), "
+                      "'cmps' (momentum conserving, Khayyer & Gotoh 2008) or 'corrected' (Gotoh et al. (2002) eq. 3 "
+                      "with the gradient correction matrix of Khayyer & Gotoh 2011: a linear field exact on any "
+                      "arrangement)"),
         "correction_det": F(0.3, 0.0, 1.0, "", "gradient = 'corrected': a particle whose moment matrix has a "
                             "determinant below this fraction of the lattice value (a truncated neighbourhood) "
                             "keeps the standard operator"),
         "min_radius": F(0.0, 0.0, 5.0, "l0", "gradient = 'corrected': radius of the neighbourhood minimum p^_i "
-                        "of the repulsion (p_i - p^_i) (0: the gradient radius re_grad, as seed eq. 3; 1.2: the four "
-                        "nearest lattice neighbours, a repulsion of rho g l0 instead of about 3 rho g l0 in still "
-                        "water)"),
+                        "of the repulsion (p_i - p^_i) (0: the gradient radius re_grad, as Gotoh et al. (2002) "
+                        "eq. 3; 1.2: the four nearest lattice neighbours, a repulsion of rho g l0 instead of about 3 "
+                        "rho g l0 in still water)"),
         "laplacian": S("standard", ("standard", "hl"),
-                       "PPE Laplacian: 'standard' (seed eq. 4-5) or 'hl' (higher order, Khayyer & Gotoh 2010)"),
+                       "PPE Laplacian: 'standard' (Gotoh et al. (2002) eqs. 4-5) or 'hl' (higher order, Khayyer & "
+                       "Gotoh 2010)"),
         "mixed_gamma": F(0.01, 0.0, 1.0, "", "density-deviation weight of the mixed source"),
         "relaxation": F(0.2, 0.01, 1.0, "", "relaxation gamma on the PPE source"),
         "compressibility": F(0.45e-9, 0.0, 1e-5, "1/Pa", "quasi-compressibility on the PPE diagonal"),
         "sound_speed": F(0.0, 0.0, 1e4, "m/s", "artificial sound speed c of a weakly compressible PPE (0: see "
                          "sound_speed_factor): the diagonal gets w / (rho c^2 dt^2), w the source's number-density "
                          "weight (relaxation, or mixed_gamma), so that at rest the fluid is compressed by "
-                         "p / (rho c^2); damps the pressure oscillation of impacts (README, issue 15); standard or "
+                         "p / (rho c^2); damps the pressure oscillation of impacts (docs/model.md); standard or "
                          "mixed source only"),
         "sound_speed_factor": F(0.0, 0.0, 100.0, "", "where sound_speed is 0: c = this factor x sqrt(2 g H), H the "
                                 "scene's water depth (scene.tank.fluid_height, scene.channel.depth); 0: off, "
-                                "incompressible as seed eq. 8. About 4 halves the dam-break impact noise, "
-                                "compressing the bottom of a still column by 1 / (2 factor^2) = 3 %"),
+                                "incompressible as Gotoh et al. (2002) eq. 8. About 4 halves the dam-break impact "
+                                "noise, compressing the bottom of a still column by 1 / (2 factor^2) = 3 %"),
         "compression_reference": S("surface", ("surface", "mean"),
                                    "weakly compressible PPE: the pressure at which the fluid has its lattice "
                                    "density. 'surface': p = 0, so the fluid is compressed by p / (rho c^2) and a "

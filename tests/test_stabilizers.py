@@ -23,8 +23,8 @@ def _disordered(seed=1, amp=0.1):
 
 def test_corrected_gradient_is_exact_for_a_linear_field_on_a_disordered_lattice():
     """Khayyer & Gotoh (2011): with the correction matrix, grad(a + b.x) = b to round-off at every interior
-    particle of a lattice disordered by +-0.1 l0; seed eq. 3 with p_i (the uncorrected operator) is off by more
-    than 1 % there."""
+    particle of a lattice disordered by +-0.1 l0; Gotoh et al. (2002) eq. 3 with p_i (the uncorrected operator) is off
+    by more than 1 % there."""
     pos, kind, interior, l0 = _disordered()
     re = 3.1 * l0
     start, nbr = kn.build(pos, np.ones(len(pos), bool), re)

@@ -1,7 +1,7 @@
-"""MPS particle interaction kernels (Koshizuka & Oka 1996; seed paper eqs. 3-9).
+"""MPS particle interaction kernels (Koshizuka & Oka 1996; Gotoh, Sakai & Hayashi 2002, eqs. 3-9).
 
-Conventions: r_ij = r_j - r_i, r = |r_ij|; kernel w(r) = re/r - 1 for r < re, else 0 (seed eq. 6), written
-branch-free as max(re/r - 1, 0). Arrays are (N, d) float64 positions and velocities, int8 kinds, and the CSR
+Conventions: r_ij = r_j - r_i, r = |r_ij|; kernel w(r) = re/r - 1 for r < re, else 0 (Gotoh et al. (2002) eq. 6),
+written branch-free as max(re/r - 1, 0). Arrays are (N, d) float64 positions and velocities, int8 kinds, and the CSR
 neighbour list (start, nbr) of :mod:`mpsflood.kernels.neighbours`. Outputs come last; nothing is allocated in a
 pair loop.
 """
@@ -18,7 +18,7 @@ _TINY = 1e-24
 
 @pjit
 def number_density(pos, start, nbr, re, n_out, count_out):
-    """n_i = sum_j w(r_ij) over every neighbour (seed eq. 7), and the count of neighbours within re."""
+    """n_i = sum_j w(r_ij) over every neighbour (Gotoh et al. (2002) eq. 7), and the count of neighbours within re."""
     npart = pos.shape[0]
     for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
         ch_ = spread(s_)
@@ -38,7 +38,8 @@ def number_density(pos, start, nbr, re, n_out, count_out):
 
 @pjit
 def viscosity_gravity(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, dt, vel_out):
-    """Explicit predictor u* = u + dt (nu lap u + g) for fluid and timber particles (seed eq. 4).
+    """Explicit predictor u* = u + dt (nu lap u + g) for fluid and timber particles (Gotoh et al. (2002) eq. 2; the
+    viscous term eq. 4).
 
     ``coef`` = 2 d nu / (lambda n0). Walls and dummies keep their velocity; dummies do not enter the sum.
     """
@@ -125,8 +126,8 @@ def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out
 
 @jit
 def surface_flags(kind, n_star, count, n0, beta, count0, ratio, mode, centroid, offset, surface_out):
-    """Free surface: n*_i < beta n0 (seed eq. 9). ``mode`` 1 also requires N_i < ratio N0 (neighbour count);
-    mode 2 also requires the neighbourhood centroid offset ``centroid[i]`` > ``offset`` (m)."""
+    """Free surface: n*_i < beta n0 (Gotoh et al. (2002) eq. 9). ``mode`` 1 also requires N_i < ratio N0 (neighbour
+    count); mode 2 also requires the neighbourhood centroid offset ``centroid[i]`` > ``offset`` (m)."""
     npart = kind.shape[0]
     for i in range(npart):
         s = n_star[i] < beta * n0
@@ -194,11 +195,12 @@ def lap_coef(a, a_hl, hl, re_lap, r, r2):
 @pjit
 def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, buf_idx, buf_dat,
              counts):
-    """The rows of the pressure Poisson matrix (seed eq. 8), each written into its slot of padded buffers.
+    """The rows of the pressure Poisson matrix (Gotoh et al. (2002) eq. 8), each written into its slot of padded
+    buffers.
 
     Row of unknown i: sum_j c_ij (p_i - p_j) + diag_add p_i over the neighbours inside re_lap, with the pair
     coefficient c_ij = a w(r) + a_hl re / r^3:
-    - standard Laplacian (seed eqs. 4-5): a = 2 d / (lambda n0 rho), a_hl = 0;
+    - standard Laplacian (Gotoh et al. (2002) eqs. 4-5): a = 2 d / (lambda n0 rho), a_hl = 0;
     - higher-order Laplacian of Khayyer & Gotoh (2010): a = 0, a_hl = c / (n0 rho), with c fixed by the lattice
       patch test lap(x^2 + y^2) = 4 (:func:`hl_lattice_sum`).
     Surface neighbours enter the diagonal only (p = 0 there); dummy particles are left out. A particle with a row
@@ -288,7 +290,8 @@ def extrapolate(a, b, f, out):
 
 @jit
 def _gradient_sum(pos, kind, p, b, ai, start, nbr, re_grad, i):
-    """sum_j (a_i + p_j - b_j) r_ij w(r) / r^2 over the non-dummy neighbours of i (the sum of seed eq. 3)."""
+    """sum_j (a_i + p_j - b_j) r_ij w(r) / r^2 over the non-dummy neighbours of i (the sum of Gotoh et al. (2002)
+    eq. 3)."""
     gx = 0.0
     gy = 0.0
     for k in range(start[i], start[i + 1]):
@@ -329,7 +332,7 @@ def pressure_gradient(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho
     <grad p>_i = (d / n0) sum_j (a_i + p_j - b_j) r_ij w(r) / r^2,   ``coef`` = d / n0.
 
     The pair coefficient picks the scheme (p^ from :func:`neighbourhood_min`):
-    - standard, seed eq. 3 (Koshizuka & Oka 1996): a = -p^, b = 0, i.e. (p_j - p^_i);
+    - standard, Gotoh et al. (2002) eq. 3 (Koshizuka & Oka 1996): a = -p^, b = 0, i.e. (p_j - p^_i);
     - CMPS (Khayyer & Gotoh 2008): a = p - p^, b = p^, i.e. (p_i + p_j) - (p^_i + p^_j), symmetric in i and j,
       so the pair terms are antisymmetric and pressure changes no total momentum (equal particle masses).
     """
@@ -364,7 +367,7 @@ def max_speed(vel, kind):
 def lattice_constants(re_n, re_lap, re_grad):
     """n0 for each radius and lambda for the Laplacian, on the initial square lattice with spacing 1.
 
-    Returns (n0_n, n0_lap, lambda_lap, n0_grad, count0_n), lambda in units of l0^2 (seed eq. 5, 7).
+    Returns (n0_n, n0_lap, lambda_lap, n0_grad, count0_n), lambda in units of l0^2 (Gotoh et al. (2002) eq. 5, 7).
     """
     m = int(max(re_n, re_lap, re_grad)) + 2
     n0n = 0.0
@@ -449,8 +452,8 @@ def hl_lattice_sum(re):
 
 @pjit
 def neighbourhood_min(pos, kind, p, start, nbr, re, every, out):
-    """p^_i = min of p over i and its non-dummy neighbours within ``re`` (the minimum of seed eq. 3), for every
-    particle when ``every`` (CMPS needs p^_j of walls too), else for fluid and timber particles only (p^ = p
+    """p^_i = min of p over i and its non-dummy neighbours within ``re`` (the minimum of Gotoh et al. (2002) eq. 3),
+    for every particle when ``every`` (CMPS needs p^_j of walls too), else for fluid and timber particles only (p^ = p
     for the rest)."""
     npart = pos.shape[0]
     re2 = re * re

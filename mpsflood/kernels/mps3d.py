@@ -47,8 +47,8 @@ def lattice_constants3d(re_n, re_lap, re_grad):
 
 @pjit
 def number_density3d(pos, start, nbr, re, rows, n_out, count_out):
-    """n_i = sum_j w(r_ij) (seed eq. 7) and the count of neighbours within re, for the particles i in ``rows``
-    (0 for the others: walls with no fluid near enough to be an unknown of the PPE)."""
+    """n_i = sum_j w(r_ij) (Gotoh et al. (2002) eq. 7) and the count of neighbours within re, for the particles i in
+    ``rows`` (0 for the others: walls with no fluid near enough to be an unknown of the PPE)."""
     npart = pos.shape[0]
     for s_ in prange(CHUNKS):
         ch_ = spread(s_)
@@ -74,8 +74,8 @@ def number_density3d(pos, start, nbr, re, rows, n_out, count_out):
 
 @pjit
 def viscosity_gravity3d(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, gz, dt, vel_out):
-    """u* = u + dt (nu lap u + g) for fluid and timber particles (seed eq. 4), ``coef`` = 2 d nu / (lambda n0)
-    with d = 3; walls and dummies keep their velocity, dummies do not enter the sum."""
+    """u* = u + dt (nu lap u + g) for fluid and timber particles (Gotoh et al. (2002) eq. 2; the viscous term eq. 4),
+    ``coef`` = 2 d nu / (lambda n0) with d = 3; walls and dummies keep their velocity, dummies do not enter the sum."""
     npart = pos.shape[0]
     for s_ in prange(CHUNKS):
         ch_ = spread(s_)
@@ -202,8 +202,8 @@ def ppe_unknown_flags3d(pos, kind, surface, start, nbr, re_lap, unk_out):
 
 @pjit
 def ppe_rows3d(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident, buf_idx, buf_dat, counts):
-    """Rows of the pressure Poisson matrix (seed eq. 8) with the standard Laplacian in 3-D: row of unknown i is
-    sum_j c_ij (p_i - p_j) + diag_add p_i, c_ij = a w(r), a = 2 d / (lambda n0 rho), d = 3. Layout, surface
+    """Rows of the pressure Poisson matrix (Gotoh et al. (2002) eq. 8) with the standard Laplacian in 3-D: row of
+    unknown i is sum_j c_ij (p_i - p_j) + diag_add p_i, c_ij = a w(r), a = 2 d / (lambda n0 rho), d = 3. Layout, surface
     neighbours, dummies and identity rows as :func:`.mps.ppe_rows` (compacted by :func:`.mps.ppe_compact`)."""
     npart = pos.shape[0]
     re2 = re_lap * re_lap

@@ -12,9 +12,9 @@
   particles come too close.
 - Gradient correction (Khayyer & Gotoh 2011): <grad p>_i = (1 / n0) C_i sum_j (p_j - p^_i) r_ij w / r^2 with
   C_i = [(1 / n0) sum_j w r_ij (x) r_ij / r^2]^-1 over the same (non-dummy) neighbours. The (p_j - p_i) part is
-  then exact for a linear field at any particle arrangement; the (p_i - p^_i) part keeps seed eq. 3's repulsion
-  (without it, fluid next to a dry wall's p = 0 particles is drawn into the wall). A particle with a degenerate
-  matrix (a splash, a corner) takes d I, the standard operator.
+  then exact for a linear field at any particle arrangement; the (p_i - p^_i) part keeps Gotoh et al. (2002) eq. 3's
+  repulsion (without it, fluid next to a dry wall's p = 0 particles is drawn into the wall). A particle with a
+  degenerate matrix (a splash, a corner) takes d I, the standard operator.
 
 Conventions as in :mod:`mpsflood.kernels.mps`.
 """
@@ -196,7 +196,7 @@ def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, restore, 
 def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, inv_rho, det_min, use_min, own,
                                 re_min, du_out):
     """du_i = -(dt / rho_i) (1 / n0) C_i sum_j (p_j - q_i) r_ij w / r^2 for fluid and timber particles, q_i = p^_i
-    (the neighbourhood minimum of seed eq. 3, taken over the neighbours closer than ``re_min``, m) when
+    (the neighbourhood minimum of Gotoh et al. (2002) eq. 3, taken over the neighbours closer than ``re_min``, m) when
     ``use_min`` and not ``own[i]``, else p_i; with the
     correction matrix C_i = M_i^-1, M_i = (1 / n0) sum_j w r_ij (x) r_ij / r^2 over the non-dummy neighbours
     (Khayyer & Gotoh 2011). On the initial lattice M = I / d, so C = d I and the operator is the standard one with

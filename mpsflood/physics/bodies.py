@@ -1,4 +1,4 @@
-"""Passively moving solids: drift timbers as rigid bodies (Koshizuka, Nobe & Oka 1998; seed eqs. 10-14).
+"""Passively moving solids: drift timbers as rigid bodies (Koshizuka, Nobe & Oka 1998; Gotoh et al. (2002) eqs. 10-14).
 
 Timber particles go through the predictor and the pressure solve as fluid particles do; their pressure-gradient
 correction uses the timber density sigma (du = -(dt / sigma) grad p), while the PPE matrix uses the water

@@ -1,4 +1,4 @@
-"""Passively moving solids in 3-D: drift timbers as rigid bodies (Koshizuka, Nobe & Oka 1998; the seed's eqs.
+"""Passively moving solids in 3-D: drift timbers as rigid bodies (Koshizuka, Nobe & Oka 1998; Gotoh et al. (2002) eqs.
 10-14 with the angular velocity a vector).
 
 As in 2-D (:mod:`mpsflood.physics.bodies`), timber particles go through the predictor, the collisions and the

@@ -9,7 +9,7 @@ from ..kernels.mps import any_inside
 
 
 class Inflow:
-    """Soluble moving wall (Gotoh, Shibahara & Sakai 2000, as the seed paper describes it).
+    """Soluble moving wall (Gotoh, Shibahara & Sakai 2000, as Gotoh, Sakai & Hayashi 2002 describe it).
 
     A block of wall particles, the inflow depth high, moves downstream at the inflow speed; each particle that
     crosses the inflow line x = x_in becomes fluid and keeps its velocity. Block particles farther upstream

@@ -1,4 +1,5 @@
-"""Pressure Poisson solve (seed eq. 8): PyAMG builds the hierarchy, compiled kernels run the cycle and the CG.
+"""Pressure Poisson solve (Gotoh et al. (2002) eq. 8): PyAMG builds the hierarchy, compiled kernels run the cycle and
+the CG.
 
 The matrix is symmetric positive definite (the quasi-compressibility term makes it definite even for a fluid
 group with no free-surface particle), so an AMG-preconditioned conjugate gradient is used. The Ruge-Stuben

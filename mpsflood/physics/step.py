@@ -1,4 +1,4 @@
-"""One MPS time step as a recipe (Koshizuka & Oka 1996; seed paper, "Procedure of computation").
+"""One MPS time step as a recipe (Koshizuka & Oka 1996; Gotoh, Sakai & Hayashi 2002, "Procedure of computation").
 
 explicit viscosity + gravity (+ bed resistance) -> collision -> number density n* and free surface ->
 pressure Poisson equation -> pressure gradient correction (+ dynamic stabilization) -> particle shifting ->
@@ -258,7 +258,7 @@ class Model:
             km.number_density(pos, start, nbr, self.re_n, self.n_k, self.count)
         if cfg.pressure.source == "hs_ecs":
             km.number_density_rate(pos, vel, kind, start, nbr, self.re_n, self.dndt_k)
-        # 1. explicit: viscosity and gravity (seed eq. 2 without pressure), bed resistance
+        # 1. explicit: viscosity and gravity (Gotoh et al. (2002) eq. 2 without pressure), bed resistance
         gx, gy = self.g
         km.viscosity_gravity(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, dt, self._vstar)
         vstar = self._vstar
@@ -336,7 +336,7 @@ class Model:
             self.shifting.apply(start, nbr, dt)
             tm.lap("shifting")
 
-        # 6. rigid timbers (seed eqs. 10-14)
+        # 6. rigid timbers (Gotoh et al. (2002) eqs. 10-14)
         if self.timbers is not None:
             self.timbers.update(dt)
             tm.lap("bodies")
@@ -407,7 +407,7 @@ class Model:
                              self.dim / self.n0_grad, dt, self._inv_rho, self._dv)
 
     def _grad_corrected(self, start, nbr, dt):
-        """Khayyer & Gotoh (2011): the gradient correction matrix C_i on seed eq. 3's (p_j - p^_i)
+        """Khayyer & Gotoh (2011): the gradient correction matrix C_i on Gotoh et al. (2002) eq. 3's (p_j - p^_i)
         (:func:`mpsflood.kernels.stabilize.pressure_gradient_corrected`)."""
         ks.pressure_gradient_corrected(self.pos, self.kind, self.p, start, nbr, self.re_grad, self.n0_grad,
                                        self.dim, dt, self._inv_rho, self.cfg.pressure.correction_det, True,

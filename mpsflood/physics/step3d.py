@@ -239,14 +239,14 @@ class Model3D:
             k3.apply_collision3d(pos, vstar, self._dv, self._dx, dt, co.separate)
             tm.lap("collision")
 
-        # 3. number density n* and free surface (seed eqs. 7, 9)
+        # 3. number density n* and free surface (Gotoh et al. (2002) eqs. 7, 9)
         k3.number_density3d(pos, start, nbr, self.re_n, self._nd_rows, self.n_star, self.count)
         fs = cfg.free_surface
         km.surface_flags(kind, self.n_star, self.count, self.n0, fs.beta, self.count0, fs.count_ratio,
                          self._fs_mode, self._centroid, 0.0, self.surface)
         tm.lap("number_density")
 
-        # 4. pressure Poisson equation (seed eq. 8)
+        # 4. pressure Poisson equation (Gotoh et al. (2002) eq. 8)
         unk = self._unk
         m = k3.ppe_unknown_flags3d(pos, kind, self.surface, start, nbr, self.re_lap, unk)
         if self._fixed_rows:
@@ -274,13 +274,13 @@ class Model3D:
         tm.total["solve"] += self.solver.solve_time - v0
         tm.start()
 
-        # 5. pressure gradient correction (seed eq. 3)
+        # 5. pressure gradient correction (Gotoh et al. (2002) eq. 3)
         k3.pressure_gradient_standard3d(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
                                         self._inv_rho, self._dv)
         k3.apply_correction3d(pos, vel, vstar, self._dv, dt)
         tm.lap("correction")
 
-        # 6. rigid timbers (the seed's eqs. 10-14 in 3-D)
+        # 6. rigid timbers (Gotoh et al. (2002) eqs. 10-14 in 3-D)
         if self.timbers is not None:
             self.timbers.update(dt)
             tm.lap("bodies")

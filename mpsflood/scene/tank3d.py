@@ -159,7 +159,7 @@ def count_estimate(cfg) -> int:
 
 # options that do not (yet) generalize to three dimensions: key -> (allowed value, why)
 _REFUSED = {
-    "pressure.gradient": ("standard", "the 3-D gradient is seed eq. 3's"),
+    "pressure.gradient": ("standard", "the 3-D gradient is Gotoh et al. (2002) eq. 3's"),
     "pressure.laplacian": ("standard", "the 3-D PPE has the standard Laplacian"),
     "free_surface.pressure": ("zero", "3-D surface particles take p = 0"),
     "shifting.scheme": ("none", "particle shifting is 2-D only so far"),
