@@ -305,6 +305,15 @@ SCHEMA: dict[str, Any] = {
                             "(ds_distance - r) restored within the step on top of stopping its approach (1: all of "
                             "it, as Tsuruta et al.; that launches particles in the dam-break impact here)"),
     },
+    "turbulence": {
+        "model": S("none", ("none", "smagorinsky"),
+                   "sub-particle-scale (SPS) turbulence: 'none' (the laminar viscosity physics.nu alone, the "
+                   "paper's model) or 'smagorinsky' (Gotoh, Shibahara & Sakai 2001: an eddy viscosity "
+                   "nu_t = (cs l0)^2 |S| from the MPS gradient of the velocity, added to nu in the explicit "
+                   "stage's Laplacian; docs/model.md, 'Sub-particle-scale turbulence')"),
+        "cs": F(0.15, 0.0, 0.5, "", "Smagorinsky constant C_s of turbulence.model = 'smagorinsky' (0.1-0.2 in "
+                "the literature); the filter width is l0", lo_open=True),
+    },
     "initial": {
         "relax_time": F(0.0, 0.0, 100.0, "s", "before t = 0, run the scene this long with the fluid velocities "
                         "damped by relax_damping every step, then start from the relaxed arrangement at rest (the "

@@ -68,6 +68,97 @@ def viscosity_gravity(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, dt, vel_
 
 
 @pjit
+def sps_eddy_viscosity(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_t_out):
+    """Smagorinsky eddy viscosity of the sub-particle-scale stress (Gotoh, Shibahara & Sakai 2001):
+
+    nu_t,i = min((C_s l0)^2 |S|_i, cap),   |S| = sqrt(2 S_ab S_ab),   S = (D + D^T) / 2,
+    D_ab,i = (d / n0) sum_j (u_j,a - u_i,a) r_ij,b w(r) / r^2   (the MPS gradient of u, seed eq. 3's operator),
+
+    for the fluid particles, over their non-dummy neighbours within ``re_grad`` (walls with their velocity);
+    0 for every other particle. ``coef`` = d / n0 (gradient radius), ``c2`` = (C_s l0)^2, ``cap`` the largest
+    nu_t the explicit stage takes at this dt. On a lattice the operator is exact for a linear field, so a
+    rigid translation gives nu_t = 0 and a simple shear u = gamma y gives |S| = gamma.
+    """
+    npart = pos.shape[0]
+    re2 = re_grad * re_grad
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            if kind[i] != FLUID:
+                nu_t_out[i] = 0.0
+                continue
+            dxx = 0.0
+            dxy = 0.0
+            dyx = 0.0
+            dyy = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r2 = max(rx * rx + ry * ry, _TINY)
+                if r2 >= re2:
+                    continue
+                f = (re_grad / np.sqrt(r2) - 1.0) / r2
+                ux = (vel[j, 0] - vel[i, 0]) * f
+                uy = (vel[j, 1] - vel[i, 1]) * f
+                dxx += ux * rx
+                dxy += ux * ry
+                dyx += uy * rx
+                dyy += uy * ry
+            sxy = 0.5 * (dxy + dyx)
+            s = coef * np.sqrt(2.0 * (dxx * dxx + dyy * dyy + 2.0 * sxy * sxy))
+            nu_t_out[i] = min(c2 * s, cap)
+
+
+@pjit
+def viscosity_gravity_sps(pos, vel, kind, nu_t, start, nbr, re_lap, coef, nu, gx, gy, dt, vel_out):
+    """Explicit predictor with the SPS eddy viscosity, the Laplacian form with a pair viscosity:
+
+    u*_i = u_i + dt ((2 d / (lambda n0)) sum_j nu_ij (u_j - u_i) w(r) + g),
+    nu_ij = nu + (nu_t,i + nu_t,j) / 2 between two fluid particles, nu + nu_t of the fluid one between a fluid
+    and a solid particle (timber, wall, soluble wall: the solid takes the fluid's eddy viscosity), nu between
+    two solid particles.
+
+    nu_ij is symmetric, so the viscous pair forces between mobile particles are equal and opposite. It
+    discretises div(nu_e grad u) = nu_e lap u + grad nu_e . grad u, nu_e = nu + nu_t; the term
+    grad nu_t . (grad u)^T of div(2 nu_e S) is left out (it vanishes where nu_t is uniform). ``coef`` =
+    2 d / (lambda n0); ``nu_t`` from :func:`sps_eddy_viscosity` (0 off the fluid). With nu_t = 0 this is
+    :func:`viscosity_gravity` with ``coef`` nu. Walls and dummies keep their velocity; dummies do not enter.
+    """
+    npart = pos.shape[0]
+    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
+                vel_out[i, 0] = vel[i, 0]
+                vel_out[i, 1] = vel[i, 1]
+                continue
+            ti = nu_t[i]
+            fi = ki == FLUID
+            lx = 0.0
+            ly = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                r = np.sqrt(max(rx * rx + ry * ry, _TINY))
+                w = max(re_lap / r - 1.0, 0.0)
+                h = 0.5 if (fi and kj == FLUID) else 1.0  # one of the two is 0 unless both are fluid
+                w *= nu + h * (ti + nu_t[j])
+                lx += (vel[j, 0] - vel[i, 0]) * w
+                ly += (vel[j, 1] - vel[i, 1]) * w
+            vel_out[i, 0] = vel[i, 0] + dt * (coef * lx + gx)
+            vel_out[i, 1] = vel[i, 1] + dt * (coef * ly + gy)
+
+
+@pjit
 def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out, dx_out):
     """Pairwise collisions (Koshizuka-lab textbook model, mass weighted), with overlap separation.
 

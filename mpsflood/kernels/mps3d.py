@@ -109,6 +109,96 @@ def viscosity_gravity3d(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, gz, dt
 
 
 @pjit
+def sps_eddy_viscosity3d(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_t_out):
+    """The Smagorinsky eddy viscosity nu_t = min((C_s l0)^2 |S|, cap) of the fluid particles, 0 elsewhere, with
+    d = 3: the 3-D twin of :func:`mpsflood.kernels.mps.sps_eddy_viscosity` (D_ab = (d / n0) sum_j
+    (u_j,a - u_i,a) r_ij,b w / r^2 within ``re_grad``, S = (D + D^T) / 2, |S| = sqrt(2 S_ab S_ab))."""
+    npart = pos.shape[0]
+    re2 = re_grad * re_grad
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            if kind[i] != FLUID:
+                nu_t_out[i] = 0.0
+                continue
+            d00 = d01 = d02 = d10 = d11 = d12 = d20 = d21 = d22 = 0.0
+            xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            ui, vi, wi = vel[i, 0], vel[i, 1], vel[i, 2]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY or kj == REMOVED:
+                    continue
+                rx = pos[j, 0] - xi
+                ry = pos[j, 1] - yi
+                rz = pos[j, 2] - zi
+                r2 = max(rx * rx + ry * ry + rz * rz, _TINY)
+                if r2 >= re2:
+                    continue
+                f = (re_grad / np.sqrt(r2) - 1.0) / r2
+                du = (vel[j, 0] - ui) * f
+                dv = (vel[j, 1] - vi) * f
+                dw = (vel[j, 2] - wi) * f
+                d00 += du * rx
+                d01 += du * ry
+                d02 += du * rz
+                d10 += dv * rx
+                d11 += dv * ry
+                d12 += dv * rz
+                d20 += dw * rx
+                d21 += dw * ry
+                d22 += dw * rz
+            s01 = 0.5 * (d01 + d10)
+            s02 = 0.5 * (d02 + d20)
+            s12 = 0.5 * (d12 + d21)
+            ss = d00 * d00 + d11 * d11 + d22 * d22 + 2.0 * (s01 * s01 + s02 * s02 + s12 * s12)
+            nu_t_out[i] = min(c2 * coef * np.sqrt(2.0 * ss), cap)
+
+
+@pjit
+def viscosity_gravity_sps3d(pos, vel, kind, nu_t, start, nbr, re_lap, coef, nu, gx, gy, gz, dt, vel_out):
+    """The explicit predictor with the SPS eddy viscosity, d = 3: the 3-D twin of
+    :func:`mpsflood.kernels.mps.viscosity_gravity_sps` (the pair viscosity nu + (nu_t,i + nu_t,j) / 2 between
+    fluid particles, nu + nu_t of the fluid one between fluid and solid, nu between solids; ``coef`` =
+    2 d / (lambda n0))."""
+    npart = pos.shape[0]
+    for s_ in prange(CHUNKS):
+        ch_ = spread(s_)
+        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
+                vel_out[i, 0] = vel[i, 0]
+                vel_out[i, 1] = vel[i, 1]
+                vel_out[i, 2] = vel[i, 2]
+                continue
+            ti = nu_t[i]
+            fi = ki == FLUID
+            lx = 0.0
+            ly = 0.0
+            lz = 0.0
+            xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            ui, vi, wi = vel[i, 0], vel[i, 1], vel[i, 2]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if kj == DUMMY:
+                    continue
+                rx = pos[j, 0] - xi
+                ry = pos[j, 1] - yi
+                rz = pos[j, 2] - zi
+                r = np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY))
+                w = max(re_lap / r - 1.0, 0.0)
+                h = 0.5 if (fi and kj == FLUID) else 1.0
+                w *= nu + h * (ti + nu_t[j])
+                lx += (vel[j, 0] - ui) * w
+                ly += (vel[j, 1] - vi) * w
+                lz += (vel[j, 2] - wi) * w
+            vel_out[i, 0] = ui + dt * (coef * lx + gx)
+            vel_out[i, 1] = vi + dt * (coef * ly + gy)
+            vel_out[i, 2] = wi + dt * (coef * lz + gz)
+
+
+@pjit
 def collision3d(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out, dx_out):
     """Pairwise collisions with overlap separation, as :func:`.mps.collision` in 3-D: for mobile i and j closer
     than ``dist`` that approach, the impulse (1 + e) m_j / (m_i + m_j) (u_ij . n) n; i moves back by

@@ -4,8 +4,8 @@ explicit viscosity + gravity (+ bed resistance) -> collision -> number density n
 pressure Poisson equation -> pressure gradient correction (+ dynamic stabilization) -> particle shifting ->
 rigid timbers -> inflow / outflow / traps.
 
-Optional parts (bed resistance, timbers, inflow, outflow, traps, viscosity, shifting, dynamic stabilization) are
-present or absent objects, so a scene pays only for what it has.
+Optional parts (bed resistance, timbers, inflow, outflow, traps, viscosity, SPS turbulence, shifting, dynamic
+stabilization) are present or absent objects, so a scene pays only for what it has.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from .boundaries import BedResistance, Inflow, Outflow, PolygonGuard, WallGuard
 from .pressure import PPEAssembler, PressureSolver
 from .shifting import DynamicStabilization, Shifting
 from .surface import SurfacePressure
+from .turbulence import Smagorinsky
 
 
 class PhaseTimer:
@@ -120,6 +121,7 @@ class Model:
         # particles when their pressure is extrapolated (self.surface, whose flags are those of the step)
         self._own_ref = self.surface if self.surface_p is not None else np.zeros(n, np.bool_)
         self.ds = DynamicStabilization(cfg.stabilization, self) if cfg.stabilization.ds else None
+        self.sps = Smagorinsky(cfg.turbulence, self) if cfg.turbulence.model == "smagorinsky" else None
         self._visc_coef = 2 * self.dim * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * self.dim / (self.lam * self.n0_lap * self.rho)
         self.ppe_unknowns = 0
@@ -258,9 +260,12 @@ class Model:
             km.number_density(pos, start, nbr, self.re_n, self.n_k, self.count)
         if cfg.pressure.source == "hs_ecs":
             km.number_density_rate(pos, vel, kind, start, nbr, self.re_n, self.dndt_k)
-        # 1. explicit: viscosity and gravity (seed eq. 2 without pressure), bed resistance
+        # 1. explicit: viscosity (+ SPS eddy viscosity) and gravity (seed eq. 2 without pressure), bed resistance
         gx, gy = self.g
-        km.viscosity_gravity(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, dt, self._vstar)
+        if self.sps is None:
+            km.viscosity_gravity(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, dt, self._vstar)
+        else:  # plus the SPS eddy viscosity (turbulence.model = "smagorinsky")
+            self.sps.explicit(pos, vel, kind, start, nbr, self.g, dt, self._vstar)
         vstar = self._vstar
         if self.friction is not None:
             self.friction.apply(vstar, dt)

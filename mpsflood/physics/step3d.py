@@ -25,6 +25,7 @@ from ..state import ParticleState
 from .amg import csr_unsorted
 from .pressure import PPEAssembler, PressureSolver
 from .step import PhaseTimer, sound_speed, water_depth
+from .turbulence import Smagorinsky
 
 
 def lattice_constants(kernel, l0):
@@ -116,6 +117,7 @@ class Model3D:
         d = self.dim
         self._visc_coef = 2 * d * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * d / (self.lam * self.n0_lap * self.rho)
+        self.sps = Smagorinsky(cfg.turbulence, self) if cfg.turbulence.model == "smagorinsky" else None
         self._fs_mode = {"number_density": 0, "neighbour_count": 1}[cfg.free_surface.criterion]
         self._centroid = np.zeros(n)  # unused by modes 0 and 1 (km.surface_flags' argument)
         self._source = getattr(self, f"_source_{pr.source}")
@@ -225,7 +227,10 @@ class Model3D:
         # 1. explicit: viscosity and gravity
         gx, gy, gz = self.g
         vstar = self._vstar
-        k3.viscosity_gravity3d(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, gz, dt, vstar)
+        if self.sps is None:
+            k3.viscosity_gravity3d(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, gz, dt, vstar)
+        else:  # plus the SPS eddy viscosity (turbulence.model = "smagorinsky")
+            self.sps.explicit(pos, vel, kind, start, nbr, self.g, dt, vstar)
         k3.advance_mobile3d(pos, vstar, kind, dt)
         tm.lap("explicit")
         start, nbr = self._neighbours()
