@@ -178,7 +178,8 @@ def test_default_is_off():
 def test_hydrostatic_tank_unchanged_with_sps():
     """The still tank of tests/test_physics.py with SPS on (C_s 0.15): the 1-2 s mean bottom pressure within 5 % of
     rho g H and the surface within 0.5 l0 of its start, as without it; the eddy viscosity the tank's slow
-    particle-scale motion raises stays below 1 % of the explicit limit 0.2 l0^2 / dt (measured max ~3e-7 m^2/s)."""
+    particle-scale motion raises stays below 1 % of the explicit limit 0.2 l0^2 / dt_max = 0.08 m^2/s (measured max
+    2.2e-4 m^2/s, 0.3 %), so the cap never acts."""
     recs = []
     top_nu = [0.0]
 
@@ -223,3 +224,46 @@ def test_dambreak_with_sps_still_matches_mps_and_the_experiment():
     T = t * math.sqrt(2 * 9.81 / L)
     sel = (Tr > 1.0) & (Tr <= 3.0)
     assert np.all(np.interp(Tr[sel], T, x / L) > Zr[sel])
+
+
+def test_resume_with_sps_matches_an_uninterrupted_run(tmp_path):
+    """SPS on in the dam break, a checkpoint every 2 records: resumed from the 0.02 s checkpoint of a run stopped at
+    0.03 s, the run to 0.05 s ends bit for bit where the uninterrupted one does (nu_t depends on the step's own
+    velocities only, and its cap on dt, so nothing of the step before is needed)."""
+    import netCDF4
+
+    from mpsflood.runner import run_to_file
+
+    over = ["turbulence.model=smagorinsky", "time.output_interval=0.01", "output.checkpoint_every=2"]
+    full, part = tmp_path / "full.nc", tmp_path / "part.nc"
+    run_to_file(config.load(CONFIGS / "dambreak.toml", [*over, "time.end=0.05"]), full)
+    run_to_file(config.load(CONFIGS / "dambreak.toml", [*over, "time.end=0.03"]), part)
+    run_to_file(config.load(CONFIGS / "dambreak.toml", [*over, "time.end=0.05"]), part, resume=True)
+    with netCDF4.Dataset(full) as a, netCDF4.Dataset(part) as b:
+        assert len(a["time"]) == len(b["time"]) == 6
+        for name in ("x", "y", "u", "v", "p"):
+            np.testing.assert_array_equal(a[name][:], b[name][:])
+
+
+def test_still_tank_3d_keeps_hydrostatic_pressure_with_sps():
+    """configs/hydrostatic_3d.toml (10 x 10 x 10 particles) with SPS on (C_s 0.15) over 2 s: the 1-2 s mean
+    pressure of the bottom wall row's middle within 1 % of rho g H, as tests/test_3d.py asserts without it, every
+    particle kept, and the cap never acting."""
+    recs = []
+
+    def rec(sim):
+        m = sim.model
+        if m.t < 1.0 - 1e-9:
+            return
+        W, l0 = sim.cfg.scene.tank.width, m.l0
+        x, y, z = m.pos.T
+        mid = (x > 0.25 * W) & (x < 0.75 * W) & (z > 0.25 * W) & (z < 0.75 * W)
+        recs.append(m.p[(m.kind == K.WALL) & (np.abs(y + 0.5 * l0) < 1e-9) & mid].mean())
+
+    sim, _ = run("hydrostatic_3d.toml", "time.end=2.0", "time.output_interval=0.02", "turbulence.model=smagorinsky",
+                 on_record=rec)
+    cfg = sim.cfg
+    p_ref = cfg.physics.rho * cfg.physics.g * cfg.scene.tank.fluid_height
+    assert abs(np.mean(recs) / p_ref - 1) < 0.01
+    assert np.count_nonzero(sim.model.kind == K.FLUID) == 1000
+    assert sim.model.sps.capped == 0
