@@ -70,7 +70,7 @@ def channel(cs: float) -> dict:
     S = math.sin(math.atan(cfg.physics.slope))
     return {"cs": cs, "worst_h": worst["h"], "worst_u": worst["u"], "h": h, "U": u,
             "n": h ** (2 / 3) * math.sqrt(S) / u, "mean_nu_t": float(np.mean(nu_t)) if nu_t else 0.0,
-            "steps": sim.model.steps, "wall_s": wall}
+            "capped": _capped(sim.model), "steps": sim.model.steps, "wall_s": wall}
 
 
 def dambreak(cs: float) -> dict:
@@ -95,7 +95,12 @@ def dambreak(cs: float) -> dict:
     L = cfg.scene.tank.fluid_width
     return {"cs": cs, "err_mps": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_oka_1996_mps_front")),
             "err_exp": V.front_error(t, x, L, 9.81, V.load_front("koshizuka_1995_dambreak_front")),
-            "steps": sim.model.steps, "wall_s": wall}
+            "capped": _capped(sim.model), "steps": sim.model.steps, "wall_s": wall}
+
+
+def _capped(model) -> int:
+    """Particle steps at which nu_t was at its cap (the explicit limit), 0 with SPS off."""
+    return model.sps.capped if model.sps is not None else 0
 
 
 def main(argv: list[str]) -> None:
