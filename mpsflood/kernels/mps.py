@@ -73,7 +73,7 @@ def sps_eddy_viscosity(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_t_
     """Smagorinsky eddy viscosity of the sub-particle-scale stress (Gotoh, Shibahara & Sakai 2001):
 
     nu_t,i = min((C_s l0)^2 |S|_i, cap),   |S| = sqrt(2 S_ab S_ab),   S = (D + D^T) / 2,
-    D_ab,i = (d / n0) sum_j (u_j,a - u_i,a) r_ij,b w(r) / r^2   (the MPS gradient of u, Gotoh et al. (2002) eq. 3's operator),
+    D_ab,i = (d / n0) sum_j (u_j,a - u_i,a) r_ij,b w(r) / r^2   (the MPS gradient, Gotoh et al. (2002) eq. 3),
 
     for the fluid particles, over their non-dummy neighbours within ``re_grad`` (walls with their velocity);
     0 for every other particle. ``coef`` = d / n0 (gradient radius), ``c2`` = (C_s l0)^2, ``cap`` the largest
