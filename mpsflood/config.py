@@ -90,7 +90,8 @@ TIMBER_SCHEMA = {
     "u": F(None, -50.0, 50.0, "m/s", "initial x velocity (default: the channel's initial velocity)"),
     "v": F(0.0, -50.0, 50.0, "m/s", "initial y velocity"),
     # 3-D scenes only (scene.dimension = 3; docs/three_d.md, 3-D timbers)
-    "z": F(None, -1e5, 1e5, "m", "3-D: centroid z, across (default: the middle of scene.tank3d.span)"),
+    "z": F(None, -1e5, 1e5, "m", "3-D: centroid z, across (default: the middle of scene.tank3d.span or "
+           "of scene.channel.width)"),
     "width": F(None, 0.0, 10.0, "m", "3-D: extent across (body z) of a rectangular timber, a box of length (body "
                "x) x thickness (body y) x width (default: the thickness)", lo_open=True),
     "axis": S(None, ("z", "x"), "3-D: the axis of a round log (a cylinder of the given diameter and length) before "
@@ -162,6 +163,15 @@ BOX_SCHEMA = {  # one [[scene.boxes]] entry: an axis-aligned solid box of a 3-D 
     "x": Field(None, RANGE, "m", -1e4, 1e4, doc="[x0, x1] of the box, along the tank"),
     "y": Field(None, RANGE, "m", -1e4, 1e4, doc="[y0, y1] of the box, height (the tank floor at y = 0)"),
     "z": Field(None, RANGE, "m", -1e4, 1e4, doc="[z0, z1] of the box, across the tank"),
+}
+
+PIER_SCHEMA = {  # one [[scene.bridge.piers]] entry: a pier under the deck of a 3-D channel (scene/channel3d.py)
+    "z": F(None, -1e4, 1e4, "m", "centre of the pier across the channel (z = 0 at one side wall)"),
+    "width": F(0.2, 0.0, 100.0, "m", "extent of the pier across (z)", lo_open=True),
+    "length": F(None, 0.0, 100.0, "m", "extent of the pier along the stream (x; default: the deck's length)",
+                lo_open=True),
+    "shape": S("rectangle", ("rectangle",), "cross-section of the pier in plan: 'rectangle' (a box from the bed up "
+               "to the deck's soffit)"),
 }
 
 PROBE_SCHEMA = {  # one [[output.probes]] entry (3-D scenes): a time series written at output.probe_interval
@@ -388,7 +398,8 @@ SCHEMA: dict[str, Any] = {
     "scene": {
         "type": S("tank", ("tank", "channel"), "scene builder"),
         "dimension": I(2, 2, 3, "", "space dimensions: 2 (the x-y plane) or 3 (x along, y up, z across; a tank "
-                       "scene with [scene.tank3d] and [[scene.boxes]])"),
+                       "scene with [scene.tank3d] and [[scene.boxes]], or a channel with scene.channel.width and "
+                       "[[scene.bridge.piers]])"),
         "tank": {
             "width": F(0.584, 0.0, 1e4, "m", "inner tank width", lo_open=True),
             "height": F(0.584, 0.0, 1e4, "m", "inner tank height", lo_open=True),
@@ -409,7 +420,10 @@ SCHEMA: dict[str, Any] = {
             "length": F(60.0, 1.0, 1e4, "m", "channel length from the inflow line to the weir"),
             "depth": F(1.0, 0.05, 100.0, "m", "initial and inflow depth"),
             "velocity": F(3.6, 0.0, 50.0, "m/s", "initial and inflow velocity"),
-            "wall_height": F(3.0, 0.1, 100.0, "m", "height of the inflow end wall above the bed"),
+            "wall_height": F(3.0, 0.1, 100.0, "m", "height of the inflow end wall above the bed (3-D: of the side "
+                             "walls)"),
+            "width": F(None, 0.0, 1e4, "m", "3-D: the channel's width across (z) between its side walls (default "
+                       "2.0 m; refused in 2-D)", lo_open=True),
         },
         "inflow": {
             "enabled": B(True, "soluble moving wall inflow at x = 0"),
@@ -421,6 +435,7 @@ SCHEMA: dict[str, Any] = {
             "clearance": F(1.1, 0.0, 100.0, "m", "underside of the deck above the bed", lo_open=True),
             "length": F(2.0, 0.0, 100.0, "m", "deck length along the stream", lo_open=True),
             "thickness": F(0.4, 0.0, 10.0, "m", "deck thickness", lo_open=True),
+            "piers": [PIER_SCHEMA],
         },
         "outflow": {
             "enabled": B(True, "weir and tank at the downstream end"),
@@ -968,7 +983,7 @@ def _cross_check(c: Section):
         x_lo, x_hi, bridge = 0.0, s.tank.width, None
     else:
         x_lo, x_hi, bridge = 0.0, s.channel.length, s.bridge
-    if s.dimension == 3 or s.boxes or c.output.probes:
+    if s.dimension == 3 or s.boxes or c.output.probes or s.channel.width is not None or s.bridge.piers:
         from .scene.tank3d import check_3d  # 3-D scenes: their own geometry and the options they support
 
         check_3d(c)

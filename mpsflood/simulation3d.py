@@ -93,7 +93,7 @@ class Simulation3D(Simulation2D):
     def record(self) -> dict:
         m = self.model
         rec = self.particle_record()
-        rec["n_removed"] = m.removed
+        rec["n_removed"] = m.n_removed
         if m.timbers is not None:
             rec.update(m.timbers.state())
         if self.probes is not None:

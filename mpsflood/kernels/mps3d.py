@@ -536,13 +536,13 @@ def gauge_height3d(pos, kind, gauges, radius, y_bed, l0, method, gap, out):
 
 @pjit
 def near_fluid(kind, start, nbr, out):
-    """out[i]: wall particle i has a fluid or timber particle in its neighbour list."""
+    """out[i]: wall (or soluble-wall) particle i has a fluid or timber particle in its neighbour list."""
     npart = kind.shape[0]
     for s_ in prange(CHUNKS):
         ch_ = spread(s_)
         for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
             u = False
-            if kind[i] == WALL:
+            if kind[i] == WALL or kind[i] == INFLOW:
                 for k in range(start[i], start[i + 1]):
                     kj = kind[nbr[k]]
                     if kj == FLUID or kj == TIMBER:
@@ -565,6 +565,62 @@ def over_walls(pos, kind, x0, x1, top, z0, z1, out):
             out[m] = i
             m += 1
     return m
+
+
+@jit
+def _guard_boxes(pos, vel, i, e, boxes):
+    """Particle i more than ``e`` inside a box (x0, x1, y0, y1, z0, z1) of ``boxes`` is put back at ``e`` past its
+    nearest face (not the bottom of a box standing at y = 0 or below) and loses its velocity into the box. Returns
+    whether it was moved."""
+    hit = False
+    for b in range(boxes.shape[0]):
+        bx0 = boxes[b, 0] + e
+        bx1 = boxes[b, 1] - e
+        by0 = boxes[b, 2] + e
+        by1 = boxes[b, 3] - e
+        bz0 = boxes[b, 4] + e
+        bz1 = boxes[b, 5] - e
+        x = pos[i, 0]
+        y = pos[i, 1]
+        z = pos[i, 2]
+        if x > bx0 and x < bx1 and y > by0 and y < by1 and z > bz0 and z < bz1:
+            # distances to the six faces (the bottom face only when the box does not stand on the floor)
+            best = x - bx0
+            face = 0
+            if bx1 - x < best:
+                best = bx1 - x
+                face = 1
+            if boxes[b, 2] > 0.0 and y - by0 < best:
+                best = y - by0
+                face = 2
+            if by1 - y < best:
+                best = by1 - y
+                face = 3
+            if z - bz0 < best:
+                best = z - bz0
+                face = 4
+            if bz1 - z < best:
+                face = 5
+            if face == 0:
+                pos[i, 0] = bx0
+                vel[i, 0] = min(vel[i, 0], 0.0)
+            elif face == 1:
+                pos[i, 0] = bx1
+                vel[i, 0] = max(vel[i, 0], 0.0)
+            elif face == 2:
+                pos[i, 1] = by0
+                vel[i, 1] = min(vel[i, 1], 0.0)
+            elif face == 3:
+                pos[i, 1] = by1
+                vel[i, 1] = max(vel[i, 1], 0.0)
+            elif face == 4:
+                pos[i, 2] = bz0
+                vel[i, 2] = min(vel[i, 2], 0.0)
+            else:
+                pos[i, 2] = bz1
+                vel[i, 2] = max(vel[i, 2], 0.0)
+            hit = True
+    return hit
 
 
 @jit
@@ -603,52 +659,17 @@ def guard_tank3d(pos, vel, kind, x1, y1, z1, lid, e, boxes):
             pos[i, 1] = y1 + e
             vel[i, 1] = min(vel[i, 1], 0.0)
             hit = True
-        for b in range(boxes.shape[0]):
-            bx0 = boxes[b, 0] + e
-            bx1 = boxes[b, 1] - e
-            by0 = boxes[b, 2] + e
-            by1 = boxes[b, 3] - e
-            bz0 = boxes[b, 4] + e
-            bz1 = boxes[b, 5] - e
-            x = pos[i, 0]
-            y = pos[i, 1]
-            z = pos[i, 2]
-            if x > bx0 and x < bx1 and y > by0 and y < by1 and z > bz0 and z < bz1:
-                # distances to the six faces (the bottom face only when the box does not stand on the floor)
-                best = x - bx0
-                face = 0
-                if bx1 - x < best:
-                    best = bx1 - x
-                    face = 1
-                if boxes[b, 2] > 0.0 and y - by0 < best:
-                    best = y - by0
-                    face = 2
-                if by1 - y < best:
-                    best = by1 - y
-                    face = 3
-                if z - bz0 < best:
-                    best = z - bz0
-                    face = 4
-                if bz1 - z < best:
-                    face = 5
-                if face == 0:
-                    pos[i, 0] = bx0
-                    vel[i, 0] = min(vel[i, 0], 0.0)
-                elif face == 1:
-                    pos[i, 0] = bx1
-                    vel[i, 0] = max(vel[i, 0], 0.0)
-                elif face == 2:
-                    pos[i, 1] = by0
-                    vel[i, 1] = min(vel[i, 1], 0.0)
-                elif face == 3:
-                    pos[i, 1] = by1
-                    vel[i, 1] = max(vel[i, 1], 0.0)
-                elif face == 4:
-                    pos[i, 2] = bz0
-                    vel[i, 2] = min(vel[i, 2], 0.0)
-                else:
-                    pos[i, 2] = bz1
-                    vel[i, 2] = max(vel[i, 2], 0.0)
-                hit = True
+        hit |= _guard_boxes(pos, vel, i, e, boxes)
         n += hit
+    return n
+
+
+@jit
+def guard_boxes3d(pos, vel, kind, e, boxes):
+    """The channel's wall guard: as :func:`guard_tank3d` with only the boxes (the bed, the side walls, the weir, the
+    deck and the piers of a 3-D channel are boxes). Returns the count of fluid particles put back."""
+    n = 0
+    for i in range(pos.shape[0]):
+        if kind[i] == FLUID:
+            n += _guard_boxes(pos, vel, i, e, boxes)
     return n

@@ -13,7 +13,7 @@ dt T, the unit quaternion q turns by the rotation of angle |omega| dt about omeg
 particles are put back rigidly: x_i = centroid + R(q) q0_i, u_i = T + omega x r_i (eq. 14). The shape never
 drifts because the positions are rebuilt from the body-frame offsets q0.
 
-Contacts with the tank: the wall particles push on a timber through the pressure and the collisions, as on the
+Contacts with the tank or the channel: the wall particles push on a timber through the pressure and the collisions, as on the
 water; a timber that still gets more than the guard depth (l0 / 4, the water's wall guard) past the floor, a wall,
 the lid or into a box is moved back as a whole (:func:`rigid_guard`: a translation, so it stays rigid) and
 loses its velocity into that face, after the rigid update and before the water's wall guard.
@@ -42,12 +42,13 @@ def rigid_guard(pts: np.ndarray, x1: float, y1: float, z1: float, lid: bool, e: 
     tank's inner faces (x = 0, x1; z = 0, z1; the floor y = 0; the lid y = y1 when ``lid``) and out of each box
     (x0, x1, y0, y1, z0, z1) of ``boxes`` (less e on every side) through the face that needs the least motion
     (not the bottom of a box on the floor); and the outward normals' signs (3,) of the faces it was pushed off
-    (+1: pushed towards +axis, -1: towards -axis, 0: none)."""
+    (+1: pushed towards +axis, -1: towards -axis, 0: none). ``x1 = None``: no tank, only the boxes (a 3-D channel,
+    whose bed, side walls, weir, deck and piers are boxes)."""
     shift = np.zeros(3)
     push = np.zeros(3)
     lo = pts.min(axis=0)
     hi = pts.max(axis=0)
-    for a, top in ((0, x1), (1, y1 if lid else np.inf), (2, z1)):
+    for a, top in (() if x1 is None else ((0, x1), (1, y1 if lid else np.inf), (2, z1))):
         if lo[a] < -e:
             shift[a] = -e - lo[a]
             push[a] = 1.0

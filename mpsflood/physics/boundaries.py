@@ -104,7 +104,8 @@ class BedResistance:
     tau_b = rho g n^2 |u| u / h^(1/3) of Manning's formula divided over the local depth h, as in depth-averaged
     shallow-water models. Uniform flow then holds where g sin(theta) = g n^2 U^2 / h^(4/3), i.e. at Manning's
     U = h^(2/3) S^(1/2) / n (3.6 m/s at h = 1 m, S = 1/30, n = 0.051). The local depth is the fluid area per
-    column of width ``bin`` divided by the bin width. Applied semi-implicitly (unconditionally stable).
+    column of width ``bin`` divided by the bin width (3-D: the fluid volume per bin across the channel's width,
+    divided by the bin's plan area). Applied semi-implicitly (unconditionally stable).
     A laminar MPS flow cannot carry a near-bed shear up through the depth, so the stress is spread directly.
     """
 
@@ -115,14 +116,17 @@ class BedResistance:
         self.bin = spec["bin"]
         self.min_depth = spec["min_depth"]
         self.nbins = max(int(np.ceil((self.x1 - self.x0) / self.bin)), 1)
-        self.g = float(np.hypot(*model.g))
+        self.g = float(np.hypot(model.g[0], model.g[1]))  # (3-D: g[2] = 0)
+        self.width = spec.get("width")  # 3-D: the channel's width (a column is a bin across the whole width)
 
     def depth(self) -> tuple[np.ndarray, np.ndarray]:
         m = self.model
         fl = np.flatnonzero((m.kind == K.FLUID) & (m.pos[:, 0] >= self.x0) & (m.pos[:, 0] < self.x1))
         b = ((m.pos[fl, 0] - self.x0) / self.bin).astype(np.int64)
         cnt = np.bincount(b, minlength=self.nbins)[: self.nbins]
-        return fl, b, cnt * m.l0 ** 2 / self.bin
+        if self.width is None:
+            return fl, b, cnt * m.l0 ** 2 / self.bin
+        return fl, b, cnt * m.l0 ** 3 / (self.bin * self.width)
 
     def apply(self, vstar: np.ndarray, dt: float) -> None:
         fl, b, h = self.depth()

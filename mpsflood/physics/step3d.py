@@ -23,6 +23,7 @@ from ..kernels import mps3d as k3
 from ..kernels.neighbours3d import VerletList3D
 from ..state import ParticleState
 from .amg import csr_unsorted
+from .boundaries import BedResistance, Inflow, Outflow
 from .pressure import PPEAssembler, PressureSolver
 from .step import PhaseTimer, sound_speed, water_depth
 from .turbulence import Smagorinsky
@@ -112,8 +113,16 @@ class Model3D:
         self.last_converged = True
         self.last_matrix = None
         self.nlist = VerletList3D(max(self.re_n, self.re_grad, self.re_lap), k.skin * l0)
-        # the optional parts of the 2-D model that a 3-D tank does not have (yet)
-        self.inflow = self.outflow = self.supply = None
+        # the open channel's parts (scene.type = "channel": mpsflood.scene.channel3d), the 2-D model's own classes
+        info = scene.info
+        self.channel = bool(info.get("channel3d", False))
+        self.supply = None
+        self._escaped = 0  # channel: fluid removed after a splash out of the domain (escapes.action = 'remove')
+        self.inflow = Inflow(scene.inflow, self) if scene.inflow else None
+        self._inflow_margin = 1.0  # m: soluble-wall particles numbered ahead of their activation (as 2-D)
+        self.outflow = (Outflow(scene.bounds, self, info.get("x_remove"), cfg.escapes.action == "remove")
+                        if self.channel else None)
+        self.friction = BedResistance(scene.friction, self) if scene.friction else None
         d = self.dim
         self._visc_coef = 2 * d * self.nu / (self.lam * self.n0_lap)
         self._lap_a = 2 * d / (self.lam * self.n0_lap * self.rho)
@@ -146,21 +155,27 @@ class Model3D:
         self.ppe_unknowns = 0
         self.n_active = 0
         self._active = None
-        info = scene.info
         self._open_top = bool(info.get("open_top", False))
-        self._box = (0.0, info["tank_width"], info["tank_height"], 0.0, info["tank_span"])
+        self._box = None if self.channel else (0.0, info["tank_width"], info["tank_height"], 0.0, info["tank_span"])
         self.removed = 0
         # a particle more than a quarter spacing past a face is put back (as the 2-D WallGuard)
         self._guard_depth = 0.25 * l0
         self._boxes = np.array([[*b[0], *b[1], *b[2]] for b in info.get("boxes", [])], float).reshape(-1, 6)
         self.guard_corrections = 0
-        # what the timbers' rigid guard needs (x1, top, z1, lid, depth, boxes): mpsflood.physics.bodies3d
-        self.tank_faces = (self._box[1], self._box[2], self._box[4], not self._open_top, self._guard_depth,
-                           self._boxes)
+        # what the timbers' rigid guard needs (x1, top, z1, lid, depth, boxes; a channel: boxes only):
+        # mpsflood.physics.bodies3d
+        if self.channel:
+            self.tank_faces = (None, None, None, False, self._guard_depth, self._boxes)
+        else:
+            self.tank_faces = (self._box[1], self._box[2], self._box[4], not self._open_top, self._guard_depth,
+                               self._boxes)
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
-        return self.kind != K.REMOVED
+        a = self.kind != K.REMOVED
+        if self.inflow is not None:
+            a &= self.inflow.active_mask()
+        return a
 
     def max_speed(self) -> float:
         return float(k3.max_speed3d(self.vel, self.kind))
@@ -182,6 +197,8 @@ class Model3D:
     def _neighbours(self):
         nl = self.nlist
         if not nl.valid(self.pos):
+            if self.outflow is not None:
+                self.outflow.remove(self._vstar)
             self._active = self.active()
             self.n_active = int(np.count_nonzero(self._active))
             nl.build(self.pos, self._active, self._active & (self.kind != K.DUMMY))
@@ -206,6 +223,8 @@ class Model3D:
         keep = (kind == K.FLUID) | self._near  # self._near: from the last neighbour-list build
         if self.timbers is not None:
             keep |= kind == K.TIMBER
+        if self.inflow is not None:  # the soluble wall's particles up to a margin beyond its reach
+            keep |= self.inflow.active_mask(margin=self._inflow_margin) & (kind == K.INFLOW)
         row = self._row
         if row is None or np.any(self._unk & (row < 0)) or (due and np.any(~keep & (row >= 0))):
             row = np.empty(self.n, np.int64)
@@ -231,6 +250,8 @@ class Model3D:
             k3.viscosity_gravity3d(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, gz, dt, vstar)
         else:  # plus the SPS eddy viscosity (turbulence.model = "smagorinsky")
             self.sps.explicit(pos, vel, kind, start, nbr, self.g, dt, vstar)
+        if self.friction is not None:  # Manning bed resistance (a channel)
+            self.friction.apply(vstar, dt)
         k3.advance_mobile3d(pos, vstar, kind, dt)
         tm.lap("explicit")
         start, nbr = self._neighbours()
@@ -290,7 +311,19 @@ class Model3D:
             self.timbers.update(dt)
             tm.lap("bodies")
 
-        # 7. walls: fluid that tunnelled into a wall or box is put back; over the top of an open tank, removed
+        # 7. walls: fluid that tunnelled into a wall or box is put back; over the top of an open tank, removed;
+        # a channel's soluble wall moves on (its outflow removes at the neighbour-list rebuilds)
+        if self.channel:
+            self.guard_corrections += k3.guard_boxes3d(pos, vel, kind, self._guard_depth, self._boxes)
+            if self.inflow is not None:
+                self.inflow.advance(dt)
+        else:
+            self._tank_walls(pos, vel, kind)
+        tm.lap("boundaries")
+        self.t += dt
+        self.steps += 1
+
+    def _tank_walls(self, pos, vel, kind) -> None:
         x0_, x1_, top, z0_, z1_ = self._box
         self.guard_corrections += k3.guard_tank3d(pos, vel, kind, x1_, top, z1_, not self._open_top,
                                                   self._guard_depth, self._boxes)
@@ -303,15 +336,22 @@ class Model3D:
                 self.removed += gone.size
                 self.nlist.invalidate()
                 self._row = None
-        tm.lap("boundaries")
-        self.t += dt
-        self.steps += 1
 
     @property
     def n_escaped(self) -> int:
-        """Fluid particles removed after leaving over the top of an open tank (``n_removed`` in the 3-D file): the
-        3-D tank's escapes, read where the 2-D model's ``n_escaped`` is."""
-        return self.removed
+        """A tank: the fluid particles removed after leaving over the top of an open tank (``n_removed`` in the 3-D
+        file), read where the 2-D model's ``n_escaped`` is. A channel: as 2-D, the fluid removed after a splash out
+        of the domain."""
+        return self._escaped if self.channel else self.removed
+
+    @n_escaped.setter
+    def n_escaped(self, v: int) -> None:
+        self._escaped = int(v)
+
+    @property
+    def n_removed(self) -> int:
+        """Particles removed: over the walls of an open tank, or at a channel's outflow."""
+        return self.outflow.removed if self.outflow is not None else self.removed
 
     def _warm_start(self, dt):
         if self._history < 2:

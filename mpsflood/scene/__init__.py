@@ -133,6 +133,10 @@ def gravity_vector(g: float, slope: float) -> tuple[float, float]:
 
 def build(cfg) -> Scene:
     if cfg.scene.dimension == 3:
+        if cfg.scene.type == "channel":
+            from .channel3d import build_channel3d
+
+            return build_channel3d(cfg)
         from .tank3d import build_tank3d
 
         return build_tank3d(cfg)

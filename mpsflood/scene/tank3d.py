@@ -115,7 +115,7 @@ def build_tank3d(cfg):
     )
 
 
-def _timbers(cfg, fpos, n_before):
+def _timbers(cfg, fpos, n_before, u_default=0.0):
     """The 3-D timbers' particles (after every other particle) and bodies; the water lattice points inside a
     timber or closer than l0 / 2 to one of its particles are removed. Returns (fpos, timber positions, bodies)."""
     from scipy.spatial import cKDTree
@@ -134,7 +134,7 @@ def _timbers(cfg, fpos, n_before):
             keep &= ~np.isfinite(d)
         idx = np.arange(n_before, n_before + len(tp))
         n_before += len(tp)
-        u = 0.0 if tb.u is None else tb.u
+        u = u_default if tb.u is None else tb.u
         bodies.append(Body3D(index=idx, q0=q0, centre=centre, quat=matrix_quat(rot), sg=float(tb.specific_gravity),
                              vel=np.array([u, tb.v, 0.0]), axis=ax))
         parts.append(tp)
@@ -171,6 +171,10 @@ def check_3d(c) -> None:
     support yet, and the 3-D keys in a 2-D scene."""
     s = c.scene
     if s.dimension != 3:
+        if s.channel.width is not None or s.bridge.piers:
+            key = "scene.channel.width" if s.channel.width is not None else "scene.bridge.piers"
+            raise ConfigError(key, "given with scene.dimension = 2; allowed: only in a 3-D channel "
+                              "(scene.dimension = 3)")
         if s.boxes:
             raise ConfigError("scene.boxes", "given with scene.dimension = 2; allowed: only in a 3-D scene "
                               "(scene.dimension = 3); a 2-D scene draws solids with [[scene.solids]]")
@@ -178,9 +182,9 @@ def check_3d(c) -> None:
             raise ConfigError("output.probes", "given with scene.dimension = 2; allowed: only in a 3-D scene "
                               "(scene.dimension = 3) so far")
         return
-    if s.type != "tank":
-        raise ConfigError("scene.type", f"got {s.type!r} with scene.dimension = 3; allowed: 'tank' (the 3-D "
-                          "channel is not built yet)")
+    if s.type == "tank" and s.channel.width is not None:
+        raise ConfigError("scene.channel.width", "given with scene.type = 'tank'; allowed: only in a 3-D channel "
+                          "(a 3-D tank's extent across is scene.tank3d.span)")
     for key, items in (("scene.trap", s.trap), ("scene.solids", s.solids)):
         if items:
             hint = "; use [[scene.boxes]]" if key == "scene.solids" else " (a 3-D timber moves freely)"
@@ -208,6 +212,16 @@ def check_3d(c) -> None:
     if c.stabilization.ds:
         raise ConfigError("stabilization.ds", "got true with scene.dimension = 3; allowed: false (dynamic "
                           "stabilization is 2-D only so far)")
+    if s.type == "channel":
+        if s.boxes:
+            raise ConfigError("scene.boxes", "given with scene.type = 'channel'; allowed: none in a 3-D channel "
+                              "yet (its solids are the bed, side walls, weir, deck and [[scene.bridge.piers]])")
+        from .channel3d import check_channel3d, count_estimate as channel_count
+
+        check_channel3d(c)
+        _check_count(c, channel_count(c))
+        _check_probes(c)
+        return
     l0 = c.particles.l0
     t, t3 = s.tank, s.tank3d
     if t3.fluid_x + t.fluid_width > t.width + 1e-9:
@@ -219,10 +233,7 @@ def check_3d(c) -> None:
     for key, val in (("scene.tank3d.span", t3.span), ("scene.tank3d.fluid_span", t3.fluid_span)):
         if val is not None and val < 2 * l0:
             raise ConfigError(key, f"got {val:g}; allowed: at least 2 l0 = {2 * l0:g} m")
-    n = count_estimate(c)
-    if n > 5_000_000:
-        raise ConfigError("particles.l0", f"got {l0:g}; this 3-D scene would need about {n} particles; allowed: "
-                          "at most 5,000,000")
+    _check_count(c, count_estimate(c))
     lim = ((0.0, t.width), (0.0, t.height), (0.0, t3.span))
     for i, b in enumerate(s.boxes):
         for ax, (lo, hi) in zip("xyz", lim, strict=True):
@@ -235,6 +246,16 @@ def check_3d(c) -> None:
             if v[0] < lo - 1e-9 or v[1] > hi + 1e-9:
                 raise ConfigError(f"scene.boxes[{i}].{ax}", f"got {v}; allowed: within the tank, {lo:g} to {hi:g} m")
     check_timbers3d(c)
+    _check_probes(c)
+
+
+def _check_count(c, n: int) -> None:
+    if n > 5_000_000:
+        raise ConfigError("particles.l0", f"got {c.particles.l0:g}; this 3-D scene would need about {n} particles; "
+                          "allowed: at most 5,000,000")
+
+
+def _check_probes(c) -> None:
     names = set()
     for i, pb in enumerate(c.output.probes):
         p = f"output.probes[{i}]"
@@ -252,9 +273,9 @@ def check_3d(c) -> None:
             raise ConfigError(f"{p}.y", "given for a gauge; allowed: only x and z (a gauge is a vertical line)")
 
 
-def afloat_y3d(c, tb) -> float:
-    """The centroid y of a 3-D timber floating at its Archimedes draft in the undisturbed surface
-    (scene.tank.fluid_height), as :func:`mpsflood.config.afloat_y` in 2-D: the submerged share of its vertical
+def afloat_y3d(c, tb, surface=None) -> float:
+    """The centroid y of a 3-D timber floating at its Archimedes draft in the undisturbed surface ``surface``
+    (default scene.tank.fluid_height), as :func:`mpsflood.config.afloat_y` in 2-D: the submerged share of its vertical
     particle extent is its specific gravity (a box: exact when level), or, for a round log whose axis is
     horizontal, the circular segment holding that share of the section's area; specific gravity 1 or more: on the
     floor (its lowest particle l0 / 2 above it). None for a round log with a tilted axis (give y)."""
@@ -273,17 +294,28 @@ def afloat_y3d(c, tb) -> float:
         draft = segment_draft(tb.diameter, tb.specific_gravity)
     else:
         draft = tb.specific_gravity * 2 * hy
-    return max(c.scene.tank.fluid_height - draft + hy, hy + 0.5 * l0)
+    if surface is None:
+        surface = c.scene.tank.fluid_height
+    return max(surface - draft + hy, hy + 0.5 * l0)
 
 
 def check_timbers3d(c) -> None:
-    """The [[scene.timbers]] of a 3-D tank: sizes against l0, the afloat y, each inside the tank, clear of the
-    boxes and of each other (their bounding boxes, at the particle extent)."""
+    """The [[scene.timbers]] of a 3-D tank: :func:`check_timbers_in` the tank, clear of its boxes."""
+    s = c.scene
+    t, t3 = s.tank, s.tank3d
+    l0 = c.particles.l0
+    check_timbers_in(c, surface=t.fluid_height, lim=((0.0, t.width), (0.5 * l0, t.height), (0.0, t3.span)),
+                     boxes=boxes(c), where="tank", z_default=0.5 * t3.span)
+
+
+def check_timbers_in(c, surface, lim, boxes, where, z_default) -> None:
+    """The [[scene.timbers]] of a 3-D scene: sizes against l0, the afloat y (in the surface at height
+    ``surface``), each inside the limits ``lim`` ((x0, x1), (y0, y1), (z0, z1)) of the tank or channel
+    (``where``), clear of the solid ``boxes`` and of each other (their bounding boxes, at the particle extent)."""
     from .timbers3d import half_sizes, orientation
 
     s = c.scene
     l0 = c.particles.l0
-    t, t3 = s.tank, s.tank3d
     placed = []
     for i, tb in enumerate(s.timbers):
         p = f"scene.timbers[{i}]"
@@ -298,23 +330,23 @@ def check_timbers3d(c) -> None:
                 raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most 1/{k} of the {key} of {p} "
                                   f"({v:g} m), so the timber is at least {k} particles across")
         if tb["z"] is None:
-            tb.set("z", 0.5 * t3.span)
+            tb.set("z", z_default)
         if tb["y"] is None:
-            y = afloat_y3d(c, tb)
+            y = afloat_y3d(c, tb, surface)
             if y is None:
                 raise ConfigError(f"{p}.y", "missing with the log's axis tilted (roll or angle); allowed: a number "
                                   "in m (afloat needs a horizontal axis)")
             tb.set("y", y)
         h = np.abs(orientation(tb)) @ half_sizes(tb, l0)  # half extents of the rotated timber
         c0 = np.array([tb.x, tb.y, tb.z])
-        lim = ((0.0, t.width), (0.5 * l0, t.height), (0.0, t3.span))
         for a, (ax, (lo, hi)) in enumerate(zip("xyz", lim, strict=True)):
             if c0[a] - h[a] < lo - 1e-9 or c0[a] + h[a] > hi + 1e-9:
-                raise ConfigError(f"{p}.{ax}", f"got {c0[a]:g}; allowed: the timber inside the tank, "
+                raise ConfigError(f"{p}.{ax}", f"got {c0[a]:g}; allowed: the timber inside the {where}, "
                                   f"{lo + h[a]:g} <= {ax} <= {hi - h[a]:g} m")
-        for k, b in enumerate(boxes(c)):
+        for k, b in enumerate(boxes):
             if all(c0[a] + h[a] > b[a][0] and c0[a] - h[a] < b[a][1] for a in range(3)):
-                raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: a timber clear of scene.boxes[{k}]")
+                what = f"scene.boxes[{k}]" if where == "tank" else "the deck and the piers"
+                raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: a timber clear of {what}")
         for k, (o, oh) in enumerate(placed):
             if np.all(np.abs(c0 - o) < h + oh - 1e-9):
                 raise ConfigError(f"{p}.x", f"got {tb.x:g} (y = {tb.y:g}, z = {tb.z:g}); allowed: a timber clear "

@@ -1,0 +1,216 @@
+"""The paper's channel in three dimensions (``scene.type = "channel"``, ``scene.dimension = 3``): the 2-D channel
+(bed-aligned frame, slope in the gravity vector, soluble-wall inflow, deck, weir) drawn out across a width
+``scene.channel.width`` between two side walls, with the deck spanning the channel on piers
+(``[[scene.bridge.piers]]``, boxes from the bed to the soffit).
+
+Axes: x down the bed, y normal to it (the bed at y = 0), z across (the side walls' inner faces at z = 0 and z =
+width). One cubic lattice of spacing l0 with points at ((i + 1/2) l0, (j + 1/2) l0, (k + 1/2) l0), as the 3-D
+tank (:mod:`mpsflood.scene.tank3d`): a solid lattice point is a wall particle within ``wall_layers`` lattice
+steps (chessboard distance) of the open space, a dummy within ``wall_layers + dummy_layers``, and left out
+deeper. A face that is no whole number of l0 from the lattice origin lies at the nearest lattice plane (the 2-D
+scenes' placement of faces at their values is not carried over yet).
+
+The tank past the weir is skipped (as ``scene.outflow.removal = "past_weir"`` does in 2-D): particles are
+removed ``scene.outflow.removal_distance`` past the weir's downstream face. Every solid is an axis-aligned box
+(bed, side walls, weir, deck, piers): the water's and the timbers' wall guards use them
+(:func:`mpsflood.kernels.mps3d.guard_boxes3d`, :func:`mpsflood.physics.bodies3d.rigid_guard`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..kinds import DUMMY, FLUID, INFLOW, TIMBER, WALL
+from .base import Scene
+from .layout import channel_layout
+from .tank3d import _in_box, _lattice, _layer_depth
+
+DEFAULT_WIDTH = 2.0  # m, scene.channel.width when not given
+
+
+def width(cfg) -> float:
+    w = cfg.scene.channel.width
+    return DEFAULT_WIDTH if w is None else float(w)
+
+
+def pier_boxes(cfg) -> list:
+    """The piers as boxes ((x0, x1), (y0, y1), (z0, z1)), m: under the deck, from the bed to the soffit, centred
+    along the deck unless their x is given."""
+    b = cfg.scene.bridge
+    out = []
+    for pr in b.piers:
+        ln = b.length if pr.length is None else pr.length
+        x0 = b.x + 0.5 * (b.length - ln)
+        out.append(((x0, x0 + ln), (0.0, b.clearance), (pr.z - 0.5 * pr.width, pr.z + 0.5 * pr.width)))
+    return out
+
+
+def layout3d(cfg) -> dict:
+    """The channel's solids as boxes ((x0, x1), (y0, y1), (z0, z1)) and the extents the builder needs."""
+    l0 = cfg.particles.l0
+    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
+    th = (nl + 1) * l0
+    s = cfg.scene
+    ch, o = s.channel, s.outflow
+    W = width(cfg)
+    lay = channel_layout(cfg)
+    L, x_up, weir_len = ch.length, lay["x_up"], lay["weir_len"]
+    x_weir1 = L + weir_len if o.enabled else L
+    x_end = x_weir1 + th
+    top = ch.wall_height
+    zs = (-th, W + th)
+    bx = {"bed": ((x_up, L), (-th, 0.0), zs),
+          "side_0": ((x_up, x_end), (-th, top), (-th, 0.0)),
+          "side_1": ((x_up, x_end), (-th, top), (W, W + th))}
+    if not s.inflow.enabled:
+        bx["upstream_wall"] = ((x_up, 0.0), (-th, top), zs)
+    bx["weir" if o.enabled else "end_wall"] = ((L, x_weir1), (-th, o.weir_height if o.enabled else top), zs)
+    if s.bridge.enabled:
+        b = s.bridge
+        bx["deck"] = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), zs)
+        for i, pb in enumerate(pier_boxes(cfg)):
+            bx[f"pier_{i}"] = pb
+    reach = lay["reach"]
+    x_remove = x_weir1 + o.removal_distance if o.enabled else x_end
+    return {"boxes": bx, "x_up": x_up, "x_end": x_end, "top": top, "width": W, "th": th, "reach": reach,
+            "x_remove": x_remove, "weir_x": L if o.enabled else None}
+
+
+def build_channel3d(cfg) -> Scene:
+    """The 3-D channel: bed, side walls, weir, deck and piers as wall and dummy particles; the water at depth h
+    moving at U; the soluble wall's block upstream; the timbers (:func:`mpsflood.scene.tank3d._timbers`)."""
+    from .tank3d import _timbers
+
+    l0 = cfg.particles.l0
+    wl, dl = cfg.particles.wall_layers, cfg.particles.dummy_layers
+    nl = wl + dl
+    s = cfg.scene
+    ch = s.channel
+    L, h, U = ch.length, ch.depth, ch.velocity
+    lay = layout3d(cfg)
+    W, th, top = lay["width"], lay["th"], lay["top"]
+    boxes = list(lay["boxes"].values())
+    xs = _lattice(lay["x_up"], lay["x_end"] + th, l0)
+    ys = _lattice(-th, top, l0)
+    zs = _lattice(-th, W + th, l0)
+    X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
+    P = np.stack([X, Y, Z], axis=-1)
+    solid = np.zeros(X.shape, bool)
+    for b in boxes:
+        solid |= _in_box(P, b)
+    # beyond the grid: solid upstream, downstream and below (no faces there); open above, over the channel only
+    pad = np.pad(solid, ((0, 0), (0, 1), (0, 0)), constant_values=True)
+    pad[:, -1, :] = ~solid[:, -1, :]
+    depth = _layer_depth(pad, nl)[:, :-1, :]
+    keep = solid & (depth > 0)
+    wpos = P[keep]
+    wkind = np.where(depth[keep] <= wl, WALL, DUMMY).astype(np.int8)
+    # the water: the channel full at depth h, outside every box
+    fx, fy, fz = _lattice(0.0, L, l0), _lattice(0.0, h, l0), _lattice(0.0, W, l0)
+    FX, FY, FZ = np.meshgrid(fx, fy, fz, indexing="ij")
+    fpos = np.column_stack([FX.ravel(), FY.ravel(), FZ.ravel()])
+    for b in boxes:
+        fpos = fpos[~_in_box(fpos, b)]
+    n_block = 0
+    bpos = np.zeros((0, 3))
+    if s.inflow.enabled:
+        bx_ = _lattice(-s.inflow.block_length, 0.0, l0)
+        BX, BY, BZ = np.meshgrid(bx_, fy, fz, indexing="ij")
+        bpos = np.column_stack([BX.ravel(), BY.ravel(), BZ.ravel()])
+        n_block = len(bpos)
+    # order: fluid, walls, the soluble wall's block, timbers (_timbers shifts the bodies' indices by the water the
+    # timbers displace)
+    fpos, tpos, bodies = _timbers(cfg, fpos, len(fpos) + len(wpos) + n_block, u_default=U)
+    pos = np.vstack([fpos, wpos, bpos, tpos])
+    kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(n_block, INFLOW, np.int8),
+                           np.full(len(tpos), TIMBER, np.int8)])
+    n = len(pos)
+    vel = np.zeros((n, 3))
+    vel[kind == FLUID, 0] = U
+    vel[kind == INFLOW, 0] = U
+    body = np.full(n, -1, np.int32)
+    for k, b in enumerate(bodies):
+        body[b.index] = k
+        vel[b.index] = b.vel
+    inflow = {"x": 0.0, "u": U, "h": h, "reach": lay["reach"]} if s.inflow.enabled else None
+    fr = None
+    if s.friction.enabled and s.friction.manning_n > 0:
+        fr = {"x0": 0.0, "x1": L, "n": s.friction.manning_n, "bin": s.friction.bin,
+              "min_depth": s.friction.min_depth, "width": W}
+    o = s.outflow
+    x_lo = lay["x_up"] - s.inflow.block_length - 1.0 if s.inflow.enabled else lay["x_up"] - l0
+    ymin = -o.tank_depth - th if o.enabled else -th
+    ytop = max(top, 10.0 * h)
+    margin = 0.5 * l0
+    bounds = (x_lo, lay["x_remove"] + margin, ymin - margin, ytop)
+    box_arr = [(tuple(b[0]), tuple(b[1]), tuple(b[2])) for b in boxes]
+    return Scene(
+        pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
+        stations=np.zeros(0), inflow=inflow, friction=fr,
+        info={"channel_length": L, "depth": h, "velocity": U, "width": W, "dimension": 3, "channel3d": True,
+              "boxes": box_arr, "box_names": list(lay["boxes"]), "x_remove": lay["x_remove"],
+              "weir_x": lay["weir_x"], "piers": pier_boxes(cfg) if s.bridge.enabled else [],
+              "bounds3d": (bounds[0], bounds[1], bounds[2], ytop, -th - margin, W + th + margin)},
+    )
+
+
+def count_estimate(cfg) -> int:
+    """About how many particles the 3-D channel has (water, the soluble wall's block, the wall and dummy shell)."""
+    l0 = cfg.particles.l0
+    s = cfg.scene
+    ch = s.channel
+    W = width(cfg)
+    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
+    block = s.inflow.block_length if s.inflow.enabled else 0.0
+    water = (ch.length + block) * ch.depth * W / l0 ** 3
+    shell = (ch.length * (W + 2 * ch.wall_height)) / l0 ** 2 * nl
+    return int(water + shell)
+
+
+def check_channel3d(c) -> None:
+    """The cross-checks of a 3-D channel (called by :func:`mpsflood.scene.tank3d.check_3d`): its width, the
+    outflow without the tank, the piers under the deck and inside the channel, and the timbers in the water."""
+    s = c.scene
+    l0 = c.particles.l0
+    W = width(c)
+    if W < 2 * l0 - 1e-12:
+        raise ConfigError("scene.channel.width", f"got {W:g}; allowed: at least 2 l0 = {2 * l0:g} m")
+    o = s.outflow
+    if o.enabled and o.removal != "past_weir":
+        raise ConfigError("scene.outflow.removal", f"got {o.removal!r} with scene.dimension = 3; allowed: "
+                          "'past_weir' (the 3-D channel skips the tank past the weir)")
+    if o.enabled and o.tank_fill > 0:
+        raise ConfigError("scene.outflow.tank_fill", f"got {o.tank_fill:g} with scene.dimension = 3; allowed: 0 "
+                          "(the 3-D channel has no tank)")
+    b = s.bridge
+    if b.piers and not b.enabled:
+        raise ConfigError("scene.bridge.piers", "given with scene.bridge.enabled = false; allowed: piers only "
+                          "under a deck")
+    spans = []
+    for i, pr in enumerate(b.piers):
+        p = f"scene.bridge.piers[{i}]"
+        if pr.z is None:
+            raise ConfigError(f"{p}.z", f"missing; allowed: the pier's centre across, in m, within 0 to "
+                              f"scene.channel.width = {W:g}")
+        z0, z1 = pr.z - 0.5 * pr.width, pr.z + 0.5 * pr.width
+        if z0 < -1e-9 or z1 > W + 1e-9:
+            raise ConfigError(f"{p}.z", f"got {pr.z:g} (width {pr.width:g} m); allowed: the pier inside the "
+                              f"channel, {0.5 * pr.width:g} <= z <= {W - 0.5 * pr.width:g} m")
+        for key, v in (("width", pr.width), ("length", pr.length)):
+            if v is not None and v < l0 - 1e-12:
+                raise ConfigError(f"{p}.{key}", f"got {v:g}; allowed: at least l0 = {l0:g} m")
+        if pr.length is not None and pr.length > b.length + 1e-9:
+            raise ConfigError(f"{p}.length", f"got {pr.length:g}; allowed: at most the deck's length "
+                              f"scene.bridge.length = {b.length:g} m (the pier stands under the deck)")
+        for k, (a0, a1) in enumerate(spans):
+            if z0 < a1 and z1 > a0:
+                raise ConfigError(f"{p}.z", f"got {pr.z:g}; allowed: a pier clear of scene.bridge.piers[{k}]")
+        spans.append((z0, z1))
+    from .tank3d import check_timbers_in
+
+    lay = layout3d(c)
+    check_timbers_in(c, surface=s.channel.depth, lim=((0.0, s.channel.length), (0.5 * l0, s.channel.wall_height),
+                                                      (0.0, W)),
+                     boxes=[v for k, v in lay["boxes"].items() if k.startswith(("deck", "pier"))], where="channel",
+                     z_default=0.5 * W)
