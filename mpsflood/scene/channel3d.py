@@ -60,7 +60,9 @@ def layout3d(cfg) -> dict:
     x_end = x_weir1 + th
     top = ch.wall_height
     zs = (-th, W + th)
-    bx = {"bed": ((x_up, L), (-th, 0.0), zs),
+    # boxes that meet overlap (the bed runs under the weir, a pier up into the deck): each box is shrunk by the
+    # guard depth, so two boxes that only touched would leave a seam that water could fall through
+    bx = {"bed": ((x_up, x_weir1), (-th, 0.0), zs),
           "side_0": ((x_up, x_end), (-th, top), (-th, 0.0)),
           "side_1": ((x_up, x_end), (-th, top), (W, W + th))}
     if not s.inflow.enabled:
@@ -69,8 +71,8 @@ def layout3d(cfg) -> dict:
     if s.bridge.enabled:
         b = s.bridge
         bx["deck"] = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), zs)
-        for i, pb in enumerate(pier_boxes(cfg)):
-            bx[f"pier_{i}"] = pb
+        for i, (px, py, pz) in enumerate(pier_boxes(cfg)):
+            bx[f"pier_{i}"] = (px, (py[0], b.clearance + b.thickness), pz)
     reach = lay["reach"]
     x_remove = x_weir1 + o.removal_distance if o.enabled else x_end
     return {"boxes": bx, "x_up": x_up, "x_end": x_end, "top": top, "width": W, "th": th, "reach": reach,

@@ -1,0 +1,166 @@
+"""The paper's channel in 3-D (scene.type = "channel", scene.dimension = 3): the keys it refuses, naming them; the
+lattice around the piers; the uniform approach flow against Manning's formula; and the piers holding a log that
+lies across the flow, which passes under the deck without them. Coarse (l0 = 0.2 m) so that the runs fit the
+fast tier; the paper's l0 = 0.1 m is configs/pier_jam_3d.toml (docs/three_d.md)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mpsflood import config
+from mpsflood import kinds as K
+from mpsflood.config import ConfigError
+from mpsflood.scene import build
+from mpsflood.simulation import Simulation
+
+SLOPE = 1.0 / 30.0
+N_MANNING = 0.051
+
+FLOW = f"""
+[particles]
+l0 = 0.2
+[physics]
+slope = {SLOPE!r}
+[time]
+end = 1.5
+output_interval = 0.5
+dt_max = 0.01
+[scene]
+type = "channel"
+dimension = 3
+[scene.channel]
+length = 12.0
+depth = 1.0
+velocity = 3.6
+wall_height = 2.0
+[scene.inflow]
+block_length = 7.0
+[scene.bridge]
+enabled = false
+[scene.outflow]
+removal = "past_weir"
+[scene.friction]
+manning_n = {N_MANNING}
+"""
+
+PIERS = """
+[[scene.bridge.piers]]
+z = 0.8
+width = 0.4
+[[scene.bridge.piers]]
+z = 2.4
+width = 0.4
+"""
+
+LOG = """
+[[scene.timbers]]
+shape = "round"
+diameter = 0.6
+length = 2.4
+axis = "z"
+x = 3.0
+z = 1.6
+specific_gravity = 0.7
+"""
+
+NARROW = ["scene.channel.width=0.8"]
+DECK = ["scene.channel.width=3.2", "scene.bridge.enabled=true", "scene.bridge.x=6.0", "scene.bridge.clearance=1.4",
+        "scene.bridge.length=1.2", "scene.bridge.thickness=0.4"]
+
+
+def _cfg(extra="", overrides=()):
+    return config.loads(FLOW + extra, list(overrides))
+
+
+@pytest.mark.parametrize("text, overrides, key", [
+    ("", ["scene.dimension=2", "scene.channel.width=2.0"], "scene.channel.width"),
+    (PIERS, ["scene.dimension=2"] + DECK[1:], "scene.bridge.piers"),
+    ("", NARROW + ["scene.outflow.removal='tank_end'"], "scene.outflow.removal"),
+    (PIERS, DECK[:1] + ["scene.bridge.enabled=false"], "scene.bridge.piers"),
+    (PIERS, NARROW + DECK[1:], "scene.bridge.piers[0].z"),  # 0.8 m wide: the first pier (z 0.6-1.0) reaches outside
+    (PIERS.replace("z = 2.4", "z = 1.0"), DECK, "scene.bridge.piers[1].z"),  # overlaps the first
+    (PIERS + "length = 2.0\n", DECK, "scene.bridge.piers[1].length"),  # longer than the deck
+    (PIERS + LOG.replace("x = 3.0", "x = 6.3"), DECK, "scene.timbers[0].x"),  # in the piers
+    ("[[scene.boxes]]\nx = [1, 2]\ny = [0, 1]\nz = [0, 0.4]\n", NARROW, "scene.boxes"),
+])
+def test_3d_channel_refuses_what_it_cannot_build_naming_the_key(text, overrides, key):
+    with pytest.raises(ConfigError) as e:
+        _cfg(text, overrides)
+    assert e.value.key == key
+
+
+def test_3d_channel_lattice_fills_around_the_piers():
+    """The water fills the channel to the depth around the piers, exactly: (L h W - the piers' volume below h) /
+    l0^3 particles; no fluid inside a pier; each pier's side faces carry a wall layer l0 / 2 outside the water's
+    lattice (at z = face -+ l0 / 2 inside the pier), and the bed's top layer lies at y = -l0 / 2."""
+    cfg = _cfg(PIERS, DECK)
+    sc = build(cfg)
+    l0 = cfg.particles.l0
+    L, h, W = 12.0, 1.0, 3.2
+    piers = sc.info["piers"]
+    vol = sum((x1 - x0) * min(h, y1 - y0) * (z1 - z0) for (x0, x1), (y0, y1), (z0, z1) in piers)
+    fluid = sc.pos[sc.kind == K.FLUID]
+    assert len(fluid) == round((L * h * W - vol) / l0 ** 3)
+    for (x0, x1), (_, y1), (z0, z1) in piers:
+        inside = (fluid[:, 0] > x0) & (fluid[:, 0] < x1) & (fluid[:, 2] > z0) & (fluid[:, 2] < z1)
+        assert not inside.any()
+        wall = sc.pos[(sc.kind == K.WALL) & (sc.pos[:, 0] > x0) & (sc.pos[:, 0] < x1) & (sc.pos[:, 1] > 0)
+                      & (sc.pos[:, 1] < y1)]
+        zs = np.unique(np.round(wall[(wall[:, 2] > z0 - 1e-9) & (wall[:, 2] < z1 + 1e-9), 2], 9))
+        assert math.isclose(zs.min(), z0 + 0.5 * l0, abs_tol=1e-9) and math.isclose(zs.max(), z1 - 0.5 * l0,
+                                                                                     abs_tol=1e-9)
+    bed = sc.pos[(sc.kind == K.WALL) & (sc.pos[:, 0] > 1.0) & (sc.pos[:, 0] < 5.0) & (sc.pos[:, 2] > 0)
+                 & (sc.pos[:, 2] < W)]
+    assert math.isclose(bed[:, 1].max(), -0.5 * l0, abs_tol=1e-9)
+
+
+def test_3d_approach_flow_holds_manning_uniform_flow():
+    """The soluble wall feeds 1.0 m at 3.6 m/s into the 3-D channel on the 1/30 slope with Manning n = 0.051:
+    the flow stays uniform at Manning's U = h^(2/3) S^(1/2) / n = 3.58 m/s for h = 1 m. Over x = 4-8 m the
+    depth (the fluid volume over the bed's area) stays within 3 % of 1.0 m and the mean velocity within 3 % of
+    Manning's at every record to 1.5 s (the 2-D channel: tests/test_channel.py)."""
+    cfg = _cfg("", NARROW)
+    sim = Simulation(cfg)
+    m = sim.model
+    l0, W = cfg.particles.l0, 0.8
+    u_manning = 1.0 ** (2 / 3) * math.sqrt(math.sin(math.atan(SLOPE))) / N_MANNING
+    seen = []
+
+    def rec(_):
+        f = (m.kind == K.FLUID) & (m.pos[:, 0] > 4.0) & (m.pos[:, 0] < 8.0)
+        seen.append((m.t, f.sum() * l0 ** 3 / (4.0 * W), m.vel[f, 0].mean()))
+
+    sim.run(None, on_record=rec)
+    assert seen[-1][0] == pytest.approx(1.5)
+    assert m.n_removed > 0  # water left over the weir
+    for t, h, u in seen:
+        assert abs(h - 1.0) < 0.03, (t, h)
+        assert abs(u - u_manning) < 0.03 * u_manning, (t, u, u_manning)
+
+
+def _log_run(with_piers: bool):
+    sim = Simulation(_cfg((PIERS if with_piers else "") + LOG, DECK))
+    xs = []
+    sim.run(None, on_record=lambda s: xs.append((s.model.t, *s.model.timbers.bodies[0].centre,
+                                                 s.model.timbers.bodies[0].vel[0])))
+    return np.array(xs)
+
+
+def test_two_piers_hold_a_log_across_the_flow_that_passes_without_them():
+    """A round log 2.4 m long (diameter 0.6 m, specific gravity 0.7) arrives across the flow at two piers 0.4 m
+    wide whose inner faces are 1.2 m apart. The flow alone holds it against their upstream faces (x = 6 m): from
+    1.0 s on its centre stays within l0 / 2 of x = 6 - r + l0 / 2 (its outer particles, l0 / 2 inside its
+    surface, at the faces) and it moves downstream at less than 0.1 m/s. The same log without the piers passes under the deck (its soffit
+    1.4 m above the bed): by 1.5 s it is past the deck's downstream end (7.2 m)."""
+    held = _log_run(True)
+    free = _log_run(False)
+    r, l0 = 0.3, 0.2
+    late = held[held[:, 0] >= 1.0 - 1e-9]
+    assert len(late) >= 2
+    assert np.all(np.abs(late[:, 1] - (6.0 - r + 0.5 * l0)) < 0.5 * l0), late[:, 1]
+    assert np.all(late[:, 4] < 0.1), late[:, 4]
+    assert np.all(np.abs(late[:, 3] - 1.6) < 0.05)  # centred across
+    assert free[-1, 1] > 7.2 + r, free[-1]
