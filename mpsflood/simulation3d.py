@@ -94,6 +94,12 @@ class Simulation3D(Simulation2D):
         m = self.model
         rec = self.particle_record()
         rec["n_removed"] = m.n_removed
+        parts = self.scene.info.get("force_parts")
+        if parts:  # a 3-D channel's deck and piers
+            from .scene.channel3d import part_forces
+
+            f = part_forces(m.p, parts, m.l0)
+            rec["bridge_part_force_x"], rec["bridge_part_force_y"], rec["bridge_part_force_z"] = f.T
         if m.timbers is not None:
             rec.update(m.timbers.state())
         if self.probes is not None:

@@ -164,3 +164,60 @@ def test_two_piers_hold_a_log_across_the_flow_that_passes_without_them():
     assert np.all(late[:, 4] < 0.1), late[:, 4]
     assert np.all(np.abs(late[:, 3] - 1.6) < 0.05)  # centred across
     assert free[-1, 1] > 7.2 + r, free[-1]
+
+
+STILL = """
+[particles]
+l0 = 0.2
+[time]
+end = 0.6
+output_interval = 0.2
+dt_max = 0.01
+[scene]
+type = "channel"
+dimension = 3
+[scene.channel]
+length = 4.0
+depth = 1.0
+velocity = 0.0
+width = 1.2
+wall_height = 2.0
+[scene.inflow]
+enabled = false
+[scene.bridge]
+x = 1.6
+clearance = 1.4
+length = 0.8
+thickness = 0.4
+[[scene.bridge.piers]]
+z = 0.6
+width = 0.4
+[scene.outflow]
+enabled = false
+[scene.friction]
+enabled = false
+[events]
+backwater_reach = 1.0
+"""
+
+
+def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face():
+    """Still water 1.0 m deep in a closed 3-D channel around a pier 0.4 m wide: the pressure force on the pier's
+    upstream face (the bridge_part_force face particles with normal -x) is the hydrostatic thrust rho g h^2 w / 2
+    = 1962 N within 15 % after 0.6 s (measured: -11 % at l0 = 0.2 m, -9 % at l0 = 0.1 m: the wall particles'
+    pressure of MPS, the surface row at p = 0), and the net x force of the pier's four faces is below 3 % of it."""
+    from mpsflood.scene.channel3d import part_forces
+
+    cfg = config.loads(STILL)
+    sim = Simulation(cfg)
+    m = sim.model
+    parts = sim.scene.info["force_parts"]
+    assert [p[0] for p in parts] == ["deck", "pier_0"]
+    _, idx, nrm = parts[1]
+    up = nrm[:, 0] < 0
+    sim.run(None)
+    thrust = 1000.0 * 9.81 * 1.0 ** 2 / 2 * 0.4
+    f_up = -(m.p[idx[up]] * nrm[up, 0]).sum() * m.l0 ** 2
+    assert abs(f_up - thrust) < 0.15 * thrust, f_up
+    fx = part_forces(m.p, parts, m.l0)[1, 0]
+    assert abs(fx) < 0.03 * f_up, fx

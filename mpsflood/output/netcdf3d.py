@@ -71,7 +71,8 @@ class Writer3D:
         ds.config_source = cfg.source
         ds.l0 = cfg.particles.l0
         ds.dimension = 3
-        ds.frame = "x along the tank, y up, z across"
+        channel = bool(scene.info.get("channel3d"))
+        ds.frame = "x down the bed, y normal to it, z across" if channel else "x along the tank, y up, z across"
         ds.status = "running"
         npart = len(scene.pos)
         ds.createDimension("time", None)
@@ -123,7 +124,17 @@ class Writer3D:
             v.long_name = ln
         v = ds.createVariable("n_removed", "i8", ("time",))
         v.units = "1"
-        v.long_name = "fluid particles removed after leaving over the top of the walls"
+        v.long_name = ("particles removed at the outflow past the weir" if channel else
+                       "fluid particles removed after leaving over the top of the walls")
+        parts = scene.info.get("force_parts") or []
+        if parts:  # a 3-D channel: the pressure force on the deck and on each pier
+            ds.createDimension("bridge_part", len(parts))
+            ds.bridge_parts = " ".join(name for name, _, _ in parts)
+            for ax in "xyz":
+                v = ds.createVariable(f"bridge_part_force_{ax}", "f8", ("time", "bridge_part"))
+                v.units = "N"
+                v.long_name = (f"pressure force on each bridge part (deck, pier_0, ...: attribute bridge_parts), "
+                               f"{ax} component")
         probes = cfg.output.probes
         if probes:
             ds.createDimension("probe", len(probes))

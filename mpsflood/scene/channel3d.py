@@ -56,7 +56,7 @@ def layout3d(cfg) -> dict:
     W = width(cfg)
     lay = channel_layout(cfg)
     L, x_up, weir_len = ch.length, lay["x_up"], lay["weir_len"]
-    x_weir1 = L + weir_len if o.enabled else L
+    x_weir1 = L + weir_len if o.enabled else L + th  # the weir's downstream face, or the end wall's outer face
     x_end = x_weir1 + th
     top = ch.wall_height
     zs = (-th, W + th)
@@ -147,14 +147,52 @@ def build_channel3d(cfg) -> Scene:
     margin = 0.5 * l0
     bounds = (x_lo, lay["x_remove"] + margin, ymin - margin, ytop)
     box_arr = [(tuple(b[0]), tuple(b[1]), tuple(b[2])) for b in boxes]
+    parts = _force_parts(cfg, pos, kind, boxes, l0) if s.bridge.enabled else []
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=np.zeros(0), inflow=inflow, friction=fr,
         info={"channel_length": L, "depth": h, "velocity": U, "width": W, "dimension": 3, "channel3d": True,
               "boxes": box_arr, "box_names": list(lay["boxes"]), "x_remove": lay["x_remove"],
-              "weir_x": lay["weir_x"], "piers": pier_boxes(cfg) if s.bridge.enabled else [],
+              "weir_x": lay["weir_x"], "piers": pier_boxes(cfg) if s.bridge.enabled else [], "force_parts": parts,
               "bounds3d": (bounds[0], bounds[1], bounds[2], ytop, -th - margin, W + th + margin)},
     )
+
+
+def _force_parts(cfg, pos, kind, boxes, l0) -> list:
+    """The deck's and each pier's face particles and their outward normals, for the pressure force on each part:
+    [(name, index (n,), normal (n, 3))]. A face particle is a wall particle of the part whose neighbour lattice
+    point one l0 outwards along an axis lies in no solid (the outermost layer of an exposed face); a particle on
+    an edge has the sum of its faces' normals (each face element l0^2), as the 2-D deck's."""
+    b = cfg.scene.bridge
+    W = width(cfg)
+    own = [("deck", ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), (0.0, W)))]
+    own += [(f"pier_{i}", pb) for i, pb in enumerate(pier_boxes(cfg))]
+    out = []
+    for name, box in own:
+        idx = np.flatnonzero(_in_box(pos, box) & (kind == WALL))
+        p = pos[idx]
+        nrm = np.zeros((len(idx), 3))
+        for a in range(3):
+            for sgn in (-1.0, 1.0):
+                q = p.copy()
+                q[:, a] += sgn * l0
+                solid = np.zeros(len(q), bool)
+                for bx in boxes:
+                    solid |= _in_box(q, bx)
+                nrm[~solid, a] += sgn
+        face = np.any(nrm != 0.0, axis=1)
+        out.append((name, idx[face], nrm[face]))
+    return out
+
+
+def part_forces(p, parts, l0) -> np.ndarray:
+    """(n_parts, 3) pressure force on each part, N: F = -sum p_i n_i l0^2 over its face particles (viscous shear
+    neglected, as in 2-D: :func:`mpsflood.diagnostics.bridge_force`)."""
+    out = np.zeros((len(parts), 3))
+    for k, (_, idx, nrm) in enumerate(parts):
+        if len(idx):
+            out[k] = -(p[idx, None] * nrm).sum(axis=0) * l0 ** 2
+    return out
 
 
 def count_estimate(cfg) -> int:
