@@ -2,6 +2,7 @@
 
     NUMBA_NUM_THREADS=1 python benchmarks/sps_compare.py channel [CS ...]   # configs/channel.toml to 6.2 s
     NUMBA_NUM_THREADS=1 python benchmarks/sps_compare.py dambreak [CS ...]  # configs/dambreak.toml to 0.27 s
+    python benchmarks/sps_compare.py channel3d [CS ...]                     # configs/channel_3d.toml to 3 s
 
 CS values (default 0.15); 0 runs with SPS off (turbulence.model = "none"), so `channel 0 0.15` gives both rows.
 Arguments with '=' are config overrides for every run (e.g. scene.friction.manning_n=0.045).
@@ -13,6 +14,10 @@ run (what the test bounds, 0.05 m and 0.2 m/s), the mean depth h and velocity U 
 records from t = 2 s, and the Manning n that holds that flow uniform, n = h^(2/3) S^(1/2) / U (wide channel,
 hydraulic radius = h; S = sin(atan(physics.slope)), the friction slope of the tilted gravity). The paper's
 h = 1.0 m, U = 3.6 m/s give n = 0.0507 with this S (the paper's n = 0.051).
+
+channel3d: the 3-D approach flow, 1.0 m wide: at every 0.2 s record the depth (the fluid volume over the bed's
+area) and the mean velocity of the fluid from x = 6 to 12 m; worst deviations, h, U (from t = 1.5 s) and n as
+above.
 
 dambreak: the front (diagnostics.surge_front) to T = t sqrt(2 g / L) = 3, mean relative error against Koshizuka
 & Oka's (1996) MPS curve and Koshizuka et al.'s (1995) experiment (validation.front_error), as tests/test_physics.py.
@@ -73,6 +78,38 @@ def channel(cs: float) -> dict:
             "capped": _capped(sim.model), "steps": sim.model.steps, "wall_s": wall}
 
 
+def channel3d(cs: float) -> dict:
+    from mpsflood import config, resources
+    from mpsflood import kinds as K
+    from mpsflood.simulation import Simulation
+
+    cfg = config.load(resources.configs() / "channel_3d.toml", _overrides(cs))
+    sim = Simulation(cfg)
+    worst = {"h": 0.0, "u": 0.0}
+    late_h, late_u = [], []
+    W, l0 = cfg.scene.channel.width, cfg.particles.l0
+
+    def rec(sim):
+        m = sim.model
+        f = (m.kind == K.FLUID) & (m.pos[:, 0] >= 6.0) & (m.pos[:, 0] < 12.0)
+        h = f.sum() * l0 ** 3 / (6.0 * W)
+        u = float(m.vel[f, 0].mean())
+        worst["h"] = max(worst["h"], abs(h - 1.0))
+        worst["u"] = max(worst["u"], abs(u - 3.6))
+        if m.t >= 1.5 - 1e-9:
+            late_h.append(h)
+            late_u.append(u)
+
+    t0 = time.perf_counter()
+    sim.run(None, on_record=rec)
+    wall = time.perf_counter() - t0
+    h, u = float(np.mean(late_h)), float(np.mean(late_u))
+    S = math.sin(math.atan(cfg.physics.slope))
+    return {"cs": cs, "worst_h": worst["h"], "worst_u": worst["u"], "h": h, "U": u,
+            "n": h ** (2 / 3) * math.sqrt(S) / u, "capped": _capped(sim.model),
+            "steps": sim.model.steps, "wall_s": wall}
+
+
 def dambreak(cs: float) -> dict:
     from mpsflood import config, resources
     from mpsflood import diagnostics as dg
@@ -107,7 +144,7 @@ def main(argv: list[str]) -> None:
     case = argv[0] if argv else "channel"
     EXTRA.extend(a for a in argv[1:] if "=" in a)
     values = [float(v) for v in argv[1:] if "=" not in v] or [0.15]
-    fn = {"channel": channel, "dambreak": dambreak}[case]
+    fn = {"channel": channel, "channel3d": channel3d, "dambreak": dambreak}[case]
     for cs in values:
         r = fn(cs)
         print(case, " ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()),

@@ -80,7 +80,7 @@ def _cfg(extra="", overrides=()):
     (PIERS, ["scene.dimension=2"] + DECK[1:], "scene.bridge.piers"),
     ("", NARROW + ["scene.outflow.removal='tank_end'"], "scene.outflow.removal"),
     (PIERS, DECK[:1] + ["scene.bridge.enabled=false"], "scene.bridge.piers"),
-    (PIERS, NARROW + DECK[1:], "scene.bridge.piers[0].z"),  # 0.8 m wide: the first pier (z 0.6-1.0) reaches outside
+    (PIERS, NARROW + DECK[1:], "scene.bridge.piers[0].z"),  # 0.8 m wide: the first pier (z 0.6-1.0) is outside
     (PIERS.replace("z = 2.4", "z = 1.0"), DECK, "scene.bridge.piers[1].z"),  # overlaps the first
     (PIERS + "length = 2.0\n", DECK, "scene.bridge.piers[1].length"),  # longer than the deck
     (PIERS + LOG.replace("x = 3.0", "x = 6.3"), DECK, "scene.timbers[0].x"),  # in the piers
@@ -142,21 +142,31 @@ def test_3d_approach_flow_holds_manning_uniform_flow():
 
 
 def _log_run(with_piers: bool):
-    sim = Simulation(_cfg((PIERS if with_piers else "") + LOG, DECK))
+    """The log's (t, x, y, z, u) at each record, and its fate by the 3-D outcome detector (events3d)."""
+    from mpsflood.events import FATES
+    from mpsflood.events3d import detect3d
+
+    sim = Simulation(_cfg((PIERS if with_piers else "") + LOG, DECK + ["events.jam_duration=0.4"]))
     xs = []
     sim.run(None, on_record=lambda s: xs.append((s.model.t, *s.model.timbers.bodies[0].centre,
                                                  s.model.timbers.bodies[0].vel[0])))
-    return np.array(xs)
+    a = np.array(xs)
+    out = detect3d(a[:, 0], a[:, 1:2], a[:, 2:3], a[:, 4:5], sim.cfg)
+    return a, FATES[out.fate[0]], out.jam
 
 
 def test_two_piers_hold_a_log_across_the_flow_that_passes_without_them():
     """A round log 2.4 m long (diameter 0.6 m, specific gravity 0.7) arrives across the flow at two piers 0.4 m
     wide whose inner faces are 1.2 m apart. The flow alone holds it against their upstream faces (x = 6 m): from
     1.0 s on its centre stays within l0 / 2 of x = 6 - r + l0 / 2 (its outer particles, l0 / 2 inside its
-    surface, at the faces) and it moves downstream at less than 0.1 m/s. The same log without the piers passes under the deck (its soffit
-    1.4 m above the bed): by 1.5 s it is past the deck's downstream end (7.2 m)."""
-    held = _log_run(True)
-    free = _log_run(False)
+    surface, at the faces) and it moves downstream at less than 0.1 m/s. The same log without the piers passes
+    under the deck (its soffit 1.4 m above the bed): by 1.5 s it is past the deck's downstream end (7.2 m). The
+    outcome detector
+    (events3d, events.jam_duration = 0.4 s) calls the first a jam, the log held at the bridge, the second passed
+    under."""
+    held, fate_held, jam = _log_run(True)
+    free, fate_free, jam_free = _log_run(False)
+    assert (fate_held, jam, fate_free, jam_free) == ("held_at_bridge", True, "passed_under", False)
     r, l0 = 0.3, 0.2
     late = held[held[:, 0] >= 1.0 - 1e-9]
     assert len(late) >= 2

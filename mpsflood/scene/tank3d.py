@@ -216,7 +216,8 @@ def check_3d(c) -> None:
         if s.boxes:
             raise ConfigError("scene.boxes", "given with scene.type = 'channel'; allowed: none in a 3-D channel "
                               "yet (its solids are the bed, side walls, weir, deck and [[scene.bridge.piers]])")
-        from .channel3d import check_channel3d, count_estimate as channel_count
+        from .channel3d import check_channel3d
+        from .channel3d import count_estimate as channel_count
 
         check_channel3d(c)
         _check_count(c, channel_count(c))
