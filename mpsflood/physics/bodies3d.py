@@ -13,10 +13,11 @@ dt T, the unit quaternion q turns by the rotation of angle |omega| dt about omeg
 particles are put back rigidly: x_i = centroid + R(q) q0_i, u_i = T + omega x r_i (eq. 14). The shape never
 drifts because the positions are rebuilt from the body-frame offsets q0.
 
-Contacts with the tank or the channel: the wall particles push on a timber through the pressure and the
-collisions, as on the water; a timber that still gets more than the guard depth (l0 / 4, the water's wall guard)
-past the floor, a wall, the lid or into a box (a channel: its bed, side walls, weir, deck and piers) is moved back as a whole (:func:`rigid_guard`: a translation, so it stays rigid) and
-loses its velocity into that face, after the rigid update and before the water's wall guard.
+Contacts with the tank or the channel: the wall particles push on a timber through the pressure and the collisions,
+as on the water; a timber that still gets more than the guard depth (l0 / 4, the water's wall guard) past the floor,
+a wall, the lid or into a box (a channel: its bed, side walls, weir, deck and piers) is moved back as a whole
+(:func:`rigid_guard`: a translation, so it stays rigid) and loses its velocity into that face, after the rigid
+update and before the water's wall guard.
 """
 
 from __future__ import annotations
