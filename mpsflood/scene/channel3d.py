@@ -154,7 +154,9 @@ def build_channel3d(cfg) -> Scene:
         info={"channel_length": L, "depth": h, "velocity": U, "width": W, "dimension": 3, "channel3d": True,
               "boxes": box_arr, "box_names": list(lay["boxes"]), "x_remove": lay["x_remove"],
               "weir_x": lay["weir_x"], "piers": pier_boxes(cfg) if s.bridge.enabled else [], "force_parts": parts,
-              "bounds3d": (bounds[0], bounds[1], bounds[2], ytop, -th - margin, W + th + margin)},
+              # the run's check (simulation3d): a particle past the removal line waits for the next neighbour-list
+              # rebuild to be removed, so the check's downstream bound lies 2 m beyond it
+              "bounds3d": (bounds[0], bounds[1] + 2.0, bounds[2], ytop, -th - margin, W + th + margin)},
     )
 
 
