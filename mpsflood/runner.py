@@ -116,7 +116,10 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
     messages.append(
         f"{summ.status}: t = {m.t:.4g} s, {summ.steps} steps, {summ.records} records, wall {summ.wall:.1f} s "
         f"(first step incl. compile {summ.compile_wall:.1f} s), {summ.rate / 1e6:.3f} M particle-steps/s -> {out}")
-    if m.n_escaped and cfg.scene.dimension == 3:
+    if m.n_escaped and cfg.scene.dimension == 3 and cfg.scene.type == "channel":
+        messages.append(f"escapes: {m.n_escaped} fluid particles left over the side walls' top "
+                        f"(scene.channel.wall_height) and were removed (n_escaped in {out})")
+    elif m.n_escaped and cfg.scene.dimension == 3:
         messages.append(f"escapes: {m.n_escaped} fluid particles left over the top of the open tank and were "
                         f"removed (n_removed in {out})")
     elif m.n_escaped:

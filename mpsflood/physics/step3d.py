@@ -156,6 +156,8 @@ class Model3D:
         self.n_active = 0
         self._active = None
         self._open_top = bool(info.get("open_top", False))
+        self._side_top = info.get("side_top", math.inf)  # a channel: its side walls' top and width
+        self._width = info.get("width", 0.0)
         self._box = None if self.channel else (0.0, info["tank_width"], info["tank_height"], 0.0, info["tank_span"])
         self.removed = 0
         # a particle more than a quarter spacing past a face is put back (as the 2-D WallGuard)
@@ -315,6 +317,11 @@ class Model3D:
         # a channel's soluble wall moves on (its outflow removes at the neighbour-list rebuilds)
         if self.channel:
             self.guard_corrections += k3.guard_boxes3d(pos, vel, kind, self._guard_depth, self._boxes)
+            # spray over a side wall's top, outside the channel: removed and counted as escaped
+            gone = _over_walls(pos, kind, -math.inf, math.inf, self._side_top, 0.0, self._width)
+            if gone.size:
+                self._remove(gone)
+                self._escaped += int(gone.size)
             if self.inflow is not None:
                 self.inflow.advance(dt)
         else:
@@ -330,12 +337,15 @@ class Model3D:
         if self._open_top:
             gone = _over_walls(pos, kind, x0_, x1_, top, z0_, z1_)
             if gone.size:
-                kind[gone] = K.REMOVED
-                vel[gone] = 0.0
-                self.p[gone] = 0.0
+                self._remove(gone)
                 self.removed += gone.size
-                self.nlist.invalidate()
-                self._row = None
+
+    def _remove(self, gone) -> None:
+        self.kind[gone] = K.REMOVED
+        self.vel[gone] = 0.0
+        self.p[gone] = 0.0
+        self.nlist.invalidate()
+        self._row = None
 
     @property
     def n_escaped(self) -> int:

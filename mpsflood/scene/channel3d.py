@@ -152,6 +152,7 @@ def build_channel3d(cfg) -> Scene:
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=np.zeros(0), inflow=inflow, friction=fr,
         info={"channel_length": L, "depth": h, "velocity": U, "width": W, "dimension": 3, "channel3d": True,
+              "side_top": top,
               "boxes": box_arr, "box_names": list(lay["boxes"]), "x_remove": lay["x_remove"],
               "weir_x": lay["weir_x"], "piers": pier_boxes(cfg) if s.bridge.enabled else [], "force_parts": parts,
               # the run's check (simulation3d): a particle past the removal line waits for the next neighbour-list
