@@ -405,10 +405,30 @@ EVENT_VARS = {  # name: (dims, dtype, units, long_name)
 }
 
 
-def write_events(ds, out, thresholds) -> None:
-    """Write the outcomes (an ``mpsflood.events.Outcomes``) into an open dataset, replacing earlier ones."""
+def put_event(ds, name, spec, value) -> None:
+    """Write one outcome variable (``spec``: dims, dtype, units, long_name as in EVENT_VARS), creating it with its
+    flags the first time (``timber_fate``: the codes of mpsflood.events.FATES; other int8: false / true)."""
     from ..events import FATES
 
+    dims, dtype, units, ln = spec
+    if name not in ds.variables:
+        v = ds.createVariable(name, dtype, dims, fill_value=np.nan if dtype == "f8" else None)
+        v.units = units
+        v.long_name = ln
+        if name == "timber_fate":
+            v.flag_values = np.arange(len(FATES), dtype=np.int8)
+            v.flag_meanings = " ".join(FATES)
+        elif dtype == "i1":
+            v.flag_values = np.array([0, 1], np.int8)
+            v.flag_meanings = "false true"
+    if dims:
+        ds[name][:] = value
+    else:
+        ds[name].assignValue(value)
+
+
+def write_events(ds, out, thresholds) -> None:
+    """Write the outcomes (an ``mpsflood.events.Outcomes``) into an open dataset, replacing earlier ones."""
     vals = {"timber_fate": out.fate, "timber_deck_time": out.deck_time, "timber_hold_time": out.hold_time,
             "jam": int(out.jam), "jam_time": out.jam_time, "blocked": int(out.blocked),
             "blocked_time": out.blocked_time, "overtopped": int(out.overtopped),
@@ -416,24 +436,10 @@ def write_events(ds, out, thresholds) -> None:
             "peak_backwater_time": out.peak_backwater_time, "peak_bridge_force": out.peak_bridge_force,
             "peak_bridge_force_time": out.peak_bridge_force_time}
     has_timbers = "timber" in ds.dimensions and len(out.fate) == len(ds.dimensions["timber"]) and len(out.fate)
-    for name, (dims, dtype, units, ln) in EVENT_VARS.items():
-        if dims and not has_timbers:
+    for name, spec in EVENT_VARS.items():
+        if spec[0] and not has_timbers:
             continue
-        if name not in ds.variables:
-            v = ds.createVariable(name, dtype, dims, fill_value=np.nan if dtype == "f8" else None)
-            v.units = units
-            v.long_name = ln
-            if name == "timber_fate":
-                v.flag_values = np.arange(len(FATES), dtype=np.int8)
-                v.flag_meanings = " ".join(FATES)
-            elif dtype == "i1":
-                v.flag_values = np.array([0, 1], np.int8)
-                v.flag_meanings = "false true"
-        v = ds[name]
-        if dims:
-            v[:] = vals[name]
-        else:
-            v.assignValue(vals[name])
+        put_event(ds, name, spec, vals[name])
     for key, val in vars(thresholds).items():
         setattr(ds, f"events_{key}", val)
     ds.events_records = out.n_records

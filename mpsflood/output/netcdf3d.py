@@ -202,8 +202,8 @@ class Writer3D:
         """A 3-D channel with a bridge: the timbers' fates and the jam (:mod:`mpsflood.events3d`) from every
         record so far, written into the file (``timber_fate``, ``timber_deck_time``, ``timber_hold_time``, ``jam``,
         ``jam_time``); None (nothing written) for a tank."""
-        from ..events import FATES
         from ..events3d import detect3d
+        from .netcdf import EVENT_VARS, put_event
 
         ds = self.ds
         n = self.n
@@ -216,28 +216,9 @@ class Writer3D:
             return None
         vals = {"timber_fate": out.fate, "timber_deck_time": out.deck_time, "timber_hold_time": out.hold_time,
                 "jam": int(out.jam), "jam_time": out.jam_time}
-        specs = {"timber_fate": (("timber",), "i1", "1", "fate of the timber at the end of the run"),
-                 "timber_deck_time": (("timber",), "f8", "s", "time the timber's downstream extent first reaches "
-                                      "the deck's upstream face (NaN: never)"),
-                 "timber_hold_time": (("timber",), "f8", "s", "longest time the timber was at the bridge (the deck "
-                                      "or its piers) and slow"),
-                 "jam": ((), "i1", "1", "some timber held at the bridge for events.jam_duration"),
-                 "jam_time": ((), "f8", "s", "time the first timber held at the bridge stopped there (NaN: no jam)")}
-        for name, (dims, dtype, units, ln) in specs.items():
-            if name not in ds.variables:
-                v = ds.createVariable(name, dtype, dims, fill_value=np.nan if dtype == "f8" else None)
-                v.units = units
-                v.long_name = ln
-                if name == "timber_fate":
-                    v.flag_values = np.arange(len(FATES), dtype=np.int8)
-                    v.flag_meanings = " ".join(FATES)
-                elif dtype == "i1":
-                    v.flag_values = np.array([0, 1], np.int8)
-                    v.flag_meanings = "false true"
-            if dims:
-                ds[name][:] = vals[name]
-            else:
-                ds[name].assignValue(vals[name])
+        specs = {k: EVENT_VARS[k] for k in vals}  # the 2-D file's definitions ("the bridge": the deck or its piers)
+        for name, spec in specs.items():
+            put_event(ds, name, spec, vals[name])
         ds.events_records = out.n_records
         ds.events_t_end = out.t_end
         ds.sync()
