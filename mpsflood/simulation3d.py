@@ -94,6 +94,7 @@ class Simulation3D(Simulation2D):
         m = self.model
         rec = self.particle_record()
         rec["n_removed"] = m.n_removed
+        rec["n_escaped"] = m.n_escaped  # a tank: those over its walls (= n_removed); a channel: over a side wall
         parts = self.scene.info.get("force_parts")
         if parts:  # a 3-D channel's deck and piers
             from .scene.channel3d import part_forces
