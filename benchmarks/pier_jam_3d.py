@@ -42,32 +42,28 @@ def _run(cfg_path: Path, out: Path) -> None:
     subprocess.run([str(exe), "run", str(cfg_path), "-o", str(out), "--overwrite"], check=True)
 
 
-def fates(ds, cfg) -> list[dict]:
-    """Per log: where it ends (held at the piers, passed under the deck, over the deck, upstream) and when it
-    reached the piers' upstream face (its centre within r + l0 of it)."""
-    b = cfg.scene.bridge
-    l0 = cfg.particles.l0
+def fates(ds) -> list[dict]:
+    """Per log: its fate and times as the run wrote them (mpsflood.events3d: timber_fate, timber_deck_time,
+    timber_hold_time) and where it ends."""
+    from mpsflood.events import FATES
+
     t = ds["time"][:]
-    x, y, u = ds["timber_x"][:], ds["timber_y"][:], ds["timber_u"][:]
-    pier_x0 = min(b.x + 0.5 * (b.length - (b.length if p.length is None else p.length)) for p in b.piers)
+    late = t >= t[-1] - 0.5 - 1e-9
     out = []
-    for k, tb in enumerate(cfg.scene.timbers):
-        r = 0.5 * (tb.diameter if tb.shape == "round" else tb.thickness)
-        reach = np.flatnonzero(x[:, k] >= pier_x0 - r - l0)
-        t_reach = float(t[reach[0]]) if reach.size else None
-        late = t >= t[-1] - 0.5 - 1e-9
-        in_deck = (x[:, k] >= b.x) & (x[:, k] <= b.x + b.length)
-        if x[-1, k] > b.x + b.length:
-            fate = "over the deck" if np.any(y[in_deck, k] - r > b.clearance + b.thickness) else "passed under"
-        elif t_reach is not None and np.all(np.abs(u[late, k]) < 0.2) and x[-1, k] < b.x + b.length:
-            fate = "held at the bridge"
-        else:
-            fate = "upstream"
-        out.append({"timber": k + 1, "fate": fate, "t_reach_s": t_reach, "x_end_m": float(x[-1, k]),
-                    "y_end_m": float(y[-1, k]), "z_end_m": float(ds["timber_z"][-1, k]),
-                    "yaw_end_deg": float(np.degrees(ds["timber_yaw"][-1, k])),
-                    "u_last_0.5s_max_m_s": float(np.abs(u[late, k]).max())})
+    for k in range(ds["timber_x"].shape[1]):
+        out.append({"timber": k + 1, "fate": FATES[int(ds["timber_fate"][k])],
+                    "deck_time_s": float(ds["timber_deck_time"][k]), "hold_time_s": float(ds["timber_hold_time"][k]),
+                    "x_end_m": float(ds["timber_x"][-1, k]), "y_end_m": float(ds["timber_y"][-1, k]),
+                    "z_end_m": float(ds["timber_z"][-1, k]),
+                    "yaw_end_deg": float(np.degrees(np.unwrap(ds["timber_yaw"][:, k])[-1])),
+                    "u_last_0.5s_max_m_s": float(np.abs(ds["timber_u"][late, k]).max())})
     return out
+
+
+def _last(v):
+    """The last value written of a series (None when none was: a file from before the series was recorded)."""
+    a = np.ma.masked_invalid(np.ma.asarray(v, float)).compressed()
+    return int(a[-1]) if a.size else None
 
 
 def _window(ds, name, t0):
@@ -77,11 +73,12 @@ def _window(ds, name, t0):
 
 
 def summary(jam: Path, base: Path) -> dict:
-    cfg = config.load(CFG)
     with netCDF4.Dataset(jam) as dj, netCDF4.Dataset(base) as db:
         t_end = float(dj["time"][-1])
         t0 = t_end - 1.0
-        res = {"t_end_s": t_end, "fates": fates(dj, cfg), "window_s": [t0, t_end]}
+        res = {"t_end_s": t_end, "jam": bool(dj["jam"][...]), "jam_time_s": float(dj["jam_time"][...]),
+               "fates": fates(dj), "n_escaped": _last(dj["n_escaped"][:]),
+               "window_s": [t0, t_end]}
         for name in ("upstream", "approach"):
             mj, xj = _window(dj, name, t0)
             mb, xb = _window(db, name, t0)
@@ -131,20 +128,20 @@ def figures(jam: Path, res: dict) -> list[str]:
             fig.colorbar(sc, ax=axs, label="speed in x-y (m/s)", shrink=0.6)
             fig.suptitle(f"pier_jam_3d, {view} view (deck x = {b.x:g}-{b.x + b.length:g} m)", fontsize=10)
             p = FIG / f"pier_jam_3d_{view}.png"
-            fig.savefig(p, dpi=110)
+            fig.savefig(p, dpi=90)
             plt.close(fig)
             paths.append(str(p))
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
         for k in range(ds["timber_x"].shape[1]):
             a1.plot(t, ds["timber_x"][:, k], label=f"log {k + 1}")
-            a2.plot(t, np.degrees(ds["timber_yaw"][:, k]), label=f"log {k + 1}")
+            a2.plot(t, np.degrees(np.unwrap(ds["timber_yaw"][:, k])), label=f"log {k + 1}")
         a1.axhline(b.x, color="k", lw=0.8, ls="--")
         a1.set_ylabel("centroid x (m)")
         a1.legend(fontsize=8)
-        a2.set_ylabel("yaw (deg)")
+        a2.set_ylabel("yaw (deg, unwrapped)")
         a2.set_xlabel("t (s)")
         p = FIG / "pier_jam_3d_logs.png"
-        fig.savefig(p, dpi=110)
+        fig.savefig(p, dpi=90)
         plt.close(fig)
         paths.append(str(p))
     return paths

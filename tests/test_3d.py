@@ -160,7 +160,6 @@ re_lap = 2.1
     ("free_surface.pressure=extrapolated", "free_surface.pressure"),
     ("free_surface.criterion=centroid", "free_surface.criterion"),
     ("stabilization.ds=true", "stabilization.ds"),
-    ("scene.type=channel", "scene.type"),
     ("physics.gravity=[0.0, -9.81]", "physics.gravity"),
 ])
 def test_options_3d_does_not_support_are_refused_naming_the_key(override, key):

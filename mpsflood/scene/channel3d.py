@@ -11,7 +11,8 @@ deeper. A face that is no whole number of l0 from the lattice origin lies at the
 scenes' placement of faces at their values is not carried over yet).
 
 The tank past the weir is skipped (as ``scene.outflow.removal = "past_weir"`` does in 2-D): particles are
-removed ``scene.outflow.removal_distance`` past the weir's downstream face. Every solid is an axis-aligned box
+removed ``scene.outflow.removal_distance`` past the weir's downstream face, or sooner once they have fallen past
+it below the bed's underside. Every solid is an axis-aligned box
 (bed, side walls, weir, deck, piers): the water's and the timbers' wall guards use them
 (:func:`mpsflood.kernels.mps3d.guard_boxes3d`, :func:`mpsflood.physics.bodies3d.rigid_guard`).
 """
@@ -23,8 +24,8 @@ import numpy as np
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, INFLOW, TIMBER, WALL
 from .base import Scene
+from .common3d import check_timbers_in, in_box, lattice, layer_depth, place_timbers
 from .layout import channel_layout
-from .tank3d import _in_box, _lattice, _layer_depth
 
 DEFAULT_WIDTH = 2.0  # m, scene.channel.width when not given
 
@@ -75,15 +76,13 @@ def layout3d(cfg) -> dict:
             bx[f"pier_{i}"] = (px, (py[0], b.clearance + b.thickness), pz)
     reach = lay["reach"]
     x_remove = x_weir1 + o.removal_distance if o.enabled else x_end
-    return {"boxes": bx, "x_up": x_up, "x_end": x_end, "top": top, "width": W, "th": th, "reach": reach,
+    return {"boxes": bx, "x_weir1": x_weir1, "x_up": x_up, "x_end": x_end, "top": top, "width": W, "th": th, "reach": reach,
             "x_remove": x_remove, "weir_x": L if o.enabled else None}
 
 
 def build_channel3d(cfg) -> Scene:
     """The 3-D channel: bed, side walls, weir, deck and piers as wall and dummy particles; the water at depth h
-    moving at U; the soluble wall's block upstream; the timbers (:func:`mpsflood.scene.tank3d._timbers`)."""
-    from .tank3d import _timbers
-
+    moving at U; the soluble wall's block upstream; the timbers (:func:`mpsflood.scene.common3d.place_timbers`)."""
     l0 = cfg.particles.l0
     wl, dl = cfg.particles.wall_layers, cfg.particles.dummy_layers
     nl = wl + dl
@@ -93,37 +92,37 @@ def build_channel3d(cfg) -> Scene:
     lay = layout3d(cfg)
     W, th, top = lay["width"], lay["th"], lay["top"]
     boxes = list(lay["boxes"].values())
-    xs = _lattice(lay["x_up"], lay["x_end"] + th, l0)
-    ys = _lattice(-th, top, l0)
-    zs = _lattice(-th, W + th, l0)
+    xs = lattice(lay["x_up"], lay["x_end"] + th, l0)
+    ys = lattice(-th, top, l0)
+    zs = lattice(-th, W + th, l0)
     X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
     P = np.stack([X, Y, Z], axis=-1)
     solid = np.zeros(X.shape, bool)
     for b in boxes:
-        solid |= _in_box(P, b)
+        solid |= in_box(P, b)
     # beyond the grid: solid upstream, downstream and below (no faces there); open above, over the channel only
     pad = np.pad(solid, ((0, 0), (0, 1), (0, 0)), constant_values=True)
     pad[:, -1, :] = ~solid[:, -1, :]
-    depth = _layer_depth(pad, nl)[:, :-1, :]
+    depth = layer_depth(pad, nl)[:, :-1, :]
     keep = solid & (depth > 0)
     wpos = P[keep]
     wkind = np.where(depth[keep] <= wl, WALL, DUMMY).astype(np.int8)
     # the water: the channel full at depth h, outside every box
-    fx, fy, fz = _lattice(0.0, L, l0), _lattice(0.0, h, l0), _lattice(0.0, W, l0)
+    fx, fy, fz = lattice(0.0, L, l0), lattice(0.0, h, l0), lattice(0.0, W, l0)
     FX, FY, FZ = np.meshgrid(fx, fy, fz, indexing="ij")
     fpos = np.column_stack([FX.ravel(), FY.ravel(), FZ.ravel()])
     for b in boxes:
-        fpos = fpos[~_in_box(fpos, b)]
+        fpos = fpos[~in_box(fpos, b)]
     n_block = 0
     bpos = np.zeros((0, 3))
     if s.inflow.enabled:
-        bx_ = _lattice(-s.inflow.block_length, 0.0, l0)
+        bx_ = lattice(-s.inflow.block_length, 0.0, l0)
         BX, BY, BZ = np.meshgrid(bx_, fy, fz, indexing="ij")
         bpos = np.column_stack([BX.ravel(), BY.ravel(), BZ.ravel()])
         n_block = len(bpos)
     # order: fluid, walls, the soluble wall's block, timbers (_timbers shifts the bodies' indices by the water the
     # timbers displace)
-    fpos, tpos, bodies = _timbers(cfg, fpos, len(fpos) + len(wpos) + n_block, u_default=U)
+    fpos, tpos, bodies = place_timbers(cfg, fpos, len(fpos) + len(wpos) + n_block, u_default=U)
     pos = np.vstack([fpos, wpos, bpos, tpos])
     kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(n_block, INFLOW, np.int8),
                            np.full(len(tpos), TIMBER, np.int8)])
@@ -152,7 +151,7 @@ def build_channel3d(cfg) -> Scene:
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=np.zeros(0), inflow=inflow, friction=fr,
         info={"channel_length": L, "depth": h, "velocity": U, "width": W, "dimension": 3, "channel3d": True,
-              "side_top": top,
+              "side_top": top, "drop": (lay["x_weir1"], -th) if o.enabled else None,
               "boxes": box_arr, "box_names": list(lay["boxes"]), "x_remove": lay["x_remove"],
               "weir_x": lay["weir_x"], "piers": pier_boxes(cfg) if s.bridge.enabled else [], "force_parts": parts,
               # the run's check (simulation3d): a particle past the removal line waits for the next neighbour-list
@@ -172,7 +171,7 @@ def _force_parts(cfg, pos, kind, boxes, l0) -> list:
     own += [(f"pier_{i}", pb) for i, pb in enumerate(pier_boxes(cfg))]
     out = []
     for name, box in own:
-        idx = np.flatnonzero(_in_box(pos, box) & (kind == WALL))
+        idx = np.flatnonzero(in_box(pos, box) & (kind == WALL))
         p = pos[idx]
         nrm = np.zeros((len(idx), 3))
         for a in range(3):
@@ -181,7 +180,7 @@ def _force_parts(cfg, pos, kind, boxes, l0) -> list:
                 q[:, a] += sgn * l0
                 solid = np.zeros(len(q), bool)
                 for bx in boxes:
-                    solid |= _in_box(q, bx)
+                    solid |= in_box(q, bx)
                 nrm[~solid, a] += sgn
         face = np.any(nrm != 0.0, axis=1)
         out.append((name, idx[face], nrm[face]))
@@ -250,8 +249,6 @@ def check_channel3d(c) -> None:
             if z0 < a1 and z1 > a0:
                 raise ConfigError(f"{p}.z", f"got {pr.z:g}; allowed: a pier clear of scene.bridge.piers[{k}]")
         spans.append((z0, z1))
-    from .tank3d import check_timbers_in
-
     lay = layout3d(c)
     check_timbers_in(c, surface=s.channel.depth, lim=((0.0, s.channel.length), (0.5 * l0, s.channel.wall_height),
                                                       (0.0, W)),

@@ -17,41 +17,13 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, TIMBER, WALL
-from ..shapes import check_timber_shape
 from .base import Scene
-
-
-def _lattice(lo, hi, l0):
-    """Lattice coordinates (i + 1/2) l0 inside [lo, hi) (as geometry.lattice)."""
-    i0 = math.floor(lo / l0 + 1e-9)
-    i1 = math.ceil(hi / l0 - 1e-9)
-    return (np.arange(i0, i1) + 0.5) * l0
-
-
-def _in_box(pts, box):
-    (x0, x1), (y0, y1), (z0, z1) = box
-    return ((pts[..., 0] > x0) & (pts[..., 0] < x1) & (pts[..., 1] > y0) & (pts[..., 1] < y1)
-            & (pts[..., 2] > z0) & (pts[..., 2] < z1))
+from .common3d import check_timbers_in, in_box, lattice, layer_depth, place_timbers
 
 
 def boxes(cfg) -> list:
     """The ``[[scene.boxes]]`` as ((x0, x1), (y0, y1), (z0, z1)), m."""
     return [(tuple(b.x), tuple(b.y), tuple(b.z)) for b in cfg.scene.boxes]
-
-
-def _layer_depth(solid, n_layers):
-    """Chessboard lattice distance of each solid point to the nearest open point, up to n_layers (0: open, or
-    deeper)."""
-    from scipy import ndimage
-
-    depth = np.zeros(solid.shape, np.int8)
-    cur = solid.copy()
-    st = np.ones((3, 3, 3), bool)
-    for layer in range(1, n_layers + 1):
-        nxt = ndimage.binary_erosion(cur, structure=st, border_value=1)
-        depth[cur & ~nxt] = layer
-        cur = nxt
-    return depth
 
 
 def build_tank3d(cfg):
@@ -64,9 +36,9 @@ def build_tank3d(cfg):
     W, H, S = t.width, t.height, t3.span
     th = (nl + 1) * l0
     top = H if t3.open_top else H + th
-    xs = _lattice(-th, W + th, l0)
-    ys = _lattice(-th, top, l0)
-    zs = _lattice(-th, S + th, l0)
+    xs = lattice(-th, W + th, l0)
+    ys = lattice(-th, top, l0)
+    zs = lattice(-th, S + th, l0)
     X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
     P = np.stack([X, Y, Z], axis=-1)
     inner = (X > 0) & (X < W) & (Y > 0) & (Z > 0) & (Z < S)
@@ -75,27 +47,27 @@ def build_tank3d(cfg):
     solid = ~inner
     bx = boxes(cfg)
     for b in bx:
-        solid |= _in_box(P, b)
+        solid |= in_box(P, b)
     # the open space above an open tank lies outside the grid: count it as open beyond the top plane
     pad = np.pad(solid, ((0, 0), (0, 1), (0, 0)), constant_values=not t3.open_top)
     if t3.open_top:  # above the walls is open only over the tank's inside (the walls' tops are not faces)
         pad[:, -1, :] = ~inner[:, -1, :]
-    depth = _layer_depth(pad, nl)[:, :-1, :]
+    depth = layer_depth(pad, nl)[:, :-1, :]
     keep = solid & (depth > 0)
     wpos = P[keep]
     wkind = np.where(depth[keep] <= wl, WALL, DUMMY).astype(np.int8)
     # water: the column's lattice points outside every box
     fz1 = S if t3.fluid_span is None else t3.fluid_span
     fx0 = t3.fluid_x
-    fxs = _lattice(fx0, fx0 + t.fluid_width, l0)
-    fys = _lattice(0.0, t.fluid_height, l0)
-    fzs = _lattice(0.0, fz1, l0)
+    fxs = lattice(fx0, fx0 + t.fluid_width, l0)
+    fys = lattice(0.0, t.fluid_height, l0)
+    fzs = lattice(0.0, fz1, l0)
     FX, FY, FZ = np.meshgrid(fxs, fys, fzs, indexing="ij")
     fpos = np.column_stack([FX.ravel(), FY.ravel(), FZ.ravel()])
     fpos = fpos[(fpos[:, 0] > 0) & (fpos[:, 0] < W) & (fpos[:, 2] > 0) & (fpos[:, 2] < S)]
     for b in bx:
-        fpos = fpos[~_in_box(fpos, b)]
-    fpos, tpos, bodies = _timbers(cfg, fpos, len(fpos) + len(wpos))
+        fpos = fpos[~in_box(fpos, b)]
+    fpos, tpos, bodies = place_timbers(cfg, fpos, len(fpos) + len(wpos))
     pos = np.vstack([fpos, wpos, tpos])
     kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(len(tpos), TIMBER, np.int8)])
     n = len(pos)
@@ -113,37 +85,6 @@ def build_tank3d(cfg):
               "tank_span": S, "open_top": bool(t3.open_top), "boxes": bx, "dimension": 3,
               "bounds3d": (-margin, W + margin, -margin, ytop, -margin, S + margin)},
     )
-
-
-def _timbers(cfg, fpos, n_before, u_default=0.0):
-    """The 3-D timbers' particles (after every other particle) and bodies; the water lattice points inside a
-    timber or closer than l0 / 2 to one of its particles are removed. Returns (fpos, timber positions, bodies)."""
-    from scipy.spatial import cKDTree
-
-    from .timbers3d import Body3D, inside, matrix_quat, timber_particles3d
-
-    l0 = cfg.particles.l0
-    keep = np.ones(len(fpos), bool)
-    parts, bodies = [], []
-    for tb in cfg.scene.timbers:
-        centre = np.array([tb.x, tb.y, tb.z], float)
-        tp, q0, rot, ax = timber_particles3d(tb, l0, centre)
-        keep &= ~inside(tb, l0, centre, rot, fpos)
-        if len(fpos):
-            d, _ = cKDTree(tp).query(fpos, distance_upper_bound=0.5 * l0)
-            keep &= ~np.isfinite(d)
-        idx = np.arange(n_before, n_before + len(tp))
-        n_before += len(tp)
-        u = u_default if tb.u is None else tb.u
-        bodies.append(Body3D(index=idx, q0=q0, centre=centre, quat=matrix_quat(rot), sg=float(tb.specific_gravity),
-                             vel=np.array([u, tb.v, 0.0]), axis=ax))
-        parts.append(tp)
-    tpos = np.vstack(parts) if parts else np.zeros((0, 3))
-    # the removed water shifts the timbers' indices down
-    shift = int(np.count_nonzero(~keep))
-    for b in bodies:
-        b.index = b.index - shift
-    return fpos[keep], tpos, bodies
 
 
 def count_estimate(cfg) -> int:
@@ -274,32 +215,6 @@ def _check_probes(c) -> None:
             raise ConfigError(f"{p}.y", "given for a gauge; allowed: only x and z (a gauge is a vertical line)")
 
 
-def afloat_y3d(c, tb, surface=None) -> float:
-    """The centroid y of a 3-D timber floating at its Archimedes draft in the undisturbed surface ``surface``
-    (default scene.tank.fluid_height), as :func:`mpsflood.config.afloat_y` in 2-D: the submerged share of its vertical
-    particle extent is its specific gravity (a box: exact when level), or, for a round log whose axis is
-    horizontal, the circular segment holding that share of the section's area; specific gravity 1 or more: on the
-    floor (its lowest particle l0 / 2 above it). None for a round log with a tilted axis (give y)."""
-    from .supply import segment_draft
-    from .timbers3d import half_sizes, log_axis, orientation
-
-    l0 = c.particles.l0
-    rot = orientation(tb)
-    hy = float(np.abs(rot[1]) @ half_sizes(tb, l0))
-    if tb.specific_gravity >= 1.0:
-        return hy + 0.5 * l0
-    if tb.shape == "round":
-        ax = 2 if log_axis(tb) == "z" else 0
-        if abs(rot[1, ax]) > 1e-9:
-            return None
-        draft = segment_draft(tb.diameter, tb.specific_gravity)
-    else:
-        draft = tb.specific_gravity * 2 * hy
-    if surface is None:
-        surface = c.scene.tank.fluid_height
-    return max(surface - draft + hy, hy + 0.5 * l0)
-
-
 def check_timbers3d(c) -> None:
     """The [[scene.timbers]] of a 3-D tank: :func:`check_timbers_in` the tank, clear of its boxes."""
     s = c.scene
@@ -307,49 +222,3 @@ def check_timbers3d(c) -> None:
     l0 = c.particles.l0
     check_timbers_in(c, surface=t.fluid_height, lim=((0.0, t.width), (0.5 * l0, t.height), (0.0, t3.span)),
                      boxes=boxes(c), where="tank", z_default=0.5 * t3.span)
-
-
-def check_timbers_in(c, surface, lim, boxes, where, z_default) -> None:
-    """The [[scene.timbers]] of a 3-D scene: sizes against l0, the afloat y (in the surface at height
-    ``surface``), each inside the limits ``lim`` ((x0, x1), (y0, y1), (z0, z1)) of the tank or channel
-    (``where``), clear of the solid ``boxes`` and of each other (their bounding boxes, at the particle extent)."""
-    from .timbers3d import half_sizes, orientation
-
-    s = c.scene
-    l0 = c.particles.l0
-    placed = []
-    for i, tb in enumerate(s.timbers):
-        p = f"scene.timbers[{i}]"
-        round_ = check_timber_shape(p, tb, "length, thickness and width")
-        if round_ and tb.width is not None:
-            raise ConfigError(f"{p}.width", f"got {tb.width:g}; allowed: only with shape = 'rectangle' (a round "
-                              "timber has diameter and length)")
-        sizes = (("diameter", 3), ("length", 2)) if round_ else (("length", 2), ("thickness", 2), ("width", 2))
-        for key, k in sizes:
-            v = tb.thickness if key == "width" and tb.width is None else tb[key]
-            if v < k * l0 - 1e-12:
-                raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most 1/{k} of the {key} of {p} "
-                                  f"({v:g} m), so the timber is at least {k} particles across")
-        if tb["z"] is None:
-            tb.set("z", z_default)
-        if tb["y"] is None:
-            y = afloat_y3d(c, tb, surface)
-            if y is None:
-                raise ConfigError(f"{p}.y", "missing with the log's axis tilted (roll or angle); allowed: a number "
-                                  "in m (afloat needs a horizontal axis)")
-            tb.set("y", y)
-        h = np.abs(orientation(tb)) @ half_sizes(tb, l0)  # half extents of the rotated timber
-        c0 = np.array([tb.x, tb.y, tb.z])
-        for a, (ax, (lo, hi)) in enumerate(zip("xyz", lim, strict=True)):
-            if c0[a] - h[a] < lo - 1e-9 or c0[a] + h[a] > hi + 1e-9:
-                raise ConfigError(f"{p}.{ax}", f"got {c0[a]:g}; allowed: the timber inside the {where}, "
-                                  f"{lo + h[a]:g} <= {ax} <= {hi - h[a]:g} m")
-        for k, b in enumerate(boxes):
-            if all(c0[a] + h[a] > b[a][0] and c0[a] - h[a] < b[a][1] for a in range(3)):
-                what = f"scene.boxes[{k}]" if where == "tank" else "the deck and the piers"
-                raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: a timber clear of {what}")
-        for k, (o, oh) in enumerate(placed):
-            if np.all(np.abs(c0 - o) < h + oh - 1e-9):
-                raise ConfigError(f"{p}.x", f"got {tb.x:g} (y = {tb.y:g}, z = {tb.z:g}); allowed: a timber clear "
-                                  f"of scene.timbers[{k}]; their bounding boxes overlap")
-        placed.append((c0, h))
