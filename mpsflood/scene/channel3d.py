@@ -76,8 +76,8 @@ def layout3d(cfg) -> dict:
             bx[f"pier_{i}"] = (px, (py[0], b.clearance + b.thickness), pz)
     reach = lay["reach"]
     x_remove = x_weir1 + o.removal_distance if o.enabled else x_end
-    return {"boxes": bx, "x_weir1": x_weir1, "x_up": x_up, "x_end": x_end, "top": top, "width": W, "th": th, "reach": reach,
-            "x_remove": x_remove, "weir_x": L if o.enabled else None}
+    return {"boxes": bx, "x_weir1": x_weir1, "x_up": x_up, "x_end": x_end, "top": top, "width": W, "th": th,
+            "reach": reach, "x_remove": x_remove, "weir_x": L if o.enabled else None}
 
 
 def build_channel3d(cfg) -> Scene:
