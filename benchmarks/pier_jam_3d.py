@@ -128,7 +128,7 @@ def figures(jam: Path, res: dict) -> list[str]:
             fig.colorbar(sc, ax=axs, label="speed in x-y (m/s)", shrink=0.6)
             fig.suptitle(f"pier_jam_3d, {view} view (deck x = {b.x:g}-{b.x + b.length:g} m)", fontsize=10)
             p = FIG / f"pier_jam_3d_{view}.png"
-            fig.savefig(p, dpi=90)
+            fig.savefig(p, dpi=110)
             plt.close(fig)
             paths.append(str(p))
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
@@ -141,7 +141,7 @@ def figures(jam: Path, res: dict) -> list[str]:
         a2.set_ylabel("yaw (deg, unwrapped)")
         a2.set_xlabel("t (s)")
         p = FIG / "pier_jam_3d_logs.png"
-        fig.savefig(p, dpi=90)
+        fig.savefig(p, dpi=110)
         plt.close(fig)
         paths.append(str(p))
     return paths
