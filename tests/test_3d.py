@@ -177,6 +177,13 @@ def test_3d_keys_in_a_2d_scene_are_refused():
     assert e.value.key == "scene.boxes"
 
 
+def test_probe_outside_the_tank_is_refused():
+    text = BASE3D + '[[output.probes]]\nname = "p"\ntype = "pressure"\nx = 0.1\ny = 0.1\nz = 1e300\n'
+    with pytest.raises(ConfigError) as e:
+        config.loads(text)
+    assert e.value.key == "output.probes[0].z" and "inside the tank" in str(e.value)
+
+
 def test_box_outside_the_tank_is_refused():
     text = BASE3D + '[[scene.boxes]]\nx = [0.05, 0.1]\ny = [0.0, 0.1]\nz = [0.1, 0.3]\n'
     with pytest.raises(ConfigError) as e:

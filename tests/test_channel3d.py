@@ -85,6 +85,7 @@ def _cfg(extra="", overrides=()):
     (PIERS + "length = 2.0\n", DECK, "scene.bridge.piers[1].length"),  # longer than the deck
     (PIERS + LOG.replace("x = 3.0", "x = 6.3"), DECK, "scene.timbers[0].x"),  # in the piers
     ("[[scene.boxes]]\nx = [1, 2]\ny = [0, 1]\nz = [0, 0.4]\n", NARROW, "scene.boxes"),
+    ('[[output.probes]]\nname = "g"\ntype = "gauge"\nx = 20.0\nz = 0.4\n', NARROW, "output.probes[0].x"),
 ])
 def test_3d_channel_refuses_what_it_cannot_build_naming_the_key(text, overrides, key):
     with pytest.raises(ConfigError) as e:

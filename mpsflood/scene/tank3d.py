@@ -198,6 +198,14 @@ def _check_count(c, n: int) -> None:
 
 
 def _check_probes(c) -> None:
+    """The probes' names and coordinates: each point or gauge line inside the tank or the channel (to its weir)."""
+    s = c.scene
+    if s.type == "channel":
+        from .channel3d import width
+
+        lim, where = ((0.0, s.channel.length), (0.0, s.channel.wall_height), (0.0, width(c))), "channel"
+    else:
+        lim, where = ((0.0, s.tank.width), (0.0, s.tank.height), (0.0, s.tank3d.span)), "tank"
     names = set()
     for i, pb in enumerate(c.output.probes):
         p = f"output.probes[{i}]"
@@ -213,6 +221,10 @@ def _check_probes(c) -> None:
                                   f"{', '.join(need)})")
         if pb.type == "gauge" and pb.y is not None:
             raise ConfigError(f"{p}.y", "given for a gauge; allowed: only x and z (a gauge is a vertical line)")
+        for key in need:
+            lo, hi = lim["xyz".index(key)]
+            if not lo - 1e-9 <= pb[key] <= hi + 1e-9:
+                raise ConfigError(f"{p}.{key}", f"got {pb[key]:g}; allowed: inside the {where}, {lo:g} to {hi:g} m")
 
 
 def check_timbers3d(c) -> None:
