@@ -39,6 +39,20 @@ def _overrides(cs: float) -> list[str]:
     return sps + EXTRA
 
 
+def _flow_run(sim, cs, rec, worst, late_h, late_u, extra=dict) -> dict:
+    """Run ``sim`` with the record callback ``rec`` (which fills worst, late_h, late_u) and report the uniform
+    flow: the worst deviations, the late means h and U, the Manning n of that flow, ``extra()`` (read after the
+    run) and the run's cost."""
+    t0 = time.perf_counter()
+    sim.run(None, on_record=rec)
+    wall = time.perf_counter() - t0
+    h, u = float(np.mean(late_h)), float(np.mean(late_u))
+    S = math.sin(math.atan(sim.cfg.physics.slope))
+    return {"cs": cs, "worst_h": worst["h"], "worst_u": worst["u"], "h": h, "U": u,
+            "n": h ** (2 / 3) * math.sqrt(S) / u, **extra(), "capped": _capped(sim.model),
+            "steps": sim.model.steps, "wall_s": wall}
+
+
 def channel(cs: float) -> dict:
     from mpsflood import config, resources
     from mpsflood import diagnostics as dg
@@ -68,14 +82,8 @@ def channel(cs: float) -> dict:
                 f = m.kind == K.FLUID
                 nu_t.append(float(m.sps.nu_t[f].mean()))
 
-    t0 = time.perf_counter()
-    sim.run(None, on_record=rec)
-    wall = time.perf_counter() - t0
-    h, u = float(np.mean(late_h)), float(np.mean(late_u))
-    S = math.sin(math.atan(cfg.physics.slope))
-    return {"cs": cs, "worst_h": worst["h"], "worst_u": worst["u"], "h": h, "U": u,
-            "n": h ** (2 / 3) * math.sqrt(S) / u, "mean_nu_t": float(np.mean(nu_t)) if nu_t else 0.0,
-            "capped": _capped(sim.model), "steps": sim.model.steps, "wall_s": wall}
+    return _flow_run(sim, cs, rec, worst, late_h, late_u,
+                     extra=lambda: {"mean_nu_t": float(np.mean(nu_t)) if nu_t else 0.0})
 
 
 def channel3d(cs: float) -> dict:
@@ -100,14 +108,7 @@ def channel3d(cs: float) -> dict:
             late_h.append(h)
             late_u.append(u)
 
-    t0 = time.perf_counter()
-    sim.run(None, on_record=rec)
-    wall = time.perf_counter() - t0
-    h, u = float(np.mean(late_h)), float(np.mean(late_u))
-    S = math.sin(math.atan(cfg.physics.slope))
-    return {"cs": cs, "worst_h": worst["h"], "worst_u": worst["u"], "h": h, "U": u,
-            "n": h ** (2 / 3) * math.sqrt(S) / u, "capped": _capped(sim.model),
-            "steps": sim.model.steps, "wall_s": wall}
+    return _flow_run(sim, cs, rec, worst, late_h, late_u)
 
 
 def dambreak(cs: float) -> dict:

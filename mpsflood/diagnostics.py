@@ -32,6 +32,13 @@ def depth_mean_velocity(pos, vel, kind, stations, dx):
         return np.where(cnt > 0, su / np.maximum(cnt, 1), np.nan)
 
 
+def face_force(p, index, normal, area):
+    """Pressure force on a solid's face particles ``index`` with outward normals ``normal`` (n, d), each carrying
+    ``area`` of face (l0 in 2-D, per metre of width; l0^2 in 3-D): F = -sum p_i n_i area (the fluid pushes the
+    solid against its normals; viscous shear neglected)."""
+    return -(p[index, None] * normal).sum(axis=0) * area
+
+
 def bridge_force(p, index, normal, l0):
     """Pressure force on the deck per metre of width (N/m): F = -sum p_i n_i l0 over the face particles.
 
@@ -40,8 +47,7 @@ def bridge_force(p, index, normal, l0):
     """
     if index is None or len(index) == 0:
         return 0.0, 0.0
-    pp = p[index]
-    f = -(pp[:, None] * normal).sum(axis=0) * l0
+    f = face_force(p, index, normal, l0)
     return float(f[0]), float(f[1])
 
 

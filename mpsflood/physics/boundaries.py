@@ -56,10 +56,12 @@ class Outflow:
     is reported in ``escaped`` and the run stops with a diagnosis; with ``remove_escapes`` a fluid particle above
     the box's top (a splash) is marked REMOVED as well and counted in the model's ``n_escaped`` instead."""
 
-    def __init__(self, bounds, model, x_remove=None, remove_escapes=False):
+    def __init__(self, bounds, model, x_remove=None, remove_escapes=False, drop=None):
         self.model = model
         self.bounds = bounds
         self.x_remove = bounds[1] if x_remove is None else min(x_remove, bounds[1])
+        # (x, y): what is past x and below y has passed the outflow too (a 3-D channel's weir without its tank)
+        self.drop = drop
         self.removed = 0
         self.escaped = np.zeros(0, np.int64)
         self.remove_escapes = remove_escapes
@@ -73,6 +75,8 @@ class Outflow:
         p = m.pos
         live = (m.kind == K.FLUID) | (m.kind == K.TIMBER)  # walls past a line in the tank stay
         passed = live & (p[:, 0] > self.x_remove)
+        if self.drop is not None:
+            passed |= live & (p[:, 0] > self.drop[0]) & (p[:, 1] < self.drop[1])
         if passed.any():
             ids = np.flatnonzero(passed)
             m.kind[ids] = K.REMOVED

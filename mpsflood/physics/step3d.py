@@ -120,8 +120,9 @@ class Model3D:
         self._escaped = 0  # channel: fluid removed after a splash out of the domain (escapes.action = 'remove')
         self.inflow = Inflow(scene.inflow, self) if scene.inflow else None
         self._inflow_margin = 1.0  # m: soluble-wall particles numbered ahead of their activation (as 2-D)
-        self.outflow = (Outflow(scene.bounds, self, info.get("x_remove"), cfg.escapes.action == "remove")
-                        if self.channel else None)
+        # a channel without the tank: what falls past the weir below the bed's underside leaves through the outflow
+        self.outflow = (Outflow(scene.bounds, self, info.get("x_remove"), cfg.escapes.action == "remove",
+                                drop=info.get("drop")) if self.channel else None)
         self.friction = BedResistance(scene.friction, self) if scene.friction else None
         d = self.dim
         self._visc_coef = 2 * d * self.nu / (self.lam * self.n0_lap)
@@ -156,8 +157,6 @@ class Model3D:
         self.n_active = 0
         self._active = None
         self._open_top = bool(info.get("open_top", False))
-        # a channel without the tank: what falls past the weir below the bed's underside is removed at the outflow
-        self._drop = info.get("drop")  # (x of the weir's downstream face, y below which), or None
         self._side_top = info.get("side_top", math.inf)  # a channel: its side walls' top and width
         self._width = info.get("width", 0.0)
         self._box = None if self.channel else (0.0, info["tank_width"], info["tank_height"], 0.0, info["tank_span"])
@@ -203,8 +202,6 @@ class Model3D:
         if not nl.valid(self.pos):
             if self.outflow is not None:
                 self.outflow.remove(self._vstar)
-                if self._drop is not None:
-                    self._remove_fallen()
             self._active = self.active()
             self.n_active = int(np.count_nonzero(self._active))
             nl.build(self.pos, self._active, self._active & (self.kind != K.DUMMY))
@@ -343,17 +340,6 @@ class Model3D:
             if gone.size:
                 self._remove(gone)
                 self.removed += gone.size
-
-    def _remove_fallen(self) -> None:
-        """Fluid and timber particles past the weir's downstream face and below the bed's underside (falling into
-        the tank a 3-D channel leaves out) are removed through the outflow (counted in ``n_removed``)."""
-        x_w, y_floor = self._drop
-        k, p = self.kind, self.pos
-        gone = np.flatnonzero(((k == K.FLUID) | (k == K.TIMBER)) & (p[:, 0] > x_w) & (p[:, 1] < y_floor))
-        if gone.size:
-            self._remove(gone)
-            self._vstar[gone] = 0.0
-            self.outflow.removed += int(gone.size)
 
     def _remove(self, gone) -> None:
         self.kind[gone] = K.REMOVED

@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, INFLOW, TIMBER, WALL
 from .base import Scene
-from .common3d import check_timbers_in, in_box, lattice, layer_depth, place_timbers
+from .common3d import check_timbers_in, grid_points, in_box, lattice, layer_depth, place_timbers
 from .layout import channel_layout
 
 DEFAULT_WIDTH = 2.0  # m, scene.channel.width when not given
@@ -77,7 +77,7 @@ def layout3d(cfg) -> dict:
     reach = lay["reach"]
     x_remove = x_weir1 + o.removal_distance if o.enabled else x_end
     return {"boxes": bx, "x_weir1": x_weir1, "x_up": x_up, "x_end": x_end, "top": top, "width": W, "th": th,
-            "reach": reach, "x_remove": x_remove, "weir_x": L if o.enabled else None}
+            "reach": reach, "x_remove": x_remove}
 
 
 def build_channel3d(cfg) -> Scene:
@@ -108,19 +108,16 @@ def build_channel3d(cfg) -> Scene:
     wpos = P[keep]
     wkind = np.where(depth[keep] <= wl, WALL, DUMMY).astype(np.int8)
     # the water: the channel full at depth h, outside every box
-    fx, fy, fz = lattice(0.0, L, l0), lattice(0.0, h, l0), lattice(0.0, W, l0)
-    FX, FY, FZ = np.meshgrid(fx, fy, fz, indexing="ij")
-    fpos = np.column_stack([FX.ravel(), FY.ravel(), FZ.ravel()])
+    fy, fz = lattice(0.0, h, l0), lattice(0.0, W, l0)
+    fpos = grid_points(lattice(0.0, L, l0), fy, fz)
     for b in boxes:
         fpos = fpos[~in_box(fpos, b)]
     n_block = 0
     bpos = np.zeros((0, 3))
     if s.inflow.enabled:
-        bx_ = lattice(-s.inflow.block_length, 0.0, l0)
-        BX, BY, BZ = np.meshgrid(bx_, fy, fz, indexing="ij")
-        bpos = np.column_stack([BX.ravel(), BY.ravel(), BZ.ravel()])
+        bpos = grid_points(lattice(-s.inflow.block_length, 0.0, l0), fy, fz)
         n_block = len(bpos)
-    # order: fluid, walls, the soluble wall's block, timbers (_timbers shifts the bodies' indices by the water the
+    # order: fluid, walls, the soluble wall's block, timbers (place_timbers shifts the bodies' indices by the water the
     # timbers displace)
     fpos, tpos, bodies = place_timbers(cfg, fpos, len(fpos) + len(wpos) + n_block, u_default=U)
     pos = np.vstack([fpos, wpos, bpos, tpos])
@@ -150,10 +147,10 @@ def build_channel3d(cfg) -> Scene:
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=np.zeros(0), inflow=inflow, friction=fr,
-        info={"channel_length": L, "depth": h, "velocity": U, "width": W, "dimension": 3, "channel3d": True,
+        info={"depth": h, "velocity": U, "width": W, "dimension": 3, "channel3d": True,
               "side_top": top, "drop": (lay["x_weir1"], -th) if o.enabled else None,
-              "boxes": box_arr, "box_names": list(lay["boxes"]), "x_remove": lay["x_remove"],
-              "weir_x": lay["weir_x"], "piers": pier_boxes(cfg) if s.bridge.enabled else [], "force_parts": parts,
+              "boxes": box_arr, "x_remove": lay["x_remove"], "piers": pier_boxes(cfg) if s.bridge.enabled else [],
+              "force_parts": parts,
               # the run's check (simulation3d): a particle past the removal line waits for the next neighbour-list
               # rebuild to be removed, so the check's downstream bound lies 2 m beyond it
               "bounds3d": (bounds[0], bounds[1] + 2.0, bounds[2], ytop, -th - margin, W + th + margin)},
@@ -188,12 +185,13 @@ def _force_parts(cfg, pos, kind, boxes, l0) -> list:
 
 
 def part_forces(p, parts, l0) -> np.ndarray:
-    """(n_parts, 3) pressure force on each part, N: F = -sum p_i n_i l0^2 over its face particles (viscous shear
-    neglected, as in 2-D: :func:`mpsflood.diagnostics.bridge_force`)."""
+    """(n_parts, 3) pressure force on each part, N (:func:`mpsflood.diagnostics.face_force`, l0^2 a particle)."""
+    from ..diagnostics import face_force
+
     out = np.zeros((len(parts), 3))
     for k, (_, idx, nrm) in enumerate(parts):
         if len(idx):
-            out[k] = -(p[idx, None] * nrm).sum(axis=0) * l0 ** 2
+            out[k] = face_force(p, idx, nrm, l0 ** 2)
     return out
 
 

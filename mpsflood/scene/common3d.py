@@ -19,6 +19,12 @@ def lattice(lo, hi, l0):
     return (np.arange(i0, i1) + 0.5) * l0
 
 
+def grid_points(xs, ys, zs) -> np.ndarray:
+    """The (n, 3) points of the lattice xs x ys x zs, x slowest, z fastest."""
+    X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
+    return np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+
+
 def in_box(pts, box):
     (x0, x1), (y0, y1), (z0, z1) = box
     return ((pts[..., 0] > x0) & (pts[..., 0] < x1) & (pts[..., 1] > y0) & (pts[..., 1] < y1)

@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, TIMBER, WALL
 from .base import Scene
-from .common3d import check_timbers_in, in_box, lattice, layer_depth, place_timbers
+from .common3d import check_timbers_in, grid_points, in_box, lattice, layer_depth, place_timbers
 
 
 def boxes(cfg) -> list:
@@ -62,8 +62,7 @@ def build_tank3d(cfg):
     fxs = lattice(fx0, fx0 + t.fluid_width, l0)
     fys = lattice(0.0, t.fluid_height, l0)
     fzs = lattice(0.0, fz1, l0)
-    FX, FY, FZ = np.meshgrid(fxs, fys, fzs, indexing="ij")
-    fpos = np.column_stack([FX.ravel(), FY.ravel(), FZ.ravel()])
+    fpos = grid_points(fxs, fys, fzs)
     fpos = fpos[(fpos[:, 0] > 0) & (fpos[:, 0] < W) & (fpos[:, 2] > 0) & (fpos[:, 2] < S)]
     for b in bx:
         fpos = fpos[~in_box(fpos, b)]
