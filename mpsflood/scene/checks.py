@@ -1,6 +1,6 @@
 """Geometry checks of ``[[scene.solids]]`` before anything runs: each problem is one ConfigError naming the key.
 
-Called by ``config._cross_check`` once the values are valid one by one. A solid must be a simple polygon (3 or
+Called by ``config.checks.cross_check`` once the values are valid one by one. A solid must be a simple polygon (3 or
 more points spanning an area, no two edges crossing), inside the domain (the tank's inside, or the channel from
 its inflow line to the weir and up to its wall height) and clear of the timbers (by l0 / 2); solids that touch or
 overlap make one wall (no slot along the seam); where it does not touch another solid or the scene's own walls

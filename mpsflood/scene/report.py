@@ -53,7 +53,7 @@ def run_length_warning(cfg) -> list[str]:
 
 def timber_starts(cfg) -> list[str]:
     """Where each placed timber starts (its y given, or afloat by default) and the supply's release point."""
-    from ..config import afloat_y
+    from ..config.checks import afloat_y
     from . import supply
 
     s = cfg.scene

@@ -1,0 +1,215 @@
+"""The checks of a config that need several keys at once (time steps, radii and layers, the tank or channel, the
+timbers, traps and events), run by :func:`mpsflood.config.loads` once every value is valid on its own. The checks of
+a scene's own geometry live with the scenes (mpsflood.scene.checks, .supply, .tank3d, .channel3d), imported here
+only for the scenes that need them (they import numpy)."""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import ConfigError
+from ..errors import show as _show
+from ..shapes import check_timber_shape
+from ..shapes import corners as _corners
+from .parse import Section
+from .schema import TIMBER_3D_KEYS
+
+
+def cross_check(c: Section):
+    """Checks that need several keys at once."""
+    l0 = c.particles.l0
+    t = c.time
+    if t.dt_min > t.dt_max:
+        raise ConfigError("time.dt_min", f"got {t.dt_min:g}; allowed: <= time.dt_max = {t.dt_max:g}")
+    k = c.kernel
+    depth_layers = c.particles.wall_layers + c.particles.dummy_layers
+    if depth_layers + 0.01 < max(k.re_n, k.re_grad, k.re_lap):
+        raise ConfigError(
+            "particles.dummy_layers",
+            f"got {c.particles.dummy_layers}; allowed: wall_layers + dummy_layers >= the largest radius "
+            f"({max(k.re_n, k.re_grad, k.re_lap):g} l0), so n0 is recovered at walls",
+        )
+    pr = c.pressure
+    for key in ("sound_speed", "sound_speed_factor"):
+        if getattr(pr, key) > 0 and pr.source not in ("standard", "mixed"):
+            raise ConfigError(f"pressure.{key}", f"got {getattr(pr, key):g} with pressure.source = '{pr.source}'; "
+                              "allowed: 0, or pressure.source = 'standard' or 'mixed' (the sound speed acts "
+                              "through the source's number-density term, which the hs sources do not have)")
+    s = c.scene
+    if s.type == "tank":
+        tk = s.tank
+        if tk.fluid_width > tk.width + 1e-12:
+            raise ConfigError("scene.tank.fluid_width", f"got {tk.fluid_width:g}; allowed: <= scene.tank.width "
+                              f"= {tk.width:g} m")
+        if tk.fluid_height > tk.height + 1e-12:
+            raise ConfigError("scene.tank.fluid_height", f"got {tk.fluid_height:g}; allowed: <= "
+                              f"scene.tank.height = {tk.height:g} m")
+        for key, val in (("fluid_width", tk.fluid_width), ("fluid_height", tk.fluid_height)):
+            if val < l0 * 2:
+                raise ConfigError(f"scene.tank.{key}", f"got {val:g}; allowed: at least 2 l0 = {2 * l0:g} m "
+                                  "(no fluid at all otherwise)")
+        n = round(tk.fluid_width / l0) * round(tk.fluid_height / l0) + 2 * (round(tk.width / l0) + round(
+            tk.height / l0)) * depth_layers
+        if n > 5_000_000:
+            raise ConfigError("particles.l0", f"got {l0:g}; this scene would need {n} particles; allowed: "
+                              "at most 5,000,000")
+    else:
+        ch = s.channel
+        if ch.depth < 2 * l0:
+            raise ConfigError("scene.channel.depth", f"got {ch.depth:g}; allowed: >= 2 l0 = {2 * l0:g} m")
+        if ch.wall_height < ch.depth:
+            raise ConfigError("scene.channel.wall_height", f"got {ch.wall_height:g}; allowed: >= "
+                              f"scene.channel.depth = {ch.depth:g} m")
+        b = s.bridge
+        if b.enabled:
+            if b.x <= 0 or b.x + b.length >= ch.length:
+                raise ConfigError("scene.bridge.x", f"got {b.x:g}; allowed: the deck inside the channel, "
+                                  f"0 < x and x + length < scene.channel.length = {ch.length:g} m")
+            if b.thickness < 2 * l0:
+                raise ConfigError("scene.bridge.thickness", f"got {b.thickness:g}; allowed: >= 2 l0 = "
+                                  f"{2 * l0:g} m")
+            if b.clearance < 2 * l0:
+                raise ConfigError("scene.bridge.clearance", f"got {b.clearance:g}; allowed: >= 2 l0 = "
+                                  f"{2 * l0:g} m (a deck on or below the bed)")
+        o = s.outflow
+        if o.enabled and o.tank_fill > o.tank_depth - 2 * l0 + 1e-12:
+            raise ConfigError("scene.outflow.tank_fill", f"got {o.tank_fill:g}; allowed: 0 to scene.outflow.tank_depth"
+                              f" - 2 l0 = {o.tank_depth - 2 * l0:g} m (the tank water stays below the channel bed)")
+        if o.enabled and o.removal == "past_weir" and o.tank_fill > 0:
+            raise ConfigError("scene.outflow.tank_fill", f"got {o.tank_fill:g}; allowed: 0 with scene.outflow.removal "
+                              "= 'past_weir' (the tank water would be removed at once; use removal = 'tank_end')")
+        if o.enabled and o.removal == "past_weir" and o.removal_distance > o.tank_length - 1e-12:
+            raise ConfigError("scene.outflow.removal_distance", f"got {o.removal_distance:g}; allowed: 0 to "
+                              f"scene.outflow.tank_length = {o.tank_length:g} m")
+        if o.enabled and o.weir_height >= ch.depth:
+            raise ConfigError("scene.outflow.weir_height", f"got {o.weir_height:g}; allowed: < "
+                              f"scene.channel.depth = {ch.depth:g} m")
+        n_water = round(ch.length / l0) * round(ch.depth / l0)
+        if n_water > 5_000_000:
+            raise ConfigError("particles.l0", f"got {l0:g}; this scene would need {n_water} fluid particles; "
+                              "allowed: at most 5,000,000")
+    if s.type == "tank":
+        x_lo, x_hi, bridge = 0.0, s.tank.width, None
+    else:
+        x_lo, x_hi, bridge = 0.0, s.channel.length, s.bridge
+    if s.dimension == 3 or s.boxes or c.output.probes or s.channel.width is not None or s.bridge.piers:
+        from ..scene.tank3d import check_3d  # 3-D scenes: their own geometry and the options they support
+
+        check_3d(c)
+    if s.dimension != 3:  # 3-D timbers: check_3d
+        _check_timbers(s, l0, x_lo, x_hi, bridge)
+    if s.solids:
+        from ..scene.checks import check_solids  # numpy: only for scenes that draw solids
+
+        check_solids(c)
+    nt = len(s.timbers)
+    if s.timber_supply.rate is not None or s.timber_supply.times is not None:
+        from ..scene.supply import check_supply  # numpy: only for scenes with a supply
+
+        nt += check_supply(c)
+    for i, tr in enumerate(s.trap):
+        p = f"scene.trap[{i}]"
+        for key, what in (("timbers", f"a list of timber numbers 1 to {nt}"), ("time", "a time in s")):
+            if tr[key] is None:
+                raise ConfigError(f"{p}.{key}", f"missing; allowed: {what} (a trap rule needs both 'timbers' "
+                                  "and 'time')")
+        for n in tr.timbers:
+            if not 1 <= n <= nt:
+                allowed = f"timber numbers 1 to {nt}" if nt else "none: the scene has no [[scene.timbers]]"
+                raise ConfigError(f"{p}.timbers", f"got {_show(n)} in {_show(tr.timbers)}; allowed: {allowed}")
+    _check_events(c)
+
+
+def _overlap(r1, r2, gap=0.0) -> bool:
+    """Whether two rectangles (corner lists) come closer than ``gap`` (separating-axis test)."""
+    for r in (r1, r2):
+        for k in range(2):
+            ex, ey = r[k + 1][0] - r[k][0], r[k + 1][1] - r[k][1]
+            norm = math.hypot(ex, ey)
+            if not norm > 0.0:  # a degenerate edge (not reached: lengths and coordinates are bounded)
+                continue
+            ax, ay = ex / norm, ey / norm
+            p1 = [x * ax + y * ay for x, y in r1]
+            p2 = [x * ax + y * ay for x, y in r2]
+            if min(p2) - max(p1) >= gap - 1e-9 or min(p1) - max(p2) >= gap - 1e-9:
+                return False
+    return True
+
+
+def afloat_y(s, tb, l0) -> float:
+    """The centroid y of a placed timber floating at its Archimedes draft in the undisturbed surface
+    (scene.channel.depth or scene.tank.fluid_height), as the supply places its timbers: the submerged share of
+    its particle extent is its specific gravity (exact for a level rectangle; a disk's circular segment). A
+    timber of specific gravity 1 or more rests on the bed instead (its lowest particle l0 / 2 above it)."""
+    from ..scene.supply import half_extents, segment_draft
+
+    surface = s.channel.depth if s.type == "channel" else s.tank.fluid_height
+    hy = half_extents(tb.shape, tb.length, tb.thickness, tb.diameter, tb.angle, l0)[1]
+    if tb.specific_gravity >= 1.0:
+        return hy + 0.5 * l0
+    draft = segment_draft(tb.diameter, tb.specific_gravity) if tb.shape == "round" else tb.specific_gravity * 2 * hy
+    return max(surface - draft + hy, hy + 0.5 * l0)
+
+
+def _check_timbers(s, l0, x_lo, x_hi, b):
+    rects = []
+    for i, tb in enumerate(s.timbers):
+        p = f"scene.timbers[{i}]"
+        for key in TIMBER_3D_KEYS:
+            if tb[key] is not None:  # every 3-D key defaults to None: given, whatever its value
+                raise ConfigError(f"{p}.{key}", f"got {_show(tb[key])} with scene.dimension = 2; allowed: only in a "
+                                  "3-D scene (scene.dimension = 3)")
+        round_ = check_timber_shape(p, tb, "length and thickness")
+        for key in (("diameter",) if round_ else ("thickness", "length")):
+            lim = 3 * l0 if round_ else 2 * l0
+            if tb[key] < lim - 1e-12:
+                raise ConfigError("particles.l0", f"got {l0:g}; allowed: at most {'a third' if round_ else 'half'} "
+                                  f"the {key} of {p} ({tb[key]:g} m), so the timber is at least "
+                                  f"{'three' if round_ else 'two'} particles across")
+        if tb["y"] is None:  # afloat at its Archimedes draft in the undisturbed surface
+            tb.set("y", afloat_y(s, tb, l0))
+        if round_:  # the disk's bounding square stands for it in the overlap checks
+            hx = hy = 0.5 * tb.diameter
+        else:
+            ca, sa = abs(math.cos(tb.angle)), abs(math.sin(tb.angle))
+            hx = 0.5 * (ca * tb.length + sa * tb.thickness)  # half extents of the rotated timber
+            hy = 0.5 * (sa * tb.length + ca * tb.thickness)
+        if tb.x - hx < x_lo - 1e-9 or tb.x + hx > x_hi + 1e-9:
+            raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: the timber inside the domain, "
+                              f"{x_lo + hx:g} <= x <= {x_hi - hx:g} m")
+        if tb.y - hy < 0.5 * l0 - 1e-9:
+            raise ConfigError(f"{p}.y", f"got {tb.y:g}; allowed: the timber above the bed, y >= "
+                              f"{hy + 0.5 * l0:g} m")
+        rect = _corners(tb.x, tb.y, hx, hy, 0.0) if round_ else _corners(tb.x, tb.y, 0.5 * tb.length,
+                                                                           0.5 * tb.thickness, tb.angle)
+        if b is not None and b.enabled:
+            deck = _corners(b.x + 0.5 * b.length, b.clearance + 0.5 * b.thickness, 0.5 * b.length,
+                            0.5 * b.thickness, 0.0)
+            if _overlap(rect, deck, 0.5 * l0):
+                raise ConfigError(f"{p}.y", f"got {tb.y:g} (x = {tb.x:g}); allowed: a timber clear of the "
+                                  f"bridge deck (x {b.x:g} to {b.x + b.length:g} m, y {b.clearance:g} to "
+                                  f"{b.clearance + b.thickness:g} m, with a gap of l0 / 2)")
+        for k, other in enumerate(rects):
+            if _overlap(rect, other):
+                o = s.timbers[k]
+                raise ConfigError(f"{p}.x", f"got {tb.x:g} (y = {tb.y:g}); allowed: a timber clear of "
+                                  f"scene.timbers[{k}] (x = {o.x:g}, y = {o.y:g}); the two overlap")
+        rects.append(rect)
+
+
+def _check_events(c: Section):
+    """The reach of peak_backwater must lie in the channel upstream of the deck and hold a depth station."""
+    from ..events import bridge_deck
+
+    s, ev = c.scene, c.events
+    deck = bridge_deck(c) if s.type == "channel" else None
+    if deck is None or not ev.enabled:
+        return
+    if ev.backwater_reach > deck.x0 + 1e-9:
+        raise ConfigError("events.backwater_reach", f"got {ev.backwater_reach:g}; allowed: at most the distance from "
+                          "the inflow line to the bridge's upstream face, "
+                          + (f"scene.bridge.x = {deck.x0:g} m" if s.bridge.enabled and deck.x0 == s.bridge.x else
+                             f"x = {deck.x0:g} m (of its bridge_part solids)"))
+    if ev.backwater_reach < c.output.station_dx - 1e-9:
+        raise ConfigError("events.backwater_reach", f"got {ev.backwater_reach:g}; allowed: at least "
+                          f"output.station_dx = {c.output.station_dx:g} m (one depth station)")
