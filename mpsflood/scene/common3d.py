@@ -79,8 +79,8 @@ def place_timbers(cfg, fpos, n_before, u_default=0.0):
 
 def afloat_y3d(c, tb, surface=None) -> float:
     """The centroid y of a 3-D timber floating at its Archimedes draft in the undisturbed surface ``surface``
-    (default scene.tank.fluid_height), as :func:`mpsflood.config.checks.afloat_y` in 2-D: the submerged share of its vertical
-    particle extent is its specific gravity (a box: exact when level), or, for a round log whose axis is
+    (default scene.tank.fluid_height), as :func:`mpsflood.config.checks.afloat_y` in 2-D: the submerged share of
+    its vertical particle extent is its specific gravity (a box: exact when level), or, for a round log whose axis is
     horizontal, the circular segment holding that share of the section's area; specific gravity 1 or more: on the
     floor (its lowest particle l0 / 2 above it). None for a round log with a tilted axis (give y)."""
     from .supply import segment_draft
