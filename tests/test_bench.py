@@ -80,3 +80,19 @@ def test_bench_paper_cases_runs_only_when_named_and_counts_outcomes(tmp_path):
         assert row["onto_deck"] == [0, 0, 0, 0]
     assert (tmp_path / "paper_cases.md").read_text().count("\n") == 2 + len(SETTINGS)
     assert "paper_cases" in SECTIONS and "paper_cases" in ONLY
+
+
+def test_every_module_section_has_the_contract_the_suite_calls():
+    """Each section that is a module of its own (bench.ENSEMBLE_SECTIONS) is importable by its name and has the
+    TITLE, section(smoke) and markdown(rows) that run_bench calls (throughput3d was listed but not reachable)."""
+    import inspect
+    from importlib import import_module
+
+    from mpsflood.bench import ENSEMBLE_SECTIONS, SECTIONS
+
+    for name in ENSEMBLE_SECTIONS:
+        assert name in SECTIONS
+        mod = import_module(f"mpsflood.bench.{name}")
+        assert isinstance(mod.TITLE, str) and mod.TITLE
+        assert "smoke" in inspect.signature(mod.section).parameters
+        assert len(inspect.signature(mod.markdown).parameters) == 1

@@ -7,7 +7,7 @@ import pytest
 
 from mpsflood import config
 from mpsflood import kinds as K
-from mpsflood.bench import dambreak_impact_point
+from mpsflood.bench.common import dambreak_impact_point
 
 from .helpers import CONFIGS, run
 
