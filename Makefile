@@ -13,8 +13,10 @@ install: $(BIN)/python
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q -e ".[dev,docs]"
 
+# the fast tier in one worker process per core (pytest-xdist; TEST_WORKERS=0 runs them in this process)
+TEST_WORKERS ?= auto
 test: install
-	$(BIN)/python -m pytest -q -m "not slow" --durations=15 tests
+	$(BIN)/python -m pytest -q -m "not slow" -n $(TEST_WORKERS) --durations=15 tests
 
 # the wheel installed into a fresh venv outside the checkout, used from an empty folder (.ci/check_wheel)
 check-wheel: install
