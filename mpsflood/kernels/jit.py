@@ -21,6 +21,11 @@ def pjit(fn):
     return numba.njit(parallel=True, **_FLAGS)(fn)
 
 
+def ijit(fn):
+    """A helper inlined into the kernels that call it (numba IR inlining: the same operations as if written out)."""
+    return numba.njit(inline="always", **_FLAGS)(fn)
+
+
 prange = numba.prange
 # Parallel loops over particles or rows run over CHUNKS chunks of the index range, and loop iteration s takes
 # chunk spread(s) (s with its bits reversed): numba gives each of T threads a contiguous run of iterations, which
@@ -46,6 +51,14 @@ def spread(s):
 def chunk_lo(n, c):
     """First index of chunk c of CHUNKS over range(n)."""
     return (n * c) // CHUNKS
+
+
+@ijit
+def chunk_rows(n, s):
+    """The rows [i0, i1) of iteration s of a parallel pass over n rows, ``for s in prange(CHUNKS)``: chunk
+    spread(s) of CHUNKS over range(n)."""
+    c = spread(s)
+    return chunk_lo(n, c), chunk_lo(n, c + 1)
 
 
 @jit

@@ -16,7 +16,7 @@ product twice as fast as with int32 or int64 indices).
 
 from __future__ import annotations
 
-from .jit import CHUNKS, chunk_lo, interleave, jit, pjit, prange, spread
+from .jit import CHUNKS, chunk_rows, interleave, jit, pjit, prange
 
 NBLK = 32  # most row blocks of the block smoother
 
@@ -30,9 +30,9 @@ def _block(n, nb, c):
 @pjit
 def spmv(indptr, indices, data, x, y):
     """y = A x."""
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(indptr.shape[0] - 1, ch_), chunk_lo(indptr.shape[0] - 1, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(indptr.shape[0] - 1, s_)
+        for i in range(i0_, i1_):
             s = 0.0
             for k in range(indptr[i], indptr[i + 1]):
                 s += data[k] * x[indices[k]]
@@ -117,14 +117,14 @@ def pre_smooth_restrict(ap, ai, ad, dg, x, b, xo, r, nb, rp, ri, rd, bc, xc):
         c = interleave(s_, nb)
         lo, hi = _block(n, nb, c)
         _sweep_block(ap, ai, ad, dg, x, b, xo, lo, hi, False)
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(n, s_)
+        for i in range(i0_, i1_):
             r[i] = _row_residual(ap, ai, ad, x, b, i)
     nc = bc.shape[0]
     for s_ in prange(CHUNKS):  # the restriction in parallel too
-        ch_ = spread(s_)
-        _restrict_rows(rp, ri, rd, r, bc, xc, chunk_lo(nc, ch_), chunk_lo(nc, ch_ + 1))
+        i0_, i1_ = chunk_rows(nc, s_)
+        _restrict_rows(rp, ri, rd, r, bc, xc, i0_, i1_)
 
 
 @jit
@@ -167,18 +167,18 @@ def jacobi_down(ap, ai, ad, dg, omega, x, b, r, rp, ri, rd, bc, xc):
     r = b - A x, bc = R r and xc = 0. Every row is independent (no sweep order), so both passes are plain parallel
     row loops, at the cost of one product in all."""
     n = b.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(n, s_)
+        for i in range(i0_, i1_):
             x[i] = omega * b[i] / dg[i]
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+        i0_, i1_ = chunk_rows(n, s_)
+        for i in range(i0_, i1_):
             r[i] = _row_residual(ap, ai, ad, x, b, i)
     nc = bc.shape[0]
     for s_ in prange(CHUNKS):  # the restriction in parallel too
-        ch_ = spread(s_)
-        _restrict_rows(rp, ri, rd, r, bc, xc, chunk_lo(nc, ch_), chunk_lo(nc, ch_ + 1))
+        i0_, i1_ = chunk_rows(nc, s_)
+        _restrict_rows(rp, ri, rd, r, bc, xc, i0_, i1_)
 
 
 @pjit
@@ -187,12 +187,12 @@ def jacobi_up(ap, ai, ad, dg, omega, x, b, xo, pp, pi, pd, xc):
     is in ``xo``)."""
     n = x.shape[0]
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+        i0_, i1_ = chunk_rows(n, s_)
+        for i in range(i0_, i1_):
             x[i] += _prolong_row(pp, pi, pd, xc, i)
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+        i0_, i1_ = chunk_rows(n, s_)
+        for i in range(i0_, i1_):
             xo[i] = x[i] + omega * _row_residual(ap, ai, ad, x, b, i) / dg[i]
 
 

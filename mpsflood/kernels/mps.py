@@ -11,18 +11,24 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
-from .jit import CHUNKS, chunk_lo, jit, pjit, prange, spread
+from .jit import CHUNKS, chunk_rows, ijit, jit, pjit, prange
 
 _TINY = 1e-24
+
+
+@ijit
+def weight(re, r):
+    """The MPS kernel w(r) = re / r - 1 for r < re, else 0 (Gotoh et al. (2002) eq. 6), branch-free."""
+    return max(re / r - 1.0, 0.0)
 
 
 @pjit
 def number_density(pos, start, nbr, re, n_out, count_out):
     """n_i = sum_j w(r_ij) over every neighbour (Gotoh et al. (2002) eq. 7), and the count of neighbours within re."""
     npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             s = 0.0
             c = 0
             for k in range(start[i], start[i + 1]):
@@ -30,7 +36,7 @@ def number_density(pos, start, nbr, re, n_out, count_out):
                 rx = pos[j, 0] - pos[i, 0]
                 ry = pos[j, 1] - pos[i, 1]
                 r = np.sqrt(max(rx * rx + ry * ry, _TINY))
-                s += max(re / r - 1.0, 0.0)
+                s += weight(re, r)
                 c += r < re
             n_out[i] = s
             count_out[i] = c
@@ -44,9 +50,9 @@ def viscosity_gravity(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, dt, vel_
     ``coef`` = 2 d nu / (lambda n0). Walls and dummies keep their velocity; dummies do not enter the sum.
     """
     npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             ki = kind[i]
             if ki != FLUID and ki != TIMBER:
                 vel_out[i, 0] = vel[i, 0]
@@ -61,7 +67,7 @@ def viscosity_gravity(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, dt, vel_
                 rx = pos[j, 0] - pos[i, 0]
                 ry = pos[j, 1] - pos[i, 1]
                 r = np.sqrt(max(rx * rx + ry * ry, _TINY))
-                w = max(re_lap / r - 1.0, 0.0)
+                w = weight(re_lap, r)
                 lx += (vel[j, 0] - vel[i, 0]) * w
                 ly += (vel[j, 1] - vel[i, 1]) * w
             vel_out[i, 0] = vel[i, 0] + dt * (coef * lx + gx)
@@ -82,9 +88,9 @@ def sps_eddy_viscosity(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_t_
     """
     npart = pos.shape[0]
     re2 = re_grad * re_grad
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             if kind[i] != FLUID:
                 nu_t_out[i] = 0.0
                 continue
@@ -102,7 +108,7 @@ def sps_eddy_viscosity(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_t_
                 r2 = max(rx * rx + ry * ry, _TINY)
                 if r2 >= re2:
                     continue
-                f = (re_grad / np.sqrt(r2) - 1.0) / r2
+                f = weight(re_grad, np.sqrt(r2)) / r2
                 ux = (vel[j, 0] - vel[i, 0]) * f
                 uy = (vel[j, 1] - vel[i, 1]) * f
                 dxx += ux * rx
@@ -130,9 +136,9 @@ def viscosity_gravity_sps(pos, vel, kind, nu_t, start, nbr, re_lap, coef, nu, gx
     :func:`viscosity_gravity` with ``coef`` nu. Walls and dummies keep their velocity; dummies do not enter.
     """
     npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             ki = kind[i]
             if ki != FLUID and ki != TIMBER:
                 vel_out[i, 0] = vel[i, 0]
@@ -150,7 +156,7 @@ def viscosity_gravity_sps(pos, vel, kind, nu_t, start, nbr, re_lap, coef, nu, gx
                 rx = pos[j, 0] - pos[i, 0]
                 ry = pos[j, 1] - pos[i, 1]
                 r = np.sqrt(max(rx * rx + ry * ry, _TINY))
-                w = max(re_lap / r - 1.0, 0.0)
+                w = weight(re_lap, r)
                 h = 0.5 if (fi and kj == FLUID) else 1.0  # one of the two is 0 unless both are fluid
                 w *= nu + h * (ti + nu_t[j])
                 lx += (vel[j, 0] - vel[i, 0]) * w
@@ -172,9 +178,9 @@ def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out
     """
     npart = pos.shape[0]
     d2 = dist * dist
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             dv_out[i, 0] = 0.0
             dv_out[i, 1] = 0.0
             dx_out[i, 0] = 0.0
@@ -277,6 +283,8 @@ def number_rows(mask, row_out):
 def lap_coef(a, a_hl, hl, re_lap, r, r2):
     """The PPE pair coefficient c_ij = a w(r) + a_hl re / r^3 of a pair inside re_lap (:func:`ppe_rows`); ``hl``:
     a_hl != 0 (the standard Laplacian skips the second division)."""
+    # w(r) written out, not weight(): here the compiled arithmetic differs in the last bit through the helper (the
+    # hashes of benchmarks/state_hash.py change), and the pair is inside re_lap, where the two are equal
     c = a * (re_lap / r - 1.0)
     if hl:
         c += a_hl * re_lap / (r2 * r)
@@ -302,9 +310,9 @@ def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
     npart = pos.shape[0]
     re2 = re_lap * re_lap
     hl = a_hl != 0.0
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             row = row_of[i]
             if row < 0:
                 continue
@@ -342,9 +350,9 @@ def ppe_compact(rows, start, buf_idx, buf_dat, indptr, indices, data, unk, src, 
     """Copy the padded rows into the CSR arrays (``indptr`` already summed from the row lengths), and gather
     the right-hand side (the source where unknown, else 0), the warm start (the guess ``p``) and the diagonal
     (the first entry of every row)."""
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for r in range(chunk_lo(rows.shape[0], ch_), chunk_lo(rows.shape[0], ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(rows.shape[0], s_)
+        for r in range(i0_, i1_):
             i = rows[r]
             p0 = start[i] + i
             q0 = indptr[r]
@@ -393,7 +401,7 @@ def _gradient_sum(pos, kind, p, b, ai, start, nbr, re_grad, i):
         rx = pos[j, 0] - pos[i, 0]
         ry = pos[j, 1] - pos[i, 1]
         r2 = max(rx * rx + ry * ry, _TINY)
-        w = max(re_grad / np.sqrt(r2) - 1.0, 0.0)
+        w = weight(re_grad, np.sqrt(r2))
         f = (ai + p[j] - b[j]) * w / r2
         gx += f * rx
         gy += f * ry
@@ -428,9 +436,9 @@ def pressure_gradient(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho
       so the pair terms are antisymmetric and pressure changes no total momentum (equal particle masses).
     """
     npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             du_out[i, 0] = 0.0
             du_out[i, 1] = 0.0
             ki = kind[i]
@@ -472,14 +480,14 @@ def lattice_constants(re_n, re_lap, re_grad):
                 continue
             r = np.sqrt(ix * ix + iy * iy)
             if r < re_n:
-                n0n += re_n / r - 1.0
+                n0n += weight(re_n, r)
                 cnt += 1
             if r < re_lap:
-                w = re_lap / r - 1.0
+                w = weight(re_lap, r)
                 n0l += w
                 lam += w * r * r
             if r < re_grad:
-                n0g += re_grad / r - 1.0
+                n0g += weight(re_grad, r)
     return n0n, n0l, lam / n0l, n0g, cnt
 
 
@@ -487,9 +495,9 @@ def lattice_constants(re_n, re_lap, re_grad):
 def divergence(pos, vel, kind, start, nbr, re, coef, out):
     """Velocity divergence (div u)_i = (d / n0) sum_j (u_ij . r_ij / r^2) w(r), dummies left out."""
     npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             s = 0.0
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
@@ -499,7 +507,7 @@ def divergence(pos, vel, kind, start, nbr, re, coef, out):
                 rx = pos[j, 0] - pos[i, 0]
                 ry = pos[j, 1] - pos[i, 1]
                 r2 = max(rx * rx + ry * ry, _TINY)
-                w = max(re / np.sqrt(r2) - 1.0, 0.0)
+                w = weight(re, np.sqrt(r2))
                 s += ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry) * w / r2
             out[i] = coef * s
 
@@ -509,9 +517,9 @@ def number_density_rate(pos, vel, kind, start, nbr, re, out):
     """Dn_i/Dt = -sum_j (re / r^3) (r_ij . u_ij) for w = re/r - 1 (Khayyer & Gotoh 2009), dummies included
     (they are fixed, so they count through r_ij . u_ij with u_j = 0)."""
     npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             s = 0.0
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
@@ -548,9 +556,9 @@ def neighbourhood_min(pos, kind, p, start, nbr, re, every, out):
     for the rest)."""
     npart = pos.shape[0]
     re2 = re * re
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             if not every and kind[i] != FLUID and kind[i] != TIMBER:
                 out[i] = p[i]
             else:
@@ -569,7 +577,7 @@ def _centroid(pos, kind, start, nbr, re, i):
             continue
         rx = pos[j, 0] - pos[i, 0]
         ry = pos[j, 1] - pos[i, 1]
-        w = max(re / np.sqrt(max(rx * rx + ry * ry, _TINY)) - 1.0, 0.0)
+        w = weight(re, np.sqrt(max(rx * rx + ry * ry, _TINY)))
         sx += w * rx
         sy += w * ry
         sw += w
@@ -581,9 +589,9 @@ def centroid_offset(pos, kind, start, nbr, re, out):
     """|sum_j w r_ij| / sum_j w: how far the weighted centre of i's neighbourhood lies from i (m); near zero
     inside the fluid, about a particle spacing or more at a free surface."""
     npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             out[i] = _centroid(pos, kind, start, nbr, re, i)
 
 
@@ -646,9 +654,9 @@ def contact_surface(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset
     farther than ``offset`` (m). A gap between two solids lowers n* on both of its sides but leaves the
     neighbourhood two-sided, so the gap alone no longer flags; a dry face is one-sided and still does."""
     npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             if not contact[i]:
                 continue
             if n_star[i] >= beta * n0:
@@ -668,9 +676,9 @@ def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_
     the minimum and both sums come from the same reading of the neighbours."""
     npart = pos.shape[0]
     re2 = re_grad * re_grad
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             du_out[i, 0] = 0.0
             du_out[i, 1] = 0.0
             ki = kind[i]
@@ -691,7 +699,7 @@ def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_
                 r2 = max(rx * rx + ry * ry, _TINY)
                 pj = p[j]
                 m = min(m, pj if r2 < re2 else m)
-                f = max(re_grad / np.sqrt(r2) - 1.0, 0.0) / r2
+                f = weight(re_grad, np.sqrt(r2)) / r2
                 ax += pj * f * rx
                 ay += pj * f * ry
                 ex += f * rx

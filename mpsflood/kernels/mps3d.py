@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
-from .jit import CHUNKS, chunk_lo, jit, pjit, prange, spread
+from .jit import CHUNKS, chunk_rows, jit, pjit, prange
+from .mps import weight
 
 _TINY = 1e-24
 
@@ -34,14 +35,14 @@ def lattice_constants3d(re_n, re_lap, re_grad):
                     continue
                 r = np.sqrt(ix * ix + iy * iy + iz * iz)
                 if r < re_n:
-                    n0n += re_n / r - 1.0
+                    n0n += weight(re_n, r)
                     cnt += 1
                 if r < re_lap:
-                    w = re_lap / r - 1.0
+                    w = weight(re_lap, r)
                     n0l += w
                     lam += w * r * r
                 if r < re_grad:
-                    n0g += re_grad / r - 1.0
+                    n0g += weight(re_grad, r)
     return n0n, n0l, lam / n0l, n0g, cnt
 
 
@@ -51,8 +52,8 @@ def number_density3d(pos, start, nbr, re, rows, n_out, count_out):
     ``rows`` (0 for the others: walls with no fluid near enough to be an unknown of the PPE)."""
     npart = pos.shape[0]
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             s = 0.0
             c = 0
             if not rows[i]:
@@ -66,7 +67,7 @@ def number_density3d(pos, start, nbr, re, rows, n_out, count_out):
                 ry = pos[j, 1] - yi
                 rz = pos[j, 2] - zi
                 r = np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY))
-                s += max(re / r - 1.0, 0.0)
+                s += weight(re, r)
                 c += r < re
             n_out[i] = s
             count_out[i] = c
@@ -78,8 +79,8 @@ def viscosity_gravity3d(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, gz, dt
     ``coef`` = 2 d nu / (lambda n0) with d = 3; walls and dummies keep their velocity, dummies do not enter the sum."""
     npart = pos.shape[0]
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             ki = kind[i]
             if ki != FLUID and ki != TIMBER:
                 vel_out[i, 0] = vel[i, 0]
@@ -99,7 +100,7 @@ def viscosity_gravity3d(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, gz, dt
                 ry = pos[j, 1] - yi
                 rz = pos[j, 2] - zi
                 r = np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY))
-                w = max(re_lap / r - 1.0, 0.0)
+                w = weight(re_lap, r)
                 lx += (vel[j, 0] - ui) * w
                 ly += (vel[j, 1] - vi) * w
                 lz += (vel[j, 2] - wi) * w
@@ -116,8 +117,8 @@ def sps_eddy_viscosity3d(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_
     npart = pos.shape[0]
     re2 = re_grad * re_grad
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             if kind[i] != FLUID:
                 nu_t_out[i] = 0.0
                 continue
@@ -135,7 +136,7 @@ def sps_eddy_viscosity3d(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_
                 r2 = max(rx * rx + ry * ry + rz * rz, _TINY)
                 if r2 >= re2:
                     continue
-                f = (re_grad / np.sqrt(r2) - 1.0) / r2
+                f = weight(re_grad, np.sqrt(r2)) / r2
                 du = (vel[j, 0] - ui) * f
                 dv = (vel[j, 1] - vi) * f
                 dw = (vel[j, 2] - wi) * f
@@ -163,8 +164,8 @@ def viscosity_gravity_sps3d(pos, vel, kind, nu_t, start, nbr, re_lap, coef, nu, 
     2 d / (lambda n0))."""
     npart = pos.shape[0]
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             ki = kind[i]
             if ki != FLUID and ki != TIMBER:
                 vel_out[i, 0] = vel[i, 0]
@@ -187,7 +188,7 @@ def viscosity_gravity_sps3d(pos, vel, kind, nu_t, start, nbr, re_lap, coef, nu, 
                 ry = pos[j, 1] - yi
                 rz = pos[j, 2] - zi
                 r = np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY))
-                w = max(re_lap / r - 1.0, 0.0)
+                w = weight(re_lap, r)
                 h = 0.5 if (fi and kj == FLUID) else 1.0
                 w *= nu + h * (ti + nu_t[j])
                 lx += (vel[j, 0] - ui) * w
@@ -206,8 +207,8 @@ def collision3d(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_o
     npart = pos.shape[0]
     d2 = dist * dist
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             for a in range(3):
                 dv_out[i, a] = 0.0
                 dx_out[i, a] = 0.0
@@ -265,8 +266,8 @@ def ppe_unknown_flags3d(pos, kind, surface, start, nbr, re_lap, unk_out):
     npart = pos.shape[0]
     re2 = re_lap * re_lap
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             ki = kind[i]
             u = False
             if not surface[i]:
@@ -298,8 +299,8 @@ def ppe_rows3d(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ide
     npart = pos.shape[0]
     re2 = re_lap * re_lap
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             row = row_of[i]
             if row < 0:
                 continue
@@ -323,7 +324,7 @@ def ppe_rows3d(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ide
                 kj = kind[j]
                 if kj == DUMMY or kj == REMOVED:
                     continue
-                c = a * (re_lap / np.sqrt(r2) - 1.0)
+                c = a * weight(re_lap, np.sqrt(r2))
                 diag += c
                 buf_idx[q] = row_of[j]
                 buf_dat[q] = -c
@@ -340,8 +341,8 @@ def pressure_gradient_standard3d(pos, kind, p, start, nbr, re_grad, coef, dt, in
     npart = pos.shape[0]
     re2 = re_grad * re_grad
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             du_out[i, 0] = 0.0
             du_out[i, 1] = 0.0
             du_out[i, 2] = 0.0
@@ -367,7 +368,7 @@ def pressure_gradient_standard3d(pos, kind, p, start, nbr, re_grad, coef, dt, in
                 r2 = max(rx * rx + ry * ry + rz * rz, _TINY)
                 pj = p[j]
                 m = min(m, pj if r2 < re2 else m)
-                f = max(re_grad / np.sqrt(r2) - 1.0, 0.0) / r2
+                f = weight(re_grad, np.sqrt(r2)) / r2
                 ax += pj * f * rx
                 ay += pj * f * ry
                 az += pj * f * rz
@@ -385,8 +386,8 @@ def divergence3d(pos, vel, kind, start, nbr, re, coef, out):
     """(div u)_i = (d / n0) sum_j (u_ij . r_ij / r^2) w(r), dummies left out (``coef`` = d / n0)."""
     npart = pos.shape[0]
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             s = 0.0
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
@@ -397,7 +398,7 @@ def divergence3d(pos, vel, kind, start, nbr, re, coef, out):
                 ry = pos[j, 1] - pos[i, 1]
                 rz = pos[j, 2] - pos[i, 2]
                 r2 = max(rx * rx + ry * ry + rz * rz, _TINY)
-                w = max(re / np.sqrt(r2) - 1.0, 0.0)
+                w = weight(re, np.sqrt(r2))
                 s += ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry
                       + (vel[j, 2] - vel[i, 2]) * rz) * w / r2
             out[i] = coef * s
@@ -487,7 +488,7 @@ def probe_pressure3d(pos, kind, p, points, radius, out):
             rz = pos[i, 2] - points[q, 2]
             r = np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY))
             if r < radius:
-                w = radius / r - 1.0
+                w = weight(radius, r)
                 sw += w
                 sp += w * p[i]
         out[q] = sp / sw if sw > 0.0 else np.nan
@@ -539,8 +540,8 @@ def near_fluid(kind, start, nbr, out):
     """out[i]: wall (or soluble-wall) particle i has a fluid or timber particle in its neighbour list."""
     npart = kind.shape[0]
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             u = False
             if kind[i] == WALL or kind[i] == INFLOW:
                 for k in range(start[i], start[i + 1]):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import CHUNKS, chunk_lo, jit, pjit, prange, spread
+from .jit import CHUNKS, chunk_rows, jit, pjit, prange
 
 NBR_DTYPE = np.uint32  # neighbour indices: unsigned, so kernels gather without numba's wrap-around test
 SUB = 2  # cells are radius / SUB wide and the search spans SUB cells each way: (2 SUB + 1)^2 / SUB^2 radius^2 of
@@ -79,9 +79,9 @@ def fill_strided(pos, spos, cell_of, order, cell_start, nx, ny, r2max, owner, ca
     cells). Branch-free: every candidate is written at the next free slot, clamped to the slot's last entry, and
     the slot is kept only if it is a neighbour."""
     n = pos.shape[0]
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(n, s_)
+        for i in range(i0_, i1_):
             c = cell_of[i]
             if c < 0 or not owner[i]:
                 counts[i] = 0
@@ -105,9 +105,9 @@ def fill_strided(pos, spos, cell_of, order, cell_start, nx, ny, r2max, owner, ca
 def compact_rows(buf, cap, start, nbr):
     """nbr[start[i]:start[i + 1]] = the first entries of particle i's slot of ``buf``."""
     n = start.shape[0] - 1
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(n, s_)
+        for i in range(i0_, i1_):
             base = i * (cap + 1)
             k0 = start[i]
             for t in range(start[i + 1] - k0):

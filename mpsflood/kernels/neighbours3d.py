@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import CHUNKS, chunk_lo, jit, pjit, prange, spread
+from .jit import CHUNKS, chunk_rows, jit, pjit, prange
 from .neighbours import NBR_DTYPE, SUB, VerletList, compact_rows
 
 
@@ -64,8 +64,8 @@ def fill_strided3d(pos, spos, cell_of, order, cell_start, nx, ny, nz, r2max, own
     candidates from the (2 SUB + 1)^2 runs of cells along x around the particle's cell."""
     n = pos.shape[0]
     for s_ in prange(CHUNKS):
-        ch_ = spread(s_)
-        for i in range(chunk_lo(n, ch_), chunk_lo(n, ch_ + 1)):
+        i0_, i1_ = chunk_rows(n, s_)
+        for i in range(i0_, i1_):
             c = cell_of[i]
             if c < 0 or not owner[i]:
                 counts[i] = 0

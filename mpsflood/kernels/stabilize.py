@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, REMOVED, TIMBER
-from .jit import CHUNKS, chunk_lo, pjit, prange, spread
-from .mps import min_near
+from .jit import CHUNKS, chunk_rows, pjit, prange
+from .mps import min_near, weight
 
 _TINY = 1e-24
 
@@ -42,9 +42,9 @@ def shift_vectors(pos, vel, kind, surface, start, nbr, re, coef, w0, r_anti, amp
     """
     npart = pos.shape[0]
     re2 = re * re
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             dr_out[i, 0] = 0.0
             dr_out[i, 1] = 0.0
             if kind[i] != FLUID:
@@ -66,7 +66,7 @@ def shift_vectors(pos, vel, kind, surface, start, nbr, re, coef, w0, r_anti, amp
                 if r2 >= re2:
                     continue
                 cnt += 1
-                w = re / np.sqrt(r2) - 1.0
+                w = weight(re, np.sqrt(r2))
                 q = w / w0
                 q2 = q * q
                 f = (1.0 + r_anti * q2 * q2) * w / r2
@@ -107,9 +107,9 @@ def shift_apply(pos, vel, kind, start, nbr, re, coef, taylor, dr, vel_out):
     into ``vel_out`` (then copied back by the caller)."""
     npart = pos.shape[0]
     re2 = re * re
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             vel_out[i, 0] = vel[i, 0]
             vel_out[i, 1] = vel[i, 1]
             if not taylor or (dr[i, 0] == 0.0 and dr[i, 1] == 0.0):
@@ -128,7 +128,7 @@ def shift_apply(pos, vel, kind, start, nbr, re, coef, taylor, dr, vel_out):
                 r2 = max(rx * rx + ry * ry, _TINY)
                 if r2 >= re2:
                     continue
-                f = (re / np.sqrt(r2) - 1.0) / r2
+                f = weight(re, np.sqrt(r2)) / r2
                 du = vel[j, 0] - vel[i, 0]
                 dv = vel[j, 1] - vel[i, 1]
                 axx += f * du * rx
@@ -149,9 +149,9 @@ def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, restore, 
     velocities are those after the pressure correction (``vel`` + ``du``)."""
     npart = pos.shape[0]
     d2 = dist * dist
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             ds_out[i, 0] = 0.0
             ds_out[i, 1] = 0.0
             ki = kind[i]
@@ -204,9 +204,9 @@ def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, 
     npart = pos.shape[0]
     re2 = re_grad * re_grad
     rm2 = min(re_min, re_grad) ** 2
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             du_out[i, 0] = 0.0
             du_out[i, 1] = 0.0
             ki = kind[i]
@@ -230,7 +230,7 @@ def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, 
                 r2 = max(rx * rx + ry * ry, _TINY)
                 if r2 >= re2:
                     continue
-                w = (re_grad / np.sqrt(r2) - 1.0) / r2
+                w = weight(re_grad, np.sqrt(r2)) / r2
                 f = (p[j] - pi) * w
                 gx += f * rx
                 gy += f * ry

@@ -23,8 +23,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
-from .jit import CHUNKS, chunk_lo, pjit, prange, spread
-from .mps import lap_coef
+from .jit import CHUNKS, chunk_rows, pjit, prange
+from .mps import lap_coef, weight
 
 _TINY = 1e-24
 
@@ -35,9 +35,9 @@ def surface_values(pos, kind, surface, p_prev, start, nbr, re, delta, dmin, ps_o
     ``p_prev``; ``re`` the kernel radius, ``delta`` and ``dmin`` in m."""
     npart = pos.shape[0]
     re2 = re * re
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             ps_out[i] = 0.0
             if kind[i] != FLUID or not surface[i]:
                 continue
@@ -57,7 +57,7 @@ def surface_values(pos, kind, surface, p_prev, start, nbr, re, delta, dmin, ps_o
                 r2 = max(rx * rx + ry * ry, _TINY)
                 if r2 >= re2:
                     continue
-                w = re / np.sqrt(r2) - 1.0
+                w = weight(re, np.sqrt(r2))
                 cx += w * rx
                 cy += w * ry
                 sw += w
@@ -79,9 +79,9 @@ def dirichlet_rhs(pos, kind, unk, ps, start, nbr, re_lap, a, a_hl, src):
     npart = pos.shape[0]
     re2 = re_lap * re_lap
     hl = a_hl != 0.0
-    for s_ in prange(CHUNKS):  # each thread's share of the chunks is spread over the range (jit.CHUNKS)
-        ch_ = spread(s_)
-        for i in range(chunk_lo(npart, ch_), chunk_lo(npart, ch_ + 1)):
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
             if not unk[i]:
                 continue
             acc = 0.0
