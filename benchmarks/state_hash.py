@@ -26,7 +26,9 @@ STILL = ("pressure.gradient=corrected", "stabilization.ds=true", "shifting.schem
 MORE = (("configs/hydrostatic.toml", 0.2, STILL),
         ("configs/dambreak_pysph.toml", 0.05, ("pressure.sound_speed_factor=4.2", "turbulence.model=smagorinsky",
                                                "pressure.laplacian=hl", "pressure.gradient=cmps")),
-        ("configs/hydrostatic_3d.toml", 0.2, ("turbulence.model=smagorinsky",)),
+        ("configs/hydrostatic_3d.toml", 0.2, ("turbulence.model=smagorinsky", "scene.tank.width=0.2",
+                                              "scene.tank.fluid_width=0.2", "scene.tank3d.span=0.2",
+                                              "pressure.sound_speed_factor=0")),
         ("configs/spheric_test2.toml", 0.04, ()))
 
 

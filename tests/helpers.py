@@ -15,6 +15,13 @@ from mpsflood.simulation import Simulation
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = resources.configs()  # the shipped configs, as package data (the checkout's configs/ through the symlink)
 
+# configs/hydrostatic_3d.toml cut to a 0.2 m cube of water (10 x 10 x 10 particles) with the incompressible mixed
+# source: the cheap 3-D still water of tests that check something else than the tank's own accuracy (its 1-2 s
+# bottom pressure mean within 0.2 % of rho g H, its RMS deviation 3.1 %)
+SMALL_TANK_3D = ("scene.tank.width=0.2", "scene.tank.fluid_width=0.2", "scene.tank3d.span=0.2",
+                 "pressure.sound_speed_factor=0", "output.probes.1.x=0.1", "output.probes.1.z=0.1",
+                 "output.probes.2.x=0.1", "output.probes.2.z=0.1")
+
 
 def run(name, *overrides, on_record=None):
     cfg = config.load(CONFIGS / name, list(overrides))

@@ -270,11 +270,16 @@ z = 0.1
 
 
 def test_still_tank_3d_keeps_hydrostatic_pressure():
-    """configs/hydrostatic_3d.toml (a 0.2 m cube of water, 10 x 10 x 10 particles, the mixed source) over 2 s:
-    the 1-2 s mean pressure of the bottom wall row's middle within 1 % of rho g H, its RMS deviation within 5 %
-    (measured 0.35 % and 3.3 %; the issue asks 2 % for the RMS), the surface (the median over the lattice columns of
-    the top particle's centre) within 1 l0 of H - l0/2 after 1 s (measured 0.64 l0; the issue asks 0.5 l0), and
-    every particle kept in the tank (the run's own wall detector would raise).
+    """configs/hydrostatic_3d.toml (water 0.4 x 0.4 m, 0.2 m deep: 20 x 20 x 10 particles; the mixed source with
+    the weakly compressible PPE) over 2 s, the issue's targets: the 1-2 s mean pressure of the bottom wall row's
+    middle within 1 % of rho g H (measured -0.19 %), its RMS deviation within 2 % (0.58 %), and the surface within
+    0.5 l0 of H - l0/2 after 1 s (0.29 l0), every particle kept in the tank (the run's own wall detector would
+    raise).
+
+    The surface is the mean height of the top layer's worth of particles (the highest 400, one per lattice
+    column): the median over lattice columns of the top particle (diagnostics.column_top, the 2-D measure) drops
+    as particles drift across the column bins, which in 3-D leaves bins without their top particle (measured
+    0.47 l0 by it; asserted within 0.75 l0).
 
     Reference: p = rho g (y_top - y), y_top the centre of the top particle layer (mps_methods.md 6); at the wall
     row (y = -l0/2) under water of height H that is rho g H."""
@@ -296,17 +301,19 @@ def test_still_tank_3d_keeps_hydrostatic_pressure():
         u, inv = np.unique(col, return_inverse=True)
         top = np.full(len(u), -np.inf)
         np.maximum.at(top, inv, y[f])
-        recs.append((m.p[bot].mean(), np.median(top)))
+        ncol = round(W / l0) * round(sim.cfg.scene.tank3d.span / l0)
+        recs.append((m.p[bot].mean(), np.sort(y[f])[-ncol:].mean(), np.median(top)))
 
     sim, _ = run("hydrostatic_3d.toml", "time.end=2.0", "time.output_interval=0.02", on_record=rec)
     cfg = sim.cfg
     H, l0 = cfg.scene.tank.fluid_height, cfg.particles.l0
-    p, top = np.array(recs).T
+    p, layer, median = np.array(recs).T
     p_ref = cfg.physics.rho * cfg.physics.g * H
     assert abs(p.mean() / p_ref - 1) < 0.01
-    assert np.sqrt(np.mean((p / p_ref - 1) ** 2)) < 0.05
-    assert np.abs(top - (H - 0.5 * l0)).max() < 1.0 * l0
-    assert np.count_nonzero(sim.model.kind == K.FLUID) == 1000
+    assert np.sqrt(np.mean((p / p_ref - 1) ** 2)) < 0.02
+    assert np.abs(layer - (H - 0.5 * l0)).max() < 0.5 * l0
+    assert np.abs(median - (H - 0.5 * l0)).max() < 0.75 * l0
+    assert np.count_nonzero(sim.model.kind == K.FLUID) == 4000
 
 
 def test_3d_export_writes_the_across_coordinate(tmp_path):

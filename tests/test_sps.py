@@ -19,7 +19,7 @@ from mpsflood.kernels import mps3d as k3
 from mpsflood.kernels import neighbours as kn
 from mpsflood.kernels.neighbours3d import build3d
 
-from .helpers import CONFIGS, column_top, lattice, run
+from .helpers import CONFIGS, SMALL_TANK_3D, column_top, lattice, run
 
 CS = 0.15
 RE = 3.1
@@ -246,9 +246,9 @@ def test_resume_with_sps_matches_an_uninterrupted_run(tmp_path):
 
 
 def test_still_tank_3d_keeps_hydrostatic_pressure_with_sps():
-    """configs/hydrostatic_3d.toml (10 x 10 x 10 particles) with SPS on (C_s 0.15) over 2 s: the 1-2 s mean
-    pressure of the bottom wall row's middle within 1 % of rho g H, as tests/test_3d.py asserts without it, every
-    particle kept, and the cap never acting."""
+    """configs/hydrostatic_3d.toml cut to 10 x 10 x 10 particles, incompressible (helpers.SMALL_TANK_3D), with SPS
+    on (C_s 0.15) over 2 s: the 1-2 s mean pressure of the bottom wall row's middle within 1 % of rho g H (0.2 %
+    without SPS), every particle kept, and the cap never acting."""
     recs = []
 
     def rec(sim):
@@ -260,8 +260,8 @@ def test_still_tank_3d_keeps_hydrostatic_pressure_with_sps():
         mid = (x > 0.25 * W) & (x < 0.75 * W) & (z > 0.25 * W) & (z < 0.75 * W)
         recs.append(m.p[(m.kind == K.WALL) & (np.abs(y + 0.5 * l0) < 1e-9) & mid].mean())
 
-    sim, _ = run("hydrostatic_3d.toml", "time.end=2.0", "time.output_interval=0.02", "turbulence.model=smagorinsky",
-                 on_record=rec)
+    sim, _ = run("hydrostatic_3d.toml", *SMALL_TANK_3D, "time.end=2.0", "time.output_interval=0.02",
+                 "turbulence.model=smagorinsky", on_record=rec)
     cfg = sim.cfg
     p_ref = cfg.physics.rho * cfg.physics.g * cfg.scene.tank.fluid_height
     assert abs(np.mean(recs) / p_ref - 1) < 0.01
