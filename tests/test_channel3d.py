@@ -232,3 +232,33 @@ def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face():
     assert abs(f_up - thrust) < 0.15 * thrust, f_up
     fx = part_forces(m.p, parts, m.l0)[1, 0]
     assert abs(fx) < 0.03 * f_up, fx
+
+
+def test_a_3d_ensemble_draws_the_log_across_and_every_member_is_held(tmp_path):
+    """`mpsflood ensemble` on a 3-D config, unchanged: the log of the pier test drawn across the channel (its z
+    uniform within +-0.1 m, so each end still overlaps a pier by at least 0.1 m), two members. Both complete and
+    are held at the bridge by the flow: P(jam) = 1 over 2 members (Wilson interval 0.34-1), each member's fate
+    held_at_bridge, and the two draws differ."""
+    pytest.importorskip("distributed")
+    import netCDF4
+
+    from mpsflood.events import FATES
+
+    from .test_cli import mpsflood
+
+    cfg = tmp_path / "held3d.toml"
+    cfg.write_text(FLOW + PIERS + LOG + '\n[ensemble]\nmembers = 2\nseed = 3\n\n[[ensemble.vary]]\n'
+                   'key = "scene.timbers.*.z"\nperturb = "uniform"\nlow = -0.1\nhigh = 0.1\n')
+    sets = [a for o in DECK + ["events.jam_duration=0.4"] for a in ("--set", o)]
+    r = mpsflood("ensemble", str(cfg), "-o", str(tmp_path / "e"), "--workers", "1", "--no-progress", *sets)
+    assert r.returncode == 0, r.stderr[-3000:]
+    with netCDF4.Dataset(tmp_path / "e" / "ensemble.nc") as ds:
+        assert int(ds["n_completed"][0]) == 2
+        assert float(ds["p_jam"][0]) == 1.0
+        assert np.all(ds["timber_fate"][:] == FATES.index("held_at_bridge"))
+    zs = []
+    for path in sorted((tmp_path / "e").glob("member_*.nc")):
+        with netCDF4.Dataset(path) as ds:
+            zs.append(float(ds["timber_z"][0, 0]))
+    assert len(zs) == 2
+    assert abs(zs[0] - zs[1]) > 1e-6 and all(abs(z - 1.6) <= 0.1 + 1e-9 for z in zs), zs
