@@ -56,6 +56,7 @@ def main(argv=None):
         ax.set_title("a log released at 45 deg to the 3-D approach flow")
         ax.legend()
         bx.plot(zc, uc, "o-")
+        bx.set_ylim(0.0, 1.15 * float(np.max(uc)))  # from zero: the profile is flat to 0.1 %
         bx.set_xlabel("z across (m)")
         bx.set_ylabel("u (m/s), x 5-9 m")
         bx.set_title(f"stream velocity across, t = {t[k]:.1f} s")
