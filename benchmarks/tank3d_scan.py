@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from mpsflood import config, resources
-from mpsflood import kinds as K
+from mpsflood.diagnostics import still_tank3d
 from mpsflood.simulation import Simulation
 
 
@@ -24,22 +24,11 @@ def scan_point(overrides, name="hydrostatic_3d.toml", t_end=2.0, t_first=1.0) ->
     recs = []
 
     def rec(sim):
-        m = sim.model
+        m, s = sim.model, sim.cfg.scene
         if m.t < t_first - 1e-9:
             return
-        l0, t3 = m.l0, sim.cfg.scene.tank3d
-        W = sim.cfg.scene.tank.width
-        x, y, z = m.pos.T
-        mid = (x > 0.25 * W) & (x < 0.75 * W) & (z > 0.25 * W) & (z < 0.75 * W)
-        bot = (m.kind == K.WALL) & (np.abs(y + 0.5 * l0) < 1e-9) & mid
-        f = m.kind == K.FLUID
-        col = np.floor(x[f] / l0).astype(int) * 100000 + np.floor(z[f] / l0).astype(int)
-        _, inv = np.unique(col, return_inverse=True)
-        top = np.full(inv.max() + 1, -np.inf)
-        np.maximum.at(top, inv, y[f])
-        ncol = round(sim.cfg.scene.tank.fluid_width / l0) * round((t3.fluid_span or t3.span) / l0)
-        v = m.vel[f]
-        recs.append((m.p[bot].mean(), np.sort(y[f])[-ncol:].mean(), np.median(top), np.sqrt((v ** 2).sum(1).mean())))
+        ncol = round(s.tank.fluid_width / m.l0) * round((s.tank3d.fluid_span or s.tank3d.span) / m.l0)
+        recs.append(still_tank3d(m.pos, m.vel, m.p, m.kind, m.l0, s.tank.width, s.tank3d.span, ncol))
 
     cfg = config.load(resources.configs() / name, [f"time.end={t_end}", "time.output_interval=0.02", *overrides])
     t0 = time.perf_counter()

@@ -102,3 +102,23 @@ def column_top(pos, kind, l0, x0=-np.inf, x1=np.inf):
     top = np.full(col.max() - col.min() + 1, -np.inf)
     np.maximum.at(top, col - col.min(), pos[sel, 1])
     return float(np.median(top[np.isfinite(top)]))
+
+
+def still_tank3d(pos, vel, p, kind, l0, width, span, n_columns):
+    """The still 3-D tank's figures at one instant (tests/test_3d.py, benchmarks/tank3d_scan.py): the mean pressure
+    of the bottom wall row (y = -l0/2) over the tank's middle (the quarter to three quarters of ``width`` along x
+    and of ``span`` across), Pa; the mean height of the highest ``n_columns`` fluid particles (one layer's worth,
+    the top layer) and the median over the l0 lattice columns of each column's highest particle, m; the RMS fluid
+    speed, m/s. The column median is the 2-D measure (:func:`column_top`); in 3-D the particles drift across the
+    column bins and leave some without their top particle, which lowers it."""
+    x, y, z = pos.T
+    mid = (x > 0.25 * width) & (x < 0.75 * width) & (z > 0.25 * span) & (z < 0.75 * span)
+    bot = (kind == K.WALL) & (np.abs(y + 0.5 * l0) < 1e-9) & mid
+    f = kind == K.FLUID
+    col = np.floor(x[f] / l0).astype(np.int64) * 1_000_003 + np.floor(z[f] / l0).astype(np.int64)
+    _, inv = np.unique(col, return_inverse=True)
+    top = np.full(inv.max() + 1, -np.inf)
+    np.maximum.at(top, inv, y[f])
+    layer = np.sort(y[f])[-n_columns:].mean()
+    speed = np.sqrt((vel[f] ** 2).sum(axis=1).mean())
+    return float(p[bot].mean()), float(layer), float(np.median(top)), float(speed)

@@ -283,26 +283,18 @@ def test_still_tank_3d_keeps_hydrostatic_pressure():
 
     Reference: p = rho g (y_top - y), y_top the centre of the top particle layer (mps_methods.md 6); at the wall
     row (y = -l0/2) under water of height H that is rho g H."""
+    from mpsflood.diagnostics import still_tank3d
+
     from .helpers import run
 
     recs = []
 
     def rec(sim):
-        m = sim.model
+        m, s = sim.model, sim.cfg.scene
         if m.t < 1.0 - 1e-9:
             return
-        l0 = m.l0
-        W = sim.cfg.scene.tank.width
-        x, y, z = m.pos.T
-        mid = (x > 0.25 * W) & (x < 0.75 * W) & (z > 0.25 * W) & (z < 0.75 * W)
-        bot = (m.kind == K.WALL) & (np.abs(y + 0.5 * l0) < 1e-9) & mid
-        f = m.kind == K.FLUID
-        col = np.floor(x[f] / l0).astype(int) * 1000 + np.floor(z[f] / l0).astype(int)
-        u, inv = np.unique(col, return_inverse=True)
-        top = np.full(len(u), -np.inf)
-        np.maximum.at(top, inv, y[f])
-        ncol = round(W / l0) * round(sim.cfg.scene.tank3d.span / l0)
-        recs.append((m.p[bot].mean(), np.sort(y[f])[-ncol:].mean(), np.median(top)))
+        ncol = round(s.tank.width / m.l0) * round(s.tank3d.span / m.l0)
+        recs.append(still_tank3d(m.pos, m.vel, m.p, m.kind, m.l0, s.tank.width, s.tank3d.span, ncol)[:3])
 
     sim, _ = run("hydrostatic_3d.toml", "time.end=2.0", "time.output_interval=0.02", on_record=rec)
     cfg = sim.cfg
