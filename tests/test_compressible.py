@@ -126,3 +126,18 @@ def test_check_reports_the_mean_reference():
                  "pressure.compression_reference=mean")
     assert r.returncode == 0, r.stderr
     assert "compressed by 1.4 % at its bottom and expanded by as much" in r.stdout
+
+
+@pytest.mark.parametrize("key, value", [("sound_speed_factor", "1e-300"), ("sound_speed_factor", "0.5"),
+                                        ("sound_speed", "1e-300"), ("sound_speed", "1.5")])
+def test_a_sound_speed_below_sqrt_2gh_is_refused_naming_the_key(key, value):
+    """A sound speed below sqrt(2 g H) (1.98 m/s for the 0.2 m deep 3-D tank) would compress the water by over
+    half, and 1e-300 (found by the fuzz) divided by zero in the PPE's diagonal: refused, naming the key; 0 (off)
+    and the config's factor 4 are accepted."""
+    from mpsflood.config import ConfigError
+
+    with pytest.raises(ConfigError) as e:
+        config.load(CONFIGS / "hydrostatic_3d.toml", [f"pressure.{key}={value}"])
+    assert e.value.key == f"pressure.{key}"
+    config.load(CONFIGS / "hydrostatic_3d.toml", [f"pressure.{key}=0"])
+    assert config.load(CONFIGS / "hydrostatic_3d.toml").pressure.sound_speed_factor == 4.0

@@ -13,12 +13,13 @@ import netCDF4
 import numpy as np
 
 from mpsflood import kinds as K
+from mpsflood.config import from_embedded
 
 
-def across_profile(ds, k, x0=5.0, x1=9.0, nbin=6):
-    """The mean stream velocity u of the fluid in x0 < x < x1 in nbin bands across the width at record k: (z, u)."""
+def across_profile(ds, k, W, x0=5.0, x1=9.0, nbin=6):
+    """The mean stream velocity u of the fluid in x0 < x < x1 in nbin bands across the width W (m) at record k:
+    (z, u)."""
     x, z, u, kind = (np.asarray(ds[v][k]) for v in ("x", "z", "u", "kind"))
-    W = float(np.nanmax(z[kind == K.FLUID])) + 0.05
     sel = (kind == K.FLUID) & (x > x0) & (x < x1)
     edges = np.linspace(0.0, W, nbin + 1)
     idx = np.digitize(z[sel], edges) - 1
@@ -35,7 +36,7 @@ def main(argv=None):
         ang = {n: np.degrees(np.asarray(ds[f"timber_{n}"][:, 0])) for n in ("yaw", "pitch", "roll")}
         x = np.asarray(ds["timber_x"][:, 0])
         k = int(np.searchsorted(t, 1.0))
-        zc, uc = across_profile(ds, k)
+        zc, uc = across_profile(ds, k, from_embedded(ds.config_toml).scene.channel.width)
     for i in range(0, len(t), 5):
         print(f"t {t[i]:4.1f} s  x {x[i]:5.2f} m  yaw {ang['yaw'][i]:6.2f}  pitch {ang['pitch'][i]:5.2f}  roll "
               f"{ang['roll'][i]:6.1f} deg")

@@ -7,10 +7,8 @@ from __future__ import annotations
 
 import math
 
-from ..errors import ConfigError
-from ..errors import show as _show
-from ..shapes import check_timber_shape
-from ..shapes import corners as _corners
+from ..errors import ConfigError, show
+from ..shapes import check_timber_shape, corners
 from .parse import Section
 from .schema import TIMBER_3D_KEYS
 
@@ -36,6 +34,15 @@ def cross_check(c: Section):
                               "allowed: 0, or pressure.source = 'standard' or 'mixed' (the sound speed acts "
                               "through the source's number-density term, which the hs sources do not have)")
     s = c.scene
+    depth = s.tank.fluid_height if s.type == "tank" else s.channel.depth
+    # a weakly compressible PPE's sound speed below a dam-break front's, sqrt(2 g H), compresses the water by over
+    # half (p / (rho c^2) at the bed), and a vanishing one overflows the PPE's diagonal (the fuzz found 1e-300)
+    c_min = math.sqrt(2.0 * c.physics.g * depth)
+    for key, v, lo in (("sound_speed", pr.sound_speed, c_min), ("sound_speed_factor", pr.sound_speed_factor, 1.0)):
+        if 0.0 < v < lo:
+            raise ConfigError(f"pressure.{key}", f"got {v:g}; allowed: 0 (off) or at least {lo:.4g}"
+                              + (" m/s" if key == "sound_speed" else "") + " (a sound speed of at least sqrt(2 g H) = "
+                              f"{c_min:.4g} m/s for the water depth H = {depth:g} m)")
     if s.type == "tank":
         tk = s.tank
         if tk.fluid_width > tk.width + 1e-12:
@@ -116,7 +123,7 @@ def cross_check(c: Section):
         for n in tr.timbers:
             if not 1 <= n <= nt:
                 allowed = f"timber numbers 1 to {nt}" if nt else "none: the scene has no [[scene.timbers]]"
-                raise ConfigError(f"{p}.timbers", f"got {_show(n)} in {_show(tr.timbers)}; allowed: {allowed}")
+                raise ConfigError(f"{p}.timbers", f"got {show(n)} in {show(tr.timbers)}; allowed: {allowed}")
     _check_events(c)
 
 
@@ -157,7 +164,7 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
         p = f"scene.timbers[{i}]"
         for key in TIMBER_3D_KEYS:
             if tb[key] is not None:  # every 3-D key defaults to None: given, whatever its value
-                raise ConfigError(f"{p}.{key}", f"got {_show(tb[key])} with scene.dimension = 2; allowed: only in a "
+                raise ConfigError(f"{p}.{key}", f"got {show(tb[key])} with scene.dimension = 2; allowed: only in a "
                                   "3-D scene (scene.dimension = 3)")
         round_ = check_timber_shape(p, tb, "length and thickness")
         for key in (("diameter",) if round_ else ("thickness", "length")):
@@ -180,10 +187,10 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
         if tb.y - hy < 0.5 * l0 - 1e-9:
             raise ConfigError(f"{p}.y", f"got {tb.y:g}; allowed: the timber above the bed, y >= "
                               f"{hy + 0.5 * l0:g} m")
-        rect = _corners(tb.x, tb.y, hx, hy, 0.0) if round_ else _corners(tb.x, tb.y, 0.5 * tb.length,
+        rect = corners(tb.x, tb.y, hx, hy, 0.0) if round_ else corners(tb.x, tb.y, 0.5 * tb.length,
                                                                            0.5 * tb.thickness, tb.angle)
         if b is not None and b.enabled:
-            deck = _corners(b.x + 0.5 * b.length, b.clearance + 0.5 * b.thickness, 0.5 * b.length,
+            deck = corners(b.x + 0.5 * b.length, b.clearance + 0.5 * b.thickness, 0.5 * b.length,
                             0.5 * b.thickness, 0.0)
             if _overlap(rect, deck, 0.5 * l0):
                 raise ConfigError(f"{p}.y", f"got {tb.y:g} (x = {tb.x:g}); allowed: a timber clear of the "

@@ -10,9 +10,7 @@ import re
 import tomllib
 from typing import Any
 
-from ..errors import ConfigError
-from ..errors import show as _show
-from ..errors import toml_key as _key
+from ..errors import ConfigError, show, toml_key
 from .schema import FLIST, POLY, RANGE, SCHEMA, SHAPES, SLIST, VEC, VLIST, Field
 
 
@@ -52,7 +50,7 @@ class Section:
 
 
 def _join(path: str, k: str) -> str:
-    return f"{path}.{_key(k)}" if path else _key(k)
+    return f"{path}.{toml_key(k)}" if path else toml_key(k)
 
 
 def _suggest(name: str, options) -> str:
@@ -72,7 +70,7 @@ def _finite(x) -> bool:
 
 def check_value(path: str, f: Field, v):
     def bad(allowed: str | None = None):
-        return ConfigError(path, f"got {_show(v)}; allowed: {allowed or f.allowed()}")
+        return ConfigError(path, f"got {show(v)}; allowed: {allowed or f.allowed()}")
 
     if f.kind is bool:
         if not isinstance(v, bool):
@@ -161,7 +159,7 @@ def check_value(path: str, f: Field, v):
 
 def validate_table(raw: dict, schema: dict, path: str) -> dict:
     if not isinstance(raw, dict):
-        raise ConfigError(path, f"got {_show(raw)}; allowed: a table")
+        raise ConfigError(path, f"got {show(raw)}; allowed: a table")
     out = {}
     for k in raw:
         if k not in schema:
@@ -173,7 +171,7 @@ def validate_table(raw: dict, schema: dict, path: str) -> dict:
         elif isinstance(spec, list):
             items = raw.get(k, [])
             if not isinstance(items, list):
-                raise ConfigError(p, f"got {_show(items)}; allowed: an array of tables ([[{p}]])")
+                raise ConfigError(p, f"got {show(items)}; allowed: an array of tables ([[{p}]])")
             out[k] = [Section(validate_table(it, spec[0], f"{p}[{i}]"), f"{p}[{i}]") for i, it in enumerate(items)]
         else:
             if k in raw:
@@ -185,11 +183,11 @@ def validate_table(raw: dict, schema: dict, path: str) -> dict:
 
 def parse_override(item: str) -> tuple[list[str], Any]:
     if not isinstance(item, str) or "=" not in item:
-        raise ConfigError("--set", f"got {_show(item)}; allowed: dotted.key=value, e.g. time.end=0.5")
+        raise ConfigError("--set", f"got {show(item)}; allowed: dotted.key=value, e.g. time.end=0.5")
     key, text = item.split("=", 1)
     parts = [part.strip() for part in key.split(".")]
     if not all(parts):
-        raise ConfigError("--set", f"got {_show(item)}; allowed: dotted.key=value with a key such as time.end "
+        raise ConfigError("--set", f"got {show(item)}; allowed: dotted.key=value with a key such as time.end "
                           "before the '='")
     text = text.strip()
     try:
@@ -202,10 +200,10 @@ def parse_override(item: str) -> tuple[list[str], Any]:
 def apply_override(raw: dict, parts: list[str], value, full: str, schema: Any = SCHEMA, prefix: str = ""):
     node = raw
     for i, part in enumerate(parts):
-        path = ".".join(([prefix] if prefix else []) + [_key(q) for q in parts[: i + 1]])
+        path = ".".join(([prefix] if prefix else []) + [toml_key(q) for q in parts[: i + 1]])
         if not isinstance(schema, dict):
-            parent = ".".join(([prefix] if prefix else []) + [_key(q) for q in parts[:i]])
-            raise ConfigError(path, f"unknown key in --set {_show(full)}: {parent} is a value, not a table; "
+            parent = ".".join(([prefix] if prefix else []) + [toml_key(q) for q in parts[:i]])
+            raise ConfigError(path, f"unknown key in --set {show(full)}: {parent} is a value, not a table; "
                               f"allowed: --set {parent}=VALUE")
         if part not in schema:
             raise ConfigError(path, "unknown key in --set" + _suggest(part, schema.keys()))
@@ -219,7 +217,7 @@ def apply_override(raw: dict, parts: list[str], value, full: str, schema: Any = 
             if isinstance(schema, list):  # an entry of an array of tables, by its 1-based number
                 items = node.get(part, [])
                 if not isinstance(items, list) or not all(isinstance(it, dict) for it in items):
-                    raise ConfigError(path, f"got {_show(items)}; allowed: an array of tables ([[{path}]])")
+                    raise ConfigError(path, f"got {show(items)}; allowed: an array of tables ([[{path}]])")
                 idx = parts[i + 1]
                 if not (idx.isdigit() and 1 <= int(idx) <= len(items)) or i + 2 >= len(parts):
                     raise ConfigError(path, f"is an array of tables ([[{path}]]) with {len(items)} entries; allowed: "
@@ -230,7 +228,7 @@ def apply_override(raw: dict, parts: list[str], value, full: str, schema: Any = 
                 return
             nxt = node.setdefault(part, {})
             if not isinstance(nxt, dict):
-                raise ConfigError(path, f"got {_show(nxt)}; allowed: a table")
+                raise ConfigError(path, f"got {show(nxt)}; allowed: a table")
             node = nxt
 
 
@@ -244,7 +242,7 @@ def _where(text: str, message: str) -> str:
     m = re.search(r"line (\d+), column \d+\)", message)
     lines = text.splitlines()
     if m and 1 <= int(m.group(1)) <= len(lines) and lines[int(m.group(1)) - 1].strip():
-        message += f": {_show(lines[int(m.group(1)) - 1].strip())}"
+        message += f": {show(lines[int(m.group(1)) - 1].strip())}"
     return message
 
 

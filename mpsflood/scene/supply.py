@@ -15,8 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..errors import show as _show
+from ..errors import ConfigError, show
 from ..kinds import DORMANT
 from ..shapes import corners
 from . import geometry as geo
@@ -183,7 +182,7 @@ def check_supply(c) -> int:
     sup = c.scene.timber_supply
     l0 = c.particles.l0
     if sup.rate is not None and sup.times is not None:
-        raise ConfigError(f"{KEY}.times", f"got {_show(sup.times)} with rate = {sup.rate:g}; allowed: either rate "
+        raise ConfigError(f"{KEY}.times", f"got {show(sup.times)} with rate = {sup.rate:g}; allowed: either rate "
                           "(timbers per second) or times (a list of release times), not both")
     if sup.rate is not None and sup.until is None and sup.count is None:
         raise ConfigError(f"{KEY}.until", "missing; allowed: a time in s, or scene.timber_supply.count (a supply at "
@@ -197,14 +196,14 @@ def check_supply(c) -> int:
         raise ConfigError(f"{KEY}.until", f"got {sup.until:g}; allowed: at or after the first release time "
                           f"({sup.start if sup.rate is not None else sup.times[0]:g} s): this supply releases nothing")
     if sup.specific_gravity[1] >= 1.0:
-        raise ConfigError(f"{KEY}.specific_gravity", f"got {_show(sup.specific_gravity)}; allowed: a range below 1 "
+        raise ConfigError(f"{KEY}.specific_gravity", f"got {show(sup.specific_gravity)}; allowed: a range below 1 "
                           "(a supplied timber is released floating at the surface; one with sg >= 1 sinks)")
     shapes = set(sup.shapes)
     mins = ([("length", 2), ("thickness", 2)] if "rectangle" in shapes else []) + (
         [("diameter", 3)] if "round" in shapes else [])
     for key, n in mins:
         if sup[key][0] < n * l0 - 1e-12:
-            raise ConfigError(f"{KEY}.{key}", f"got {_show(sup[key])}; allowed: lo at least {n} l0 = {n * l0:g} m, "
+            raise ConfigError(f"{KEY}.{key}", f"got {show(sup[key])}; allowed: lo at least {n} l0 = {n * l0:g} m, "
                               f"so a timber is at least {'two' if n == 2 else 'three'} particles across")
     ds = draws(c)
     _check_places(c, ds)
