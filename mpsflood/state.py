@@ -4,7 +4,13 @@ A structure of arrays in the layout the kernels take: positions and velocities f
 int8, body numbers int32 (-1 for none), number densities and pressures float64 (N,). The dimension d is a property
 of the arrays (``dim``), so the same object holds a 2-D or a 3-D scene; axes x along, y up, and in 3-D z across.
 ``bodies`` is the scene's list of rigid bodies (empty for water alone), kept beside the arrays so that the 3-D
-timbers can join without a new container. PySPH's ``ParticleArray`` is the model.
+timbers can join without a new container. ``density`` is each particle's density sigma in kg/m^3 (the water's, a
+timber's sg times it: the pressure correction's 1 / sigma), ``surface`` the free-surface flags of the step. PySPH's
+``ParticleArray`` is the model.
+
+The models (:class:`mpsflood.physics.step.Model`, :class:`mpsflood.physics.step3d.Model3D`) hold one, and their
+parts (timbers, inflow, outflow, guards, shifting) receive it, not the model: they change these arrays and nothing
+else. :class:`StateView` lets a model read ``model.pos`` for ``model.state.pos``.
 """
 
 from __future__ import annotations
@@ -23,6 +29,8 @@ class ParticleState:
     n_star: np.ndarray = None  # (N,) number density of the step
     p: np.ndarray = None  # (N,) Pa
     bodies: list = field(default_factory=list)
+    density: np.ndarray = None  # (N,) kg/m^3, sigma of the pressure correction (0 until a model sets it)
+    surface: np.ndarray = None  # (N,) bool, the free-surface flags of the step
 
     def __post_init__(self):
         self.pos = np.ascontiguousarray(self.pos, np.float64)
@@ -40,6 +48,10 @@ class ParticleState:
             self.n_star = np.zeros(n)
         if self.p is None:
             self.p = np.zeros(n)
+        if self.density is None:
+            self.density = np.zeros(n)
+        if self.surface is None:
+            self.surface = np.zeros(n, np.bool_)
 
     @property
     def n(self) -> int:
@@ -59,3 +71,22 @@ class ParticleState:
         return cls(scene.pos.astype(np.float64).copy(), scene.vel.astype(np.float64).copy(),
                    scene.kind.astype(np.int8).copy(), scene.body.astype(np.int32).copy(),
                    bodies=list(scene.bodies))
+
+
+class StateView:
+    """A read-only attribute of a model that is the same-named attribute of one of its parts (``model.pos`` is
+    ``model.state.pos``, ``model.l0`` is ``model.method.l0``; ``name`` when the part calls it otherwise): the arrays
+    are the state's own, never copies."""
+
+    def __init__(self, part: str, name: str | None = None):
+        self.part = part
+        self.name = name
+
+    def __set_name__(self, owner, name):
+        if self.name is None:
+            self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        return getattr(getattr(obj, self.part), self.name)

@@ -14,23 +14,27 @@ import numpy as np
 
 
 class Timbers:
-    def __init__(self, bodies, model):
+    """The scene's timbers (``bodies``) on the particle ``state``: sets their particles' density sg rho (kg/m^3)
+    and moves them rigidly at every step (:meth:`update`)."""
+
+    def __init__(self, bodies, state, rho: float):
         self.bodies = bodies
-        self.model = model
+        self.state = state
         self.traps: list[tuple[float, list[int]]] = []
         for b in bodies:
-            model.rho_i[b.index] = b.sg * model.rho
+            state.density[b.index] = b.sg * rho
 
     def add_trap(self, time: float, numbers: list[int]):
         self.traps.append((time, [n - 1 for n in numbers]))
 
-    def update(self, dt: float) -> None:
-        m = self.model
+    def update(self, dt: float, t: float) -> None:
+        """The step from time t (s) to t + dt: scripted traps due by t + dt hold their timbers; each free timber
+        moves rigidly (eqs. 10-14)."""
         for t_trap, ids in self.traps:
-            if m.t + dt >= t_trap - 1e-12:
+            if t + dt >= t_trap - 1e-12:
                 for k in ids:
                     self.bodies[k].trapped = True
-        pos, vel = m.pos, m.vel
+        pos, vel = self.state.pos, self.state.vel
         for b in self.bodies:
             if b.held:  # a supplied timber not yet released
                 continue

@@ -83,17 +83,21 @@ def rigid_guard(pts: np.ndarray, x1: float, y1: float, z1: float, lid: bool, e: 
 
 
 class Timbers3D:
-    def __init__(self, bodies, model):
+    """The scene's 3-D timbers on the particle ``state``: their particles' density sg rho (kg/m^3), their rigid
+    motion at every step, kept inside the tank by ``faces`` = (x1, top, z1, lid, depth, boxes) (see
+    :func:`rigid_guard`; a channel: boxes only)."""
+
+    def __init__(self, bodies, state, rho: float, faces):
         self.bodies = bodies
-        self.model = model
+        self.state = state
+        self.faces = faces
         self.corrections = 0  # rigid guard moves (body-steps)
         for b in bodies:
-            model.rho_i[b.index] = b.sg * model.rho
+            state.density[b.index] = b.sg * rho
 
-    def update(self, dt: float) -> None:
-        m = self.model
-        pos, vel = m.pos, m.vel
-        x1, top, z1, lid, e, boxes = m.tank_faces
+    def update(self, dt: float, t: float = 0.0) -> None:
+        pos, vel = self.state.pos, self.state.vel
+        x1, top, z1, lid, e, boxes = self.faces
         for b in self.bodies:
             idx = b.index
             r = b.q0 @ quat_matrix(b.quat).T

@@ -16,25 +16,25 @@ class Inflow:
     than the interaction reach are left out of the neighbour search (they cannot touch any fluid).
     """
 
-    def __init__(self, spec, model):
-        self.model = model
+    def __init__(self, spec, state):
+        self.state = state
         self.x = spec["x"]
         self.u = spec["u"]
         self.h = spec["h"]
         self.reach = spec["reach"]
-        self.block = np.flatnonzero(model.kind == K.INFLOW)
+        self.block = np.flatnonzero(state.kind == K.INFLOW)
         self.converted = 0  # particles turned into fluid since the start
 
     def active_mask(self, margin: float = 0.0) -> np.ndarray:
         """False for the block particles farther upstream than the reach (plus ``margin``, m)."""
-        m = self.model
+        m = self.state
         a = np.ones(m.n, bool)
         blk = self.block
         a[blk] = m.pos[blk, 0] > self.x - self.reach - margin
         return a
 
     def advance(self, dt: float) -> None:
-        m = self.model
+        m = self.state
         blk = self.block
         if blk.size == 0:
             return
@@ -54,10 +54,11 @@ class Outflow:
     tank past the weir: ``scene.outflow.removal``) are marked REMOVED (never dropped) and leave every kernel. A
     particle leaving the box anywhere else (through the bed, upstream, or far above) did not pass an outflow: it
     is reported in ``escaped`` and the run stops with a diagnosis; with ``remove_escapes`` a fluid particle above
-    the box's top (a splash) is marked REMOVED as well and counted in the model's ``n_escaped`` instead."""
+    the box's top (a splash) is marked REMOVED as well: :meth:`remove` returns how many, which the model counts in
+    its ``n_escaped`` instead."""
 
-    def __init__(self, bounds, model, x_remove=None, remove_escapes=False, drop=None):
-        self.model = model
+    def __init__(self, bounds, state, x_remove=None, remove_escapes=False, drop=None):
+        self.state = state
         self.bounds = bounds
         self.x_remove = bounds[1] if x_remove is None else min(x_remove, bounds[1])
         # (x, y): what is past x and below y has passed the outflow too (a 3-D channel's weir without its tank)
@@ -67,10 +68,11 @@ class Outflow:
         self.remove_escapes = remove_escapes
         self.splashed = np.zeros(0, np.int64)  # the fluid particles escaped at the last removal
 
-    def remove(self, vstar=None) -> None:
+    def remove(self, vstar=None) -> int:
         """Mark the particles past the outflow removed (velocity, predicted velocity ``vstar`` if given, and
-        pressure set to 0)."""
-        m = self.model
+        pressure set to 0); returns the number of splashed fluid particles removed (``remove_escapes``)."""
+        m = self.state
+        splashed = 0
         x0, _, y0, y1 = self.bounds
         p = m.pos
         live = (m.kind == K.FLUID) | (m.kind == K.TIMBER)  # walls past a line in the tank stay
@@ -95,10 +97,11 @@ class Outflow:
                 if vstar is not None:
                     vstar[ids] = 0.0
                 m.p[ids] = 0.0
-                m.n_escaped += int(ids.size)
+                splashed = int(ids.size)
                 self.splashed = ids
                 out &= ~splash
         self.escaped = np.flatnonzero(out)
+        return splashed
 
 
 class BedResistance:
@@ -113,24 +116,25 @@ class BedResistance:
     A laminar MPS flow cannot carry a near-bed shear up through the depth, so the stress is spread directly.
     """
 
-    def __init__(self, spec, model):
-        self.model = model
+    def __init__(self, spec, state, g, l0: float):
+        self.state = state
+        self.l0 = l0
         self.x0, self.x1 = spec["x0"], spec["x1"]
         self.n = spec["n"]
         self.bin = spec["bin"]
         self.min_depth = spec["min_depth"]
         self.nbins = max(int(np.ceil((self.x1 - self.x0) / self.bin)), 1)
-        self.g = float(np.hypot(model.g[0], model.g[1]))  # (3-D: g[2] = 0)
+        self.g = float(np.hypot(g[0], g[1]))  # (3-D: g[2] = 0)
         self.width = spec.get("width")  # 3-D: the channel's width (a column is a bin across the whole width)
 
     def depth(self) -> tuple[np.ndarray, np.ndarray]:
-        m = self.model
+        m = self.state
         fl = np.flatnonzero((m.kind == K.FLUID) & (m.pos[:, 0] >= self.x0) & (m.pos[:, 0] < self.x1))
         b = ((m.pos[fl, 0] - self.x0) / self.bin).astype(np.int64)
         cnt = np.bincount(b, minlength=self.nbins)[: self.nbins]
         if self.width is None:
-            return fl, b, cnt * m.l0 ** 2 / self.bin
-        return fl, b, cnt * m.l0 ** 3 / (self.bin * self.width)
+            return fl, b, cnt * self.l0 ** 2 / self.bin
+        return fl, b, cnt * self.l0 ** 3 / (self.bin * self.width)
 
     def apply(self, vstar: np.ndarray, dt: float) -> None:
         fl, b, h = self.depth()
@@ -149,11 +153,11 @@ class WallGuard:
     wall. Inside a wall only dummy particles surround it, which exert no pressure, so without this it would
     sink through the wall. ``corrections`` counts the particles put back."""
 
-    def __init__(self, rects, model, depth: float = 0.25):
-        self.model = model
+    def __init__(self, rects, state, l0: float, depth: float = 0.25):
+        self.state = state
         # a particle counts as inside once it is more than depth * l0 past a face (closer than 0.25 l0 to the
         # first wall layer); ordinary impacts that bring fluid a little nearer than 0.5 l0 are left to pressure
-        e = depth * model.l0
+        e = depth * l0
         r = np.array(rects, float).reshape(-1, 4)
         self.rects = r + np.array([e, -e, e, -e])
         self.corrections = 0
@@ -162,7 +166,7 @@ class WallGuard:
         return (p[:, 0] > r[0]) & (p[:, 0] < r[1]) & (p[:, 1] > r[2]) & (p[:, 1] < r[3])
 
     def apply(self) -> None:
-        m = self.model
+        m = self.state
         if not any_inside(m.pos, m.kind, self.rects):  # the usual case, found in one compiled pass
             return
         fl = np.flatnonzero(m.kind == K.FLUID)
@@ -206,17 +210,17 @@ class PolygonGuard:
     ``depth`` l0 inside a polygon is put back on the nearest point of its boundary and loses its velocity into
     the solid (the outward normal of that edge)."""
 
-    def __init__(self, polygons, model, depth: float = 0.25):
-        self.model = model
+    def __init__(self, polygons, state, l0: float, depth: float = 0.25):
+        self.state = state
         self.polys = [np.asarray(s.vertices, float) for s in polygons]
         self.boxes = [(v[:, 0].min(), v[:, 0].max(), v[:, 1].min(), v[:, 1].max()) for v in self.polys]
-        self.depth = depth * model.l0
+        self.depth = depth * l0
         self.corrections = 0
 
     def apply(self) -> None:
         from ..scene import geometry as geo
 
-        m = self.model
+        m = self.state
         p = m.pos
         for v, (x0, x1, y0, y1) in zip(self.polys, self.boxes, strict=True):
             cand = np.flatnonzero((m.kind == K.FLUID) & (p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0)

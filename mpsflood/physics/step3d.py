@@ -4,9 +4,9 @@ explicit viscosity + gravity -> collision -> number density n* and free surface 
 (PyAMG hierarchy, compiled CG: :class:`~mpsflood.physics.pressure.PressureSolver`) -> pressure gradient correction
 -> particles over the top of an open tank removed.
 
-The 2-D :class:`~mpsflood.physics.step.Model` is left as it is (its kernels are two-dimensional and its results
-are pinned bit for bit); this model runs on a :class:`~mpsflood.state.ParticleState` of (N, 3) arrays with the
-3-D kernels of :mod:`mpsflood.kernels.mps3d` and :mod:`mpsflood.kernels.neighbours3d`, and the 2-D module's
+It shares :class:`~mpsflood.physics.base.ModelBase` with the 2-D :class:`~mpsflood.physics.step.Model` (the
+state, the constants, the solver's bookkeeping) and has its own recipe: it runs on a
+:class:`~mpsflood.state.ParticleState` of (N, 3) arrays with the 3-D kernels of :mod:`mpsflood.kernels.mps3d` and :mod:`mpsflood.kernels.neighbours3d`, and the 2-D module's
 kernels where they read no coordinates. The options 3-D does not support are refused by the config
 (:func:`mpsflood.scene.tank3d.check_3d`).
 """
@@ -21,18 +21,12 @@ from .. import kinds as K
 from ..kernels import mps as km
 from ..kernels import mps3d as k3
 from ..kernels.neighbours3d import VerletList3D
-from ..state import ParticleState
+from . import schemes
 from .amg import csr_unsorted
+from .base import ModelBase
 from .boundaries import BedResistance, Inflow, Outflow
-from .pressure import PPEAssembler, PressureSolver
-from .step import PhaseTimer, sound_speed, water_depth
+from .pressure import PPEAssembler
 from .turbulence import Smagorinsky
-
-
-def lattice_constants(kernel, l0):
-    """(n0 number density, n0 Laplacian, lambda m^2, n0 gradient, neighbour count) on the cubic lattice."""
-    n0n, n0l, lam, n0g, cnt = k3.lattice_constants3d(kernel.re_n, kernel.re_lap, kernel.re_grad)
-    return n0n, n0l, lam * l0 * l0, n0g, cnt
 
 
 class PPEAssembler3D(PPEAssembler):
@@ -60,101 +54,42 @@ class PPEAssembler3D(PPEAssembler):
         return csr_unsorted(data, indices, indptr, (nrow, nrow)), b, x0
 
 
-class Model3D:
-    """The 3-D particle state plus the method's constants; ``step(dt)`` advances it. The interface the run loop
-    uses is the 2-D Model's (pos, vel, kind, p, n_star, t, steps, stable_dt, step, timers, reset_caches)."""
-
-    dim = 3
+class Model3D(ModelBase):
+    """The 3-D particle state plus the method's constants (:class:`~mpsflood.physics.base.ModelBase`);
+    ``step(dt)`` advances it. The interface the run loop uses is the 2-D Model's."""
 
     def __init__(self, cfg, scene):
-        self.cfg = cfg
-        l0 = cfg.particles.l0
-        self.l0 = l0
-        k = cfg.kernel
-        self.re_n, self.re_grad, self.re_lap = k.re_n * l0, k.re_grad * l0, k.re_lap * l0
-        self.n0, self.n0_lap, self.lam, self.n0_grad, self.count0 = lattice_constants(k, l0)
-        ph = cfg.physics
-        self.rho = ph.rho
-        self.nu = ph.nu
-        from ..scene import gravity_vector
-
-        gx, gy = gravity_vector(ph.g, ph.slope)
-        self.g = (gx, gy, 0.0)
-        self.state = ParticleState.from_scene(scene)
-        st = self.state
-        self.pos, self.vel, self.kind, self.body = st.pos, st.vel, st.kind, st.body
-        self.p, self.n_star = st.p, st.n_star
+        super().__init__(cfg, scene, 3)
+        st, me = self.state, self.method
         n = st.n
-        self.n = n
-        self.scene = scene
+        l0 = me.l0
+        info = scene.info
+        pr = cfg.pressure
         self.count = np.zeros(n, np.int64)
-        self.surface = np.zeros(n, np.bool_)
         self.idx = np.full(n, -1, np.int64)
-        self.rho_i = np.full(n, self.rho)
-        self.timbers = None
-        if scene.bodies:  # rigid timbers: their density sigma in the correction and the collisions
-            from .bodies3d import Timbers3D
-
-            self.timbers = Timbers3D(scene.bodies, self)
-        self._inv_rho = 1.0 / self.rho_i
         self._vstar = st.vector()
         self._dv = st.vector()
         self._dx = st.vector()
-        self.n_k = np.zeros(n)
-        self.div = np.zeros(n)
-        self.t = 0.0
-        self.steps = 0
-        self.timers = PhaseTimer()
-        pr = cfg.pressure
-        self.solver = PressureSolver(pr.solver, pr.tol, pr.maxiter, pr.amg_reuse, pr.amg_theta,
-                                     pr.amg_interpolation, pr.amg_smoother, pr.amg_jacobi_omega)
-        self.last_iters = 0
-        self.last_residual = 0.0
-        self.last_converged = True
-        self.last_matrix = None
-        self.nlist = VerletList3D(max(self.re_n, self.re_grad, self.re_lap), k.skin * l0)
+        self.nlist = VerletList3D(max(me.re_n, me.re_grad, me.re_lap), cfg.kernel.skin * l0)
         # the open channel's parts (scene.type = "channel": mpsflood.scene.channel3d), the 2-D model's own classes
-        info = scene.info
         self.channel = bool(info.get("channel3d", False))
         self.supply = None
         self._escaped = 0  # channel: fluid removed after a splash out of the domain (escapes.action = 'remove')
-        self.inflow = Inflow(scene.inflow, self) if scene.inflow else None
+        self.inflow = Inflow(scene.inflow, st) if scene.inflow else None
         self._inflow_margin = 1.0  # m: soluble-wall particles numbered ahead of their activation (as 2-D)
         # a channel without the tank: what falls past the weir below the bed's underside leaves through the outflow
-        self.outflow = (Outflow(scene.bounds, self, info.get("x_remove"), cfg.escapes.action == "remove",
+        self.outflow = (Outflow(scene.bounds, st, info.get("x_remove"), cfg.escapes.action == "remove",
                                 drop=info.get("drop")) if self.channel else None)
-        self.friction = BedResistance(scene.friction, self) if scene.friction else None
-        d = self.dim
-        self._visc_coef = 2 * d * self.nu / (self.lam * self.n0_lap)
-        self._lap_a = 2 * d / (self.lam * self.n0_lap * self.rho)
-        self.sps = Smagorinsky(cfg.turbulence, self) if cfg.turbulence.model == "smagorinsky" else None
+        self.friction = BedResistance(scene.friction, st, me.g, l0) if scene.friction else None
+        self.sps = Smagorinsky(cfg.turbulence, me, n) if cfg.turbulence.model == "smagorinsky" else None
         self._fs_mode = {"number_density": 0, "neighbour_count": 1}[cfg.free_surface.criterion]
         self._centroid = np.zeros(n)  # unused by modes 0 and 1 (km.surface_flags' argument)
-        self._source = getattr(self, f"_source_{pr.source}")
-        self._kappa = pr.compressibility
-        self.sound_speed = sound_speed(cfg, scene.info)
-        if self.sound_speed > 0:
-            w = pr.relaxation if pr.source == "standard" else pr.mixed_gamma
-            self._kappa += w / (self.rho * self.sound_speed ** 2)
-        self.p_ref = 0.0
-        if self.sound_speed > 0 and pr.compression_reference == "mean":
-            self.p_ref = 0.5 * self.rho * abs(self.g[1]) * water_depth(scene.info)
-        self._src_shift = (self._kappa - pr.compressibility) * self.p_ref
+        self.source = schemes.sources_3d(me, st, pr)
         self._fixed_rows = pr.amg_reuse > 1
-        self._row = None
-        self._rows = None
-        self._numbered_at = -1
         self._unk = np.zeros(n, np.bool_)
         self._near = np.zeros(n, np.bool_)
         self._nd_rows = np.ones(n, np.bool_)
         self._ppe = PPEAssembler3D()
-        self._raw = np.zeros(n)
-        self._raw_prev = np.zeros(n)
-        self._guess = np.zeros(n)
-        self._history = 0
-        self._dt_prev = 1.0
-        self.ppe_unknowns = 0
-        self.n_active = 0
         self._active = None
         self._open_top = bool(info.get("open_top", False))
         self._side_top = info.get("side_top", math.inf)  # a channel: its side walls' top and width
@@ -172,6 +107,13 @@ class Model3D:
         else:
             self.tank_faces = (self._box[1], self._box[2], self._box[4], not self._open_top, self._guard_depth,
                                self._boxes)
+        self.timbers = None
+        if scene.bodies:  # rigid timbers: their density sigma in the correction and the collisions
+            from .bodies3d import Timbers3D
+
+            self.timbers = Timbers3D(scene.bodies, st, me.rho, self.tank_faces)
+        self._inv_rho = 1.0 / st.density
+        self.gradient = schemes.StandardGradient(me, st, pr, self._inv_rho, k3.pressure_gradient_standard3d)
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
@@ -183,25 +125,11 @@ class Model3D:
     def max_speed(self) -> float:
         return float(k3.max_speed3d(self.vel, self.kind))
 
-    def stable_dt(self) -> float:
-        """Largest dt allowed by Courant, gravity and viscous limits and the configured bounds (as 2-D)."""
-        t = self.cfg.time
-        u = self.max_speed()
-        dt = t.dt_max
-        if u > 0:
-            dt = min(dt, t.cfl * self.l0 / u)
-        gmag = math.sqrt(sum(g * g for g in self.g))
-        if gmag > 0:
-            dt = min(dt, t.gravity_number * math.sqrt(self.l0 / gmag))
-        if self.nu > 0:
-            dt = min(dt, 0.2 * self.l0 ** 2 / self.nu)
-        return dt
-
     def _neighbours(self):
         nl = self.nlist
         if not nl.valid(self.pos):
             if self.outflow is not None:
-                self.outflow.remove(self._vstar)
+                self._escaped += self.outflow.remove(self._vstar)
             self._active = self.active()
             self.n_active = int(np.count_nonzero(self._active))
             nl.build(self.pos, self._active, self._active & (self.kind != K.DUMMY))
@@ -243,14 +171,16 @@ class Model3D:
         pos, vel, kind = self.pos, self.vel, self.kind
         start, nbr = self._neighbours()
         tm.lap("neighbours")
-        if cfg.pressure.source == "mixed":
-            k3.number_density3d(pos, start, nbr, self.re_n, self._nd_rows, self.n_k, self.count)
+        source = self.source
+        if source.needs_nk:
+            k3.number_density3d(pos, start, nbr, self.re_n, self._nd_rows, source.n_k, self.count)
 
         # 1. explicit: viscosity and gravity
         gx, gy, gz = self.g
         vstar = self._vstar
         if self.sps is None:
-            k3.viscosity_gravity3d(pos, vel, kind, start, nbr, self.re_lap, self._visc_coef, gx, gy, gz, dt, vstar)
+            k3.viscosity_gravity3d(pos, vel, kind, start, nbr, self.re_lap, self.method.visc_coef, gx, gy, gz, dt,
+                                   vstar)
         else:  # plus the SPS eddy viscosity (turbulence.model = "smagorinsky")
             self.sps.explicit(pos, vel, kind, start, nbr, self.g, dt, vstar)
         if self.friction is not None:  # Manning bed resistance (a channel)
@@ -283,35 +213,26 @@ class Model3D:
         else:
             km.number_rows(unk, self.idx)
             row_of, rows = self.idx, np.flatnonzero(unk)
-        diag_add = self._kappa / dt ** 2
-        src = self._source(pos, vstar, kind, start, nbr, dt)
-        if self._src_shift:
-            src += self._src_shift / dt ** 2
-        A, b, x0 = self._ppe.assemble(pos, kind, row_of, rows, unk, start, nbr, self.re_lap, self._lap_a,
-                                      diag_add, self._lap_a * self.n0_lap + diag_add, src, self._warm_start(dt))
+        co = self.compressibility
+        lap_a = self.method.lap_a
+        diag_add = co.kappa / dt ** 2
+        src = source(pos, vstar, kind, start, nbr, dt)
+        if co.src_shift:
+            src += co.src_shift / dt ** 2
+        A, b, x0 = self._ppe.assemble(pos, kind, row_of, rows, unk, start, nbr, self.re_lap, lap_a,
+                                      diag_add, lap_a * self.n0_lap + diag_add, src, self._warm_start(dt))
         tm.lap("assembly")
-        s0, v0 = self.solver.setup_time, self.solver.solve_time
-        x, its, res, ok = self.solver.solve(A, b, x0, self._ppe.diagonal)
-        self.last_matrix = A
-        self._raw, self._raw_prev = self._raw_prev, self._raw
-        km.scatter_pressure(rows, unk, x, cfg.pressure.clamp_negative, self.p, self._raw)
-        self._history = min(self._history + 1, 2)
-        self._dt_prev = dt
-        self.last_iters, self.last_residual, self.last_converged = its, res, ok
-        self.ppe_unknowns = m
-        tm.total["amg_setup"] += self.solver.setup_time - s0
-        tm.total["solve"] += self.solver.solve_time - v0
+        self._solve(A, b, x0, rows, unk, m, dt)
         tm.start()
 
         # 5. pressure gradient correction (Gotoh et al. (2002) eq. 3)
-        k3.pressure_gradient_standard3d(pos, kind, self.p, start, nbr, self.re_grad, self.dim / self.n0_grad, dt,
-                                        self._inv_rho, self._dv)
+        self.gradient(start, nbr, dt, self._dv)
         k3.apply_correction3d(pos, vel, vstar, self._dv, dt)
         tm.lap("correction")
 
         # 6. rigid timbers (Gotoh et al. (2002) eqs. 10-14 in 3-D)
         if self.timbers is not None:
-            self.timbers.update(dt)
+            self.timbers.update(dt, self.t)
             tm.lap("bodies")
 
         # 7. walls: fluid that tunnelled into a wall or box is put back; over the top of an open tank, removed;
@@ -363,29 +284,6 @@ class Model3D:
     def n_removed(self) -> int:
         """Particles removed: over the walls of an open tank, or at a channel's outflow."""
         return self.outflow.removed if self.outflow is not None else self.removed
-
-    def _warm_start(self, dt):
-        if self._history < 2:
-            return self.p
-        km.extrapolate(self._raw, self._raw_prev, dt / self._dt_prev, self._guess)
-        return self._guess
-
-    # --- pressure sources ------------------------------------------------------------------------------------
-    def _source_standard(self, pos, vstar, kind, start, nbr, dt):
-        """Seed eq. 8 with relaxation: gamma / dt^2 (n* - n0) / n0."""
-        return self.cfg.pressure.relaxation / dt ** 2 * (self.n_star - self.n0) / self.n0
-
-    def _source_mixed(self, pos, vstar, kind, start, nbr, dt):
-        """Tanaka & Masunaga (2010): -(div u*) / dt + gamma / dt^2 (n^k - n0) / n0."""
-        k3.divergence3d(pos, vstar, kind, start, nbr, self.re_n, self.dim / self.n0, self.div)
-        g = self.cfg.pressure.mixed_gamma
-        return -self.div / dt + g / dt ** 2 * (self.n_k - self.n0) / self.n0
-
-    def reset_caches(self) -> None:
-        self.nlist.invalidate()
-        self.solver.reset()
-        self._row = None
-        self._history = 0
 
     def restore(self, ck: dict) -> None:  # pragma: no cover - the 3-D writer keeps no checkpoint yet
         raise NotImplementedError("3-D runs cannot be resumed yet")

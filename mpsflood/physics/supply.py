@@ -25,9 +25,13 @@ CLEAR = 0.8  # l0: fluid closer than this to a released timber's particle is dis
 
 
 class Supply:
-    def __init__(self, schedule, model, shapes):
-        """``schedule``: [(time, body number)] in release order; ``shapes``: the Drawn of each, same order."""
-        self.model = model
+    def __init__(self, schedule, state, l0: float, shapes, on_release=None):
+        """``schedule``: [(time, body number)] in release order, numbers into ``state.bodies``; ``shapes``: the
+        Drawn of each, same order; ``on_release``: called after a step that released a timber (the model's
+        neighbour list is invalid then)."""
+        self.state = state
+        self.l0 = l0
+        self.on_release = on_release
         self.times = np.array([t for t, _ in schedule], float)
         self.numbers = [k for _, k in schedule]
         self.shapes = list(shapes)
@@ -36,45 +40,45 @@ class Supply:
 
     def advance(self, t: float) -> None:
         """Release every timber due by time ``t`` (s) whose footprint is free of other timbers."""
-        m = self.model
         released = False
         while self.next < len(self.times) and self.times[self.next] <= t + 1e-9:
             j = self.next
-            b = m.timbers.bodies[self.numbers[j]]
+            b = self.state.bodies[self.numbers[j]]
             if self._blocked(b, self.shapes[j]):
                 break
             self._release(b, self.shapes[j])
             self.next += 1
             released = True
-        if released:
-            m.nlist.invalidate()
+        if released and self.on_release is not None:
+            self.on_release()
 
     def _near(self, b, d, kinds, grow):
         from ..scene.supply import footprint
 
-        m = self.model
+        m = self.state
         cand = np.flatnonzero(np.isin(m.kind, kinds))
         if cand.size == 0:
             return cand
         return cand[footprint(m.pos[cand], d, b.centre, b.angle, grow)]
 
     def _blocked(self, b, d) -> bool:
-        return self._near(b, d, [K.TIMBER], self.model.l0).size > 0
+        return self._near(b, d, [K.TIMBER], self.l0).size > 0
 
     def _release(self, b, d) -> None:
-        m = self.model
+        m = self.state
+        l0 = self.l0
         idx = b.index
         c, s = np.cos(b.angle), np.sin(b.angle)
         q = b.q0 @ np.array([[c, s], [-s, c]])
         tp = b.centre + q
         # the fluid in the footprint, and any closer than CLEAR l0 to a timber particle
-        cand = self._near(b, d, [K.FLUID], 2 * m.l0)
+        cand = self._near(b, d, [K.FLUID], 2 * l0)
         if cand.size:
             inside = _footprint(m.pos[cand], d, b)
             from scipy.spatial import cKDTree
 
-            dmin, _ = cKDTree(tp).query(m.pos[cand], distance_upper_bound=CLEAR * m.l0)
-            gone = cand[inside | (dmin < CLEAR * m.l0)]
+            dmin, _ = cKDTree(tp).query(m.pos[cand], distance_upper_bound=CLEAR * l0)
+            gone = cand[inside | (dmin < CLEAR * l0)]
             m.kind[gone] = K.REMOVED
             m.vel[gone] = 0.0
             m.p[gone] = 0.0
@@ -89,10 +93,10 @@ class Supply:
     def restore(self, state) -> None:
         """Set the supply's state after a checkpoint has restored the particle kinds: the timbers released are
         those no longer DORMANT (releases go in order); ``state`` = (displaced, released)."""
-        m = self.model
-        held = [bool(m.kind[m.timbers.bodies[k].index[0]] == K.DORMANT) for k in self.numbers]
+        m = self.state
+        held = [bool(m.kind[m.bodies[k].index[0]] == K.DORMANT) for k in self.numbers]
         for k, h in zip(self.numbers, held, strict=True):
-            m.timbers.bodies[k].held = h
+            m.bodies[k].held = h
         self.next = held.index(True) if True in held else len(held)
         self.displaced = int(state[0])
 

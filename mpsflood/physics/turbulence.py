@@ -24,20 +24,22 @@ class Smagorinsky:
     largest value.
     """
 
-    def __init__(self, cfg, model):
+    def __init__(self, cfg, method, n: int):
+        """``cfg``: the ``[turbulence]`` table; ``method``: the run's :class:`~mpsflood.physics.method.Method`;
+        ``n``: the number of particles."""
         self.cs = cfg.cs
-        self.l0 = model.l0
-        self.nu = model.nu
-        self.dim = model.dim
-        self.c2 = (cfg.cs * model.l0) ** 2
-        self.nu_t = np.zeros(model.n)
-        self._grad_coef = model.dim / model.n0_grad
-        self._lap_coef = 2 * model.dim / (model.lam * model.n0_lap)
-        self._re_grad = model.re_grad
-        self._re_lap = model.re_lap
+        self.l0 = method.l0
+        self.nu = method.nu
+        self.dim = method.dim
+        self.c2 = (cfg.cs * method.l0) ** 2
+        self.nu_t = np.zeros(n)
+        self._grad_coef = method.dim / method.n0_grad
+        self._lap_coef = 2 * method.dim / (method.lam * method.n0_lap)
+        self._re_grad = method.re_grad
+        self._re_lap = method.re_lap
         self.max_nu_t = 0.0
         self.capped = 0
-        if model.dim == 3:
+        if method.dim == 3:
             self._eddy, self._explicit = k3.sps_eddy_viscosity3d, k3.viscosity_gravity_sps3d
         else:
             self._eddy, self._explicit = km.sps_eddy_viscosity, km.viscosity_gravity_sps
