@@ -15,6 +15,7 @@ nav:
   - Ensembles: ensembles.md
   - Three dimensions: three_d.md
   - The model: model.md
+  - The code: code.md
   - Validation: validation.md
   - Performance: performance.md
   - Config reference: reference/config.md

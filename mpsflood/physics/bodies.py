@@ -19,7 +19,7 @@ class Timbers:
 
     def __init__(self, bodies, state, rho: float):
         self.bodies = bodies
-        self.state = state
+        self.particles = state
         self.traps: list[tuple[float, list[int]]] = []
         for b in bodies:
             state.density[b.index] = b.sg * rho
@@ -34,7 +34,7 @@ class Timbers:
             if t + dt >= t_trap - 1e-12:
                 for k in ids:
                     self.bodies[k].trapped = True
-        pos, vel = self.state.pos, self.state.vel
+        pos, vel = self.particles.pos, self.particles.vel
         for b in self.bodies:
             if b.held:  # a supplied timber not yet released
                 continue

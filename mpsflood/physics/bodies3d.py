@@ -89,14 +89,14 @@ class Timbers3D:
 
     def __init__(self, bodies, state, rho: float, faces):
         self.bodies = bodies
-        self.state = state
+        self.particles = state
         self.faces = faces
         self.corrections = 0  # rigid guard moves (body-steps)
         for b in bodies:
             state.density[b.index] = b.sg * rho
 
     def update(self, dt: float, t: float = 0.0) -> None:
-        pos, vel = self.state.pos, self.state.vel
+        pos, vel = self.particles.pos, self.particles.vel
         x1, top, z1, lid, e, boxes = self.faces
         for b in self.bodies:
             idx = b.index

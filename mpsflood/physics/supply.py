@@ -29,7 +29,7 @@ class Supply:
         """``schedule``: [(time, body number)] in release order, numbers into ``state.bodies``; ``shapes``: the
         Drawn of each, same order; ``on_release``: called after a step that released a timber (the model's
         neighbour list is invalid then)."""
-        self.state = state
+        self.particles = state
         self.l0 = l0
         self.on_release = on_release
         self.times = np.array([t for t, _ in schedule], float)
@@ -43,7 +43,7 @@ class Supply:
         released = False
         while self.next < len(self.times) and self.times[self.next] <= t + 1e-9:
             j = self.next
-            b = self.state.bodies[self.numbers[j]]
+            b = self.particles.bodies[self.numbers[j]]
             if self._blocked(b, self.shapes[j]):
                 break
             self._release(b, self.shapes[j])
@@ -55,7 +55,7 @@ class Supply:
     def _near(self, b, d, kinds, grow):
         from ..scene.supply import footprint
 
-        m = self.state
+        m = self.particles
         cand = np.flatnonzero(np.isin(m.kind, kinds))
         if cand.size == 0:
             return cand
@@ -65,7 +65,7 @@ class Supply:
         return self._near(b, d, [K.TIMBER], self.l0).size > 0
 
     def _release(self, b, d) -> None:
-        m = self.state
+        m = self.particles
         l0 = self.l0
         idx = b.index
         c, s = np.cos(b.angle), np.sin(b.angle)
@@ -93,7 +93,7 @@ class Supply:
     def restore(self, state) -> None:
         """Set the supply's state after a checkpoint has restored the particle kinds: the timbers released are
         those no longer DORMANT (releases go in order); ``state`` = (displaced, released)."""
-        m = self.state
+        m = self.particles
         held = [bool(m.kind[m.bodies[k].index[0]] == K.DORMANT) for k in self.numbers]
         for k, h in zip(self.numbers, held, strict=True):
             m.bodies[k].held = h
