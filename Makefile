@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: install test test-all check-wheel bench bench-full lint setup-run run-main regen-reference docs docs-ref clean
+.PHONY: install test test-long test-all check-wheel bench bench-full lint setup-run run-main regen-reference docs docs-ref clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -16,7 +16,12 @@ install: $(BIN)/python
 # the fast tier in one worker process per core (pytest-xdist; TEST_WORKERS=0 runs them in this process)
 TEST_WORKERS ?= auto
 test: install
-	$(BIN)/python -m pytest -q -m "not slow" -n $(TEST_WORKERS) --durations=15 tests
+	$(BIN)/python -m pytest -q -m "not slow and not long" -n $(TEST_WORKERS) --durations=15 tests
+
+# the physics checks of half a minute or more (uniform flow, the 3-D still tank, piers, the 3-D ensemble, the
+# bench's smoke slice); CI runs them after make test
+test-long: install
+	$(BIN)/python -m pytest -q -m "long" -n $(TEST_WORKERS) --durations=10 tests
 
 # the wheel installed into a fresh venv outside the checkout, used from an empty folder (.ci/check_wheel)
 check-wheel: install

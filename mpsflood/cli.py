@@ -309,9 +309,12 @@ def export(path, outdir, fmt, times, every, progress):
 @click.option("--span", default=None, help="t0,t1: only the records in this span (s)")
 @click.option("--every", default=1, show_default=True, type=int, help="every N-th record")
 @click.option("--size", default=None, help="WIDTHxHEIGHT in pixels (default 960 wide, height from the view)")
+@click.option("--view", default="side", show_default=True,
+              help="side (x-y) or, for a 3-D run, plan (x-z, from above)")
 @click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
-def animate(path, output, colour, window, fps, span, every, size, progress):
-    """Animate a run's particles into a GIF or an MP4 (timbers outlined, the deck drawn, time stamp, colour bar)."""
+def animate(path, output, colour, window, fps, span, every, size, view, progress):
+    """Animate a run's particles into a GIF or an MP4 (timbers outlined, the deck drawn, time stamp, colour bar);
+    a 3-D run from the side or from above (--view plan)."""
     _need("matplotlib", "animate", "matplotlib")
     if output.lower().endswith(".mp4"):
         _need("imageio_ffmpeg", "animate to .mp4", "imageio-ffmpeg")
@@ -337,7 +340,7 @@ def animate(path, output, colour, window, fps, span, every, size, progress):
                 progress = sys.stderr.isatty()
             with _progress_bar(len(ks), f"animate {len(ks)} frames", progress) as bar:
                 res = do_animate(run, output, colour, win, fps, ks, wh,
-                                 progress=bar.update if bar is not None else None)
+                                 progress=bar.update if bar is not None else None, view=view)
         except RunFileError as e:
             _fail(str(e))
     size_mb = Path(res["path"]).stat().st_size / 1e6

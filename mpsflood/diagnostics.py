@@ -7,8 +7,10 @@ import numpy as np
 from . import kinds as K
 
 
-def depth_profile(pos, kind, stations, dx, l0, with_timbers=False):
-    """Water depth normal to the bed at each station (m): fluid area in [x - dx/2, x + dx/2) over dx.
+def depth_profile(pos, kind, stations, dx, l0, with_timbers=False, width=None):
+    """Water depth normal to the bed at each station (m): fluid area in [x - dx/2, x + dx/2) over dx; in 3-D
+    (``width``, m, the channel's) the fluid volume over the bin's bed area dx width: the depth averaged over the
+    width.
 
     The area form is robust to spray (a few airborne particles barely change it) and counts every layer of
     water in the column, over a bridge deck included. Where a timber floats, the water depth dips by the
@@ -18,6 +20,8 @@ def depth_profile(pos, kind, stations, dx, l0, with_timbers=False):
     x = pos[fl, 0]
     edges = np.concatenate([stations - 0.5 * dx, [stations[-1] + 0.5 * dx]])
     cnt, _ = np.histogram(x, bins=edges)
+    if width is not None:
+        return cnt * l0 ** 3 / (dx * width)
     return cnt * l0 * l0 / dx
 
 
@@ -70,12 +74,15 @@ def surge_front(pos, kind, l0, y_max=None):
     return float(xs[0, 0] + 0.5 * l0)
 
 
-def discharge(pos, vel, kind, x0, x1, l0, y0=-np.inf, y1=np.inf):
+def discharge(pos, vel, kind, x0, x1, l0, y0=-np.inf, y1=np.inf, width=None):
     """Discharge per metre width (m^2/s) through the column x0 <= x < x1, y0 <= y < y1.
 
-    The fluid momentum in the column over its width: q = sum_i u_i l0^2 / (x1 - x0).
+    The fluid momentum in the column over its width: q = sum_i u_i l0^2 / (x1 - x0); in 3-D (``width``, m, the
+    channel's) q = sum_i u_i l0^3 / ((x1 - x0) width), the discharge through the section over the width.
     """
     sel = (kind == K.FLUID) & (pos[:, 0] >= x0) & (pos[:, 0] < x1) & (pos[:, 1] >= y0) & (pos[:, 1] < y1)
+    if width is not None:
+        return float(vel[sel, 0].sum() * l0 ** 3 / ((x1 - x0) * width))
     return float(vel[sel, 0].sum() * l0 * l0 / (x1 - x0))
 
 

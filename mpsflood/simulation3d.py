@@ -73,6 +73,26 @@ class Probes:
         return t, v
 
 
+def channel_series(m, scene, station_dx) -> dict:
+    """A 3-D channel's record series, as the 2-D channel's but over the width W: ``depth`` at the stations (the
+    fluid volume per station bin over its bed area, the width-mean depth, m), ``discharge_in`` 0.5-1.5 m below
+    the inflow line, ``discharge_under`` and ``discharge_over`` the deck at its middle (1 m column), each the
+    section's discharge over W (m^2/s)."""
+    from . import diagnostics as dg
+
+    W = scene.info["width"]
+    rec = {"depth": dg.depth_profile(m.pos, m.kind, scene.stations, station_dx, m.l0, width=W)}
+    if m.inflow is not None:
+        rec["discharge_in"] = dg.discharge(m.pos, m.vel, m.kind, m.inflow.x + 0.5, m.inflow.x + 1.5, m.l0, width=W)
+    br = scene.info.get("bridge")
+    if br is not None:
+        x0, x1, y0, y1 = br
+        xm = 0.5 * (x0 + x1)
+        rec["discharge_under"] = dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y1=y0, width=W)
+        rec["discharge_over"] = dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y0=y1, width=W)
+    return rec
+
+
 class Simulation3D(Simulation2D):
     def __init__(self, cfg, progress: bool = False, log=None):
         from .physics.step3d import Model3D
@@ -95,6 +115,8 @@ class Simulation3D(Simulation2D):
         rec = self.particle_record()
         rec["n_removed"] = m.n_removed
         rec["n_escaped"] = m.n_escaped  # a tank: those over its walls (= n_removed); a channel: over a side wall
+        if self.scene.info.get("channel3d"):
+            rec.update(channel_series(m, self.scene, self.station_dx))
         parts = self.scene.info.get("force_parts")
         if parts:  # a 3-D channel's deck and piers
             from .scene.channel3d import part_forces

@@ -269,6 +269,7 @@ z = 0.1
     assert "fluid 500" in text and "probes      2 (bottom, level)" in text
 
 
+@pytest.mark.long
 def test_still_tank_3d_keeps_hydrostatic_pressure():
     """configs/hydrostatic_3d.toml (water 0.4 x 0.4 m, 0.2 m deep: 20 x 20 x 10 particles; the mixed source with
     the weakly compressible PPE) over 2 s, the issue's targets: the 1-2 s mean pressure of the bottom wall row's

@@ -214,6 +214,7 @@ def float_log(sg, t_end, t_from, *overrides):
     return float(np.mean(drafts)), segment_draft(d, sg), max(tilts), sim
 
 
+@pytest.mark.long
 def test_round_log_floats_at_its_archimedes_draft_sg05():
     """A round log (0.16 m across, 0.32 m long, 832 particles at l0 = 0.02 m, configs/archimedes_3d.toml) at
     specific gravity 0.5, released at rest at its Archimedes draft: over 0.5-1.5 s its mean draft is the

@@ -9,6 +9,7 @@ from .test_cli import mpsflood
 
 
 @pytest.mark.smoke
+@pytest.mark.long
 def test_bench_smoke_writes_complete_finite_results(tmp_path):
     r = mpsflood("bench", "--smoke", "-o", str(tmp_path))
     assert r.returncode == 0, r.stderr[-3000:]
@@ -62,6 +63,7 @@ def test_bench_only_merges_sections_and_rejects_unknown(tmp_path):
 
 
 @pytest.mark.smoke
+@pytest.mark.long
 def test_bench_paper_cases_runs_only_when_named_and_counts_outcomes(tmp_path):
     """`--only paper_cases` (smoke: one sg05 member per pressure setting, to 0.5 s): every member completes and
     none shows an outcome yet, as it must: the nearest timber starts 8.7 m upstream of the deck and at the

@@ -310,6 +310,7 @@ def test_pvd_times_are_clean():
     assert round(0.30000000000000004, clean_digits([0.30000000000000004, 0.05])) == 0.3
 
 
+@pytest.mark.long
 def test_one_point_ensemble_plots_its_probabilities_as_bars(tmp_path):
     """An ensemble without a sweep: fragility.png shows P(jam), P(blocked), P(overtopped) with their intervals as
     bars (before: against a meaningless 'grid point' axis from -0.01 to 0.01), peaks.png its members."""

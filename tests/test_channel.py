@@ -14,6 +14,7 @@ from .helpers import run
 DATA = Path(__file__).parent / "data"
 
 
+@pytest.mark.long
 def test_uniform_approach_flow_without_timbers():
     """Bed resistance (Manning n = 0.051) holds the flow uniform: from 10 m below the inflow to the bridge,
     depth 1.0 +- 0.05 m and depth-mean velocity 3.6 +- 0.2 m/s at every 0.5 m station, for the whole run.

@@ -122,7 +122,11 @@ def test_3d_approach_flow_holds_manning_uniform_flow():
     """The soluble wall feeds 1.0 m at 3.6 m/s into the 3-D channel on the 1/30 slope with Manning n = 0.051:
     the flow stays uniform at Manning's U = h^(2/3) S^(1/2) / n = 3.58 m/s for h = 1 m. Over x = 4-8 m the
     depth (the fluid volume over the bed's area) stays within 3 % of 1.0 m and the mean velocity within 3 % of
-    Manning's at every record to 1.5 s (the 2-D channel: tests/test_channel.py)."""
+    Manning's at every record to 1.5 s (the 2-D channel: tests/test_channel.py). The records' discharge 0.5-1.5 m
+    below the inflow line, over the width, is on average the soluble wall's U h = 3.6 m^2/s within 3 % (as the 2-D
+    channel's; one record's is the count of about 100 particles in the 1 m slab, so it varies by several %)."""
+    from mpsflood.simulation3d import channel_series
+
     cfg = _cfg("", NARROW)
     sim = Simulation(cfg)
     m = sim.model
@@ -130,44 +134,62 @@ def test_3d_approach_flow_holds_manning_uniform_flow():
     u_manning = 1.0 ** (2 / 3) * math.sqrt(math.sin(math.atan(SLOPE))) / N_MANNING
     seen = []
 
-    def rec(_):
+    def rec(s):
         f = (m.kind == K.FLUID) & (m.pos[:, 0] > 4.0) & (m.pos[:, 0] < 8.0)
-        seen.append((m.t, f.sum() * l0 ** 3 / (4.0 * W), m.vel[f, 0].mean()))
+        seen.append((m.t, f.sum() * l0 ** 3 / (4.0 * W), m.vel[f, 0].mean(),
+                     channel_series(m, s.scene, s.station_dx)["discharge_in"]))
 
     sim.run(None, on_record=rec)
     assert seen[-1][0] == pytest.approx(1.5)
     assert m.n_removed > 0  # water left over the weir
-    for t, h, u in seen:
+    for t, h, u, _ in seen:
         assert abs(h - 1.0) < 0.03, (t, h)
         assert abs(u - u_manning) < 0.03 * u_manning, (t, u, u_manning)
+    q = [r[3] for r in seen[1:]]
+    assert abs(np.mean(q) / 3.6 - 1.0) < 0.03, q
 
 
 def _log_run(with_piers: bool):
-    """The log's (t, x, y, z, u) at each record, and its fate by the 3-D outcome detector (events3d)."""
+    """The log's (t, x, y, z, u) at each record, its fate by the 3-D outcome detector (events3d), and the
+    detector's outcomes."""
     from mpsflood.events import FATES
     from mpsflood.events3d import detect3d
+    from mpsflood.simulation3d import channel_series
 
     sim = Simulation(_cfg((PIERS if with_piers else "") + LOG, DECK + ["events.jam_duration=0.4"]))
-    xs = []
-    sim.run(None, on_record=lambda s: xs.append((s.model.t, *s.model.timbers.bodies[0].centre,
-                                                 s.model.timbers.bodies[0].vel[0])))
+    xs, flow = [], []
+
+    def rec(s):
+        b = s.model.timbers.bodies[0]
+        xs.append((s.model.t, *b.centre, b.vel[0]))
+        flow.append(channel_series(s.model, s.scene, s.station_dx))
+
+    sim.run(None, on_record=rec)
     a = np.array(xs)
-    out = detect3d(a[:, 0], a[:, 1:2], a[:, 2:3], a[:, 4:5], sim.cfg)
-    return a, FATES[out.fate[0]], out.jam
+    series = {k: np.array([f[k] for f in flow]) for k in flow[0]}
+    series["x_station"] = sim.scene.stations
+    out = detect3d(a[:, 0], a[:, 1:2], a[:, 2:3], a[:, 4:5], sim.cfg, flow=series)
+    return a, FATES[out.fate[0]], out
 
 
+@pytest.mark.long
 def test_two_piers_hold_a_log_across_the_flow_that_passes_without_them():
     """A round log 2.4 m long (diameter 0.6 m, specific gravity 0.7) arrives across the flow at two piers 0.4 m
     wide whose inner faces are 1.2 m apart. The flow alone holds it against their upstream faces (x = 6 m): from
     1.0 s on its centre stays within l0 / 2 of x = 6 - r + l0 / 2 (its outer particles, l0 / 2 inside its
     surface, at the faces) and it moves downstream at less than 0.1 m/s. The same log without the piers passes
     under the deck (its soffit 1.4 m above the bed): by 1.5 s it is past the deck's downstream end (7.2 m). The
-    outcome detector
-    (events3d, events.jam_duration = 0.4 s) calls the first a jam, the log held at the bridge, the second passed
-    under."""
-    held, fate_held, jam = _log_run(True)
-    free, fate_free, jam_free = _log_run(False)
+    outcome detector (events3d, events.jam_duration = 0.4 s) calls the first a jam, the log held at the bridge,
+    the second passed under. The held log and the piers raise the water upstream: the peak width-mean depth over
+    the 6 m upstream of the deck exceeds that of the free run by more than 0.05 m; yet the water still runs
+    beneath the floating log, so the section is not blocked (the discharge under the deck stays above half the
+    inflow's), and the deck, 0.8 m above the water, is not overtopped."""
+    held, fate_held, out = _log_run(True)
+    free, fate_free, out_free = _log_run(False)
+    jam, jam_free = out.jam, out_free.jam
     assert (fate_held, jam, fate_free, jam_free) == ("held_at_bridge", True, "passed_under", False)
+    assert out.peak_backwater > out_free.peak_backwater + 0.05, (out.peak_backwater, out_free.peak_backwater)
+    assert not (out.blocked or out.overtopped or out_free.blocked or out_free.overtopped)
     r, l0 = 0.3, 0.2
     late = held[held[:, 0] >= 1.0 - 1e-9]
     assert len(late) >= 2
@@ -234,6 +256,7 @@ def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face():
     assert abs(fx) < 0.03 * f_up, fx
 
 
+@pytest.mark.long
 def test_a_3d_ensemble_draws_the_log_across_and_every_member_is_held(tmp_path):
     """`mpsflood ensemble` on a 3-D config, unchanged: the log of the pier test drawn across the channel (its z
     uniform within +-0.1 m, so each end still overlaps a pier by at least 0.1 m), two members. Both complete and
@@ -262,3 +285,32 @@ def test_a_3d_ensemble_draws_the_log_across_and_every_member_is_held(tmp_path):
             zs.append(float(ds["timber_z"][0, 0]))
     assert len(zs) == 2
     assert abs(zs[0] - zs[1]) > 1e-6 and all(abs(z - 1.6) <= 0.1 + 1e-9 for z in zs), zs
+
+
+def test_3d_run_animates_from_the_side_and_from_above_with_the_log_in_view(tmp_path):
+    """`mpsflood animate` on a 3-D channel run: one frame per record at the asked size, from the side (x-y) and
+    from above (--view plan, x-z). The floating log (timber colour) is in view in both: from the side it is drawn
+    in front of the side walls, from above on top of the water it floats in (each frame holds at least the
+    pixels of a disk or a bar of the log's size)."""
+    from PIL import Image
+
+    from mpsflood.plotting.figures import KIND_COLOURS
+    from mpsflood.runner import run_to_file
+
+    from .test_cli import mpsflood
+
+    cfg = _cfg(LOG.replace("length = 2.4", "length = 0.4").replace("z = 1.6", "z = 0.4"),
+               NARROW + ["time.end=0.4", "time.output_interval=0.2"])
+    assert run_to_file(cfg, tmp_path / "log.nc").status == "completed"
+    rgb = np.array([int(KIND_COLOURS[K.TIMBER][i:i + 2], 16) for i in (1, 3, 5)])
+    for view in ("side", "plan"):
+        gif = tmp_path / f"{view}.gif"
+        r = mpsflood("animate", str(tmp_path / "log.nc"), "-o", str(gif), "--view", view, "--size", "640x240",
+                     "--no-progress")
+        assert r.returncode == 0, r.stderr
+        im = Image.open(gif)
+        assert im.n_frames == 3 and im.size == (640, 240)
+        for k in range(im.n_frames):
+            im.seek(k)
+            px = np.asarray(im.convert("RGB"), int)
+            assert np.count_nonzero(np.abs(px - rgb).max(axis=2) <= 24) > 30, (view, k)

@@ -182,6 +182,7 @@ def _not_a_run(tmp_path):
     (["animate", "{run}", "-o", "{tmp}/a.avi"], "allowed output types are .gif, .mp4"),
     (["animate", "{run}", "-o", "{tmp}/a.mp4", "--size", "321x160"], "even width and height"),
     (["animate", "{run}", "-o", "{tmp}/a.gif", "--span", "0.2,5"], "allowed is 0 to 0.3 s"),
+    (["animate", "{run}", "-o", "{tmp}/a.gif", "--view", "plan"], "allowed only for a 3-D run"),
     (["export", "{run}", "-o", "{tmp}/e", "--every", "0"], "integer >= 1"),
 ])
 def test_bad_requests_exit_2_with_one_line(sg07_nc, tmp_path, args, says):

@@ -20,6 +20,15 @@ from .. import __version__
 from .. import kinds as K
 from .netcdf import SERIES_VARS
 
+# a 3-D channel's flow series (mpsflood.simulation3d.channel_series), each over the channel's width
+CHANNEL_SERIES_3D = {
+    "discharge_in": ("m2 s-1", "discharge over the width per metre of width, 0.5-1.5 m below the inflow line"),
+    "discharge_under": ("m2 s-1", "discharge under the bridge deck per metre of the channel's width, at the deck's "
+                        "middle (1 m column)"),
+    "discharge_over": ("m2 s-1", "discharge over the bridge deck per metre of the channel's width, at the deck's "
+                       "middle (1 m column)"),
+}
+
 PARTICLE_VARS_3D = {
     "x": ("m", "particle x (along the tank)"),
     "y": ("m", "particle y (upward)"),
@@ -126,6 +135,8 @@ class Writer3D:
         v.units = "1"
         v.long_name = ("particles removed at the outflow past the weir" if channel else
                        "fluid particles removed after leaving over the top of the walls")
+        if channel:
+            self._channel_vars(ds, scene)
         parts = scene.info.get("force_parts") or []
         if parts:  # a 3-D channel: the pressure force on the deck and on each pier
             ds.createDimension("bridge_part", len(parts))
@@ -155,6 +166,27 @@ class Writer3D:
                     v.method = pb.method
                 v.probe_type = pb.type
         ds.sync()
+
+    @staticmethod
+    def _channel_vars(ds, scene) -> None:
+        """The width-mean depth at the stations and the discharges (mpsflood.simulation3d.channel_series)."""
+        ds.createDimension("x_station", len(scene.stations))
+        xs = ds.createVariable("x_station", "f8", ("x_station",))
+        xs.units = "m"
+        xs.long_name = "x of depth stations along the bed (station centres)"
+        xs.axis = "X"
+        xs[:] = scene.stations
+        d = ds.createVariable("depth", "f4", ("time", "x_station"), zlib=True, complevel=1)
+        d.units = "m"
+        d.long_name = "water depth normal to the bed, the mean over the width (fluid volume per station bin over its bed area)"
+        names = ["discharge_in"] if scene.inflow else []
+        if scene.info.get("bridge") is not None:
+            names += ["discharge_under", "discharge_over"]
+        for name in names:
+            units, ln = CHANNEL_SERIES_3D[name]
+            v = ds.createVariable(name, "f8", ("time",))
+            v.units = units
+            v.long_name = ln
 
     def write(self, rec: dict) -> None:
         """One record (and the probe samples buffered since the last one), flushed."""
@@ -199,23 +231,38 @@ class Writer3D:
             self.ds.close()
 
     def write_events(self, cfg):
-        """A 3-D channel with a bridge: the timbers' fates and the jam (:mod:`mpsflood.events3d`) from every
-        record so far, written into the file (``timber_fate``, ``timber_deck_time``, ``timber_hold_time``, ``jam``,
-        ``jam_time``); None (nothing written) for a tank."""
+        """A 3-D channel with a bridge: the timbers' fates, the jam, blocked, overtopped and the peak backwater
+        (:mod:`mpsflood.events3d`) from every record so far, written into the file (the 2-D file's names:
+        ``timber_fate``, ``timber_deck_time``, ``timber_hold_time``, ``jam``, ``jam_time``, ``blocked``,
+        ``blocked_time``, ``overtopped``, ``overtopped_time``, ``peak_backwater``, ``peak_backwater_time``); None
+        (nothing written) for a tank."""
         from ..events3d import detect3d
         from .netcdf import EVENT_VARS, put_event
 
         ds = self.ds
         n = self.n
-        if cfg.scene.type != "channel" or "timber_x" not in ds.variables or n == 0:
+        if cfg.scene.type != "channel" or n == 0:
             return None
         t = np.asarray(ds["time"][:n], float)
-        series = [np.asarray(ds[k][:n], float) for k in ("timber_x", "timber_y", "timber_u")]
-        out = detect3d(t, *series, cfg)
+        series = [None, None, None]
+        if "timber_x" in ds.variables:
+            series = [np.asarray(ds[k][:n], float) for k in ("timber_x", "timber_y", "timber_u")]
+        flow = {k: np.asarray(ds[k][:n], float) for k in ("discharge_in", "discharge_under", "discharge_over",
+                                                           "depth") if k in ds.variables}
+        if "x_station" in ds.variables:
+            flow["x_station"] = np.asarray(ds["x_station"][:], float)
+        out = detect3d(t, *series, cfg, flow=flow)
         if out is None:
             return None
-        vals = {"timber_fate": out.fate, "timber_deck_time": out.deck_time, "timber_hold_time": out.hold_time,
-                "jam": int(out.jam), "jam_time": out.jam_time}
+        vals = {"jam": int(out.jam), "jam_time": out.jam_time}
+        if series[0] is not None:
+            vals.update({"timber_fate": out.fate, "timber_deck_time": out.deck_time,
+                         "timber_hold_time": out.hold_time})
+        if "discharge_under" in flow:
+            vals.update({"blocked": int(out.blocked), "blocked_time": out.blocked_time,
+                         "overtopped": int(out.overtopped), "overtopped_time": out.overtopped_time})
+        if "depth" in flow:
+            vals.update({"peak_backwater": out.peak_backwater, "peak_backwater_time": out.peak_backwater_time})
         specs = {k: EVENT_VARS[k] for k in vals}  # the 2-D file's definitions ("the bridge": the deck or its piers)
         for name, spec in specs.items():
             put_event(ds, name, spec, vals[name])

@@ -136,8 +136,8 @@ class Run:
         """Outline polygons (m) of the timbers at record ``k``, from their centroid, angle and size: 4 corners of a
         rectangle, 24 of a round timber."""
         cfg = self.cfg()
-        if self.n_timbers == 0 or cfg is None or "timber_x" not in self.ds.variables:
-            return []
+        if self.n_timbers == 0 or cfg is None or "timber_angle" not in self.ds.variables:
+            return []  # (a 3-D run's timbers are drawn by their particles)
         cx = var_values(self.ds["timber_x"][k])
         cy = var_values(self.ds["timber_y"][k])
         ang = var_values(self.ds["timber_angle"][k])
@@ -155,6 +155,10 @@ class Run:
             loc = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
             out.append(np.column_stack([cx[b] + c * loc[:, 0] - s * loc[:, 1], cy[b] + s * loc[:, 0] + c * loc[:, 1]]))
         return out
+
+    @property
+    def dimension(self) -> int:
+        return int(getattr(self.ds, "dimension", 2))
 
     def require_particles(self, what: str) -> None:
         if not self.has_particles:

@@ -16,9 +16,13 @@ from ..output.reader import Run, RunFileError
 from .figures import KIND_COLOURS, TIMBER_COLOURS, default_window
 
 COLOURS = ("kind", "pressure", "speed")
+VIEWS = ("side", "plan")  # x-y, and (3-D runs) x-z from above
 FORMATS = (".gif", ".mp4")
 DPI = 100
 MARGIN = (70, 140, 45, 25)  # pixels left of, right of, below and above the axes
+# the side view of a 3-D run, drawn back to front by kind: dummies, walls, the soluble wall, water, timbers
+_DEPTH_ORDER = np.zeros(16, np.int8)
+_DEPTH_ORDER[[K.DUMMY, K.WALL, K.INFLOW, K.FLUID, K.TIMBER]] = np.arange(5)
 _FIELD = {"pressure": ("p", "pressure (kPa)", 1e-3, "viridis"), "speed": ("speed", "speed (m/s)", 1.0, "magma")}
 
 
@@ -37,13 +41,14 @@ def _sample(run: Run, ks) -> list[dict]:
     return [run.record(k) for k in ks[:: max(1, len(ks) // 8)]]
 
 
-def _y_range(sample, window) -> tuple[float, float]:
+def _y_range(sample, window, up: str = "y") -> tuple[float, float]:
+    """The vertical axis' range of the view: the ``up`` coordinate of the particles in the window."""
     lo, hi = np.inf, -np.inf
     for r in sample:
         sel = (r["x"] >= window[0]) & (r["x"] <= window[1]) & ~np.isin(r["kind"], (K.REMOVED, K.DORMANT))
         if sel.any():
-            lo = min(lo, float(np.percentile(r["y"][sel], 0.1)))
-            hi = max(hi, float(np.percentile(r["y"][sel], 99.9)))
+            lo = min(lo, float(np.percentile(r[up][sel], 0.1)))
+            hi = max(hi, float(np.percentile(r[up][sel], 99.9)))
     return (lo - 0.1, hi + 0.2) if np.isfinite(lo) else (0.0, 1.0)
 
 
@@ -59,8 +64,14 @@ def _limits(sample, field: str) -> tuple[float, float]:
 
 
 def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0, indices=None,
-            size: tuple[int, int] | None = None, progress: Callable[[int], None] | None = None) -> dict:
+            size: tuple[int, int] | None = None, progress: Callable[[int], None] | None = None,
+            view: str = "side") -> dict:
     """Write an animation of the records ``indices`` (default: all) to ``out`` (.gif or .mp4).
+
+    ``view``: ``"side"`` (x along, y up; a 3-D run seen through its width) or, for a 3-D run, ``"plan"`` (x along,
+    z across, seen from above: the particles drawn from the lowest to the highest, so the surface and the timbers
+    on it show). A 3-D run's timbers are drawn by their particles, the deck (side) or the deck and its piers (plan)
+    as grey boxes.
 
     Returns ``{"path", "frames", "size"}``. Raises :class:`RunFileError` for a request the run cannot meet."""
     import matplotlib
@@ -79,14 +90,21 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
         raise RunFileError(f"--color {colour!r}: allowed is one of {', '.join(COLOURS)}")
     if not (0.1 <= fps <= 60):
         raise RunFileError(f"--fps {fps:g}: allowed is 0.1 to 60 frames per second")
+    if view not in VIEWS:
+        raise RunFileError(f"--view {view!r}: allowed is one of {', '.join(VIEWS)}")
+    if view == "plan" and run.dimension != 3:
+        raise RunFileError("--view plan: allowed only for a 3-D run (scene.dimension = 3); a 2-D run has the side "
+                           "view")
     run.require_particles("animate")
+    up = "z" if view == "plan" else "y"
+    three_d = run.dimension == 3
     ks = list(indices) if indices is not None else list(range(run.n_records))
     if not ks:
         raise RunFileError("no record to animate: --span and --every leave none; allowed: a span that holds a record")
     bridge = run.bridge()
     window = tuple(window) if window is not None else default_window(run)
     sample = _sample(run, ks)
-    ylo, yhi = _y_range(sample, window)
+    ylo, yhi = _y_range(sample, window, up)
     if size is None:
         w = 960
         h = int(np.clip(MARGIN[2] + MARGIN[3] + (w - MARGIN[0] - MARGIN[1]) * (yhi - ylo) / (window[1] - window[0]),
@@ -106,10 +124,10 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
     ax.set_aspect("equal", adjustable="box", anchor="C")
     cax = ax.inset_axes((1.015, 0.0, 0.02, 1.0))
     ax.set_xlabel("x along the bed (m)")
-    ax.set_ylabel("y normal to the bed (m)")
+    ax.set_ylabel("z across (m), seen from above" if view == "plan" else "y normal to the bed (m)")
     first = run.record(ks[0])
     area = (size[0] * 0.85 / (window[1] - window[0]) * run.l0 * 72 / DPI) ** 2  # a dot about one l0 across
-    sc = ax.scatter(first["x"], first["y"], s=max(area, 0.5), linewidths=0)
+    sc = ax.scatter(first["x"], first[up], s=max(area, 0.5), linewidths=0)
     solid_rgba = np.array([to_rgba(KIND_COLOURS.get(c, "#999999")) for c in range(len(K.NAMES))])
     if colour == "kind":
         codes = [K.FLUID, K.WALL, K.DUMMY, K.TIMBER, K.INFLOW]
@@ -123,9 +141,9 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
         norm = Normalize(*_limits(sample, colour))
         cb = fig.colorbar(ScalarMappable(norm, cmap), cax=cax, extend="max")
         cb.set_label(label)
-    if bridge is not None:
-        ax.add_patch(Rectangle((bridge.x0, bridge.y0), bridge.x1 - bridge.x0, bridge.y1 - bridge.y0,
-                               facecolor="#777777", edgecolor="k", lw=0.8, zorder=3, alpha=0.6))
+    for x0, x1, y0, y1 in _solid_boxes(run, bridge, view):
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="#777777", edgecolor="k", lw=0.8, zorder=3,
+                               alpha=0.6 if view == "side" else 0.35))
     outlines = [Polygon(np.zeros((3, 2)), closed=True, fill=False, lw=1.0, zorder=4,
                         edgecolor=TIMBER_COLOURS[b % len(TIMBER_COLOURS)]) for b in range(run.n_timbers)]
     for p in outlines:
@@ -136,8 +154,12 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
 
     def draw(k: int) -> np.ndarray:
         r = run.record(k)
-        keep = ~np.isin(r["kind"], (K.REMOVED, K.DORMANT))
-        sc.set_offsets(np.column_stack([r["x"][keep], r["y"][keep]]))
+        keep = np.flatnonzero(~np.isin(r["kind"], (K.REMOVED, K.DORMANT)))
+        if view == "plan":  # from above: the highest drawn last
+            keep = keep[np.argsort(r["y"][keep], kind="stable")]
+        elif three_d:  # through the width: the walls behind, then the water, the timbers in front
+            keep = keep[np.argsort(_DEPTH_ORDER[r["kind"][keep]], kind="stable")]
+        sc.set_offsets(np.column_stack([r["x"][keep], r[up][keep]]))
         rgba = solid_rgba[r["kind"]]
         if colour != "kind":
             name, _, scale, _ = _FIELD[colour]
@@ -182,3 +204,17 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
         finally:
             writer.close()
     return {"path": str(out), "frames": len(ks), "size": size}
+
+
+def _solid_boxes(run: Run, bridge, view: str) -> list[tuple[float, float, float, float]]:
+    """The bridge's rectangles in the view's plane (x0, x1, lower, upper), m: the deck seen from the side; from
+    above, the deck across the channel's width and each pier."""
+    if bridge is None:
+        return []
+    if view == "side":
+        return [(bridge.x0, bridge.x1, bridge.y0, bridge.y1)]
+    cfg = run.cfg()
+    from ..scene.channel3d import layout3d, pier_boxes
+
+    width = layout3d(cfg)["width"]
+    return [(bridge.x0, bridge.x1, 0.0, width)] + [(b[0][0], b[0][1], b[2][0], b[2][1]) for b in pier_boxes(cfg)]

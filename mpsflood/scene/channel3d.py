@@ -146,8 +146,11 @@ def build_channel3d(cfg) -> Scene:
     parts = _force_parts(cfg, pos, kind, boxes, l0) if s.bridge.enabled else []
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
-        stations=np.zeros(0), inflow=inflow, friction=fr,
+        stations=np.arange(0.5 * cfg.output.station_dx, L, cfg.output.station_dx), inflow=inflow, friction=fr,
         info={"depth": h, "velocity": U, "width": W, "dimension": 3, "channel3d": True,
+              # the deck (x0, x1, underside, top), as the 2-D scene's: the discharge under and over it
+              "bridge": ((s.bridge.x, s.bridge.x + s.bridge.length, s.bridge.clearance,
+                          s.bridge.clearance + s.bridge.thickness) if s.bridge.enabled else None),
               "side_top": top, "drop": (lay["x_weir1"], -th) if o.enabled else None,
               "boxes": box_arr, "x_remove": lay["x_remove"], "piers": pier_boxes(cfg) if s.bridge.enabled else [],
               "force_parts": parts,
