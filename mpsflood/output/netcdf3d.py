@@ -178,7 +178,8 @@ class Writer3D:
         xs[:] = scene.stations
         d = ds.createVariable("depth", "f4", ("time", "x_station"), zlib=True, complevel=1)
         d.units = "m"
-        d.long_name = "water depth normal to the bed, the mean over the width (fluid volume per station bin over its bed area)"
+        d.long_name = ("water depth normal to the bed, the mean over the width (fluid volume per station bin over "
+                       "its bed area)")
         names = ["discharge_in"] if scene.inflow else []
         if scene.info.get("bridge") is not None:
             names += ["discharge_under", "discharge_over"]

@@ -3,8 +3,6 @@ when the config enables them). Kernels in :mod:`mpsflood.kernels.stabilize`."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..kernels import mps as km
 from ..kernels import stabilize as ks
 

@@ -6,9 +6,9 @@ explicit viscosity + gravity -> collision -> number density n* and free surface 
 
 It shares :class:`~mpsflood.physics.base.ModelBase` with the 2-D :class:`~mpsflood.physics.step.Model` (the
 state, the constants, the solver's bookkeeping) and has its own recipe: it runs on a
-:class:`~mpsflood.state.ParticleState` of (N, 3) arrays with the 3-D kernels of :mod:`mpsflood.kernels.mps3d` and :mod:`mpsflood.kernels.neighbours3d`, and the 2-D module's
-kernels where they read no coordinates. The options 3-D does not support are refused by the config
-(:func:`mpsflood.scene.tank3d.check_3d`).
+:class:`~mpsflood.state.ParticleState` of (N, 3) arrays with the 3-D kernels of :mod:`mpsflood.kernels.mps3d`
+and :mod:`mpsflood.kernels.neighbours3d`, and the 2-D module's kernels where they read no coordinates. The
+options 3-D does not support are refused by the config (:func:`mpsflood.scene.tank3d.check_3d`).
 """
 
 from __future__ import annotations
