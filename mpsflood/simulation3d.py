@@ -58,6 +58,11 @@ class Probes:
             out[i] = self._one[0]
         return out
 
+    def restart(self, t: float) -> None:
+        """Sample next as the run that reached time t (s) without a stop would have."""
+        self.times, self.values = [], []
+        self._next = (math.floor(t / self.interval + 1e-9) + 1) * self.interval if self.interval > 0 else t
+
     def maybe_sample(self) -> None:
         t = self.model.t
         if t >= self._next - 1e-12:
@@ -162,5 +167,10 @@ class Simulation3D(Simulation2D):
             raise SimulationError("density", f"number density blow-up at t = {m.t:.6g} s: n* = {nmax:.3g} "
                                   f"(n0 = {m.n0:.3g}) at particle {i}, {np.round(m.pos[i], 4).tolist()}")
 
-    def restore(self, ck: dict) -> None:  # pragma: no cover
-        raise SimulationError("resume", "3-D runs cannot be resumed yet")
+    def restore(self, ck: dict) -> None:
+        """Continue from a checkpoint: the model's state, and the probes' schedule from its time (the samples
+        after it are written again)."""
+        self.model.restore(ck)
+        self._relax_pending = False
+        if self.probes is not None:
+            self.probes.restart(self.model.t)

@@ -314,3 +314,31 @@ def test_3d_run_animates_from_the_side_and_from_above_with_the_log_in_view(tmp_p
             im.seek(k)
             px = np.asarray(im.convert("RGB"), int)
             assert np.count_nonzero(np.abs(px - rgb).max(axis=2) <= 24) > 30, (view, k)
+
+
+@pytest.mark.long
+def test_a_3d_channel_run_resumed_from_its_checkpoint_ends_bit_for_bit_as_the_uninterrupted_one(tmp_path):
+    """A 3-D channel run (soluble wall, outflow, a floating log, a gauge sampled every step) stopped at 0.3 s
+    holds its newest checkpoint at 0.2 s (every 2 records); resumed from there to 0.5 s it ends where the
+    uninterrupted run does, bit for bit: every particle, the log's quaternion and the probe series."""
+    import netCDF4
+
+    from .test_cli import mpsflood
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(FLOW + LOG.replace("length = 2.4", "length = 0.4").replace("z = 1.6", "z = 0.4")
+                   + '[[output.probes]]\nname = "g"\ntype = "gauge"\nx = 4.0\nz = 0.4\n')
+    base = [str(cfg), "--set", "scene.channel.width=0.8", "--set", "time.output_interval=0.1",
+            "--set", "output.checkpoint_every=2", "--set", "output.probe_interval=0", "--no-progress"]
+    full, part = tmp_path / "full.nc", tmp_path / "part.nc"
+    for out, end in ((full, 0.5), (part, 0.3)):
+        r = mpsflood("run", *base, "--set", f"time.end={end}", "-o", str(out))
+        assert r.returncode == 0, r.stderr
+    r = mpsflood("run", *base, "--set", "time.end=0.5", "--resume", str(part))
+    assert r.returncode == 0, r.stderr
+    assert "(record 2)" in r.stderr
+    with netCDF4.Dataset(full) as a, netCDF4.Dataset(part) as b:
+        assert len(a["time"]) == len(b["time"]) == 6
+        for name in ("x", "y", "z", "u", "v", "w", "p", "kind", "timber_q", "depth", "probe_time", "probe_g"):
+            np.testing.assert_array_equal(a[name][:], b[name][:], err_msg=name)
+        assert b.status == "completed"

@@ -283,23 +283,32 @@ class Writer:
 
 
 # --- checkpoints: two alternating float64 slots, so a crash while writing one leaves the other intact -----------
-def create_checkpoint_vars(ds, ntimber: int, supply: bool = False) -> None:
+# a 3-D file's checkpoint (mpsflood.output.netcdf3d): positions over xyz, the timbers' 13 numbers, and four more
+# scalars (particles removed over the walls, escaped, removed at the outflow, probe samples written)
+CKPT_STATE_3D = ("time (s), steps, inflow particles converted, record index, removed over the walls, escaped, "
+                 "removed at the outflow, probe samples written")
+CKPT_BODY_3D = "checkpoint: timber centroid x, y, z, quaternion w, x, y, z, velocity u, v, w, omega x, y, z"
+
+
+def create_checkpoint_vars(ds, ntimber: int, supply: bool = False, dim: int = 2) -> None:
     ds.createDimension("ckpt_slot", 2)
-    ds.createDimension("xy", 2)
+    axes = "xy" if dim == 2 else "xyz"
+    ds.createDimension(axes, dim)
     specs = {
-        "ckpt_pos": ("f8", ("ckpt_slot", "particle", "xy"), "m", "checkpoint: particle positions"),
-        "ckpt_vel": ("f8", ("ckpt_slot", "particle", "xy"), "m s-1", "checkpoint: particle velocities"),
+        "ckpt_pos": ("f8", ("ckpt_slot", "particle", axes), "m", "checkpoint: particle positions"),
+        "ckpt_vel": ("f8", ("ckpt_slot", "particle", axes), "m s-1", "checkpoint: particle velocities"),
         "ckpt_p": ("f8", ("ckpt_slot", "particle"), "Pa", "checkpoint: particle pressure (warm start)"),
         "ckpt_kind": ("i1", ("ckpt_slot", "particle"), "1", "checkpoint: particle kind"),
         "ckpt_state": ("f8", ("ckpt_slot", "ckpt_scalar"), "1",
-                       "checkpoint: time (s), steps, inflow particles converted, record index"),
+                       "checkpoint: " + ("time (s), steps, inflow particles converted, record index" if dim == 2
+                                         else CKPT_STATE_3D)),
         "ckpt_time": ("f8", ("ckpt_slot",), "s", "checkpoint: time of the slot, written last (NaN: empty)"),
     }
-    ds.createDimension("ckpt_scalar", 4)
+    ds.createDimension("ckpt_scalar", 4 if dim == 2 else 8)
     if ntimber:
-        ds.createDimension("body_state", 7)
+        ds.createDimension("body_state", 7 if dim == 2 else 13)
         specs["ckpt_body"] = ("f8", ("ckpt_slot", "timber", "body_state"), "1",
-                              "checkpoint: timber x, y, angle, u, v, omega, trapped")
+                              "checkpoint: timber x, y, angle, u, v, omega, trapped" if dim == 2 else CKPT_BODY_3D)
     if supply:
         ds.createDimension("supply_state", 2)
         specs["ckpt_supply"] = ("f8", ("ckpt_slot", "supply_state"), "1",
@@ -316,8 +325,10 @@ def _ckpt_times(ds) -> np.ndarray:
     return np.asarray(t.filled(np.nan) if np.ma.isMaskedArray(t) else t, float)
 
 
-def write_checkpoint(ds, model, record_index: int) -> None:
-    """Into the slot of the older checkpoint (an empty slot first), so the newest one stays intact meanwhile."""
+def write_checkpoint(ds, model, record_index: int, extra=(), bodies=None) -> None:
+    """Into the slot of the older checkpoint (an empty slot first), so the newest one stays intact meanwhile.
+    ``extra``: more scalars after the four of ``ckpt_state``; ``bodies``: the rows of ``ckpt_body`` (default: the
+    2-D timbers')."""
     times = _ckpt_times(ds)
     slot = 0 if not np.isfinite(times[0]) else 1 if not np.isfinite(times[1]) else int(np.argmin(times))
     ds["ckpt_time"][slot] = np.nan
@@ -327,8 +338,10 @@ def write_checkpoint(ds, model, record_index: int) -> None:
     ds["ckpt_p"][slot] = model.p
     ds["ckpt_kind"][slot] = model.kind
     conv = model.inflow.converted if model.inflow is not None else 0
-    ds["ckpt_state"][slot] = [model.t, model.steps, conv, record_index]
-    if model.timbers is not None:
+    ds["ckpt_state"][slot] = [model.t, model.steps, conv, record_index, *extra]
+    if bodies is not None:
+        ds["ckpt_body"][slot] = bodies
+    elif model.timbers is not None:
         ds["ckpt_body"][slot] = [[b.centre[0], b.centre[1], b.angle, b.vel[0], b.vel[1], b.omega, float(b.trapped)]
                                  for b in model.timbers.bodies]
     if getattr(model, "supply", None) is not None:

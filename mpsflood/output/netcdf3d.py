@@ -63,6 +63,7 @@ class Writer3D:
 
         self.path = str(path)
         self.write_particles = write_particles
+        self.checkpoint_record = -1  # the record of the newest checkpoint written by this writer
         if mode == "a":
             self.ds = netCDF4.Dataset(self.path, "a")
             self.n = len(self.ds.dimensions["time"])
@@ -146,6 +147,9 @@ class Writer3D:
                 v.units = "N"
                 v.long_name = (f"pressure force on each bridge part (deck, pier_0, ...: attribute bridge_parts), "
                                f"{ax} component")
+        from .netcdf import create_checkpoint_vars
+
+        create_checkpoint_vars(ds, n_timbers, dim=3)
         probes = cfg.output.probes
         if probes:
             ds.createDimension("probe", len(probes))
@@ -217,10 +221,24 @@ class Writer3D:
         ds.sync()
 
     def checkpoint(self, model, record_index: int) -> None:
-        """3-D runs keep no checkpoint yet (``--resume`` says so)."""
+        """The state to resume from after record ``record_index`` (:func:`mpsflood.output.netcdf.write_checkpoint`
+        with the 3-D scalars and timbers: :data:`~mpsflood.output.netcdf.CKPT_STATE_3D`)."""
+        from .netcdf import write_checkpoint
+
+        bodies = None
+        if model.timbers is not None:
+            bodies = [[*b.centre, *b.quat, *b.vel, *b.omega] for b in model.timbers.bodies]
+        write_checkpoint(self.ds, model, record_index, extra=(*model.checkpoint_counts(), self.np_), bodies=bodies)
+        self.checkpoint_record = record_index
 
     def truncate_to(self, n: int) -> None:
+        """Continue writing at record ``n`` and at the probe sample the checkpoint of record n - 1 had written."""
+        from .netcdf import read_checkpoint
+
         self.n = n
+        ck = read_checkpoint(self.ds)
+        if ck is not None and len(ck["state"]) > 7:
+            self.np_ = int(ck["state"][7])
 
     def set_attrs(self, **attrs) -> None:
         for key, val in attrs.items():

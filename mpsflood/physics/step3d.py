@@ -285,8 +285,33 @@ class Model3D(ModelBase):
         """Particles removed: over the walls of an open tank, or at a channel's outflow."""
         return self.outflow.removed if self.outflow is not None else self.removed
 
-    def restore(self, ck: dict) -> None:  # pragma: no cover - the 3-D writer keeps no checkpoint yet
-        raise NotImplementedError("3-D runs cannot be resumed yet")
+    def checkpoint_counts(self) -> tuple[int, int, int]:
+        """(removed over the walls of an open tank, escaped from a channel, removed at the outflow): what a
+        checkpoint keeps beside the particles (mpsflood.output.netcdf3d)."""
+        return self.removed, self._escaped, self.outflow.removed if self.outflow is not None else 0
+
+    def restore(self, ck: dict) -> None:
+        """Set the state from a checkpoint of a 3-D file (mpsflood.output.netcdf.read_checkpoint: the particles,
+        ``state`` = (t, steps, converted, record, removed, escaped, outflow removed, probe samples), ``body`` =
+        (centroid, quaternion, velocity, angular velocity) per timber)."""
+        self.pos[:] = ck["pos"]
+        self.vel[:] = ck["vel"]
+        self.p[:] = ck["p"]
+        self.kind[:] = ck["kind"]
+        st = ck["state"]
+        self.t = float(st[0])
+        self.steps = int(st[1])
+        self.removed, self._escaped = int(st[4]), int(st[5])
+        if self.outflow is not None:
+            self.outflow.removed = int(st[6])
+        if self.inflow is not None:
+            self.inflow.block = np.flatnonzero(self.kind == K.INFLOW)
+            self.inflow.converted = int(st[2])
+        if self.timbers is not None:
+            for b, row in zip(self.timbers.bodies, ck["body"], strict=True):
+                b.centre, b.quat = row[0:3].copy(), row[3:7].copy()
+                b.vel, b.omega = row[7:10].copy(), row[10:13].copy()
+        self.reset_caches()
 
 
 def _over_walls(pos, kind, x0, x1, top, z0, z1) -> np.ndarray:
