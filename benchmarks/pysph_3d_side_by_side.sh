@@ -59,7 +59,7 @@ for th in threads:
 if os.path.exists(f"{out}/pysph_acc/gauges.npz") or os.path.exists(f"{out}/mps_acc.nc"):
     try:
         g = np.load(f"{out}/pysph_acc/gauges.npz")
-        for meth in ("top", "column"):
+        for meth in ("top", "column", "fraction"):
             s = V.spheric_test2_scores({"time": g["t"], "H2": g[f"H2_{meth}"], "H4": g[f"H4_{meth}"]})
             print(f"PySPH gauges ({meth!r}): H2 MAE {s['H2_mae']:.4f} m, H4 MAE {s['H4_mae']:.4f} m to {s['t_end']:.3g} s")
     except OSError as e:

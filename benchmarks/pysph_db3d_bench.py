@@ -4,8 +4,9 @@ benchmarks/pysph_3d_side_by_side.sh. Runs the shipped example unchanged (scheme,
 * post_step: every step, the water heights at the gauges H2 and H4 (x = 0.992 and 2.638 m from the wall the
   water runs towards, on the centreline across), by two measures: 'top' (the highest fluid particle within
   1.5 dx of the gauge's vertical line, the measure of the issue's PySPH figures) and 'column' (the top of the
-  water standing on the floor, no vertical gap wider than 2 dx: mpsflood's default gauge); kept in memory;
-* at the end: gauges.npz (t, H2_top, H4_top, H2_column, H4_column) and bench.json (steps, particles, solve wall
+  water standing on the floor, no vertical gap wider than 2 dx: mpsflood's default gauge) and 'fraction' (where
+  the water fraction along the line falls below one half: mpsflood's 'fraction' gauge); kept in memory;
+* at the end: gauges.npz (t, H2_top, H4_top, H2_column, H4_column, H2_fraction, H4_fraction) and bench.json (steps, particles, solve wall
   time) in the output directory.
 
 The example's axes are found from its particles at the start, not assumed: the up axis is the fluid's shortest
@@ -30,6 +31,26 @@ def _app_class():
         if isinstance(v, type) and issubclass(v, Application) and v is not Application:
             return v
     raise SystemExit("no Application subclass in pysph.examples.dam_break_3d")
+
+
+def fraction_height(dxa, up, dac, dx, level=0.5):
+    """mpsflood's 'fraction' gauge (mpsflood.kernels.mps3d.gauge_fraction3d) on PySPH's fluid: where the water
+    fraction phi(y) = sum W / S0 along the line, W = (1 - r^2 / h^2)^3 within h = 2 dx, S0 = (64 pi / 315) (h /
+    dx)^3, first falls below one half going up from dx above the bed, in steps of dx / 4 (0 if below it there).
+    ``dxa``, ``dac``: the particles' offsets from the line along and across; ``up``: their heights above the bed."""
+    h = 2.0 * dx
+    sel = dxa * dxa + dac * dac < h * h
+    if not sel.any():
+        return 0.0
+    a, y, c = dxa[sel], up[sel], dac[sel]
+    ys = np.arange(dx, y.max() + h + 1e-12, 0.25 * dx)
+    r2 = a[None, :] ** 2 + (y[None, :] - ys[:, None]) ** 2 + c[None, :] ** 2
+    phi = np.where(r2 < h * h, (1.0 - r2 / (h * h)) ** 3, 0.0).sum(axis=1) / (64.0 * np.pi / 315.0 * 8.0)
+    below = np.flatnonzero(phi < level)
+    if below.size == 0 or below[0] == 0:
+        return 0.0
+    k = below[0]
+    return float(ys[k - 1] + (phi[k - 1] - level) / (phi[k - 1] - phi[k]) * (ys[k] - ys[k - 1]))
 
 
 class Bench(_app_class()):
@@ -58,7 +79,7 @@ class Bench(_app_class()):
         self._mid = float(np.mean((f.x, f.y, f.z)[self._across]))
         self._dx = float(getattr(self, "dx", 0.02))
         self._t = []
-        self._h = {f"{g}_{m}": [] for g in GAUGES for m in ("top", "column")}
+        self._h = {f"{g}_{m}": [] for g in GAUGES for m in ("top", "column", "fraction")}
         self._nf = f.get_number_of_particles()
         self._nb = sum(p.get_number_of_particles() for p in pa) - self._nf
         self._record(0.0)
@@ -88,6 +109,7 @@ class Bench(_app_class()):
                     top = y
                 top += 0.5 * self._dx
             self._h[f"{g}_column"].append(float(top))
+            self._h[f"{g}_fraction"].append(fraction_height(xa - xg, up, ac, self._dx))
 
     def post_step(self, solver):
         self._record(solver.t + solver.dt)

@@ -5,7 +5,8 @@
         mean absolute errors over 0-6 s, P1's first time above 1 kPa, P1 and P3 peaks and 1-6 s means, each beside
         the experiment's. --records also recomputes the heights from the particle records (every
         time.output_interval) with each gauge method ('column', 'top': PySPH's measure in the issue, the top of the
-        fluid within 1.5 dx of the line; 'volume').
+        fluid within 1.5 dx of the line; 'volume'; 'fraction': where the water fraction along the line falls
+        below one half).
     NUMBA_NUM_THREADS=N .venv/bin/python benchmarks/spheric_test2.py speed [--end 1.0] [--set KEY=VALUE ...]
         wall seconds per simulated second over the first END s (no output file; probes sampled every step; the
         first step, which compiles, left out), with the phase table and the PPE's iterations.
@@ -37,7 +38,8 @@ def gauges_from_records(path, l0=None) -> dict:
         l0 = cfg.particles.l0
         pbs = {pb.name: pb for pb in cfg.output.probes if pb.type == "gauge"}
         t = np.asarray(ds["time"][:], float)
-        out = {m: {"time": t, "H2": np.zeros(len(t)), "H4": np.zeros(len(t))} for m in ("column", "top", "volume")}
+        methods = ("column", "top", "volume", "fraction")
+        out = {m: {"time": t, "H2": np.zeros(len(t)), "H4": np.zeros(len(t))} for m in methods}
         one = np.zeros(1)
         for k in range(len(t)):
             pos = np.column_stack([np.asarray(ds[a][k], float) for a in "xyz"])
@@ -45,10 +47,12 @@ def gauges_from_records(path, l0=None) -> dict:
             for name in ("H2", "H4"):
                 pb = pbs[name]
                 g = np.array([[pb.x, pb.z]])
-                for code, m in enumerate(("column", "top", "volume")):
+                for code, m in enumerate(methods[:3]):
                     k3.gauge_height3d(pos, kind, g, (pb.radius or 1.5) * l0, 0.0, l0, code,
                                       (pb.gap or 2.0) * l0, one)
                     out[m][name][k] = one[0]
+                k3.gauge_fraction3d(pos, kind, g, 2.0 * l0, 0.0, l0, 0.5, one)
+                out["fraction"][name][k] = one[0]
     return out
 
 

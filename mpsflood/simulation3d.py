@@ -18,6 +18,10 @@ from .kernels import mps3d as k3
 from .simulation2d import Simulation2D, SimulationError
 
 
+GAUGE_METHODS = ("column", "top", "volume", "fraction")  # output.probes[].method: codes of the gauge kernels
+FRACTION = 3
+
+
 class Probes:
     """Pressure points and water-height gauges of ``[[output.probes]]``, sampled into a buffer."""
 
@@ -32,8 +36,10 @@ class Probes:
         self._points = np.array([[pbs[i].x, pbs[i].y, pbs[i].z] for i in self._p_idx], float).reshape(-1, 3)
         self._p_rad = np.array([(pbs[i].radius or cfg.kernel.re_n) * l0 for i in self._p_idx], float)
         self._gauges = np.array([[pbs[i].x, pbs[i].z] for i in self._g_idx], float).reshape(-1, 2)
-        self._g_rad = np.array([(pbs[i].radius or 1.5) * l0 for i in self._g_idx], float)
-        self._g_method = [("column", "top", "volume").index(pbs[i].method) for i in self._g_idx]
+        self._g_method = [GAUGE_METHODS.index(pbs[i].method) for i in self._g_idx]
+        # the gauge's horizontal reach (fraction: the kernel's radius), l0
+        self._g_rad = np.array([(pbs[i].radius or (2.0 if pbs[i].method == "fraction" else 1.5)) * l0
+                                for i in self._g_idx], float)
         self._g_gap = [(pbs[i].gap if pbs[i].gap is not None else 2.0) * l0 for i in self._g_idx]
         self.interval = cfg.output.probe_interval
         self.model = model
@@ -53,8 +59,12 @@ class Probes:
             k3.probe_pressure3d(m.pos, m.kind, m.p, self._points[q:q + 1], self._p_rad[q], self._one)
             out[i] = self._one[0]
         for q, i in enumerate(self._g_idx):
-            k3.gauge_height3d(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0,
-                              self._g_method[q], self._g_gap[q], self._one)
+            if self._g_method[q] == FRACTION:
+                k3.gauge_fraction3d(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0, 0.5,
+                                    self._one)
+            else:
+                k3.gauge_height3d(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0,
+                                  self._g_method[q], self._g_gap[q], self._one)
             out[i] = self._one[0]
         return out
 

@@ -216,6 +216,31 @@ def test_spheric_scene_geometry():
     assert low.size and np.allclose(nd[low], n0, rtol=1e-12)
 
 
+def test_fraction_gauge_reads_still_water_at_its_height_and_ignores_spray():
+    """The 'fraction' gauge (where the water fraction along the line falls below one half) on the lattice of the
+    still 3-D tank, 10 layers of l0 = 0.02 m: 0.2 m within 0.05 l0 wherever the line stands relative to the
+    lattice columns. A drop of 8 particles 3 l0 above the surface leaves it unchanged (within 0.05 l0), while the
+    'top' gauge (the highest particle's centre + l0 / 2) jumps to the drop."""
+    from mpsflood.scene import build
+
+    cfg = config.load(CONFIGS / "hydrostatic_3d.toml")
+    sc = build(cfg)
+    l0, H = cfg.particles.l0, cfg.scene.tank.fluid_height
+    out = np.zeros(1)
+    lines = [(0.2, 0.2), (0.21, 0.19), (0.2 + 0.37 * l0, 0.2 + 0.11 * l0), (0.13, 0.27)]
+    for x, z in lines:
+        k3.gauge_fraction3d(sc.pos, sc.kind, np.array([[x, z]]), 2 * l0, 0.0, l0, 0.5, out)
+        assert abs(out[0] - H) < 0.05 * l0, (x, z, out[0])
+    ix, iz = np.meshgrid([0.19, 0.21], [0.19, 0.21], indexing="ij")
+    drop = np.column_stack([np.tile(ix.ravel(), 2), np.repeat([H + 3 * l0, H + 4 * l0], 4), np.tile(iz.ravel(), 2)])
+    pos = np.vstack([sc.pos, drop])
+    kind = np.concatenate([sc.kind, np.full(len(drop), K.FLUID, np.int8)])
+    k3.gauge_fraction3d(pos, kind, np.array([[0.2, 0.2]]), 2 * l0, 0.0, l0, 0.5, out)
+    assert abs(out[0] - H) < 0.05 * l0, out[0]
+    k3.gauge_height3d(pos, kind, np.array([[0.2, 0.2]]), 1.5 * l0, 0.0, l0, 1, 2 * l0, out)
+    assert abs(out[0] - (H + 4.5 * l0)) < 1e-9, out[0]  # the drop's top particle + l0 / 2
+
+
 def test_surface_flags_are_dimension_free():
     """The 2-D kernel for the surface flags reads no coordinates: the 3-D model uses it as is."""
     kind = np.zeros(3, np.int8)

@@ -173,11 +173,13 @@ PROBE_SCHEMA = {  # one [[output.probes]] entry (3-D scenes): a time series writ
     "radius": F(None, 0.0, 100.0, "l0", "pressure: the w-weighted mean over the fluid and wall particles within "
                 "this radius of the point (default kernel.re_n); gauge: the fluid particles within this horizontal "
                 "distance of the line (default 1.5)", lo_open=True),
-    "method": S("column", ("column", "top", "volume"), "gauge: 'column': the top of the water standing on the "
-                "floor (the highest fluid particle reached from the floor with no vertical gap wider than gap "
-                "between successive particles, its centre + l0 / 2: drops flying over do not count, as they do not "
-                "wet a wave gauge); 'top': the highest fluid particle's centre + l0 / 2; 'volume': the fluid "
-                "volume within radius over the disk's area"),
+    "method": S("column", ("column", "top", "volume", "fraction"), "gauge: 'column': the top of the water "
+                "standing on the floor (the highest fluid particle reached from the floor with no vertical gap "
+                "wider than gap between successive particles, its centre + l0 / 2: drops flying over do not count, "
+                "as they do not wet a wave gauge); 'top': the highest fluid particle's centre + l0 / 2; 'volume': "
+                "the fluid volume within radius over the disk's area; 'fraction': where the water fraction along "
+                "the line (a smooth kernel of radius 'radius', default 2 l0, over the fluid particles) first falls "
+                "below one half, going up from the floor: spray and aerated sheets do not count"),
     "gap": F(None, 0.5, 100.0, "l0", "gauge, method 'column': the widest vertical gap within the column "
              "(default 2)"),
 }

@@ -535,6 +535,57 @@ def gauge_height3d(pos, kind, gauges, radius, y_bed, l0, method, gap, out):
         out[q] = top + 0.5 * l0 - y_bed
 
 
+@jit
+def gauge_fraction3d(pos, kind, gauges, h, y_bed, l0, level, out):
+    """Water height above ``y_bed`` at each vertical gauge (x, z) of ``gauges`` by the water fraction along its
+    line: phi(y) = sum_j W(|r_j - (x, y, z)|) / S0 over the fluid particles, W(r) = (1 - r^2 / h^2)^3 for r < h
+    (smooth, so phi can be taken at any point) and S0 = (64 pi / 315) (h / l0)^3 its sum over a full lattice
+    (phi = 1 inside still water, 1/2 at a flat surface). The height is where phi first falls below ``level``
+    (0.5: the surface) going up from l0 above the bed, in steps of l0 / 4, interpolated linearly; 0 if phi is
+    below it there (dry, or a film thinner than about l0). Spray and thin sheets above the water, where phi stays
+    below the level, do not count."""
+    s0 = 64.0 * np.pi / 315.0 * (h / l0) ** 3
+    h2 = h * h
+    bx = np.empty(pos.shape[0])
+    by = np.empty(pos.shape[0])
+    bz = np.empty(pos.shape[0])
+    step = 0.25 * l0
+    for q in range(gauges.shape[0]):
+        cnt = 0
+        ytop = -np.inf
+        for i in range(pos.shape[0]):
+            if kind[i] != FLUID:
+                continue
+            rx = pos[i, 0] - gauges[q, 0]
+            rz = pos[i, 2] - gauges[q, 1]
+            if rx * rx + rz * rz < h2:
+                bx[cnt] = rx
+                by[cnt] = pos[i, 1]
+                bz[cnt] = rz
+                cnt += 1
+                ytop = max(ytop, pos[i, 1])
+        out[q] = 0.0
+        y = y_bed + l0
+        prev = 0.0
+        first = True
+        while cnt > 0 and y <= ytop + h:
+            s = 0.0
+            for k in range(cnt):
+                dy = by[k] - y
+                r2 = bx[k] * bx[k] + dy * dy + bz[k] * bz[k]
+                if r2 < h2:
+                    c = 1.0 - r2 / h2
+                    s += c * c * c
+            phi = s / s0
+            if phi < level:
+                if not first:
+                    out[q] = y - step + (prev - level) / (prev - phi) * step - y_bed
+                break
+            prev = phi
+            first = False
+            y += step
+
+
 @pjit
 def near_fluid(kind, start, nbr, out):
     """out[i]: wall (or soluble-wall) particle i has a fluid or timber particle in its neighbour list."""
