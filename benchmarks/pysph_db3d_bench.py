@@ -6,7 +6,7 @@ benchmarks/pysph_3d_side_by_side.sh. Runs the shipped example unchanged (scheme,
   1.5 dx of the gauge's vertical line, the measure of the issue's PySPH figures) and 'column' (the top of the
   water standing on the floor, no vertical gap wider than 2 dx: mpsflood's default gauge) and 'fraction' (where
   the water fraction along the line falls below one half: mpsflood's 'fraction' gauge); kept in memory;
-* at the end: gauges.npz (t, H2_top, H4_top, H2_column, H4_column, H2_fraction, H4_fraction) and bench.json (steps, particles, solve wall
+* at the end: gauges.npz (t, and H2_ / H4_ top, column, fraction) and bench.json (steps, particles, solve wall
   time) in the output directory.
 
 The example's axes are found from its particles at the start, not assumed: the up axis is the fluid's shortest

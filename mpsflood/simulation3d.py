@@ -17,7 +17,6 @@ from . import kinds as K
 from .kernels import mps3d as k3
 from .simulation2d import Simulation2D, SimulationError
 
-
 GAUGE_METHODS = ("column", "top", "volume", "fraction")  # output.probes[].method: codes of the gauge kernels
 FRACTION = 3
 

@@ -230,6 +230,20 @@ def test_round_log_floats_at_its_archimedes_draft_sg05():
     assert sim.model.timbers.corrections == 0
 
 
+@pytest.mark.long
+def test_round_log_released_on_the_floor_rises_and_floats():
+    """The sg 0.5 log released resting on the tank's floor (its underside 0.5 l0 above the bed, within the
+    contact distance: the wetted-contact rule, collision.wetted_contacts, treats the gap as water, as in 2-D)
+    is not held there: by 0.75 s it has risen more than 0.1 m and over 0.75-1.5 s its mean draft is Archimedes'
+    (0.08 m) within 15 % (it still bobs after the rise; released at its draft it settles within 8 %). Measured
+    with the rule: centre 0.09 -> 0.150 m at 0.25 s (0.137 m without it), then 0.20-0.22 m."""
+    draft, target, tilt, sim = float_log(0.5, 1.5, 0.75, "scene.timbers.1.y=0.09", "time.output_interval=0.05")
+    b = sim.model.timbers.bodies[0]
+    assert b.centre[1] > 0.09 + 0.1, b.centre
+    assert abs(draft / target - 1) < 0.15, (draft, target)
+    assert tilt < 2.0
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("sg", [0.7, 0.9])
 def test_round_log_floats_at_its_archimedes_draft_slow(sg):

@@ -536,6 +536,89 @@ def gauge_height3d(pos, kind, gauges, radius, y_bed, l0, method, gap, out):
 
 
 @jit
+def _other_solid3d(kind, body, i, j):
+    """j is a solid that is not part of i's own timber: another timber, a wall or an inflow wall (as 2-D)."""
+    kj = kind[j]
+    if kj == TIMBER:
+        return body[j] != body[i]
+    return kj == WALL or kj == INFLOW
+
+
+@jit
+def solid_contacts3d(pos, kind, body, solids, start, nbr, dist, re, seed, out):
+    """The particles around a solid-solid contact in 3-D, as :func:`mpsflood.kernels.mps.solid_contacts`: a
+    timber particle (indices ``solids``) and a particle of another solid closer than ``dist`` are both seeds;
+    every particle (fluid, timber, wall) within ``re`` of a timber seed, and every timber particle within ``re``
+    of any seed, goes into ``out``. ``seed`` and ``out`` are cleared first."""
+    seed[:] = False
+    out[:] = False
+    d2 = dist * dist
+    for t in range(solids.shape[0]):
+        i = solids[t]
+        if kind[i] != TIMBER:
+            continue
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if _other_solid3d(kind, body, i, j):
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                rz = pos[j, 2] - pos[i, 2]
+                if rx * rx + ry * ry + rz * rz < d2:
+                    seed[i] = True
+                    seed[j] = True
+    r2 = re * re
+    for t in range(solids.shape[0]):
+        i = solids[t]
+        if kind[i] != TIMBER:
+            continue
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if not (seed[i] or seed[j]) or kj == DUMMY or kj == REMOVED:
+                continue
+            rx = pos[j, 0] - pos[i, 0]
+            ry = pos[j, 1] - pos[i, 1]
+            rz = pos[j, 2] - pos[i, 2]
+            if rx * rx + ry * ry + rz * rz < r2:
+                if seed[j]:
+                    out[i] = True
+                if seed[i]:
+                    out[j] = True
+
+
+@pjit
+def contact_surface3d(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset, surface):
+    """Free surface of the particles marked in ``contact`` (3-D :func:`mpsflood.kernels.mps.contact_surface`):
+    n*_i < beta n0 and also the neighbourhood centroid |sum_j w r_ij| / sum_j w farther than ``offset`` (m)."""
+    npart = pos.shape[0]
+    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
+            if not contact[i]:
+                continue
+            if n_star[i] >= beta * n0:
+                surface[i] = False
+                continue
+            sx = 0.0
+            sy = 0.0
+            sz = 0.0
+            sw = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == REMOVED:
+                    continue
+                rx = pos[j, 0] - pos[i, 0]
+                ry = pos[j, 1] - pos[i, 1]
+                rz = pos[j, 2] - pos[i, 2]
+                w = weight(re, np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY)))
+                sx += w * rx
+                sy += w * ry
+                sz += w * rz
+                sw += w
+            surface[i] = np.sqrt(sx * sx + sy * sy + sz * sz) / max(sw, _TINY) > offset
+
+
+@jit
 def gauge_fraction3d(pos, kind, gauges, h, y_bed, l0, level, out):
     """Water height above ``y_bed`` at each vertical gauge (x, z) of ``gauges`` by the water fraction along its
     line: phi(y) = sum_j W(|r_j - (x, y, z)|) / S0 over the fluid particles, W(r) = (1 - r^2 / h^2)^3 for r < h

@@ -201,11 +201,11 @@ class Model(ModelBase):
         else:
             km.number_rows(unk, self.idx)
             row_of, rows = self.idx, np.flatnonzero(unk)
-        co = self.compressibility
-        diag_add = co.kappa / dt ** 2
+        wc = self.compressibility
+        diag_add = wc.kappa / dt ** 2
         src = source(pos, vstar, kind, start, nbr, dt)
-        if co.src_shift:
-            src += co.src_shift / dt ** 2
+        if wc.src_shift:
+            src += wc.src_shift / dt ** 2
         if self._contact is not None:  # a solid-solid gap pushes when it closes, never pulls
             np.maximum(src, 0.0, out=src, where=self._contact)
         if self.surface_p is not None:  # the surface particles' known pressures

@@ -114,6 +114,11 @@ class Model3D(ModelBase):
             self.timbers = Timbers3D(scene.bodies, st, me.rho, self.tank_faces)
         self._inv_rho = 1.0 / st.density
         self.gradient = schemes.StandardGradient(me, st, pr, self._inv_rho, k3.pressure_gradient_standard3d)
+        # wetted solid-solid gaps (collision.wetted_contacts, as 2-D): only when there are timbers
+        self._timber_idx = np.flatnonzero(st.kind == K.TIMBER)
+        wet = cfg.collision.wetted_contacts and self._timber_idx.size > 0
+        self._contact = np.zeros(n, np.bool_) if wet else None
+        self._seed = np.zeros(n, np.bool_) if wet else None
 
     # --- helpers -------------------------------------------------------------------------------------------
     def active(self) -> np.ndarray:
@@ -203,6 +208,11 @@ class Model3D(ModelBase):
         fs = cfg.free_surface
         km.surface_flags(kind, self.n_star, self.count, self.n0, fs.beta, self.count0, fs.count_ratio,
                          self._fs_mode, self._centroid, 0.0, self.surface)
+        if self._contact is not None:  # near a solid-solid contact: free surface only if one-sided
+            k3.solid_contacts3d(pos, kind, self.body, self._timber_idx, start, nbr, co.contact_distance * self.l0,
+                                self.re_n, self._seed, self._contact)
+            k3.contact_surface3d(pos, kind, self._contact, self.n_star, self.n0, fs.beta, start, nbr, self.re_n,
+                                 co.contact_offset * self.l0, self.surface)
         tm.lap("number_density")
 
         # 4. pressure Poisson equation (Gotoh et al. (2002) eq. 8)
@@ -213,12 +223,14 @@ class Model3D(ModelBase):
         else:
             km.number_rows(unk, self.idx)
             row_of, rows = self.idx, np.flatnonzero(unk)
-        co = self.compressibility
+        wc = self.compressibility
         lap_a = self.method.lap_a
-        diag_add = co.kappa / dt ** 2
+        diag_add = wc.kappa / dt ** 2
         src = source(pos, vstar, kind, start, nbr, dt)
-        if co.src_shift:
-            src += co.src_shift / dt ** 2
+        if wc.src_shift:
+            src += wc.src_shift / dt ** 2
+        if self._contact is not None:  # a solid-solid gap pushes when it closes, never pulls
+            np.maximum(src, 0.0, out=src, where=self._contact)
         A, b, x0 = self._ppe.assemble(pos, kind, row_of, rows, unk, start, nbr, self.re_lap, lap_a,
                                       diag_add, lap_a * self.n0_lap + diag_add, src, self._warm_start(dt))
         tm.lap("assembly")
