@@ -112,6 +112,19 @@ class ModelBase:
         km.extrapolate(self._raw, self._raw_prev, dt / self._dt_prev, self._guess)
         return self._guess
 
+    def _ppe_source(self, pos, vstar, kind, start, nbr, dt):
+        """(the PPE's source of every particle, the diagonal's kappa / dt^2): the scheme's source
+        (``self.source``), the weakly compressible shift, and no suction at a solid-solid contact (``self._contact``,
+        the wetted-contact rule; None without it): a closing gap pushes, never pulls."""
+        wc = self.compressibility
+        diag_add = wc.kappa / dt ** 2
+        src = self.source(pos, vstar, kind, start, nbr, dt)
+        if wc.src_shift:
+            src += wc.src_shift / dt ** 2
+        if self._contact is not None:
+            np.maximum(src, 0.0, out=src, where=self._contact)
+        return src, diag_add
+
     def _solve(self, A, b, x0, rows, unk, m: int, dt: float) -> None:
         """Solve the PPE A x = b (first guess x0) and put x into the pressures of ``rows`` (the unknowns ``unk``;
         ``m`` of them), keeping the raw solution for the next warm start and the solver's figures."""

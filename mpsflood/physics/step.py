@@ -201,13 +201,7 @@ class Model(ModelBase):
         else:
             km.number_rows(unk, self.idx)
             row_of, rows = self.idx, np.flatnonzero(unk)
-        wc = self.compressibility
-        diag_add = wc.kappa / dt ** 2
-        src = source(pos, vstar, kind, start, nbr, dt)
-        if wc.src_shift:
-            src += wc.src_shift / dt ** 2
-        if self._contact is not None:  # a solid-solid gap pushes when it closes, never pulls
-            np.maximum(src, 0.0, out=src, where=self._contact)
+        src, diag_add = self._ppe_source(pos, vstar, kind, start, nbr, dt)
         if self.surface_p is not None:  # the surface particles' known pressures
             self.surface_p.values(start, nbr)
             self.surface_p.add_rhs(unk, start, nbr, *self._fill_a, src)

@@ -223,14 +223,8 @@ class Model3D(ModelBase):
         else:
             km.number_rows(unk, self.idx)
             row_of, rows = self.idx, np.flatnonzero(unk)
-        wc = self.compressibility
         lap_a = self.method.lap_a
-        diag_add = wc.kappa / dt ** 2
-        src = source(pos, vstar, kind, start, nbr, dt)
-        if wc.src_shift:
-            src += wc.src_shift / dt ** 2
-        if self._contact is not None:  # a solid-solid gap pushes when it closes, never pulls
-            np.maximum(src, 0.0, out=src, where=self._contact)
+        src, diag_add = self._ppe_source(pos, vstar, kind, start, nbr, dt)
         A, b, x0 = self._ppe.assemble(pos, kind, row_of, rows, unk, start, nbr, self.re_lap, lap_a,
                                       diag_add, lap_a * self.n0_lap + diag_add, src, self._warm_start(dt))
         tm.lap("assembly")
