@@ -15,6 +15,7 @@ from collections import defaultdict
 
 import numpy as np
 
+from .. import kinds as K
 from ..kernels import mps as km
 from ..state import ParticleState, StateView
 from .method import Compressibility, Method
@@ -65,6 +66,7 @@ class ModelBase:
     g = StateView("method")
     sound_speed = StateView("compressibility")
     p_ref = StateView("compressibility")
+    _contact = None  # the wetted-contact rule's particles (a bool array) when the subclass applies it
 
     def __init__(self, cfg, scene, dim: int):
         self.cfg = cfg
@@ -140,6 +142,20 @@ class ModelBase:
         self.ppe_unknowns = m
         tm.total["amg_setup"] += self.solver.setup_time - s0
         tm.total["solve"] += self.solver.solve_time - v0
+
+    def _restore_particles(self, ck: dict) -> None:
+        """What every checkpoint holds (mpsflood.output.netcdf.read_checkpoint): the particles, the time and step
+        count, and the soluble wall's block and converted count (``state`` = (t, steps, converted, ...))."""
+        self.pos[:] = ck["pos"]
+        self.vel[:] = ck["vel"]
+        self.p[:] = ck["p"]
+        self.kind[:] = ck["kind"]
+        st = ck["state"]
+        self.t = float(st[0])
+        self.steps = int(st[1])
+        if self.inflow is not None:
+            self.inflow.block = np.flatnonzero(self.kind == K.INFLOW)
+            self.inflow.converted = int(st[2])
 
     def reset_caches(self) -> None:
         """Forget the neighbour list, the AMG hierarchy and the warm start's history. Done at every checkpoint

@@ -246,16 +246,7 @@ class Model(ModelBase):
     # --- checkpoints ---------------------------------------------------------------------------------------
     def restore(self, ck: dict) -> None:
         """Set the state from a checkpoint (see mpsflood.output.netcdf.read_checkpoint)."""
-        self.pos[:] = ck["pos"]
-        self.vel[:] = ck["vel"]
-        self.p[:] = ck["p"]
-        self.kind[:] = ck["kind"]
-        t, steps, conv, _ = ck["state"]
-        self.t = float(t)
-        self.steps = int(steps)
-        if self.inflow is not None:
-            self.inflow.block = np.flatnonzero(self.kind == K.INFLOW)
-            self.inflow.converted = int(conv)
+        self._restore_particles(ck)
         if self.timbers is not None:
             for b, row in zip(self.timbers.bodies, ck["body"], strict=True):
                 b.centre = row[:2].copy()

@@ -300,19 +300,11 @@ class Model3D(ModelBase):
         """Set the state from a checkpoint of a 3-D file (mpsflood.output.netcdf.read_checkpoint: the particles,
         ``state`` = (t, steps, converted, record, removed, escaped, outflow removed, probe samples), ``body`` =
         (centroid, quaternion, velocity, angular velocity) per timber)."""
-        self.pos[:] = ck["pos"]
-        self.vel[:] = ck["vel"]
-        self.p[:] = ck["p"]
-        self.kind[:] = ck["kind"]
+        self._restore_particles(ck)
         st = ck["state"]
-        self.t = float(st[0])
-        self.steps = int(st[1])
         self.removed, self._escaped = int(st[4]), int(st[5])
         if self.outflow is not None:
             self.outflow.removed = int(st[6])
-        if self.inflow is not None:
-            self.inflow.block = np.flatnonzero(self.kind == K.INFLOW)
-            self.inflow.converted = int(st[2])
         if self.timbers is not None:
             for b, row in zip(self.timbers.bodies, ck["body"], strict=True):
                 b.centre, b.quat = row[0:3].copy(), row[3:7].copy()

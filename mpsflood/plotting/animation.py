@@ -214,7 +214,6 @@ def _solid_boxes(run: Run, bridge, view: str) -> list[tuple[float, float, float,
     if view == "side":
         return [(bridge.x0, bridge.x1, bridge.y0, bridge.y1)]
     cfg = run.cfg()
-    from ..scene.channel3d import layout3d, pier_boxes
+    from ..scene.channel3d import pier_boxes, width
 
-    width = layout3d(cfg)["width"]
-    return [(bridge.x0, bridge.x1, 0.0, width)] + [(b[0][0], b[0][1], b[2][0], b[2][1]) for b in pier_boxes(cfg)]
+    return [(bridge.x0, bridge.x1, 0.0, width(cfg))] + [(b[0][0], b[0][1], b[2][0], b[2][1]) for b in pier_boxes(cfg)]
