@@ -93,19 +93,23 @@ def summary(jam: Path, base: Path) -> dict:
     return res
 
 
-def figures(jam: Path, res: dict) -> list[str]:
+def snapshots(run: Path, cfg_path: Path, name: str, times, z_wall: float) -> list[str]:
+    """Side and plan snapshots of a 3-D channel run at ``times`` (s; the nearest records), the water coloured by
+    its speed, the timbers brown, the walls grey (from the side: the wall particles within l0 / 2 of z =
+    ``z_wall``); and the timbers' x and yaw against time. Writes benchmarks/figures/<name>_{side,plan,logs}.png."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cfg = config.load(CFG)
+    cfg = config.load(cfg_path)
     b = cfg.scene.bridge
+    h = 0.5 * cfg.particles.l0 + 0.01
     FIG.mkdir(parents=True, exist_ok=True)
     paths = []
-    with netCDF4.Dataset(jam) as ds:
+    with netCDF4.Dataset(run) as ds:
         t = ds["time"][:]
-        ks = [int(np.argmin(np.abs(t - s))) for s in (0.0, 1.0, 2.0, float(t[-1]))]
+        ks = [int(np.argmin(np.abs(t - s))) for s in times]
         for view, (a, bax, lab) in {"side": ("x", "y", "y (m)"), "plan": ("x", "z", "z (m)")}.items():
             fig, axs = plt.subplots(len(ks), 1, figsize=(9, 2.2 * len(ks)), sharex=True)
             for ax, k in zip(axs, ks, strict=True):
@@ -116,7 +120,7 @@ def figures(jam: Path, res: dict) -> list[str]:
                     fl &= ds["y"][k] > 0.5
                 sp = np.hypot(ds["u"][k], ds["v"][k])
                 sc = ax.scatter(X[fl], Y[fl], c=sp[fl], s=0.3, cmap="viridis", vmin=0, vmax=5, rasterized=True)
-                wl = (kind == K.WALL) & ((ds["y"][k] > -0.05) if view == "plan" else (np.abs(ds["z"][k] - 1.5) < 0.06))
+                wl = (kind == K.WALL) & ((ds["y"][k] > -0.05) if view == "plan" else (np.abs(ds["z"][k] - z_wall) < h))
                 ax.scatter(X[wl], Y[wl], c="0.6", s=0.3, rasterized=True)
                 tm = kind == K.TIMBER
                 ax.scatter(X[tm], Y[tm], c="saddlebrown", s=0.8, rasterized=True)
@@ -126,21 +130,21 @@ def figures(jam: Path, res: dict) -> list[str]:
                 ax.set_aspect("equal")
             axs[-1].set_xlabel("x (m)")
             fig.colorbar(sc, ax=axs, label="speed in x-y (m/s)", shrink=0.6)
-            fig.suptitle(f"pier_jam_3d, {view} view (deck x = {b.x:g}-{b.x + b.length:g} m)", fontsize=10)
-            p = FIG / f"pier_jam_3d_{view}.png"
+            fig.suptitle(f"{name}, {view} view (deck x = {b.x:g}-{b.x + b.length:g} m)", fontsize=10)
+            p = FIG / f"{name}_{view}.png"
             fig.savefig(p, dpi=110)
             plt.close(fig)
             paths.append(str(p))
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
         for k in range(ds["timber_x"].shape[1]):
-            a1.plot(t, ds["timber_x"][:, k], label=f"log {k + 1}")
-            a2.plot(t, np.degrees(np.unwrap(ds["timber_yaw"][:, k])), label=f"log {k + 1}")
+            a1.plot(t, ds["timber_x"][:, k], label=f"timber {k + 1}")
+            a2.plot(t, np.degrees(np.unwrap(ds["timber_yaw"][:, k])), label=f"timber {k + 1}")
         a1.axhline(b.x, color="k", lw=0.8, ls="--")
         a1.set_ylabel("centroid x (m)")
         a1.legend(fontsize=8)
         a2.set_ylabel("yaw (deg, unwrapped)")
         a2.set_xlabel("t (s)")
-        p = FIG / "pier_jam_3d_logs.png"
+        p = FIG / f"{name}_logs.png"
         fig.savefig(p, dpi=110)
         plt.close(fig)
         paths.append(str(p))
@@ -162,7 +166,9 @@ def main() -> None:
     RES.mkdir(parents=True, exist_ok=True)
     (RES / "pier_jam_3d.json").write_text(json.dumps(res, indent=2) + "\n")
     print(json.dumps(res, indent=2))
-    for p in figures(jam, res):
+    with netCDF4.Dataset(jam) as ds:
+        t_end = float(ds["time"][-1])
+    for p in snapshots(jam, CFG, "pier_jam_3d", (0.0, 1.0, 2.0, t_end), 1.5):
         print("wrote", p)
 
 

@@ -112,6 +112,40 @@ def test_laplacian_of_a_quadratic_is_exact_on_the_3d_lattice():
     assert float(vals @ phi[cols]) == pytest.approx(-6.0, abs=1e-10)
 
 
+def test_eddy_viscosity_among_the_water_is_a_laplacian_that_conserves_momentum():
+    """The side walls' eddy viscosity (eddy_viscosity_fluid3d, scene.friction.side_walls): on the lattice it adds
+    dt nu_t lap u exactly (lap of x^2 + y^2 + z^2 = 6); between fluid particles its pair terms cancel, so the
+    water's total momentum is unchanged to round-off while its kinetic energy falls (it only dissipates); and
+    the walls neither enter the sum nor change (they are no no-slip wall: the walls' shear is Manning's)."""
+    n, re = 9, 2.1
+    pos = _cube(n)
+    N = len(pos)
+    kind = np.zeros(N, np.int8)
+    start, nbr = build3d(pos, np.ones(N, bool), re)
+    _, n0, lam, _, _ = k3.lattice_constants3d(re, re, re)
+    c = _centre(n)
+    vel = np.zeros_like(pos)
+    vel[:, 0] = (pos ** 2).sum(axis=1)
+    out = vel.copy()
+    k3.eddy_viscosity_fluid3d(pos, vel, kind, start, nbr, re, 6 / (lam * n0), 1.0, out)
+    assert out[c, 0] - vel[c, 0] == pytest.approx(6.0, abs=1e-10)
+    rng = np.random.default_rng(5)
+    vel = rng.normal(size=(N, 3))
+    kind[pos[:, 0] < 1.0] = K.WALL  # the lowest x layer: walls
+    fl = kind == K.FLUID
+    out = vel.copy()
+    dt = 0.1 * lam / (6 * 1.0)  # well inside the diffusion limit
+    k3.eddy_viscosity_fluid3d(pos, vel, kind, start, nbr, re, 6 / (lam * n0), dt, out)
+    np.testing.assert_allclose(out[fl].sum(axis=0), vel[fl].sum(axis=0), atol=1e-11)
+    assert (out[fl] ** 2).sum() < (vel[fl] ** 2).sum()
+    np.testing.assert_array_equal(out[~fl], vel[~fl])
+    only = vel.copy()  # the walls do not enter: moving them changes nothing
+    only[~fl] = 0.0
+    out2 = only.copy()
+    k3.eddy_viscosity_fluid3d(pos, only, kind, start, nbr, re, 6 / (lam * n0), dt, out2)
+    np.testing.assert_allclose(out2[fl], out[fl], atol=1e-13)
+
+
 def test_number_density_of_the_lattice_is_n0():
     n, re = 7, 2.1
     pos = _cube(n, 0.02)

@@ -13,7 +13,7 @@ import pytest
 from mpsflood import config
 from mpsflood import kinds as K
 from mpsflood.config import ConfigError
-from mpsflood.physics.bodies3d import rigid_guard, rigid_motion
+from mpsflood.physics.bodies3d import cylinder_guard, rigid_guard, rigid_motion
 from mpsflood.scene.supply import segment_draft
 from mpsflood.scene.timbers import round_offsets
 from mpsflood.scene.timbers3d import body_offsets, euler_matrix, matrix_euler, matrix_quat, quat_matrix, rotate_quat
@@ -130,6 +130,34 @@ def test_rigid_guard_moves_a_body_back_as_a_whole():
     assert np.allclose(shift, [-(0.03 - e), 0.0, 0.0]) and push[0] == -1
     shift, push = rigid_guard(pts + [0.3, 0.0, 0.0], 1.0, 1.0, 1.0, True, e, box)
     assert not push.any() and not shift.any()
+
+
+def test_cylinder_guard_moves_a_body_out_of_a_round_pier_radially():
+    """A body whose particles reach 0.05 m into a round pier (radius 0.3 m, axis at x = 2, z = 0.6) from upstream
+    is moved back along -x until its deepest particle is l0 / 4 inside the circle, by one translation; a body
+    beside the pier at 45 degrees leaves along the diagonal; clear of it, or above it, the body stays. The
+    water's guard (guard_cylinders3d) puts a fluid particle inside back on the circle of radius r - e and keeps
+    only its velocity out of the pier."""
+    from mpsflood import kinds as K
+    from mpsflood.kernels.mps3d import guard_cylinders3d
+
+    e = 0.025
+    cyl = np.array([[2.0, 0.6, 0.3, -0.5, 1.8]])
+    pts = np.array([[1.75, 0.5, 0.6], [1.65, 0.5, 0.6], [1.55, 0.5, 0.6]])  # 0.05 m into the circle
+    shift, push = cylinder_guard(pts, e, cyl)
+    assert np.allclose(shift, [-(0.05 - e), 0.0, 0.0]) and np.allclose(push, [-1.0, 0.0, 0.0])
+    d = np.array([1.0, 0.0, 1.0]) / math.sqrt(2.0)
+    pts = np.array([2.0, 0.5, 0.6]) + 0.2 * d
+    shift, push = cylinder_guard(pts[None, :], e, cyl)
+    assert np.allclose(push, d) and math.isclose(np.hypot(*(pts + shift - [2.0, 0.0, 0.6])[[0, 2]]), 0.3 - e)
+    for p in ([1.6, 0.5, 0.6], [2.0, 1.9, 0.6]):
+        shift, push = cylinder_guard(np.array([p]), e, cyl)
+        assert not push.any() and not shift.any()
+    pos = np.array([[2.1, 0.5, 0.6], [1.0, 0.5, 0.6]])
+    vel = np.array([[-1.0, 0.2, 0.5], [-1.0, 0.0, 0.0]])
+    n = guard_cylinders3d(pos, vel, np.full(2, K.FLUID, np.int8), e, cyl)
+    assert n == 1 and np.allclose(pos[0], [2.0 + 0.3 - e, 0.5, 0.6]) and np.allclose(vel[0], [0.0, 0.2, 0.5])
+    assert np.allclose(pos[1], [1.0, 0.5, 0.6]) and np.allclose(vel[1], [-1.0, 0.0, 0.0])
 
 
 # --- config keys ----------------------------------------------------------------------------------------------

@@ -79,11 +79,15 @@ def _cfg(extra="", overrides=()):
     ("", ["scene.dimension=2", "scene.channel.width=2.0"], "scene.channel.width"),
     (PIERS, ["scene.dimension=2"] + DECK[1:], "scene.bridge.piers"),
     ("", NARROW + ["scene.outflow.removal='tank_end'"], "scene.outflow.removal"),
+    ("", ["scene.dimension=2", "scene.friction.side_walls=true"], "scene.friction.side_walls"),
     (PIERS, DECK[:1] + ["scene.bridge.enabled=false"], "scene.bridge.piers"),
     (PIERS, NARROW + DECK[1:], "scene.bridge.piers[0].z"),  # 0.8 m wide: the first pier (z 0.6-1.0) is outside
     (PIERS.replace("z = 2.4", "z = 1.0"), DECK, "scene.bridge.piers[1].z"),  # overlaps the first
     (PIERS + "length = 2.0\n", DECK, "scene.bridge.piers[1].length"),  # longer than the deck
     (PIERS + LOG.replace("x = 3.0", "x = 6.3"), DECK, "scene.timbers[0].x"),  # in the piers
+    (PIERS + 'shape = "round"\nlength = 0.4\n', DECK, "scene.bridge.piers[1].length"),  # a round pier has none
+    (PIERS.replace("width = 0.4", 'width = 0.3\nshape = "round"'), DECK, "scene.bridge.piers[0].width"),  # < 2 l0
+    (PIERS + 'shape = "round"\n' + LOG.replace("x = 3.0", "x = 6.0"), DECK, "scene.timbers[0].x"),  # round too
     ("[[scene.boxes]]\nx = [1, 2]\ny = [0, 1]\nz = [0, 0.4]\n", NARROW, "scene.boxes"),
     ('[[output.probes]]\nname = "g"\ntype = "gauge"\nx = 20.0\nz = 0.4\n', NARROW, "output.probes[0].x"),
 ])
@@ -118,6 +122,28 @@ def test_3d_channel_lattice_fills_around_the_piers():
     assert math.isclose(bed[:, 1].max(), -0.5 * l0, abs_tol=1e-9)
 
 
+def test_round_piers_are_cylinders_of_the_lattice_with_their_projected_faces():
+    """A round pier (shape = "round", diameter 0.6 m, l0 = 0.1 m) is the lattice's points within 0.3 m of its axis,
+    from inside the bed into the deck: no water lies inside the circle and the water is the channel's lattice less
+    the circle's columns below the surface, exactly. Its face particles facing upstream (normal -x) sum to its
+    projected area, diameter x height under the soffit (0.6 x 1.4 m), and their x normals sum to zero (the
+    upstream and downstream faces balance), as a cylinder's do."""
+    cfg = config.loads(STILL.replace("width = 0.4\n", 'width = 0.6\nshape = "round"\n'), ["particles.l0=0.1"])
+    sc = build(cfg)
+    l0 = 0.1
+    (xc, zc, r, y0, y1), = sc.info["cylinders"]
+    assert (xc, zc, r) == pytest.approx((2.0, 0.6, 0.3)) and y0 < 0 and y1 > 1.4
+    fluid = sc.pos[sc.kind == K.FLUID]
+    assert not np.any((fluid[:, 0] - xc) ** 2 + (fluid[:, 2] - zc) ** 2 < r * r)
+    g = (np.arange(-10, 10) + 0.5) * l0
+    col = int(np.count_nonzero(np.add.outer((g + (xc - round(xc / l0) * l0)) ** 2, g ** 2) < r * r))
+    assert abs(col * l0 ** 2 - math.pi * r * r) < 0.15 * math.pi * r * r  # the staircase's cross-section
+    assert len(fluid) == round((4.0 * 1.0 * 1.2) / l0 ** 3) - col * 10
+    _, idx, nrm = sc.info["force_parts"][1]
+    assert np.count_nonzero(nrm[:, 0] < 0) * l0 ** 2 == pytest.approx(0.6 * 1.4)
+    assert nrm[:, 0].sum() == 0 and nrm[:, 2].sum() == 0
+
+
 def test_3d_approach_flow_holds_manning_uniform_flow():
     """The soluble wall feeds 1.0 m at 3.6 m/s into the 3-D channel on the 1/30 slope with Manning n = 0.051:
     the flow stays uniform at Manning's U = h^(2/3) S^(1/2) / n = 3.58 m/s for h = 1 m. Over x = 4-8 m the
@@ -147,6 +173,38 @@ def test_3d_approach_flow_holds_manning_uniform_flow():
         assert abs(u - u_manning) < 0.03 * u_manning, (t, u, u_manning)
     q = [r[3] for r in seen[1:]]
     assert abs(np.mean(q) / 3.6 - 1.0) < 0.03, q
+
+
+def _bands(m, x0=4.0, x1=8.0, nb=8, W=1.6):
+    f = (m.kind == K.FLUID) & (m.pos[:, 0] > x0) & (m.pos[:, 0] < x1)
+    z, u = m.pos[f, 2], m.vel[f, 0]
+    e = np.linspace(0.0, W, nb + 1)
+    return np.array([u[(z > a) & (z < b)].mean() for a, b in zip(e[:-1], e[1:], strict=True)]), u.mean()
+
+
+def test_side_walls_slow_the_water_beside_them_and_the_eddy_viscosity_spreads_it_across():
+    """scene.friction.side_walls: with Manning's law on the side walls of the approach flow (1.6 m wide, l0 =
+    0.2 m) the stream velocity across the width is no longer uniform. By 1.5 s the band beside each wall is at
+    least 15 % slower than the middle, the next band inward lies between them (the eddy viscosity nu_t = 0.067 u*
+    h = 0.039 m^2/s has carried the deficit one band in), the profile is symmetric within 1 %, and the mean is
+    below the stream's without the walls' shear (measured at 1.5 s: 2.63, 3.39, 3.54, 3.66 m/s from the wall in,
+    mean 3.30 m/s). Without it the bands agree within 3 % (the walls only slip; measured 1.8 %), and the wall
+    bands are not the slowest."""
+    out = {}
+    for sw in (False, True):
+        sim = Simulation(_cfg("", ["scene.channel.width=1.6", f"scene.friction.side_walls={str(sw).lower()}"]))
+        if sw:
+            assert sim.model.friction.nu_t == pytest.approx(0.067 * math.sqrt(9.81 * math.cos(math.atan(SLOPE)))
+                                                            * N_MANNING * 3.6, rel=1e-9)
+        sim.run(None)
+        out[sw] = _bands(sim.model)
+    (free, u_free), (walls, u_walls) = out[False], out[True]
+    assert np.ptp(free) < 0.03 * free.mean() and free[0] >= free.min() + 0.01, free
+    mid = walls[3:5].mean()
+    for a, b in ((0, 1), (7, 6)):
+        assert walls[a] < 0.85 * mid and walls[a] < walls[b] < mid, walls
+    np.testing.assert_allclose(walls, walls[::-1], rtol=0.01)
+    assert u_walls < u_free - 0.05, (u_walls, u_free)
 
 
 def _log_run(with_piers: bool):
@@ -199,6 +257,35 @@ def test_two_piers_hold_a_log_across_the_flow_that_passes_without_them():
     assert free[-1, 1] > 7.2 + r, free[-1]
 
 
+@pytest.mark.long
+def test_a_round_pier_takes_less_drag_than_a_square_one():
+    """A pier 0.8 m across in the middle of the approach flow (3.2 m wide, l0 = 0.2 m, the deck high above the
+    water): over 1-2 s (sampled every 0.01 s) the pressure force along the stream gives a drag coefficient
+    C_d = F / (rho U^2 D h / 2) of 1.44 for the square pier and 0.94 for the round one (measured,
+    benchmarks/issue29/round_piers.py --l0 0.2 --diameter 0.8 --width 3.2 --length 12; 1.35 and 0.94 with the
+    channel 16 m long): the round pier takes about two thirds of the square's drag, as a circular cylinder takes
+    about half a square one's in deep cross flow (C_d 1.0-1.2 against 2.0-2.2; Hoerner 1965). Asserted: the
+    square's C_d between 1.1 and 1.8, the round's between 0.6 and 1.25, and the round's force below 0.8 of the
+    square's."""
+    from mpsflood.scene.channel3d import part_forces
+
+    cd = {}
+    for shape in ("rectangle", "round"):
+        pier = f'[[scene.bridge.piers]]\nz = 1.6\nwidth = 0.8\nshape = "{shape}"\n'
+        sim = Simulation(_cfg(pier, ["scene.channel.width=3.2", "scene.channel.wall_height=2.4",
+                                     "scene.inflow.block_length=9.2", "time.end=2.0", "time.output_interval=0.01",
+                                     "scene.bridge.enabled=true", "scene.bridge.x=5.6", "scene.bridge.length=0.8",
+                                     "scene.bridge.clearance=2.0", "scene.bridge.thickness=0.4",
+                                     "events.backwater_reach=4.0"]))
+        fx = []
+        sim.run(None, on_record=lambda s, fx=fx: fx.append((s.model.t, part_forces(s.model.p, s.scene.info[
+            "force_parts"], s.model.l0)[1, 0])))
+        a = np.array(fx)
+        cd[shape] = a[a[:, 0] >= 1.0 - 1e-9, 1].mean() / (0.5 * 1000.0 * 3.6 ** 2 * 0.8 * 1.0)
+    assert 1.1 < cd["rectangle"] < 1.8 and 0.6 < cd["round"] < 1.25, cd
+    assert cd["round"] < 0.8 * cd["rectangle"], cd
+
+
 STILL = """
 [particles]
 l0 = 0.2
@@ -234,14 +321,17 @@ backwater_reach = 1.0
 """
 
 
-def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face():
-    """Still water 1.0 m deep in a closed 3-D channel around a pier 0.4 m wide: the pressure force on the pier's
-    upstream face (the bridge_part_force face particles with normal -x) is the hydrostatic thrust rho g h^2 w / 2
-    = 1962 N within 15 % after 0.6 s (measured: -11 % at l0 = 0.2 m, -9 % at l0 = 0.1 m: the wall particles'
-    pressure of MPS, the surface row at p = 0), and the net x force of the pier's four faces is below 3 % of it."""
+@pytest.mark.parametrize("shape, width, l0", [("rectangle", 0.4, 0.2), ("round", 0.6, 0.1)])
+def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face(shape, width, l0):
+    """Still water 1.0 m deep in a closed 3-D channel around a pier of width (diameter) w: the pressure force on the
+    pier's upstream faces (the bridge_part_force face particles with normal -x) is the hydrostatic thrust
+    rho g h^2 w / 2 (1962 N for the box 0.4 m wide, 2943 N for the round pier 0.6 m across) within 15 % after
+    0.6 s (measured: the box -11 % at l0 = 0.2 m, -9 % at l0 = 0.1 m: the wall particles' pressure of MPS, the
+    surface row at p = 0), and the net x force of the pier's faces is below 3 % of it."""
     from mpsflood.scene.channel3d import part_forces
 
-    cfg = config.loads(STILL)
+    text = STILL.replace("width = 0.4\n", f'width = {width}\nshape = "{shape}"\n')
+    cfg = config.loads(text, [f"particles.l0={l0}"])
     sim = Simulation(cfg)
     m = sim.model
     parts = sim.scene.info["force_parts"]
@@ -249,7 +339,7 @@ def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face():
     _, idx, nrm = parts[1]
     up = nrm[:, 0] < 0
     sim.run(None)
-    thrust = 1000.0 * 9.81 * 1.0 ** 2 / 2 * 0.4
+    thrust = 1000.0 * 9.81 * 1.0 ** 2 / 2 * width
     f_up = -(m.p[idx[up]] * nrm[up, 0]).sum() * m.l0 ** 2
     assert abs(f_up - thrust) < 0.15 * thrust, f_up
     fx = part_forces(m.p, parts, m.l0)[1, 0]

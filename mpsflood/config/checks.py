@@ -99,7 +99,8 @@ def cross_check(c: Section):
         x_lo, x_hi, bridge = 0.0, s.tank.width, None
     else:
         x_lo, x_hi, bridge = 0.0, s.channel.length, s.bridge
-    if s.dimension == 3 or s.boxes or c.output.probes or s.channel.width is not None or s.bridge.piers:
+    if (s.dimension == 3 or s.boxes or c.output.probes or s.channel.width is not None or s.bridge.piers
+            or s.friction.side_walls):
         from ..scene.tank3d import check_3d  # 3-D scenes: their own geometry and the options they support
 
         check_3d(c)

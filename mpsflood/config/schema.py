@@ -159,8 +159,9 @@ PIER_SCHEMA = {  # one [[scene.bridge.piers]] entry: a pier under the deck of a 
     "width": F(0.2, 0.0, 100.0, "m", "extent of the pier across (z)", lo_open=True),
     "length": F(None, 0.0, 100.0, "m", "extent of the pier along the stream (x; default: the deck's length)",
                 lo_open=True),
-    "shape": S("rectangle", ("rectangle",), "cross-section of the pier in plan: 'rectangle' (a box from the bed up "
-               "to the deck's soffit)"),
+    "shape": S("rectangle", ("rectangle", "round"), "cross-section of the pier in plan: 'rectangle' (a box from "
+               "the bed up to the deck's soffit, width across and length along the stream) or 'round' (a vertical "
+               "cylinder of diameter width, centred under the deck's middle; length not given)"),
 }
 
 PROBE_SCHEMA = {  # one [[output.probes]] entry (3-D scenes): a time series written at output.probe_interval
@@ -448,6 +449,11 @@ SCHEMA: dict[str, Any] = {
             "manning_n": F(0.051, 0.0, 0.5, "s/m^(1/3)", "Manning coefficient"),
             "bin": F(0.5, 0.0, 100.0, "m", "width of the columns used for the local depth", lo_open=True),
             "min_depth": F(0.1, 0.0, 100.0, "m", "floor on the local depth", lo_open=True),
+            "side_walls": B(False, "3-D channel: Manning's law on the side walls as well (their shear on the water "
+                            "next to them) and a lateral eddy viscosity that carries it across the width"),
+            "eddy_coefficient": F(0.067, 0.0, 5.0, "", "with side_walls: lambda of the eddy viscosity nu_t = lambda "
+                                  "u* h among the water (u* = sqrt(g) n U / h^(1/6) of scene.channel's depth and "
+                                  "velocity; 0.067 = kappa / 6, the depth-averaged parabolic profile)"),
         },
         "timbers": [TIMBER_SCHEMA],
         "trap": [TRAP_SCHEMA],

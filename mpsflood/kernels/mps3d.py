@@ -9,6 +9,8 @@ are the 2-D module's own. Outputs come last; nothing is allocated in a pair loop
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
@@ -808,3 +810,74 @@ def guard_boxes3d(pos, vel, kind, e, boxes):
         if kind[i] == FLUID:
             n += _guard_boxes(pos, vel, i, e, boxes)
     return n
+
+
+@jit
+def guard_cylinders3d(pos, vel, kind, e, cyls):
+    """The round piers' wall guard: a fluid particle more than ``e`` inside a vertical cylinder (x_c, z_c, r, y0, y1)
+    of ``cyls`` (between y0 and y1, within r - e of its axis) is put back radially at r - e and loses its velocity
+    into the cylinder (the inward radial part). On the axis itself it leaves upstream (-x). Returns the count of
+    fluid particles put back."""
+    n = 0
+    for i in range(pos.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        for c in range(cyls.shape[0]):
+            y = pos[i, 1]
+            if y <= cyls[c, 3] or y >= cyls[c, 4]:
+                continue
+            re_ = cyls[c, 2] - e
+            dx = pos[i, 0] - cyls[c, 0]
+            dz = pos[i, 2] - cyls[c, 1]
+            d2 = dx * dx + dz * dz
+            if d2 >= re_ * re_:
+                continue
+            d = math.sqrt(d2)
+            if d > 0.0:
+                nx = dx / d
+                nz = dz / d
+            else:
+                nx = -1.0
+                nz = 0.0
+            pos[i, 0] = cyls[c, 0] + re_ * nx
+            pos[i, 2] = cyls[c, 1] + re_ * nz
+            vn = vel[i, 0] * nx + vel[i, 2] * nz
+            if vn < 0.0:
+                vel[i, 0] -= vn * nx
+                vel[i, 2] -= vn * nz
+            n += 1
+    return n
+
+
+@pjit
+def eddy_viscosity_fluid3d(pos, vel, kind, start, nbr, re_lap, coef, dt, vel_out):
+    """u* += dt nu_t lap u among the fluid only (``coef`` = 2 d nu_t / (lambda n0)): a lateral eddy viscosity
+    that mixes the water's momentum without making the walls no-slip (their shear comes from the side walls'
+    Manning law, :class:`mpsflood.physics.boundaries.BedResistance`). ``vel`` the velocities at the start of the
+    step, ``vel_out`` the predicted ones it adds to."""
+    npart = pos.shape[0]
+    for s_ in prange(CHUNKS):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
+            if kind[i] != FLUID:
+                continue
+            lx = 0.0
+            ly = 0.0
+            lz = 0.0
+            xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            ui, vi, wi = vel[i, 0], vel[i, 1], vel[i, 2]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] != FLUID:
+                    continue
+                rx = pos[j, 0] - xi
+                ry = pos[j, 1] - yi
+                rz = pos[j, 2] - zi
+                r = np.sqrt(max(rx * rx + ry * ry + rz * rz, _TINY))
+                w = weight(re_lap, r)
+                lx += (vel[j, 0] - ui) * w
+                ly += (vel[j, 1] - vi) * w
+                lz += (vel[j, 2] - wi) * w
+            vel_out[i, 0] += dt * coef * lx
+            vel_out[i, 1] += dt * coef * ly
+            vel_out[i, 2] += dt * coef * lz

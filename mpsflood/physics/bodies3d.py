@@ -17,7 +17,8 @@ Contacts with the tank or the channel: the wall particles push on a timber throu
 as on the water; a timber that still gets more than the guard depth (l0 / 4, the water's wall guard) past the floor,
 a wall, the lid or into a box (a channel: its bed, side walls, weir, deck and piers) is moved back as a whole
 (:func:`rigid_guard`: a translation, so it stays rigid) and loses its velocity into that face, after the rigid
-update and before the water's wall guard.
+update and before the water's wall guard. A round pier (a vertical cylinder) pushes it out radially
+(:func:`cylinder_guard`) and takes the velocity along the push that points into the pier.
 """
 
 from __future__ import annotations
@@ -82,15 +83,41 @@ def rigid_guard(pts: np.ndarray, x1: float, y1: float, z1: float, lid: bool, e: 
     return shift, push
 
 
+def cylinder_guard(pts: np.ndarray, e: float, cyls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The translation (3,) that moves a rigid body's particles ``pts`` (n, 3) out of each vertical cylinder (x_c,
+    z_c, r, y0, y1) of ``cyls`` to at least r - e from its axis, horizontally along the mean direction from the
+    axis to the particles inside; and the unit direction (3,) of the last push (zeros: none)."""
+    shift = np.zeros(3)
+    push = np.zeros(3)
+    for xc, zc, r, y0, y1 in cyls:
+        q = pts + shift
+        re_ = r - e
+        dx, dz = q[:, 0] - xc, q[:, 2] - zc
+        ins = (q[:, 1] > y0) & (q[:, 1] < y1) & (dx * dx + dz * dz < re_ * re_)
+        if not ins.any():
+            continue
+        d = np.array([dx[ins].mean(), dz[ins].mean()])
+        nd = np.hypot(*d)
+        nx, nz = (d / nd) if nd > 1e-12 else (-1.0, 0.0)
+        # the least s >= 0 that puts every inside particle at re_: |(dx, dz) + s (nx, nz)| = re_
+        b = dx[ins] * nx + dz[ins] * nz
+        s = np.max(-b + np.sqrt(np.maximum(b * b - (dx[ins] ** 2 + dz[ins] ** 2) + re_ * re_, 0.0)))
+        shift += s * np.array([nx, 0.0, nz])
+        push = np.array([nx, 0.0, nz])
+    return shift, push
+
+
 class Timbers3D:
     """The scene's 3-D timbers on the particle ``state``: their particles' density sg rho (kg/m^3), their rigid
     motion at every step, kept inside the tank by ``faces`` = (x1, top, z1, lid, depth, boxes) (see
-    :func:`rigid_guard`; a channel: boxes only)."""
+    :func:`rigid_guard`; a channel: boxes only) and out of the round piers ``cylinders`` (m, 5)
+    (:func:`cylinder_guard`)."""
 
-    def __init__(self, bodies, state, rho: float, faces):
+    def __init__(self, bodies, state, rho: float, faces, cylinders=None):
         self.bodies = bodies
         self.particles = state
         self.faces = faces
+        self.cylinders = cylinders if cylinders is not None and len(cylinders) else None
         self.corrections = 0  # rigid guard moves (body-steps)
         for b in bodies:
             state.density[b.index] = b.sg * rho
@@ -112,6 +139,13 @@ class Timbers3D:
                 pos[idx] += shift
                 b.vel = np.where(push * b.vel < 0.0, 0.0, b.vel)  # no velocity into the face
                 self.corrections += 1
+            if self.cylinders is not None:
+                shift, nrm = cylinder_guard(pos[idx], e, self.cylinders)
+                if nrm.any():
+                    b.centre = b.centre + shift
+                    pos[idx] += shift
+                    b.vel = b.vel - min(float(b.vel @ nrm), 0.0) * nrm  # no velocity into the pier
+                    self.corrections += 1
             vel[idx] = b.vel + np.cross(b.omega, r)
 
     def axis_tilt(self, k: int) -> float:

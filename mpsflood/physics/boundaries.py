@@ -114,6 +114,11 @@ class BedResistance:
     column of width ``bin`` divided by the bin width (3-D: the fluid volume per bin across the channel's width,
     divided by the bin's plan area). Applied semi-implicitly (unconditionally stable).
     A laminar MPS flow cannot carry a near-bed shear up through the depth, so the stress is spread directly.
+
+    ``side_walls`` (a 3-D channel, ``scene.friction.side_walls``): each side wall's Manning shear
+    tau_w = rho g n^2 |u| u / h^(1/3) acts on the water next to it, the fluid particles within l0 of the wall's
+    face (mass rho l0 per m^2 of wall): a_x = -g n^2 |u| u / (h^(1/3) l0), semi-implicit as the bed's; the eddy
+    viscosity ``nu_t`` (:meth:`eddy`) carries the slower water across the width.
     """
 
     def __init__(self, spec, state, g, l0: float):
@@ -126,6 +131,8 @@ class BedResistance:
         self.nbins = max(int(np.ceil((self.x1 - self.x0) / self.bin)), 1)
         self.g = float(np.hypot(g[0], g[1]))  # (3-D: g[2] = 0)
         self.width = spec.get("width")  # 3-D: the channel's width (a column is a bin across the whole width)
+        self.side_walls = bool(spec.get("side_walls", False))
+        self.nu_t = float(spec.get("nu_t", 0.0))
 
     def depth(self) -> tuple[np.ndarray, np.ndarray]:
         m = self.state
@@ -144,6 +151,10 @@ class BedResistance:
         u = vstar[fl]
         speed = np.sqrt(u[:, 0] ** 2 + u[:, 1] ** 2)
         k = self.g * self.n ** 2 * speed / hh ** (4.0 / 3.0)
+        if self.side_walls:
+            z = self.state.pos[fl, 2]
+            near = (z < self.l0) | (z > self.width - self.l0)
+            k = k + np.where(near, self.g * self.n ** 2 * speed / (hh ** (1.0 / 3.0) * self.l0), 0.0)
         vstar[fl] = u / (1.0 + dt * k)[:, None]
 
 

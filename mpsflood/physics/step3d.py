@@ -81,6 +81,9 @@ class Model3D(ModelBase):
         self.outflow = (Outflow(scene.bounds, st, info.get("x_remove"), cfg.escapes.action == "remove",
                                 drop=info.get("drop")) if self.channel else None)
         self.friction = BedResistance(scene.friction, st, me.g, l0) if scene.friction else None
+        # with side walls: the eddy viscosity's Laplacian coefficient 2 d nu_t / (lambda n0) (0: none)
+        nu_t = self.friction.nu_t if self.friction is not None else 0.0
+        self._eddy_coef = 2 * 3 * nu_t / (me.lam * me.n0_lap) if nu_t > 0 else 0.0
         self.sps = Smagorinsky(cfg.turbulence, me, n) if cfg.turbulence.model == "smagorinsky" else None
         self._fs_mode = {"number_density": 0, "neighbour_count": 1}[cfg.free_surface.criterion]
         self._centroid = np.zeros(n)  # unused by modes 0 and 1 (km.surface_flags' argument)
@@ -99,6 +102,8 @@ class Model3D(ModelBase):
         # a particle more than a quarter spacing past a face is put back (as the 2-D WallGuard)
         self._guard_depth = 0.25 * l0
         self._boxes = np.array([[*b[0], *b[1], *b[2]] for b in info.get("boxes", [])], float).reshape(-1, 6)
+        # a channel's round piers: vertical cylinders (x_c, z_c, r, y0, y1)
+        self._cyls = np.array(info.get("cylinders", []), float).reshape(-1, 5)
         self.guard_corrections = 0
         # what the timbers' rigid guard needs (x1, top, z1, lid, depth, boxes; a channel: boxes only):
         # mpsflood.physics.bodies3d
@@ -111,7 +116,7 @@ class Model3D(ModelBase):
         if scene.bodies:  # rigid timbers: their density sigma in the correction and the collisions
             from .bodies3d import Timbers3D
 
-            self.timbers = Timbers3D(scene.bodies, st, me.rho, self.tank_faces)
+            self.timbers = Timbers3D(scene.bodies, st, me.rho, self.tank_faces, self._cyls)
         self._inv_rho = 1.0 / st.density
         self.gradient = schemes.StandardGradient(me, st, pr, self._inv_rho, k3.pressure_gradient_standard3d)
         # wetted solid-solid gaps (collision.wetted_contacts, as 2-D): only when there are timbers
@@ -129,6 +134,14 @@ class Model3D(ModelBase):
 
     def max_speed(self) -> float:
         return float(k3.max_speed3d(self.vel, self.kind))
+
+    def stable_dt(self) -> float:
+        """The base limits, and with the side walls' eddy viscosity its diffusion limit 0.2 l0^2 / nu_t (as the
+        molecular viscosity's)."""
+        dt = super().stable_dt()
+        if self._eddy_coef:
+            dt = min(dt, 0.2 * self.l0 ** 2 / self.friction.nu_t)
+        return dt
 
     def _neighbours(self):
         nl = self.nlist
@@ -188,7 +201,9 @@ class Model3D(ModelBase):
                                    vstar)
         else:  # plus the SPS eddy viscosity (turbulence.model = "smagorinsky")
             self.sps.explicit(pos, vel, kind, start, nbr, self.g, dt, vstar)
-        if self.friction is not None:  # Manning bed resistance (a channel)
+        if self._eddy_coef:  # the side walls' eddy viscosity among the water (scene.friction.side_walls)
+            k3.eddy_viscosity_fluid3d(pos, vel, kind, start, nbr, self.re_lap, self._eddy_coef, dt, vstar)
+        if self.friction is not None:  # Manning bed resistance (a channel; with side_walls on the walls too)
             self.friction.apply(vstar, dt)
         k3.advance_mobile3d(pos, vstar, kind, dt)
         tm.lap("explicit")
@@ -245,6 +260,8 @@ class Model3D(ModelBase):
         # a channel's soluble wall moves on (its outflow removes at the neighbour-list rebuilds)
         if self.channel:
             self.guard_corrections += k3.guard_boxes3d(pos, vel, kind, self._guard_depth, self._boxes)
+            if self._cyls.shape[0]:
+                self.guard_corrections += k3.guard_cylinders3d(pos, vel, kind, self._guard_depth, self._cyls)
             # spray over a side wall's top, outside the channel: removed and counted as escaped
             gone = _over_walls(pos, kind, -math.inf, math.inf, self._side_top, 0.0, self._width)
             if gone.size:

@@ -1,7 +1,7 @@
 """The paper's channel in three dimensions (``scene.type = "channel"``, ``scene.dimension = 3``): the 2-D channel
 (bed-aligned frame, slope in the gravity vector, soluble-wall inflow, deck, weir) drawn out across a width
 ``scene.channel.width`` between two side walls, with the deck spanning the channel on piers
-(``[[scene.bridge.piers]]``, boxes from the bed to the soffit).
+(``[[scene.bridge.piers]]``, from the bed to the soffit: boxes, or vertical cylinders with ``shape = "round"``).
 
 Axes: x down the bed, y normal to it (the bed at y = 0), z across (the side walls' inner faces at z = 0 and z =
 width). One cubic lattice of spacing l0 with points at ((i + 1/2) l0, (j + 1/2) l0, (k + 1/2) l0), as the 3-D
@@ -12,12 +12,16 @@ scenes' placement of faces at their values is not carried over yet).
 
 The tank past the weir is skipped (as ``scene.outflow.removal = "past_weir"`` does in 2-D): particles are
 removed ``scene.outflow.removal_distance`` past the weir's downstream face, or sooner once they have fallen past
-it below the bed's underside. Every solid is an axis-aligned box
-(bed, side walls, weir, deck, piers): the water's and the timbers' wall guards use them
-(:func:`mpsflood.kernels.mps3d.guard_boxes3d`, :func:`mpsflood.physics.bodies3d.rigid_guard`).
+it below the bed's underside. Every solid is an axis-aligned box (bed, side walls, weir, deck, rectangular piers)
+or a vertical cylinder (a round pier: its lattice points within the radius of its axis, a staircase of wall
+particles); the water's and the timbers' wall guards use them (:func:`mpsflood.kernels.mps3d.guard_boxes3d`,
+:func:`mpsflood.kernels.mps3d.guard_cylinders3d`, :func:`mpsflood.physics.bodies3d.rigid_guard`,
+:func:`mpsflood.physics.bodies3d.cylinder_guard`).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -36,15 +40,23 @@ def width(cfg) -> float:
 
 
 def pier_boxes(cfg) -> list:
-    """The piers as boxes ((x0, x1), (y0, y1), (z0, z1)), m: under the deck, from the bed to the soffit, centred
-    along the deck unless their x is given."""
+    """The piers' boxes ((x0, x1), (y0, y1), (z0, z1)), m: under the deck, from the bed to the soffit, centred
+    along the deck; a round pier's is the square around its circle (its bounding box)."""
     b = cfg.scene.bridge
     out = []
     for pr in b.piers:
-        ln = b.length if pr.length is None else pr.length
+        ln = pr.width if pr.shape == "round" else (b.length if pr.length is None else pr.length)
         x0 = b.x + 0.5 * (b.length - ln)
         out.append(((x0, x0 + ln), (0.0, b.clearance), (pr.z - 0.5 * pr.width, pr.z + 0.5 * pr.width)))
     return out
+
+
+def in_cylinder(pts, cyl):
+    """Points strictly inside the vertical cylinder ``cyl`` = (x_c, z_c, r, y0, y1): within r of the axis through
+    (x_c, z_c) and between y0 and y1 (as :func:`mpsflood.scene.common3d.in_box`)."""
+    xc, zc, r, y0, y1 = cyl
+    return (((pts[..., 0] - xc) ** 2 + (pts[..., 2] - zc) ** 2 < r * r) & (pts[..., 1] > y0)
+            & (pts[..., 1] < y1))
 
 
 def layout3d(cfg) -> dict:
@@ -69,15 +81,19 @@ def layout3d(cfg) -> dict:
     if not s.inflow.enabled:
         bx["upstream_wall"] = ((x_up, 0.0), (-th, top), zs)
     bx["weir" if o.enabled else "end_wall"] = ((L, x_weir1), (-th, o.weir_height if o.enabled else top), zs)
+    cyl = {}  # the round piers: (x_c, z_c, r, y0, y1), from inside the bed up into the deck
     if s.bridge.enabled:
         b = s.bridge
         bx["deck"] = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), zs)
-        for i, (px, py, pz) in enumerate(pier_boxes(cfg)):
-            bx[f"pier_{i}"] = (px, (py[0], b.clearance + b.thickness), pz)
+        for i, ((px, py, pz), pr) in enumerate(zip(pier_boxes(cfg), b.piers, strict=True)):
+            if pr.shape == "round":
+                cyl[f"pier_{i}"] = (0.5 * (px[0] + px[1]), pr.z, 0.5 * pr.width, -th, b.clearance + b.thickness)
+            else:
+                bx[f"pier_{i}"] = (px, (py[0], b.clearance + b.thickness), pz)
     reach = lay["reach"]
     x_remove = x_weir1 + o.removal_distance if o.enabled else x_end
-    return {"boxes": bx, "x_weir1": x_weir1, "x_up": x_up, "x_end": x_end, "top": top, "width": W, "th": th,
-            "reach": reach, "x_remove": x_remove}
+    return {"boxes": bx, "cylinders": cyl, "x_weir1": x_weir1, "x_up": x_up, "x_end": x_end, "top": top,
+            "width": W, "th": th, "reach": reach, "x_remove": x_remove}
 
 
 def build_channel3d(cfg) -> Scene:
@@ -92,6 +108,7 @@ def build_channel3d(cfg) -> Scene:
     lay = layout3d(cfg)
     W, th, top = lay["width"], lay["th"], lay["top"]
     boxes = list(lay["boxes"].values())
+    cyls = list(lay["cylinders"].values())
     xs = lattice(lay["x_up"], lay["x_end"] + th, l0)
     ys = lattice(-th, top, l0)
     zs = lattice(-th, W + th, l0)
@@ -100,6 +117,8 @@ def build_channel3d(cfg) -> Scene:
     solid = np.zeros(X.shape, bool)
     for b in boxes:
         solid |= in_box(P, b)
+    for c in cyls:
+        solid |= in_cylinder(P, c)
     # beyond the grid: solid upstream, downstream and below (no faces there); open above, over the channel only
     pad = np.pad(solid, ((0, 0), (0, 1), (0, 0)), constant_values=True)
     pad[:, -1, :] = ~solid[:, -1, :]
@@ -112,6 +131,8 @@ def build_channel3d(cfg) -> Scene:
     fpos = grid_points(lattice(0.0, L, l0), fy, fz)
     for b in boxes:
         fpos = fpos[~in_box(fpos, b)]
+    for c in cyls:
+        fpos = fpos[~in_cylinder(fpos, c)]
     n_block = 0
     bpos = np.zeros((0, 3))
     if s.inflow.enabled:
@@ -136,6 +157,11 @@ def build_channel3d(cfg) -> Scene:
     if s.friction.enabled and s.friction.manning_n > 0:
         fr = {"x0": 0.0, "x1": L, "n": s.friction.manning_n, "bin": s.friction.bin,
               "min_depth": s.friction.min_depth, "width": W}
+        if s.friction.side_walls:  # Manning on the side walls and the eddy viscosity nu_t = lambda u* h
+            g = cfg.physics.g * math.cos(math.atan(cfg.physics.slope))
+            u_star = math.sqrt(g) * s.friction.manning_n * abs(U) / h ** (1.0 / 6.0)
+            fr["side_walls"] = True
+            fr["nu_t"] = s.friction.eddy_coefficient * u_star * h
     o = s.outflow
     x_lo = lay["x_up"] - s.inflow.block_length - 1.0 if s.inflow.enabled else lay["x_up"] - l0
     ymin = -o.tank_depth - th if o.enabled else -th
@@ -143,7 +169,7 @@ def build_channel3d(cfg) -> Scene:
     margin = 0.5 * l0
     bounds = (x_lo, lay["x_remove"] + margin, ymin - margin, ytop)
     box_arr = [(tuple(b[0]), tuple(b[1]), tuple(b[2])) for b in boxes]
-    parts = _force_parts(cfg, pos, kind, boxes, l0) if s.bridge.enabled else []
+    parts = _force_parts(cfg, pos, kind, boxes, cyls, l0) if s.bridge.enabled else []
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=np.arange(0.5 * cfg.output.station_dx, L, cfg.output.station_dx), inflow=inflow, friction=fr,
@@ -152,7 +178,8 @@ def build_channel3d(cfg) -> Scene:
               "bridge": ((s.bridge.x, s.bridge.x + s.bridge.length, s.bridge.clearance,
                           s.bridge.clearance + s.bridge.thickness) if s.bridge.enabled else None),
               "side_top": top, "drop": (lay["x_weir1"], -th) if o.enabled else None,
-              "boxes": box_arr, "x_remove": lay["x_remove"], "piers": pier_boxes(cfg) if s.bridge.enabled else [],
+              "boxes": box_arr, "cylinders": [tuple(c) for c in cyls], "x_remove": lay["x_remove"],
+              "piers": pier_boxes(cfg) if s.bridge.enabled else [],
               "force_parts": parts,
               # the run's check (simulation3d): a particle past the removal line waits for the next neighbour-list
               # rebuild to be removed, so the check's downstream bound lies 2 m beyond it
@@ -160,18 +187,25 @@ def build_channel3d(cfg) -> Scene:
     )
 
 
-def _force_parts(cfg, pos, kind, boxes, l0) -> list:
+def _force_parts(cfg, pos, kind, boxes, cyls, l0) -> list:
     """The deck's and each pier's face particles and their outward normals, for the pressure force on each part:
     [(name, index (n,), normal (n, 3))]. A face particle is a wall particle of the part whose neighbour lattice
     point one l0 outwards along an axis lies in no solid (the outermost layer of an exposed face); a particle on
-    an edge has the sum of its faces' normals (each face element l0^2), as the 2-D deck's."""
+    an edge has the sum of its faces' normals (each face element l0^2), as the 2-D deck's. A round pier's faces
+    are its staircase's: their normals along x sum to its diameter's projection, as a cylinder's do."""
     b = cfg.scene.bridge
     W = width(cfg)
-    own = [("deck", ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), (0.0, W)))]
-    own += [(f"pier_{i}", pb) for i, pb in enumerate(pier_boxes(cfg))]
+    deck = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), (0.0, W))
+    own = [("deck", lambda q: in_box(q, deck))]
+    cyl_of = dict(zip([i for i, pr in enumerate(b.piers) if pr.shape == "round"], cyls, strict=True))
+    for i, pb in enumerate(pier_boxes(cfg)):
+        if i in cyl_of:
+            own.append((f"pier_{i}", lambda q, c=cyl_of[i], pb=pb: in_cylinder(q, c) & in_box(q, pb)))
+        else:
+            own.append((f"pier_{i}", lambda q, pb=pb: in_box(q, pb)))
     out = []
-    for name, box in own:
-        idx = np.flatnonzero(in_box(pos, box) & (kind == WALL))
+    for name, member in own:
+        idx = np.flatnonzero(member(pos) & (kind == WALL))
         p = pos[idx]
         nrm = np.zeros((len(idx), 3))
         for a in range(3):
@@ -181,6 +215,8 @@ def _force_parts(cfg, pos, kind, boxes, l0) -> list:
                 solid = np.zeros(len(q), bool)
                 for bx in boxes:
                     solid |= in_box(q, bx)
+                for c in cyls:
+                    solid |= in_cylinder(q, c)
                 nrm[~solid, a] += sgn
         face = np.any(nrm != 0.0, axis=1)
         out.append((name, idx[face], nrm[face]))
@@ -243,6 +279,15 @@ def check_channel3d(c) -> None:
         for key, v in (("width", pr.width), ("length", pr.length)):
             if v is not None and v < l0 - 1e-12:
                 raise ConfigError(f"{p}.{key}", f"got {v:g}; allowed: at least l0 = {l0:g} m")
+        if pr.shape == "round" and pr.length is not None:
+            raise ConfigError(f"{p}.length", f"got {pr.length:g} with shape = 'round'; allowed: not given (a round "
+                              "pier is a cylinder of diameter width)")
+        if pr.shape == "round" and pr.width < 2 * l0 - 1e-12:
+            raise ConfigError(f"{p}.width", f"got {pr.width:g} with shape = 'round'; allowed: at least 2 l0 = "
+                              f"{2 * l0:g} m (a round pier at least two particles across)")
+        if pr.shape == "round" and pr.width > b.length + 1e-9:
+            raise ConfigError(f"{p}.width", f"got {pr.width:g} with shape = 'round'; allowed: at most the deck's "
+                              f"length scene.bridge.length = {b.length:g} m (the pier stands under the deck)")
         if pr.length is not None and pr.length > b.length + 1e-9:
             raise ConfigError(f"{p}.length", f"got {pr.length:g}; allowed: at most the deck's length "
                               f"scene.bridge.length = {b.length:g} m (the pier stands under the deck)")
@@ -251,7 +296,8 @@ def check_channel3d(c) -> None:
                 raise ConfigError(f"{p}.z", f"got {pr.z:g}; allowed: a pier clear of scene.bridge.piers[{k}]")
         spans.append((z0, z1))
     lay = layout3d(c)
+    solids = [v for k, v in lay["boxes"].items() if k.startswith(("deck", "pier"))]
+    solids += [pb for pb, pr in zip(pier_boxes(c), b.piers, strict=True) if pr.shape == "round"]  # bounding boxes
     check_timbers_in(c, surface=s.channel.depth, lim=((0.0, s.channel.length), (0.5 * l0, s.channel.wall_height),
                                                       (0.0, W)),
-                     boxes=[v for k, v in lay["boxes"].items() if k.startswith(("deck", "pier"))], where="channel",
-                     z_default=0.5 * W)
+                     boxes=solids, where="channel", z_default=0.5 * W)

@@ -121,6 +121,9 @@ def check_3d(c) -> None:
         if c.output.probes:
             raise ConfigError("output.probes", "given with scene.dimension = 2; allowed: only in a 3-D scene "
                               "(scene.dimension = 3) so far")
+        if s.friction.side_walls:
+            raise ConfigError("scene.friction.side_walls", "true with scene.dimension = 2; allowed: false (a 2-D "
+                              "channel has no side walls)")
         return
     if s.type == "tank" and s.channel.width is not None:
         raise ConfigError("scene.channel.width", "given with scene.type = 'tank'; allowed: only in a 3-D channel "
