@@ -81,15 +81,20 @@ def test_gradient_of_a_linear_field_is_exact_on_the_3d_lattice():
     assert np.allclose(-du[_centre(n)], a, rtol=0, atol=1e-12)
 
 
+def _lattice9(n, re):
+    """The n^3 cube of spacing 1, all fluid, its neighbour lists within re and the lattice's n0 and lambda."""
+    pos = _cube(n)
+    start, nbr = build3d(pos, np.ones(len(pos), bool), re)
+    _, n0, lam, _, _ = k3.lattice_constants3d(re, re, re)
+    return pos, np.zeros(len(pos), np.int8), start, nbr, n0, lam
+
+
 def test_laplacian_of_a_quadratic_is_exact_on_the_3d_lattice():
     """2 d / (lambda n0) sum (phi_j - phi_i) w = lap phi = 6 for phi = x^2 + y^2 + z^2, in the viscosity and in
     the PPE's rows."""
     n, re = 9, 2.1
-    pos = _cube(n)
+    pos, kind, start, nbr, n0, lam = _lattice9(n, re)
     N = len(pos)
-    kind = np.zeros(N, np.int8)
-    start, nbr = build3d(pos, np.ones(N, bool), re)
-    _, n0, lam, _, _ = k3.lattice_constants3d(re, re, re)
     phi = (pos ** 2).sum(axis=1)
     c = _centre(n)
     # viscosity: u* = u + dt coef sum (u_j - u_i) w, coef = 2 d nu / (lambda n0); nu = 1, dt = 1, no gravity
@@ -118,11 +123,8 @@ def test_eddy_viscosity_among_the_water_is_a_laplacian_that_conserves_momentum()
     water's total momentum is unchanged to round-off while its kinetic energy falls (it only dissipates); and
     the walls neither enter the sum nor change (they are no no-slip wall: the walls' shear is Manning's)."""
     n, re = 9, 2.1
-    pos = _cube(n)
+    pos, kind, start, nbr, n0, lam = _lattice9(n, re)
     N = len(pos)
-    kind = np.zeros(N, np.int8)
-    start, nbr = build3d(pos, np.ones(N, bool), re)
-    _, n0, lam, _, _ = k3.lattice_constants3d(re, re, re)
     c = _centre(n)
     vel = np.zeros_like(pos)
     vel[:, 0] = (pos ** 2).sum(axis=1)

@@ -9,13 +9,13 @@ The first step after the restore (which compiles on a cold cache) is not counted
 from __future__ import annotations
 
 import sys
-import time
 
 import netCDF4
 
 
 def main(argv=None) -> None:
     from mpsflood import config
+    from mpsflood.bench.throughput3d import timed_steps
     from mpsflood.output.netcdf import read_checkpoint
     from mpsflood.simulation import Simulation
 
@@ -29,22 +29,12 @@ def main(argv=None) -> None:
         raise SystemExit(f"{argv[1]}: no checkpoint")
     sim.restore(ck)
     m = sim.model
-    m.step(m.stable_dt())
-    m.timers.total.clear()
-    it0, s0 = m.solver.iterations, m.solver.solves
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        m.step(m.stable_dt())
-        sim.check(0.001)
-        if sim.probes is not None:
-            sim.probes.maybe_sample()
-    wall = time.perf_counter() - t0
-    its = (m.solver.iterations - it0) / max(1, m.solver.solves - s0)
-    print(f"t = {m.t:.3f} s: {1e3 * wall / steps:.1f} ms a step over {steps} steps, {m.n_active} particles active, "
-          f"{m.ppe_unknowns} PPE unknowns, {its:.1f} CG iterations a solve")
-    tot = sum(m.timers.total.values())
-    for k, v in sorted(m.timers.total.items(), key=lambda kv: -kv[1]):
-        print(f"  {k:15s} {1e3 * v / steps:7.1f} ms  {100 * v / tot:5.1f} %")
+    r = timed_steps(sim, steps)
+    print(f"t = {m.t:.3f} s: {r['step_ms']:.1f} ms a step over {steps} steps, {m.n_active} particles active, "
+          f"{m.ppe_unknowns} PPE unknowns, {r['ppe_iterations_mean']:.1f} CG iterations a solve")
+    tot = sum(r["phase_ms"].values())
+    for k, v in sorted(r["phase_ms"].items(), key=lambda kv: -kv[1]):
+        print(f"  {k:15s} {v:7.1f} ms  {100 * v / tot:5.1f} %")
 
 
 if __name__ == "__main__":

@@ -21,8 +21,6 @@ SPACINGS = (0.05, 0.04, 0.025)  # about 21 k, 36 k, 108 k particles
 
 def point(l0: float, steps: int) -> dict:
     """One size in this process: the mean of ``steps`` steps after the first."""
-    import time
-
     import numba
     import numpy as np
 
@@ -32,12 +30,27 @@ def point(l0: float, steps: int) -> dict:
     cfg = config.load(ROOT_CONFIGS / "spheric_test2.toml", [f"particles.l0={l0}", "output.particles=false"])
     sim = Simulation(cfg)
     m = sim.model
+    r = timed_steps(sim, steps)
+    nf = int(np.count_nonzero(m.kind == 0))
+    return {"l0": l0, "particles": m.n, "fluid": nf, "threads": numba.get_num_threads(), "steps": steps,
+            "first_step_s": r["first_step_s"], "step_ms": r["step_ms"],
+            "particle_steps_per_s": m.n_active * steps / r["wall_s"], "fluid_steps_per_s": nf * steps / r["wall_s"],
+            "ppe_unknowns": m.ppe_unknowns, "ppe_iterations_mean": r["ppe_iterations_mean"],
+            "phase_ms": r["phase_ms"]}
+
+
+def timed_steps(sim, steps: int) -> dict:
+    """Advance ``sim`` one step (which compiles on a cold cache), then ``steps`` more timed, with the run's checks
+    and probes: the first step's s, the wall s and ms a step of the rest, their PPE iterations a solve and the
+    ms a step of each phase."""
+    import time
+
+    m = sim.model
     t0 = time.perf_counter()
     m.step(m.stable_dt())
     first = time.perf_counter() - t0
     m.timers.total.clear()
-    it0 = m.solver.iterations
-    s0 = m.solver.solves
+    it0, s0 = m.solver.iterations, m.solver.solves
     t0 = time.perf_counter()
     for _ in range(steps):
         m.step(m.stable_dt())
@@ -45,10 +58,7 @@ def point(l0: float, steps: int) -> dict:
         if sim.probes is not None:
             sim.probes.maybe_sample()
     wall = time.perf_counter() - t0
-    nf = int(np.count_nonzero(m.kind == 0))
-    return {"l0": l0, "particles": m.n, "fluid": nf, "threads": numba.get_num_threads(), "steps": steps,
-            "first_step_s": first, "step_ms": 1e3 * wall / steps, "particle_steps_per_s": m.n_active * steps / wall,
-            "fluid_steps_per_s": nf * steps / wall, "ppe_unknowns": m.ppe_unknowns,
+    return {"first_step_s": first, "wall_s": wall, "step_ms": 1e3 * wall / steps,
             "ppe_iterations_mean": (m.solver.iterations - it0) / max(m.solver.solves - s0, 1),
             "phase_ms": {k: 1e3 * v / steps for k, v in m.timers.total.items()}}
 
