@@ -74,6 +74,21 @@ def surge_front(pos, kind, l0, y_max=None):
     return float(xs[0, 0] + 0.5 * l0)
 
 
+def channel_discharges(pos, vel, kind, l0, inflow_x=None, bridge=None, width=None) -> dict:
+    """A channel's section discharges (m^2/s; 3-D: over the channel's ``width``): ``discharge_in`` 0.5-1.5 m below
+    the inflow line ``inflow_x`` (when given), ``discharge_under`` and ``discharge_over`` the deck ``bridge`` =
+    (x0, x1, underside, top) in a 1 m column at its middle (when given)."""
+    out = {}
+    if inflow_x is not None:
+        out["discharge_in"] = discharge(pos, vel, kind, inflow_x + 0.5, inflow_x + 1.5, l0, width=width)
+    if bridge is not None:
+        x0, x1, y0, y1 = bridge
+        xm = 0.5 * (x0 + x1)
+        out["discharge_under"] = discharge(pos, vel, kind, xm - 0.5, xm + 0.5, l0, y1=y0, width=width)
+        out["discharge_over"] = discharge(pos, vel, kind, xm - 0.5, xm + 0.5, l0, y0=y1, width=width)
+    return out
+
+
 def discharge(pos, vel, kind, x0, x1, l0, y0=-np.inf, y1=np.inf, width=None):
     """Discharge per metre width (m^2/s) through the column x0 <= x < x1, y0 <= y < y1.
 

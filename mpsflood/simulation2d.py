@@ -121,14 +121,8 @@ class Simulation2D:
                     ax, ay = dg.solid_force(m.p, sd.faces, m.rho, m.g)
                     fx, fy = fx + ax, fy + ay
             rec["bridge_force_x"], rec["bridge_force_y"] = fx, fy
-            if m.inflow is not None:
-                rec["discharge_in"] = dg.discharge(m.pos, m.vel, m.kind, m.inflow.x + 0.5, m.inflow.x + 1.5, m.l0)
-            br = self.scene.info.get("bridge")
-            if br is not None:
-                x0, x1, y0, y1 = br
-                xm = 0.5 * (x0 + x1)
-                rec["discharge_under"] = dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y1=y0)
-                rec["discharge_over"] = dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y0=y1)
+            rec.update(dg.channel_discharges(m.pos, m.vel, m.kind, m.l0, m.inflow.x if m.inflow is not None else None,
+                                             self.scene.info.get("bridge")))
             rec["n_removed"] = m.outflow.removed if m.outflow is not None else 0
         if m.timbers is not None:
             rec.update(m.timbers.state())

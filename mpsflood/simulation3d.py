@@ -18,7 +18,7 @@ from .kernels import mps3d as k3
 from .simulation2d import Simulation2D, SimulationError
 
 GAUGE_METHODS = ("column", "top", "volume", "fraction")  # output.probes[].method: codes of the gauge kernels
-FRACTION = 3
+FRACTION = GAUGE_METHODS.index("fraction")
 
 
 class Probes:
@@ -70,14 +70,18 @@ class Probes:
     def restart(self, t: float) -> None:
         """Sample next as the run that reached time t (s) without a stop would have."""
         self.times, self.values = [], []
-        self._next = (math.floor(t / self.interval + 1e-9) + 1) * self.interval if self.interval > 0 else t
+        self._next = self._after(t)
+
+    def _after(self, t: float) -> float:
+        """The time of the sample after one at t (s): the next multiple of the interval; 0: every step."""
+        return (math.floor(t / self.interval + 1e-9) + 1) * self.interval if self.interval > 0 else t
 
     def maybe_sample(self) -> None:
         t = self.model.t
         if t >= self._next - 1e-12:
             self.times.append(t)
             self.values.append(self.sample())
-            self._next = (math.floor(t / self.interval + 1e-9) + 1) * self.interval if self.interval > 0 else t
+            self._next = self._after(t)
 
     def drain(self):
         """(times (k,), values (k, probes)) buffered since the last drain."""
@@ -96,14 +100,8 @@ def channel_series(m, scene, station_dx) -> dict:
 
     W = scene.info["width"]
     rec = {"depth": dg.depth_profile(m.pos, m.kind, scene.stations, station_dx, m.l0, width=W)}
-    if m.inflow is not None:
-        rec["discharge_in"] = dg.discharge(m.pos, m.vel, m.kind, m.inflow.x + 0.5, m.inflow.x + 1.5, m.l0, width=W)
-    br = scene.info.get("bridge")
-    if br is not None:
-        x0, x1, y0, y1 = br
-        xm = 0.5 * (x0 + x1)
-        rec["discharge_under"] = dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y1=y0, width=W)
-        rec["discharge_over"] = dg.discharge(m.pos, m.vel, m.kind, xm - 0.5, xm + 0.5, m.l0, y0=y1, width=W)
+    rec.update(dg.channel_discharges(m.pos, m.vel, m.kind, m.l0, m.inflow.x if m.inflow is not None else None,
+                                     scene.info.get("bridge"), width=W))
     return rec
 
 

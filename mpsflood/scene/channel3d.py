@@ -169,7 +169,7 @@ def build_channel3d(cfg) -> Scene:
     margin = 0.5 * l0
     bounds = (x_lo, lay["x_remove"] + margin, ymin - margin, ytop)
     box_arr = [(tuple(b[0]), tuple(b[1]), tuple(b[2])) for b in boxes]
-    parts = _force_parts(cfg, pos, kind, boxes, cyls, l0) if s.bridge.enabled else []
+    parts = _force_parts(cfg, pos, kind, boxes, lay["cylinders"], l0) if s.bridge.enabled else []
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=np.arange(0.5 * cfg.output.station_dx, L, cfg.output.station_dx), inflow=inflow, friction=fr,
@@ -187,22 +187,24 @@ def build_channel3d(cfg) -> Scene:
     )
 
 
-def _force_parts(cfg, pos, kind, boxes, cyls, l0) -> list:
+def _force_parts(cfg, pos, kind, boxes, cylinders, l0) -> list:
     """The deck's and each pier's face particles and their outward normals, for the pressure force on each part:
     [(name, index (n,), normal (n, 3))]. A face particle is a wall particle of the part whose neighbour lattice
     point one l0 outwards along an axis lies in no solid (the outermost layer of an exposed face); a particle on
     an edge has the sum of its faces' normals (each face element l0^2), as the 2-D deck's. A round pier's faces
-    are its staircase's: their normals along x sum to its diameter's projection, as a cylinder's do."""
+    are its staircase's: their normals along x sum to its diameter's projection, as a cylinder's do.
+    ``cylinders``: the round piers by name (:func:`layout3d`)."""
     b = cfg.scene.bridge
     W = width(cfg)
     deck = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), (0.0, W))
     own = [("deck", lambda q: in_box(q, deck))]
-    cyl_of = dict(zip([i for i, pr in enumerate(b.piers) if pr.shape == "round"], cyls, strict=True))
     for i, pb in enumerate(pier_boxes(cfg)):
-        if i in cyl_of:
-            own.append((f"pier_{i}", lambda q, c=cyl_of[i], pb=pb: in_cylinder(q, c) & in_box(q, pb)))
+        c = cylinders.get(f"pier_{i}")
+        if c is not None:
+            own.append((f"pier_{i}", lambda q, c=c, pb=pb: in_cylinder(q, c) & in_box(q, pb)))
         else:
             own.append((f"pier_{i}", lambda q, pb=pb: in_box(q, pb)))
+    cyls = list(cylinders.values())
     out = []
     for name, member in own:
         idx = np.flatnonzero(member(pos) & (kind == WALL))
@@ -296,8 +298,8 @@ def check_channel3d(c) -> None:
                 raise ConfigError(f"{p}.z", f"got {pr.z:g}; allowed: a pier clear of scene.bridge.piers[{k}]")
         spans.append((z0, z1))
     lay = layout3d(c)
-    solids = [v for k, v in lay["boxes"].items() if k.startswith(("deck", "pier"))]
-    solids += [pb for pb, pr in zip(pier_boxes(c), b.piers, strict=True) if pr.shape == "round"]  # bounding boxes
+    # the deck and each pier's box (a round pier's: its bounding square)
+    solids = ([lay["boxes"]["deck"]] + pier_boxes(c)) if b.enabled else []
     check_timbers_in(c, surface=s.channel.depth, lim=((0.0, s.channel.length), (0.5 * l0, s.channel.wall_height),
                                                       (0.0, W)),
                      boxes=solids, where="channel", z_default=0.5 * W)
