@@ -62,6 +62,39 @@ def test_neighbour_search_3d_matches_brute_force():
         assert set(nbr[start[i]:start[i + 1]].tolist()) == want
 
 
+def _brute_lists(pos, active, r):
+    """Each active particle's neighbours within r (r^2 against the same differences the search takes)."""
+    d2 = ((pos[None, :, :] - pos[:, None, :]) ** 2).sum(axis=2)
+    ids = np.arange(len(pos))
+    return [set(np.flatnonzero(active & (d2[i] < r * r) & (ids != i))) if active[i] else set()
+            for i in range(len(pos))]
+
+
+def test_neighbour_search_3d_cut_runs_keep_every_pair_on_cell_boundaries():
+    """The search reads only the runs of cells the sphere reaches, cut along x (neighbours3d.fill_strided3d). On a
+    lattice whose points lie on the cells' faces (cell = radius / 2 = the spacing), with pairs at exactly the
+    radius (along the axes, where the sum of squares is exact), and with one ``work`` dict reused by a larger, a
+    smaller and a larger set, the lists are the brute force's, in the cell-sorted order of the full stencil
+    (rows ascending in z, then y, then x)."""
+    from mpsflood.kernels.neighbours3d import build_sized3d
+
+    work = {}
+    for n, s, r, jitter in ((8, 0.05, 0.1, 0.0), (5, 0.05, 0.1, 0.0), (9, 0.1, 0.26, 0.3), (8, 0.05, 0.16, 0.0)):
+        pos = _cube(n, s, jitter=jitter)
+        active = np.ones(len(pos), bool)
+        active[::13] = False
+        start, nbr, most = build_sized3d(pos, active, r, None, 8, work)
+        want = _brute_lists(pos, active, r)
+        assert most == max(len(w) for w in want)
+        for i in range(len(pos)):
+            row = nbr[start[i]:start[i + 1]].tolist()
+            assert set(row) == want[i] and len(row) == len(want[i])
+            if s == r / 2:  # one point a cell: the cell-sorted order is (z, y, x) of its lattice indices
+                a = np.array(row)
+                ix, iy, iz = a // (n * n), (a // n) % n, a % n
+                assert row == a[np.lexsort((ix, iy, iz))].tolist()
+
+
 def _centre(n):
     """Index of the particle nearest the middle of an n^3 cube (its neighbourhood is a full lattice one)."""
     return (n // 2) * n * n + (n // 2) * n + n // 2

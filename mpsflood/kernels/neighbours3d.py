@@ -13,6 +13,8 @@ import numpy as np
 from .jit import CHUNKS, chunk_rows, jit, pjit, prange
 from .neighbours import NBR_DTYPE, SUB, VerletList, compact_rows
 
+SLACK = 1e-9  # m: the run cuts' margin over rounding (coordinates of tens of metres round at about 1e-14 m)
+
 
 @jit
 def bin_particles3d(pos, active, cell, xmin, ymin, zmin, nx, ny, nz, cell_of, order, cell_start):
@@ -59,9 +61,14 @@ def active_bounds3d(pos, active):
 
 
 @pjit
-def fill_strided3d(pos, spos, cell_of, order, cell_start, nx, ny, nz, r2max, owner, cap, buf, counts):
+def fill_strided3d(pos, spos, cell_of, order, cell_start, xmin, ymin, zmin, cell, nx, ny, nz, r2max, owner, cap,
+                   buf, counts):
     """Neighbours of each row owner into its fixed-width slot of ``buf`` (as :func:`.neighbours.fill_strided`):
-    candidates from the (2 SUB + 1)^2 runs of cells along x around the particle's cell."""
+    candidates from the runs of cells along x around the particle's cell, (2 SUB + 1)^2 of them at most. A run
+    whose cells lie wholly beyond the radius in y and z is skipped, and each run is cut to the cells along x that
+    the sphere reaches in it: a third fewer candidates are read (67 % of the stencil's 125 cells on average).
+    The cuts are widened by ``SLACK`` and take the binning's rounding, so that they drop only particles the
+    distance test rejects: the list, and its order, are those of the full stencil."""
     n = pos.shape[0]
     for s_ in prange(CHUNKS):
         i0_, i1_ = chunk_rows(n, s_)
@@ -81,9 +88,19 @@ def fill_strided3d(pos, spos, cell_of, order, cell_start, nx, ny, nz, r2max, own
             base = i * (cap + 1)
             k = 0
             for zz in range(max(cz - SUB, 0), min(cz + SUB, nz - 1) + 1):
+                gz = max(zmin + zz * cell - zi, zi - (zmin + (zz + 1) * cell), 0.0)
+                gz = max(gz - SLACK, 0.0)
                 for yy in range(max(cy - SUB, 0), min(cy + SUB, ny - 1) + 1):
+                    gy = max(ymin + yy * cell - yi, yi - (ymin + (yy + 1) * cell), 0.0)
+                    gy = max(gy - SLACK, 0.0)
+                    d2 = gy * gy + gz * gz
+                    if d2 >= r2max:
+                        continue
+                    half = np.sqrt(r2max - d2) + SLACK
+                    xa = max(x0, min(max(int((xi - half - xmin) / cell), 0), nx - 1))
+                    xb = min(x1, min(max(int((xi + half - xmin) / cell), 0), nx - 1))
                     row = (zz * ny + yy) * nx
-                    for s in range(cell_start[row + x0], cell_start[row + x1 + 1]):
+                    for s in range(cell_start[row + xa], cell_start[row + xb + 1]):
                         j = order[s]
                         rx = spos[s, 0] - xi
                         ry = spos[s, 1] - yi
@@ -93,8 +110,11 @@ def fill_strided3d(pos, spos, cell_of, order, cell_start, nx, ny, nz, r2max, own
             counts[i] = k
 
 
-def build_sized3d(pos, active, radius, owner=None, cap: int = 128):
-    """3-D :func:`.neighbours.build_sized`: (start, nbr, most)."""
+def build_sized3d(pos, active, radius, owner=None, cap: int = 128, work=None):
+    """3-D :func:`.neighbours.build_sized`: (start, nbr, most). ``work``, a dict kept by the caller, holds the
+    strided buffer and the list's storage between calls (grown, never shrunk), so that a run does not fault in
+    fresh ones, a hundred megabytes and more each in a large scene, at every build: ``nbr`` is then a view of
+    that storage, overwritten by the next call with the same ``work``."""
     n = pos.shape[0]
     start = np.zeros(n + 1, np.int64)
     xmin, ymin, zmin, xmax, ymax, zmax = active_bounds3d(pos, active)
@@ -117,17 +137,28 @@ def build_sized3d(pos, active, radius, owner=None, cap: int = 128):
     spos = pos[order[: cell_start[-1]]]
     r2 = radius * radius
     cap = max(int(cap), 8)
+    work = {} if work is None else work
     while True:
-        buf = np.empty(n * (cap + 1), NBR_DTYPE)
-        fill_strided3d(pos, spos, cell_of, order, cell_start, nx, ny, nz, r2, owner, cap, buf, counts)
+        buf = _grown(work, "buf", n * (cap + 1), NBR_DTYPE)
+        fill_strided3d(pos, spos, cell_of, order, cell_start, xmin, ymin, zmin, cell, nx, ny, nz, r2, owner, cap,
+                       buf, counts)
         most = int(counts.max())
         if most <= cap:
             break
         cap = int(most * 1.25) + 1
     np.cumsum(counts, out=start[1:])
-    nbr = np.empty(start[-1], NBR_DTYPE)
+    nbr = _grown(work, "nbr", int(start[-1]), NBR_DTYPE)
     compact_rows(buf, cap, start, nbr)
     return start, nbr, most
+
+
+def _grown(work: dict, key: str, size: int, dtype):
+    """The first ``size`` entries of the array ``work[key]``, replaced by one an eighth larger when too short."""
+    a = work.get(key)
+    if a is None or a.shape[0] < size:
+        work[key] = None  # let the old one go before the new one is faulted in
+        a = work[key] = np.empty(size + size // 8, dtype)
+    return a[:size]
 
 
 def build3d(pos, active, radius, owner=None):
@@ -156,12 +187,13 @@ class VerletList3D(VerletList):
     def __init__(self, rmax: float, skin: float):
         super().__init__(rmax, skin)
         self._cap = 128
+        self._work = {}
 
     def valid(self, pos) -> bool:
         return self.start is not None and max_displacement3d(pos, self._ref, self._active) < 0.5 * self.skin
 
     def build(self, pos, active, owner=None):
-        self.start, self.nbr, most = build_sized3d(pos, active, self.rmax + self.skin, owner, self._cap)
+        self.start, self.nbr, most = build_sized3d(pos, active, self.rmax + self.skin, owner, self._cap, self._work)
         self._cap = most + most // 8 + 2
         if self._ref is None or self._ref.shape != pos.shape:
             self._ref = pos.copy()

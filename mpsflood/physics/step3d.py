@@ -31,7 +31,14 @@ from .turbulence import Smagorinsky
 
 class PPEAssembler3D(PPEAssembler):
     """:class:`~mpsflood.physics.pressure.PPEAssembler` with the 3-D rows (:func:`~mpsflood.kernels.mps3d.
-    ppe_rows3d`); the compaction is the 2-D one."""
+    ppe_rows3d`); the compaction is the 2-D one, into storage kept between steps as the padded buffers are
+    (a 3-D matrix is a hundred megabytes and more: faulting in a fresh one each step costs more than its
+    compaction)."""
+
+    def __init__(self):
+        super().__init__()
+        self._ind = np.zeros(0, np.int32)
+        self._val = np.zeros(0)
 
     def assemble(self, pos, kind, row_of, rows, unk, start, nbr, re_lap, a, diag_add, diag_ident, src, p):
         need = nbr.shape[0] + pos.shape[0]
@@ -45,8 +52,13 @@ class PPEAssembler3D(PPEAssembler):
         indptr = np.zeros(nrow + 1, np.int32)
         np.cumsum(counts, out=indptr[1:])
         nnz = int(indptr[-1])
-        indices = np.empty(nnz, np.int32)
-        data = np.empty(nnz)
+        # the compacted matrix's storage is kept too: the matrix of one step is dead by the next assembly
+        if self._ind.shape[0] < nnz:
+            self._ind = self._val = None
+            self._ind = np.empty(nnz + nnz // 8, np.int32)
+            self._val = np.empty(self._ind.shape[0])
+        indices = self._ind[:nnz]
+        data = self._val[:nnz]
         b = np.empty(nrow)
         x0 = np.empty(nrow)
         self.diagonal = np.empty(nrow)
