@@ -80,6 +80,8 @@ def _cfg(extra="", overrides=()):
     (PIERS, ["scene.dimension=2"] + DECK[1:], "scene.bridge.piers"),
     ("", NARROW + ["scene.outflow.removal='tank_end'"], "scene.outflow.removal"),
     ("", ["scene.dimension=2", "scene.friction.side_walls=true"], "scene.friction.side_walls"),
+    ("", ["scene.dimension=2", "scene.inflow.lateral_profile='side_walls'"], "scene.inflow.lateral_profile"),
+    ("", ["scene.inflow.lateral_profile='side_walls'"], "scene.inflow.lateral_profile"),  # without the walls' law
     (PIERS, DECK[:1] + ["scene.bridge.enabled=false"], "scene.bridge.piers"),
     (PIERS, NARROW + DECK[1:], "scene.bridge.piers[0].z"),  # 0.8 m wide: the first pier (z 0.6-1.0) is outside
     (PIERS.replace("z = 2.4", "z = 1.0"), DECK, "scene.bridge.piers[1].z"),  # overlaps the first
@@ -205,6 +207,90 @@ def test_side_walls_slow_the_water_beside_them_and_the_eddy_viscosity_spreads_it
         assert walls[a] < 0.85 * mid and walls[a] < walls[b] < mid, walls
     np.testing.assert_allclose(walls, walls[::-1], rtol=0.01)
     assert u_walls < u_free - 0.05, (u_walls, u_free)
+
+
+PROFILE = ["scene.channel.width=1.6", "scene.friction.side_walls=true", "scene.inflow.lateral_profile='side_walls'"]
+
+
+def _paper_coefficients():
+    from mpsflood.physics import lateral
+
+    g = 9.81
+    th = math.atan(SLOPE)
+    nu_t = 0.067 * math.sqrt(g * math.cos(th)) * N_MANNING * 3.6  # scene.friction's, h = 1 m
+    return (nu_t, *lateral.coefficients(g, g * math.sin(th), N_MANNING, 1.0))
+
+
+def test_lateral_profile_meets_the_wide_channels_analytic_limits_and_balances_the_drive():
+    """physics.lateral.profile, the developed stream across a channel with the walls' law (the paper's stream:
+    nu_t = 0.039 m^2/s, U_inf = 3.58 m/s). In a channel 20 m wide on 5 mm cells: the middle is at Manning's U_inf
+    (1e-6), the wall's speed is the semi-infinite channel's first integral's (lateral.wall_speed: 2.115 m/s,
+    within 0.5 %; the first cell's centre lies 2.5 mm in), and the deficit decays as exp(-z / delta), delta =
+    sqrt(nu_t / (2 c_b U_inf)) = 0.46 m, between 2 and 4 m from the wall (the fitted length within 2 %). On any
+    grid the bed's resistance and the walls' shear add up to the slope's drive (the finite volumes conserve
+    momentum, 1e-9)."""
+    from mpsflood.physics import lateral
+
+    nu_t, c_b, c_w, G = _paper_coefficients()
+    u_inf = math.sqrt(G / c_b)
+    z, u = lateral.profile(20.0, 0.005, nu_t, c_b, c_w, G)
+    assert u[len(u) // 2] == pytest.approx(u_inf, rel=1e-6)
+    assert u[0] == pytest.approx(lateral.wall_speed(nu_t, c_b, c_w, G), rel=5e-3)
+    delta = math.sqrt(nu_t / (2.0 * c_b * u_inf))
+    far = (z > 2.0) & (z < 4.0)
+    slope = np.polyfit(z[far], np.log(u_inf - u[far]), 1)[0]
+    assert -1.0 / slope == pytest.approx(delta, rel=0.02)
+    for width, dz in ((20.0, 0.005), (3.0, 0.1), (1.6, 0.2), (0.4, 0.2)):
+        z, u = lateral.profile(width, dz, nu_t, c_b, c_w, G)
+        drive = np.sum((G - c_b * u * u) * (width / len(u)))
+        assert drive == pytest.approx(2.0 * c_w * u[0] ** 2, rel=1e-9)
+        np.testing.assert_allclose(u, u[::-1], rtol=1e-12)
+
+
+def test_the_soluble_wall_and_the_water_start_from_the_developed_profile():
+    """scene.inflow.lateral_profile = 'side_walls': each column of the water and of the soluble wall's block moves
+    at the profile's u(z), scaled to scene.channel.velocity far from the walls (at 1.6 m wide and l0 = 0.2 m:
+    2.18, 2.59, 2.83, 2.94 m/s from the wall in); a timber without u starts at u of its centre across; the block's
+    particles advance at their own column's speed."""
+    from mpsflood.physics import lateral
+
+    nu_t, c_b, c_w, G = _paper_coefficients()
+    _, want = lateral.profile(1.6, 0.2, nu_t, c_b, c_w, G)
+    want = want * 3.6 / math.sqrt(G / c_b)
+    sim = Simulation(_cfg(LOG.replace("length = 2.4", "length = 1.0").replace("z = 1.6", "z = 0.6"), PROFILE))
+    m = sim.model
+    for k in (K.FLUID, K.INFLOW):
+        sel = m.kind == k
+        col = np.rint(m.pos[sel, 2] / 0.2 - 0.5).astype(int)
+        for c in range(8):
+            np.testing.assert_allclose(m.vel[sel][col == c, 0], want[c], rtol=1e-12)
+    assert m.timbers.bodies[0].vel[0] == pytest.approx(float(np.interp(0.6, np.arange(8) * 0.2 + 0.1, want)))
+    blk = m.inflow.block
+    x0 = m.pos[blk, 0].copy()
+    m.inflow.advance(0.01)
+    np.testing.assert_allclose((m.pos[blk, 0] - x0) / 0.01, np.interp(m.pos[blk, 2], np.arange(8) * 0.2 + 0.1,
+                                                                         want), rtol=1e-9)
+
+
+def test_a_stream_fed_with_its_developed_profile_keeps_it():
+    """The approach flow of the side-walls test (1.6 m wide, l0 = 0.2 m, to 1.5 s), now fed and started with the
+    developed profile: the bands 4-8 m downstream keep the fed profile within 6 % each (from the wall in, fed
+    2.18, 2.59, 2.83, 2.94 m/s), the mean within 3 %, where the stream started uniform was still 2.63, 3.39,
+    3.54, 3.66 m/s; the depth there stays within 5 % of the inflow's 1.0 m."""
+    from mpsflood.physics import lateral
+
+    nu_t, c_b, c_w, G = _paper_coefficients()
+    _, want = lateral.profile(1.6, 0.2, nu_t, c_b, c_w, G)
+    want = want * 3.6 / math.sqrt(G / c_b)
+    sim = Simulation(_cfg("", PROFILE))
+    sim.run(None)
+    m = sim.model
+    bands, mean = _bands(m)
+    np.testing.assert_allclose(bands, want, rtol=0.06)
+    assert mean == pytest.approx(want.mean(), rel=0.03)
+    f = (m.kind == K.FLUID) & (m.pos[:, 0] > 4.0) & (m.pos[:, 0] < 8.0)
+    depth = np.count_nonzero(f) * 0.2 ** 3 / (4.0 * 1.6)
+    assert depth == pytest.approx(1.0, rel=0.05)
 
 
 def _log_run(with_piers: bool):

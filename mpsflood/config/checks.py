@@ -100,7 +100,7 @@ def cross_check(c: Section):
     else:
         x_lo, x_hi, bridge = 0.0, s.channel.length, s.bridge
     if (s.dimension == 3 or s.boxes or c.output.probes or s.channel.width is not None or s.bridge.piers
-            or s.friction.side_walls):
+            or s.friction.side_walls or s.inflow.lateral_profile != "uniform"):
         from ..scene.tank3d import check_3d  # 3-D scenes: their own geometry and the options they support
 
         check_3d(c)

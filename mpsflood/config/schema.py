@@ -420,6 +420,12 @@ SCHEMA: dict[str, Any] = {
         "inflow": {
             "enabled": B(True, "soluble moving wall inflow at x = 0"),
             "block_length": F(40.0, 0.0, 1e4, "m", "initial length of the soluble wall block", lo_open=True),
+            "lateral_profile": S("uniform", ("uniform", "side_walls"),
+                                 "3-D channel: the stream velocity across the width that the soluble wall feeds in "
+                                 "and the water starts from: 'uniform' (scene.channel.velocity everywhere) or "
+                                 "'side_walls' (the developed profile of scene.friction.side_walls, slower beside "
+                                 "the walls, scene.channel.velocity far from them: the flow enters as it would "
+                                 "leave a long channel; physics.lateral)"),
         },
         "bridge": {
             "enabled": B(True, "bridge deck"),

@@ -14,6 +14,10 @@ class Inflow:
     A block of wall particles, the inflow depth high, moves downstream at the inflow speed; each particle that
     crosses the inflow line x = x_in becomes fluid and keeps its velocity. Block particles farther upstream
     than the interaction reach are left out of the neighbour search (they cannot touch any fluid).
+
+    With ``spec["profile"]`` = (z, u) (a 3-D channel's ``scene.inflow.lateral_profile``) each particle of the block
+    moves at u(z) of its column across instead of one speed: the columns slide past each other as the developed
+    stream's do.
     """
 
     def __init__(self, spec, state):
@@ -22,8 +26,10 @@ class Inflow:
         self.u = spec["u"]
         self.h = spec["h"]
         self.reach = spec["reach"]
+        self.profile = spec.get("profile")
         self.block = np.flatnonzero(state.kind == K.INFLOW)
         self.converted = 0  # particles turned into fluid since the start
+        self._speed = self._speed_of = None  # with a profile: the block's speeds, and the block they are for
 
     def active_mask(self, margin: float = 0.0) -> np.ndarray:
         """False for the block particles farther upstream than the reach (plus ``margin``, m)."""
@@ -38,8 +44,9 @@ class Inflow:
         blk = self.block
         if blk.size == 0:
             return
-        m.pos[blk, 0] += self.u * dt
-        m.vel[blk, 0] = self.u
+        u = self.u if self.profile is None else self._speeds(blk)
+        m.pos[blk, 0] += u * dt
+        m.vel[blk, 0] = u
         m.vel[blk, 1] = 0.0
         cross = m.pos[blk, 0] >= self.x
         if cross.any():
@@ -47,6 +54,14 @@ class Inflow:
             m.kind[new] = K.FLUID
             self.converted += int(new.size)
             self.block = blk[~cross]
+
+
+    def _speeds(self, blk):
+        """u(z) of the block's particles, kept until the block changes (a conversion or a restore)."""
+        if self._speed_of is not blk:
+            self._speed = np.interp(self.state.pos[blk, 2], *self.profile)
+            self._speed_of = blk
+        return self._speed
 
 
 class Outflow:

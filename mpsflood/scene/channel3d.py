@@ -138,21 +138,6 @@ def build_channel3d(cfg) -> Scene:
     if s.inflow.enabled:
         bpos = grid_points(lattice(-s.inflow.block_length, 0.0, l0), fy, fz)
         n_block = len(bpos)
-    # order: fluid, walls, the soluble wall's block, timbers (place_timbers shifts the bodies' indices by the water the
-    # timbers displace)
-    fpos, tpos, bodies = place_timbers(cfg, fpos, len(fpos) + len(wpos) + n_block, u_default=U)
-    pos = np.vstack([fpos, wpos, bpos, tpos])
-    kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(n_block, INFLOW, np.int8),
-                           np.full(len(tpos), TIMBER, np.int8)])
-    n = len(pos)
-    vel = np.zeros((n, 3))
-    vel[kind == FLUID, 0] = U
-    vel[kind == INFLOW, 0] = U
-    body = np.full(n, -1, np.int32)
-    for k, b in enumerate(bodies):
-        body[b.index] = k
-        vel[b.index] = b.vel
-    inflow = {"x": 0.0, "u": U, "h": h, "reach": lay["reach"]} if s.inflow.enabled else None
     fr = None
     if s.friction.enabled and s.friction.manning_n > 0:
         fr = {"x0": 0.0, "x1": L, "n": s.friction.manning_n, "bin": s.friction.bin,
@@ -162,6 +147,34 @@ def build_channel3d(cfg) -> Scene:
             u_star = math.sqrt(g) * s.friction.manning_n * abs(U) / h ** (1.0 / 6.0)
             fr["side_walls"] = True
             fr["nu_t"] = s.friction.eddy_coefficient * u_star * h
+    # the stream velocity across: U, or the developed profile of the walls' law with U far from the walls
+    stream = _lateral_profile(cfg, fr, fz) if s.inflow.lateral_profile == "side_walls" else None
+
+    def u_at(z):
+        return np.full(np.shape(z), U) if stream is None else np.interp(z, *stream)
+
+    # order: fluid, walls, the soluble wall's block, timbers (place_timbers shifts the bodies' indices by the water the
+    # timbers displace)
+    fpos, tpos, bodies = place_timbers(cfg, fpos, len(fpos) + len(wpos) + n_block,
+                                       u_default=U if stream is None else (lambda z: float(u_at(z))))
+    pos = np.vstack([fpos, wpos, bpos, tpos])
+    kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(n_block, INFLOW, np.int8),
+                           np.full(len(tpos), TIMBER, np.int8)])
+    n = len(pos)
+    vel = np.zeros((n, 3))
+    if stream is None:
+        vel[kind == FLUID, 0] = U
+        vel[kind == INFLOW, 0] = U
+    else:
+        moving = (kind == FLUID) | (kind == INFLOW)
+        vel[moving, 0] = u_at(pos[moving, 2])
+    body = np.full(n, -1, np.int32)
+    for k, b in enumerate(bodies):
+        body[b.index] = k
+        vel[b.index] = b.vel
+    inflow = {"x": 0.0, "u": U, "h": h, "reach": lay["reach"]} if s.inflow.enabled else None
+    if stream is not None:
+        inflow["profile"] = stream
     o = s.outflow
     x_lo = lay["x_up"] - s.inflow.block_length - 1.0 if s.inflow.enabled else lay["x_up"] - l0
     ymin = -o.tank_depth - th if o.enabled else -th
@@ -185,6 +198,23 @@ def build_channel3d(cfg) -> Scene:
               # rebuild to be removed, so the check's downstream bound lies 2 m beyond it
               "bounds3d": (bounds[0], bounds[1] + 2.0, bounds[2], ytop, -th - margin, W + th + margin)},
     )
+
+
+def _lateral_profile(cfg, fr, fz) -> tuple[np.ndarray, np.ndarray]:
+    """(z, u) at the water's columns across: the walls' law's developed profile (:mod:`mpsflood.physics.lateral`,
+    its nu_t the friction's) scaled so that far from the walls it is scene.channel's velocity."""
+    from ..physics import lateral
+
+    l0 = cfg.particles.l0
+    ch = cfg.scene.channel
+    g = cfg.physics.g
+    c_b, c_w, G = lateral.coefficients(g, g * math.sin(math.atan(cfg.physics.slope)), fr["n"], ch.depth)
+    z, u = lateral.profile(fr["width"], l0, fr["nu_t"], c_b, c_w, G)
+    u = u * (ch.velocity / math.sqrt(G / c_b))
+    if len(z) != len(fz) or not np.allclose(z, fz, atol=1e-9):  # the lattice's columns are the cells' centres
+        u = np.interp(fz, z, u)
+        z = np.asarray(fz, float)
+    return z, u
 
 
 def _force_parts(cfg, pos, kind, boxes, cylinders, l0) -> list:
@@ -264,6 +294,15 @@ def check_channel3d(c) -> None:
     if o.enabled and o.tank_fill > 0:
         raise ConfigError("scene.outflow.tank_fill", f"got {o.tank_fill:g} with scene.dimension = 3; allowed: 0 "
                           "(the 3-D channel has no tank)")
+    if s.inflow.lateral_profile == "side_walls":
+        fr = s.friction
+        if not (fr.side_walls and fr.enabled and fr.manning_n > 0 and fr.eddy_coefficient > 0):
+            raise ConfigError("scene.inflow.lateral_profile", "'side_walls' needs the walls' law; allowed: "
+                              "'uniform', or 'side_walls' with scene.friction.enabled = true, manning_n > 0, "
+                              "side_walls = true and eddy_coefficient > 0")
+        if not s.inflow.enabled:
+            raise ConfigError("scene.inflow.lateral_profile", "'side_walls' with scene.inflow.enabled = false; "
+                              "allowed: 'uniform' (no soluble wall to feed it)")
     b = s.bridge
     if b.piers and not b.enabled:
         raise ConfigError("scene.bridge.piers", "given with scene.bridge.enabled = false; allowed: piers only "

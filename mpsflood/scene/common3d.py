@@ -48,7 +48,9 @@ def layer_depth(solid, n_layers):
 
 def place_timbers(cfg, fpos, n_before, u_default=0.0):
     """The 3-D timbers' particles (after every other particle) and bodies; the water lattice points inside a
-    timber or closer than l0 / 2 to one of its particles are removed. Returns (fpos, timber positions, bodies)."""
+    timber or closer than l0 / 2 to one of its particles are removed. A timber without ``u`` starts at
+    ``u_default`` (m/s), or at ``u_default(z)`` of its centre across when that is a function. Returns (fpos,
+    timber positions, bodies)."""
     from scipy.spatial import cKDTree
 
     from .timbers3d import Body3D, inside, matrix_quat, timber_particles3d
@@ -65,7 +67,7 @@ def place_timbers(cfg, fpos, n_before, u_default=0.0):
             keep &= ~np.isfinite(d)
         idx = np.arange(n_before, n_before + len(tp))
         n_before += len(tp)
-        u = u_default if tb.u is None else tb.u
+        u = (u_default(tb.z) if callable(u_default) else u_default) if tb.u is None else tb.u
         bodies.append(Body3D(index=idx, q0=q0, centre=centre, quat=matrix_quat(rot), sg=float(tb.specific_gravity),
                              vel=np.array([u, tb.v, 0.0]), axis=ax))
         parts.append(tp)

@@ -124,6 +124,9 @@ def check_3d(c) -> None:
         if s.friction.side_walls:
             raise ConfigError("scene.friction.side_walls", "true with scene.dimension = 2; allowed: false (a 2-D "
                               "channel has no side walls)")
+        if s.inflow.lateral_profile != "uniform":
+            raise ConfigError("scene.inflow.lateral_profile", f"got {s.inflow.lateral_profile!r} with "
+                              "scene.dimension = 2; allowed: 'uniform' (a 2-D channel has no width)")
         return
     if s.type == "tank" and s.channel.width is not None:
         raise ConfigError("scene.channel.width", "given with scene.type = 'tank'; allowed: only in a 3-D channel "
