@@ -274,9 +274,12 @@ def test_the_soluble_wall_and_the_water_start_from_the_developed_profile():
 
 def test_a_stream_fed_with_its_developed_profile_keeps_it():
     """The approach flow of the side-walls test (1.6 m wide, l0 = 0.2 m, to 1.5 s), now fed and started with the
-    developed profile: the bands 4-8 m downstream keep the fed profile within 6 % each (from the wall in, fed
-    2.18, 2.59, 2.83, 2.94 m/s), the mean within 3 %, where the stream started uniform was still 2.63, 3.39,
-    3.54, 3.66 m/s; the depth there stays within 5 % of the inflow's 1.0 m."""
+    developed profile: the bands 4-8 m downstream keep the fed profile (from the wall in 2.18, 2.59, 2.83, 2.94
+    m/s; measured 2.06, 2.66, 2.86, 2.95), the band beside each wall within 7 % and the others within 4 %, the mean
+    within 3 % (measured 0.3 %), where the stream started uniform was still 2.63, 3.39, 3.54, 3.66 m/s; the depth
+    there stays within 5 % of the inflow's 1.0 m. (Run to 3 s, the bands hold these values from 0.5 s on, in 8-12
+    m as well: the model's own steady state, whose wall band lies 5 % below the finite volumes' because the MPS
+    Laplacian couples the wall layer to three layers inward, the finite volumes to one.)"""
     from mpsflood.physics import lateral
 
     nu_t, c_b, c_w, G = _paper_coefficients()
@@ -286,7 +289,8 @@ def test_a_stream_fed_with_its_developed_profile_keeps_it():
     sim.run(None)
     m = sim.model
     bands, mean = _bands(m)
-    np.testing.assert_allclose(bands, want, rtol=0.06)
+    np.testing.assert_allclose(bands[[0, -1]], want[[0, -1]], rtol=0.07)
+    np.testing.assert_allclose(bands[1:-1], want[1:-1], rtol=0.04)
     assert mean == pytest.approx(want.mean(), rel=0.03)
     f = (m.kind == K.FLUID) & (m.pos[:, 0] > 4.0) & (m.pos[:, 0] < 8.0)
     depth = np.count_nonzero(f) * 0.2 ** 3 / (4.0 * 1.6)
@@ -314,6 +318,40 @@ def _log_run(with_piers: bool):
     series["x_station"] = sim.scene.stations
     out = detect3d(a[:, 0], a[:, 1:2], a[:, 2:3], a[:, 4:5], sim.cfg, flow=series)
     return a, FATES[out.fate[0]], out
+
+
+def _turn_run(profile: bool):
+    """Angle (deg) between the log's axis and the stream at each record (every 0.25 s from 0.25 s), for a round
+    log (0.6 m x 2.0 m) released across the coarse approach flow 3.2 m wide with its centre at z = 1.1 m (its ends
+    0.1 and 2.1 m from the wall z = 0): in the developed profile of the walls' law, or in the uniform stream."""
+    from mpsflood.scene.timbers3d import matrix_euler, quat_matrix
+
+    log = LOG.replace("length = 2.4", "length = 2.0").replace('axis = "z"', 'axis = "x"\nyaw = 1.5707963')
+    log = log.replace("z = 1.6", "z = 1.1")
+    over = ["scene.channel.width=3.2", "time.end=2.0", "time.output_interval=0.25"]
+    sim = Simulation(_cfg(log, over + (PROFILE[1:] if profile else [])))
+    out = []
+
+    def rec(s):
+        yaw = math.degrees(matrix_euler(quat_matrix(s.model.timbers.bodies[0].quat))[0])
+        out.append(abs((yaw + 90.0) % 180.0 - 90.0))
+
+    sim.run(None, on_record=rec)
+    return np.array(out)
+
+
+@pytest.mark.long
+def test_a_log_released_across_a_sheared_stream_turns_towards_the_flow_direction():
+    """Issue 29's "a log released across a steady channel flow turns towards the flow direction, unless held": a
+    log across the developed stream of the walls' law (scene.inflow.lateral_profile = 'side_walls'), off the
+    centre line so that one end lies in the slow water beside a wall (2.2 m/s) and the other in the fast middle
+    (3.4 m/s). Its axis comes round towards the stream at every record, by at least 15 degrees from 90 by 2 s
+    (measured 23.8), where the same log in the uniform stream turns less than a third as far (measured 4.3)."""
+    sheared, uniform = _turn_run(True), _turn_run(False)
+    turn, turn_u = 90.0 - sheared[-1], 90.0 - uniform[-1]
+    assert turn > 15.0, sheared
+    assert np.all(np.diff(sheared) < 0.0) and sheared[0] < 90.0, sheared
+    assert abs(turn_u) < turn / 3.0, (turn, uniform)
 
 
 @pytest.mark.long
