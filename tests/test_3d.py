@@ -238,6 +238,16 @@ def test_options_3d_does_not_support_are_refused_naming_the_key(override, key):
     assert "scene.dimension = 3" in str(e.value)
 
 
+@pytest.mark.parametrize("override, key", [
+    ("scene.inflow.lateral_profile='side_walls'", "scene.inflow.lateral_profile"),
+    ("scene.friction.side_walls=true", "scene.friction.side_walls"),
+])
+def test_channel_options_in_a_3d_tank_are_refused_naming_the_key(override, key):
+    with pytest.raises(ConfigError) as e:
+        config.loads(BASE3D, [override])
+    assert e.value.key == key and "scene.type = 'tank'" in str(e.value)
+
+
 def test_3d_keys_in_a_2d_scene_are_refused():
     text = BASE3D.replace("dimension = 3", "dimension = 2") + '[[scene.boxes]]\nx = [0.0, 0.1]\ny = [0.0, 0.1]\n' \
         'z = [0.0, 0.1]\n'

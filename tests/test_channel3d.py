@@ -71,6 +71,9 @@ DECK = ["scene.channel.width=3.2", "scene.bridge.enabled=true", "scene.bridge.x=
         "scene.bridge.length=1.2", "scene.bridge.thickness=0.4"]
 
 
+PROFILE = ["scene.channel.width=1.6", "scene.friction.side_walls=true", "scene.inflow.lateral_profile='side_walls'"]
+
+
 def _cfg(extra="", overrides=()):
     return config.loads(FLOW + extra, list(overrides))
 
@@ -82,6 +85,7 @@ def _cfg(extra="", overrides=()):
     ("", ["scene.dimension=2", "scene.friction.side_walls=true"], "scene.friction.side_walls"),
     ("", ["scene.dimension=2", "scene.inflow.lateral_profile='side_walls'"], "scene.inflow.lateral_profile"),
     ("", ["scene.inflow.lateral_profile='side_walls'"], "scene.inflow.lateral_profile"),  # without the walls' law
+    ("", PROFILE[1:] + ["scene.channel.velocity=0"], "scene.inflow.lateral_profile"),  # a still channel
     (PIERS, DECK[:1] + ["scene.bridge.enabled=false"], "scene.bridge.piers"),
     (PIERS, NARROW + DECK[1:], "scene.bridge.piers[0].z"),  # 0.8 m wide: the first pier (z 0.6-1.0) is outside
     (PIERS.replace("z = 2.4", "z = 1.0"), DECK, "scene.bridge.piers[1].z"),  # overlaps the first
@@ -209,9 +213,6 @@ def test_side_walls_slow_the_water_beside_them_and_the_eddy_viscosity_spreads_it
     assert u_walls < u_free - 0.05, (u_walls, u_free)
 
 
-PROFILE = ["scene.channel.width=1.6", "scene.friction.side_walls=true", "scene.inflow.lateral_profile='side_walls'"]
-
-
 def _paper_coefficients():
     from mpsflood.physics import lateral
 
@@ -247,16 +248,21 @@ def test_lateral_profile_meets_the_wide_channels_analytic_limits_and_balances_th
         np.testing.assert_allclose(u, u[::-1], rtol=1e-12)
 
 
-def test_the_soluble_wall_and_the_water_start_from_the_developed_profile():
-    """scene.inflow.lateral_profile = 'side_walls': each column of the water and of the soluble wall's block moves
-    at the profile's u(z), scaled to scene.channel.velocity far from the walls (at 1.6 m wide and l0 = 0.2 m:
-    2.18, 2.59, 2.83, 2.94 m/s from the wall in); a timber without u starts at u of its centre across; the block's
-    particles advance at their own column's speed."""
+def _fed_profile():
+    """(z, u): the columns' centres of the coarse approach flow 1.6 m wide (l0 = 0.2 m) and the developed profile
+    that the channel feeds them for the paper's stream at 3.6 m/s: lateral.profile with the drive c_b U^2."""
     from mpsflood.physics import lateral
 
-    nu_t, c_b, c_w, G = _paper_coefficients()
-    _, want = lateral.profile(1.6, 0.2, nu_t, c_b, c_w, G)
-    want = want * 3.6 / math.sqrt(G / c_b)
+    nu_t, c_b, c_w, _ = _paper_coefficients()
+    return lateral.profile(1.6, 0.2, nu_t, c_b, c_w, c_b * 3.6 ** 2)
+
+
+def test_the_soluble_wall_and_the_water_start_from_the_developed_profile():
+    """scene.inflow.lateral_profile = 'side_walls': each column of the water and of the soluble wall's block moves
+    at the profile's u(z) of a stream at scene.channel.velocity far from the walls (at 1.6 m wide and l0 = 0.2 m:
+    2.18, 2.59, 2.83, 2.95 m/s from the wall in); a timber without u starts at u of its centre across; the block's
+    particles advance at their own column's speed."""
+    zc, want = _fed_profile()
     sim = Simulation(_cfg(LOG.replace("length = 2.4", "length = 1.0").replace("z = 1.6", "z = 0.6"), PROFILE))
     m = sim.model
     for k in (K.FLUID, K.INFLOW):
@@ -264,27 +270,23 @@ def test_the_soluble_wall_and_the_water_start_from_the_developed_profile():
         col = np.rint(m.pos[sel, 2] / 0.2 - 0.5).astype(int)
         for c in range(8):
             np.testing.assert_allclose(m.vel[sel][col == c, 0], want[c], rtol=1e-12)
-    assert m.timbers.bodies[0].vel[0] == pytest.approx(float(np.interp(0.6, np.arange(8) * 0.2 + 0.1, want)))
+    assert m.timbers.bodies[0].vel[0] == pytest.approx(float(np.interp(0.6, zc, want)))
     blk = m.inflow.block
     x0 = m.pos[blk, 0].copy()
     m.inflow.advance(0.01)
-    np.testing.assert_allclose((m.pos[blk, 0] - x0) / 0.01, np.interp(m.pos[blk, 2], np.arange(8) * 0.2 + 0.1,
-                                                                         want), rtol=1e-9)
+    np.testing.assert_allclose((m.pos[blk, 0] - x0) / 0.01, np.interp(m.pos[blk, 2], zc, want),
+                               rtol=1e-9)
 
 
 def test_a_stream_fed_with_its_developed_profile_keeps_it():
     """The approach flow of the side-walls test (1.6 m wide, l0 = 0.2 m, to 1.5 s), now fed and started with the
-    developed profile: the bands 4-8 m downstream keep the fed profile (from the wall in 2.18, 2.59, 2.83, 2.94
+    developed profile: the bands 4-8 m downstream keep the fed profile (from the wall in 2.18, 2.59, 2.83, 2.95
     m/s; measured 2.06, 2.66, 2.86, 2.95), the band beside each wall within 7 % and the others within 4 %, the mean
     within 3 % (measured 0.3 %), where the stream started uniform was still 2.63, 3.39, 3.54, 3.66 m/s; the depth
     there stays within 5 % of the inflow's 1.0 m. (Run to 3 s, the bands hold these values from 0.5 s on, in 8-12
     m as well: the model's own steady state, whose wall band lies 5 % below the finite volumes' because the MPS
     Laplacian couples the wall layer to three layers inward, the finite volumes to one.)"""
-    from mpsflood.physics import lateral
-
-    nu_t, c_b, c_w, G = _paper_coefficients()
-    _, want = lateral.profile(1.6, 0.2, nu_t, c_b, c_w, G)
-    want = want * 3.6 / math.sqrt(G / c_b)
+    zc, want = _fed_profile()
     sim = Simulation(_cfg("", PROFILE))
     sim.run(None)
     m = sim.model

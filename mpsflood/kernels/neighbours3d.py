@@ -13,7 +13,7 @@ import numpy as np
 from .jit import CHUNKS, chunk_rows, jit, pjit, prange
 from .neighbours import NBR_DTYPE, SUB, VerletList, compact_rows
 
-SLACK = 1e-9  # m: the run cuts' margin over rounding (coordinates of tens of metres round at about 1e-14 m)
+SLACK = 1e-9  # m: the run cuts' margin over rounding (coordinates up to 1e4 m, the soluble wall's block upstream, round at about 2e-12 m)
 
 
 @jit
@@ -139,7 +139,7 @@ def build_sized3d(pos, active, radius, owner=None, cap: int = 128, work=None):
     cap = max(int(cap), 8)
     work = {} if work is None else work
     while True:
-        buf = _grown(work, "buf", n * (cap + 1), NBR_DTYPE)
+        buf = grown(work, "buf", n * (cap + 1), NBR_DTYPE)
         fill_strided3d(pos, spos, cell_of, order, cell_start, xmin, ymin, zmin, cell, nx, ny, nz, r2, owner, cap,
                        buf, counts)
         most = int(counts.max())
@@ -147,16 +147,18 @@ def build_sized3d(pos, active, radius, owner=None, cap: int = 128, work=None):
             break
         cap = int(most * 1.25) + 1
     np.cumsum(counts, out=start[1:])
-    nbr = _grown(work, "nbr", int(start[-1]), NBR_DTYPE)
+    nbr = grown(work, "nbr", int(start[-1]), NBR_DTYPE)
     compact_rows(buf, cap, start, nbr)
     return start, nbr, most
 
 
-def _grown(work: dict, key: str, size: int, dtype):
-    """The first ``size`` entries of the array ``work[key]``, replaced by one an eighth larger when too short."""
+def grown(work: dict, key: str, size: int, dtype):
+    """The first ``size`` entries of the array ``work[key]`` (storage kept between builds or steps), replaced by
+    one an eighth larger when too short. The dict's reference to the old array is dropped before the new one is
+    made; the caller drops its own views (the old array is freed when the last goes)."""
     a = work.get(key)
     if a is None or a.shape[0] < size:
-        work[key] = None  # let the old one go before the new one is faulted in
+        work[key] = None
         a = work[key] = np.empty(size + size // 8, dtype)
     return a[:size]
 
@@ -193,6 +195,7 @@ class VerletList3D(VerletList):
         return self.start is not None and max_displacement3d(pos, self._ref, self._active) < 0.5 * self.skin
 
     def build(self, pos, active, owner=None):
+        self.nbr = None  # its storage may be replaced by a larger one
         self.start, self.nbr, most = build_sized3d(pos, active, self.rmax + self.skin, owner, self._cap, self._work)
         self._cap = most + most // 8 + 2
         if self._ref is None or self._ref.shape != pos.shape:

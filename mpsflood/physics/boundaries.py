@@ -54,7 +54,8 @@ class Inflow:
             m.kind[new] = K.FLUID
             self.converted += int(new.size)
             self.block = blk[~cross]
-
+            if self.profile is not None:  # the speeds of the particles that stay in the block
+                self._speed, self._speed_of = self._speed[~cross], self.block
 
     def _speeds(self, blk):
         """u(z) of the block's particles, kept until the block changes (a conversion or a restore)."""

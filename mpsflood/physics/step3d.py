@@ -20,7 +20,7 @@ import numpy as np
 from .. import kinds as K
 from ..kernels import mps as km
 from ..kernels import mps3d as k3
-from ..kernels.neighbours3d import VerletList3D
+from ..kernels.neighbours3d import VerletList3D, grown
 from . import schemes
 from .amg import csr_unsorted
 from .base import ModelBase
@@ -37,8 +37,7 @@ class PPEAssembler3D(PPEAssembler):
 
     def __init__(self):
         super().__init__()
-        self._ind = np.zeros(0, np.int32)
-        self._val = np.zeros(0)
+        self._work = {}
 
     def assemble(self, pos, kind, row_of, rows, unk, start, nbr, re_lap, a, diag_add, diag_ident, src, p):
         need = nbr.shape[0] + pos.shape[0]
@@ -52,13 +51,10 @@ class PPEAssembler3D(PPEAssembler):
         indptr = np.zeros(nrow + 1, np.int32)
         np.cumsum(counts, out=indptr[1:])
         nnz = int(indptr[-1])
-        # the compacted matrix's storage is kept too: the matrix of one step is dead by the next assembly
-        if self._ind.shape[0] < nnz:
-            self._ind = self._val = None
-            self._ind = np.empty(nnz + nnz // 8, np.int32)
-            self._val = np.empty(self._ind.shape[0])
-        indices = self._ind[:nnz]
-        data = self._val[:nnz]
+        # the compacted matrix's storage is kept too: by the next assembly the solver has done with the last
+        # matrix (a reused AMG hierarchy takes the new one as its finest level before it solves)
+        indices = grown(self._work, "indices", nnz, np.int32)
+        data = grown(self._work, "data", nnz, np.float64)
         b = np.empty(nrow)
         x0 = np.empty(nrow)
         self.diagonal = np.empty(nrow)

@@ -202,15 +202,15 @@ def build_channel3d(cfg) -> Scene:
 
 def _lateral_profile(cfg, fr, fz) -> tuple[np.ndarray, np.ndarray]:
     """(z, u) at the water's columns across: the walls' law's developed profile (:mod:`mpsflood.physics.lateral`,
-    its nu_t the friction's) scaled so that far from the walls it is scene.channel's velocity."""
+    its nu_t the friction's) of a stream that far from the walls runs at scene.channel's velocity U: solved with
+    the drive that holds U against the bed, G = c_b U^2 (Manning's U for the slope when U is the channel's uniform
+    flow; the paper's 3.6 m/s against 3.58), so the profile is a solution for the given U, not one rescaled."""
     from ..physics import lateral
 
     l0 = cfg.particles.l0
     ch = cfg.scene.channel
-    g = cfg.physics.g
-    c_b, c_w, G = lateral.coefficients(g, g * math.sin(math.atan(cfg.physics.slope)), fr["n"], ch.depth)
-    z, u = lateral.profile(fr["width"], l0, fr["nu_t"], c_b, c_w, G)
-    u = u * (ch.velocity / math.sqrt(G / c_b))
+    c_b, c_w, _ = lateral.coefficients(cfg.physics.g, 0.0, fr["n"], ch.depth)
+    z, u = lateral.profile(fr["width"], l0, fr["nu_t"], c_b, c_w, c_b * ch.velocity ** 2)
     if len(z) != len(fz) or not np.allclose(z, fz, atol=1e-9):  # the lattice's columns are the cells' centres
         u = np.interp(fz, z, u)
         z = np.asarray(fz, float)
@@ -303,6 +303,10 @@ def check_channel3d(c) -> None:
         if not s.inflow.enabled:
             raise ConfigError("scene.inflow.lateral_profile", "'side_walls' with scene.inflow.enabled = false; "
                               "allowed: 'uniform' (no soluble wall to feed it)")
+        if s.channel.velocity <= 0.0:
+            raise ConfigError("scene.inflow.lateral_profile", "'side_walls' with scene.channel.velocity = 0; "
+                              "allowed: 'uniform', or 'side_walls' with a velocity above 0 (a still channel has "
+                              "no profile)")
     b = s.bridge
     if b.piers and not b.enabled:
         raise ConfigError("scene.bridge.piers", "given with scene.bridge.enabled = false; allowed: piers only "
