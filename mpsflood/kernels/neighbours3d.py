@@ -13,7 +13,9 @@ import numpy as np
 from .jit import CHUNKS, chunk_rows, jit, pjit, prange
 from .neighbours import NBR_DTYPE, SUB, VerletList, compact_rows
 
-SLACK = 1e-9  # m: the run cuts' margin over rounding (coordinates up to 1e4 m, the soluble wall's block upstream, round at about 2e-12 m)
+# m: the run cuts' margin over rounding (coordinates up to 1e4 m, the soluble wall's block upstream, round at
+# about 2e-12 m)
+SLACK = 1e-9
 
 
 @jit
