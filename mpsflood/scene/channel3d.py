@@ -59,6 +59,17 @@ def in_cylinder(pts, cyl):
             & (pts[..., 1] < y1))
 
 
+def in_solids(pts, boxes, cylinders):
+    """Points inside any of the ``boxes`` (:func:`mpsflood.scene.common3d.in_box`) or ``cylinders``
+    (:func:`in_cylinder`)."""
+    solid = np.zeros(pts.shape[:-1], bool)
+    for b in boxes:
+        solid |= in_box(pts, b)
+    for c in cylinders:
+        solid |= in_cylinder(pts, c)
+    return solid
+
+
 def layout3d(cfg) -> dict:
     """The channel's solids as boxes ((x0, x1), (y0, y1), (z0, z1)) and the extents the builder needs."""
     l0 = cfg.particles.l0
@@ -114,11 +125,7 @@ def build_channel3d(cfg) -> Scene:
     zs = lattice(-th, W + th, l0)
     X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
     P = np.stack([X, Y, Z], axis=-1)
-    solid = np.zeros(X.shape, bool)
-    for b in boxes:
-        solid |= in_box(P, b)
-    for c in cyls:
-        solid |= in_cylinder(P, c)
+    solid = in_solids(P, boxes, cyls)
     # beyond the grid: solid upstream, downstream and below (no faces there); open above, over the channel only
     pad = np.pad(solid, ((0, 0), (0, 1), (0, 0)), constant_values=True)
     pad[:, -1, :] = ~solid[:, -1, :]
@@ -129,10 +136,7 @@ def build_channel3d(cfg) -> Scene:
     # the water: the channel full at depth h, outside every box
     fy, fz = lattice(0.0, h, l0), lattice(0.0, W, l0)
     fpos = grid_points(lattice(0.0, L, l0), fy, fz)
-    for b in boxes:
-        fpos = fpos[~in_box(fpos, b)]
-    for c in cyls:
-        fpos = fpos[~in_cylinder(fpos, c)]
+    fpos = fpos[~in_solids(fpos, boxes, cyls)]
     n_block = 0
     bpos = np.zeros((0, 3))
     if s.inflow.enabled:
@@ -156,18 +160,14 @@ def build_channel3d(cfg) -> Scene:
     # order: fluid, walls, the soluble wall's block, timbers (place_timbers shifts the bodies' indices by the water the
     # timbers displace)
     fpos, tpos, bodies = place_timbers(cfg, fpos, len(fpos) + len(wpos) + n_block,
-                                       u_default=U if stream is None else (lambda z: float(u_at(z))))
+                                       u_default=lambda z: float(u_at(z)))
     pos = np.vstack([fpos, wpos, bpos, tpos])
     kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(n_block, INFLOW, np.int8),
                            np.full(len(tpos), TIMBER, np.int8)])
     n = len(pos)
     vel = np.zeros((n, 3))
-    if stream is None:
-        vel[kind == FLUID, 0] = U
-        vel[kind == INFLOW, 0] = U
-    else:
-        moving = (kind == FLUID) | (kind == INFLOW)
-        vel[moving, 0] = u_at(pos[moving, 2])
+    moving = (kind == FLUID) | (kind == INFLOW)
+    vel[moving, 0] = u_at(pos[moving, 2])
     body = np.full(n, -1, np.int32)
     for k, b in enumerate(bodies):
         body[b.index] = k
@@ -244,12 +244,7 @@ def _force_parts(cfg, pos, kind, boxes, cylinders, l0) -> list:
             for sgn in (-1.0, 1.0):
                 q = p.copy()
                 q[:, a] += sgn * l0
-                solid = np.zeros(len(q), bool)
-                for bx in boxes:
-                    solid |= in_box(q, bx)
-                for c in cyls:
-                    solid |= in_cylinder(q, c)
-                nrm[~solid, a] += sgn
+                nrm[~in_solids(q, boxes, cyls), a] += sgn
         face = np.any(nrm != 0.0, axis=1)
         out.append((name, idx[face], nrm[face]))
     return out
@@ -324,15 +319,17 @@ def check_channel3d(c) -> None:
         for key, v in (("width", pr.width), ("length", pr.length)):
             if v is not None and v < l0 - 1e-12:
                 raise ConfigError(f"{p}.{key}", f"got {v:g}; allowed: at least l0 = {l0:g} m")
-        if pr.shape == "round" and pr.length is not None:
-            raise ConfigError(f"{p}.length", f"got {pr.length:g} with shape = 'round'; allowed: not given (a round "
-                              "pier is a cylinder of diameter width)")
-        if pr.shape == "round" and pr.width < 2 * l0 - 1e-12:
-            raise ConfigError(f"{p}.width", f"got {pr.width:g} with shape = 'round'; allowed: at least 2 l0 = "
-                              f"{2 * l0:g} m (a round pier at least two particles across)")
-        if pr.shape == "round" and pr.width > b.length + 1e-9:
-            raise ConfigError(f"{p}.width", f"got {pr.width:g} with shape = 'round'; allowed: at most the deck's "
-                              f"length scene.bridge.length = {b.length:g} m (the pier stands under the deck)")
+        if pr.shape == "round":
+            if pr.length is not None:
+                raise ConfigError(f"{p}.length", f"got {pr.length:g} with shape = 'round'; allowed: not given (a "
+                                  "round pier is a cylinder of diameter width)")
+            if pr.width < 2 * l0 - 1e-12:
+                raise ConfigError(f"{p}.width", f"got {pr.width:g} with shape = 'round'; allowed: at least 2 l0 = "
+                                  f"{2 * l0:g} m (a round pier at least two particles across)")
+            if pr.width > b.length + 1e-9:
+                raise ConfigError(f"{p}.width", f"got {pr.width:g} with shape = 'round'; allowed: at most the "
+                                  f"deck's length scene.bridge.length = {b.length:g} m (the pier stands under the "
+                                  "deck)")
         if pr.length is not None and pr.length > b.length + 1e-9:
             raise ConfigError(f"{p}.length", f"got {pr.length:g}; allowed: at most the deck's length "
                               f"scene.bridge.length = {b.length:g} m (the pier stands under the deck)")

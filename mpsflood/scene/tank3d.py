@@ -128,15 +128,17 @@ def check_3d(c) -> None:
             raise ConfigError("scene.inflow.lateral_profile", f"got {s.inflow.lateral_profile!r} with "
                               "scene.dimension = 2; allowed: 'uniform' (a 2-D channel has no width)")
         return
-    if s.type == "tank" and s.channel.width is not None:
-        raise ConfigError("scene.channel.width", "given with scene.type = 'tank'; allowed: only in a 3-D channel "
-                          "(a 3-D tank's extent across is scene.tank3d.span)")
-    if s.type == "tank" and s.inflow.lateral_profile != "uniform":
-        raise ConfigError("scene.inflow.lateral_profile", f"got {s.inflow.lateral_profile!r} with scene.type = "
-                          "'tank'; allowed: 'uniform' (only a 3-D channel has a soluble wall to feed a profile)")
-    if s.type == "tank" and s.friction.side_walls:
-        raise ConfigError("scene.friction.side_walls", "true with scene.type = 'tank'; allowed: false (the walls' "
-                          "law is a 3-D channel's)")
+    if s.type == "tank":  # a 3-D channel's keys
+        if s.channel.width is not None:
+            raise ConfigError("scene.channel.width", "given with scene.type = 'tank'; allowed: only in a 3-D "
+                              "channel (a 3-D tank's extent across is scene.tank3d.span)")
+        if s.inflow.lateral_profile != "uniform":
+            raise ConfigError("scene.inflow.lateral_profile", f"got {s.inflow.lateral_profile!r} with scene.type "
+                              "= 'tank'; allowed: 'uniform' (only a 3-D channel has a soluble wall to feed a "
+                              "profile)")
+        if s.friction.side_walls:
+            raise ConfigError("scene.friction.side_walls", "true with scene.type = 'tank'; allowed: false (the "
+                              "walls' law is a 3-D channel's)")
     for key, items in (("scene.trap", s.trap), ("scene.solids", s.solids)):
         if items:
             hint = "; use [[scene.boxes]]" if key == "scene.solids" else " (a 3-D timber moves freely)"
