@@ -103,6 +103,14 @@ def test_3d_channel_refuses_what_it_cannot_build_naming_the_key(text, overrides,
     assert e.value.key == key
 
 
+def test_a_timber_wider_than_the_channel_is_refused_with_its_span():
+    """The log across (2.4 m) in the default channel 2.0 m wide: no z can hold it, and the message says why."""
+    with pytest.raises(ConfigError) as e:
+        _cfg(LOG)
+    assert e.value.key == "scene.timbers[0].z"
+    assert "spans 2.4 m along z, more than the channel's 2 m" in str(e.value)
+
+
 def test_3d_channel_lattice_fills_around_the_piers():
     """The water fills the channel to the depth around the piers, exactly: (L h W - the piers' volume below h) /
     l0^3 particles; no fluid inside a pier; each pier's side faces carry a wall layer l0 / 2 outside the water's

@@ -137,6 +137,9 @@ def check_timbers_in(c, surface, lim, boxes, where, z_default) -> None:
         h = np.abs(orientation(tb)) @ half_sizes(tb, l0)  # half extents of the rotated timber
         c0 = np.array([tb.x, tb.y, tb.z])
         for a, (ax, (lo, hi)) in enumerate(zip("xyz", lim, strict=True)):
+            if 2.0 * h[a] > hi - lo + 1e-9:
+                raise ConfigError(f"{p}.{ax}", f"got {c0[a]:g}; allowed: none, the timber spans {2.0 * h[a]:g} m "
+                                  f"along {ax}, more than the {where}'s {hi - lo:g} m (make it smaller or turn it)")
             if c0[a] - h[a] < lo - 1e-9 or c0[a] + h[a] > hi + 1e-9:
                 raise ConfigError(f"{p}.{ax}", f"got {c0[a]:g}; allowed: the timber inside the {where}, "
                                   f"{lo + h[a]:g} <= {ax} <= {hi - h[a]:g} m")
