@@ -43,7 +43,7 @@ def _run(cfg_path: Path, out: Path) -> None:
 
 
 def fates(ds) -> list[dict]:
-    """Per log: its fate and times as the run wrote them (mpsflood.events3d: timber_fate, timber_deck_time,
+    """Per log: its fate and times as the run wrote them (mpsflood.events: timber_fate, timber_deck_time,
     timber_hold_time) and where it ends."""
     from mpsflood.events import FATES
 

@@ -6,24 +6,31 @@ no config. :func:`settings_from_config` turns a config into the few numbers :fun
 
 Definitions (every threshold is an ``[events]`` key of the config, with its unit, default and range):
 
-- **at the bridge**: a timber whose bounding box lies within ``jam_distance`` of the deck, or of another timber at
-  the bridge (a jam grows upstream from the deck);
+- **at the bridge**: a timber whose bounding box lies within ``jam_distance`` of a part of the bridge (the deck,
+  a pier, a drawn bridge part), or of another timber at the bridge (a jam grows upstream from the bridge);
 - **held**: at the bridge and moving downstream slower than ``jam_velocity_fraction`` times the approach velocity
-  U (``scene.channel.velocity``) at every record over at least ``jam_duration``; **jam**: some timber held;
+  U (``scene.channel.velocity``) at every record over at least ``jam_duration``; **jam**: some timber held; the
+  jam is **held by** the parts within ``jam_distance`` of a held timber; it has **cleared** when no timber is held
+  at the last record, at the first record after the last one with a timber held;
 - **blocked**: the discharge under the deck below ``blocked_fraction`` of the inflow discharge at every record
   over at least ``blocked_duration`` (both averaged over ``average_window``);
 - **overtopped**: the discharge over the deck, averaged over ``average_window``, above ``overtop_discharge``;
 - **peak_backwater**: the highest mean depth over the ``backwater_reach`` upstream of the deck's face (m);
-- **the bridge** (the deck above): ``scene.bridge``'s deck and every ``[[scene.solids]]`` with ``bridge_part``,
-  taken as the box around them all (:func:`bridge_deck`); its force is the sum over the parts;
+- **the bridge's parts** (:func:`bridge_parts`): ``scene.bridge``'s deck, its piers (3-D) and every
+  ``[[scene.solids]]`` with ``bridge_part``, each as its bounding box; **the deck** in the definitions below is
+  the box around them all (:func:`bridge_deck`); its force is the sum over the parts;
 - **peak_bridge_force**: the largest magnitude of the bridge force per metre of width after a trailing moving
   average over ``average_window`` (N/m);
-- **timber fate** at the end of the record: ``over_deck`` if its centroid was ever above the deck's top within the
-  deck's length; else ``held_at_bridge`` if it is held at the last record; else ``passed_under`` if its centroid is
-  past the deck's upstream face; else ``held_at_bridge`` if it was held earlier and is still at the bridge; else
+- **timber fate**, its state at the end of the record: ``over_deck`` if its centroid was ever above the deck's
+  top within the deck's length; else ``held_at_bridge`` if it is held at the last record, or was held earlier and
+  is still at the bridge; else ``passed_under`` if its centroid is past the deck's upstream face; else
   ``upstream``;
 - **deck time**: when the timber's downstream end first reaches the plane of the deck's upstream face (linear
   interpolation between records; NaN if never).
+
+One detector for both dimensions: a 2-D run is the 3-D one on a channel of one column (the timbers' boxes and
+the parts' have no extent across, so the distances are those in the x-y plane); a 3-D timber's box is that of
+its particle extent turned by its orientation at each record (``timber_q``), a 2-D timber's turned by its angle.
 
 "An event over at least T" means: true at every record of a run of consecutive records whose first and last
 times are at least T apart; its time is the first record of the first such run.
@@ -64,16 +71,44 @@ class Thresholds:
     average_window: float = 0.3
 
 
+@dataclass(frozen=True)
+class Part:
+    """A part of the bridge as its bounding box (m): centre and half extents along x, y, z (an infinite half extent
+    along z in 2-D: a part of the whole width)."""
+
+    name: str
+    centre: tuple
+    half: tuple
+
+    @classmethod
+    def from_bounds(cls, name, x0, x1, y0, y1, z0=-math.inf, z1=math.inf) -> Part:
+        zc, zh = (0.0, math.inf) if math.isinf(z0) or math.isinf(z1) else (0.5 * (z0 + z1), 0.5 * (z1 - z0))
+        return cls(name, (0.5 * (x0 + x1), 0.5 * (y0 + y1), zc), (0.5 * (x1 - x0), 0.5 * (y1 - y0), zh))
+
+
 @dataclass
 class Settings:
     """Everything :func:`detect` needs besides the records."""
 
     deck: Deck
-    timber_length: np.ndarray  # (n_timber,) m
-    timber_thickness: np.ndarray  # (n_timber,) m
+    timber_length: np.ndarray  # (n_timber,) m, along the body x axis
+    timber_thickness: np.ndarray  # (n_timber,) m, along the body y axis
     approach_velocity: float  # m/s
     inflow_discharge: float  # m^2/s, nominal: used when the records hold no measured inflow
     thresholds: Thresholds = field(default_factory=Thresholds)
+    timber_width: np.ndarray | None = None  # (n_timber,) m, along the body z axis (3-D; None: 2-D, no extent)
+    parts: tuple = ()  # Part, ...; empty: the deck is the one part
+
+    def part_list(self) -> tuple:
+        d = self.deck
+        return self.parts or (Part.from_bounds("deck", d.x0, d.x1, d.y_under, d.y_top),)
+
+    def half_sizes(self) -> np.ndarray:
+        """(n_timber, 3) body-frame half sizes."""
+        n = len(self.timber_length)
+        w = np.zeros(n) if self.timber_width is None else np.asarray(self.timber_width, float)
+        return 0.5 * np.column_stack([np.asarray(self.timber_length, float),
+                                      np.asarray(self.timber_thickness, float), w])
 
 
 @dataclass
@@ -93,16 +128,26 @@ class Outcomes:
     peak_bridge_force_time: float
     n_records: int
     t_end: float
+    jam_parts: tuple = ()  # names of the bridge parts that hold the jam
+    jam_cleared: bool = False  # a jam that formed and no timber held at the last record
+    jam_clear_time: float = math.nan  # s, the first record after the last one with a timber held
+    width_mean: bool = False  # 3-D: the depths and discharges are means over the channel's width
 
     def summary(self) -> str:
         """One line for the terminal."""
         def ev(flag, t):
             return f"yes (from {t:.2f} s)" if flag else "no"
 
+        jam = ev(self.jam, self.jam_time)
+        if self.jam:
+            jam = jam[:-1] + (f", held by {' and '.join(self.jam_parts)}" if self.jam_parts else "")
+            jam += f"; cleared at {self.jam_clear_time:.2f} s)" if self.jam_cleared else "; to the end)"
         fates = ", ".join(f"{k + 1} {FATES[f]}" for k, f in enumerate(self.fate))
-        return (f"jam {ev(self.jam, self.jam_time)}, blocked {ev(self.blocked, self.blocked_time)}, overtopped "
-                f"{ev(self.overtopped, self.overtopped_time)}; peak backwater {self.peak_backwater:.3f} m, peak "
-                f"bridge force {self.peak_bridge_force / 1e3:.3g} kN/m" + (f"; timbers: {fates}" if fates else ""))
+        force = (f", peak bridge force {self.peak_bridge_force / 1e3:.3g} kN/m"
+                 if np.isfinite(self.peak_bridge_force) else "")
+        return (f"jam {jam}, blocked {ev(self.blocked, self.blocked_time)}, overtopped "
+                f"{ev(self.overtopped, self.overtopped_time)}; peak backwater {self.peak_backwater:.3f} m"
+                + (" (width mean)" if self.width_mean else "") + force + (f"; timbers: {fates}" if fates else ""))
 
 
 # --- building blocks ----------------------------------------------------------------------------------------------
@@ -171,28 +216,55 @@ def half_extents(length, thickness, angle):
     return 0.5 * (c * length + s * thickness), 0.5 * (s * length + c * thickness)
 
 
-def box_gap(xa, ya, hxa, hya, xb, yb, hxb, hyb):
-    """Distance (m) between two axis-aligned boxes given by centres and half extents (0 where they overlap)."""
-    dx = np.maximum(np.abs(xa - xb) - hxa - hxb, 0.0)
-    dy = np.maximum(np.abs(ya - yb) - hya - hyb, 0.0)
-    return np.hypot(dx, dy)
+def extents_2d(angle, half):
+    """(n_time, n_timber, 3) half extents of the timbers' boxes (body half sizes ``half`` (n_timber, 3)) turned
+    about z by ``angle`` (n_time, n_timber)."""
+    hx, hy = half_extents(2 * half[None, :, 0], 2 * half[None, :, 1], np.asarray(angle, float))
+    return np.stack([hx, hy, np.broadcast_to(half[None, :, 2], hx.shape)], axis=-1)
+
+
+def extents_quat(q, half):
+    """(n_time, n_timber, 3) half extents of the timbers' boxes (body half sizes ``half`` (n_timber, 3)) turned by
+    the unit quaternions ``q`` (n_time, n_timber, 4: w, x, y, z): |R| h."""
+    q = np.asarray(q, float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    r = np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+                  np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+                  np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+    return np.einsum("...ij,...j->...i", np.abs(r), np.broadcast_to(half, q.shape[:-1] + (3,)))
+
+
+def box_gap(ca, ha, cb, hb):
+    """Distance (m) between axis-aligned boxes given by centres and half extents (..., 3), 0 where they overlap;
+    an infinite half extent (a 2-D part across the whole width) adds no gap along its axis."""
+    with np.errstate(invalid="ignore"):
+        d = np.maximum(np.abs(np.asarray(ca) - np.asarray(cb)) - np.asarray(ha) - np.asarray(hb), 0.0)
+    return np.sqrt(np.sum(np.where(np.isnan(d), 0.0, d) ** 2, axis=-1))
 
 
 def deck_gap(x, y, hx, hy, deck: Deck):
-    """Distance (m) between a timber's bounding box and the deck."""
-    return box_gap(x, y, hx, hy, 0.5 * (deck.x0 + deck.x1), 0.5 * (deck.y_under + deck.y_top),
-                   0.5 * (deck.x1 - deck.x0), 0.5 * (deck.y_top - deck.y_under))
+    """Distance (m) between a timber's bounding box and the deck, in the x-y plane."""
+    p = Part.from_bounds("deck", deck.x0, deck.x1, deck.y_under, deck.y_top)
+    return box_gap(np.stack([x, y, np.zeros_like(np.asarray(x, float))], -1),
+                   np.stack([hx, hy, np.zeros_like(np.asarray(hx, float))], -1), p.centre, p.half)
 
 
-def at_bridge(x, y, hx, hy, deck: Deck, distance):
-    """Which timbers of one record are at the bridge: within ``distance`` of the deck, or of a timber already at
-    the bridge (grown to a fixed point). Arrays (n_timber,) of centroids and bounding-box half extents."""
-    near = deck_gap(x, y, hx, hy, deck) <= distance
+def part_gaps(c, h, parts) -> np.ndarray:
+    """(n_timber, n_part) distances between the timbers' boxes (centres ``c``, half extents ``h``, (n_timber, 3))
+    and the bridge's parts."""
+    pc = np.array([p.centre for p in parts], float).reshape(-1, 3)
+    ph = np.array([p.half for p in parts], float).reshape(-1, 3)
+    return box_gap(c[:, None, :], h[:, None, :], pc[None], ph[None])
+
+
+def at_bridge(c, h, parts, distance):
+    """Which timbers of one record are at the bridge: within ``distance`` of a part, or of a timber already at
+    the bridge (grown to a fixed point). Centres ``c`` and half extents ``h`` (n_timber, 3)."""
+    near = (part_gaps(c, h, parts) <= distance).any(axis=1)
     while True:
         if not near.any():
             return near
-        g = box_gap(x[:, None], y[:, None], hx[:, None], hy[:, None], x[None, near], y[None, near],
-                    hx[None, near], hy[None, near])
+        g = box_gap(c[:, None, :], h[:, None, :], c[None, near], h[None, near])
         grown = near | (g <= distance).any(axis=1)
         if (grown == near).all():
             return near
@@ -213,39 +285,40 @@ def crossing_time(t, f, level) -> float:
 
 
 # --- the detectors ------------------------------------------------------------------------------------------------
-def timber_outcomes(t, x, y, angle, u, length, thickness, deck: Deck, approach_velocity, th: Thresholds):
-    """Per timber: fate codes, deck time, longest hold (s); and the held mask (n_time, n_timber).
+def timber_outcomes(t, c, h, u, parts, deck: Deck, approach_velocity, th: Thresholds):
+    """Per timber: fate codes, deck time, longest hold (s); the held mask (n_time, n_timber); and which parts
+    hold the jam (n_part,) bool.
 
-    ``x, y, angle, u``: (n_time, n_timber) centroid, angle (rad) and downstream velocity."""
+    ``c, h``: (n_time, n_timber, 3) centroids and half extents of the timbers' boxes (:func:`extents_2d`,
+    :func:`extents_quat`); ``u`` (n_time, n_timber) downstream velocity; ``parts``: the bridge's (:class:`Part`)."""
     t = np.asarray(t, float)
-    x, y, angle, u = (np.asarray(a, float) for a in (x, y, angle, u))
-    nt, nb = x.shape
-    length = np.broadcast_to(np.asarray(length, float), (nb,))
-    thickness = np.broadcast_to(np.asarray(thickness, float), (nb,))
-    hx, hy = half_extents(length[None, :], thickness[None, :], angle)
+    c, h, u = (np.asarray(a, float) for a in (c, h, u))
+    nt, nb = u.shape
+    x, y, hx = c[..., 0], c[..., 1], h[..., 0]
     slow = u < th.jam_velocity_fraction * approach_velocity
-    bridge = np.zeros((nt, nb), bool)  # at the bridge and slow
+    near = np.zeros((nt, nb), bool)
     for k in range(nt):
-        bridge[k] = at_bridge(x[k], y[k], hx[k], hy[k], deck, th.jam_distance) & slow[k]
+        near[k] = at_bridge(c[k], h[k], parts, th.jam_distance)
+    bridge = near & slow  # at the bridge and slow
     held = np.zeros((nt, nb), bool)
     hold_time = np.zeros(nb)
     deck_time = np.full(nb, math.nan)
     fate = np.full(nb, UPSTREAM, np.int8)
     ever_over = ((x >= deck.x0) & (x <= deck.x1) & (y > deck.y_top)).any(axis=0)
-    near_end = at_bridge(x[-1], y[-1], hx[-1], hy[-1], deck, th.jam_distance)
     for i in range(nb):
         held[:, i], _ = sustained(t, bridge[:, i], th.jam_duration)
         hold_time[i] = longest_run(t, bridge[:, i])
         deck_time[i] = crossing_time(t, x[:, i] + hx[:, i], deck.x0)
         if ever_over[i]:
             fate[i] = OVER_DECK
-        elif held[-1, i]:
+        elif held[-1, i] or (held[:, i].any() and near[-1, i]):
             fate[i] = HELD_AT_BRIDGE
         elif x[-1, i] > deck.x0:
             fate[i] = PASSED_UNDER
-        elif held[:, i].any() and near_end[i]:
-            fate[i] = HELD_AT_BRIDGE
-    return fate, deck_time, hold_time, held
+    holding = np.zeros(len(parts), bool)
+    for k in np.flatnonzero(held.any(axis=1)):
+        holding |= (part_gaps(c[k, held[k]], h[k, held[k]], parts) <= th.jam_distance).any(axis=0)
+    return fate, deck_time, hold_time, held, holding
 
 
 def blocked(t, q_under, q_in, th: Thresholds):
@@ -290,23 +363,42 @@ def _peak(t, v):
     return float(v[k]), float(np.asarray(t)[k])
 
 
+def timber_boxes(rec: dict, s: Settings):
+    """(centres, half extents), each (n_time, n_timber, 3), of the timbers' boxes in the records: turned by
+    ``timber_q`` (3-D) or ``timber_angle`` (2-D, at z = 0)."""
+    half = s.half_sizes()
+    x = np.asarray(rec["timber_x"], float)
+    z = np.asarray(rec["timber_z"], float) if "timber_z" in rec else np.zeros_like(x)
+    c = np.stack([x, np.asarray(rec["timber_y"], float), z], axis=-1)
+    if "timber_q" in rec:
+        return c, extents_quat(rec["timber_q"], half)
+    return c, extents_2d(rec.get("timber_angle", np.zeros_like(x)), half)
+
+
 def detect(rec: dict, s: Settings) -> Outcomes:
-    """All outcomes of one run from its records.
+    """All outcomes of one run from its records, in two or three dimensions.
 
     ``rec`` maps names of the output file to arrays over its records: ``time``; ``timber_x``, ``timber_y``,
-    ``timber_angle``, ``timber_u`` (n_time, n_timber); ``discharge_in``, ``discharge_under``, ``discharge_over``,
-    ``bridge_force_x``, ``bridge_force_y`` (n_time,); ``depth`` (n_time, n_station) with ``x_station``. Missing
-    series give no event (timbers, discharges) or NaN (peaks); a missing ``discharge_in`` is taken as the nominal
+    ``timber_u`` (n_time, n_timber) with ``timber_angle`` (2-D) or ``timber_z`` and ``timber_q`` (n_time,
+    n_timber, 4) (3-D); ``discharge_in``, ``discharge_under``, ``discharge_over``, ``bridge_force_x``,
+    ``bridge_force_y`` (n_time,); ``depth`` (n_time, n_station) with ``x_station``. Missing series give no event
+    (timbers, discharges) or NaN (peaks); a missing ``discharge_in`` is taken as the nominal
     ``Settings.inflow_discharge``."""
     th = s.thresholds
     t = np.asarray(rec["time"], float)
     n = len(t)
+    parts = s.part_list()
+    jam_parts, cleared, clear_time = (), False, math.nan
     if "timber_x" in rec and np.ndim(rec["timber_x"]) == 2 and np.shape(rec["timber_x"])[1] > 0 and n:
-        fate, deck_time, hold_time, held = timber_outcomes(
-            t, rec["timber_x"], rec["timber_y"], rec["timber_angle"], rec["timber_u"], s.timber_length,
-            s.timber_thickness, s.deck, s.approach_velocity, th)
+        c, h = timber_boxes(rec, s)
+        fate, deck_time, hold_time, held, holding = timber_outcomes(t, c, h, rec["timber_u"], parts, s.deck,
+                                                                    s.approach_velocity, th)
         rows = np.flatnonzero(held.any(axis=1))
         jam, jam_time = (True, float(t[rows[0]])) if rows.size else (False, math.nan)
+        if jam:
+            jam_parts = tuple(p.name for p, on in zip(parts, holding, strict=True) if on)
+            cleared = bool(rows[-1] < n - 1)
+            clear_time = float(t[rows[-1] + 1]) if cleared else math.nan
     else:
         fate, deck_time, hold_time = np.zeros(0, np.int8), np.zeros(0), np.zeros(0)
         jam, jam_time = False, math.nan
@@ -317,13 +409,14 @@ def detect(rec: dict, s: Settings) -> Outcomes:
     over, over_time = overtopped(t, rec["discharge_over"], th) if "discharge_over" in rec and n else (False,
                                                                                                        math.nan)
     pb = (peak_backwater(t, rec["x_station"], rec["depth"], s.deck, th.backwater_reach)
-          if "depth" in rec and n else (math.nan, math.nan))
+          if "depth" in rec and "x_station" in rec and n else (math.nan, math.nan))
     pf = (peak_force(t, rec["bridge_force_x"], rec["bridge_force_y"], th.average_window)
           if "bridge_force_x" in rec and n else (math.nan, math.nan))
     return Outcomes(fate=fate, deck_time=deck_time, hold_time=hold_time, jam=jam, jam_time=jam_time, blocked=blk,
                     blocked_time=blk_time, overtopped=over, overtopped_time=over_time, peak_backwater=pb[0],
                     peak_backwater_time=pb[1], peak_bridge_force=pf[0], peak_bridge_force_time=pf[1],
-                    n_records=n, t_end=float(t[-1]) if n else math.nan)
+                    n_records=n, t_end=float(t[-1]) if n else math.nan, jam_parts=jam_parts, jam_cleared=cleared,
+                    jam_clear_time=clear_time, width_mean=s.timber_width is not None)
 
 
 def _size(tb) -> tuple[float, float]:
@@ -362,22 +455,48 @@ def bridge_deck(cfg) -> Deck | None:
     return Deck(float(r[:, 0].min()), float(r[:, 1].max()), float(r[:, 2].min()), float(r[:, 3].max()))
 
 
+def part_boxes(cfg) -> tuple:
+    """The bridge's parts as :class:`Part` boxes: in 2-D those of :func:`bridge_parts` across the whole width; in
+    3-D the deck over the channel's width and each pier (``pier_0``, ...; a round pier's square around its circle)
+    from the bed to the soffit."""
+    if cfg.scene.dimension != 3:
+        return tuple(Part.from_bounds(name, *box) for name, box in bridge_parts(cfg))
+    from .scene.channel3d import pier_boxes, width
+
+    b = cfg.scene.bridge
+    if cfg.scene.type != "channel" or not b.enabled:
+        return ()
+    out = [Part.from_bounds("deck", b.x, b.x + b.length, b.clearance, b.clearance + b.thickness, 0.0, width(cfg))]
+    out += [Part.from_bounds(f"pier_{i}", *px, *py, *pz) for i, (px, py, pz) in enumerate(pier_boxes(cfg))]
+    return tuple(out)
+
+
 def settings_from_config(cfg) -> Settings | None:
     """The settings of a channel run with a bridge (``scene.bridge`` or solids with ``bridge_part``) and
-    ``events.enabled``; None for any other run."""
-    from .scene.supply import timber_shapes
-
+    ``events.enabled``, in two or three dimensions; None for any other run."""
     s = cfg.scene
     deck = bridge_deck(cfg)
     if deck is None or not cfg.events.enabled:
         return None
     ev = cfg.events
     th = Thresholds(**{k: getattr(ev, k) for k in Thresholds.__dataclass_fields__})
+    if s.dimension == 3:
+        from .scene.timbers3d import half_sizes
+
+        h = np.array([half_sizes(tb, cfg.particles.l0) for tb in s.timbers], float).reshape(-1, 3)
+        size = 2 * h.T
+    else:
+        from .scene.supply import timber_shapes
+
+        shapes = timber_shapes(cfg)
+        size = np.array([[_size(tb)[0] for tb in shapes], [_size(tb)[1] for tb in shapes]], float).reshape(2, -1)
     return Settings(
         deck=deck,
-        timber_length=np.array([_size(tb)[0] for tb in timber_shapes(cfg)], float),
-        timber_thickness=np.array([_size(tb)[1] for tb in timber_shapes(cfg)], float),
+        timber_length=size[0],
+        timber_thickness=size[1],
+        timber_width=size[2] if s.dimension == 3 else None,
         approach_velocity=s.channel.velocity,
         inflow_discharge=s.channel.velocity * s.channel.depth,
         thresholds=th,
+        parts=part_boxes(cfg),
     )

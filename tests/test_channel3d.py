@@ -308,26 +308,27 @@ def test_a_stream_fed_with_its_developed_profile_keeps_it():
 
 
 def _log_run(with_piers: bool):
-    """The log's (t, x, y, z, u) at each record, its fate by the 3-D outcome detector (events3d), and the
-    detector's outcomes."""
-    from mpsflood.events import FATES
-    from mpsflood.events3d import detect3d
+    """The log's (t, x, y, z, u) at each record, its fate by the outcome detector (mpsflood.events, the one of
+    both dimensions), and the detector's outcomes."""
+    from mpsflood import events as E
     from mpsflood.simulation3d import channel_series
 
     sim = Simulation(_cfg((PIERS if with_piers else "") + LOG, DECK + ["events.jam_duration=0.4"]))
-    xs, flow = [], []
+    xs, qs, flow = [], [], []
 
     def rec(s):
         b = s.model.timbers.bodies[0]
         xs.append((s.model.t, *b.centre, b.vel[0]))
+        qs.append(b.quat.copy())
         flow.append(channel_series(s.model, s.scene, s.station_dx))
 
     sim.run(None, on_record=rec)
     a = np.array(xs)
     series = {k: np.array([f[k] for f in flow]) for k in flow[0]}
-    series["x_station"] = sim.scene.stations
-    out = detect3d(a[:, 0], a[:, 1:2], a[:, 2:3], a[:, 4:5], sim.cfg, flow=series)
-    return a, FATES[out.fate[0]], out
+    series.update(time=a[:, 0], x_station=sim.scene.stations, timber_x=a[:, 1:2], timber_y=a[:, 2:3],
+                  timber_z=a[:, 3:4], timber_u=a[:, 4:5], timber_q=np.array(qs)[:, None, :])
+    out = E.detect(series, E.settings_from_config(sim.cfg))
+    return a, E.FATES[out.fate[0]], out
 
 
 def _turn_run(profile: bool):
@@ -371,7 +372,7 @@ def test_two_piers_hold_a_log_across_the_flow_that_passes_without_them():
     1.0 s on its centre stays within l0 / 2 of x = 6 - r + l0 / 2 (its outer particles, l0 / 2 inside its
     surface, at the faces) and it moves downstream at less than 0.1 m/s. The same log without the piers passes
     under the deck (its soffit 1.4 m above the bed): by 1.5 s it is past the deck's downstream end (7.2 m). The
-    outcome detector (events3d, events.jam_duration = 0.4 s) calls the first a jam, the log held at the bridge,
+    outcome detector (mpsflood.events, events.jam_duration = 0.4 s) calls the first a jam, the log held at the bridge,
     the second passed under. The held log and the piers raise the water upstream: the peak width-mean depth over
     the 6 m upstream of the deck exceeds that of the free run by more than 0.05 m; yet the water still runs
     beneath the floating log, so the section is not blocked (the discharge under the deck stays above half the

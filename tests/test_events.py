@@ -375,3 +375,99 @@ def test_sg05_blocks_the_section(tmp_path):
     """Paper Fig. 4: the light timbers block the section under the deck."""
     d = paper_case(tmp_path, "sg05")
     assert int(d["blocked"]) == 1
+
+
+# --- the bridge's parts: piers (3-D), a held timber's fate at the end, the jam's parts and its clearing ----------
+# A 3-D bridge as pier_jam_3d's: deck x 7.6-8.8 m over a channel 3 m wide, soffit 1.4 m, 0.4 m thick; round piers
+# 0.3 m across (their square boxes) centred at z = 0.75 and 2.25 m under the deck's middle (x 8.05-8.35 m). The
+# log lies across the flow (body half sizes 0.2, 0.2, 1.0 m: a round log 0.4 m across, 2 m long along z).
+DECK3 = E.Deck(7.6, 8.8, 1.4, 1.8)
+PIER_X = (8.05, 8.35)
+PARTS3 = (E.Part.from_bounds("deck", 7.6, 8.8, 1.4, 1.8, 0.0, 3.0),
+          E.Part.from_bounds("pier_0", *PIER_X, 0.0, 1.4, 0.6, 0.9),
+          E.Part.from_bounds("pier_1", *PIER_X, 0.0, 1.4, 2.1, 2.4))
+
+
+def settings3(**th):
+    return E.Settings(deck=DECK3, timber_length=np.array([0.4]), timber_thickness=np.array([0.4]),
+                      timber_width=np.array([2.0]), approach_velocity=U, inflow_discharge=U,
+                      thresholds=E.Thresholds(**th), parts=PARTS3)
+
+
+def records3(t, x, y, z, u):
+    n = len(t)
+    return {"time": t, "timber_x": x[:, None], "timber_y": np.full((n, 1), y), "timber_z": np.full((n, 1), z),
+            "timber_u": u[:, None], "timber_q": np.tile([1.0, 0.0, 0.0, 0.0], (n, 1, 1)),
+            "discharge_in": np.full(n, U), "discharge_under": np.full(n, U), "discharge_over": np.zeros(n)}
+
+
+def test_a_log_held_at_the_piers_under_the_deck_is_held_to_the_end():
+    """The reported case: a log carried at U until it rests against the piers' upstream faces (centre
+    x = 8.05 - 0.2 = 7.85 m, past the deck's upstream face 7.6 m) and drawn down (centre y 0.55 m: its top 0.65 m
+    below the soffit, farther than jam_distance = 0.5 m from the deck) stays there to the end (4 s). The piers are
+    parts of the bridge, so it is held at the bridge, its fate at the end is held_at_bridge (where the deck alone
+    would call it passed_under), the jam is held by both piers and has not cleared."""
+    t = times(4.0)
+    x_rest = PIER_X[0] - 0.2
+    x = np.minimum(2.0 + U * t, x_rest)
+    u = np.where(2.0 + U * t < x_rest, U, 0.0)
+    o = E.detect(records3(t, x, 0.55, 1.5, u), settings3())
+    assert E.FATES[o.fate[0]] == "held_at_bridge"
+    t_rest = (x_rest - 2.0) / U
+    assert o.jam and t_rest <= o.jam_time <= t_rest + DT + 1e-9
+    assert o.jam_parts == ("pier_0", "pier_1") and not o.jam_cleared and math.isnan(o.jam_clear_time)
+    deck_only = settings3()
+    deck_only.parts = PARTS3[:1]
+    assert E.FATES[E.detect(records3(t, x, 0.55, 1.5, u), deck_only).fate[0]] == "passed_under"
+
+
+def test_a_log_held_at_one_pier_then_carried_past_clears_the_jam():
+    """One middle pier (z 1.35-1.65 m): the log rests against it from when it arrives, for 1.5 s (longer than
+    jam_duration = 1 s), then is carried on at U under the deck and past it. A jam from the record it stopped,
+    held by the pier, cleared at the first record after its last held one; its fate at the end passed_under."""
+    t = times(5.0)
+    s = settings3()
+    s.parts = (PARTS3[0], E.Part.from_bounds("pier_0", *PIER_X, 0.0, 1.4, 1.35, 1.65))
+    x_rest = PIER_X[0] - 0.2
+    t_rest = (x_rest - 2.0) / U
+    t_go = round(t_rest + 1.5, 1)
+    x = np.where(t < t_go, np.minimum(2.0 + U * t, x_rest), x_rest + U * (t - t_go))
+    u = np.where((2.0 + U * t < x_rest) | (t >= t_go), U, 0.0)
+    o = E.detect(records3(t, x, 0.55, 1.5, u), s)
+    assert o.jam and o.jam_parts == ("pier_0",)
+    assert o.jam_cleared and o.jam_clear_time == pytest.approx(t_go, abs=1e-9)
+    assert E.FATES[o.fate[0]] == "passed_under"
+    assert "cleared at" in o.summary() and "held by pier_0" in o.summary()
+
+
+def test_the_gap_to_a_pier_counts_across_the_channel():
+    """Along z the part boxes count: a short log (0.4 m along z) centred between the piers (z 1.3-1.7 m, 0.4 m
+    from each pier's box) stops level with them, drawn down under the soffit by more than jam_distance. With
+    jam_distance = 0.5 m it is at the bridge, held by both piers; with 0.3 m it is at no part, no jam, and its fate
+    at the end is passed_under (its centre past the deck's upstream face)."""
+    t = times(4.0)
+    s = settings3()
+    s.timber_width = np.array([0.4])
+    x_rest = PIER_X[0] - 0.2
+    x = np.minimum(2.0 + U * t, x_rest)
+    u = np.where(2.0 + U * t < x_rest, U, 0.0)
+    o = E.detect(records3(t, x, 0.55, 1.5, u), s)
+    assert o.jam and o.jam_parts == ("pier_0", "pier_1")
+    s.thresholds = E.Thresholds(jam_distance=0.3)
+    o = E.detect(records3(t, x, 0.55, 1.5, u), s)
+    assert not o.jam and E.FATES[o.fate[0]] == "passed_under"
+
+
+def test_a_3d_configs_bridge_parts_are_the_deck_and_each_pier():
+    """pier_jam_3d: the deck over the channel's 3 m and its two round piers as the squares round their circles,
+    from the bed to the soffit; the timbers' body sizes from their particle extents."""
+    cfg = config.load(CONFIGS / "pier_jam_3d.toml")
+    s = E.settings_from_config(cfg)
+    names = [p.name for p in s.parts]
+    assert names == ["deck", "pier_0", "pier_1"]
+    b = cfg.scene.bridge
+    for p, pr in zip(s.parts[1:], b.piers, strict=True):
+        assert p.centre[2] == pytest.approx(pr.z) and p.half[2] == pytest.approx(0.5 * pr.width)
+        assert p.centre[1] - p.half[1] == pytest.approx(0.0) and p.centre[1] + p.half[1] == pytest.approx(b.clearance)
+    assert s.parts[0].half[2] == pytest.approx(0.5 * cfg.scene.channel.width)
+    assert s.timber_width is not None and len(s.timber_width) == len(cfg.scene.timbers)

@@ -374,8 +374,8 @@ def read_checkpoint(ds) -> dict | None:
 
 
 # --- outcomes of the run (mpsflood.events): read the records back, write the outcomes --------------------------
-EVENT_SERIES = ("timber_x", "timber_y", "timber_angle", "timber_u", "discharge_in", "discharge_under",
-                "discharge_over", "bridge_force_x", "bridge_force_y", "depth")
+EVENT_SERIES = ("timber_x", "timber_y", "timber_z", "timber_angle", "timber_q", "timber_u", "discharge_in",
+                "discharge_under", "discharge_over", "bridge_force_x", "bridge_force_y", "depth")
 
 
 def read_event_records(ds, n: int | None = None) -> dict:
@@ -402,9 +402,12 @@ EVENT_VARS = {  # name: (dims, dtype, units, long_name)
     "timber_deck_time": (("timber",), "f8", "s", "time the timber's downstream end first reaches the deck's "
                          "upstream face (NaN: never)"),
     "timber_hold_time": (("timber",), "f8", "s", "longest time the timber was at the bridge (within "
-                         "events.jam_distance of the deck or of the jam) and slow, at every record"),
+                         "events.jam_distance of a bridge part or of the jam) and slow, at every record"),
     "jam": ((), "i1", "1", "some timber held at the bridge for events.jam_duration"),
     "jam_time": ((), "f8", "s", "time the first timber held at the bridge stopped there (NaN: no jam)"),
+    "jam_cleared": ((), "i1", "1", "a jam that formed and had no timber held at the last record"),
+    "jam_clear_time": ((), "f8", "s", "first record after the last one with a timber held (NaN: no jam, or held "
+                       "to the end)"),
     "blocked": ((), "i1", "1", "discharge under the deck below events.blocked_fraction of the inflow for "
                 "events.blocked_duration"),
     "blocked_time": ((), "f8", "s", "time the section under the deck first became blocked (NaN: never)"),
@@ -440,19 +443,32 @@ def put_event(ds, name, spec, value) -> None:
         ds[name].assignValue(value)
 
 
-def write_events(ds, out, thresholds) -> None:
-    """Write the outcomes (an ``mpsflood.events.Outcomes``) into an open dataset, replacing earlier ones."""
+# the outcomes each series gives: written only where the run has the series
+EVENT_SOURCES = {"timber_x": ("timber_fate", "timber_deck_time", "timber_hold_time"),
+                 "discharge_under": ("blocked", "blocked_time", "overtopped", "overtopped_time"),
+                 "depth": ("peak_backwater", "peak_backwater_time"),
+                 "bridge_force_x": ("peak_bridge_force", "peak_bridge_force_time")}
+
+
+def write_events(ds, out, thresholds, present=None) -> None:
+    """Write the outcomes (an ``mpsflood.events.Outcomes``) into an open dataset, replacing earlier ones;
+    ``present``: the record series the run has (EVENT_SOURCES; None: all), the outcomes of the others left out.
+    The jam's variable names the parts that hold it (attribute ``held_by``)."""
     vals = {"timber_fate": out.fate, "timber_deck_time": out.deck_time, "timber_hold_time": out.hold_time,
-            "jam": int(out.jam), "jam_time": out.jam_time, "blocked": int(out.blocked),
+            "jam": int(out.jam), "jam_time": out.jam_time, "jam_cleared": int(out.jam_cleared),
+            "jam_clear_time": out.jam_clear_time, "blocked": int(out.blocked),
             "blocked_time": out.blocked_time, "overtopped": int(out.overtopped),
             "overtopped_time": out.overtopped_time, "peak_backwater": out.peak_backwater,
             "peak_backwater_time": out.peak_backwater_time, "peak_bridge_force": out.peak_bridge_force,
             "peak_bridge_force_time": out.peak_bridge_force_time}
     has_timbers = "timber" in ds.dimensions and len(out.fate) == len(ds.dimensions["timber"]) and len(out.fate)
+    skip = {v for src, names in EVENT_SOURCES.items() if present is not None and src not in present
+            for v in names}
     for name, spec in EVENT_VARS.items():
-        if spec[0] and not has_timbers:
+        if (spec[0] and not has_timbers) or name in skip:
             continue
         put_event(ds, name, spec, vals[name])
+    ds["jam"].held_by = " ".join(out.jam_parts)
     for key, val in vars(thresholds).items():
         setattr(ds, f"events_{key}", val)
     ds.events_records = out.n_records
@@ -461,16 +477,17 @@ def write_events(ds, out, thresholds) -> None:
 
 
 def write_run_events(ds, cfg, n: int | None = None):
-    """Read the first ``n`` records of an open dataset, detect the outcomes and write them; returns them (None
-    for a run without a bridge or with ``events.enabled = false``)."""
+    """Read the first ``n`` records of an open dataset (2-D or 3-D), detect the outcomes and write them; returns
+    them (None for a run without a bridge or with ``events.enabled = false``)."""
     from ..events import detect, settings_from_config
 
     settings = settings_from_config(cfg)
     n = len(ds.dimensions["time"]) if n is None else n
     if settings is None or n == 0:
         return None
-    out = detect(read_event_records(ds, n), settings)
-    write_events(ds, out, settings.thresholds)
+    rec = read_event_records(ds, n)
+    out = detect(rec, settings)
+    write_events(ds, out, settings.thresholds, present=set(rec))
     return out
 
 # --- drawn solids (scene.solids with force = true): one pair of force series each ---------------------------------

@@ -4,7 +4,8 @@ and the probe series; 2-D files are written by :mod:`.netcdf`, unchanged.
 Dimensions: ``time`` (unlimited, the records), ``particle``, ``probe`` and ``probe_time`` (unlimited: the probes'
 samples, at every step or every ``output.probe_interval``, which is far denser than the records). Each probe is a
 variable ``probe_<name>`` over ``probe_time`` (Pa for a pressure point, m for a height gauge) with its position in
-attributes; ``probe_time`` holds the sample times. The full TOML is in ``config_toml``; ``dimension = 3``.
+attributes; ``probe_time`` holds the sample times. The full TOML is in ``config_toml``; ``dimension = 3``; the
+versions, numba thread count and platform as in a 2-D file (:func:`.netcdf.provenance`).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 from .. import __version__
 from .. import kinds as K
-from .netcdf import SERIES_VARS
+from .netcdf import SERIES_VARS, provenance
 
 # a 3-D channel's flow series (mpsflood.simulation3d.channel_series), each over the channel's width
 CHANNEL_SERIES_3D = {
@@ -84,6 +85,8 @@ class Writer3D:
         channel = bool(scene.info.get("channel3d"))
         ds.frame = "x down the bed, y normal to it, z across" if channel else "x along the tank, y up, z across"
         ds.status = "running"
+        for key, val in provenance().items():  # the versions, thread count and platform, as in a 2-D file
+            setattr(ds, key, val)
         npart = len(scene.pos)
         ds.createDimension("time", None)
         ds.createDimension("particle", npart)
@@ -250,45 +253,14 @@ class Writer3D:
             self.ds.close()
 
     def write_events(self, cfg):
-        """A 3-D channel with a bridge: the timbers' fates, the jam, blocked, overtopped and the peak backwater
-        (:mod:`mpsflood.events3d`) from every record so far, written into the file (the 2-D file's names:
-        ``timber_fate``, ``timber_deck_time``, ``timber_hold_time``, ``jam``, ``jam_time``, ``blocked``,
-        ``blocked_time``, ``overtopped``, ``overtopped_time``, ``peak_backwater``, ``peak_backwater_time``); None
-        (nothing written) for a tank."""
-        from ..events3d import detect3d
-        from .netcdf import EVENT_VARS, put_event
+        """A 3-D channel with a bridge: the outcomes (:func:`mpsflood.events.detect`, the one detector of both
+        dimensions) from every record so far, written into the file under the 2-D file's names; None (nothing
+        written) for a tank."""
+        from .netcdf import write_run_events
 
-        ds = self.ds
-        n = self.n
-        if cfg.scene.type != "channel" or n == 0:
+        if self.n == 0:
             return None
-        t = np.asarray(ds["time"][:n], float)
-        series = [None, None, None]
-        if "timber_x" in ds.variables:
-            series = [np.asarray(ds[k][:n], float) for k in ("timber_x", "timber_y", "timber_u")]
-        flow = {k: np.asarray(ds[k][:n], float) for k in ("discharge_in", "discharge_under", "discharge_over",
-                                                           "depth") if k in ds.variables}
-        if "x_station" in ds.variables:
-            flow["x_station"] = np.asarray(ds["x_station"][:], float)
-        out = detect3d(t, *series, cfg, flow=flow)
-        if out is None:
-            return None
-        vals = {"jam": int(out.jam), "jam_time": out.jam_time}
-        if series[0] is not None:
-            vals.update({"timber_fate": out.fate, "timber_deck_time": out.deck_time,
-                         "timber_hold_time": out.hold_time})
-        if "discharge_under" in flow:
-            vals.update({"blocked": int(out.blocked), "blocked_time": out.blocked_time,
-                         "overtopped": int(out.overtopped), "overtopped_time": out.overtopped_time})
-        if "depth" in flow:
-            vals.update({"peak_backwater": out.peak_backwater, "peak_backwater_time": out.peak_backwater_time})
-        specs = {k: EVENT_VARS[k] for k in vals}  # the 2-D file's definitions ("the bridge": the deck or its piers)
-        for name, spec in specs.items():
-            put_event(ds, name, spec, vals[name])
-        ds.events_records = out.n_records
-        ds.events_t_end = out.t_end
-        ds.sync()
-        return out
+        return write_run_events(self.ds, cfg, self.n)
 
 
 def read_probes(path_or_ds) -> dict:
