@@ -34,7 +34,7 @@ def _app_class():
 
 
 def fraction_height(dxa, up, dac, dx, level=0.5):
-    """mpsflood's 'fraction' gauge (mpsflood.kernels.mps3d.gauge_fraction3d) on PySPH's fluid: where the water
+    """mpsflood's 'fraction' gauge (mpsflood.kernels.probes.gauge_fraction) on PySPH's fluid: where the water
     fraction phi(y) = sum W / S0 along the line, W = (1 - r^2 / h^2)^3 within h = 2 dx, S0 = (64 pi / 315) (h /
     dx)^3, first falls below one half going up from dx above the bed, in steps of dx / 4 (0 if below it there).
     ``dxa``, ``dac``: the particles' offsets from the line along and across; ``up``: their heights above the bed."""

@@ -31,7 +31,7 @@ def gauges_from_records(path, l0=None) -> dict:
     import netCDF4
 
     from mpsflood import config
-    from mpsflood.kernels import mps3d as k3
+    from mpsflood.kernels import probes as kp
 
     with netCDF4.Dataset(path) as ds:
         cfg = config.from_embedded(ds.config_toml)
@@ -48,10 +48,10 @@ def gauges_from_records(path, l0=None) -> dict:
                 pb = pbs[name]
                 g = np.array([[pb.x, pb.z]])
                 for code, m in enumerate(methods[:3]):
-                    k3.gauge_height3d(pos, kind, g, (pb.radius or 1.5) * l0, 0.0, l0, code,
+                    kp.gauge_height(pos, kind, g, (pb.radius or 1.5) * l0, 0.0, l0, code,
                                       (pb.gap or 2.0) * l0, one)
                     out[m][name][k] = one[0]
-                k3.gauge_fraction3d(pos, kind, g, 2.0 * l0, 0.0, l0, 0.5, one)
+                kp.gauge_fraction(pos, kind, g, 2.0 * l0, 0.0, l0, 0.5, one)
                 out["fraction"][name][k] = one[0]
     return out
 

@@ -168,7 +168,8 @@ class Simulation2D:
     def check(self, step_dt: float) -> None:
         m = self.model
         x0, x1, y0, _ = self.scene.bounds
-        any_bad, any_out, nmax = km.mobile_health(m.pos, m.vel, m.kind, m.n_star, x0, x1, y0)  # the usual case
+        # the usual case: one pass (z0, z1 unused in 2-D)
+        any_bad, any_out, nmax = km.mobile_health(m.pos, m.vel, m.kind, m.n_star, x0, x1, y0, 0.0, 0.0)
         mob = None
         if any_bad or any_out or nmax > 5.0 * m.n0:
             mob = (m.kind == K.FLUID) | (m.kind == K.TIMBER)
@@ -274,7 +275,7 @@ class Simulation2D:
             writer.checkpoint(m, 0)
             summ.records += 1
         m.reset_caches()
-        bar = _Progress(t_end) if self.progress else None
+        bar = _Progress(t_end, m.t, m.steps) if self.progress else None  # a resume's start: rate, ETA of its own
         try:
             while m.t < t_end - 1e-9 * interval:
                 dt = m.stable_dt()
@@ -328,23 +329,34 @@ class Simulation2D:
 
 
 class _Progress:
-    """A one-line progress bar on a terminal: simulated time, steps/s, ETA."""
+    """A one-line progress bar on a terminal: simulated time, steps/s, ETA.
 
-    def __init__(self, t_end):
+    The bar shows the whole run (t / t_end); the rate and the ETA count only what this process did since ``t0``
+    and ``steps0`` (a resumed run's start: the steps before the resume took no time here)."""
+
+    def __init__(self, t_end, t0: float = 0.0, steps0: int = 0):
         self.t_end = t_end
+        self.t0 = t0
+        self.steps0 = steps0
         self.last = 0.0
         self.stream = sys.stderr
+
+    def line(self, t, steps, wall) -> str:
+        """The bar's text at simulated time ``t`` after ``steps`` steps in all, ``wall`` s into this process' part."""
+        frac = min(t / self.t_end, 1.0) if self.t_end > 0 else 1.0
+        rate = (steps - self.steps0) / wall if wall > 0 else 0.0
+        span = self.t_end - self.t0
+        done = min((t - self.t0) / span, 1.0) if span > 0 else 1.0  # of what this process has to do
+        eta = wall * (1 - done) / done if done > 0 else float("inf")
+        n = int(30 * frac)
+        return (f"\r[{'#' * n}{'.' * (30 - n)}] t = {t:8.4f} / {self.t_end:g} s  "
+                f"{rate:6.1f} steps/s  ETA {eta:6.0f} s ")
 
     def update(self, t, steps, wall):
         if wall - self.last < 0.5:
             return
         self.last = wall
-        frac = min(t / self.t_end, 1.0) if self.t_end > 0 else 1.0
-        rate = steps / wall if wall > 0 else 0.0
-        eta = wall * (1 - frac) / frac if frac > 0 else float("inf")
-        n = int(30 * frac)
-        self.stream.write(f"\r[{'#' * n}{'.' * (30 - n)}] t = {t:8.4f} / {self.t_end:g} s  "
-                          f"{rate:6.1f} steps/s  ETA {eta:6.0f} s ")
+        self.stream.write(self.line(t, steps, wall))
         self.stream.flush()
 
     def close(self):

@@ -14,7 +14,8 @@ import sys
 import numpy as np
 
 from . import kinds as K
-from .kernels import mps3d as k3
+from .kernels import mps as km
+from .kernels import probes as kp
 from .simulation2d import Simulation2D, SimulationError
 
 GAUGE_METHODS = ("column", "top", "volume", "fraction")  # output.probes[].method: codes of the gauge kernels
@@ -55,14 +56,14 @@ class Probes:
         m = self.model
         out = np.empty(len(self.names))
         for q, i in enumerate(self._p_idx):
-            k3.probe_pressure3d(m.pos, m.kind, m.p, self._points[q:q + 1], self._p_rad[q], self._one)
+            kp.probe_pressure(m.pos, m.kind, m.p, self._points[q:q + 1], self._p_rad[q], self._one)
             out[i] = self._one[0]
         for q, i in enumerate(self._g_idx):
             if self._g_method[q] == FRACTION:
-                k3.gauge_fraction3d(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0, 0.5,
+                kp.gauge_fraction(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0, 0.5,
                                     self._one)
             else:
-                k3.gauge_height3d(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0,
+                kp.gauge_height(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0,
                                   self._g_method[q], self._g_gap[q], self._one)
             out[i] = self._one[0]
         return out
@@ -146,7 +147,7 @@ class Simulation3D(Simulation2D):
     def check(self, step_dt: float) -> None:
         m = self.model
         x0, x1, y0, y1, z0, z1 = self.scene.info["bounds3d"]
-        bad, out, nmax = k3.mobile_health3d(m.pos, m.vel, m.kind, m.n_star, x0, x1, y0, z0, z1)
+        bad, out, nmax = km.mobile_health(m.pos, m.vel, m.kind, m.n_star, x0, x1, y0, z0, z1)
         mob = None
         if bad or out or nmax > 5.0 * m.n0 or (math.isfinite(y1) and out):
             mob = (m.kind == K.FLUID) | (m.kind == K.TIMBER)

@@ -11,7 +11,7 @@ from mpsflood import config
 from mpsflood import kinds as K
 from mpsflood.config import ConfigError
 from mpsflood.kernels import mps as km
-from mpsflood.kernels import mps3d as k3
+from mpsflood.kernels import probes as kp
 from mpsflood.kernels.neighbours3d import build3d
 from mpsflood.state import ParticleState
 
@@ -31,7 +31,7 @@ def _brute_lattice(re):
 
 @pytest.mark.parametrize("re", [2.1, 3.1, 4.0])
 def test_lattice_constants_3d_match_brute_force_sums(re):
-    n0, n0l, lam, n0g, cnt = k3.lattice_constants3d(re, re, re)
+    n0, n0l, lam, n0g, cnt = km.lattice_constants(re, re, re, 3)
     bn0, blam, bcnt = _brute_lattice(re)
     assert n0 == pytest.approx(bn0, rel=1e-12) and n0l == pytest.approx(bn0, rel=1e-12)
     assert n0g == pytest.approx(bn0, rel=1e-12)
@@ -108,9 +108,9 @@ def test_gradient_of_a_linear_field_is_exact_on_the_3d_lattice():
     start, nbr = build3d(pos, np.ones(len(pos), bool), re)
     a = np.array([3.0, -2.0, 0.5])
     p = pos @ a + 10.0
-    n0 = k3.lattice_constants3d(re, re, re)[0]
+    n0 = km.lattice_constants(re, re, re, 3)[0]
     du = np.zeros_like(pos)
-    k3.pressure_gradient_standard3d(pos, kind, p, start, nbr, re, 3 / n0, 1.0, np.ones(len(pos)), du)
+    km.pressure_gradient_standard(pos, kind, p, start, nbr, re, 3 / n0, 1.0, np.ones(len(pos)), du)
     assert np.allclose(-du[_centre(n)], a, rtol=0, atol=1e-12)
 
 
@@ -118,7 +118,7 @@ def _lattice9(n, re):
     """The n^3 cube of spacing 1, all fluid, its neighbour lists within re and the lattice's n0 and lambda."""
     pos = _cube(n)
     start, nbr = build3d(pos, np.ones(len(pos), bool), re)
-    _, n0, lam, _, _ = k3.lattice_constants3d(re, re, re)
+    _, n0, lam, _, _ = km.lattice_constants(re, re, re, 3)
     return pos, np.zeros(len(pos), np.int8), start, nbr, n0, lam
 
 
@@ -134,7 +134,7 @@ def test_laplacian_of_a_quadratic_is_exact_on_the_3d_lattice():
     vel = np.zeros_like(pos)
     vel[:, 0] = phi
     out = np.zeros_like(pos)
-    k3.viscosity_gravity3d(pos, vel, kind, start, nbr, re, 6 / (lam * n0), 0.0, 0.0, 0.0, 1.0, out)
+    km.viscosity_gravity(pos, vel, kind, start, nbr, re, 6 / (lam * n0), np.zeros(3), 1.0, out)
     assert out[c, 0] - phi[c] == pytest.approx(6.0, abs=1e-10)
     # PPE row (rho = 1): sum c_ij (phi_i - phi_j) = -lap phi
     unk = np.ones(N, np.bool_)
@@ -142,7 +142,7 @@ def test_laplacian_of_a_quadratic_is_exact_on_the_3d_lattice():
     buf_i = np.zeros(len(nbr) + N, np.int32)
     buf_d = np.zeros(len(nbr) + N)
     counts = np.zeros(N, np.int32)
-    k3.ppe_rows3d(pos, kind, row_of, unk, start, nbr, re, 6 / (lam * n0), 0.0, 1.0, buf_i, buf_d, counts)
+    km.ppe_rows(pos, kind, row_of, unk, start, nbr, re, 6 / (lam * n0), 0.0, 0.0, 1.0, buf_i, buf_d, counts)
     p0 = start[c] + c
     cols = buf_i[p0:p0 + counts[c]]
     vals = buf_d[p0:p0 + counts[c]]
@@ -162,7 +162,7 @@ def test_eddy_viscosity_among_the_water_is_a_laplacian_that_conserves_momentum()
     vel = np.zeros_like(pos)
     vel[:, 0] = (pos ** 2).sum(axis=1)
     out = vel.copy()
-    k3.eddy_viscosity_fluid3d(pos, vel, kind, start, nbr, re, 6 / (lam * n0), 1.0, out)
+    km.eddy_viscosity_fluid(pos, vel, kind, start, nbr, re, 6 / (lam * n0), 1.0, out)
     assert out[c, 0] - vel[c, 0] == pytest.approx(6.0, abs=1e-10)
     rng = np.random.default_rng(5)
     vel = rng.normal(size=(N, 3))
@@ -170,14 +170,14 @@ def test_eddy_viscosity_among_the_water_is_a_laplacian_that_conserves_momentum()
     fl = kind == K.FLUID
     out = vel.copy()
     dt = 0.1 * lam / (6 * 1.0)  # well inside the diffusion limit
-    k3.eddy_viscosity_fluid3d(pos, vel, kind, start, nbr, re, 6 / (lam * n0), dt, out)
+    km.eddy_viscosity_fluid(pos, vel, kind, start, nbr, re, 6 / (lam * n0), dt, out)
     np.testing.assert_allclose(out[fl].sum(axis=0), vel[fl].sum(axis=0), atol=1e-11)
     assert (out[fl] ** 2).sum() < (vel[fl] ** 2).sum()
     np.testing.assert_array_equal(out[~fl], vel[~fl])
     only = vel.copy()  # the walls do not enter: moving them changes nothing
     only[~fl] = 0.0
     out2 = only.copy()
-    k3.eddy_viscosity_fluid3d(pos, only, kind, start, nbr, re, 6 / (lam * n0), dt, out2)
+    km.eddy_viscosity_fluid(pos, only, kind, start, nbr, re, 6 / (lam * n0), dt, out2)
     np.testing.assert_allclose(out2[fl], out[fl], atol=1e-13)
 
 
@@ -187,8 +187,8 @@ def test_number_density_of_the_lattice_is_n0():
     start, nbr = build3d(pos, np.ones(len(pos), bool), re * 0.02)
     nd = np.zeros(len(pos))
     cnt = np.zeros(len(pos), np.int64)
-    k3.number_density3d(pos, start, nbr, re * 0.02, np.ones(len(pos), bool), nd, cnt)
-    n0, _, _, _, c0 = k3.lattice_constants3d(re, re, re)
+    km.number_density(pos, start, nbr, re * 0.02, np.ones(len(pos), bool), nd, cnt)
+    n0, _, _, _, c0 = km.lattice_constants(re, re, re, 3)
     assert nd[_centre(n)] == pytest.approx(n0, rel=1e-12)
     assert cnt[_centre(n)] == c0
 
@@ -260,14 +260,14 @@ def test_probe_outside_the_tank_is_refused():
     text = BASE3D + '[[output.probes]]\nname = "p"\ntype = "pressure"\nx = 0.1\ny = 0.1\nz = 1e300\n'
     with pytest.raises(ConfigError) as e:
         config.loads(text)
-    assert e.value.key == "output.probes[0].z" and "inside the tank" in str(e.value)
+    assert e.value.key == "output.probes[1].z" and "inside the tank" in str(e.value)
 
 
 def test_box_outside_the_tank_is_refused():
     text = BASE3D + '[[scene.boxes]]\nx = [0.05, 0.1]\ny = [0.0, 0.1]\nz = [0.1, 0.3]\n'
     with pytest.raises(ConfigError) as e:
         config.loads(text)
-    assert e.value.key == "scene.boxes[0].z"
+    assert e.value.key == "scene.boxes[1].z"
 
 
 def test_spheric_scene_geometry():
@@ -288,10 +288,10 @@ def test_spheric_scene_geometry():
     start, nbr = build3d(sc.pos, np.ones(len(sc.pos), bool), 2.1 * 0.04)
     nd = np.zeros(len(sc.pos))
     cnt = np.zeros(len(sc.pos), np.int64)
-    k3.number_density3d(sc.pos, start, nbr, 2.1 * 0.04, np.ones(len(sc.pos), bool), nd, cnt)
+    km.number_density(sc.pos, start, nbr, 2.1 * 0.04, np.ones(len(sc.pos), bool), nd, cnt)
     fl = np.flatnonzero(sc.kind == K.FLUID)
     low = fl[(sc.pos[fl, 1] < 0.03) & (np.abs(sc.pos[fl, 2] - 0.5) < 0.1) & (np.abs(sc.pos[fl, 0] - 2.6) < 0.1)]
-    n0 = k3.lattice_constants3d(2.1, 2.1, 2.1)[0]
+    n0 = km.lattice_constants(2.1, 2.1, 2.1, 3)[0]
     assert low.size and np.allclose(nd[low], n0, rtol=1e-12)
 
 
@@ -308,15 +308,15 @@ def test_fraction_gauge_reads_still_water_at_its_height_and_ignores_spray():
     out = np.zeros(1)
     lines = [(0.2, 0.2), (0.21, 0.19), (0.2 + 0.37 * l0, 0.2 + 0.11 * l0), (0.13, 0.27)]
     for x, z in lines:
-        k3.gauge_fraction3d(sc.pos, sc.kind, np.array([[x, z]]), 2 * l0, 0.0, l0, 0.5, out)
+        kp.gauge_fraction(sc.pos, sc.kind, np.array([[x, z]]), 2 * l0, 0.0, l0, 0.5, out)
         assert abs(out[0] - H) < 0.05 * l0, (x, z, out[0])
     ix, iz = np.meshgrid([0.19, 0.21], [0.19, 0.21], indexing="ij")
     drop = np.column_stack([np.tile(ix.ravel(), 2), np.repeat([H + 3 * l0, H + 4 * l0], 4), np.tile(iz.ravel(), 2)])
     pos = np.vstack([sc.pos, drop])
     kind = np.concatenate([sc.kind, np.full(len(drop), K.FLUID, np.int8)])
-    k3.gauge_fraction3d(pos, kind, np.array([[0.2, 0.2]]), 2 * l0, 0.0, l0, 0.5, out)
+    kp.gauge_fraction(pos, kind, np.array([[0.2, 0.2]]), 2 * l0, 0.0, l0, 0.5, out)
     assert abs(out[0] - H) < 0.05 * l0, out[0]
-    k3.gauge_height3d(pos, kind, np.array([[0.2, 0.2]]), 1.5 * l0, 0.0, l0, 1, 2 * l0, out)
+    kp.gauge_height(pos, kind, np.array([[0.2, 0.2]]), 1.5 * l0, 0.0, l0, 1, 2 * l0, out)
     assert abs(out[0] - (H + 4.5 * l0)) < 1e-9, out[0]  # the drop's top particle + l0 / 2
 
 

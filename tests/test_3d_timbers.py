@@ -136,10 +136,10 @@ def test_cylinder_guard_moves_a_body_out_of_a_round_pier_radially():
     """A body whose particles reach 0.05 m into a round pier (radius 0.3 m, axis at x = 2, z = 0.6) from upstream
     is moved back along -x until its deepest particle is l0 / 4 inside the circle, by one translation; a body
     beside the pier at 45 degrees leaves along the diagonal; clear of it, or above it, the body stays. The
-    water's guard (guard_cylinders3d) puts a fluid particle inside back on the circle of radius r - e and keeps
+    water's guard (guards.guard_cylinders) puts a fluid particle inside back on the circle of radius r - e and keeps
     only its velocity out of the pier."""
     from mpsflood import kinds as K
-    from mpsflood.kernels.mps3d import guard_cylinders3d
+    from mpsflood.kernels.guards import guard_cylinders
 
     e = 0.025
     cyl = np.array([[2.0, 0.6, 0.3, -0.5, 1.8]])
@@ -155,7 +155,7 @@ def test_cylinder_guard_moves_a_body_out_of_a_round_pier_radially():
         assert not push.any() and not shift.any()
     pos = np.array([[2.1, 0.5, 0.6], [1.0, 0.5, 0.6]])
     vel = np.array([[-1.0, 0.2, 0.5], [-1.0, 0.0, 0.0]])
-    n = guard_cylinders3d(pos, vel, np.full(2, K.FLUID, np.int8), e, cyl)
+    n = guard_cylinders(pos, vel, np.full(2, K.FLUID, np.int8), e, cyl)
     assert n == 1 and np.allclose(pos[0], [2.0 + 0.3 - e, 0.5, 0.6]) and np.allclose(vel[0], [0.0, 0.2, 0.5])
     assert np.allclose(pos[1], [1.0, 0.5, 0.6]) and np.allclose(vel[1], [-1.0, 0.0, 0.0])
 
@@ -187,7 +187,7 @@ def test_3d_timber_keys_in_a_2d_scene_are_refused_naming_the_key(key, value):
     config.loads(TANK2D)  # the same scene without the key loads
     with pytest.raises(ConfigError) as e:
         config.loads(TANK2D + f"{key} = {value}\n")
-    assert e.value.key == f"scene.timbers[0].{key}"
+    assert e.value.key == f"scene.timbers[1].{key}"
     assert "scene.dimension = 3" in str(e.value)
 
 
@@ -197,9 +197,9 @@ def test_3d_timber_checks():
     cfg = config.load(CONFIGS / "archimedes_3d.toml")
     tb = cfg.scene.timbers[0]
     assert abs(tb.y - (0.24 - segment_draft(0.16, 0.5) + 0.08)) < 1e-12 and abs(tb.z - 0.22) < 1e-12
-    for over, key in (("scene.timbers.1.z=0.1", "scene.timbers[0].z"),
-                      ("scene.timbers.1.roll=0.2", "scene.timbers[0].y"),
-                      ("scene.timbers.1.width=0.1", "scene.timbers[0].width")):
+    for over, key in (("scene.timbers.1.z=0.1", "scene.timbers[1].z"),
+                      ("scene.timbers.1.roll=0.2", "scene.timbers[1].y"),
+                      ("scene.timbers.1.width=0.1", "scene.timbers[1].width")):
         with pytest.raises(ConfigError) as e:
             config.load(CONFIGS / "archimedes_3d.toml", [over])
         assert e.value.key == key, (over, str(e.value))

@@ -87,15 +87,15 @@ def _cfg(extra="", overrides=()):
     ("", ["scene.inflow.lateral_profile='side_walls'"], "scene.inflow.lateral_profile"),  # without the walls' law
     ("", PROFILE[1:] + ["scene.channel.velocity=0"], "scene.inflow.lateral_profile"),  # a still channel
     (PIERS, DECK[:1] + ["scene.bridge.enabled=false"], "scene.bridge.piers"),
-    (PIERS, NARROW + DECK[1:], "scene.bridge.piers[0].z"),  # 0.8 m wide: the first pier (z 0.6-1.0) is outside
-    (PIERS.replace("z = 2.4", "z = 1.0"), DECK, "scene.bridge.piers[1].z"),  # overlaps the first
-    (PIERS + "length = 2.0\n", DECK, "scene.bridge.piers[1].length"),  # longer than the deck
-    (PIERS + LOG.replace("x = 3.0", "x = 6.3"), DECK, "scene.timbers[0].x"),  # in the piers
-    (PIERS + 'shape = "round"\nlength = 0.4\n', DECK, "scene.bridge.piers[1].length"),  # a round pier has none
-    (PIERS.replace("width = 0.4", 'width = 0.3\nshape = "round"'), DECK, "scene.bridge.piers[0].width"),  # < 2 l0
-    (PIERS + 'shape = "round"\n' + LOG.replace("x = 3.0", "x = 6.0"), DECK, "scene.timbers[0].x"),  # round too
+    (PIERS, NARROW + DECK[1:], "scene.bridge.piers[1].z"),  # 0.8 m wide: the first pier (z 0.6-1.0) is outside
+    (PIERS.replace("z = 2.4", "z = 1.0"), DECK, "scene.bridge.piers[2].z"),  # overlaps the first
+    (PIERS + "length = 2.0\n", DECK, "scene.bridge.piers[2].length"),  # longer than the deck
+    (PIERS + LOG.replace("x = 3.0", "x = 6.3"), DECK, "scene.timbers[1].x"),  # in the piers
+    (PIERS + 'shape = "round"\nlength = 0.4\n', DECK, "scene.bridge.piers[2].length"),  # a round pier has none
+    (PIERS.replace("width = 0.4", 'width = 0.3\nshape = "round"'), DECK, "scene.bridge.piers[1].width"),  # < 2 l0
+    (PIERS + 'shape = "round"\n' + LOG.replace("x = 3.0", "x = 6.0"), DECK, "scene.timbers[1].x"),  # round too
     ("[[scene.boxes]]\nx = [1, 2]\ny = [0, 1]\nz = [0, 0.4]\n", NARROW, "scene.boxes"),
-    ('[[output.probes]]\nname = "g"\ntype = "gauge"\nx = 20.0\nz = 0.4\n', NARROW, "output.probes[0].x"),
+    ('[[output.probes]]\nname = "g"\ntype = "gauge"\nx = 20.0\nz = 0.4\n', NARROW, "output.probes[1].x"),
 ])
 def test_3d_channel_refuses_what_it_cannot_build_naming_the_key(text, overrides, key):
     with pytest.raises(ConfigError) as e:
@@ -107,7 +107,7 @@ def test_a_timber_wider_than_the_channel_is_refused_with_its_span():
     """The log across (2.4 m) in the default channel 2.0 m wide: no z can hold it, and the message says why."""
     with pytest.raises(ConfigError) as e:
         _cfg(LOG)
-    assert e.value.key == "scene.timbers[0].z"
+    assert e.value.key == "scene.timbers[1].z"
     assert "spans 2.4 m along z, more than the channel's 2 m" in str(e.value)
 
 

@@ -58,11 +58,11 @@ CORPUS = [
          extra=("did you mean 'l0'?",)),
     Case("unknown-deep", edit(HYDRO, "\nwidth = 0.4\n", "\nwidht = 0.4\n"), "scene.tank.widht",
          extra=("did you mean 'width'?",)),
-    Case("unknown-timber-key", edit(SG07, T0, T0 + "\nlenght = 2.0"), "scene.timbers[0].lenght",
+    Case("unknown-timber-key", edit(SG07, T0, T0 + "\nlenght = 2.0"), "scene.timbers[1].lenght",
          extra=("did you mean 'length'?",)),
     Case("unknown-pressure-key", HYDRO + "\n[pressure]\nsolvr = 'rs_cg'\n", "pressure.solvr",
          extra=("did you mean 'solver'?",)),
-    Case("unknown-trap-key", edit(JAM, "time = 2.2\n", "time = 2.2\ntimber = [1]\n"), "scene.trap[0].timber",
+    Case("unknown-trap-key", edit(JAM, "time = 2.2\n", "time = 2.2\ntimber = [1]\n"), "scene.trap[1].timber",
          extra=("did you mean 'timbers'?",)),
     # wrong types
     Case("string-for-number", edit(HYDRO, "l0 = 0.02\n", "l0 = \"0.02\"\n"), "particles.l0", extra=("'0.02'",)),
@@ -76,7 +76,7 @@ CORPUS = [
     Case("value-for-array-of-tables", edit(HYDRO, 'type = "tank"', 'type = "tank"\ntimbers = 3'),
          "scene.timbers", extra=("array of tables",)),
     Case("value-in-array-of-tables", edit(HYDRO, 'type = "tank"', 'type = "tank"\ntimbers = [1, 2]'),
-         "scene.timbers[0]", extra=("a table",)),
+         "scene.timbers[1]", extra=("a table",)),
     Case("float-for-int", edit(HYDRO, "l0 = 0.02\n", "l0 = 0.02\nwall_layers = 2.5\n"), "particles.wall_layers",
          extra=("integer",)),
     Case("int-for-bool", HYDRO + "\n[collision]\nenabled = 1\n", "collision.enabled", extra=("true or false",)),
@@ -85,8 +85,8 @@ CORPUS = [
     Case("inf", HYDRO + "\n[physics]\ng = inf\n", "physics.g", extra=("finite",)),
     Case("huge-int-for-float", HYDRO + "\n[physics]\nrho = 0x" + "f" * 400 + "\n", "physics.rho",
          extra=("bits",)),
-    Case("string-for-trap-list", edit(JAM, "timbers = [1, 2]", 'timbers = "1, 2"'), "scene.trap[0].timbers"),
-    Case("empty-trap-list", edit(JAM, "timbers = [1, 2]", "timbers = []"), "scene.trap[0].timbers"),
+    Case("string-for-trap-list", edit(JAM, "timbers = [1, 2]", 'timbers = "1, 2"'), "scene.trap[1].timbers"),
+    Case("empty-trap-list", edit(JAM, "timbers = [1, 2]", "timbers = []"), "scene.trap[1].timbers"),
     # values out of range
     Case("negative-density", HYDRO + "\n[physics]\nrho = -1000.0\n", "physics.rho", extra=("-1000.0",)),
     Case("slope-too-steep", edit(SG07, "slope = 0.0333333333333333", "slope = 0.8"), "physics.slope",
@@ -96,31 +96,31 @@ CORPUS = [
          extra=("time.dt_max",)),
     Case("zero-end-time", edit(HYDRO, "end = 3.0\n", "end = 0.0\n"), "time.end", extra=("(0, 1e+06]",)),
     Case("l0-above-half-timber-thickness", edit(ARCH, "l0 = 0.05\n", "l0 = 0.25\n"), "particles.l0",
-         extra=("0.25", "scene.timbers[0]")),
+         extra=("0.25", "scene.timbers[1]")),
     Case("timber-thinner-than-2-l0", edit(SG07, T0 + "\nlength = 2.0\nthickness = 0.4", T0 + "\nlength = 2.0\n"
-                                          "thickness = 0.15"), "particles.l0", extra=("scene.timbers[0]",)),
+                                          "thickness = 0.15"), "particles.l0", extra=("scene.timbers[1]",)),
     Case("unknown-solver", HYDRO + "\n[pressure]\nsolver = 'gmres'\n", "pressure.solver",
          extra=("'gmres'", "'rs_cg'", "'sa_cg'", "'direct'")),
     Case("unknown-criterion", HYDRO + "\n[free_surface]\ncriterion = 'count'\n", "free_surface.criterion"),
     Case("kernel-radius", HYDRO + "\n[kernel]\nre_n = 6.0\n", "kernel.re_n", extra=("[1.5, 5] l0",)),
     Case("too-few-wall-layers", edit(HYDRO, "l0 = 0.02\n", "l0 = 0.02\nwall_layers = 1\ndummy_layers = 1\n"),
          "particles.dummy_layers"),
-    Case("timber-angle", edit(SG07, T0, T0 + "\nangle = 4.0"), "scene.timbers[0].angle"),
+    Case("timber-angle", edit(SG07, T0, T0 + "\nangle = 4.0"), "scene.timbers[1].angle"),
     Case("too-many-particles", edit(HYDRO, "l0 = 0.02\n", "l0 = 0.00002\n"), "particles.l0",
          extra=("5,000,000",)),
     # geometry that cannot be built
-    Case("timber-outside-channel", edit(SG07, T0, "x = 59.5\ny = 0.9"), "scene.timbers[0].x", extra=("59.5",)),
-    Case("timber-upstream-of-inflow", edit(SG07, T0, "x = 0.5\ny = 0.9"), "scene.timbers[0].x"),
-    Case("timber-outside-tank", edit(ARCH, "x = 3.0\n", "x = 5.5\n"), "scene.timbers[0].x"),
-    Case("timber-below-bed", edit(SG07, T0, "x = 31.3\ny = 0.1"), "scene.timbers[0].y", extra=("0.1",)),
-    Case("timber-in-bridge", edit(SG07, T0, "x = 41.0\ny = 1.2"), "scene.timbers[0].y", extra=("bridge deck",)),
-    Case("timber-touching-bridge", edit(SG07, T0, "x = 40.5\ny = 0.9"), "scene.timbers[0].y",
+    Case("timber-outside-channel", edit(SG07, T0, "x = 59.5\ny = 0.9"), "scene.timbers[1].x", extra=("59.5",)),
+    Case("timber-upstream-of-inflow", edit(SG07, T0, "x = 0.5\ny = 0.9"), "scene.timbers[1].x"),
+    Case("timber-outside-tank", edit(ARCH, "x = 3.0\n", "x = 5.5\n"), "scene.timbers[1].x"),
+    Case("timber-below-bed", edit(SG07, T0, "x = 31.3\ny = 0.1"), "scene.timbers[1].y", extra=("0.1",)),
+    Case("timber-in-bridge", edit(SG07, T0, "x = 41.0\ny = 1.2"), "scene.timbers[1].y", extra=("bridge deck",)),
+    Case("timber-touching-bridge", edit(SG07, T0, "x = 40.5\ny = 0.9"), "scene.timbers[1].y",
          extra=("bridge deck",)),
-    Case("timbers-overlap", edit(SG07, T1, "x = 30.5\ny = 0.9"), "scene.timbers[1].x",
-         extra=("scene.timbers[0]",)),
-    Case("rotated-timbers-overlap", edit(SG07, T1, "x = 32.4\ny = 1.5\nangle = 1.5707963"), "scene.timbers[1].x",
-         extra=("scene.timbers[0]",)),
-    Case("timber-missing-x", edit(SG07, T0, "y = 0.9"), "scene.timbers[0].x", extra=("missing",)),
+    Case("timbers-overlap", edit(SG07, T1, "x = 30.5\ny = 0.9"), "scene.timbers[2].x",
+         extra=("scene.timbers[1]",)),
+    Case("rotated-timbers-overlap", edit(SG07, T1, "x = 32.4\ny = 1.5\nangle = 1.5707963"), "scene.timbers[2].x",
+         extra=("scene.timbers[1]",)),
+    Case("timber-missing-x", edit(SG07, T0, "y = 0.9"), "scene.timbers[1].x", extra=("missing",)),
     Case("bridge-below-bed", edit(SG07, "clearance = 1.1", "clearance = -0.5"), "scene.bridge.clearance",
          extra=("-0.5",)),
     Case("bridge-on-bed", edit(SG07, "clearance = 1.1", "clearance = 0.05"), "scene.bridge.clearance",
@@ -150,12 +150,12 @@ CORPUS = [
     Case("unknown-scene-type", edit(SG07, 'type = "channel"', 'type = "river"'), "scene.type",
          extra=("'river'",)),
     # trap rules
-    Case("trap-unknown-timber", edit(JAM, "timbers = [1, 2]", "timbers = [1, 5]"), "scene.trap[0].timbers",
+    Case("trap-unknown-timber", edit(JAM, "timbers = [1, 2]", "timbers = [1, 5]"), "scene.trap[1].timbers",
          extra=("got 5", "1 to 4")),
-    Case("trap-timber-zero", edit(JAM, "timbers = [1, 2]", "timbers = [0]"), "scene.trap[0].timbers"),
-    Case("trap-without-timbers", HYDRO + "\n[[scene.trap]]\ntimbers = [1]\ntime = 1.0\n", "scene.trap[0].timbers",
+    Case("trap-timber-zero", edit(JAM, "timbers = [1, 2]", "timbers = [0]"), "scene.trap[1].timbers"),
+    Case("trap-without-timbers", HYDRO + "\n[[scene.trap]]\ntimbers = [1]\ntime = 1.0\n", "scene.trap[1].timbers",
          extra=("no [[scene.timbers]]",)),
-    Case("trap-missing-time", edit(JAM, "time = 2.2\n", ""), "scene.trap[0].time", extra=("missing",)),
+    Case("trap-missing-time", edit(JAM, "time = 2.2\n", ""), "scene.trap[1].time", extra=("missing",)),
     # --set problems
     Case("set-unknown-key", HYDRO, "physics.rhoo", ("physics.rhoo=1000",), ("did you mean 'rho'?",)),
     Case("set-unknown-section", HYDRO, "physic", ("physic.rho=1000",), ("did you mean 'physics'?",)),
@@ -281,7 +281,7 @@ def cli(*args, cwd=ROOT):
 CLI_BAD = [
     ("unknown-key", edit(HYDRO, "[particles]\n", "[particles]\nlo = 0.02\n"), (), "particles.lo"),
     ("wrong-type", edit(HYDRO, "l0 = 0.02\n", "l0 = \"fine\"\n"), (), "particles.l0"),
-    ("timber-outside", edit(SG07, T0, "x = 59.5\ny = 0.9"), (), "scene.timbers[0].x"),
+    ("timber-outside", edit(SG07, T0, "x = 59.5\ny = 0.9"), (), "scene.timbers[1].x"),
     ("syntax", edit(HYDRO, "l0 = 0.02\n", "l0 = \n"), (), "line 7, column"),
     ("set-unknown", HYDRO, ("--set", "time.ends=1"), "time.ends"),
 ]
@@ -520,3 +520,51 @@ def test_set_addresses_one_timber_by_its_number():
                       ("scene.timbers.1.colour=1", "unknown key"), ("scene.timbers.2.x=31.0", "overlap")):
         with pytest.raises(ConfigError, match=says):
             config.load(path, [bad])
+
+
+@pytest.mark.parametrize("override, key", [
+    ("scene.bridge.piers.1.width=-0.3", "scene.bridge.piers[1].width"),  # the value's range (the validator)
+    ("scene.bridge.piers.2.width=-0.3", "scene.bridge.piers[2].width"),
+    ("scene.bridge.piers.2.z=1.0", "scene.bridge.piers[2].z"),  # clear of the other pier (the 3-D scene check)
+    ("scene.timbers.2.diameter=0.1", "particles.l0"),  # names scene.timbers[2] in its message
+    ("scene.timbers.3.x=99.0", "scene.timbers[3].x"),  # inside the channel
+])
+def test_messages_number_entries_as_set_does(override, key):
+    """An entry of an array of tables is entry N in a message exactly when --set addresses it as .N. (both
+    1-based, as the timber numbers of scene.trap and the output): --set scene.bridge.piers.1.width=-0.3 is
+    answered about scene.bridge.piers[1].width, the first pier."""
+    with pytest.raises(ConfigError) as e:
+        config.load(CONFIGS / "pier_jam_3d.toml", [override])
+    assert e.value.key == key
+    table, n = re.match(r"(.+?)\.(\d+)\.", override).groups()
+    assert str(e.value).startswith(key + ":") and f"{table}[{n}]" in str(e.value), str(e.value)
+
+
+def test_cli_message_names_the_pier_the_user_set():
+    r = cli("check", "configs/pier_jam_3d.toml", "--set", "scene.bridge.piers.1.width=-0.3")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.startswith("mpsflood: error: scene.bridge.piers[1].width: got -0.3"), r.stderr
+
+
+def test_set_replaces_an_array_of_tables_whole():
+    """--set 'scene.timbers=[]' leaves no timbers (the stream without them); a list of inline tables is a new
+    array, validated as the file's [[scene.timbers]] are; anything else names the ways to set the array."""
+    path = CONFIGS / "pier_jam_3d.toml"
+    assert len(config.load(path).scene.timbers) == 3
+    cfg = config.load(path, ["scene.timbers=[]"])
+    assert cfg.scene.timbers == [] and "# scene.timbers=[]" in cfg.text
+    assert config.loads(config.resolved_toml(cfg.text)).scene.timbers == []  # info --config writes it back
+    one = ("scene.timbers=[{x = 3.0, z = 1.5, shape = 'round', diameter = 0.4, length = 2.0, "
+           "specific_gravity = 0.7, yaw = 1.5707963}]")
+    cfg = config.load(path, [one])
+    assert [(t.x, t.z, t.diameter) for t in cfg.scene.timbers] == [(3.0, 1.5, 0.4)]
+    with pytest.raises(ConfigError) as e:
+        config.load(path, ["scene.timbers=[{x = 3.0, z = 1.5, colour = 1}]"])
+    assert e.value.key == "scene.timbers[1].colour"
+    for bad in ("scene.timbers=3", "scene.timbers=[1, 2]", "scene.timbers={x = 3.0}"):
+        with pytest.raises(ConfigError) as e:
+            config.load(path, [bad])
+        assert e.value.key == "scene.timbers"
+        check_message(e.value, "--set scene.timbers=[]", "scene.timbers.N.KEY=VALUE")
+    with pytest.raises(ConfigError, match=r"--set 'scene.timbers=\[\{KEY = VALUE"):  # no entries to address
+        config.load(path, ["scene.timbers=[]", "scene.timbers.1.x=3.0"])

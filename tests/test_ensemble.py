@@ -91,20 +91,20 @@ def test_a_draw_over_every_timber_draws_each_apart():
 
 
 BAD = [
-    ('key = "scene.bridge.clerance"\nvalues = [1.0]', "ensemble.vary[0]", "clearance"),
+    ('key = "scene.bridge.clerance"\nvalues = [1.0]', "ensemble.vary[1]", "clearance"),
     ('key = "scene.bridge.clearance"\nvalues = [1.0]\nperturb = "uniform"\nlow = 0.0\nhigh = 1.0',
-     "ensemble.vary[0]", "not both"),
-    ('key = "scene.bridge.clearance"', "ensemble.vary[0]", "not neither"),
-    ('key = "scene.bridge.clearance"\nperturb = "uniform"\nlow = 1.0\nhigh = 1.0', "ensemble.vary[0].low",
+     "ensemble.vary[1]", "not both"),
+    ('key = "scene.bridge.clearance"', "ensemble.vary[1]", "not neither"),
+    ('key = "scene.bridge.clearance"\nperturb = "uniform"\nlow = 1.0\nhigh = 1.0', "ensemble.vary[1].low",
      "low < high"),
-    ('key = "scene.bridge.clearance"\nperturb = "normal"', "ensemble.vary[0].sigma", "missing"),
+    ('key = "scene.bridge.clearance"\nperturb = "normal"', "ensemble.vary[1].sigma", "missing"),
     ('key = "scene.timbers.*.specific_gravity"\nperturb = "uniform"\nlow = 2.0\nhigh = 3.0\nmode = "set"',
-     "ensemble.vary[0]", "specific_gravity"),
-    ('key = "scene.bridge.*"\nvalues = [1.0]', "ensemble.vary[0].key", "scene.timbers.*.KEY"),
-    ('key = "scene.bridge.clearance"\nvalues = []', "ensemble.vary[0].values", "non-empty"),
-    ('key = "scene.bridge"\nvalues = [1.0]', "ensemble.vary[0]", "table"),
-    ('key = "scene.timbers.5.x"\nperturb = "uniform"\nlow = 0.0\nhigh = 1.0', "ensemble.vary[0].key", "N from 1 to 1"),
-    ('key = "scene.bridge.clearance"\nvalues = [1' + "0" * 400 + ']', "ensemble.vary[0].values", "finite numbers"),
+     "ensemble.vary[1]", "specific_gravity"),
+    ('key = "scene.bridge.*"\nvalues = [1.0]', "ensemble.vary[1].key", "scene.timbers.*.KEY"),
+    ('key = "scene.bridge.clearance"\nvalues = []', "ensemble.vary[1].values", "non-empty"),
+    ('key = "scene.bridge"\nvalues = [1.0]', "ensemble.vary[1]", "table"),
+    ('key = "scene.timbers.5.x"\nperturb = "uniform"\nlow = 0.0\nhigh = 1.0', "ensemble.vary[1].key", "N from 1 to 1"),
+    ('key = "scene.bridge.clearance"\nvalues = [1' + "0" * 400 + ']', "ensemble.vary[1].values", "finite numbers"),
 ]
 
 

@@ -86,10 +86,10 @@ def leaves(d: dict, path=()):
 
 
 def shown(path) -> str:
-    """A key path as the validator names it: scene.timbers[0].x."""
+    """A key path as the validator names it: scene.timbers[1].x (entries numbered from 1, as --set numbers them)."""
     out = ""
     for p in path:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
+        out += f"[{p + 1}]" if isinstance(p, int) else (f".{p}" if out else p)
     return out
 
 

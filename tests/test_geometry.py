@@ -202,18 +202,18 @@ def test_round_timber_floats_at_its_archimedes_draft():
 
 SQUARE = "[[0.8, 0.4], [1.2, 0.4], [1.2, 0.8], [0.8, 0.8]]"
 BAD = [
-    ("two-points", "polygon = [[0.5, 0.5], [1.0, 0.5]]", "scene.solids[0].polygon", "3 to 200 points"),
-    ("collinear", "polygon = [[0.5, 0.5], [1.0, 0.5], [1.5, 0.5]]", "scene.solids[0].polygon", "span an area"),
-    ("bowtie", "polygon = [[0.5, 0.4], [1.5, 0.8], [1.5, 0.4], [0.5, 0.8]]", "scene.solids[0].polygon", "cross"),
-    ("outside", "polygon = [[1.8, 0.4], [2.4, 0.4], [2.4, 0.8], [1.8, 0.8]]", "scene.solids[0].polygon",
+    ("two-points", "polygon = [[0.5, 0.5], [1.0, 0.5]]", "scene.solids[1].polygon", "3 to 200 points"),
+    ("collinear", "polygon = [[0.5, 0.5], [1.0, 0.5], [1.5, 0.5]]", "scene.solids[1].polygon", "span an area"),
+    ("bowtie", "polygon = [[0.5, 0.4], [1.5, 0.8], [1.5, 0.4], [0.5, 0.8]]", "scene.solids[1].polygon", "cross"),
+    ("outside", "polygon = [[1.8, 0.4], [2.4, 0.4], [2.4, 0.8], [1.8, 0.8]]", "scene.solids[1].polygon",
      "inside the tank"),
-    ("not-a-point", "polygon = [[0.5, 0.5], [1.0], [1.5, 0.9]]", "scene.solids[0].polygon", "two finite"),
-    ("thin-plate", "polygon = [[0.5, 0.4], [1.5, 0.4], [1.5, 0.48], [0.5, 0.48]]", "scene.solids[0].polygon",
+    ("not-a-point", "polygon = [[0.5, 0.5], [1.0], [1.5, 0.9]]", "scene.solids[1].polygon", "two finite"),
+    ("thin-plate", "polygon = [[0.5, 0.4], [1.5, 0.4], [1.5, 0.48], [0.5, 0.48]]", "scene.solids[1].polygon",
      "at least (particles.wall_layers + particles.dummy_layers) l0 = 0.16 m thick"),
-    ("narrow-gap-to-bed", "polygon = [[0.5, 0.02], [1.5, 0.02], [1.5, 0.4], [0.5, 0.4]]", "scene.solids[0].polygon",
+    ("narrow-gap-to-bed", "polygon = [[0.5, 0.02], [1.5, 0.02], [1.5, 0.4], [0.5, 0.4]]", "scene.solids[1].polygon",
      "gap of 0.02 m"),
-    ("no-name", "", "scene.solids[0].name", "missing"),
-    ("bad-name", 'name = "my solid"', "scene.solids[0].name", "letter"),
+    ("no-name", "", "scene.solids[1].name", "missing"),
+    ("bad-name", 'name = "my solid"', "scene.solids[1].name", "letter"),
 ]
 
 
@@ -231,7 +231,7 @@ def test_broken_geometry_is_refused_with_the_key(case_id, line, key, needle):
 
 
 TWO = [
-    ("narrow-gap", "[[1.22, 0.4], [1.6, 0.4], [1.6, 0.8], [1.22, 0.8]]", "scene.solids[1].polygon", "gap of 0.02"),
+    ("narrow-gap", "[[1.22, 0.4], [1.6, 0.4], [1.6, 0.8], [1.22, 0.8]]", "scene.solids[2].polygon", "gap of 0.02"),
 ]
 
 
@@ -249,16 +249,16 @@ def test_solid_over_a_timber_and_duplicate_names_are_refused():
     tb = "[[scene.timbers]]\nx = 1.0\ny = 0.6\nlength = 0.8\nthickness = 0.2\n"
     with pytest.raises(ConfigError) as e:
         config.loads(base + tb + f'[[scene.solids]]\nname = "a"\npolygon = {SQUARE}\n')
-    assert e.value.key == "scene.solids[0].polygon" and "scene.timbers[0]" in str(e.value)
+    assert e.value.key == "scene.solids[1].polygon" and "scene.timbers[1]" in str(e.value)
     two = (f'[[scene.solids]]\nname = "a"\npolygon = {SQUARE}\n[[scene.solids]]\nname = "a"\n'
            'polygon = [[0.1, 0.4], [0.5, 0.4], [0.5, 0.8], [0.1, 0.8]]\n')
     with pytest.raises(ConfigError) as e:
         config.loads(base + two)
-    assert e.value.key == "scene.solids[1].name"
+    assert e.value.key == "scene.solids[2].name"
     rnd = base + '[[scene.timbers]]\nshape = "round"\nx = 1.0\ny = 0.6\n'
     with pytest.raises(ConfigError) as e:
         config.loads(rnd)
-    assert e.value.key == "scene.timbers[0].diameter"
+    assert e.value.key == "scene.timbers[1].diameter"
 
 
 def test_cli_check_answers_broken_geometry_with_exit_2(tmp_path):
@@ -270,7 +270,7 @@ def test_cli_check_answers_broken_geometry_with_exit_2(tmp_path):
     r = cli("check", path)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "scene.solids[0].polygon" in lines[0]
+    assert len(lines) == 1 and "scene.solids[1].polygon" in lines[0]
 
 
 def test_force_series_are_written_to_the_netcdf(tmp_path):

@@ -27,7 +27,7 @@ def test_number_density_is_n0_inside_lattice(re):
     start, nbr = kn.build(pos, np.ones(len(pos), bool), re * l0 + 1e-9)
     n = np.zeros(len(pos))
     c = np.zeros(len(pos), np.int64)
-    km.number_density(pos, start, nbr, re * l0, n, c)
+    km.number_density(pos, start, nbr, re * l0, np.ones(len(pos), bool), n, c)
     n0 = km.lattice_constants(re, re, re)[0]
     assert np.allclose(n[interior], n0, atol=1e-12)
 
@@ -150,7 +150,7 @@ def test_contact_surface_keeps_a_dry_face_and_drops_a_gap():
     start, nbr = kn.build(pos, np.ones(len(pos), bool), re + 1e-9)
     n = np.zeros(len(pos))
     c = np.zeros(len(pos), np.int64)
-    km.number_density(pos, start, nbr, re, n, c)
+    km.number_density(pos, start, nbr, re, np.ones(len(pos), bool), n, c)
     n0 = km.lattice_constants(3.1, 3.1, 3.1)[0]
     seed = np.zeros(len(pos), bool)
     out = np.zeros(len(pos), bool)

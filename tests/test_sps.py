@@ -15,7 +15,6 @@ from mpsflood import kinds as K
 from mpsflood import validation as V
 from mpsflood.config import ConfigError
 from mpsflood.kernels import mps as km
-from mpsflood.kernels import mps3d as k3
 from mpsflood.kernels import neighbours as kn
 from mpsflood.kernels.neighbours3d import build3d
 
@@ -96,18 +95,18 @@ def test_sps_explicit_stage_is_the_laplacian_with_the_pair_viscosity_2d():
     vel[:, 0] = pos[:, 1] ** 2
     vel[:, 1] = 0.5 * pos[:, 0]
     lam_out, sps_out = np.zeros_like(pos), np.zeros_like(pos)
-    km.viscosity_gravity(pos, vel, kind, start, nbr, RE * l0, a * nu, *g, dt, lam_out)
-    km.viscosity_gravity_sps(pos, vel, kind, np.zeros(n), start, nbr, RE * l0, a, nu, *g, dt, sps_out)
+    km.viscosity_gravity(pos, vel, kind, start, nbr, RE * l0, a * nu, np.asarray(g), dt, lam_out)
+    km.viscosity_gravity_sps(pos, vel, kind, np.zeros(n), start, nbr, RE * l0, a, nu, np.asarray(g), dt, sps_out)
     assert np.allclose(sps_out, lam_out, rtol=1e-15, atol=0)
     c = 0.02
-    km.viscosity_gravity_sps(pos, vel, kind, np.full(n, c), start, nbr, RE * l0, a, nu, 0.0, 0.0, dt, sps_out)
+    km.viscosity_gravity_sps(pos, vel, kind, np.full(n, c), start, nbr, RE * l0, a, nu, np.zeros(2), dt, sps_out)
     got = (sps_out[interior, 0] - vel[interior, 0]) / dt
     assert np.allclose(got, 2 * (nu + c), rtol=1e-10)
     gamma = 2.5
     vel = np.zeros_like(pos)
     vel[:, 0] = gamma * pos[:, 1]
     nu_t, _, _ = _eddy_2d(pos, kind, vel, l0)
-    km.viscosity_gravity_sps(pos, vel, kind, nu_t, start, nbr, RE * l0, a, nu, *g, dt, sps_out)
+    km.viscosity_gravity_sps(pos, vel, kind, nu_t, start, nbr, RE * l0, a, nu, np.asarray(g), dt, sps_out)
     deep = np.max(np.abs(pos - pos.mean(axis=0)), axis=1) < 3.5 * l0  # its neighbours' nu_t from full stencils
     assert np.count_nonzero(deep) == 49
     assert np.allclose((sps_out - vel)[deep], np.array(g) * dt, rtol=0, atol=1e-12)
@@ -139,7 +138,7 @@ def test_shear_flow_strain_rate_and_eddy_viscosity_3d():
     N = len(pos)
     kind = np.zeros(N, np.int8)
     start, nbr = build3d(pos, np.ones(N, bool), re * l0 + 1e-9)
-    n0n, n0l, lam, n0g, _ = k3.lattice_constants3d(re, re, re)
+    n0n, n0l, lam, n0g, _ = km.lattice_constants(re, re, re, 3)
     inner = np.all((pos > 3 * l0) & (pos < (n - 3) * l0), axis=1)
     assert np.count_nonzero(inner) == 125
     want = (CS * l0) ** 2 * gamma
@@ -147,17 +146,17 @@ def test_shear_flow_strain_rate_and_eddy_viscosity_3d():
     for comp, axis in ((0, 1), (2, 0)):
         vel = np.zeros_like(pos)
         vel[:, comp] = gamma * pos[:, axis]
-        k3.sps_eddy_viscosity3d(pos, vel, kind, start, nbr, re * l0, 3 / n0g, (CS * l0) ** 2, 1e30, nu_t)
+        km.sps_eddy_viscosity(pos, vel, kind, start, nbr, re * l0, 3 / n0g, (CS * l0) ** 2, 1e30, nu_t)
         assert np.allclose(nu_t[inner], want, rtol=1e-9, atol=0)
     vel = np.tile(np.array([0.7, -0.2, 1.1]), (N, 1))
-    k3.sps_eddy_viscosity3d(pos, vel, kind, start, nbr, re * l0, 3 / n0g, (CS * l0) ** 2, 1e30, nu_t)
+    km.sps_eddy_viscosity(pos, vel, kind, start, nbr, re * l0, 3 / n0g, (CS * l0) ** 2, 1e30, nu_t)
     assert np.all(nu_t == 0.0)
     nu, dt, c = 1e-6, 1e-3, 0.01
     vel = np.zeros_like(pos)
     vel[:, 0] = pos[:, 1] ** 2
     out = np.zeros_like(pos)
-    k3.viscosity_gravity_sps3d(pos, vel, kind, np.full(N, c), start, nbr, re * l0, 6 / (lam * l0 * l0 * n0l), nu,
-                               0.0, 0.0, 0.0, dt, out)
+    km.viscosity_gravity_sps(pos, vel, kind, np.full(N, c), start, nbr, re * l0, 6 / (lam * l0 * l0 * n0l), nu,
+                             np.zeros(3), dt, out)
     assert np.allclose((out[inner, 0] - vel[inner, 0]) / dt, 2 * (nu + c), rtol=1e-10)
 
 

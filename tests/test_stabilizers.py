@@ -83,7 +83,7 @@ def test_shifting_regularises_a_disordered_lattice(ops):
 
     def spread():
         s, nb = kn.build(pos, np.ones(n, bool), re)
-        km.number_density(pos, s, nb, re, nd, cnt)
+        km.number_density(pos, s, nb, re, np.ones(len(pos), bool), nd, cnt)
         return np.std(nd[interior]) / n0, s, nb
 
     s0, start, nbr = spread()

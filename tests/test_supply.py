@@ -216,7 +216,7 @@ BAD = [
     ("outside", "times = [0.5]\nx = 0.3\nlength = [1.0, 1.0]\n", "scene.timber_supply.x", "inside the tank"),
     ("under-the-bed", "times = [0.5]\ny = 0.1\n", "scene.timber_supply.y", "above the bed"),
     ("into-a-solid", "times = [0.5]\nx = 1.0\ny = 0.5\nlength = [0.6, 0.6]\n", "scene.timber_supply.x",
-     "into scene.solids[0]"),
+     "into scene.solids[1]"),
 ]
 
 

@@ -41,8 +41,8 @@ def test_number_density_rate_matches_finite_difference():
     km.number_density_rate(pos, vel, kind, start, nbr, re, rate)
     n0, n1, c = np.zeros(len(pos)), np.zeros(len(pos)), np.zeros(len(pos), np.int64)
     h = 1e-7
-    km.number_density(pos, start, nbr, re, n0, c)
-    km.number_density(pos + h * vel, start, nbr, re, n1, c)
+    km.number_density(pos, start, nbr, re, np.ones(len(pos), bool), n0, c)
+    km.number_density(pos + h * vel, start, nbr, re, np.ones(len(pos), bool), n1, c)
     assert np.allclose(rate[interior], ((n1 - n0) / h)[interior], rtol=1e-4, atol=1e-3)
 
 
@@ -131,7 +131,7 @@ def test_centroid_test_flags_the_boundary_rows_only():
     km.centroid_offset(pos, kind, start, nbr, re, off)
     nd = np.zeros(n)
     cnt = np.zeros(n, np.int64)
-    km.number_density(pos, start, nbr, re, nd, cnt)
+    km.number_density(pos, start, nbr, re, np.ones(len(pos), bool), nd, cnt)
     n0 = km.lattice_constants(3.1, 3.1, 3.1)[0]
     surf = np.zeros(n, bool)
     km.surface_flags(kind, nd, cnt, n0, 0.97, 0, 0.85, 2, off, 0.2 * l0, surf)

@@ -115,7 +115,7 @@ def cross_check(c: Section):
         from ..scene.supply import check_supply  # numpy: only for scenes with a supply
 
         nt += check_supply(c)
-    for i, tr in enumerate(s.trap):
+    for i, tr in enumerate(s.trap, 1):
         p = f"scene.trap[{i}]"
         for key, what in (("timbers", f"a list of timber numbers 1 to {nt}"), ("time", "a time in s")):
             if tr[key] is None:
@@ -161,7 +161,7 @@ def afloat_y(s, tb, l0) -> float:
 
 def _check_timbers(s, l0, x_lo, x_hi, b):
     rects = []
-    for i, tb in enumerate(s.timbers):
+    for i, tb in enumerate(s.timbers, 1):
         p = f"scene.timbers[{i}]"
         for key in TIMBER_3D_KEYS:
             if tb[key] is not None:  # every 3-D key defaults to None: given, whatever its value
@@ -201,7 +201,7 @@ def _check_timbers(s, l0, x_lo, x_hi, b):
             if _overlap(rect, other):
                 o = s.timbers[k]
                 raise ConfigError(f"{p}.x", f"got {tb.x:g} (y = {tb.y:g}); allowed: a timber clear of "
-                                  f"scene.timbers[{k}] (x = {o.x:g}, y = {o.y:g}); the two overlap")
+                                  f"scene.timbers[{k + 1}] (x = {o.x:g}, y = {o.y:g}); the two overlap")
         rects.append(rect)
 
 

@@ -172,7 +172,7 @@ def validate_table(raw: dict, schema: dict, path: str) -> dict:
             items = raw.get(k, [])
             if not isinstance(items, list):
                 raise ConfigError(p, f"got {show(items)}; allowed: an array of tables ([[{p}]])")
-            out[k] = [Section(validate_table(it, spec[0], f"{p}[{i}]"), f"{p}[{i}]") for i, it in enumerate(items)]
+            out[k] = [Section(validate_table(it, spec[0], f"{p}[{i}]"), f"{p}[{i}]") for i, it in enumerate(items, 1)]
         else:
             if k in raw:
                 out[k] = check_value(p, spec, raw[k])
@@ -209,8 +209,15 @@ def apply_override(raw: dict, parts: list[str], value, full: str, schema: Any = 
             raise ConfigError(path, "unknown key in --set" + _suggest(part, schema.keys()))
         schema = schema[part]
         if i == len(parts) - 1:
-            if isinstance(schema, (dict, list)):
-                sub = ", ".join(schema if isinstance(schema, dict) else schema[0])
+            if isinstance(schema, list) and isinstance(value, list) and all(isinstance(it, dict) for it in value):
+                node[part] = value  # an array of tables replaced whole: [] for none, or [{x = 1.0, ...}, ...]
+                return
+            if isinstance(schema, list):
+                raise ConfigError(path, f"got {show(value)} in --set {show(full)}; allowed: --set {path}=[] (no "
+                                  f"entries), a list of inline tables, or --set {path}.N.KEY=VALUE for entry N "
+                                  f"(from 1), KEY one of {', '.join(schema[0])}")
+            if isinstance(schema, dict):
+                sub = ", ".join(schema)
                 raise ConfigError(path, f"is a table, not a value; allowed: --set {path}.KEY=VALUE, KEY one of {sub}")
             node[part] = value
         else:
@@ -223,7 +230,7 @@ def apply_override(raw: dict, parts: list[str], value, full: str, schema: Any = 
                     raise ConfigError(path, f"is an array of tables ([[{path}]]) with {len(items)} entries; allowed: "
                                       f"--set {path}.N.KEY=VALUE with N from 1 to {len(items)}" if items else
                                       f"is an array of tables ([[{path}]]) with no entries; allowed: edit the "
-                                      "config file")
+                                      f"config file, or --set '{path}=[{{KEY = VALUE, ...}}, ...]'")
                 apply_override(items[int(idx) - 1], parts[i + 2:], value, full, schema[0], f"{path}.{idx}")
                 return
             nxt = node.setdefault(part, {})

@@ -68,7 +68,7 @@ class Plan:
 
 
 def _entry(i: int) -> str:
-    return f"ensemble.vary[{i}]"
+    return f"ensemble.vary[{i + 1}]"  # 1-based, as --set ensemble.vary.N.KEY
 
 
 def _lookup(cfg: Config, key: str):

@@ -67,3 +67,38 @@ def interleave(s, nb):
     odd ones (so two threads share the blocks of every part of the range)."""
     h = (nb + 1) // 2
     return 2 * s if s < h else 2 * (s - h) + 1
+
+
+class DimKernel:
+    """A kernel written once for any dimension: ``factory(D)`` builds the compiled kernel for D = 2 or 3, the
+    dimension a compile-time constant of it (its loops over the axes unrolled, as if written out). ``k[D]`` is
+    the kernel for D (for calling from other compiled code); ``k(a, ...)`` calls the one for the dimension of its
+    first argument, an (N, D) array. Nothing is compiled before the first call, and each D is cached on disk
+    apart (numba keys the cache on the closure's values)."""
+
+    def __init__(self, factory):
+        self.factory = factory
+        self._made = {}
+        self.__doc__ = factory.__doc__
+        self.__name__ = factory.__name__
+        self.__qualname__ = factory.__qualname__
+        self.__module__ = factory.__module__
+
+    def __getitem__(self, dim: int):
+        k = self._made.get(dim)
+        if k is None:
+            if dim not in (2, 3):
+                raise ValueError(f"{self.__name__}: dimension {dim}; allowed: 2 or 3")
+            k = self._made[dim] = self.factory(dim)
+        return k
+
+    def __call__(self, *args):
+        return self[args[0].shape[1]](*args)
+
+    def __repr__(self) -> str:
+        return f"<kernel {self.__module__}.{self.__name__} for any dimension>"
+
+
+def by_dim(factory) -> DimKernel:
+    """Decorator: ``factory(D)`` returns the kernel for dimension D (see :class:`DimKernel`)."""
+    return DimKernel(factory)

@@ -1,9 +1,15 @@
-"""MPS particle interaction kernels (Koshizuka & Oka 1996; Gotoh, Sakai & Hayashi 2002, eqs. 3-9).
+"""MPS particle interaction kernels in two and three dimensions (Koshizuka & Oka 1996; Gotoh, Sakai & Hayashi
+2002, eqs. 3-9; mps_methods.md section 7).
+
+Each kernel that reads coordinates is written once for any dimension d (``@by_dim``: the factory's ``D`` is a
+compile-time constant, the loops over the axes unrolled; :class:`mpsflood.kernels.jit.DimKernel`) and called with
+(N, d) arrays: ``number_density(pos, ...)`` runs the kernel of ``pos.shape[1]``; compiled code calls
+``number_density[D]``. Kernels that read no coordinates are plain.
 
 Conventions: r_ij = r_j - r_i, r = |r_ij|; kernel w(r) = re/r - 1 for r < re, else 0 (Gotoh et al. (2002) eq. 6),
-written branch-free as max(re/r - 1, 0). Arrays are (N, d) float64 positions and velocities, int8 kinds, and the CSR
-neighbour list (start, nbr) of :mod:`mpsflood.kernels.neighbours`. Outputs come last; nothing is allocated in a
-pair loop.
+written branch-free as max(re/r - 1, 0). Arrays are (N, d) float64 positions and velocities (x along, y up, z
+across), int8 kinds, and the CSR neighbour list (start, nbr) of :mod:`mpsflood.kernels.neighbours`. Outputs come
+last; nothing is allocated in a pair loop (the per-axis sums of a row live in a scratch array of each chunk).
 """
 
 from __future__ import annotations
@@ -11,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
-from .jit import CHUNKS, chunk_rows, ijit, jit, pjit, prange
+from .jit import CHUNKS, by_dim, chunk_rows, ijit, jit, pjit, prange
 
 _TINY = 1e-24
 
@@ -22,60 +28,110 @@ def weight(re, r):
     return max(re / r - 1.0, 0.0)
 
 
-@pjit
-def number_density(pos, start, nbr, re, n_out, count_out):
-    """n_i = sum_j w(r_ij) over every neighbour (Gotoh et al. (2002) eq. 7), and the count of neighbours within re."""
-    npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            s = 0.0
-            c = 0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r = np.sqrt(max(rx * rx + ry * ry, _TINY))
-                s += weight(re, r)
-                c += r < re
-            n_out[i] = s
-            count_out[i] = c
+@by_dim
+def dist2(D):
+    """|r_j - r_i|^2 of two rows of ``pos``."""
+    @ijit
+    def kernel(pos, i, j):
+        s = 0.0
+        for a in range(D):
+            d = pos[j, a] - pos[i, a]
+            s += d * d
+        return s
+    return kernel
 
 
-@pjit
-def viscosity_gravity(pos, vel, kind, start, nbr, re_lap, coef, gx, gy, dt, vel_out):
+@by_dim
+def number_density(D):
+    """n_i = sum_j w(r_ij) over every neighbour (Gotoh et al. (2002) eq. 7) and the count of neighbours within re,
+    for the particles i in ``rows`` (0 for the others: in 3-D, walls with no fluid near enough to be an unknown
+    of the PPE)."""
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, start, nbr, re, rows, n_out, count_out):
+        npart = pos.shape[0]
+        for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+            i0_, i1_ = chunk_rows(npart, s_)
+            for i in range(i0_, i1_):
+                s = 0.0
+                c = 0
+                if rows[i]:
+                    for k in range(start[i], start[i + 1]):
+                        r = np.sqrt(max(d2(pos, i, nbr[k]), _TINY))
+                        s += weight(re, r)
+                        c += r < re
+                n_out[i] = s
+                count_out[i] = c
+    return kernel
+
+
+@by_dim
+def viscosity_gravity(D):
     """Explicit predictor u* = u + dt (nu lap u + g) for fluid and timber particles (Gotoh et al. (2002) eq. 2; the
-    viscous term eq. 4).
+    viscous term eq. 4); ``coef`` = 2 d nu / (lambda n0), ``g`` the gravity vector (d,). Walls and dummies keep
+    their velocity; dummies do not enter the sum."""
+    d2 = dist2[D]
 
-    ``coef`` = 2 d nu / (lambda n0). Walls and dummies keep their velocity; dummies do not enter the sum.
-    """
-    npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            ki = kind[i]
-            if ki != FLUID and ki != TIMBER:
-                vel_out[i, 0] = vel[i, 0]
-                vel_out[i, 1] = vel[i, 1]
-                continue
-            lx = 0.0
-            ly = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if kind[j] == DUMMY:
+    @pjit
+    def kernel(pos, vel, kind, start, nbr, re_lap, coef, g, dt, vel_out):
+        npart = pos.shape[0]
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            lap = np.empty(D)
+            for i in range(i0_, i1_):
+                ki = kind[i]
+                if ki != FLUID and ki != TIMBER:
+                    for a in range(D):
+                        vel_out[i, a] = vel[i, a]
                     continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r = np.sqrt(max(rx * rx + ry * ry, _TINY))
-                w = weight(re_lap, r)
-                lx += (vel[j, 0] - vel[i, 0]) * w
-                ly += (vel[j, 1] - vel[i, 1]) * w
-            vel_out[i, 0] = vel[i, 0] + dt * (coef * lx + gx)
-            vel_out[i, 1] = vel[i, 1] + dt * (coef * ly + gy)
+                for a in range(D):
+                    lap[a] = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    if kind[j] == DUMMY:
+                        continue
+                    w = weight(re_lap, np.sqrt(max(d2(pos, i, j), _TINY)))
+                    for a in range(D):
+                        lap[a] += (vel[j, a] - vel[i, a]) * w
+                for a in range(D):
+                    vel_out[i, a] = vel[i, a] + dt * (coef * lap[a] + g[a])
+    return kernel
 
 
-@pjit
-def sps_eddy_viscosity(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_t_out):
+@by_dim
+def eddy_viscosity_fluid(D):
+    """u* += dt nu_t lap u among the fluid only (``coef`` = 2 d nu_t / (lambda n0)): a lateral eddy viscosity that
+    mixes the water's momentum without making the walls no-slip (their shear comes from the side walls' Manning
+    law, :class:`mpsflood.physics.boundaries.BedResistance`). ``vel`` the velocities at the start of the step,
+    ``vel_out`` the predicted ones it adds to."""
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, vel, kind, start, nbr, re_lap, coef, dt, vel_out):
+        npart = pos.shape[0]
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            lap = np.empty(D)
+            for i in range(i0_, i1_):
+                if kind[i] != FLUID:
+                    continue
+                for a in range(D):
+                    lap[a] = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    if kind[j] != FLUID:
+                        continue
+                    w = weight(re_lap, np.sqrt(max(d2(pos, i, j), _TINY)))
+                    for a in range(D):
+                        lap[a] += (vel[j, a] - vel[i, a]) * w
+                for a in range(D):
+                    vel_out[i, a] += dt * coef * lap[a]
+    return kernel
+
+
+@by_dim
+def sps_eddy_viscosity(D):
     """Smagorinsky eddy viscosity of the sub-particle-scale stress (Gotoh, Shibahara & Sakai 2001):
 
     nu_t,i = min((C_s l0)^2 |S|_i, cap),   |S| = sqrt(2 S_ab S_ab),   S = (D + D^T) / 2,
@@ -84,44 +140,50 @@ def sps_eddy_viscosity(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_t_
     for the fluid particles, over their non-dummy neighbours within ``re_grad`` (walls with their velocity);
     0 for every other particle. ``coef`` = d / n0 (gradient radius), ``c2`` = (C_s l0)^2, ``cap`` the largest
     nu_t the explicit stage takes at this dt. On a lattice the operator is exact for a linear field, so a
-    rigid translation gives nu_t = 0 and a simple shear u = gamma y gives |S| = gamma.
-    """
-    npart = pos.shape[0]
-    re2 = re_grad * re_grad
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            if kind[i] != FLUID:
-                nu_t_out[i] = 0.0
-                continue
-            dxx = 0.0
-            dxy = 0.0
-            dyx = 0.0
-            dyy = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == DUMMY or kj == REMOVED:
+    rigid translation gives nu_t = 0 and a simple shear u = gamma y gives |S| = gamma."""
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, vel, kind, start, nbr, re_grad, coef, c2, cap, nu_t_out):
+        npart = pos.shape[0]
+        re2 = re_grad * re_grad
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            g = np.empty((D, D))
+            du = np.empty(D)
+            for i in range(i0_, i1_):
+                if kind[i] != FLUID:
+                    nu_t_out[i] = 0.0
                     continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                if r2 >= re2:
-                    continue
-                f = weight(re_grad, np.sqrt(r2)) / r2
-                ux = (vel[j, 0] - vel[i, 0]) * f
-                uy = (vel[j, 1] - vel[i, 1]) * f
-                dxx += ux * rx
-                dxy += ux * ry
-                dyx += uy * rx
-                dyy += uy * ry
-            sxy = 0.5 * (dxy + dyx)
-            s = coef * np.sqrt(2.0 * (dxx * dxx + dyy * dyy + 2.0 * sxy * sxy))
-            nu_t_out[i] = min(c2 * s, cap)
+                for a in range(D):
+                    for b in range(D):
+                        g[a, b] = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    if r2 >= re2:
+                        continue
+                    f = weight(re_grad, np.sqrt(r2)) / r2
+                    for a in range(D):
+                        du[a] = (vel[j, a] - vel[i, a]) * f
+                    for a in range(D):
+                        for b in range(D):
+                            g[a, b] += du[a] * (pos[j, b] - pos[i, b])
+                ss = 0.0
+                for a in range(D):
+                    ss += g[a, a] * g[a, a]
+                    for b in range(a + 1, D):
+                        sab = 0.5 * (g[a, b] + g[b, a])
+                        ss += 2.0 * sab * sab
+                nu_t_out[i] = min(c2 * (coef * np.sqrt(2.0 * ss)), cap)
+    return kernel
 
 
-@pjit
-def viscosity_gravity_sps(pos, vel, kind, nu_t, start, nbr, re_lap, coef, nu, gx, gy, dt, vel_out):
+@by_dim
+def viscosity_gravity_sps(D):
     """Explicit predictor with the SPS eddy viscosity, the Laplacian form with a pair viscosity:
 
     u*_i = u_i + dt ((2 d / (lambda n0)) sum_j nu_ij (u_j - u_i) w(r) + g),
@@ -132,93 +194,93 @@ def viscosity_gravity_sps(pos, vel, kind, nu_t, start, nbr, re_lap, coef, nu, gx
     nu_ij is symmetric, so the viscous pair forces between mobile particles are equal and opposite. It
     discretises div(nu_e grad u) = nu_e lap u + grad nu_e . grad u, nu_e = nu + nu_t; the term
     grad nu_t . (grad u)^T of div(2 nu_e S) is left out (it vanishes where nu_t is uniform). ``coef`` =
-    2 d / (lambda n0); ``nu_t`` from :func:`sps_eddy_viscosity` (0 off the fluid). With nu_t = 0 this is
-    :func:`viscosity_gravity` with ``coef`` nu. Walls and dummies keep their velocity; dummies do not enter.
-    """
-    npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            ki = kind[i]
-            if ki != FLUID and ki != TIMBER:
-                vel_out[i, 0] = vel[i, 0]
-                vel_out[i, 1] = vel[i, 1]
-                continue
-            ti = nu_t[i]
-            fi = ki == FLUID
-            lx = 0.0
-            ly = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == DUMMY:
+    2 d / (lambda n0); ``nu_t`` from :func:`sps_eddy_viscosity` (0 off the fluid); ``g`` the gravity vector. With
+    nu_t = 0 this is :func:`viscosity_gravity` with ``coef`` nu. Walls and dummies keep their velocity."""
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, vel, kind, nu_t, start, nbr, re_lap, coef, nu, g, dt, vel_out):
+        npart = pos.shape[0]
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            lap = np.empty(D)
+            for i in range(i0_, i1_):
+                ki = kind[i]
+                if ki != FLUID and ki != TIMBER:
+                    for a in range(D):
+                        vel_out[i, a] = vel[i, a]
                     continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r = np.sqrt(max(rx * rx + ry * ry, _TINY))
-                w = weight(re_lap, r)
-                h = 0.5 if (fi and kj == FLUID) else 1.0  # one of the two is 0 unless both are fluid
-                w *= nu + h * (ti + nu_t[j])
-                lx += (vel[j, 0] - vel[i, 0]) * w
-                ly += (vel[j, 1] - vel[i, 1]) * w
-            vel_out[i, 0] = vel[i, 0] + dt * (coef * lx + gx)
-            vel_out[i, 1] = vel[i, 1] + dt * (coef * ly + gy)
+                ti = nu_t[i]
+                fi = ki == FLUID
+                for a in range(D):
+                    lap[a] = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == DUMMY:
+                        continue
+                    w = weight(re_lap, np.sqrt(max(d2(pos, i, j), _TINY)))
+                    h = 0.5 if (fi and kj == FLUID) else 1.0  # one of the two is 0 unless both are fluid
+                    w *= nu + h * (ti + nu_t[j])
+                    for a in range(D):
+                        lap[a] += (vel[j, a] - vel[i, a]) * w
+                for a in range(D):
+                    vel_out[i, a] = vel[i, a] + dt * (coef * lap[a] + g[a])
+    return kernel
 
 
-@pjit
-def collision(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out, dx_out):
+@by_dim
+def collision(D):
     """Pairwise collisions (Koshizuka-lab textbook model, mass weighted), with overlap separation.
 
     For mobile i and a neighbour j closer than ``dist``: if they approach, i receives the impulse
     (1 + e) m_j / (m_i + m_j) (u_ij . n) n (m_j infinite for fixed particles); in any case i moves back by
     m_j / (m_i + m_j) of the overlap (dist - r) along -n, so overlapping particles (a hard start, a violent
     impact) are pulled apart before the pressure solve sees a number density far from the lattice one.
-    Particles of the same body are skipped. Writes the velocity change to ``dv_out`` and the displacement to
-    ``dx_out``.
-    """
-    npart = pos.shape[0]
-    d2 = dist * dist
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            dv_out[i, 0] = 0.0
-            dv_out[i, 1] = 0.0
-            dx_out[i, 0] = 0.0
-            dx_out[i, 1] = 0.0
-            ki = kind[i]
-            if ki != FLUID and ki != TIMBER:
-                continue
-            bx = 0.0
-            by = 0.0
-            sx = 0.0
-            sy = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = rx * rx + ry * ry
-                if r2 >= d2:
+    Particles of the same body are skipped, and removed ones. Writes the velocity change to ``dv_out`` and the
+    displacement to ``dx_out``."""
+    d2_ = dist2[D]
+
+    @pjit
+    def kernel(pos, vel, kind, body, rho_i, start, nbr, dist, restitution, dv_out, dx_out):
+        npart = pos.shape[0]
+        d2 = dist * dist
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            n = np.empty(D)
+            for i in range(i0_, i1_):
+                for a in range(D):
+                    dv_out[i, a] = 0.0
+                    dx_out[i, a] = 0.0
+                ki = kind[i]
+                if ki != FLUID and ki != TIMBER:
                     continue
-                if body[i] >= 0 and body[i] == body[j]:
-                    continue
-                r = np.sqrt(max(r2, _TINY))
-                nx = rx / r
-                ny = ry / r
-                kj = kind[j]
-                if kj == FLUID or kj == TIMBER:
-                    f = rho_i[j] / (rho_i[i] + rho_i[j])
-                else:
-                    f = 1.0
-                sx -= f * (dist - r) * nx
-                sy -= f * (dist - r) * ny
-                vn = (vel[j, 0] - vel[i, 0]) * nx + (vel[j, 1] - vel[i, 1]) * ny
-                if vn < 0.0:
-                    bx += (1.0 + restitution) * f * vn * nx
-                    by += (1.0 + restitution) * f * vn * ny
-            dv_out[i, 0] = bx
-            dv_out[i, 1] = by
-            dx_out[i, 0] = sx
-            dx_out[i, 1] = sy
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    r2 = d2_(pos, i, j)
+                    if r2 >= d2:
+                        continue
+                    if body[i] >= 0 and body[i] == body[j]:
+                        continue
+                    kj = kind[j]
+                    if kj == REMOVED:
+                        continue
+                    r = np.sqrt(max(r2, _TINY))
+                    vn = 0.0
+                    for a in range(D):
+                        n[a] = (pos[j, a] - pos[i, a]) / r
+                        vn += (vel[j, a] - vel[i, a]) * n[a]
+                    if kj == FLUID or kj == TIMBER:
+                        f = rho_i[j] / (rho_i[i] + rho_i[j])
+                    else:
+                        f = 1.0
+                    for a in range(D):
+                        dx_out[i, a] -= f * (dist - r) * n[a]
+                    if vn < 0.0:
+                        c = (1.0 + restitution) * f * vn
+                        for a in range(D):
+                            dv_out[i, a] += c * n[a]
+    return kernel
 
 
 @jit
@@ -235,35 +297,39 @@ def surface_flags(kind, n_star, count, n0, beta, count0, ratio, mode, centroid, 
         surface_out[i] = s
 
 
-@jit
-def ppe_unknown_flags(pos, kind, surface, start, nbr, re_lap, unk_out):
+@by_dim
+def ppe_unknown_flags(D):
     """Which particles are pressure unknowns; returns their count.
 
     Unknowns are the non-surface fluid and timber particles, and the non-surface wall and inflow-wall particles
-    that have a fluid or timber neighbour within ``re_lap`` (walls no fluid can reach stay out of the solve).
-    """
-    npart = pos.shape[0]
-    re2 = re_lap * re_lap
-    m = 0
-    for i in range(npart):
-        ki = kind[i]
-        u = False
-        if not surface[i]:
-            if ki == FLUID or ki == TIMBER:
-                u = True
-            elif ki == WALL or ki == INFLOW:
-                for k in range(start[i], start[i + 1]):
-                    j = nbr[k]
-                    kj = kind[j]
-                    if kj == FLUID or kj == TIMBER:
-                        rx = pos[j, 0] - pos[i, 0]
-                        ry = pos[j, 1] - pos[i, 1]
-                        if rx * rx + ry * ry < re2:
-                            u = True
-                            break
-        unk_out[i] = u
-        m += u
-    return m
+    that have a fluid or timber neighbour within ``re_lap`` (walls no fluid can reach stay out of the solve)."""
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, kind, surface, start, nbr, re_lap, unk_out):
+        npart = pos.shape[0]
+        re2 = re_lap * re_lap
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            for i in range(i0_, i1_):
+                ki = kind[i]
+                u = False
+                if not surface[i]:
+                    if ki == FLUID or ki == TIMBER:
+                        u = True
+                    elif ki == WALL or ki == INFLOW:
+                        for k in range(start[i], start[i + 1]):
+                            j = nbr[k]
+                            kj = kind[j]
+                            if (kj == FLUID or kj == TIMBER) and d2(pos, i, j) < re2:
+                                u = True
+                                break
+                unk_out[i] = u
+        m = 0
+        for i in range(npart):
+            m += unk_out[i]
+        return m
+    return kernel
 
 
 @jit
@@ -283,17 +349,15 @@ def number_rows(mask, row_out):
 def lap_coef(a, a_hl, hl, re_lap, r, r2):
     """The PPE pair coefficient c_ij = a w(r) + a_hl re / r^3 of a pair inside re_lap (:func:`ppe_rows`); ``hl``:
     a_hl != 0 (the standard Laplacian skips the second division)."""
-    # w(r) written out, not weight(): here the compiled arithmetic differs in the last bit through the helper (the
-    # hashes of benchmarks/state_hash.py change), and the pair is inside re_lap, where the two are equal
+    # w(r) written out, not weight(): the pair is inside re_lap, where the two are equal
     c = a * (re_lap / r - 1.0)
     if hl:
         c += a_hl * re_lap / (r2 * r)
     return c
 
 
-@pjit
-def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, buf_idx, buf_dat,
-             counts):
+@by_dim
+def ppe_rows(D):
     """The rows of the pressure Poisson matrix (Gotoh et al. (2002) eq. 8), each written into its slot of padded
     buffers.
 
@@ -301,48 +365,50 @@ def ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag
     coefficient c_ij = a w(r) + a_hl re / r^3:
     - standard Laplacian (Gotoh et al. (2002) eqs. 4-5): a = 2 d / (lambda n0 rho), a_hl = 0;
     - higher-order Laplacian of Khayyer & Gotoh (2010): a = 0, a_hl = c / (n0 rho), with c fixed by the lattice
-      patch test lap(x^2 + y^2) = 4 (:func:`hl_lattice_sum`).
+      patch test lap(|r|^2) = 2 d (:func:`hl_lattice_sum`).
     Surface neighbours enter the diagonal only (p = 0 there); dummy particles are left out. A particle with a row
     but not unknown this step (fixed numbering) gets an identity row ``diag_ident``, so its pressure solves to 0.
     The slot of particle i starts at ``start[i] + i`` (room for its whole neighbour list and the diagonal);
-    ``counts[row]`` gets the row's length. Entries are in neighbour-list order, the diagonal first.
-    """
-    npart = pos.shape[0]
-    re2 = re_lap * re_lap
-    hl = a_hl != 0.0
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            row = row_of[i]
-            if row < 0:
-                continue
-            p0 = start[i] + i
-            if not unk[i]:
+    ``counts[row]`` gets the row's length. Entries are in neighbour-list order, the diagonal first."""
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, kind, row_of, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, buf_idx, buf_dat,
+               counts):
+        npart = pos.shape[0]
+        re2 = re_lap * re_lap
+        hl = a_hl != 0.0
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            for i in range(i0_, i1_):
+                row = row_of[i]
+                if row < 0:
+                    continue
+                p0 = start[i] + i
+                if not unk[i]:
+                    buf_idx[p0] = row
+                    buf_dat[p0] = diag_ident
+                    counts[row] = 1
+                    continue
+                q = p0 + 1
+                diag = diag_add
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    r2 = max(d2(pos, i, j), _TINY)
+                    if r2 >= re2:
+                        continue
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED:
+                        continue
+                    c = lap_coef(a, a_hl, hl, re_lap, np.sqrt(r2), r2)
+                    diag += c
+                    buf_idx[q] = row_of[j]  # written always, kept when j is an unknown (branch-free)
+                    buf_dat[q] = -c
+                    q += unk[j]
                 buf_idx[p0] = row
-                buf_dat[p0] = diag_ident
-                counts[row] = 1
-                continue
-            q = p0 + 1
-            diag = diag_add
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                if r2 >= re2:
-                    continue
-                kj = kind[j]
-                if kj == DUMMY or kj == REMOVED:
-                    continue
-                r = np.sqrt(r2)
-                c = lap_coef(a, a_hl, hl, re_lap, r, r2)
-                diag += c
-                buf_idx[q] = row_of[j]  # written always, kept when j is an unknown (branch-free)
-                buf_dat[q] = -c
-                q += unk[j]
-            buf_idx[p0] = row
-            buf_dat[p0] = diag
-            counts[row] = q - p0
+                buf_dat[p0] = diag
+                counts[row] = q - p0
+    return kernel
 
 
 @pjit
@@ -387,45 +453,27 @@ def extrapolate(a, b, f, out):
         out[i] = a[i] + f * (a[i] - b[i])
 
 
-@jit
-def _gradient_sum(pos, kind, p, b, ai, start, nbr, re_grad, i):
-    """sum_j (a_i + p_j - b_j) r_ij w(r) / r^2 over the non-dummy neighbours of i (the sum of Gotoh et al. (2002)
-    eq. 3)."""
-    gx = 0.0
-    gy = 0.0
-    for k in range(start[i], start[i + 1]):
-        j = nbr[k]
-        kj = kind[j]
-        if kj == DUMMY or kj == REMOVED:
-            continue
-        rx = pos[j, 0] - pos[i, 0]
-        ry = pos[j, 1] - pos[i, 1]
-        r2 = max(rx * rx + ry * ry, _TINY)
-        w = weight(re_grad, np.sqrt(r2))
-        f = (ai + p[j] - b[j]) * w / r2
-        gx += f * rx
-        gy += f * ry
-    return gx, gy
-
-
-@jit
-def min_near(pos, kind, p, start, nbr, re2, i):
+@by_dim
+def min_near(D):
     """min of p over i and its non-dummy neighbours closer than sqrt(re2)."""
-    m = p[i]
-    for k in range(start[i], start[i + 1]):
-        j = nbr[k]
-        kj = kind[j]
-        if kj == DUMMY or kj == REMOVED:
-            continue
-        rx = pos[j, 0] - pos[i, 0]
-        ry = pos[j, 1] - pos[i, 1]
-        if rx * rx + ry * ry < re2:
-            m = min(m, p[j])
-    return m
+    d2 = dist2[D]
+
+    @jit
+    def kernel(pos, kind, p, start, nbr, re2, i):
+        m = p[i]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            kj = kind[j]
+            if kj == DUMMY or kj == REMOVED:
+                continue
+            if d2(pos, i, j) < re2:
+                m = min(m, p[j])
+        return m
+    return kernel
 
 
-@pjit
-def pressure_gradient(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+@by_dim
+def pressure_gradient(D):
     """Velocity correction du_i = -(dt / rho_i) <grad p>_i for fluid and timber particles, with
 
     <grad p>_i = (d / n0) sum_j (a_i + p_j - b_j) r_ij w(r) / r^2,   ``coef`` = d / n0.
@@ -433,166 +481,243 @@ def pressure_gradient(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho
     The pair coefficient picks the scheme (p^ from :func:`neighbourhood_min`):
     - standard, Gotoh et al. (2002) eq. 3 (Koshizuka & Oka 1996): a = -p^, b = 0, i.e. (p_j - p^_i);
     - CMPS (Khayyer & Gotoh 2008): a = p - p^, b = p^, i.e. (p_i + p_j) - (p^_i + p^_j), symmetric in i and j,
-      so the pair terms are antisymmetric and pressure changes no total momentum (equal particle masses).
-    """
-    npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            du_out[i, 0] = 0.0
-            du_out[i, 1] = 0.0
-            ki = kind[i]
-            if ki != FLUID and ki != TIMBER:
-                continue
-            gx, gy = _gradient_sum(pos, kind, p, b, a[i], start, nbr, re_grad, i)
-            du_out[i, 0] = -dt * inv_rho[i] * coef * gx
-            du_out[i, 1] = -dt * inv_rho[i] * coef * gy
+      so the pair terms are antisymmetric and pressure changes no total momentum (equal particle masses)."""
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, kind, a, p, b, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+        npart = pos.shape[0]
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            gr = np.empty(D)
+            for i in range(i0_, i1_):
+                for ax in range(D):
+                    du_out[i, ax] = 0.0
+                ki = kind[i]
+                if ki != FLUID and ki != TIMBER:
+                    continue
+                for ax in range(D):
+                    gr[ax] = 0.0
+                ai = a[i]
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    f = (ai + p[j] - b[j]) * weight(re_grad, np.sqrt(r2)) / r2
+                    for ax in range(D):
+                        gr[ax] += f * (pos[j, ax] - pos[i, ax])
+                for ax in range(D):
+                    du_out[i, ax] = -dt * inv_rho[i] * coef * gr[ax]
+    return kernel
 
 
-@jit
-def max_speed(vel, kind):
+@by_dim
+def max_speed(D):
     """Largest speed of the fluid and timber particles."""
-    m = 0.0
-    for i in range(vel.shape[0]):
-        ki = kind[i]
-        s = 0.0
-        if ki == FLUID or ki == TIMBER:
-            s = vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1]
-        m = max(m, s)
-    return np.sqrt(m)
+    @jit
+    def kernel(vel, kind):
+        m = 0.0
+        for i in range(vel.shape[0]):
+            ki = kind[i]
+            if ki == FLUID or ki == TIMBER:
+                s = 0.0
+                for a in range(D):
+                    s += vel[i, a] * vel[i, a]
+                m = max(m, s)
+        return np.sqrt(m)
+    return kernel
+
+
+@by_dim
+def _lattice_offsets(D):
+    """The offsets of the unit lattice of dimension D within m cells of the origin along each axis, the origin
+    left out: an (n, D) array, the last axis varying fastest (for the lattice sums)."""
+    @jit
+    def kernel(m):
+        side = 2 * m + 1
+        total = side ** D
+        out = np.empty((total - 1, D))
+        q = 0
+        for c in range(total):
+            if 2 * c == total - 1:  # the origin, the middle of the enumeration
+                continue
+            rest = c
+            for a in range(D - 1, -1, -1):
+                out[q, a] = rest % side - m
+                rest //= side
+            q += 1
+        return out
+    return kernel
 
 
 @jit
-def lattice_constants(re_n, re_lap, re_grad):
-    """n0 for each radius and lambda for the Laplacian, on the initial square lattice with spacing 1.
-
-    Returns (n0_n, n0_lap, lambda_lap, n0_grad, count0_n), lambda in units of l0^2 (Gotoh et al. (2002) eq. 5, 7).
-    """
-    m = int(max(re_n, re_lap, re_grad)) + 2
+def _lattice_sums(off, re_n, re_lap, re_grad):
     n0n = 0.0
     n0l = 0.0
     n0g = 0.0
     lam = 0.0
     cnt = 0
-    for ix in range(-m, m + 1):
-        for iy in range(-m, m + 1):
-            if ix == 0 and iy == 0:
-                continue
-            r = np.sqrt(ix * ix + iy * iy)
-            if r < re_n:
-                n0n += weight(re_n, r)
-                cnt += 1
-            if r < re_lap:
-                w = weight(re_lap, r)
-                n0l += w
-                lam += w * r * r
-            if r < re_grad:
-                n0g += weight(re_grad, r)
+    for q in range(off.shape[0]):
+        s = 0.0
+        for a in range(off.shape[1]):
+            s += off[q, a] * off[q, a]
+        r = np.sqrt(s)
+        if r < re_n:
+            n0n += weight(re_n, r)
+            cnt += 1
+        if r < re_lap:
+            w = weight(re_lap, r)
+            n0l += w
+            lam += w * r * r
+        if r < re_grad:
+            n0g += weight(re_grad, r)
     return n0n, n0l, lam / n0l, n0g, cnt
 
 
-@pjit
-def divergence(pos, vel, kind, start, nbr, re, coef, out):
-    """Velocity divergence (div u)_i = (d / n0) sum_j (u_ij . r_ij / r^2) w(r), dummies left out."""
-    npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            s = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == DUMMY or kj == REMOVED:
-                    continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                w = weight(re, np.sqrt(r2))
-                s += ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry) * w / r2
-            out[i] = coef * s
-
-
-@pjit
-def number_density_rate(pos, vel, kind, start, nbr, re, out):
-    """Dn_i/Dt = -sum_j (re / r^3) (r_ij . u_ij) for w = re/r - 1 (Khayyer & Gotoh 2009), dummies included
-    (they are fixed, so they count through r_ij . u_ij with u_j = 0)."""
-    npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            s = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if kind[j] == REMOVED:
-                    continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                r = np.sqrt(r2)
-                if r < re:
-                    s -= re / (r2 * r) * ((vel[j, 0] - vel[i, 0]) * rx + (vel[j, 1] - vel[i, 1]) * ry)
-            out[i] = s
+def lattice_constants(re_n, re_lap, re_grad, dim=2):
+    """n0 for each radius and lambda for the Laplacian, on the initial square (d = 2) or cubic (d = 3) lattice with
+    spacing 1, itself excluded. Returns (n0_n, n0_lap, lambda_lap, n0_grad, count0_n), lambda in units of l0^2
+    (Gotoh et al. (2002) eq. 5, 7)."""
+    m = int(max(re_n, re_lap, re_grad)) + 2
+    return _lattice_sums(_lattice_offsets[dim](m), re_n, re_lap, re_grad)
 
 
 @jit
-def hl_lattice_sum(re):
-    """sum_j re / r over the unit lattice inside re (for the HL Laplacian constant)."""
-    m = int(re) + 2
+def _hl_sum(off, re):
     s = 0.0
-    for ix in range(-m, m + 1):
-        for iy in range(-m, m + 1):
-            if ix == 0 and iy == 0:
-                continue
-            r = np.sqrt(ix * ix + iy * iy)
-            if r < re:
-                s += re / r
+    for q in range(off.shape[0]):
+        r2 = 0.0
+        for a in range(off.shape[1]):
+            r2 += off[q, a] * off[q, a]
+        r = np.sqrt(r2)
+        if r < re:
+            s += re / r
     return s
 
 
-@pjit
-def neighbourhood_min(pos, kind, p, start, nbr, re, every, out):
+def hl_lattice_sum(re, dim=2):
+    """sum_j re / r over the unit lattice of dimension ``dim`` inside re (for the HL Laplacian constant)."""
+    return _hl_sum(_lattice_offsets[dim](int(re) + 2), re)
+
+
+@by_dim
+def divergence(D):
+    """Velocity divergence (div u)_i = (d / n0) sum_j (u_ij . r_ij / r^2) w(r), dummies left out."""
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, vel, kind, start, nbr, re, coef, out):
+        npart = pos.shape[0]
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            for i in range(i0_, i1_):
+                s = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    w = weight(re, np.sqrt(r2))
+                    ur = 0.0
+                    for a in range(D):
+                        ur += (vel[j, a] - vel[i, a]) * (pos[j, a] - pos[i, a])
+                    s += ur * w / r2
+                out[i] = coef * s
+    return kernel
+
+
+@by_dim
+def number_density_rate(D):
+    """Dn_i/Dt = -sum_j (re / r^3) (r_ij . u_ij) for w = re/r - 1 (Khayyer & Gotoh 2009), dummies included
+    (they are fixed, so they count through r_ij . u_ij with u_j = 0)."""
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, vel, kind, start, nbr, re, out):
+        npart = pos.shape[0]
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            for i in range(i0_, i1_):
+                s = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    if kind[j] == REMOVED:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    r = np.sqrt(r2)
+                    if r < re:
+                        ur = 0.0
+                        for a in range(D):
+                            ur += (vel[j, a] - vel[i, a]) * (pos[j, a] - pos[i, a])
+                        s -= re / (r2 * r) * ur
+                out[i] = s
+    return kernel
+
+
+@by_dim
+def neighbourhood_min(D):
     """p^_i = min of p over i and its non-dummy neighbours within ``re`` (the minimum of Gotoh et al. (2002) eq. 3),
     for every particle when ``every`` (CMPS needs p^_j of walls too), else for fluid and timber particles only (p^ = p
     for the rest)."""
-    npart = pos.shape[0]
-    re2 = re * re
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            if not every and kind[i] != FLUID and kind[i] != TIMBER:
-                out[i] = p[i]
-            else:
-                out[i] = min_near(pos, kind, p, start, nbr, re2, i)
+    mn = min_near[D]
+
+    @pjit
+    def kernel(pos, kind, p, start, nbr, re, every, out):
+        npart = pos.shape[0]
+        re2 = re * re
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            for i in range(i0_, i1_):
+                if not every and kind[i] != FLUID and kind[i] != TIMBER:
+                    out[i] = p[i]
+                else:
+                    out[i] = mn(pos, kind, p, start, nbr, re2, i)
+    return kernel
 
 
-@jit
-def _centroid(pos, kind, start, nbr, re, i):
-    """|sum_j w r_ij| / sum_j w for particle i (m)."""
-    sx = 0.0
-    sy = 0.0
-    sw = 0.0
-    for k in range(start[i], start[i + 1]):
-        j = nbr[k]
-        if kind[j] == REMOVED:
-            continue
-        rx = pos[j, 0] - pos[i, 0]
-        ry = pos[j, 1] - pos[i, 1]
-        w = weight(re, np.sqrt(max(rx * rx + ry * ry, _TINY)))
-        sx += w * rx
-        sy += w * ry
-        sw += w
-    return np.sqrt(sx * sx + sy * sy) / max(sw, _TINY)
+@by_dim
+def centroid(D):
+    """|sum_j w r_ij| / sum_j w for particle i (m); ``c`` a scratch array (D,)."""
+    d2 = dist2[D]
+
+    @jit
+    def kernel(pos, kind, start, nbr, re, i, c):
+        for a in range(D):
+            c[a] = 0.0
+        sw = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if kind[j] == REMOVED:
+                continue
+            w = weight(re, np.sqrt(max(d2(pos, i, j), _TINY)))
+            for a in range(D):
+                c[a] += w * (pos[j, a] - pos[i, a])
+            sw += w
+        s = 0.0
+        for a in range(D):
+            s += c[a] * c[a]
+        return np.sqrt(s) / max(sw, _TINY)
+    return kernel
 
 
-@pjit
-def centroid_offset(pos, kind, start, nbr, re, out):
+@by_dim
+def centroid_offset(D):
     """|sum_j w r_ij| / sum_j w: how far the weighted centre of i's neighbourhood lies from i (m); near zero
     inside the fluid, about a particle spacing or more at a free surface."""
-    npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            out[i] = _centroid(pos, kind, start, nbr, re, i)
+    cen = centroid[D]
+
+    @pjit
+    def kernel(pos, kind, start, nbr, re, out):
+        npart = pos.shape[0]
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            c = np.empty(D)
+            for i in range(i0_, i1_):
+                out[i] = cen(pos, kind, start, nbr, re, i, c)
+    return kernel
 
 
 @jit
@@ -604,69 +729,74 @@ def _other_solid(kind, body, i, j):
     return kj == WALL or kj == INFLOW
 
 
-@jit
-def solid_contacts(pos, kind, body, solids, start, nbr, dist, re, seed, out):
+@by_dim
+def solid_contacts(D):
     """Mark the particles around a solid-solid contact.
 
     A contact is a timber particle (indices ``solids``) and a particle of another solid (timber, wall, inflow
     wall) closer than ``dist``: too close for a water particle to sit between them. Both go into ``seed``. Then
     every particle (fluid, timber, wall) within ``re`` of a timber seed, and every timber particle within ``re``
     of any seed, goes into ``out``: the particles whose number density an opening gap at that contact lowers.
-    ``seed`` and ``out`` are cleared first.
-    """
-    seed[:] = False
-    out[:] = False
-    d2 = dist * dist
-    for t in range(solids.shape[0]):
-        i = solids[t]
-        if kind[i] != TIMBER:  # a timber particle that left through the outflow
-            continue
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if _other_solid(kind, body, i, j):
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                if rx * rx + ry * ry < d2:
+    ``seed`` and ``out`` are cleared first."""
+    d2_ = dist2[D]
+
+    @jit
+    def kernel(pos, kind, body, solids, start, nbr, dist, re, seed, out):
+        seed[:] = False
+        out[:] = False
+        d2 = dist * dist
+        for t in range(solids.shape[0]):
+            i = solids[t]
+            if kind[i] != TIMBER:  # a timber particle that left through the outflow
+                continue
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if _other_solid(kind, body, i, j) and d2_(pos, i, j) < d2:
                     seed[i] = True
                     seed[j] = True
-    r2 = re * re
-    for t in range(solids.shape[0]):
-        i = solids[t]
-        if kind[i] != TIMBER:
-            continue
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            kj = kind[j]
-            if not (seed[i] or seed[j]) or kj == DUMMY or kj == REMOVED:
+        r2 = re * re
+        for t in range(solids.shape[0]):
+            i = solids[t]
+            if kind[i] != TIMBER:
                 continue
-            rx = pos[j, 0] - pos[i, 0]
-            ry = pos[j, 1] - pos[i, 1]
-            if rx * rx + ry * ry < r2:
-                if seed[j]:
-                    out[i] = True
-                if seed[i]:
-                    out[j] = True
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                kj = kind[j]
+                if not (seed[i] or seed[j]) or kj == DUMMY or kj == REMOVED:
+                    continue
+                if d2_(pos, i, j) < r2:
+                    if seed[j]:
+                        out[i] = True
+                    if seed[i]:
+                        out[j] = True
+    return kernel
 
 
-@pjit
-def contact_surface(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset, surface):
+@by_dim
+def contact_surface(D):
     """Free surface of the particles marked in ``contact``: n*_i < beta n0 and also the neighbourhood centroid
     farther than ``offset`` (m). A gap between two solids lowers n* on both of its sides but leaves the
     neighbourhood two-sided, so the gap alone no longer flags; a dry face is one-sided and still does."""
-    npart = pos.shape[0]
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            if not contact[i]:
-                continue
-            if n_star[i] >= beta * n0:
-                surface[i] = False
-                continue
-            surface[i] = _centroid(pos, kind, start, nbr, re, i) > offset
+    cen = centroid[D]
+
+    @pjit
+    def kernel(pos, kind, contact, n_star, n0, beta, start, nbr, re, offset, surface):
+        npart = pos.shape[0]
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            c = np.empty(D)
+            for i in range(i0_, i1_):
+                if not contact[i]:
+                    continue
+                if n_star[i] >= beta * n0:
+                    surface[i] = False
+                    continue
+                surface[i] = cen(pos, kind, start, nbr, re, i, c) > offset
+    return kernel
 
 
-@pjit
-def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+@by_dim
+def pressure_gradient_standard(D):
     """Seed eq. 3 in one pass over the neighbours of each particle:
 
     du_i = -(dt / rho_i) (d / n0) sum_j (p_j - p^_i) r_ij w(r) / r^2
@@ -674,77 +804,87 @@ def pressure_gradient_standard(pos, kind, p, start, nbr, re_grad, coef, dt, inv_
 
     with p^_i the minimum of p over i and its non-dummy neighbours inside re (as :func:`neighbourhood_min`), so
     the minimum and both sums come from the same reading of the neighbours."""
-    npart = pos.shape[0]
-    re2 = re_grad * re_grad
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            du_out[i, 0] = 0.0
-            du_out[i, 1] = 0.0
-            ki = kind[i]
-            if ki != FLUID and ki != TIMBER:
-                continue
-            m = p[i]
-            ax = 0.0
-            ay = 0.0
-            ex = 0.0
-            ey = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == DUMMY or kj == REMOVED:
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, kind, p, start, nbr, re_grad, coef, dt, inv_rho, du_out):
+        npart = pos.shape[0]
+        re2 = re_grad * re_grad
+        for s_ in prange(CHUNKS):
+            i0_, i1_ = chunk_rows(npart, s_)
+            acc = np.empty(D)
+            e = np.empty(D)
+            for i in range(i0_, i1_):
+                for a in range(D):
+                    du_out[i, a] = 0.0
+                ki = kind[i]
+                if ki != FLUID and ki != TIMBER:
                     continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                pj = p[j]
-                m = min(m, pj if r2 < re2 else m)
-                f = weight(re_grad, np.sqrt(r2)) / r2
-                ax += pj * f * rx
-                ay += pj * f * ry
-                ex += f * rx
-                ey += f * ry
-            c = -dt * inv_rho[i] * coef
-            du_out[i, 0] = c * (ax - m * ex)
-            du_out[i, 1] = c * (ay - m * ey)
+                m = p[i]
+                for a in range(D):
+                    acc[a] = 0.0
+                    e[a] = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    pj = p[j]
+                    m = min(m, pj if r2 < re2 else m)
+                    f = weight(re_grad, np.sqrt(r2)) / r2
+                    for a in range(D):
+                        ra = pos[j, a] - pos[i, a]
+                        acc[a] += pj * f * ra
+                        e[a] += f * ra
+                c = -dt * inv_rho[i] * coef
+                for a in range(D):
+                    du_out[i, a] = c * (acc[a] - m * e[a])
+    return kernel
 
 
-@jit
-def advance_mobile(pos, vel, kind, dt):
+@by_dim
+def advance_mobile(D):
     """r += dt u for the fluid and timber particles."""
-    for i in range(pos.shape[0]):
-        ki = kind[i]
-        if ki == FLUID or ki == TIMBER:
-            pos[i, 0] += dt * vel[i, 0]
-            pos[i, 1] += dt * vel[i, 1]
+    @jit
+    def kernel(pos, vel, kind, dt):
+        for i in range(pos.shape[0]):
+            ki = kind[i]
+            if ki == FLUID or ki == TIMBER:
+                for a in range(D):
+                    pos[i, a] += dt * vel[i, a]
+    return kernel
 
 
-@jit
-def apply_correction(pos, vel, vstar, du, dt):
+@by_dim
+def apply_correction(D):
     """u = u* + du, r += dt du (du is zero for particles that are not corrected)."""
-    for i in range(pos.shape[0]):
-        vel[i, 0] = vstar[i, 0] + du[i, 0]
-        vel[i, 1] = vstar[i, 1] + du[i, 1]
-        pos[i, 0] += dt * du[i, 0]
-        pos[i, 1] += dt * du[i, 1]
+    @jit
+    def kernel(pos, vel, vstar, du, dt):
+        for i in range(pos.shape[0]):
+            for a in range(D):
+                vel[i, a] = vstar[i, a] + du[i, a]
+                pos[i, a] += dt * du[i, a]
+    return kernel
 
 
-@jit
-def apply_collision(pos, vstar, dv, dx, dt, separate):
+@by_dim
+def apply_collision(D):
     """u* += dv, r += dt dv (+ dx when overlaps are separated)."""
-    for i in range(pos.shape[0]):
-        vstar[i, 0] += dv[i, 0]
-        vstar[i, 1] += dv[i, 1]
-        pos[i, 0] += dt * dv[i, 0]
-        pos[i, 1] += dt * dv[i, 1]
-        if separate:
-            pos[i, 0] += dx[i, 0]
-            pos[i, 1] += dx[i, 1]
+    @jit
+    def kernel(pos, vstar, dv, dx, dt, separate):
+        for i in range(pos.shape[0]):
+            for a in range(D):
+                vstar[i, a] += dv[i, a]
+                pos[i, a] += dt * dv[i, a]
+                if separate:
+                    pos[i, a] += dx[i, a]
+    return kernel
 
 
 @jit
 def any_inside(pos, kind, rects):
-    """Is some fluid particle inside one of the rectangles (x0, x1, y0, y1)?"""
+    """Is some fluid particle inside one of the rectangles (x0, x1, y0, y1) (in the x-y plane)?"""
     for i in range(pos.shape[0]):
         if kind[i] != FLUID:
             continue
@@ -756,23 +896,45 @@ def any_inside(pos, kind, rects):
     return False
 
 
-@jit
-def mobile_health(pos, vel, kind, n_star, x0, x1, y0):
+@by_dim
+def mobile_health(D):
     """One pass over the fluid and timber particles for the blow-up detectors: (some position or velocity is
-    not finite, some particle is outside x0 < x < x1, y > y0, the largest n*)."""
-    bad = False
-    out = False
-    nmax = 0.0
-    for i in range(pos.shape[0]):
-        ki = kind[i]
-        if ki != FLUID and ki != TIMBER:
-            continue
-        x = pos[i, 0]
-        y = pos[i, 1]
-        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(vel[i, 0]) and np.isfinite(vel[i, 1])):
-            bad = True
-        if x < x0 or x > x1 or y < y0:
-            out = True
-        if n_star[i] > nmax:
-            nmax = n_star[i]
-    return bad, out, nmax
+    not finite, some particle is outside x0 < x < x1, y > y0 and, in 3-D, z0 < z < z1, the largest n*)."""
+    @jit
+    def kernel(pos, vel, kind, n_star, x0, x1, y0, z0, z1):
+        bad = False
+        out = False
+        nmax = 0.0
+        for i in range(pos.shape[0]):
+            ki = kind[i]
+            if ki != FLUID and ki != TIMBER:
+                continue
+            for a in range(D):
+                if not (np.isfinite(pos[i, a]) and np.isfinite(vel[i, a])):
+                    bad = True
+            x = pos[i, 0]
+            if x < x0 or x > x1 or pos[i, 1] < y0:
+                out = True
+            if D == 3 and (pos[i, D - 1] < z0 or pos[i, D - 1] > z1):
+                out = True
+            if n_star[i] > nmax:
+                nmax = n_star[i]
+        return bad, out, nmax
+    return kernel
+
+
+@pjit
+def near_fluid(kind, start, nbr, out):
+    """out[i]: wall (or soluble-wall) particle i has a fluid or timber particle in its neighbour list."""
+    npart = kind.shape[0]
+    for s_ in prange(CHUNKS):
+        i0_, i1_ = chunk_rows(npart, s_)
+        for i in range(i0_, i1_):
+            u = False
+            if kind[i] == WALL or kind[i] == INFLOW:
+                for k in range(start[i], start[i + 1]):
+                    kj = kind[nbr[k]]
+                    if kj == FLUID or kj == TIMBER:
+                        u = True
+                        break
+            out[i] = u

@@ -27,6 +27,8 @@ from ..kinds import DUMMY, FLUID, REMOVED, TIMBER
 from .jit import CHUNKS, chunk_rows, pjit, prange
 from .mps import min_near, weight
 
+_min_near = min_near[2]  # these stabilizers are two-dimensional
+
 _TINY = 1e-24
 
 
@@ -219,7 +221,7 @@ def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, 
             myy = 0.0
             pi = p[i]
             if use_min and not own[i]:
-                pi = min_near(pos, kind, p, start, nbr, rm2, i)
+                pi = _min_near(pos, kind, p, start, nbr, rm2, i)
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 kj = kind[j]

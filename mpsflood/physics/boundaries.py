@@ -135,7 +135,7 @@ class BedResistance:
     tau_w = rho g n^2 |u| u / h^(1/3) acts on the water next to it, the fluid particles within l0 of the wall's
     face (mass rho l0 per m^2 of wall): a_x = -g n^2 |u| u / (h^(1/3) l0), semi-implicit as the bed's. The eddy
     viscosity ``nu_t`` (m^2/s) that carries the slower water across the width is applied by the 3-D model's
-    explicit stage (:func:`mpsflood.kernels.mps3d.eddy_viscosity_fluid3d`).
+    explicit stage (:func:`mpsflood.kernels.mps.eddy_viscosity_fluid`).
     """
 
     def __init__(self, spec, state, g, l0: float):

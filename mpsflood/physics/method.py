@@ -35,12 +35,11 @@ class Method:
         k = cfg.kernel
         ph = cfg.physics
         if dim == 2:
-            n0n, n0l, lam, n0g, cnt = km.lattice_constants(k.re_n, k.re_lap, k.re_grad)
+            n0n, n0l, lam, n0g, cnt = km.lattice_constants(k.re_n, k.re_lap, k.re_grad, 2)
             g = tuple(ph.gravity) if ph.gravity is not None else gravity_vector(ph.g, ph.slope)
         else:
-            from ..kernels import mps3d as k3
 
-            n0n, n0l, lam, n0g, cnt = k3.lattice_constants3d(k.re_n, k.re_lap, k.re_grad)
+            n0n, n0l, lam, n0g, cnt = km.lattice_constants(k.re_n, k.re_lap, k.re_grad, 3)
             g = (*gravity_vector(ph.g, ph.slope), 0.0)
         return cls(dim, l0, k.re_n * l0, k.re_grad * l0, k.re_lap * l0, n0n, n0l, lam * l0 * l0, n0g, cnt,
                    ph.rho, ph.nu, g)

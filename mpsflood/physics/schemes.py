@@ -99,9 +99,7 @@ def source(method, state, pressure):
 
 def sources_3d(method, state, pressure):
     """The 3-D source of ``pressure.source`` (standard or mixed; the config refuses the others in 3-D)."""
-    from ..kernels import mps3d as k3
-
-    return SOURCES[pressure.source](method, state, pressure, divergence=k3.divergence3d)
+    return SOURCES[pressure.source](method, state, pressure, divergence=km.divergence)
 
 
 class StandardGradient:

@@ -39,6 +39,8 @@ class Model(ModelBase):
         pr = cfg.pressure
         self.count = np.zeros(n, np.int64)
         self.idx = np.full(n, -1, np.int64)
+        self._nd_rows = np.ones(n, np.bool_)  # the number density of every particle
+        self._g = np.asarray(self.g, float)
         self._vstar = st.vector()
         self._dv = st.vector()
         self._dx = st.vector()
@@ -66,7 +68,7 @@ class Model(ModelBase):
         self.source = schemes.source(me, st, pr)
         self.gradient = schemes.gradient(me, st, pr, self._inv_rho, own_ref)
         if pr.laplacian == "hl":  # pair coefficients (standard, HL) of km.ppe_rows
-            self._fill_a = (0.0, 4.0 / (km.hl_lattice_sum(cfg.kernel.re_lap) * me.rho))
+            self._fill_a = (0.0, 4.0 / (km.hl_lattice_sum(cfg.kernel.re_lap, 2) * me.rho))
         else:
             self._fill_a = (me.lap_a, 0.0)
         self._inflow_margin = 1.0  # m: soluble-wall particles numbered ahead of their activation
@@ -153,14 +155,13 @@ class Model(ModelBase):
 
         source = self.source
         if source.needs_nk:
-            km.number_density(pos, start, nbr, self.re_n, source.n_k, self.count)
+            km.number_density(pos, start, nbr, self.re_n, self._nd_rows, source.n_k, self.count)
         if source.needs_rate_k:
             km.number_density_rate(pos, vel, kind, start, nbr, self.re_n, source.dndt_k)
         # 1. explicit: viscosity (+ SPS eddy viscosity) and gravity (Gotoh et al. (2002) eq. 2 without pressure),
         # bed resistance
-        gx, gy = self.g
         if self.sps is None:
-            km.viscosity_gravity(pos, vel, kind, start, nbr, self.re_lap, self.method.visc_coef, gx, gy, dt,
+            km.viscosity_gravity(pos, vel, kind, start, nbr, self.re_lap, self.method.visc_coef, self._g, dt,
                                  self._vstar)
         else:  # plus the SPS eddy viscosity (turbulence.model = "smagorinsky")
             self.sps.explicit(pos, vel, kind, start, nbr, self.g, dt, self._vstar)
@@ -180,7 +181,7 @@ class Model(ModelBase):
             tm.lap("collision")
 
         # 3. number density n* and free surface
-        km.number_density(pos, start, nbr, self.re_n, self.n_star, self.count)
+        km.number_density(pos, start, nbr, self.re_n, self._nd_rows, self.n_star, self.count)
         fs = cfg.free_surface
         if self._fs_mode == 2:
             km.centroid_offset(pos, kind, start, nbr, self.re_n, self.centroid)

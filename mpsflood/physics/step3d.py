@@ -5,10 +5,10 @@ explicit viscosity + gravity -> collision -> number density n* and free surface 
 -> particles over the top of an open tank removed.
 
 It shares :class:`~mpsflood.physics.base.ModelBase` with the 2-D :class:`~mpsflood.physics.step.Model` (the
-state, the constants, the solver's bookkeeping) and has its own recipe: it runs on a
-:class:`~mpsflood.state.ParticleState` of (N, 3) arrays with the 3-D kernels of :mod:`mpsflood.kernels.mps3d`
-and :mod:`mpsflood.kernels.neighbours3d`, and the 2-D module's kernels where they read no coordinates. The
-options 3-D does not support are refused by the config (:func:`mpsflood.scene.tank3d.check_3d`).
+state, the constants, the solver's bookkeeping) and the kernels of :mod:`mpsflood.kernels.mps` (each written once
+for any dimension), and has its own recipe: it runs on a :class:`~mpsflood.state.ParticleState` of (N, 3) arrays
+with :mod:`mpsflood.kernels.neighbours3d` and the 3-D wall guards of :mod:`mpsflood.kernels.guards`. The options
+3-D does not support are refused by the config (:func:`mpsflood.scene.tank3d.check_3d`).
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ import math
 import numpy as np
 
 from .. import kinds as K
+from ..kernels import guards as kg
 from ..kernels import mps as km
-from ..kernels import mps3d as k3
 from ..kernels.neighbours3d import VerletList3D, grown
 from . import schemes
 from .amg import csr_unsorted
@@ -30,8 +30,8 @@ from .turbulence import Smagorinsky
 
 
 class PPEAssembler3D(PPEAssembler):
-    """:class:`~mpsflood.physics.pressure.PPEAssembler` with the 3-D rows (:func:`~mpsflood.kernels.mps3d.
-    ppe_rows3d`); the compaction is the 2-D one, into storage kept between steps as the padded buffers are
+    """:class:`~mpsflood.physics.pressure.PPEAssembler` (the rows of :func:`~mpsflood.kernels.mps.ppe_rows`
+    with the standard Laplacian, and their compaction) into storage kept between steps as the padded buffers are
     (a 3-D matrix is a hundred megabytes and more: faulting in a fresh one each step costs more than its
     compaction)."""
 
@@ -46,8 +46,8 @@ class PPEAssembler3D(PPEAssembler):
             self._dat = np.empty(self._idx.shape[0])
         nrow = rows.shape[0]
         counts = np.empty(nrow, np.int32)
-        k3.ppe_rows3d(pos, kind, row_of, unk, start, nbr, re_lap, a, diag_add, diag_ident, self._idx, self._dat,
-                      counts)
+        km.ppe_rows(pos, kind, row_of, unk, start, nbr, re_lap, a, 0.0, diag_add, diag_ident, self._idx, self._dat,
+                    counts)
         indptr = np.zeros(nrow + 1, np.int32)
         np.cumsum(counts, out=indptr[1:])
         nnz = int(indptr[-1])
@@ -100,6 +100,7 @@ class Model3D(ModelBase):
         self._unk = np.zeros(n, np.bool_)
         self._near = np.zeros(n, np.bool_)
         self._nd_rows = np.ones(n, np.bool_)
+        self._g = np.asarray(self.g, float)
         self._ppe = PPEAssembler3D()
         self._active = None
         self._open_top = bool(info.get("open_top", False))
@@ -126,7 +127,7 @@ class Model3D(ModelBase):
 
             self.timbers = Timbers3D(scene.bodies, st, me.rho, self.tank_faces, self._cyls)
         self._inv_rho = 1.0 / st.density
-        self.gradient = schemes.StandardGradient(me, st, pr, self._inv_rho, k3.pressure_gradient_standard3d)
+        self.gradient = schemes.StandardGradient(me, st, pr, self._inv_rho, km.pressure_gradient_standard)
         # wetted solid-solid gaps (collision.wetted_contacts, as 2-D): only when there are timbers
         self._timber_idx = np.flatnonzero(st.kind == K.TIMBER)
         wet = cfg.collision.wetted_contacts and self._timber_idx.size > 0
@@ -141,7 +142,7 @@ class Model3D(ModelBase):
         return a
 
     def max_speed(self) -> float:
-        return float(k3.max_speed3d(self.vel, self.kind))
+        return float(km.max_speed(self.vel, self.kind))
 
     def stable_dt(self) -> float:
         """The base limits, and with the side walls' eddy viscosity its diffusion limit 0.2 l0^2 / nu_t (as the
@@ -161,7 +162,7 @@ class Model3D(ModelBase):
             nl.build(self.pos, self._active, self._active & (self.kind != K.DUMMY))
             # the particles whose number density matters until the next build: the fluid, and the walls with
             # fluid in their list (radius plus skin), the only walls that can become unknowns before then
-            k3.near_fluid(self.kind, nl.start, nl.nbr, self._near)
+            km.near_fluid(self.kind, nl.start, nl.nbr, self._near)
             self._nd_rows = self._near | (self.kind == K.FLUID)
             if self.timbers is not None:
                 self._nd_rows |= self.kind == K.TIMBER
@@ -199,21 +200,19 @@ class Model3D(ModelBase):
         tm.lap("neighbours")
         source = self.source
         if source.needs_nk:
-            k3.number_density3d(pos, start, nbr, self.re_n, self._nd_rows, source.n_k, self.count)
+            km.number_density(pos, start, nbr, self.re_n, self._nd_rows, source.n_k, self.count)
 
         # 1. explicit: viscosity and gravity
-        gx, gy, gz = self.g
         vstar = self._vstar
         if self.sps is None:
-            k3.viscosity_gravity3d(pos, vel, kind, start, nbr, self.re_lap, self.method.visc_coef, gx, gy, gz, dt,
-                                   vstar)
+            km.viscosity_gravity(pos, vel, kind, start, nbr, self.re_lap, self.method.visc_coef, self._g, dt, vstar)
         else:  # plus the SPS eddy viscosity (turbulence.model = "smagorinsky")
             self.sps.explicit(pos, vel, kind, start, nbr, self.g, dt, vstar)
         if self._eddy_coef:  # the side walls' eddy viscosity among the water (scene.friction.side_walls)
-            k3.eddy_viscosity_fluid3d(pos, vel, kind, start, nbr, self.re_lap, self._eddy_coef, dt, vstar)
+            km.eddy_viscosity_fluid(pos, vel, kind, start, nbr, self.re_lap, self._eddy_coef, dt, vstar)
         if self.friction is not None:  # Manning bed resistance (a channel; with side_walls on the walls too)
             self.friction.apply(vstar, dt)
-        k3.advance_mobile3d(pos, vstar, kind, dt)
+        km.advance_mobile(pos, vstar, kind, dt)
         tm.lap("explicit")
         start, nbr = self._neighbours()
         tm.lap("neighbours")
@@ -221,26 +220,26 @@ class Model3D(ModelBase):
         # 2. collision
         co = cfg.collision
         if co.enabled:
-            k3.collision3d(pos, vstar, kind, self.body, self.rho_i, start, nbr, co.distance * self.l0,
+            km.collision(pos, vstar, kind, self.body, self.rho_i, start, nbr, co.distance * self.l0,
                            co.restitution, self._dv, self._dx)
-            k3.apply_collision3d(pos, vstar, self._dv, self._dx, dt, co.separate)
+            km.apply_collision(pos, vstar, self._dv, self._dx, dt, co.separate)
             tm.lap("collision")
 
         # 3. number density n* and free surface (Gotoh et al. (2002) eqs. 7, 9)
-        k3.number_density3d(pos, start, nbr, self.re_n, self._nd_rows, self.n_star, self.count)
+        km.number_density(pos, start, nbr, self.re_n, self._nd_rows, self.n_star, self.count)
         fs = cfg.free_surface
         km.surface_flags(kind, self.n_star, self.count, self.n0, fs.beta, self.count0, fs.count_ratio,
                          self._fs_mode, self._centroid, 0.0, self.surface)
         if self._contact is not None:  # near a solid-solid contact: free surface only if one-sided
-            k3.solid_contacts3d(pos, kind, self.body, self._timber_idx, start, nbr, co.contact_distance * self.l0,
+            km.solid_contacts(pos, kind, self.body, self._timber_idx, start, nbr, co.contact_distance * self.l0,
                                 self.re_n, self._seed, self._contact)
-            k3.contact_surface3d(pos, kind, self._contact, self.n_star, self.n0, fs.beta, start, nbr, self.re_n,
+            km.contact_surface(pos, kind, self._contact, self.n_star, self.n0, fs.beta, start, nbr, self.re_n,
                                  co.contact_offset * self.l0, self.surface)
         tm.lap("number_density")
 
         # 4. pressure Poisson equation (Gotoh et al. (2002) eq. 8)
         unk = self._unk
-        m = k3.ppe_unknown_flags3d(pos, kind, self.surface, start, nbr, self.re_lap, unk)
+        m = km.ppe_unknown_flags(pos, kind, self.surface, start, nbr, self.re_lap, unk)
         if self._fixed_rows:
             row_of, rows = self._numbering(start, nbr)
         else:
@@ -256,7 +255,7 @@ class Model3D(ModelBase):
 
         # 5. pressure gradient correction (Gotoh et al. (2002) eq. 3)
         self.gradient(start, nbr, dt, self._dv)
-        k3.apply_correction3d(pos, vel, vstar, self._dv, dt)
+        km.apply_correction(pos, vel, vstar, self._dv, dt)
         tm.lap("correction")
 
         # 6. rigid timbers (Gotoh et al. (2002) eqs. 10-14 in 3-D)
@@ -267,9 +266,9 @@ class Model3D(ModelBase):
         # 7. walls: fluid that tunnelled into a wall or box is put back; over the top of an open tank, removed;
         # a channel's soluble wall moves on (its outflow removes at the neighbour-list rebuilds)
         if self.channel:
-            self.guard_corrections += k3.guard_boxes3d(pos, vel, kind, self._guard_depth, self._boxes)
+            self.guard_corrections += kg.guard_boxes(pos, vel, kind, self._guard_depth, self._boxes)
             if self._cyls.shape[0]:
-                self.guard_corrections += k3.guard_cylinders3d(pos, vel, kind, self._guard_depth, self._cyls)
+                self.guard_corrections += kg.guard_cylinders(pos, vel, kind, self._guard_depth, self._cyls)
             # spray over a side wall's top, outside the channel: removed and counted as escaped
             gone = _over_walls(pos, kind, -math.inf, math.inf, self._side_top, 0.0, self._width)
             if gone.size:
@@ -285,7 +284,7 @@ class Model3D(ModelBase):
 
     def _tank_walls(self, pos, vel, kind) -> None:
         x0_, x1_, top, z0_, z1_ = self._box
-        self.guard_corrections += k3.guard_tank3d(pos, vel, kind, x1_, top, z1_, not self._open_top,
+        self.guard_corrections += kg.guard_tank(pos, vel, kind, x1_, top, z1_, not self._open_top,
                                                   self._guard_depth, self._boxes)
         if self._open_top:
             gone = _over_walls(pos, kind, x0_, x1_, top, z0_, z1_)
@@ -340,5 +339,5 @@ class Model3D(ModelBase):
 def _over_walls(pos, kind, x0, x1, top, z0, z1) -> np.ndarray:
     """Fluid particles above the walls' top and outside the tank's footprint (they went over a wall)."""
     buf = np.empty(pos.shape[0], np.int64)
-    return buf[: k3.over_walls(pos, kind, x0, x1, top, z0, z1, buf)]
+    return buf[: kg.over_walls(pos, kind, x0, x1, top, z0, z1, buf)]
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels import mps as km
-from ..kernels import mps3d as k3
 
 
 class Smagorinsky:
@@ -39,10 +38,7 @@ class Smagorinsky:
         self._re_lap = method.re_lap
         self.max_nu_t = 0.0
         self.capped = 0
-        if method.dim == 3:
-            self._eddy, self._explicit = k3.sps_eddy_viscosity3d, k3.viscosity_gravity_sps3d
-        else:
-            self._eddy, self._explicit = km.sps_eddy_viscosity, km.viscosity_gravity_sps
+        self._eddy, self._explicit = km.sps_eddy_viscosity[method.dim], km.viscosity_gravity_sps[method.dim]
 
     def cap(self, dt: float) -> float:
         return max(0.2 * self.l0 ** 2 / dt - self.nu, 0.0)
@@ -59,5 +55,5 @@ class Smagorinsky:
     def explicit(self, pos, vel, kind, start, nbr, g, dt, vel_out) -> None:
         """u* = u + dt ((2 d / (lambda n0)) sum_j (nu + nu_t,ij) (u_j - u_i) w + g) (the kernel's docstring)."""
         self.eddy_viscosity(pos, vel, kind, start, nbr, dt)
-        self._explicit(pos, vel, kind, self.nu_t, start, nbr, self._re_lap, self._lap_coef, self.nu, *g, dt,
-                       vel_out)
+        self._explicit(pos, vel, kind, self.nu_t, start, nbr, self._re_lap, self._lap_coef, self.nu,
+                       np.asarray(g, float), dt, vel_out)

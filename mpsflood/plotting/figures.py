@@ -1,4 +1,5 @@
-"""PNG figures from a run's NetCDF file: particle snapshots, depth profiles, timber tracks (matplotlib)."""
+"""PNG figures from a run's NetCDF file: particle snapshots, depth profiles, timber tracks, probe series
+(matplotlib)."""
 
 from __future__ import annotations
 
@@ -46,7 +47,8 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
 
 def figures(path, times=None, window=None):
     """The figures of a run, as (name, matplotlib figure) pairs: ``snapshots`` (particles at ``times``, s, in the
-    x ``window``, m), ``depth_profiles`` and ``timber_tracks``, each where the run has the data."""
+    x ``window``, m; a 3-D run seen through its width), ``depth_profiles``, ``timber_tracks`` (2-D or 3-D) and a
+    3-D run's ``probes``, each where the run has the data."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -127,20 +129,76 @@ def figures(path, times=None, window=None):
             ax.legend(fontsize=7, ncol=2)
             yield "depth_profiles", fig
         if "timber_x" in ds.variables:
-            tx = np.asarray(ds["timber_x"][:], float)[ok]
-            ty = np.asarray(ds["timber_y"][:], float)[ok]
-            ta = np.asarray(ds["timber_angle"][:], float)[ok]
-            fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True, layout="constrained")
-            for b in range(tx.shape[1]):
-                c = TIMBER_COLOURS[b % len(TIMBER_COLOURS)]
-                axes[0].plot(tt, tx[:, b], c=c, label=f"timber {b + 1}")
-                axes[1].plot(tt, ty[:, b], c=c)
-                axes[2].plot(tt, np.degrees(ta[:, b]), c=c)
-            if bridge is not None:
-                axes[0].axhline(bridge, color="k", lw=0.8, ls="--")
-            axes[0].set_ylabel("centroid x (m)")
-            axes[1].set_ylabel("centroid y (m)")
-            axes[2].set_ylabel("angle (deg)")
-            axes[2].set_xlabel("time (s)")
-            axes[0].legend(fontsize=7)
-            yield "timber_tracks", fig
+            yield "timber_tracks", _timber_tracks(ds, tt, ok, bridge)
+        if "probe_time" in ds.variables:
+            fig = _probes(ds)
+            if fig is not None:
+                yield "probes", fig
+
+
+def _timber_tracks(ds, tt, ok, bridge):
+    """The timbers' centroids against time (x, y; z across in 3-D) and their orientation: the angle of a 2-D
+    timber; a 3-D timber's yaw, pitch and roll (its orientation is a quaternion, ``timber_q``)."""
+    import matplotlib.pyplot as plt
+
+    coords = [(f"timber_{a}", f"centroid {a} (m)") for a in "xyz" if f"timber_{a}" in ds.variables]
+    angles = [(name, style) for name, style in (("timber_angle", "-"), ("timber_yaw", "-"), ("timber_pitch", "--"),
+                                                ("timber_roll", ":")) if name in ds.variables]
+    rows = len(coords) + bool(angles)
+    fig, axes = plt.subplots(rows, 1, figsize=(9, 2.3 * rows + 0.4), sharex=True, squeeze=False,
+                             layout="constrained")
+    axes = axes[:, 0]
+    nt = len(ds.dimensions["timber"]) if "timber" in ds.dimensions else ds["timber_x"].shape[1]
+    for ax, (name, label) in zip(axes, coords, strict=False):
+        vals = np.asarray(ds[name][:], float)[ok]
+        for b in range(nt):
+            ax.plot(tt, vals[:, b], c=TIMBER_COLOURS[b % len(TIMBER_COLOURS)], label=f"timber {b + 1}")
+        ax.set_ylabel(label)
+    if bridge is not None:
+        axes[0].axhline(bridge, color="k", lw=0.8, ls="--", label="bridge edge")
+    if angles:
+        ax = axes[-1]
+        for name, style in angles:
+            vals = np.degrees(np.asarray(ds[name][:], float)[ok])
+            for b in range(nt):
+                ax.plot(tt, vals[:, b], c=TIMBER_COLOURS[b % len(TIMBER_COLOURS)], ls=style)
+        if len(angles) > 1:  # 3-D: the line style tells the angle
+            from matplotlib.lines import Line2D
+
+            ax.legend([Line2D([], [], c="k", ls=style) for _, style in angles],
+                      [name[len("timber_"):] for name, _ in angles], fontsize=7, ncol=len(angles))
+            ax.set_ylabel("orientation (deg)")
+        else:
+            ax.set_ylabel("angle (deg)")
+    axes[-1].set_xlabel("time (s)")
+    axes[0].legend(fontsize=7)
+    return fig
+
+
+def _probes(ds):
+    """A 3-D run's probe series against time: the pressure points (kPa) and the height gauges (m), one panel each
+    kind; None where the run has no sample."""
+    import matplotlib.pyplot as plt
+
+    from ..output.netcdf3d import read_probes
+
+    series = read_probes(ds)
+    t = series.pop("time", np.zeros(0))
+    keep = np.isfinite(t)
+    if not series or not keep.any():
+        return None
+    kinds = {"pressure": ("pressure (kPa)", 1e-3), "gauge": ("water height (m)", 1.0)}
+    by_kind = {}
+    for name in series:
+        by_kind.setdefault(str(getattr(ds[f"probe_{name}"], "probe_type", "gauge")), []).append(name)
+    shown = [k for k in kinds if k in by_kind]
+    fig, axes = plt.subplots(len(shown), 1, figsize=(9, 2.6 * len(shown) + 0.4), sharex=True, squeeze=False,
+                             layout="constrained")
+    for ax, kind in zip(axes[:, 0], shown, strict=True):
+        label, scale = kinds[kind]
+        for name in by_kind[kind]:
+            ax.plot(t[keep], series[name][keep] * scale, lw=0.9, label=name)
+        ax.set_ylabel(label)
+        ax.legend(fontsize=7)
+    axes[-1, 0].set_xlabel("time (s)")
+    return fig

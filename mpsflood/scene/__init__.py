@@ -91,7 +91,7 @@ def built_notes(cfg, sc) -> list:
     br = sc.info.get("bridge_rect")
     if br is not None:
         items.append(("scene.bridge", br))
-    for i, s in enumerate(sc.polygons):
+    for i, s in enumerate(sc.polygons, 1):
         r = geo.as_rectangle(s.vertices)
         if r is not None:
             items.append((f"scene.solids[{i}] ({s.name})", r))

@@ -14,8 +14,8 @@ The tank past the weir is skipped (as ``scene.outflow.removal = "past_weir"`` do
 removed ``scene.outflow.removal_distance`` past the weir's downstream face, or sooner once they have fallen past
 it below the bed's underside. Every solid is an axis-aligned box (bed, side walls, weir, deck, rectangular piers)
 or a vertical cylinder (a round pier: its lattice points within the radius of its axis, a staircase of wall
-particles); the water's and the timbers' wall guards use them (:func:`mpsflood.kernels.mps3d.guard_boxes3d`,
-:func:`mpsflood.kernels.mps3d.guard_cylinders3d`, :func:`mpsflood.physics.bodies3d.rigid_guard`,
+particles); the water's and the timbers' wall guards use them (:func:`mpsflood.kernels.guards.guard_boxes`,
+:func:`mpsflood.kernels.guards.guard_cylinders`, :func:`mpsflood.physics.bodies3d.rigid_guard`,
 :func:`mpsflood.physics.bodies3d.cylinder_guard`).
 """
 
@@ -307,7 +307,7 @@ def check_channel3d(c) -> None:
         raise ConfigError("scene.bridge.piers", "given with scene.bridge.enabled = false; allowed: piers only "
                           "under a deck")
     spans = []
-    for i, pr in enumerate(b.piers):
+    for i, pr in enumerate(b.piers, 1):
         p = f"scene.bridge.piers[{i}]"
         if pr.z is None:
             raise ConfigError(f"{p}.z", f"missing; allowed: the pier's centre across, in m, within 0 to "
@@ -335,7 +335,7 @@ def check_channel3d(c) -> None:
                               f"scene.bridge.length = {b.length:g} m (the pier stands under the deck)")
         for k, (a0, a1) in enumerate(spans):
             if z0 < a1 and z1 > a0:
-                raise ConfigError(f"{p}.z", f"got {pr.z:g}; allowed: a pier clear of scene.bridge.piers[{k}]")
+                raise ConfigError(f"{p}.z", f"got {pr.z:g}; allowed: a pier clear of scene.bridge.piers[{k + 1}]")
         spans.append((z0, z1))
     lay = layout3d(c)
     # the deck and each pier's box (a round pier's: its bounding square)

@@ -51,7 +51,7 @@ def check_solids(c) -> None:
     x0, x1, y0, y1, where = _domain(c)
     names = {}
     polys = []
-    for i, sd in enumerate(s.solids):
+    for i, sd in enumerate(s.solids, 1):
         key = f"scene.solids[{i}]"
         if sd.name is None:
             raise ConfigError(f"{key}.name", "missing; allowed: a name of letters, digits and _ (every solid "
@@ -84,12 +84,12 @@ def check_solids(c) -> None:
                               f"allowed: every point inside {where} (x {x0:g} to {x1:g}, y {y0:g} to {y1:g} m)")
         for k, tb in enumerate(s.timbers):
             if geo.polygon_distance(v, _timber_outline(tb)) < 0.5 * l0 - 1e-9:
-                raise ConfigError(f"{key}.polygon", f"overlaps scene.timbers[{k}] (x = {tb.x:g}, y = {tb.y:g}); "
+                raise ConfigError(f"{key}.polygon", f"overlaps scene.timbers[{k + 1}] (x = {tb.x:g}, y = {tb.y:g}); "
                                   "allowed: a solid clear of every timber by l0 / 2")
         for k, w in enumerate(polys):
             d = geo.polygon_distance(v, w)
             if 0.0 < d < l0 - 1e-9:  # touching or overlapping solids make one wall (geometry.in_union)
-                raise ConfigError(f"{key}.polygon", f"leaves a gap of {d:.3g} m to scene.solids[{k}]; allowed: a "
+                raise ConfigError(f"{key}.polygon", f"leaves a gap of {d:.3g} m to scene.solids[{k + 1}]; allowed: a "
                                   f"gap of at least l0 = {l0:g} m (one particle row) or one polygon")
         for r in base_rects(c):
             d = geo.polygon_distance(v, geo.rectangle(*r))
@@ -99,7 +99,7 @@ def check_solids(c) -> None:
                                   f"of at least l0 = {l0:g} m (one particle row)")
         polys.append(v)
     base = [geo.rectangle(*r) for r in base_rects(c)]
-    for i, v in enumerate(polys):
+    for i, v in enumerate(polys, 1):
         key = f"scene.solids[{i}]"
         lo, hi = v.min(axis=0) - (nl + 3) * l0, v.max(axis=0) + (nl + 3) * l0
         perimeter = float(np.sum(np.hypot(*(np.roll(v, -1, axis=0) - v).T)))

@@ -114,7 +114,7 @@ def check_timbers_in(c, surface, lim, boxes, where, z_default) -> None:
     s = c.scene
     l0 = c.particles.l0
     placed = []
-    for i, tb in enumerate(s.timbers):
+    for i, tb in enumerate(s.timbers, 1):
         p = f"scene.timbers[{i}]"
         round_ = check_timber_shape(p, tb, "length, thickness and width")
         if round_ and tb.width is not None:
@@ -145,10 +145,10 @@ def check_timbers_in(c, surface, lim, boxes, where, z_default) -> None:
                                   f"{lo + h[a]:g} <= {ax} <= {hi - h[a]:g} m")
         for k, b in enumerate(boxes):
             if all(c0[a] + h[a] > b[a][0] and c0[a] - h[a] < b[a][1] for a in range(3)):
-                what = f"scene.boxes[{k}]" if where == "tank" else "the deck and the piers"
+                what = f"scene.boxes[{k + 1}]" if where == "tank" else "the deck and the piers"
                 raise ConfigError(f"{p}.x", f"got {tb.x:g}; allowed: a timber clear of {what}")
         for k, (o, oh) in enumerate(placed):
             if np.all(np.abs(c0 - o) < h + oh - 1e-9):
                 raise ConfigError(f"{p}.x", f"got {tb.x:g} (y = {tb.y:g}, z = {tb.z:g}); allowed: a timber clear "
-                                  f"of scene.timbers[{k}]; their bounding boxes overlap")
+                                  f"of scene.timbers[{k + 1}]; their bounding boxes overlap")
         placed.append((c0, h))

@@ -233,7 +233,7 @@ def _check_places(c, ds) -> None:
     else:
         x_lo, x_hi, y_hi, where = 0.0, s.channel.length, math.inf, "the channel, downstream of the inflow line"
     solids = [("the scene's walls, bed, deck or weir", geo.rectangle(*r)) for r in base_rects(c)]
-    solids += [(f"scene.solids[{i}]", geo.closed(sd.polygon)) for i, sd in enumerate(s.solids)]
+    solids += [(f"scene.solids[{i}]", geo.closed(sd.polygon)) for i, sd in enumerate(s.solids, 1)]
     for k, d in enumerate(ds):
         hx, hy = half_extents(d.shape, d.length, d.thickness, d.diameter, d.angle, l0)
         what = f"supplied timber {k + 1} ({_describe(d)})"

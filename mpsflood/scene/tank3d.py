@@ -190,7 +190,7 @@ def check_3d(c) -> None:
             raise ConfigError(key, f"got {val:g}; allowed: at least 2 l0 = {2 * l0:g} m")
     _check_count(c, count_estimate(c))
     lim = ((0.0, t.width), (0.0, t.height), (0.0, t3.span))
-    for i, b in enumerate(s.boxes):
+    for i, b in enumerate(s.boxes, 1):
         for ax, (lo, hi) in zip("xyz", lim, strict=True):
             v = b[ax]
             if v is None:
@@ -220,7 +220,7 @@ def _check_probes(c) -> None:
     else:
         lim, where = ((0.0, s.tank.width), (0.0, s.tank.height), (0.0, s.tank3d.span)), "tank"
     names = set()
-    for i, pb in enumerate(c.output.probes):
+    for i, pb in enumerate(c.output.probes, 1):
         p = f"output.probes[{i}]"
         if pb.name is None or not pb.name.replace("_", "a").isalnum() or not pb.name.isascii():
             raise ConfigError(f"{p}.name", f"got {pb.name!r}; allowed: letters, digits and _")
