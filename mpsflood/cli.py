@@ -187,11 +187,14 @@ def check(config_path, overrides):
         click.echo(f"  {line}")
     from .physics.step import Model, water_depth
 
-    if cfg.scene.dimension == 3:
-        from .physics.step3d import Model3D as Model
     m = Model(cfg, scene)
     click.echo(f"  n0 = {m.n0:.4f}, lambda = {m.lam / m.l0 ** 2:.4f} l0^2, first dt = {m.stable_dt():.4g} s, "
                f"end = {cfg.time.end:g} s")
+    from .config.checks import stream_line
+
+    stream = stream_line(cfg)
+    if stream:
+        click.echo(f"  {stream}")
     if m.sound_speed > 0:
         depth = water_depth(scene.info)
         strain = cfg.physics.g * depth / m.sound_speed ** 2  # at the bottom, against the surface
@@ -237,6 +240,30 @@ def plot(path, outdir, times, window):
         _fail(str(e))
     for f in files:
         click.echo(f)
+
+
+@main.command()
+@click.argument("path", metavar="RUN.nc", type=click.Path(exists=True, dir_okay=False))
+@click.option("-o", "--outdir", type=click.Path(file_okay=False), default="report", show_default=True,
+              help="output folder: index.html and its figures")
+def report(path, outdir):
+    """One HTML page to send (DIR/index.html, its figures beside it; opens in a browser from the folder): the
+    outcomes, the backwater and each solid's force against time, the fates, side and plan views, the figures of
+    `mpsflood plot`, the run's summary and its config. An ensemble's summary (ensemble.nc): its members,
+    probabilities and figures."""
+    _need("matplotlib", "report", "matplotlib")
+    from .ensemble.report import is_ensemble_file
+    from .plotting.report import ensemble_report, run_report
+
+    if is_ensemble_file(path):
+        page = ensemble_report(path, outdir)
+    else:
+        _open_run(path).close()  # not an mpsflood run, or an empty one: exit 2 with one line
+        try:
+            page = run_report(path, outdir)
+        except ValueError as e:
+            _fail(str(e))
+    click.echo(f"{page} (open it in a browser; the figures are beside it)")
 
 
 def _need(module, what, package):

@@ -21,6 +21,10 @@ Definitions (every threshold is an ``[events]`` key of the config, with its unit
   the box around them all (:func:`bridge_deck`); its force is the sum over the parts;
 - **peak_bridge_force**: the largest magnitude of the bridge force per metre of width after a trailing moving
   average over ``average_window`` (N/m);
+- **peak_part_force_pressure**, **_contact**, **_total** (a 3-D channel): per bridge part (deck, pier_0, ...), the
+  largest magnitude of the water's pressure force on it, of the timbers' contact force on it and of their sum
+  (the series ``bridge_part_force``, ``bridge_part_contact``, ``bridge_part_total``), each after a trailing moving
+  average of its three components over ``average_window`` (N), with its time;
 - **timber fate**, its state at the end of the record: ``over_deck`` if its centroid was ever above the deck's
   top within the deck's length; else ``held_at_bridge`` if it is held at the last record, or was held earlier and
   is still at the bridge; else ``passed_under`` if its centroid is past the deck's upstream face; else
@@ -132,6 +136,10 @@ class Outcomes:
     jam_cleared: bool = False  # a jam that formed and no timber held at the last record
     jam_clear_time: float = math.nan  # s, the first record after the last one with a timber held
     width_mean: bool = False  # 3-D: the depths and discharges are means over the channel's width
+    # a 3-D channel, per bridge part (n_part,): {"pressure" | "contact" | "total": (peak N, time s)}, the kinds
+    # whose series the records have
+    peak_part_force: dict = field(default_factory=dict)
+    part_names: tuple = ()  # the bridge parts' names, in the order of peak_part_force's arrays
 
     def summary(self) -> str:
         """One line for the terminal."""
@@ -145,6 +153,11 @@ class Outcomes:
         fates = ", ".join(f"{k + 1} {FATES[f]}" for k, f in enumerate(self.fate))
         force = (f", peak bridge force {self.peak_bridge_force / 1e3:.3g} kN/m"
                  if np.isfinite(self.peak_bridge_force) else "")
+        total = self.peak_part_force.get("total", (np.zeros(0),))[0]
+        if np.isfinite(total).any():
+            k = int(np.nanargmax(total))
+            name = f" ({self.part_names[k]})" if len(self.part_names) == len(total) else ""
+            force += f", peak force on a bridge part {total[k] / 1e3:.3g} kN{name} (pressure + contact)"
         return (f"jam {jam}, blocked {ev(self.blocked, self.blocked_time)}, overtopped "
                 f"{ev(self.overtopped, self.overtopped_time)}; peak backwater {self.peak_backwater:.3f} m"
                 + (" (width mean)" if self.width_mean else "") + force + (f"; timbers: {fates}" if fates else ""))
@@ -355,6 +368,20 @@ def peak_force(t, fx, fy, window):
     return _peak(t, np.hypot(f[:, 0], f[:, 1]))
 
 
+PART_FORCES = {"pressure": "bridge_part_force", "contact": "bridge_part_contact", "total": "bridge_part_total"}
+
+
+def peak_part_forces(t, fx, fy, fz, window):
+    """(peak (n_part,), time (n_part,)): per part, the largest |F| of the force (N) after a trailing moving
+    average of its three components ``fx, fy, fz`` (n_time, n_part)."""
+    f = np.stack([np.asarray(a, float) for a in (fx, fy, fz)], axis=-1)
+    nt, npart = f.shape[:2]
+    m = moving_average(t, f.reshape(nt, -1), window).reshape(nt, npart, 3)
+    mag = np.sqrt(np.sum(m * m, axis=-1))
+    out = [_peak(t, mag[:, k]) for k in range(npart)]
+    return np.array([p for p, _ in out], float), np.array([tk for _, tk in out], float)
+
+
 def _peak(t, v):
     ok = np.isfinite(v)
     if not ok.any():
@@ -381,7 +408,8 @@ def detect(rec: dict, s: Settings) -> Outcomes:
     ``rec`` maps names of the output file to arrays over its records: ``time``; ``timber_x``, ``timber_y``,
     ``timber_u`` (n_time, n_timber) with ``timber_angle`` (2-D) or ``timber_z`` and ``timber_q`` (n_time,
     n_timber, 4) (3-D); ``discharge_in``, ``discharge_under``, ``discharge_over``, ``bridge_force_x``,
-    ``bridge_force_y`` (n_time,); ``depth`` (n_time, n_station) with ``x_station``. Missing series give no event
+    ``bridge_force_y`` (n_time,); ``depth`` (n_time, n_station) with ``x_station``; a 3-D channel's
+    ``bridge_part_force_x`` ... ``bridge_part_total_z`` (n_time, n_part). Missing series give no event
     (timbers, discharges) or NaN (peaks); a missing ``discharge_in`` is taken as the nominal
     ``Settings.inflow_discharge``."""
     th = s.thresholds
@@ -412,11 +440,15 @@ def detect(rec: dict, s: Settings) -> Outcomes:
           if "depth" in rec and "x_station" in rec and n else (math.nan, math.nan))
     pf = (peak_force(t, rec["bridge_force_x"], rec["bridge_force_y"], th.average_window)
           if "bridge_force_x" in rec and n else (math.nan, math.nan))
+    parts_peak = {kind: peak_part_forces(t, *(rec[f"{name}_{ax}"] for ax in "xyz"), th.average_window)
+                  for kind, name in PART_FORCES.items() if f"{name}_x" in rec and np.ndim(rec[f"{name}_x"]) == 2
+                  and n}
     return Outcomes(fate=fate, deck_time=deck_time, hold_time=hold_time, jam=jam, jam_time=jam_time, blocked=blk,
                     blocked_time=blk_time, overtopped=over, overtopped_time=over_time, peak_backwater=pb[0],
                     peak_backwater_time=pb[1], peak_bridge_force=pf[0], peak_bridge_force_time=pf[1],
                     n_records=n, t_end=float(t[-1]) if n else math.nan, jam_parts=jam_parts, jam_cleared=cleared,
-                    jam_clear_time=clear_time, width_mean=s.timber_width is not None)
+                    jam_clear_time=clear_time, width_mean=s.timber_width is not None,
+                    peak_part_force=parts_peak, part_names=tuple(p.name for p in parts))
 
 
 def _size(tb) -> tuple[float, float]:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from .config import SCHEMA, Field
 
-KINDS = {"vec2": "[x, y]", "floatlist": "list of numbers", "strlist": "list of integers",
+KINDS = {"vec2": "[x, y] or [x, y, z]", "floatlist": "list of numbers", "strlist": "list of integers",
          "valuelist": "list of values", "polygon": "list of [x, y] points", "range": "[lo, hi]",
          "shapelist": "list of strings"}
 TABLE_DOC = {  # what each table is; a key's own doc says the rest
@@ -27,6 +27,38 @@ TABLE_DOC = {  # what each table is; a key's own doc says the rest
     "scene.trap": "timbers fixed from a time on (the paper's jam case)", "scene.solids": "user solids as polygons",
     "scene.timber_supply": "timbers released during the run",
 }
+
+
+# In which dimensions a key applies (scene.dimension): "2-D, 3-D" unless listed here, by dotted prefix (the
+# longest that matches); "(...)" says what one dimension refuses of the key's values, and why. The config's own
+# checks (mpsflood.scene.tank3d.check_3d) refuse the rest, naming the key.
+DIMENSIONS = {
+    "scene.tank3d": "3-D",
+    "scene.boxes": "3-D",
+    "scene.channel.width": "3-D",
+    "scene.bridge.piers": "3-D",
+    "scene.friction.side_walls": "3-D (a 2-D channel has no side walls)",
+    "scene.friction.eddy_coefficient": "3-D (the side walls' lateral eddy viscosity)",
+    "scene.inflow.lateral_profile": "3-D (a 2-D channel has no width)",
+    "scene.solids": "2-D (3-D solids are [[scene.boxes]] and piers so far)",
+    "scene.trap": "2-D (a 3-D timber moves freely)",
+    "scene.timber_supply": "2-D (no 3-D drift supply yet)",
+    "shifting": "2-D (its kernels are two-dimensional so far)",
+    "stabilization": "2-D (its kernels are two-dimensional so far)",
+    "free_surface.pressure": "2-D, 3-D ('extrapolated' 2-D only: its kernels are two-dimensional so far)",
+    "pressure.gradient": "2-D, 3-D ('corrected' 2-D only: its kernel is two-dimensional so far)",
+    "physics.gravity": "2-D, 3-D (two components in 2-D, three in 3-D)",
+    "output.probes": "3-D (2-D runs record depths and discharges; no 2-D probes yet)",
+}
+
+
+def dimensions(dotted: str) -> str:
+    """In which dimensions the key ``dotted`` (``table.key``) applies (:data:`DIMENSIONS`)."""
+    best = ""
+    for p in DIMENSIONS:
+        if (dotted == p or dotted.startswith(p + ".")) and len(p) > len(best):
+            best = p
+    return DIMENSIONS[best] if best else "2-D, 3-D"
 
 
 @dataclass(frozen=True)
@@ -118,7 +150,8 @@ def text(keys: list[Key]) -> str:
     lines = []
     for k in keys:
         unit = f", {k.field.units}" if k.field.units and k.field.units != "1" else ""
-        lines.append(f"{k.path} = {default(k.field)}  ({kind(k.field)}{unit}; allowed {allowed(k.field)})")
+        lines.append(f"{k.path} = {default(k.field)}  ({kind(k.field)}{unit}; allowed {allowed(k.field)}; "
+                     f"{dimensions(k.dotted)})")
         if k.field.doc:
             lines.append(f"    {k.field.doc}")
     return "\n".join(lines)
@@ -146,10 +179,12 @@ def markdown() -> str:
         out += [f"## `{head}`" if t else "## Top level", ""]
         if t in TABLE_DOC:
             out += [TABLE_DOC[t][0].upper() + TABLE_DOC[t][1:] + ".", ""]
-        out += ["| key | type | unit | default | allowed | meaning |", "|---|---|---|---|---|---|"]
+        out += ["| key | type | unit | default | allowed | dimensions | meaning |",
+                "|---|---|---|---|---|---|---|"]
         for k in ks:
             f = k.field
             out.append(f"| `{k.path}` | {kind(f)} | {_cell(f.units) if f.units not in ('', '1') else ''} | "
-                       f"`{_cell(default(f))}` | {_cell(allowed(f))} | {_cell(f.doc)} |")
+                       f"`{_cell(default(f))}` | {_cell(allowed(f))} | {_cell(dimensions(k.dotted))} | "
+                       f"{_cell(f.doc)} |")
         out.append("")
     return "\n".join(out)

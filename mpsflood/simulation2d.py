@@ -275,7 +275,7 @@ class Simulation2D:
             writer.checkpoint(m, 0)
             summ.records += 1
         m.reset_caches()
-        bar = _Progress(t_end, m.t, m.steps) if self.progress else None  # a resume's start: rate, ETA of its own
+        bar = ProgressBar(t_end, m.t, m.steps) if self.progress else None  # a resume's start: rate, ETA of its own
         try:
             while m.t < t_end - 1e-9 * interval:
                 dt = m.stable_dt()
@@ -328,7 +328,7 @@ class Simulation2D:
         return summ
 
 
-class _Progress:
+class ProgressBar:
     """A one-line progress bar on a terminal: simulated time, steps/s, ETA.
 
     The bar shows the whole run (t / t_end); the rate and the ETA count only what this process did since ``t0``

@@ -106,14 +106,27 @@ def channel_series(m, scene, station_dx) -> dict:
     return rec
 
 
+def part_contact(m, n_parts: int) -> np.ndarray:
+    """(n_parts, 3) the timbers' contact force on each bridge part (N): the momentum they gave it by collisions and
+    the rigid guards since the last record over the time since it (:class:`mpsflood.physics.bodies3d.PartContact`;
+    the sums restart here). Zeros at the first record (a relaxation's contacts dropped) and without timbers; NaN
+    where the contact is not counted (collision.enabled = false)."""
+    if m.timbers is None:
+        return np.zeros((n_parts, 3))
+    c = m.timbers.drain_contact()
+    if c is None:
+        return np.full((n_parts, 3), 0.0 if m.steps == 0 else np.nan)
+    return np.zeros((n_parts, 3)) if m.steps == 0 else c["parts"]
+
+
 class Simulation3D(Simulation2D):
     def __init__(self, cfg, progress: bool = False, log=None):
-        from .physics.step3d import Model3D
+        from .physics.step import Model
         from .scene import build
 
         self.cfg = cfg
         self.scene = build(cfg)
-        self.model = Model3D(cfg, self.scene)
+        self.model = Model(cfg, self.scene)
         self._relax_pending = cfg.initial.relax_time > 0.0
         self.progress = progress
         self.log = log or (lambda s: print(s, file=sys.stderr))
@@ -136,6 +149,9 @@ class Simulation3D(Simulation2D):
 
             f = part_forces(m.p, parts, m.l0)
             rec["bridge_part_force_x"], rec["bridge_part_force_y"], rec["bridge_part_force_z"] = f.T
+            c = part_contact(m, len(parts))
+            rec["bridge_part_contact_x"], rec["bridge_part_contact_y"], rec["bridge_part_contact_z"] = c.T
+            rec["bridge_part_total_x"], rec["bridge_part_total_y"], rec["bridge_part_total_z"] = (f + c).T
         if m.timbers is not None:
             rec.update(m.timbers.state())
         if self.probes is not None:

@@ -8,7 +8,7 @@ timbers can join without a new container. ``density`` is each particle's density
 timber's sg times it: the pressure correction's 1 / sigma), ``surface`` the free-surface flags of the step. PySPH's
 ``ParticleArray`` is the model.
 
-The models (:class:`mpsflood.physics.step.Model`, :class:`mpsflood.physics.step3d.Model3D`) hold one, and their
+The model (:class:`mpsflood.physics.step.Model`, in either dimension) holds one, and its
 parts (timbers, inflow, outflow, guards, shifting) receive it, not the model: they change these arrays and nothing
 else. :class:`StateView` lets a model read ``model.pos`` for ``model.state.pos``.
 """

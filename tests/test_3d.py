@@ -11,8 +11,8 @@ from mpsflood import config
 from mpsflood import kinds as K
 from mpsflood.config import ConfigError
 from mpsflood.kernels import mps as km
+from mpsflood.kernels import neighbours as kn
 from mpsflood.kernels import probes as kp
-from mpsflood.kernels.neighbours3d import build3d
 from mpsflood.state import ParticleState
 
 from .helpers import CONFIGS
@@ -55,7 +55,7 @@ def test_neighbour_search_3d_matches_brute_force():
     pos = _cube(9, 0.1, jitter=0.3)
     active = np.ones(len(pos), bool)
     active[::17] = False
-    start, nbr = build3d(pos, active, 0.26)
+    start, nbr = kn.build(pos, active, 0.26)
     d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
     for i in range(len(pos)):
         want = set(np.flatnonzero(active & (d[i] < 0.26) & (np.arange(len(pos)) != i))) if active[i] else set()
@@ -71,19 +71,17 @@ def _brute_lists(pos, active, r):
 
 
 def test_neighbour_search_3d_cut_runs_keep_every_pair_on_cell_boundaries():
-    """The search reads only the runs of cells the sphere reaches, cut along x (neighbours3d.fill_strided3d). On a
+    """The search reads only the runs of cells the sphere reaches, cut along x (neighbours.fill_strided). On a
     lattice whose points lie on the cells' faces (cell = radius / 2 = the spacing), with pairs at exactly the
     radius (along the axes, where the sum of squares is exact), and with one ``work`` dict reused by a larger, a
     smaller and a larger set, the lists are the brute force's, in the cell-sorted order of the full stencil
     (rows ascending in z, then y, then x)."""
-    from mpsflood.kernels.neighbours3d import build_sized3d
-
     work = {}
     for n, s, r, jitter in ((8, 0.05, 0.1, 0.0), (5, 0.05, 0.1, 0.0), (9, 0.1, 0.26, 0.3), (8, 0.05, 0.16, 0.0)):
         pos = _cube(n, s, jitter=jitter)
         active = np.ones(len(pos), bool)
         active[::13] = False
-        start, nbr, most = build_sized3d(pos, active, r, None, 8, work)
+        start, nbr, most = kn.build_sized(pos, active, r, None, 8, work)
         want = _brute_lists(pos, active, r)
         assert most == max(len(w) for w in want)
         for i in range(len(pos)):
@@ -93,6 +91,32 @@ def test_neighbour_search_3d_cut_runs_keep_every_pair_on_cell_boundaries():
                 a = np.array(row)
                 ix, iy, iz = a // (n * n), (a // n) % n, a % n
                 assert row == a[np.lexsort((ix, iy, iz))].tolist()
+
+
+def test_neighbour_search_2d_cut_runs_keep_every_pair_on_cell_boundaries():
+    """The same search in 2-D (one layer of cells across): the runs cut along x to the circle drop no pair, on a
+    square lattice on the cells' faces with pairs at exactly the radius, and the lists are in the cell-sorted
+    order of the full stencil (rows ascending in y, then x)."""
+    work = {}
+    for n, s, r, jitter in ((12, 0.05, 0.1, 0.0), (7, 0.05, 0.1, 0.0), (15, 0.1, 0.26, 0.3), (12, 0.05, 0.16, 0.0)):
+        g = (np.arange(n) + 0.5) * s
+        X, Y = np.meshgrid(g, g, indexing="ij")
+        pos = np.column_stack([X.ravel(), Y.ravel()])
+        if jitter:
+            pos += np.random.default_rng(1).uniform(-jitter, jitter, pos.shape) * s
+        pos = np.ascontiguousarray(pos)
+        active = np.ones(len(pos), bool)
+        active[::13] = False
+        start, nbr, most = kn.build_sized(pos, active, r, None, 8, work)
+        want = _brute_lists(pos, active, r)
+        assert most == max(len(w) for w in want)
+        for i in range(len(pos)):
+            row = nbr[start[i]:start[i + 1]].tolist()
+            assert set(row) == want[i] and len(row) == len(want[i])
+            if s == r / 2:
+                a = np.array(row)
+                ix, iy = a // n, a % n
+                assert row == a[np.lexsort((ix, iy))].tolist()
 
 
 def _centre(n):
@@ -105,7 +129,7 @@ def test_gradient_of_a_linear_field_is_exact_on_the_3d_lattice():
     n, re = 9, 2.1
     pos = _cube(n)
     kind = np.zeros(len(pos), np.int8)
-    start, nbr = build3d(pos, np.ones(len(pos), bool), re)
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), re)
     a = np.array([3.0, -2.0, 0.5])
     p = pos @ a + 10.0
     n0 = km.lattice_constants(re, re, re, 3)[0]
@@ -117,7 +141,7 @@ def test_gradient_of_a_linear_field_is_exact_on_the_3d_lattice():
 def _lattice9(n, re):
     """The n^3 cube of spacing 1, all fluid, its neighbour lists within re and the lattice's n0 and lambda."""
     pos = _cube(n)
-    start, nbr = build3d(pos, np.ones(len(pos), bool), re)
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), re)
     _, n0, lam, _, _ = km.lattice_constants(re, re, re, 3)
     return pos, np.zeros(len(pos), np.int8), start, nbr, n0, lam
 
@@ -184,7 +208,7 @@ def test_eddy_viscosity_among_the_water_is_a_laplacian_that_conserves_momentum()
 def test_number_density_of_the_lattice_is_n0():
     n, re = 7, 2.1
     pos = _cube(n, 0.02)
-    start, nbr = build3d(pos, np.ones(len(pos), bool), re * 0.02)
+    start, nbr = kn.build(pos, np.ones(len(pos), bool), re * 0.02)
     nd = np.zeros(len(pos))
     cnt = np.zeros(len(pos), np.int64)
     km.number_density(pos, start, nbr, re * 0.02, np.ones(len(pos), bool), nd, cnt)
@@ -223,11 +247,8 @@ re_lap = 2.1
 
 @pytest.mark.parametrize("override, key", [
     ("shifting.scheme=lind", "shifting.scheme"),
-    ("pressure.gradient=cmps", "pressure.gradient"),
-    ("pressure.laplacian=hl", "pressure.laplacian"),
-    ("pressure.source=hs", "pressure.source"),
+    ("pressure.gradient=corrected", "pressure.gradient"),
     ("free_surface.pressure=extrapolated", "free_surface.pressure"),
-    ("free_surface.criterion=centroid", "free_surface.criterion"),
     ("stabilization.ds=true", "stabilization.ds"),
     ("physics.gravity=[0.0, -9.81]", "physics.gravity"),
 ])
@@ -285,7 +306,7 @@ def test_spheric_scene_geometry():
     box = (f[:, 0] > 0.6635) & (f[:, 0] < 0.8245) & (f[:, 2] > 0.2985) & (f[:, 2] < 0.7015) & (f[:, 1] < 0.161)
     assert not box.any()
     # a fluid particle at the floor sees the lattice's n0 (floor walls and dummies fill its sphere)
-    start, nbr = build3d(sc.pos, np.ones(len(sc.pos), bool), 2.1 * 0.04)
+    start, nbr = kn.build(sc.pos, np.ones(len(sc.pos), bool), 2.1 * 0.04)
     nd = np.zeros(len(sc.pos))
     cnt = np.zeros(len(sc.pos), np.int64)
     km.number_density(sc.pos, start, nbr, 2.1 * 0.04, np.ones(len(sc.pos), bool), nd, cnt)

@@ -568,3 +568,35 @@ def test_set_replaces_an_array_of_tables_whole():
         check_message(e.value, "--set scene.timbers=[]", "scene.timbers.N.KEY=VALUE")
     with pytest.raises(ConfigError, match=r"--set 'scene.timbers=\[\{KEY = VALUE"):  # no entries to address
         config.load(path, ["scene.timbers=[]", "scene.timbers.1.x=3.0"])
+
+
+def test_the_stream_you_have_is_made_uniform_by_solving_manning_n_or_the_slope():
+    """scene.friction.solve: sg07's stream (1.0 m deep at 3.6 m/s on 1/30) is uniform under Manning's law, the
+    bed's shear g n^2 U^2 / h^(1/3) balancing g sin(theta) h, for n = h^(2/3) sqrt(sin theta) / U = 0.050701
+    (hand-computed; the paper's 0.051 gives 3.58 m/s); with n = 0.04 the slope that holds it is tan(theta) =
+    s / sqrt(1 - s^2), s = (n U / h^(2/3))^2 = 0.020736. In a 3-D channel 3 m wide with rough side walls the
+    hydraulic radius W h / (W + 2 h) = 0.6 m enters instead. `check` prints the stream with its Froude number."""
+    import math
+
+    from click.testing import CliRunner
+
+    from mpsflood.cli import main
+
+    cfg = config.load(CONFIGS / "sg07.toml", ["scene.friction.solve=manning_n"])
+    theta = math.atan(1 / 30)
+    assert cfg.scene.friction.manning_n == pytest.approx(math.sqrt(math.sin(theta)) / 3.6, rel=1e-12)
+    assert cfg.scene.friction.manning_n == pytest.approx(0.050701, abs=1e-6)
+    cfg = config.load(CONFIGS / "sg07.toml", ["scene.friction.solve=slope", "scene.friction.manning_n=0.04"])
+    s = (0.04 * 3.6) ** 2
+    assert cfg.physics.slope == pytest.approx(s / math.sqrt(1 - s * s), rel=1e-12)
+    cfg = config.load(CONFIGS / "channel_3d.toml", ["scene.friction.solve=manning_n", "scene.channel.width=3.0",
+                                                     "scene.friction.side_walls=true"])
+    assert cfg.scene.friction.manning_n == pytest.approx(0.6 ** (2 / 3) * math.sqrt(math.sin(math.atan(
+        cfg.physics.slope))) / cfg.scene.channel.velocity, rel=1e-12)
+    r = CliRunner().invoke(main, ["check", str(CONFIGS / "sg07.toml"), "--set", "scene.friction.solve=manning_n"])
+    assert r.exit_code == 0 and "Fr = 1.15" in r.output and "manning_n solved" in r.output
+    for over in (["scene.friction.solve=manning_n", "physics.slope=0"],
+                 ["scene.friction.solve=slope", "scene.friction.manning_n=0"]):
+        with pytest.raises(ConfigError) as e:
+            config.load(CONFIGS / "sg07.toml", over)
+        assert e.value.key == "scene.friction.solve"

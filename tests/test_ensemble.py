@@ -313,3 +313,17 @@ def test_info_and_plot_read_the_ensemble(local_ensemble, tmp_path):
     for name in ("fragility.png", "peaks.png"):
         with Image.open(tmp_path / name) as im:
             assert im.size[0] > 500 and im.size[1] > 300
+
+
+def test_report_of_the_ensemble_is_one_page_with_its_figures(local_ensemble, tmp_path):
+    """`mpsflood report ensemble.nc -o DIR`: index.html with the members' counts, the probabilities' figures beside
+    it (every image the page names exists) and the config (issue 38)."""
+    import re
+
+    out, _ = local_ensemble
+    r = mpsflood("report", str(out / "ensemble.nc"), "-o", str(tmp_path / "rep"))
+    assert r.returncode == 0, r.stderr
+    page = (tmp_path / "rep" / "index.html").read_text(encoding="utf-8")
+    imgs = re.findall(r'<img src="([^"]+)"', page)
+    assert set(imgs) == {"fragility.png", "peaks.png"} and all((tmp_path / "rep" / f).is_file() for f in imgs)
+    assert "4 (2 completed, 2 failed)" in page and "[ensemble]" in page

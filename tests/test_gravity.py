@@ -28,3 +28,16 @@ def test_bad_gravity_vector_names_the_key(bad):
     with pytest.raises(config.ConfigError) as e:
         config.load(CONFIGS / "hydrostatic.toml", [f"physics.gravity={bad}"])
     assert e.value.key == "physics.gravity"
+
+
+def test_a_3d_scene_takes_gravity_as_a_three_vector_and_refuses_two_components():
+    """In 3-D physics.gravity is [g_x, g_y, g_z] (z across): the model's g is the vector given; two components are
+    refused naming the key and what 3-D allows, as three are in 2-D."""
+    cfg = config.load(CONFIGS / "hydrostatic_3d.toml", ["physics.gravity=[0.3, -9.0, 0.2]"])
+    assert Model(cfg, build(cfg)).g == (0.3, -9.0, 0.2)
+    with pytest.raises(config.ConfigError) as e:
+        config.load(CONFIGS / "hydrostatic_3d.toml", ["physics.gravity=[0.3, -9.0]"])
+    assert e.value.key == "physics.gravity" and "[g_x, g_y, g_z]" in str(e.value)
+    default = config.load(CONFIGS / "hydrostatic_3d.toml", ["physics.slope=0.1"])
+    gx, gy = gravity_vector(default.physics.g, 0.1)
+    assert Model(default, build(default)).g == (gx, gy, 0.0)

@@ -46,6 +46,30 @@ def test_keys_command_selects_by_prefix_and_refuses_an_unknown_one():
     listed = [line.split(" = ")[0] for line in r.output.splitlines() if not line.startswith(" ")]
     assert listed == [k for k in _schema_keys(SCHEMA) if k.startswith("pressure.")]
     one = CliRunner().invoke(main, ["keys", "time.cfl"])
-    assert one.output.splitlines()[0] == "time.cfl = 0.2  (number; allowed [0.01, 0.5])"
+    assert one.output.splitlines()[0] == "time.cfl = 0.2  (number; allowed [0.01, 0.5]; 2-D, 3-D)"
     bad = CliRunner().invoke(main, ["keys", "presure"])
     assert bad.exit_code == 2 and "no config key starts with 'presure'" in bad.output and "pressure" in bad.output
+
+
+def test_the_reference_says_in_which_dimensions_each_key_applies():
+    """Every key has a dimensions entry; the keys the reference calls one-dimension-only are refused, naming the
+    key, in the other dimension (a sample of each kind)."""
+    import pytest
+
+    from mpsflood import config
+
+    for k in keys.walk():
+        assert keys.dimensions(k.dotted).startswith(("2-D", "3-D")), k.dotted
+    assert keys.dimensions("scene.solids").startswith("2-D (")
+    assert keys.dimensions("scene.bridge.piers.z") == "3-D"
+    assert keys.dimensions("pressure.source") == "2-D, 3-D"
+    assert "| dimensions |" in keys.markdown()
+    from .helpers import CONFIGS
+
+    for cfg_name, override, key in (("hydrostatic_3d.toml", "shifting.scheme=lind", "shifting.scheme"),
+                                    ("hydrostatic_3d.toml", "stabilization.ds=true", "stabilization.ds"),
+                                    ("hydrostatic.toml", "scene.friction.side_walls=true",
+                                     "scene.friction.side_walls")):
+        with pytest.raises(config.ConfigError) as e:
+            config.load(CONFIGS / cfg_name, [override])
+        assert e.value.key == key

@@ -1,5 +1,5 @@
-"""Every reading command on every kind of run file (issue 38): `info`, `plot`, `export`, `animate` and the rerun
-(`mpsflood run RUN.nc -o NEW.nc`) on a 2-D channel with two timbers, a 2-D tank, a 3-D tank with probes, a 3-D
+"""Every reading command on every kind of run file (issue 38): `info`, `plot`, `report`, `export`, `animate` and the
+rerun (`mpsflood run RUN.nc -o NEW.nc`) on a 2-D channel with two timbers, a 2-D tank, a 3-D tank with probes, a 3-D
 channel with a log, a deck and a gauge, an interrupted run and that run resumed to its end. Each exits 0 without a
 traceback. The run files are tiny (l0 = 0.2 m channels, a 0.2 m cube of 3-D water, two to seven records), each made
 once for the module and in this process (the kernels compiled once); the commands run through click's CliRunner.
@@ -21,7 +21,7 @@ from click.testing import CliRunner
 from mpsflood import config
 from mpsflood.cli import main
 from mpsflood.runner import run_to_file
-from mpsflood.simulation2d import Simulation2D, _Progress
+from mpsflood.simulation2d import ProgressBar, Simulation2D
 
 from .helpers import CONFIGS, ROOT, SMALL_TANK_3D
 from .test_channel3d import FLOW, LOG
@@ -148,6 +148,16 @@ def _commands(name, path, d):
     def plot(text):  # a 3-D channel's timber has no timber_angle: its track is x, y, z and yaw / pitch / roll
         assert {p.stem for p in (d / "plot").glob("*.png")} == EXPECTED_PLOTS[name]
 
+    def report(text):  # one page whose figures are all beside it, with the outcomes and the config as run
+        import re
+
+        page = (d / "report" / "index.html").read_text(encoding="utf-8")
+        imgs = re.findall(r'<img src="([^"]+)"', page)
+        assert imgs and all((d / "report" / f).is_file() for f in imgs), imgs
+        assert "Config as run" in page and "[particles]" in page
+        if name in ("channel2", "channel3", "resumed"):
+            assert "timber fates" in page and "forces.png" in imgs
+
     def rerun(text):
         assert "does not record its software versions" not in text
 
@@ -157,6 +167,7 @@ def _commands(name, path, d):
     missing = []
     for label, module, args, check in [
             ("plot", "matplotlib", ["plot", path, "-o", d / "plot"], plot),
+            ("report", "matplotlib", ["report", path, "-o", d / "report"], report),
             ("export vtk", "vtkmodules", ["export", path, "-o", d / "vtk", "--every", 2, "--no-progress"], None),
             ("animate gif", "PIL", ["animate", path, "-o", d / "a.gif", "--size", "320x160", "--no-progress"], None),
             ("animate plan", "PIL", ["animate", path, "-o", d / "plan.gif", "--view", "plan", "--size", "320x160",
@@ -196,8 +207,8 @@ def test_every_reading_command_reads_the_run_file(run_file, name, tmp_path):
 def test_progress_after_a_resume_counts_only_this_process():
     """Resumed at t = 0.8 s of 1 s after 800 steps, 100 steps and 0.1 s on in 10 s: 10 steps/s and 10 s to go
     (counting the 800 steps before the resume gave 90 steps/s and 1 s)."""
-    line = _Progress(1.0, 0.8, 800).line(0.9, 900, 10.0)
+    line = ProgressBar(1.0, 0.8, 800).line(0.9, 900, 10.0)
     assert "10.0 steps/s" in line and "ETA     10 s" in line, line
     assert "t =   0.9000 / 1 s" in line and line.count("#") == 27  # the bar shows the whole run
-    fresh = _Progress(1.0).line(0.5, 50, 5.0)
+    fresh = ProgressBar(1.0).line(0.5, 50, 5.0)
     assert "10.0 steps/s" in fresh and "ETA      5 s" in fresh, fresh

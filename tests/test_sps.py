@@ -16,7 +16,6 @@ from mpsflood import validation as V
 from mpsflood.config import ConfigError
 from mpsflood.kernels import mps as km
 from mpsflood.kernels import neighbours as kn
-from mpsflood.kernels.neighbours3d import build3d
 
 from .helpers import CONFIGS, SMALL_TANK_3D, column_top, lattice, run
 
@@ -137,7 +136,7 @@ def test_shear_flow_strain_rate_and_eddy_viscosity_3d():
     pos = _cube(n, l0)
     N = len(pos)
     kind = np.zeros(N, np.int8)
-    start, nbr = build3d(pos, np.ones(N, bool), re * l0 + 1e-9)
+    start, nbr = kn.build(pos, np.ones(N, bool), re * l0 + 1e-9)
     n0n, n0l, lam, n0g, _ = km.lattice_constants(re, re, re, 3)
     inner = np.all((pos > 3 * l0) & (pos < (n - 3) * l0), axis=1)
     assert np.count_nonzero(inner) == 125

@@ -13,8 +13,87 @@ from .parse import Section
 from .schema import TIMBER_3D_KEYS
 
 
+def stream_radius(c: Section) -> float:
+    """The hydraulic radius (m) of the channel's stream (:func:`mpsflood.hydraulics.hydraulic_radius`)."""
+    from .. import hydraulics as hy
+
+    s = c.scene
+    width = None
+    if s.dimension == 3:
+        from ..scene.channel3d import DEFAULT_WIDTH
+
+        width = DEFAULT_WIDTH if s.channel.width is None else s.channel.width
+    return hy.hydraulic_radius(s.channel.depth, width, s.friction.side_walls)
+
+
+def stream_line(c: Section) -> str | None:
+    """``mpsflood check``'s line on a channel's stream: its depth, velocity and Froude number, and the velocity
+    Manning's law gives at that depth for the roughness and slope (the solved one named); None for a tank."""
+    from .. import hydraulics as hy
+
+    s = c.scene
+    if s.type != "channel":
+        return None
+    ch, fr = s.channel, s.friction
+    line = (f"stream       h = {ch.depth:g} m, U = {ch.velocity:g} m/s, Fr = "
+            f"{hy.froude(ch.velocity, ch.depth, c.physics.g):.3g}")
+    if fr.enabled and fr.manning_n > 0 and c.physics.slope > 0:
+        R = stream_radius(c)
+        u = hy.velocity(fr.manning_n, R, c.physics.slope)
+        line += (f"; Manning's uniform flow at this depth: U = {u:.3g} m/s (n = {fr.manning_n:.4g} s/m^(1/3), "
+                 f"slope {c.physics.slope:.4g}, R = {R:.3g} m)")
+        if fr.solve != "none":
+            solved = "scene.friction.manning_n" if fr.solve == "manning_n" else "physics.slope"
+            line += f"; {solved} solved for it (scene.friction.solve = {fr.solve!r})"
+        elif abs(u / ch.velocity - 1.0) > 0.02:
+            line += ("; not uniform: scene.friction.solve = 'manning_n' or 'slope' makes it so")
+    return line
+
+
+def solve_stream(c: Section) -> None:
+    """``scene.friction.solve``: set the Manning n, or the slope, for which Manning's law holds the channel's
+    velocity at its depth (:mod:`mpsflood.hydraulics`)."""
+    from .. import hydraulics as hy
+
+    s = c.scene
+    fr = s.friction
+    if fr.solve == "none":
+        return
+    if s.type != "channel" or not fr.enabled:
+        raise ConfigError("scene.friction.solve", f"got {fr.solve!r} with scene.type = {s.type!r} and "
+                          f"scene.friction.enabled = {str(fr.enabled).lower()}; allowed: 'none', or a channel "
+                          "with its bed resistance")
+    ch = s.channel
+    if ch.velocity <= 0:
+        raise ConfigError("scene.friction.solve", f"got {fr.solve!r} with scene.channel.velocity = "
+                          f"{ch.velocity:g} m/s; allowed: a stream flowing downstream (velocity > 0)")
+    R = stream_radius(c)
+    if fr.solve == "manning_n":
+        if c.physics.slope <= 0:
+            raise ConfigError("scene.friction.solve", "got 'manning_n' with physics.slope = 0; allowed: a sloped "
+                              "bed (physics.slope > 0), or 'slope' to solve for the slope")
+        n = hy.manning_n(ch.velocity, R, c.physics.slope)
+        if not n <= 0.5:
+            raise ConfigError("scene.friction.solve", f"gives scene.friction.manning_n = {n:.3g}; allowed: at most "
+                              "0.5 (a slower stream or a gentler slope)")
+        fr.set("manning_n", n)
+    else:
+        if c.physics.gravity is not None:
+            raise ConfigError("scene.friction.solve", "got 'slope' with physics.gravity given; allowed: 'slope' "
+                              "with physics.g and physics.slope (the slope tilts gravity)")
+        if fr.manning_n <= 0:
+            raise ConfigError("scene.friction.solve", "got 'slope' with scene.friction.manning_n = 0; allowed: a "
+                              "rough bed (manning_n > 0)")
+        slope = hy.slope_for(ch.velocity, R, fr.manning_n)
+        if slope is None or slope > 0.5:
+            raise ConfigError("scene.friction.solve", f"gives physics.slope = {slope if slope else math.inf:.3g}; "
+                              "allowed: at most 0.5 (a smoother bed, a slower or deeper stream)")
+        c.physics.set("slope", slope)
+
+
 def cross_check(c: Section):
     """Checks that need several keys at once."""
+    solve_stream(c)
     l0 = c.particles.l0
     t = c.time
     if t.dt_min > t.dt_max:
@@ -100,7 +179,7 @@ def cross_check(c: Section):
     else:
         x_lo, x_hi, bridge = 0.0, s.channel.length, s.bridge
     if (s.dimension == 3 or s.boxes or c.output.probes or s.channel.width is not None or s.bridge.piers
-            or s.friction.side_walls or s.inflow.lateral_profile != "uniform"):
+            or s.friction.side_walls or s.inflow.lateral_profile != "uniform" or c.physics.gravity is not None):
         from ..scene.tank3d import check_3d  # 3-D scenes: their own geometry and the options they support
 
         check_3d(c)

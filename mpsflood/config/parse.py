@@ -119,11 +119,11 @@ def check_value(path: str, f: Field, v):
             raise bad("a list of 3 to 200 points [[x, y], ...], each two finite numbers in m (|x|, |y| <= 1e5)")
         return [[float(x), float(y)] for x, y in v]
     elif f.kind == VEC:
-        ok = isinstance(v, list) and len(v) == 2 and all(
+        ok = isinstance(v, list) and len(v) in (2, 3) and all(
             isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
             and abs(float(x)) <= 100.0 for x in v)
         if not ok:
-            raise bad("a list of two finite numbers [g_x, g_y] in m/s^2, each within +-100")
+            raise bad("a list of finite numbers [g_x, g_y] (2-D) or [g_x, g_y, g_z] (3-D) in m/s^2, each within +-100")
         return [float(x) for x in v]
     elif f.kind == FLIST:
         ok = isinstance(v, list) and 1 <= len(v) <= 1000 and all(_finite(x) and 0.0 <= float(x) <= 1e6 for x in v)

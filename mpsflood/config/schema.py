@@ -198,7 +198,8 @@ SCHEMA: dict[str, Any] = {
         "g": F(9.81, 0.0, 100.0, "m/s^2", "magnitude of gravity"),
         "slope": F(0.0, 0.0, 0.5, "", "bed slope tan(theta); gravity is tilted into the bed-aligned frame"),
         "gravity": Field(None, VEC, "m/s^2",
-                         doc="gravity vector [g_x, g_y] in the scene frame; when given, g and slope are ignored"),
+                         doc="gravity vector in the scene frame, [g_x, g_y] in 2-D or [g_x, g_y, g_z] in 3-D (z "
+                             "across); when given, g and slope are ignored"),
     },
     "kernel": {
         "re_n": F(3.1, 1.5, 5.0, "l0", "number density radius"),
@@ -372,9 +373,9 @@ SCHEMA: dict[str, Any] = {
                                    "fraction of the approach velocity (scene.channel.velocity)", lo_open=True),
         "jam_duration": F(1.0, 0.0, 1e6, "s", "a timber is held when it is slow (jam_velocity_fraction) and at the "
                           "bridge (jam_distance) at every record over at least this time"),
-        "jam_distance": F(0.5, 0.0, 100.0, "m", "a slow timber is at the bridge when within this distance of the deck, "
-                          "or of another slow timber at the bridge (a jam grows upstream from the deck); gaps "
-                          "between bounding boxes"),
+        "jam_distance": F(0.5, 0.0, 100.0, "m", "a slow timber is at the bridge when within this distance of a part of "
+                          "the bridge (the deck, a pier, a solid with bridge_part), or of another slow timber at the "
+                          "bridge (a jam grows upstream from the bridge); gaps between bounding boxes"),
         "blocked_fraction": F(0.5, 0.0, 1.0, "", "the section under the deck is blocked when the discharge under "
                               "the deck falls below this fraction of the inflow discharge for blocked_duration",
                               lo_open=True),
@@ -453,6 +454,10 @@ SCHEMA: dict[str, Any] = {
         "friction": {
             "enabled": B(True, "Manning bed resistance as a depth-distributed body force"),
             "manning_n": F(0.051, 0.0, 0.5, "s/m^(1/3)", "Manning coefficient"),
+            "solve": S("none", ("none", "manning_n", "slope"),
+                       "the stream you have, kept uniform: 'manning_n' sets manning_n, 'slope' sets physics.slope, "
+                       "so that Manning's law holds scene.channel.velocity at scene.channel.depth (mpsflood check "
+                       "prints the result with the Froude number); 'none': both as given"),
             "bin": F(0.5, 0.0, 100.0, "m", "width of the columns used for the local depth", lo_open=True),
             "min_depth": F(0.1, 0.0, 100.0, "m", "floor on the local depth", lo_open=True),
             "side_walls": B(False, "3-D channel: Manning's law on the side walls as well (their shear on the water "

@@ -22,12 +22,15 @@ def _pct(p, lo, hi) -> str:
 
 
 def summary_table(pl, stats: list[dict]) -> str:
-    """One row per grid point: swept values, members completed / failed, P(event) [95 % Wilson], peak medians."""
+    """One row per grid point: swept values, members completed / failed, P(event) [95 % Wilson], peak medians (a
+    3-D channel's piers: the median of the members' peak pier force, pressure plus contact, where some member has
+    one)."""
     keys = pl.sweeps
-    head = [*keys, "done/failed", *(f"P({e})" for e in EVENTS), "backwater m (median, 5-95 %)",
-            "bridge force kN/m (median)"]
-    lines = []
     i50, i05, i95 = QUANTILES.index(0.5), QUANTILES.index(0.05), QUANTILES.index(0.95)
+    piers = any(np.isfinite(st.get("peak_pier_force_q", [math.nan] * len(QUANTILES))[i50]) for st in stats)
+    head = [*keys, "done/failed", *(f"P({e})" for e in EVENTS), "backwater m (median, 5-95 %)",
+            "bridge force kN/m (median)"] + (["pier force kN (median, 5-95 %)"] if piers else [])
+    lines = []
     for point, st in zip(pl.points, stats, strict=True):
         bw, fq = st["peak_backwater_q"], st["peak_bridge_force_q"]
         row = [f"{point[k]:g}" if isinstance(point[k], float) else str(point[k]) for k in keys]
@@ -35,6 +38,9 @@ def summary_table(pl, stats: list[dict]) -> str:
         row += [_pct(st[f"p_{e}"], st[f"p_{e}_low"], st[f"p_{e}_high"]) for e in EVENTS]
         row += [f"{bw[i50]:.2f} ({bw[i05]:.2f}-{bw[i95]:.2f})" if np.isfinite(bw[i50]) else "-",
                 f"{fq[i50] / 1e3:.1f}" if np.isfinite(fq[i50]) else "-"]
+        if piers:
+            pq = np.asarray(st["peak_pier_force_q"], float) / 1e3
+            row.append(f"{pq[i50]:.2f} ({pq[i05]:.2f}-{pq[i95]:.2f})" if np.isfinite(pq[i50]) else "-")
         lines.append(row)
     widths = [max(len(h), *(len(r[j]) for r in lines)) for j, h in enumerate(head)]
     fmt = "  ".join(f"{{:{w}s}}" for w in widths)

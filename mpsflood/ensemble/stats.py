@@ -2,7 +2,9 @@
 
 Per member: the drawn values, ``status`` and the outcomes of :mod:`mpsflood.events` read from its run file. Per
 grid point: ``p_jam``, ``p_blocked``, ``p_overtopped`` over the completed members with 95 % Wilson score bounds
-(``_low`` / ``_high``), and quantiles of ``peak_backwater`` and ``peak_bridge_force``.
+(``_low`` / ``_high``), and quantiles of ``peak_backwater``, ``peak_bridge_force`` and (a 3-D channel with piers)
+``peak_pier_force``: the largest over the piers of a member's ``peak_part_force_total`` (the water's pressure plus
+the timbers' contact, N), beside it the member's ``peak_part_force`` (the largest over every part, the deck's too).
 """
 
 from __future__ import annotations
@@ -15,7 +17,15 @@ import numpy as np
 
 STATUSES = ("completed", "failed", "interrupted", "not_run")
 EVENTS = ("jam", "blocked", "overtopped")
-PEAKS = (("peak_backwater", "m"), ("peak_bridge_force", "N m-1"))
+PEAKS = (("peak_backwater", "m"), ("peak_bridge_force", "N m-1"), ("peak_pier_force", "N"))
+# per member only (no quantiles): the largest peak total force over every bridge part of a 3-D channel
+PART_PEAKS = (("peak_part_force", "N"),)
+PEAK_NAMES = {
+    "peak_pier_force": "largest over the piers of the peak total force on a pier, the water's pressure plus the "
+                       "timbers' contact (peak_part_force_total of the member's run; NaN: no piers)",
+    "peak_part_force": "largest over the bridge's parts (deck, piers) of the peak total force on a part, the "
+                       "water's pressure plus the timbers' contact (peak_part_force_total of the member's run)",
+}
 TIMES = ("jam_time", "blocked_time", "overtopped_time")
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 Z95 = 1.959963984540054  # two-sided 95 % normal quantile
@@ -54,12 +64,29 @@ def read_member(path) -> dict:
             for name in EVENTS + TIMES + tuple(p for p, _ in PEAKS):
                 if name in ds.variables:
                     out[name] = float(np.ma.filled(ds[name][...], np.nan))
+            out.update(_part_peaks(ds))
             for name in ("timber_fate", "timber_deck_time"):
                 if name in ds.variables:
                     out[name] = np.ma.filled(ds[name][:].astype(float), np.nan)
             return out
     except OSError as e:
         return {"status": "interrupted", "failure": f"unreadable: {e}"}
+
+
+def _part_peaks(ds) -> dict:
+    """A 3-D channel's ``peak_part_force_total`` (N per bridge part) as the largest over the piers
+    (``peak_pier_force``) and over every part (``peak_part_force``); NaN where there is none."""
+    if "peak_part_force_total" not in ds.variables:
+        return {}
+    v = np.asarray(np.ma.filled(ds["peak_part_force_total"][:].astype(float), np.nan), float)
+    names = str(getattr(ds, "bridge_parts", "")).split()
+    piers = np.array([n.startswith("pier_") for n in names], bool) if len(names) == len(v) else np.zeros(len(v), bool)
+
+    def top(a):
+        a = a[np.isfinite(a)]
+        return float(a.max()) if len(a) else math.nan
+
+    return {"peak_pier_force": top(v[piers]), "peak_part_force": top(v)}
 
 
 def point_stats(rows: list[dict]) -> dict:
@@ -169,8 +196,8 @@ def write_summary(path, pl, rows: list[dict]) -> dict:
         for name in TIMES:
             var(name, "f8", ("member",), "s", f"{name.replace('_', ' ')} in the member's run (NaN: never)",
                 [r.get(name, math.nan) for r in rows])
-        for name, units in PEAKS:
-            var(name, "f8", ("member",), units, f"{name.replace('_', ' ')} of the member's run",
+        for name, units in PEAKS + PART_PEAKS:
+            var(name, "f8", ("member",), units, PEAK_NAMES.get(name, f"{name.replace('_', ' ')} of the member's run"),
                 [r.get(name, math.nan) for r in rows])
         var("n_escaped", "f8", ("member",), "1", "fluid particles of the member's run removed after a splash out "
             "of the domain, at its last record (NaN: no record; escapes.action)", [r.get("n_escaped", math.nan)

@@ -283,6 +283,50 @@ def collision(D):
     return kernel
 
 
+@by_dim
+def part_impulses(D):
+    """The momentum (divided by the particle volume: sigma_i times the velocity change, kg m^-2 s^-1) that the
+    particles ``rows`` (a timber's) lose by :func:`collision` to the fixed particles of each part: ``part[j]`` >= 0
+    the row of ``out`` (n_part, D) that a wall or dummy particle j adds to; the sum of -sigma_i dv_ij over the
+    pairs i, j that collide, dv_ij = (1 + e) (u_ij . n) n as :func:`collision` gives it (m_j infinite). Called
+    after :func:`apply_collision` with its arguments: row i's position and velocity before the collision are
+    taken back as r - dt dv - dx (dx when ``separate``) and u* - dv (the fixed particles do not move in it), so the
+    pairs and their approach speeds are those :func:`collision` saw. Adds to ``out``."""
+    @jit
+    def kernel(pos, vstar, dv, dx, dt, separate, kind, part, rho_i, rows, start, nbr, dist, restitution, out):
+        d2 = dist * dist
+        q = np.empty(D)
+        u = np.empty(D)
+        n = np.empty(D)
+        for m in range(rows.shape[0]):
+            i = rows[m]
+            for a in range(D):
+                u[a] = vstar[i, a] - dv[i, a]
+                q[a] = pos[i, a] - dt * dv[i, a] - (dx[i, a] if separate else 0.0)
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                pj = part[j]
+                kj = kind[j]
+                if pj < 0 or kj == FLUID or kj == TIMBER or kj == REMOVED:
+                    continue
+                r2 = 0.0
+                for a in range(D):
+                    d = pos[j, a] - q[a]
+                    r2 += d * d
+                if r2 >= d2:
+                    continue
+                r = np.sqrt(max(r2, _TINY))
+                vn = 0.0
+                for a in range(D):
+                    n[a] = (pos[j, a] - q[a]) / r
+                    vn += (vstar[j, a] - u[a]) * n[a]
+                if vn < 0.0:
+                    c = (1.0 + restitution) * vn * rho_i[i]
+                    for a in range(D):
+                        out[pj, a] -= c * n[a]
+    return kernel
+
+
 @jit
 def surface_flags(kind, n_star, count, n0, beta, count0, ratio, mode, centroid, offset, surface_out):
     """Free surface: n*_i < beta n0 (Gotoh et al. (2002) eq. 9). ``mode`` 1 also requires N_i < ratio N0 (neighbour

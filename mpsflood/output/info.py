@@ -27,16 +27,21 @@ def _flag_text(var, vals) -> list[str]:
 
 
 def _events(run: Run) -> list[str]:
-    """Scalar and per-timber variables that are not coordinates: the run's outcomes, where it has them."""
+    """Scalar, per-timber and per-bridge-part variables that are not coordinates: the run's outcomes, where it has
+    them (a part's value after its name, from the attribute ``bridge_parts``)."""
     ds = run.ds
     lines = []
+    parts = str(getattr(ds, "bridge_parts", "")).split()
     for name, var in ds.variables.items():
-        if not set(var.dimensions) <= {"timber"} or name in ds.dimensions:
+        dims = set(var.dimensions)
+        if not (dims <= {"timber"} or dims == {"bridge_part"}) or name in ds.dimensions:
             continue
         vals = var_values(var)
         units = getattr(var, "units", "")
         if hasattr(var, "flag_values"):
             shown = ", ".join(_flag_text(var, vals))
+        elif dims == {"bridge_part"} and len(parts) == np.size(vals):
+            shown = ", ".join(f"{p} {v:.4g}" for p, v in zip(parts, np.atleast_1d(vals), strict=True))
         else:
             shown = ", ".join(f"{v:.4g}" if np.issubdtype(np.asarray(v).dtype, np.floating) else f"{v}"
                               for v in np.atleast_1d(vals))

@@ -375,7 +375,8 @@ def read_checkpoint(ds) -> dict | None:
 
 # --- outcomes of the run (mpsflood.events): read the records back, write the outcomes --------------------------
 EVENT_SERIES = ("timber_x", "timber_y", "timber_z", "timber_angle", "timber_q", "timber_u", "discharge_in",
-                "discharge_under", "discharge_over", "bridge_force_x", "bridge_force_y", "depth")
+                "discharge_under", "discharge_over", "bridge_force_x", "bridge_force_y", "depth",
+                *(f"bridge_part_{kind}_{ax}" for kind in ("force", "contact", "total") for ax in "xyz"))
 
 
 def read_event_records(ds, n: int | None = None) -> dict:
@@ -419,6 +420,17 @@ EVENT_VARS = {  # name: (dims, dtype, units, long_name)
                           "width, after a moving average over events.average_window"),
     "peak_bridge_force_time": ((), "f8", "s", "time of peak_bridge_force"),
 }
+
+
+# a 3-D channel's peaks per bridge part (mpsflood.events.PART_FORCES): written where the run has the part's series
+PART_EVENT_VARS = {
+    f"peak_part_force_{kind}": ((("bridge_part",), "f8", "N", f"largest magnitude of the {what} on each bridge part "
+                                 "(attribute bridge_parts), after a moving average of its components over "
+                                 "events.average_window"),
+                                (("bridge_part",), "f8", "s", f"time of peak_part_force_{kind}"))
+    for kind, what in (("pressure", "water's pressure force (bridge_part_force)"),
+                       ("contact", "timbers' contact force (bridge_part_contact)"),
+                       ("total", "total force, pressure plus contact (bridge_part_total)"))}
 
 
 def put_event(ds, name, spec, value) -> None:
@@ -468,6 +480,13 @@ def write_events(ds, out, thresholds, present=None) -> None:
         if (spec[0] and not has_timbers) or name in skip:
             continue
         put_event(ds, name, spec, vals[name])
+    if "bridge_part" in ds.dimensions:
+        for kind, (peak, when) in out.peak_part_force.items():
+            name = f"peak_part_force_{kind}"
+            if len(peak) != len(ds.dimensions["bridge_part"]) or name not in PART_EVENT_VARS:
+                continue
+            put_event(ds, name, PART_EVENT_VARS[name][0], peak)
+            put_event(ds, f"{name}_time", PART_EVENT_VARS[name][1], when)
     ds["jam"].held_by = " ".join(out.jam_parts)
     for key, val in vars(thresholds).items():
         setattr(ds, f"events_{key}", val)

@@ -30,6 +30,19 @@ CHANNEL_SERIES_3D = {
                        "middle (1 m column)"),
 }
 
+# a 3-D channel's forces on each bridge part (dimension bridge_part: deck, pier_0, ...; attribute bridge_parts), N:
+# each name with _x, _y, _z
+PART_FORCE_VARS = {
+    "bridge_part_force": "pressure force of the water on each bridge part (deck, pier_0, ...: attribute "
+                         "bridge_parts), at the record",
+    "bridge_part_contact": "contact force of the timbers on each bridge part (deck, pier_0, ...: attribute "
+                           "bridge_parts): the momentum the timbers lost to it by collisions with its wall "
+                           "particles and by the rigid guard, over the time since the previous record (0 at the "
+                           "first record)",
+    "bridge_part_total": "total force on each bridge part (deck, pier_0, ...: attribute bridge_parts): "
+                         "bridge_part_force plus bridge_part_contact",
+}
+
 PARTICLE_VARS_3D = {
     "x": ("m", "particle x (along the tank)"),
     "y": ("m", "particle y (upward)"),
@@ -146,10 +159,10 @@ class Writer3D:
             ds.createDimension("bridge_part", len(parts))
             ds.bridge_parts = " ".join(name for name, _, _ in parts)
             for ax in "xyz":
-                v = ds.createVariable(f"bridge_part_force_{ax}", "f8", ("time", "bridge_part"))
-                v.units = "N"
-                v.long_name = (f"pressure force on each bridge part (deck, pier_0, ...: attribute bridge_parts), "
-                               f"{ax} component")
+                for name, ln in PART_FORCE_VARS.items():
+                    v = ds.createVariable(f"{name}_{ax}", "f8", ("time", "bridge_part"))
+                    v.units = "N"
+                    v.long_name = f"{ln}, {ax} component"
         from .netcdf import create_checkpoint_vars
 
         create_checkpoint_vars(ds, n_timbers, dim=3)

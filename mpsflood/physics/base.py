@@ -1,4 +1,4 @@
-"""What the 2-D and the 3-D models share: the particle state and the method's constants they are built on, the
+"""What the model is built on: the particle state and the method's constants, the
 pressure solver with its bookkeeping, the time step's limits, the warm start and the checkpoint reset.
 
 A model is three explicit objects and the recipe of its step: ``state`` (:class:`~mpsflood.state.ParticleState`,
@@ -37,8 +37,8 @@ class PhaseTimer:
 
 
 class ModelBase:
-    """The common part of :class:`~mpsflood.physics.step.Model` and :class:`~mpsflood.physics.step3d.Model3D`;
-    ``step(dt)`` and ``max_speed()`` are theirs."""
+    """The state, the constants and the pressure solve's bookkeeping of :class:`~mpsflood.physics.step.Model`;
+    ``step(dt)`` and ``max_speed()`` are its."""
 
     # the particle state's arrays (the same arrays, never copies)
     pos = StateView("state")

@@ -75,3 +75,12 @@ class Timbers:
                 out[name][held] = np.nan
             out["timber_trapped"][held] = 0
         return out
+
+    def restore(self, rows) -> None:
+        """Set the bodies from a checkpoint's rows (x, y, angle, u, v, omega, trapped) per timber."""
+        for b, row in zip(self.bodies, rows, strict=True):
+            b.centre = row[:2].copy()
+            b.angle = float(row[2])
+            b.vel = row[3:5].copy()
+            b.omega = float(row[5])
+            b.trapped = bool(row[6])

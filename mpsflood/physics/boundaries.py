@@ -269,3 +269,48 @@ class PolygonGuard:
             vn = np.sum(m.vel[ids] * nrm, axis=1)
             m.vel[ids] -= np.minimum(vn, 0.0)[:, None] * nrm
             self.corrections += int(ids.size)
+
+
+class BoxGuard:
+    """The 3-D scenes' walls (:mod:`mpsflood.kernels.guards`): fluid more than a quarter spacing past a face of a
+    tank's walls, a box (a channel's bed, side walls, weir, deck and square piers) or a round pier is put back;
+    over the top of an open tank, or spray over a channel's side walls outside it, removed. ``apply`` returns
+    (particles put back, particles removed over the walls)."""
+
+    def __init__(self, info, l0: float):
+        self.channel = bool(info.get("channel3d", False))
+        self.depth = 0.25 * l0
+        self.boxes = np.array([[*b[0], *b[1], *b[2]] for b in info.get("boxes", [])], float).reshape(-1, 6)
+        self.cylinders = np.array(info.get("cylinders", []), float).reshape(-1, 5)  # (x_c, z_c, r, y0, y1)
+        self.open_top = bool(info.get("open_top", False))
+        self.side_top = info.get("side_top", np.inf)  # a channel: its side walls' top and width
+        self.width = info.get("width", 0.0)
+        self.box = None if self.channel else (0.0, info["tank_width"], info["tank_height"], 0.0, info["tank_span"])
+
+    def faces(self):
+        """What the timbers' rigid guard needs (x1, top, z1, lid, depth, boxes; a channel: boxes only):
+        :mod:`mpsflood.physics.bodies3d`."""
+        if self.channel:
+            return (None, None, None, False, self.depth, self.boxes)
+        return (self.box[1], self.box[2], self.box[4], not self.open_top, self.depth, self.boxes)
+
+    def apply(self, pos, vel, kind) -> tuple[int, np.ndarray]:
+        from ..kernels import guards as kg
+
+        if self.channel:
+            n = kg.guard_boxes(pos, vel, kind, self.depth, self.boxes)
+            if self.cylinders.shape[0]:
+                n += kg.guard_cylinders(pos, vel, kind, self.depth, self.cylinders)
+            return n, _over_walls(pos, kind, -np.inf, np.inf, self.side_top, 0.0, self.width)
+        x0, x1, top, z0, z1 = self.box
+        n = kg.guard_tank(pos, vel, kind, x1, top, z1, not self.open_top, self.depth, self.boxes)
+        gone = _over_walls(pos, kind, x0, x1, top, z0, z1) if self.open_top else np.zeros(0, np.int64)
+        return n, gone
+
+
+def _over_walls(pos, kind, x0, x1, top, z0, z1) -> np.ndarray:
+    """Fluid particles above the walls' top and outside the footprint x0 < x < x1, z0 < z < z1."""
+    from ..kernels import guards as kg
+
+    buf = np.empty(pos.shape[0], np.int64)
+    return buf[: kg.over_walls(pos, kind, x0, x1, top, z0, z1, buf)]

@@ -34,13 +34,11 @@ class Method:
         l0 = cfg.particles.l0
         k = cfg.kernel
         ph = cfg.physics
-        if dim == 2:
-            n0n, n0l, lam, n0g, cnt = km.lattice_constants(k.re_n, k.re_lap, k.re_grad, 2)
-            g = tuple(ph.gravity) if ph.gravity is not None else gravity_vector(ph.g, ph.slope)
-        else:
-
-            n0n, n0l, lam, n0g, cnt = km.lattice_constants(k.re_n, k.re_lap, k.re_grad, 3)
-            g = (*gravity_vector(ph.g, ph.slope), 0.0)
+        n0n, n0l, lam, n0g, cnt = km.lattice_constants(k.re_n, k.re_lap, k.re_grad, dim)
+        if ph.gravity is not None:  # its length is the dimension's (mpsflood.scene.tank3d.check_3d)
+            g = tuple(float(x) for x in ph.gravity)
+        else:  # g tilted by the slope in the x-y plane
+            g = (*gravity_vector(ph.g, ph.slope), 0.0)[:dim]
         return cls(dim, l0, k.re_n * l0, k.re_grad * l0, k.re_lap * l0, n0n, n0l, lam * l0 * l0, n0g, cnt,
                    ph.rho, ph.nu, g)
 

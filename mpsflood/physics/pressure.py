@@ -30,6 +30,7 @@ import scipy.sparse.linalg as spla
 
 from ..kernels import linalg as la
 from ..kernels import mps as km
+from ..kernels.neighbours import grown
 from .amg import csr_unsorted, ruge_stuben
 
 METHODS = ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct")
@@ -37,13 +38,15 @@ METHODS = ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct")
 
 class PPEAssembler:
     """Builds the CSR matrix of the pressure Poisson equation (:func:`mpsflood.kernels.mps.ppe_rows`) in one
-    pass over the pairs into padded buffers kept between steps, then compacts it; also gathers the right-hand
-    side and the warm start, and keeps the matrix's diagonal (``diagonal``, for the smoother). Rows are not
-    sorted by column (nothing downstream needs it)."""
+    pass over the pairs into padded buffers kept between steps, then compacts it into storage kept between steps
+    too (a 3-D matrix is a hundred megabytes and more: faulting in a fresh one each step costs more than its
+    compaction); also gathers the right-hand side and the warm start, and keeps the matrix's diagonal
+    (``diagonal``, for the smoother). Rows are not sorted by column (nothing downstream needs it)."""
 
     def __init__(self):
         self._idx = np.zeros(0, np.int32)
         self._dat = np.zeros(0)
+        self._work = {}
 
     def assemble(self, pos, kind, row_of, rows, unk, start, nbr, re_lap, a, a_hl, diag_add, diag_ident, src, p):
         """Returns (A, b, x0) over the particles ``rows`` (row r is particle rows[r]; ``row_of`` its inverse)."""
@@ -58,8 +61,10 @@ class PPEAssembler:
         indptr = np.zeros(nrow + 1, np.int32)
         np.cumsum(counts, out=indptr[1:])
         nnz = int(indptr[-1])
-        indices = np.empty(nnz, np.int32)
-        data = np.empty(nnz)
+        # by the next assembly the solver has done with the last matrix (a reused AMG hierarchy takes the new one
+        # as its finest level before it solves)
+        indices = grown(self._work, "indices", nnz, np.int32)
+        data = grown(self._work, "data", nnz, np.float64)
         b = np.empty(nrow)
         x0 = np.empty(nrow)
         self.diagonal = np.empty(nrow)

@@ -5,7 +5,7 @@ A source is called as ``source(pos, vstar, kind, start, nbr, dt)`` and returns t
 assembly takes the unknowns' rows); ``needs_nk`` / ``needs_rate_k`` say whether the step must give it the number
 density n^k / its rate (Dn/Dt)^k of the step's start (``source.n_k``, ``source.dndt_k``) before the predictor.
 A gradient is called as ``gradient(start, nbr, dt, du)`` and writes the velocity correction into ``du``.
-The 3-D model builds the same objects with its own kernels (:func:`sources_3d`).
+The objects serve both dimensions (their kernels are written once for any: :mod:`mpsflood.kernels.mps`).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ class StandardSource:
     needs_nk = False
     needs_rate_k = False
 
-    def __init__(self, method, state, pressure, divergence=None):
+    def __init__(self, method, state, pressure):
         self.n0 = method.n0
         self.state = state
         self.relaxation = pressure.relaxation
@@ -37,17 +37,16 @@ class MixedSource:
     needs_nk = True
     needs_rate_k = False
 
-    def __init__(self, method, state, pressure, divergence=km.divergence):
+    def __init__(self, method, state, pressure):
         self.n0 = method.n0
         self.re_n = method.re_n
         self.coef = method.dim / method.n0
         self.gamma = pressure.mixed_gamma
-        self.divergence = divergence
         self.div = np.zeros(state.n)
         self.n_k = np.zeros(state.n)
 
     def __call__(self, pos, vstar, kind, start, nbr, dt):
-        self.divergence(pos, vstar, kind, start, nbr, self.re_n, self.coef, self.div)
+        km.divergence(pos, vstar, kind, start, nbr, self.re_n, self.coef, self.div)
         return -self.div / dt + self.gamma / dt ** 2 * (self.n_k - self.n0) / self.n0
 
 
@@ -57,7 +56,7 @@ class HSSource:
     needs_nk = False
     needs_rate_k = False
 
-    def __init__(self, method, state, pressure, divergence=None):
+    def __init__(self, method, state, pressure):
         self.n0 = method.n0
         self.re_n = method.re_n
         self.dndt = np.zeros(state.n)
@@ -75,7 +74,7 @@ class HSECSSource(HSSource):
     needs_nk = True
     needs_rate_k = True
 
-    def __init__(self, method, state, pressure, divergence=None):
+    def __init__(self, method, state, pressure):
         super().__init__(method, state, pressure)
         self.n_k = np.zeros(state.n)
         self.dndt_k = np.zeros(state.n)
@@ -93,28 +92,22 @@ SOURCES = {"standard": StandardSource, "mixed": MixedSource, "hs": HSSource, "hs
 
 
 def source(method, state, pressure):
-    """The 2-D source of ``pressure.source``."""
+    """The source of ``pressure.source`` (in any dimension: its kernels are written for any)."""
     return SOURCES[pressure.source](method, state, pressure)
-
-
-def sources_3d(method, state, pressure):
-    """The 3-D source of ``pressure.source`` (standard or mixed; the config refuses the others in 3-D)."""
-    return SOURCES[pressure.source](method, state, pressure, divergence=km.divergence)
 
 
 class StandardGradient:
     """Gotoh et al. (2002) eq. 3 (Koshizuka & Oka 1996): p_j - p^_i, the minimum and the sum in one pass."""
 
-    def __init__(self, method, state, pressure, inv_rho, kernel=km.pressure_gradient_standard):
+    def __init__(self, method, state, pressure, inv_rho):
         self.state = state
         self.re = method.re_grad
         self.coef = method.dim / method.n0_grad
         self.inv_rho = inv_rho
-        self.kernel = kernel
 
     def __call__(self, start, nbr, dt, du):
         s = self.state
-        self.kernel(s.pos, s.kind, s.p, start, nbr, self.re, self.coef, dt, self.inv_rho, du)
+        km.pressure_gradient_standard(s.pos, s.kind, s.p, start, nbr, self.re, self.coef, dt, self.inv_rho, du)
 
 
 class CMPSGradient(StandardGradient):
@@ -153,7 +146,7 @@ class CorrectedGradient:
 
 
 def gradient(method, state, pressure, inv_rho, own_ref):
-    """The 2-D gradient of ``pressure.gradient``."""
+    """The gradient of ``pressure.gradient`` (the corrected one is two-dimensional: the config refuses it in 3-D)."""
     if pressure.gradient == "corrected":
         return CorrectedGradient(method, state, pressure, inv_rho, own_ref)
     return {"standard": StandardGradient, "cmps": CMPSGradient}[pressure.gradient](method, state, pressure, inv_rho)

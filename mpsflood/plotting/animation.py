@@ -141,7 +141,7 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
         norm = Normalize(*_limits(sample, colour))
         cb = fig.colorbar(ScalarMappable(norm, cmap), cax=cax, extend="max")
         cb.set_label(label)
-    for x0, x1, y0, y1 in _solid_boxes(run, bridge, view):
+    for x0, x1, y0, y1 in solid_boxes(run, bridge, view):
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="#777777", edgecolor="k", lw=0.8, zorder=3,
                                alpha=0.6 if view == "side" else 0.35))
     outlines = [Polygon(np.zeros((3, 2)), closed=True, fill=False, lw=1.0, zorder=4,
@@ -206,7 +206,7 @@ def animate(run: Run, out, colour: str = "kind", window=None, fps: float = 10.0,
     return {"path": str(out), "frames": len(ks), "size": size}
 
 
-def _solid_boxes(run: Run, bridge, view: str) -> list[tuple[float, float, float, float]]:
+def solid_boxes(run: Run, bridge, view: str) -> list[tuple[float, float, float, float]]:
     """The bridge's rectangles in the view's plane (x0, x1, lower, upper), m: the deck seen from the side; from
     above, the deck across the channel's width and each pier."""
     if bridge is None:

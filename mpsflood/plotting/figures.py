@@ -24,11 +24,11 @@ def default_window(run) -> tuple[float, float]:
     return (float(np.nanmin(x)) - pad, float(np.nanmax(x)) + pad)
 
 
-def _nearest(times, t):
+def nearest_record(times, t):
     return int(np.argmin(np.abs(times - t)))
 
 
-def _save(fig, path) -> str:
+def save_figure(fig, path) -> str:
     """Write (150 dpi; the figure is laid out by matplotlib's constrained layout) and close a figure; returns the
     file name."""
     import matplotlib.pyplot as plt
@@ -42,7 +42,7 @@ def plot_all(path, outdir, times=None, window=None) -> list[str]:
     """Write the figures of :func:`figures` as PNG files into ``outdir``; returns their names."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    return [_save(fig, out / f"{name}.png") for name, fig in figures(path, times, window)]
+    return [save_figure(fig, out / f"{name}.png") for name, fig in figures(path, times, window)]
 
 
 def figures(path, times=None, window=None):
@@ -74,7 +74,7 @@ def figures(path, times=None, window=None):
                 window = (float(np.nanmin(ds["x"][0])), float(np.nanmax(ds["x"][0])))
         body = ds["body"][:] if "body" in ds.variables else None
         if has_particles:
-            ks = [_nearest(tt, t) for t in times]
+            ks = [nearest_record(tt, t) for t in times]
             ylo, yhi = np.inf, -np.inf
             for k in ks:  # one y range for every panel, so the panels line up
                 x = np.asarray(ds["x"][k], float)
@@ -120,7 +120,7 @@ def figures(path, times=None, window=None):
             fig, ax = plt.subplots(figsize=(9, 3.5), layout="constrained")
             var = "depth_total" if "depth_total" in ds.variables else "depth"
             for t in times:
-                k = _nearest(tt, t)
+                k = nearest_record(tt, t)
                 ax.plot(xs, ds[var][k], label=f"t = {tt[k]:.2f} s")
             if bridge is not None:
                 ax.axvline(bridge, color="k", lw=0.8, ls="--", label="bridge edge")

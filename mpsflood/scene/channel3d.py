@@ -141,6 +141,10 @@ def build_channel3d(cfg) -> Scene:
     bpos = np.zeros((0, 3))
     if s.inflow.enabled:
         bpos = grid_points(lattice(-s.inflow.block_length, 0.0, l0), fy, fz)
+        # outside the side walls as the water is: a width that is no whole number of l0 puts the lattice's last
+        # column past the wall's face, on the wall's own points (two particles at one place: a blow-up at the
+        # first step)
+        bpos = bpos[~in_solids(bpos, boxes, cyls)]
         n_block = len(bpos)
     fr = None
     if s.friction.enabled and s.friction.manning_n > 0:
@@ -183,6 +187,8 @@ def build_channel3d(cfg) -> Scene:
     bounds = (x_lo, lay["x_remove"] + margin, ymin - margin, ytop)
     box_arr = [(tuple(b[0]), tuple(b[1]), tuple(b[2])) for b in boxes]
     parts = _force_parts(cfg, pos, kind, boxes, lay["cylinders"], l0) if s.bridge.enabled else []
+    names = [name for name, _, _ in parts]
+    wall_part = wall_parts(cfg, pos, kind, lay["cylinders"]) if s.bridge.enabled else np.full(n, -1, np.int32)
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=np.arange(0.5 * cfg.output.station_dx, L, cfg.output.station_dx), inflow=inflow, friction=fr,
@@ -194,6 +200,11 @@ def build_channel3d(cfg) -> Scene:
               "boxes": box_arr, "cylinders": [tuple(c) for c in cyls], "x_remove": lay["x_remove"],
               "piers": pier_boxes(cfg) if s.bridge.enabled else [],
               "force_parts": parts,
+              # the timbers' contact on the same parts (mpsflood.physics.bodies3d.Timbers3D.collided): each wall
+              # and dummy particle's part (the index in force_parts, -1: none), and each box's and cylinder's
+              "wall_part": wall_part,
+              "box_part": [names.index(k) if k in names else -1 for k in lay["boxes"]],
+              "cylinder_part": [names.index(k) if k in names else -1 for k in lay["cylinders"]],
               # the run's check (simulation3d): a particle past the removal line waits for the next neighbour-list
               # rebuild to be removed, so the check's downstream bound lies 2 m beyond it
               "bounds3d": (bounds[0], bounds[1] + 2.0, bounds[2], ytop, -th - margin, W + th + margin)},
@@ -217,13 +228,10 @@ def _lateral_profile(cfg, fr, fz) -> tuple[np.ndarray, np.ndarray]:
     return z, u
 
 
-def _force_parts(cfg, pos, kind, boxes, cylinders, l0) -> list:
-    """The deck's and each pier's face particles and their outward normals, for the pressure force on each part:
-    [(name, index (n,), normal (n, 3))]. A face particle is a wall particle of the part whose neighbour lattice
-    point one l0 outwards along an axis lies in no solid (the outermost layer of an exposed face); a particle on
-    an edge has the sum of its faces' normals (each face element l0^2), as the 2-D deck's. A round pier's faces
-    are its staircase's: their normals along x sum to its diameter's projection, as a cylinder's do.
-    ``cylinders``: the round piers by name (:func:`layout3d`)."""
+def _part_members(cfg, cylinders) -> list:
+    """[(name, member)] of the deck and each pier: ``member(q)`` tells the points (..., 3) that belong to the part
+    (the deck's box over the channel's width; a pier's box from the bed to the soffit, a round one's cylinder
+    within it). ``cylinders``: the round piers by name (:func:`layout3d`)."""
     b = cfg.scene.bridge
     W = width(cfg)
     deck = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), (0.0, W))
@@ -234,9 +242,30 @@ def _force_parts(cfg, pos, kind, boxes, cylinders, l0) -> list:
             own.append((f"pier_{i}", lambda q, c=c, pb=pb: in_cylinder(q, c) & in_box(q, pb)))
         else:
             own.append((f"pier_{i}", lambda q, pb=pb: in_box(q, pb)))
+    return own
+
+
+def wall_parts(cfg, pos, kind, cylinders) -> np.ndarray:
+    """(n,) int32: the bridge part (index in :func:`_force_parts`' list: deck, pier_0, ...) of each wall and dummy
+    particle, by the parts' own geometry (:func:`_part_members`); -1 for every other particle. The timbers'
+    collisions with these particles are the contact force on the part."""
+    out = np.full(len(pos), -1, np.int32)
+    fixed = (kind == WALL) | (kind == DUMMY)
+    for k, (_, member) in enumerate(_part_members(cfg, cylinders)):
+        out[member(pos) & fixed & (out < 0)] = k
+    return out
+
+
+def _force_parts(cfg, pos, kind, boxes, cylinders, l0) -> list:
+    """The deck's and each pier's face particles and their outward normals, for the pressure force on each part:
+    [(name, index (n,), normal (n, 3))]. A face particle is a wall particle of the part whose neighbour lattice
+    point one l0 outwards along an axis lies in no solid (the outermost layer of an exposed face); a particle on
+    an edge has the sum of its faces' normals (each face element l0^2), as the 2-D deck's. A round pier's faces
+    are its staircase's: their normals along x sum to its diameter's projection, as a cylinder's do.
+    ``cylinders``: the round piers by name (:func:`layout3d`)."""
     cyls = list(cylinders.values())
     out = []
-    for name, member in own:
+    for name, member in _part_members(cfg, cylinders):
         idx = np.flatnonzero(member(pos) & (kind == WALL))
         p = pos[idx]
         nrm = np.zeros((len(idx), 3))

@@ -98,11 +98,12 @@ def count_estimate(cfg) -> int:
 
 
 # options that do not (yet) generalize to three dimensions: key -> (allowed value, why)
+# what 3-D refuses: options whose kernels are two-dimensional so far (mpsflood.kernels.stabilize, .surface); the
+# value 3-D takes instead and why
 _REFUSED = {
-    "pressure.gradient": ("standard", "the 3-D gradient is Gotoh et al. (2002) eq. 3's"),
-    "pressure.laplacian": ("standard", "the 3-D PPE has the standard Laplacian"),
-    "free_surface.pressure": ("zero", "3-D surface particles take p = 0"),
-    "shifting.scheme": ("none", "particle shifting is 2-D only so far"),
+    "free_surface.pressure": ("zero", "the extrapolated surface pressure's kernels are two-dimensional so far; 3-D "
+                              "surface particles take p = 0"),
+    "shifting.scheme": ("none", "particle shifting's kernels are two-dimensional so far"),
 }
 
 
@@ -118,6 +119,9 @@ def check_3d(c) -> None:
         if s.boxes:
             raise ConfigError("scene.boxes", "given with scene.dimension = 2; allowed: only in a 3-D scene "
                               "(scene.dimension = 3); a 2-D scene draws solids with [[scene.solids]]")
+        if c.physics.gravity is not None and len(c.physics.gravity) != 2:
+            raise ConfigError("physics.gravity", f"got {len(c.physics.gravity)} components with scene.dimension "
+                              "= 2; allowed: [g_x, g_y] in m/s^2")
         if c.output.probes:
             raise ConfigError("output.probes", "given with scene.dimension = 2; allowed: only in a 3-D scene "
                               "(scene.dimension = 3) so far")
@@ -147,17 +151,13 @@ def check_3d(c) -> None:
     if sup.rate is not None or sup.times is not None:
         raise ConfigError("scene.timber_supply.rate", "given with scene.dimension = 3; allowed: no drift supply "
                           "in a 3-D scene yet")
-    if c.physics.gravity is not None:
-        raise ConfigError("physics.gravity", "given with scene.dimension = 3; allowed: not set (3-D gravity is "
-                          "physics.g along -y, tilted by physics.slope in the x-y plane)")
-    pr = c.pressure
-    if pr.source in ("hs", "hs_ecs"):
-        raise ConfigError("pressure.source", f"got {pr.source!r} with scene.dimension = 3; allowed: 'standard' "
-                          "or 'mixed' in 3-D")
-    fs = c.free_surface
-    if fs.criterion == "centroid":
-        raise ConfigError("free_surface.criterion", "got 'centroid' with scene.dimension = 3; allowed: "
-                          "'number_density' or 'neighbour_count' in 3-D")
+    if c.physics.gravity is not None and len(c.physics.gravity) != 3:
+        raise ConfigError("physics.gravity", f"got {len(c.physics.gravity)} components with scene.dimension = 3; "
+                          "allowed: [g_x, g_y, g_z] in m/s^2 (z across), or not set (physics.g along -y, tilted "
+                          "by physics.slope in the x-y plane)")
+    if c.pressure.gradient == "corrected":
+        raise ConfigError("pressure.gradient", "got 'corrected' with scene.dimension = 3; allowed: 'standard' or "
+                          "'cmps' (the corrected gradient's kernel is two-dimensional so far)")
     for key, (ok, why) in _REFUSED.items():
         sec, name = key.split(".")
         v = getattr(getattr(c, sec), name)
