@@ -43,10 +43,6 @@ DIMENSIONS = {
     "scene.solids": "2-D (3-D solids are [[scene.boxes]] and piers so far)",
     "scene.trap": "2-D (a 3-D timber moves freely)",
     "scene.timber_supply": "2-D (no 3-D drift supply yet)",
-    "shifting": "2-D (its kernels are two-dimensional so far)",
-    "stabilization": "2-D (its kernels are two-dimensional so far)",
-    "free_surface.pressure": "2-D, 3-D ('extrapolated' 2-D only: its kernels are two-dimensional so far)",
-    "pressure.gradient": "2-D, 3-D ('corrected' 2-D only: its kernel is two-dimensional so far)",
     "physics.gravity": "2-D, 3-D (two components in 2-D, three in 3-D)",
     "output.probes": "3-D (2-D runs record depths and discharges; no 2-D probes yet)",
 }

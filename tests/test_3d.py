@@ -246,17 +246,27 @@ re_lap = 2.1
 
 
 @pytest.mark.parametrize("override, key", [
-    ("shifting.scheme=lind", "shifting.scheme"),
-    ("pressure.gradient=corrected", "pressure.gradient"),
-    ("free_surface.pressure=extrapolated", "free_surface.pressure"),
-    ("stabilization.ds=true", "stabilization.ds"),
     ("physics.gravity=[0.0, -9.81]", "physics.gravity"),
+    ("scene.trap=[{timbers = [1], time = 0.5}]", "scene.trap"),
 ])
 def test_options_3d_does_not_support_are_refused_naming_the_key(override, key):
     with pytest.raises(ConfigError) as e:
         config.loads(BASE3D, [override])
     assert e.value.key == key
     assert "scene.dimension = 3" in str(e.value)
+
+
+@pytest.mark.parametrize("override", ["shifting.scheme=lind", "shifting.scheme=ops", "pressure.gradient=corrected",
+                                      "free_surface.pressure=extrapolated", "stabilization.ds=true",
+                                      "pressure.source=hs_ecs", "pressure.laplacian=hl",
+                                      "free_surface.criterion=centroid"])
+def test_every_pressure_scheme_and_stabilizer_is_accepted_in_3d(override):
+    """The one model's kernels serve both dimensions (issue 37): `check` accepts each in a 3-D tank."""
+    extra = ["pressure.sound_speed_factor=0"] if "hs" in override else []
+    cfg = config.loads(BASE3D, [override, *extra])
+    sec, rest = override.split(".", 1)
+    name, value = rest.split("=")
+    assert str(getattr(getattr(cfg, sec), name)).lower() == value.strip("'\"")
 
 
 @pytest.mark.parametrize("override, key", [

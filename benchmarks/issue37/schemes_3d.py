@@ -26,7 +26,10 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 # each beside the config as shipped; the HS sources take no weakly compressible term (the config refuses it)
 OPTIONS = ("", "pressure.source=hs pressure.sound_speed_factor=0",
            "pressure.source=hs_ecs pressure.sound_speed_factor=0", "pressure.gradient=cmps", "pressure.laplacian=hl",
-           "free_surface.criterion=centroid")
+           "free_surface.criterion=centroid",
+           # the stabilizers and the extrapolated surface pressure, 3-D since their kernels were made dimension-free
+           "pressure.gradient=corrected", "pressure.gradient=corrected pressure.min_radius=1.2", "shifting.scheme=ops",
+           "stabilization.ds=true", "free_surface.pressure=extrapolated")
 
 
 def tank(end: float, options=OPTIONS) -> list:

@@ -24,17 +24,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, REMOVED, TIMBER
-from .jit import CHUNKS, chunk_rows, pjit, prange
-from .mps import min_near, weight
-
-_min_near = min_near[2]  # these stabilizers are two-dimensional
+from .jit import CHUNKS, by_dim, chunk_rows, pjit, prange
+from .mps import dist2, min_near, weight
 
 _TINY = 1e-24
 
 
-@pjit
-def shift_vectors(pos, vel, kind, surface, start, nbr, re, coef, w0, r_anti, amp, l0, dt, max_shift, ops,
-                  min_count, dr_out):
+@by_dim
+def shift_vectors(D):
     """The shift of every fluid particle into ``dr_out`` (zero for the rest); returns nothing.
 
     ``coef`` = d / n0, ``w0`` = w(l0), ``r_anti`` = R, ``amp`` = A, ``max_shift`` in m, ``ops`` selects the
@@ -42,214 +39,256 @@ def shift_vectors(pos, vel, kind, surface, start, nbr, re, coef, w0, r_anti, amp
     particle with a fluid surface neighbour). Particles with fewer than ``min_count`` neighbours (a splash) are
     not shifted. Walls, dummies and timbers are neighbours (they push fluid away) but never move.
     """
-    npart = pos.shape[0]
-    re2 = re * re
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            dr_out[i, 0] = 0.0
-            dr_out[i, 1] = 0.0
-            if kind[i] != FLUID:
-                continue
-            gx = 0.0
-            gy = 0.0
-            cx = 0.0
-            cy = 0.0
-            near = surface[i]
-            cnt = 0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == REMOVED:
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, vel, kind, surface, start, nbr, re, coef, w0, r_anti, amp, l0, dt, max_shift, ops, min_count,
+               dr_out):
+        npart = pos.shape[0]
+        re2 = re * re
+        for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+            i0_, i1_ = chunk_rows(npart, s_)
+            g = np.empty(D)
+            c = np.empty(D)
+            sh = np.empty(D)
+            for i in range(i0_, i1_):
+                for a in range(D):
+                    dr_out[i, a] = 0.0
+                if kind[i] != FLUID:
                     continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                if r2 >= re2:
+                for a in range(D):
+                    g[a] = 0.0
+                    c[a] = 0.0
+                near = surface[i]
+                cnt = 0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == REMOVED:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    if r2 >= re2:
+                        continue
+                    cnt += 1
+                    w = weight(re, np.sqrt(r2))
+                    q = w / w0
+                    q2 = q * q
+                    f = (1.0 + r_anti * q2 * q2) * w / r2
+                    for a in range(D):
+                        ra = pos[j, a] - pos[i, a]
+                        g[a] += f * ra
+                        c[a] += w * ra
+                    if ops and kj == FLUID and surface[j]:
+                        near = True
+                if cnt < min_count:
                     continue
-                cnt += 1
-                w = weight(re, np.sqrt(r2))
-                q = w / w0
-                q2 = q * q
-                f = (1.0 + r_anti * q2 * q2) * w / r2
-                gx += f * rx
-                gy += f * ry
-                cx += w * rx
-                cy += w * ry
-                if ops and kj == FLUID and surface[j]:
-                    near = True
-            if cnt < min_count:
-                continue
-            gx *= coef
-            gy *= coef
-            spd = np.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1])
-            d = amp * l0 * spd * dt
-            sx = -d * gx
-            sy = -d * gy
-            if near:
-                cn = np.sqrt(cx * cx + cy * cy)
-                if cn > 0.0:
-                    nx = cx / cn
-                    ny = cy / cn
-                    dot = sx * nx + sy * ny
-                    sx -= dot * nx
-                    sy -= dot * ny
-            s = np.sqrt(sx * sx + sy * sy)
-            if s > max_shift:
-                sx *= max_shift / s
-                sy *= max_shift / s
-            dr_out[i, 0] = sx
-            dr_out[i, 1] = sy
+                spd = 0.0
+                for a in range(D):
+                    g[a] *= coef
+                    spd += vel[i, a] * vel[i, a]
+                d = amp * l0 * np.sqrt(spd) * dt
+                for a in range(D):
+                    sh[a] = -d * g[a]
+                if near:
+                    cn = 0.0
+                    for a in range(D):
+                        cn += c[a] * c[a]
+                    cn = np.sqrt(cn)
+                    if cn > 0.0:
+                        dot = 0.0
+                        for a in range(D):
+                            dot += sh[a] * (c[a] / cn)
+                        for a in range(D):
+                            sh[a] -= dot * (c[a] / cn)
+                s = 0.0
+                for a in range(D):
+                    s += sh[a] * sh[a]
+                s = np.sqrt(s)
+                if s > max_shift:
+                    for a in range(D):
+                        sh[a] *= max_shift / s
+                for a in range(D):
+                    dr_out[i, a] = sh[a]
+    return kernel
 
 
-@pjit
-def shift_apply(pos, vel, kind, start, nbr, re, coef, taylor, dr, vel_out):
+@by_dim
+def shift_apply(D):
     """r_i += dr_i; with ``taylor``, u_i += dr_i . grad u_i, grad u_i = (d / n0) sum_j (u_j - u_i) (x) r_ij w / r^2
     over the non-dummy neighbours (``coef`` = d / n0), from the velocities before the shift (``vel``), written
     into ``vel_out`` (then copied back by the caller)."""
-    npart = pos.shape[0]
-    re2 = re * re
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            vel_out[i, 0] = vel[i, 0]
-            vel_out[i, 1] = vel[i, 1]
-            if not taylor or (dr[i, 0] == 0.0 and dr[i, 1] == 0.0):
-                continue
-            axx = 0.0
-            axy = 0.0
-            ayx = 0.0
-            ayy = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == DUMMY or kj == REMOVED:
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, vel, kind, start, nbr, re, coef, taylor, dr, vel_out):
+        npart = pos.shape[0]
+        re2 = re * re
+        for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+            i0_, i1_ = chunk_rows(npart, s_)
+            A = np.empty((D, D))  # A[b, a] = sum f (u_j - u_i)_b r_a
+            for i in range(i0_, i1_):
+                moved = False
+                for a in range(D):
+                    vel_out[i, a] = vel[i, a]
+                    moved = moved or dr[i, a] != 0.0
+                if not taylor or not moved:
                     continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                if r2 >= re2:
-                    continue
-                f = weight(re, np.sqrt(r2)) / r2
-                du = vel[j, 0] - vel[i, 0]
-                dv = vel[j, 1] - vel[i, 1]
-                axx += f * du * rx
-                axy += f * du * ry
-                ayx += f * dv * rx
-                ayy += f * dv * ry
-            vel_out[i, 0] = vel[i, 0] + coef * (axx * dr[i, 0] + axy * dr[i, 1])
-            vel_out[i, 1] = vel[i, 1] + coef * (ayx * dr[i, 0] + ayy * dr[i, 1])
+                for b in range(D):
+                    for a in range(D):
+                        A[b, a] = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    if r2 >= re2:
+                        continue
+                    f = weight(re, np.sqrt(r2)) / r2
+                    for b in range(D):
+                        du = vel[j, b] - vel[i, b]
+                        for a in range(D):
+                            A[b, a] += f * du * (pos[j, a] - pos[i, a])
+                for b in range(D):
+                    acc = 0.0
+                    for a in range(D):
+                        acc += A[b, a] * dr[i, a]
+                    vel_out[i, b] = vel[i, b] + coef * acc
+    return kernel
 
 
-@pjit
-def dynamic_stabilization(pos, vel, kind, rho_i, start, nbr, dist, dt, restore, du, ds_out):
+@by_dim
+def dynamic_stabilization(D):
     """Writes into ``ds_out`` (to be added to ``du``, the velocity correction of the step) the dynamic
     stabilization of every fluid and timber particle: for each neighbour j closer than ``dist`` (l_DS, m), the part
     of the relative normal velocity still missing to stop the approach and bring the pair back by ``restore`` of
     its distance deficit within the step, max(0, restore (l_DS - r) / dt - u_ij . e), shared in the ratio
     rho_j / (rho_i + rho_j) (a fixed wall or dummy takes none; restore = 1 restores l_DS in one step). The
     velocities are those after the pressure correction (``vel`` + ``du``)."""
-    npart = pos.shape[0]
-    d2 = dist * dist
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            ds_out[i, 0] = 0.0
-            ds_out[i, 1] = 0.0
-            ki = kind[i]
-            if ki != FLUID and ki != TIMBER:
-                continue
-            bx = 0.0
-            by = 0.0
-            uix = vel[i, 0] + du[i, 0]
-            uiy = vel[i, 1] + du[i, 1]
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == REMOVED:
+    d2f = dist2[D]
+
+    @pjit
+    def kernel(pos, vel, kind, rho_i, start, nbr, dist, dt, restore, du, ds_out):
+        npart = pos.shape[0]
+        d2 = dist * dist
+        for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+            i0_, i1_ = chunk_rows(npart, s_)
+            b = np.empty(D)
+            ui = np.empty(D)
+            for i in range(i0_, i1_):
+                for a in range(D):
+                    ds_out[i, a] = 0.0
+                ki = kind[i]
+                if ki != FLUID and ki != TIMBER:
                     continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = rx * rx + ry * ry
-                if r2 >= d2:
-                    continue
-                r = np.sqrt(max(r2, _TINY))
-                ex = rx / r
-                ey = ry / r
-                mobile = kj == FLUID or kj == TIMBER
-                if mobile:
-                    ujx = vel[j, 0] + du[j, 0]
-                    ujy = vel[j, 1] + du[j, 1]
-                    f = rho_i[j] / (rho_i[i] + rho_i[j])
-                else:
-                    ujx = vel[j, 0]
-                    ujy = vel[j, 1]
-                    f = 1.0
-                vn = (ujx - uix) * ex + (ujy - uiy) * ey
-                need = restore * (dist - r) / dt - vn
-                if need > 0.0:
-                    bx -= f * need * ex
-                    by -= f * need * ey
-            ds_out[i, 0] = bx
-            ds_out[i, 1] = by
+                for a in range(D):
+                    b[a] = 0.0
+                    ui[a] = vel[i, a] + du[i, a]
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == REMOVED:
+                        continue
+                    r2 = d2f(pos, i, j)
+                    if r2 >= d2:
+                        continue
+                    r = np.sqrt(max(r2, _TINY))
+                    mobile = kj == FLUID or kj == TIMBER
+                    f = rho_i[j] / (rho_i[i] + rho_i[j]) if mobile else 1.0
+                    vn = 0.0
+                    for a in range(D):
+                        uj = vel[j, a] + du[j, a] if mobile else vel[j, a]
+                        vn += (uj - ui[a]) * ((pos[j, a] - pos[i, a]) / r)
+                    need = restore * (dist - r) / dt - vn
+                    if need > 0.0:
+                        for a in range(D):
+                            b[a] -= f * need * ((pos[j, a] - pos[i, a]) / r)
+                for a in range(D):
+                    ds_out[i, a] = b[a]
+    return kernel
 
 
-@pjit
-def pressure_gradient_corrected(pos, kind, p, start, nbr, re_grad, n0, dim, dt, inv_rho, det_min, use_min, own,
-                                re_min, du_out):
+@by_dim
+def pressure_gradient_corrected(D):
     """du_i = -(dt / rho_i) (1 / n0) C_i sum_j (p_j - q_i) r_ij w / r^2 for fluid and timber particles, q_i = p^_i
-    (the neighbourhood minimum of Gotoh et al. (2002) eq. 3, taken over the neighbours closer than ``re_min``, m) when
-    ``use_min`` and not ``own[i]``, else p_i; with the
-    correction matrix C_i = M_i^-1, M_i = (1 / n0) sum_j w r_ij (x) r_ij / r^2 over the non-dummy neighbours
-    (Khayyer & Gotoh 2011). On the initial lattice M = I / d, so C = d I and the operator is the standard one with
-    p^_i = p_i. Where det M_i < ``det_min`` / d^2 (a truncated neighbourhood) the standard d I is used."""
-    npart = pos.shape[0]
-    re2 = re_grad * re_grad
-    rm2 = min(re_min, re_grad) ** 2
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            du_out[i, 0] = 0.0
-            du_out[i, 1] = 0.0
-            ki = kind[i]
-            if ki != FLUID and ki != TIMBER:
-                continue
-            gx = 0.0
-            gy = 0.0
-            mxx = 0.0
-            mxy = 0.0
-            myy = 0.0
-            pi = p[i]
-            if use_min and not own[i]:
-                pi = _min_near(pos, kind, p, start, nbr, rm2, i)
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == DUMMY or kj == REMOVED:
+    (the neighbourhood minimum of Gotoh et al. (2002) eq. 3, taken over the neighbours closer than ``re_min``, m)
+    when ``use_min`` and not ``own[i]``, else p_i; with the correction matrix C_i = M_i^-1, M_i = (1 / n0) sum_j w
+    r_ij (x) r_ij / r^2 over the non-dummy neighbours (Khayyer & Gotoh 2011). On the initial lattice M = I / d, so
+    C = d I and the operator is the standard one with p^_i = p_i. Where det M_i < ``det_min`` / d^D (a truncated
+    neighbourhood; d^2 in 2-D as before) the standard d I is used. The inverse: Cramer's rule (2-D) or the
+    adjugate of the symmetric 3 x 3 matrix (3-D)."""
+    d2 = dist2[D]
+    near_min = min_near[D]
+
+    @pjit
+    def kernel(pos, kind, p, start, nbr, re_grad, n0, dim, dt, inv_rho, det_min, use_min, own, re_min, du_out):
+        npart = pos.shape[0]
+        re2 = re_grad * re_grad
+        rm2 = min(re_min, re_grad) ** 2
+        scale = 1.0
+        for _ in range(D):
+            scale *= dim
+        for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+            i0_, i1_ = chunk_rows(npart, s_)
+            g = np.empty(D)
+            M = np.empty((D, D))
+            cg = np.empty(D)
+            for i in range(i0_, i1_):
+                for a in range(D):
+                    du_out[i, a] = 0.0
+                ki = kind[i]
+                if ki != FLUID and ki != TIMBER:
                     continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                if r2 >= re2:
-                    continue
-                w = weight(re_grad, np.sqrt(r2)) / r2
-                f = (p[j] - pi) * w
-                gx += f * rx
-                gy += f * ry
-                mxx += w * rx * rx
-                mxy += w * rx * ry
-                myy += w * ry * ry
-            mxx /= n0
-            mxy /= n0
-            myy /= n0
-            gx /= n0
-            gy /= n0
-            det = mxx * myy - mxy * mxy
-            if det > det_min / (dim * dim):
-                cx = (myy * gx - mxy * gy) / det
-                cy = (-mxy * gx + mxx * gy) / det
-            else:
-                cx = dim * gx
-                cy = dim * gy
-            du_out[i, 0] = -dt * inv_rho[i] * cx
-            du_out[i, 1] = -dt * inv_rho[i] * cy
+                for a in range(D):
+                    g[a] = 0.0
+                    for b in range(D):
+                        M[a, b] = 0.0
+                pi = p[i]
+                if use_min and not own[i]:
+                    pi = near_min(pos, kind, p, start, nbr, rm2, i)
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    if r2 >= re2:
+                        continue
+                    w = weight(re_grad, np.sqrt(r2)) / r2
+                    f = (p[j] - pi) * w
+                    for a in range(D):
+                        ra = pos[j, a] - pos[i, a]
+                        g[a] += f * ra
+                        for b in range(a, D):
+                            M[a, b] += w * ra * (pos[j, b] - pos[i, b])
+                for a in range(D):
+                    g[a] /= n0
+                    for b in range(a, D):
+                        M[a, b] /= n0
+                if D == 2:
+                    det = M[0, 0] * M[1, 1] - M[0, 1] * M[0, 1]
+                    ok = det > det_min / scale
+                    if ok:
+                        cg[0] = (M[1, 1] * g[0] - M[0, 1] * g[1]) / det
+                        cg[1] = (-M[0, 1] * g[0] + M[0, 0] * g[1]) / det
+                else:
+                    xx, xy, xz = M[0, 0], M[0, 1], M[0, 2]
+                    yy, yz, zz = M[1, 1], M[1, 2], M[2, 2]
+                    c00 = yy * zz - yz * yz
+                    c01 = xz * yz - xy * zz
+                    c02 = xy * yz - xz * yy
+                    c11 = xx * zz - xz * xz
+                    c12 = xy * xz - xx * yz
+                    c22 = xx * yy - xy * xy
+                    det = xx * c00 + xy * c01 + xz * c02
+                    ok = det > det_min / scale
+                    if ok:
+                        cg[0] = (c00 * g[0] + c01 * g[1] + c02 * g[2]) / det
+                        cg[1] = (c01 * g[0] + c11 * g[1] + c12 * g[2]) / det
+                        cg[2] = (c02 * g[0] + c12 * g[1] + c22 * g[2]) / det
+                if not ok:
+                    for a in range(D):
+                        cg[a] = dim * g[a]
+                for a in range(D):
+                    du_out[i, a] = -dt * inv_rho[i] * cg[a]
+    return kernel

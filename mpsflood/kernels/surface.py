@@ -23,80 +23,90 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
-from .jit import CHUNKS, chunk_rows, pjit, prange
-from .mps import lap_coef, weight
+from .jit import CHUNKS, by_dim, chunk_rows, pjit, prange
+from .mps import dist2, lap_coef, weight
 
 _TINY = 1e-24
 
 
-@pjit
-def surface_values(pos, kind, surface, p_prev, start, nbr, re, delta, dmin, ps_out):
+@by_dim
+def surface_values(D):
     """p_s of every fluid surface particle into ``ps_out`` (0 for the rest), from the previous pressures
     ``p_prev``; ``re`` the kernel radius, ``delta`` and ``dmin`` in m."""
-    npart = pos.shape[0]
-    re2 = re * re
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            ps_out[i] = 0.0
-            if kind[i] != FLUID or not surface[i]:
-                continue
-            cx = 0.0
-            cy = 0.0
-            sw = 0.0
-            sp = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                kj = kind[j]
-                if kj == DUMMY or kj == REMOVED or surface[j]:
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, kind, surface, p_prev, start, nbr, re, delta, dmin, ps_out):
+        npart = pos.shape[0]
+        re2 = re * re
+        for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+            i0_, i1_ = chunk_rows(npart, s_)
+            c = np.empty(D)
+            for i in range(i0_, i1_):
+                ps_out[i] = 0.0
+                if kind[i] != FLUID or not surface[i]:
                     continue
-                if kj != FLUID and kj != TIMBER and kj != WALL and kj != INFLOW:
+                for a in range(D):
+                    c[a] = 0.0
+                sw = 0.0
+                sp = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED or surface[j]:
+                        continue
+                    if kj != FLUID and kj != TIMBER and kj != WALL and kj != INFLOW:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    if r2 >= re2:
+                        continue
+                    w = weight(re, np.sqrt(r2))
+                    for a in range(D):
+                        c[a] += w * (pos[j, a] - pos[i, a])
+                    sw += w
+                    sp += w * p_prev[j]
+                cn = 0.0
+                for a in range(D):
+                    cn += c[a] * c[a]
+                cn = np.sqrt(cn)
+                if sw <= 0.0 or cn <= 0.0:
                     continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                if r2 >= re2:
+                dbar = cn / sw  # -sum w r_ij . n / sum w with n = -c / |c|
+                pbar = sp / sw
+                if dbar < dmin or pbar <= 0.0:
                     continue
-                w = weight(re, np.sqrt(r2))
-                cx += w * rx
-                cy += w * ry
-                sw += w
-                sp += w * p_prev[j]
-            cn = np.sqrt(cx * cx + cy * cy)
-            if sw <= 0.0 or cn <= 0.0:
-                continue
-            dbar = cn / sw  # -sum w r_ij . n / sum w with n = -c / |c|
-            pbar = sp / sw
-            if dbar < dmin or pbar <= 0.0:
-                continue
-            ps_out[i] = pbar * delta / (delta + dbar)
+                ps_out[i] = pbar * delta / (delta + dbar)
+    return kernel
 
 
-@pjit
-def dirichlet_rhs(pos, kind, unk, ps, start, nbr, re_lap, a, a_hl, src):
+@by_dim
+def dirichlet_rhs(D):
     """src_i += sum_j c_ij ps_j for every unknown i over its non-unknown neighbours j with a known value ps_j
     (c_ij: :func:`mpsflood.kernels.mps.lap_coef`, the pair coefficient of the PPE rows)."""
-    npart = pos.shape[0]
-    re2 = re_lap * re_lap
-    hl = a_hl != 0.0
-    for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
-        i0_, i1_ = chunk_rows(npart, s_)
-        for i in range(i0_, i1_):
-            if not unk[i]:
-                continue
-            acc = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if unk[j] or ps[j] == 0.0:
+    d2 = dist2[D]
+
+    @pjit
+    def kernel(pos, kind, unk, ps, start, nbr, re_lap, a, a_hl, src):
+        npart = pos.shape[0]
+        re2 = re_lap * re_lap
+        hl = a_hl != 0.0
+        for s_ in prange(CHUNKS):  # the rows in chunks (jit.chunk_rows)
+            i0_, i1_ = chunk_rows(npart, s_)
+            for i in range(i0_, i1_):
+                if not unk[i]:
                     continue
-                kj = kind[j]
-                if kj == DUMMY or kj == REMOVED:
-                    continue
-                rx = pos[j, 0] - pos[i, 0]
-                ry = pos[j, 1] - pos[i, 1]
-                r2 = max(rx * rx + ry * ry, _TINY)
-                if r2 >= re2:
-                    continue
-                r = np.sqrt(r2)
-                acc += lap_coef(a, a_hl, hl, re_lap, r, r2) * ps[j]
-            src[i] += acc
+                acc = 0.0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    if unk[j] or ps[j] == 0.0:
+                        continue
+                    kj = kind[j]
+                    if kj == DUMMY or kj == REMOVED:
+                        continue
+                    r2 = max(d2(pos, i, j), _TINY)
+                    if r2 >= re2:
+                        continue
+                    r = np.sqrt(r2)
+                    acc += lap_coef(a, a_hl, hl, re_lap, r, r2) * ps[j]
+                src[i] += acc
+    return kernel

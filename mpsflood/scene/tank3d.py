@@ -100,13 +100,6 @@ def count_estimate(cfg) -> int:
 # options that do not (yet) generalize to three dimensions: key -> (allowed value, why)
 # what 3-D refuses: options whose kernels are two-dimensional so far (mpsflood.kernels.stabilize, .surface); the
 # value 3-D takes instead and why
-_REFUSED = {
-    "free_surface.pressure": ("zero", "the extrapolated surface pressure's kernels are two-dimensional so far; 3-D "
-                              "surface particles take p = 0"),
-    "shifting.scheme": ("none", "particle shifting's kernels are two-dimensional so far"),
-}
-
-
 def check_3d(c) -> None:
     """The cross-checks of a 3-D scene (called by mpsflood.config); refuses, naming the key, what 3-D does not
     support yet, and the 3-D keys in a 2-D scene."""
@@ -155,17 +148,6 @@ def check_3d(c) -> None:
         raise ConfigError("physics.gravity", f"got {len(c.physics.gravity)} components with scene.dimension = 3; "
                           "allowed: [g_x, g_y, g_z] in m/s^2 (z across), or not set (physics.g along -y, tilted "
                           "by physics.slope in the x-y plane)")
-    if c.pressure.gradient == "corrected":
-        raise ConfigError("pressure.gradient", "got 'corrected' with scene.dimension = 3; allowed: 'standard' or "
-                          "'cmps' (the corrected gradient's kernel is two-dimensional so far)")
-    for key, (ok, why) in _REFUSED.items():
-        sec, name = key.split(".")
-        v = getattr(getattr(c, sec), name)
-        if v != ok:
-            raise ConfigError(key, f"got {v!r} with scene.dimension = 3; allowed: {ok!r} ({why})")
-    if c.stabilization.ds:
-        raise ConfigError("stabilization.ds", "got true with scene.dimension = 3; allowed: false (dynamic "
-                          "stabilization is 2-D only so far)")
     if s.type == "channel":
         if s.boxes:
             raise ConfigError("scene.boxes", "given with scene.type = 'channel'; allowed: none in a 3-D channel "

@@ -1,0 +1,179 @@
+"""The stabilizers and the extrapolated surface pressure in 3-D (issue 37: one kernel for any dimension): the
+corrected gradient, particle shifting with its Taylor velocity step, dynamic stabilization and the surface's
+Dirichlet value, each against an analytic value on a 3-D particle set (to round-off), and on the 3-D still tank
+(long: the hydrostatic pressure and the surface held with each)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mpsflood import kinds as K
+from mpsflood.kernels import neighbours as kn
+from mpsflood.kernels import stabilize as ks
+from mpsflood.kernels import surface as kf
+
+
+def _cube(n, l0=0.02, jitter=0.0, seed=0):
+    g = (np.arange(n) + 0.5) * l0
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    if jitter:
+        pos += np.random.default_rng(seed).uniform(-jitter, jitter, pos.shape) * l0
+    return np.ascontiguousarray(pos)
+
+
+def _interior(pos, n, l0, re):
+    """The particles at least re from every face of the cube of n l0."""
+    lo, hi = re, n * l0 - re
+    return np.all((pos > lo) & (pos < hi), axis=1)
+
+
+def test_corrected_gradient_is_exact_for_a_linear_pressure_on_a_jittered_3d_cloud():
+    """Khayyer & Gotoh (2011)'s C_i = M_i^-1 in 3-D (the adjugate of the symmetric 3 x 3 M): with q_i = p_i the
+    operator (1/n0) C_i sum_j (p_j - p_i) r_ij w / r^2 is exact for p = a . x + b on any arrangement, so
+    du = -(dt / rho) a at every interior particle of a cloud jittered by 0.3 l0, to 1e-9 relative."""
+    n, l0, re = 9, 0.02, 2.1 * 0.02
+    pos = _cube(n, l0, jitter=0.3, seed=3)
+    N = len(pos)
+    grad = np.array([1200.0, -9810.0, 450.0])
+    p = pos @ grad + 500.0
+    kind = np.zeros(N, np.int8)
+    start, nbr = kn.build(pos, np.ones(N, bool), re)
+    du = np.zeros((N, 3))
+    dt, rho = 1e-3, 1000.0
+    ks.pressure_gradient_corrected(pos, kind, p, start, nbr, re, 14.4186, 3, dt, np.full(N, 1 / rho), 0.1, False,
+                                   np.zeros(N, bool), re, du)
+    inner = _interior(pos, n, l0, re)
+    np.testing.assert_allclose(du[inner], np.broadcast_to(-dt / rho * grad, du[inner].shape), rtol=1e-9)
+
+
+def test_shift_taylor_step_moves_a_linear_velocity_with_the_particle_on_the_3d_lattice():
+    """u_i + dr_i . grad u_i with the standard (d / n0) gradient, exact for a linear u on the cubic lattice: the
+    velocity after the step is u(x_i + dr_i) at every interior particle, to 1e-12."""
+    n, l0, re = 9, 0.02, 2.1 * 0.02
+    pos = _cube(n, l0)
+    N = len(pos)
+    G = np.array([[0.5, -1.0, 2.0], [0.3, 0.1, -0.7], [1.5, 0.0, 0.4]])
+    vel = pos @ G.T + np.array([1.0, 0.0, -0.5])
+    dr = np.random.default_rng(2).uniform(-0.05, 0.05, (N, 3)) * l0
+    start, nbr = kn.build(pos, np.ones(N, bool), re)
+    out = np.zeros((N, 3))
+    from mpsflood.kernels import mps as km
+
+    n0 = km.lattice_constants(2.1, 2.1, 2.1, 3)[0]
+    ks.shift_apply(pos, vel, np.zeros(N, np.int8), start, nbr, re, 3 / n0, True, dr, out)
+    inner = _interior(pos, n, l0, re)
+    np.testing.assert_allclose(out[inner], ((pos + dr) @ G.T + np.array([1.0, 0.0, -0.5]))[inner], atol=1e-12)
+
+
+def test_shifting_leaves_the_3d_lattice_alone_and_pushes_a_displaced_particle_back():
+    """On the cubic lattice the concentration gradient of an interior particle is zero (its shift below 1e-12 l0);
+    a particle moved 0.2 l0 off its site along (1, 1, 1) / sqrt 3 is shifted back towards it (the shift against
+    the displacement, within 15 degrees of it)."""
+    n, l0, re = 9, 0.02, 2.1 * 0.02
+    pos = _cube(n, l0)
+    N = len(pos)
+    c = (n // 2) * (n * n + n + 1)  # the middle particle
+    off = 0.2 * l0 * np.ones(3) / np.sqrt(3.0)
+    moved = pos.copy()
+    moved[c] += off
+    vel = np.zeros((N, 3))
+    vel[:, 0] = 1.0
+    from mpsflood.kernels import mps as km
+
+    n0 = km.lattice_constants(2.1, 2.1, 2.1, 3)[0]
+    w0 = 2.1 - 1.0
+    for p_, check in ((pos, "still"), (moved, "moved")):
+        start, nbr = kn.build(p_, np.ones(N, bool), re)
+        dr = np.zeros((N, 3))
+        ks.shift_vectors(p_, vel, np.zeros(N, np.int8), np.zeros(N, bool), start, nbr, re, 3 / n0, w0, 0.2, 2.0, l0,
+                         1e-3, 0.2 * l0, False, 1, dr)
+        if check == "still":
+            assert np.abs(dr[c]).max() < 1e-12 * l0
+        else:
+            cos = -(dr[c] @ off) / (np.linalg.norm(dr[c]) * np.linalg.norm(off))
+            assert cos > np.cos(np.radians(15.0)), (dr[c], cos)
+
+
+def test_dynamic_stabilization_stops_a_3d_approach_and_conserves_momentum():
+    """Two fluid particles 0.5 l0 apart closing at 1 m/s along (1, 2, 2) / 3, l_DS = 0.8 l0, restore 0.5: after
+    the stabilization their relative normal velocity opens the pair by restore (l_DS - r) / dt, the tangential
+    velocities are untouched and the momentum is kept (equal densities share it equally), to 1e-12."""
+    l0, dt, restore = 0.02, 1e-3, 0.5
+    e = np.array([1.0, 2.0, 2.0]) / 3.0
+    r = 0.5 * l0
+    pos = np.array([[0.1, 0.1, 0.1], [0.1, 0.1, 0.1] + r * e])
+    vel = np.array([0.5 * e + [0.0, 0.3, -0.6], -0.5 * e])
+    du = np.zeros((2, 3))
+    start, nbr = np.array([0, 1, 2]), np.array([1, 0], np.uint32)
+    out = np.zeros((2, 3))
+    ks.dynamic_stabilization(pos, vel, np.zeros(2, np.int8), np.full(2, 1000.0), start, nbr, 0.8 * l0, dt, restore,
+                             du, out)
+    after = vel + out
+    opening = (after[1] - after[0]) @ e
+    assert opening == pytest.approx(restore * (0.8 * l0 - r) / dt, rel=1e-12)
+    np.testing.assert_allclose(after.sum(axis=0), vel.sum(axis=0), atol=1e-12)
+    tang = (after[0] - vel[0]) - ((after[0] - vel[0]) @ e) * e
+    assert np.abs(tang).max() < 1e-12
+
+
+def test_surface_value_extrapolates_a_linear_pressure_in_3d():
+    """The top layer of a 3-D lattice block as surface particles under p = k (y_s + delta - y) (zero delta above
+    them): the Dirichlet value at each interior top particle is k delta, to 1e-10 relative."""
+    n, l0, re = 9, 0.02, 2.1 * 0.02
+    pos = _cube(n, l0)
+    N = len(pos)
+    y_s = pos[:, 1].max()
+    surface = pos[:, 1] > y_s - 1e-9
+    delta, k = 0.5 * l0, 9810.0
+    p = k * (y_s + delta - pos[:, 1])
+    start, nbr = kn.build(pos, np.ones(N, bool), re)
+    ps = np.zeros(N)
+    kf.surface_values(pos, np.full(N, K.FLUID, np.int8), surface, p, start, nbr, re, delta, 0.25 * l0, ps)
+    lateral = np.all((pos[:, [0, 2]] > re) & (pos[:, [0, 2]] < n * l0 - re), axis=1)
+    top = surface & lateral
+    assert top.sum() == 25
+    np.testing.assert_allclose(ps[top], k * delta, rtol=1e-10)
+    assert np.all(ps[~surface] == 0.0)
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("override", ["pressure.gradient=corrected pressure.min_radius=1.2", "shifting.scheme=ops",
+                                      "stabilization.ds=true", "free_surface.pressure=extrapolated"])
+def test_still_tank_3d_stays_hydrostatic_with_each_stabilizer(override):
+    """configs/hydrostatic_3d.toml (20 x 20 x 10 particles) over 2 s with one stabilizer on: over 1-2 s the bottom
+    wall row's pressure is hydrostatic under the water as it stands, rho g (y_s + delta - y_w) with y_s the top
+    layer's mean height and y_w = -l0/2 (delta = 0, or free_surface.surface_offset l0 with the extrapolated
+    surface pressure, whose p = 0 lies delta above the surface particles' centres): mean within 1 % and RMS
+    deviation within 2 %; the top layer within 0.5 l0 of H - l0/2 (the volume kept), every particle kept.
+
+    Measured: the corrected gradient (with p^ over 1.2 l0, the 2-D quiet set's choice) lets the water settle
+    0.21 l0 lower than the standard gradient does, so against the nominal rho g H its bottom pressure reads
+    -2.65 % (-4.3 % with p^ over the whole 2.1 l0), against the standing column about -0.5 %; the scheme table of
+    docs/three_d.md has each over 10 s. About 2 minutes each on one core."""
+    from mpsflood import kinds as K
+    from mpsflood.diagnostics import still_tank3d
+
+    from .helpers import run
+
+    recs = []
+
+    def rec(sim):
+        m, s = sim.model, sim.cfg.scene
+        if m.t < 1.0 - 1e-9:
+            return
+        ncol = round(s.tank.width / m.l0) * round(s.tank3d.span / m.l0)
+        recs.append(still_tank3d(m.pos, m.vel, m.p, m.kind, m.l0, s.tank.width, s.tank3d.span, ncol)[:3])
+
+    sim, _ = run("hydrostatic_3d.toml", "time.end=2.0", "time.output_interval=0.02", *override.split(), on_record=rec)
+    cfg = sim.cfg
+    H, l0 = cfg.scene.tank.fluid_height, cfg.particles.l0
+    p, layer, _ = np.array(recs).T
+    delta = cfg.free_surface.surface_offset * l0 if cfg.free_surface.pressure == "extrapolated" else 0.0
+    p_ref = cfg.physics.rho * cfg.physics.g * (layer + delta + 0.5 * l0)
+    err = p / p_ref - 1
+    assert abs(err.mean()) < 0.01, err.mean()
+    assert np.sqrt(np.mean(err ** 2)) < 0.02, np.sqrt(np.mean(err ** 2))
+    assert np.abs(layer - (H - 0.5 * l0)).max() < 0.5 * l0
+    assert np.count_nonzero(sim.model.kind == K.FLUID) == 4000
