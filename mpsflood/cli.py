@@ -190,6 +190,10 @@ def check(config_path, overrides):
     m = Model(cfg, scene)
     click.echo(f"  n0 = {m.n0:.4f}, lambda = {m.lam / m.l0 ** 2:.4f} l0^2, first dt = {m.stable_dt():.4g} s, "
                f"end = {cfg.time.end:g} s")
+    from .cost import line as cost_line
+    from .cost import predict
+
+    click.echo(f"  {cost_line(predict(cfg, m, len(scene.pos)))}")
     from .config.checks import stream_line
 
     stream = stream_line(cfg)

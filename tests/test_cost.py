@@ -1,0 +1,55 @@
+"""The predicted wall time of `mpsflood check` (mpsflood/cost.py, issue 39): its parts against exact values (the
+lattice's neighbour counts, the steps of the stable dt), and its line in `check`. How close it comes to whole runs
+is measured, not tested (docs/performance.md, "Predicted wall time")."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mpsflood import config, cost
+from mpsflood.physics.step import Model
+from mpsflood.scene import build
+
+from .helpers import CONFIGS
+
+
+@pytest.mark.parametrize(("re", "dim", "n"), [(2.1, 2, 12), (3.1, 2, 28), (2.1, 3, 32), (3.1, 3, 122)])
+def test_neighbour_counts_of_the_lattices(re, dim, n):
+    """Square lattice within 2.1 / 3.1 l0: 12 / 28; cubic: 32 / 122 (the counts of mps_methods.md)."""
+    assert cost.neighbours(re, dim) == n
+
+
+def test_prediction_counts_the_steps_of_the_stable_dt_and_scales_with_time_threads_and_radii():
+    """hydrostatic.toml: steps = end / dt for dt the method's stable step at 1.45 sqrt(2 g H); twice the end time
+    twice the steps and the time; two threads 1.6 times faster; the 3.1 l0 radii cost a + 28 b against a + 12 b."""
+    cfg = config.load(CONFIGS / "hydrostatic.toml")
+    scene = build(cfg)
+    m = Model(cfg, scene)
+    p1 = cost.predict(cfg, m, len(scene.pos), n_threads=1)
+    H = scene.info["fluid_height"]
+    dt = m.method.stable_dt(cfg.time, cost.SPEED_FACTOR * math.sqrt(2 * cfg.physics.g * H))
+    assert p1["dt"] == pytest.approx(dt) and p1["steps"] == math.ceil(cfg.time.end / dt)
+    cfg2 = config.load(CONFIGS / "hydrostatic.toml", [f"time.end={2 * cfg.time.end}"])
+    p2 = cost.predict(cfg2, m, len(scene.pos), n_threads=1)
+    assert p2["steps"] == pytest.approx(2 * p1["steps"], abs=1) and p2["seconds"] == pytest.approx(2 * p1["seconds"],
+                                                                                                     rel=1e-3)
+    assert cost.predict(cfg, m, len(scene.pos), n_threads=2)["seconds"] == pytest.approx(p1["seconds"] / 1.6)
+    a, b = cost.COST[2]
+    big = config.load(CONFIGS / "hydrostatic.toml", ["kernel.re_n=3.1", "kernel.re_grad=3.1", "kernel.re_lap=3.1"])
+    small = config.load(CONFIGS / "hydrostatic.toml", ["kernel.re_n=2.1", "kernel.re_grad=2.1", "kernel.re_lap=2.1"])
+    r = cost.predict(big, m, 1000, 1)["seconds"] / cost.predict(small, m, 1000, 1)["seconds"]
+    assert r == pytest.approx((a + 28 * b) / (a + 12 * b))
+
+
+def test_check_prints_the_predicted_wall_time_with_its_set_values():
+    """`mpsflood check` has the line, for the run as configured: its --set values (a longer end, more steps)."""
+    from .test_cli import mpsflood
+
+    r1 = mpsflood("check", str(CONFIGS / "hydrostatic.toml"))
+    r2 = mpsflood("check", str(CONFIGS / "hydrostatic.toml"), "--set", "time.end=4.0")
+    assert r1.returncode == 0 and r2.returncode == 0, r1.stderr + r2.stderr
+    lines = [next(x for x in r.stdout.splitlines() if "predicted wall time:" in x) for r in (r1, r2)]
+    steps = [int(x.split("about ")[1].split(" steps")[0]) for x in lines]
+    assert steps[1] > steps[0]
