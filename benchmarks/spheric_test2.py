@@ -58,7 +58,7 @@ def gauges_from_records(path, l0=None) -> dict:
 
 def score(args) -> dict:
     from mpsflood import validation as V
-    from mpsflood.output.netcdf3d import read_probes
+    from mpsflood.output.probes import read_probes
 
     res = V.spheric_test2_scores(read_probes(args.run))
     print(f"{args.run}: probe series to t = {res['t_end']:.3g} s")

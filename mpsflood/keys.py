@@ -44,7 +44,6 @@ DIMENSIONS = {
     "scene.trap": "2-D (a 3-D timber moves freely)",
     "scene.timber_supply": "2-D (no 3-D drift supply yet)",
     "physics.gravity": "2-D, 3-D (two components in 2-D, three in 3-D)",
-    "output.probes": "3-D (2-D runs record depths and discharges; no 2-D probes yet)",
 }
 
 

@@ -58,7 +58,7 @@ class Simulation2D:
     (:class:`~mpsflood.simulation3d.Simulation3D`) extends it; build either through
     :class:`mpsflood.simulation.Simulation`."""
 
-    _after_step = None  # a callable run after every step's checks (the 3-D probes), or None
+    _after_step = None  # a callable run after every step's checks (the probes), or None
 
     def __init__(self, cfg, progress: bool = False, log=None):
         from .physics.step import Model
@@ -84,6 +84,23 @@ class Simulation2D:
         self._escaped_seen = 0  # m.n_escaped when the escapes were last looked at
         st = self.scene.stations
         self.station_dx = float(st[1] - st[0]) if len(st) > 1 else cfg.output.station_dx
+        self._init_probes()
+
+    def _init_probes(self) -> None:
+        """``[[output.probes]]`` (either dimension): sampled by the loop after every step (``output.probe_interval``
+        = 0) or every interval, buffered, and written with each record (:mod:`mpsflood.output.probes`)."""
+        from .output.probes import Probes
+
+        self.probes = Probes(self.cfg, self.model) if self.cfg.output.probes else None
+        if self.probes is not None:
+            self._after_step = self.probes.maybe_sample
+
+    def _probe_record(self, rec: dict) -> None:
+        """The probe samples buffered since the last record (the initial state's at the first)."""
+        if self.probes is not None:
+            if self.model.steps == 0 and not self.probes.times:  # the loop samples after each step
+                self.probes.maybe_sample()
+            rec["probe_series"] = self.probes.drain()
 
     # --- records -------------------------------------------------------------------------------------------
     def particle_record(self) -> dict:
@@ -129,6 +146,7 @@ class Simulation2D:
         for sd in self.scene.polygons:
             if sd.force:
                 rec[f"{sd.name}_force_x"], rec[f"{sd.name}_force_y"] = dg.solid_force(m.p, sd.faces, m.rho, m.g)
+        self._probe_record(rec)
         return rec
 
     def restore(self, ck: dict) -> None:
@@ -137,6 +155,8 @@ class Simulation2D:
         self.model.restore(ck)
         self._escaped_seen = self.model.n_escaped
         self._relax_pending = False
+        if self.probes is not None:
+            self.probes.restart(self.model.t)
 
     # --- initial relaxation ---------------------------------------------------------------------------------
     def relax(self) -> int:

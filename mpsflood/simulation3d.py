@@ -15,81 +15,8 @@ import numpy as np
 
 from . import kinds as K
 from .kernels import mps as km
-from .kernels import probes as kp
+from .output.probes import GAUGE_METHODS, Probes  # noqa: F401  (the probes of either dimension)
 from .simulation2d import Simulation2D, SimulationError
-
-GAUGE_METHODS = ("column", "top", "volume", "fraction")  # output.probes[].method: codes of the gauge kernels
-FRACTION = GAUGE_METHODS.index("fraction")
-
-
-class Probes:
-    """Pressure points and water-height gauges of ``[[output.probes]]``, sampled into a buffer."""
-
-    def __init__(self, cfg, model):
-        self.names = [pb.name for pb in cfg.output.probes]
-        self.types = [pb.type for pb in cfg.output.probes]
-        l0 = cfg.particles.l0
-        self.l0 = l0
-        self._p_idx = [i for i, pb in enumerate(cfg.output.probes) if pb.type == "pressure"]
-        self._g_idx = [i for i, pb in enumerate(cfg.output.probes) if pb.type == "gauge"]
-        pbs = cfg.output.probes
-        self._points = np.array([[pbs[i].x, pbs[i].y, pbs[i].z] for i in self._p_idx], float).reshape(-1, 3)
-        self._p_rad = np.array([(pbs[i].radius or cfg.kernel.re_n) * l0 for i in self._p_idx], float)
-        self._gauges = np.array([[pbs[i].x, pbs[i].z] for i in self._g_idx], float).reshape(-1, 2)
-        self._g_method = [GAUGE_METHODS.index(pbs[i].method) for i in self._g_idx]
-        # the gauge's horizontal reach (fraction: the kernel's radius), l0
-        self._g_rad = np.array([(pbs[i].radius or (2.0 if pbs[i].method == "fraction" else 1.5)) * l0
-                                for i in self._g_idx], float)
-        self._g_gap = [(pbs[i].gap if pbs[i].gap is not None else 2.0) * l0 for i in self._g_idx]
-        self.interval = cfg.output.probe_interval
-        self.model = model
-        self.times: list[float] = []
-        self.values: list[np.ndarray] = []
-        self._next = 0.0
-        self._one = np.zeros(1)
-
-    def __len__(self):
-        return len(self.names)
-
-    def sample(self) -> np.ndarray:
-        """The probes' values now, in config order (Pa for pressure, m for gauges)."""
-        m = self.model
-        out = np.empty(len(self.names))
-        for q, i in enumerate(self._p_idx):
-            kp.probe_pressure(m.pos, m.kind, m.p, self._points[q:q + 1], self._p_rad[q], self._one)
-            out[i] = self._one[0]
-        for q, i in enumerate(self._g_idx):
-            if self._g_method[q] == FRACTION:
-                kp.gauge_fraction(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0, 0.5,
-                                    self._one)
-            else:
-                kp.gauge_height(m.pos, m.kind, self._gauges[q:q + 1], self._g_rad[q], 0.0, self.l0,
-                                  self._g_method[q], self._g_gap[q], self._one)
-            out[i] = self._one[0]
-        return out
-
-    def restart(self, t: float) -> None:
-        """Sample next as the run that reached time t (s) without a stop would have."""
-        self.times, self.values = [], []
-        self._next = self._after(t)
-
-    def _after(self, t: float) -> float:
-        """The time of the sample after one at t (s): the next multiple of the interval; 0: every step."""
-        return (math.floor(t / self.interval + 1e-9) + 1) * self.interval if self.interval > 0 else t
-
-    def maybe_sample(self) -> None:
-        t = self.model.t
-        if t >= self._next - 1e-12:
-            self.times.append(t)
-            self.values.append(self.sample())
-            self._next = self._after(t)
-
-    def drain(self):
-        """(times (k,), values (k, probes)) buffered since the last drain."""
-        t = np.array(self.times, float)
-        v = np.array(self.values, float).reshape(len(t), len(self.names))
-        self.times, self.values = [], []
-        return t, v
 
 
 def channel_series(m, scene, station_dx) -> dict:
@@ -132,9 +59,7 @@ class Simulation3D(Simulation2D):
         self.log = log or (lambda s: print(s, file=sys.stderr))
         self._stop_signal = None
         self.station_dx = cfg.output.station_dx
-        self.probes = Probes(cfg, self.model) if cfg.output.probes else None
-        if self.probes is not None:
-            self._after_step = self.probes.maybe_sample
+        self._init_probes()
 
     def record(self) -> dict:
         m = self.model
@@ -154,10 +79,7 @@ class Simulation3D(Simulation2D):
             rec["bridge_part_total_x"], rec["bridge_part_total_y"], rec["bridge_part_total_z"] = (f + c).T
         if m.timbers is not None:
             rec.update(m.timbers.state())
-        if self.probes is not None:
-            if m.steps == 0 and not self.probes.times:  # the initial state (the loop samples after each step)
-                self.probes.maybe_sample()
-            rec["probe_series"] = self.probes.drain()
+        self._probe_record(rec)
         return rec
 
     def check(self, step_dt: float) -> None:

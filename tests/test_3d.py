@@ -365,7 +365,7 @@ def test_3d_run_file_has_z_w_and_probe_series(tmp_path):
     sample per step plus the initial one, and `mpsflood info` reads it. The gauge starts at the column's height
     (the top particle's centre + l0 / 2 = 0.1 m) and the bottom probe at 0 (no solve yet)."""
     from mpsflood.output.info import summary
-    from mpsflood.output.netcdf3d import read_probes
+    from mpsflood.output.probes import read_probes
     from mpsflood.output.reader import Run
     from mpsflood.runner import run_to_file
 

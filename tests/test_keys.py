@@ -68,8 +68,6 @@ def test_the_reference_says_in_which_dimensions_each_key_applies():
 
     assert keys.dimensions("shifting.scheme") == keys.dimensions("stabilization.ds") == "2-D, 3-D"
     for cfg_name, override, key in (("hydrostatic_3d.toml", "scene.trap=[{timbers = [1], time = 0.5}]", "scene.trap"),
-                                    ("hydrostatic.toml", "output.probes=[{name = 'p', x = 0.1, y = 0.05}]",
-                                     "output.probes"),
                                     ("hydrostatic.toml", "scene.friction.side_walls=true",
                                      "scene.friction.side_walls")):
         with pytest.raises(config.ConfigError) as e:

@@ -1,10 +1,10 @@
 """Every reading command on every kind of run file (issue 38): `info`, `plot`, `report`, `export`, `animate` and the
-rerun (`mpsflood run RUN.nc -o NEW.nc`) on a 2-D channel with two timbers, a 2-D tank, a 3-D tank with probes, a 3-D
-channel with a log, a deck and a gauge, an interrupted run and that run resumed to its end. Each exits 0 without a
-traceback. The run files are tiny (l0 = 0.2 m channels, a 0.2 m cube of 3-D water, two to seven records), each made
-once for the module and in this process (the kernels compiled once); the commands run through click's CliRunner.
-About 18 s on one core with numba's cache warm (55 s cold, most of it the kernels' compilation that the other
-tests' runs share).
+rerun (`mpsflood run RUN.nc -o NEW.nc`) on a 2-D channel with two timbers, a 2-D tank with probes, a 3-D tank with
+probes, a 3-D channel with a log, a deck and a gauge, an interrupted run and that run resumed to its end. Each exits
+0 without a traceback. The run files are tiny (l0 = 0.2 m channels, a 0.2 m cube of 3-D water, two to seven records),
+each made once for the module and in this process (the kernels compiled once); the commands run through click's
+CliRunner. About 18 s on one core with numba's cache warm (55 s cold, most of it the kernels' compilation that the
+other tests' runs share).
 
 Also here: the progress bar's rate and ETA after a resume count only the steps of this process."""
 
@@ -79,7 +79,9 @@ def _interrupt_after(t_stop):
 
 CONFIGS_OF = {
     "channel2": lambda: config.loads(CHANNEL_2D, ["time.end=0.2", "time.dt_min=1e-6"]),
-    "tank2": lambda: config.load(CONFIGS / "hydrostatic.toml", ["time.end=0.1", "time.output_interval=0.05"]),
+    "tank2": lambda: config.load(CONFIGS / "hydrostatic.toml", ["time.end=0.1", "time.output_interval=0.05",
+                                                                "output.probes=[{name = 'p', x = 0.2, y = 0.2}, "
+                                                                "{name = 'h', type = 'gauge', x = 0.2}]"]),
     "tank3": lambda: config.load(CONFIGS / "hydrostatic_3d.toml", [*SMALL_TANK_3D, "time.end=0.02",
                                                                    "time.output_interval=0.01",
                                                                    "output.probe_interval=0"]),
@@ -126,7 +128,7 @@ def run_file(tmp_path_factory):
 
 EXPECTED_PLOTS = {
     "channel2": {"snapshots", "depth_profiles", "timber_tracks"},
-    "tank2": {"snapshots", "depth_profiles"},
+    "tank2": {"snapshots", "depth_profiles", "probes"},
     "tank3": {"snapshots", "probes"},
     "channel3": {"snapshots", "depth_profiles", "timber_tracks", "probes"},
     "interrupted": {"snapshots", "depth_profiles", "timber_tracks"},

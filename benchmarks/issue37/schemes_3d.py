@@ -50,7 +50,7 @@ def spheric(end: float, options=OPTIONS) -> list:
     import subprocess
     import tempfile
 
-    from mpsflood.output.netcdf3d import read_probes
+    from mpsflood.output.probes import read_probes
     from mpsflood.validation import spheric_test2_scores
 
     out = []

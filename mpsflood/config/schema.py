@@ -164,13 +164,14 @@ PIER_SCHEMA = {  # one [[scene.bridge.piers]] entry: a pier under the deck of a 
                "cylinder of diameter width, centred under the deck's middle; length not given)"),
 }
 
-PROBE_SCHEMA = {  # one [[output.probes]] entry (3-D scenes): a time series written at output.probe_interval
+PROBE_SCHEMA = {  # one [[output.probes]] entry (2-D or 3-D): a time series written at output.probe_interval
     "name": S(None, doc="name of the probe (letters, digits, _; unique): the series probe_<name> of the output"),
-    "type": S("pressure", ("pressure", "gauge"), "'pressure': the pressure at the point (x, y, z) (Pa); 'gauge': "
-              "the water height above the floor on the vertical line through (x, z) (m)"),
+    "type": S("pressure", ("pressure", "gauge"), "'pressure': the pressure at the point (x, y, z) (Pa; (x, y) in "
+              "2-D); 'gauge': the water height above the floor on the vertical line through (x, z) (m; through x in "
+              "2-D)"),
     "x": F(None, units="m", doc="x of the point or of the gauge's line"),
     "y": F(None, units="m", doc="y (height) of a pressure probe's point"),
-    "z": F(None, units="m", doc="z (across) of the point or of the gauge's line"),
+    "z": F(None, units="m", doc="z (across) of the point or of the gauge's line (3-D only)"),
     "radius": F(None, 0.0, 100.0, "l0", "pressure: the w-weighted mean over the fluid and wall particles within "
                 "this radius of the point (default kernel.re_n); gauge: the fluid particles within this horizontal "
                 "distance of the line (default 1.5)", lo_open=True),
@@ -178,7 +179,8 @@ PROBE_SCHEMA = {  # one [[output.probes]] entry (3-D scenes): a time series writ
                 "standing on the floor (the highest fluid particle reached from the floor with no vertical gap "
                 "wider than gap between successive particles, its centre + l0 / 2: drops flying over do not count, "
                 "as they do not wet a wave gauge); 'top': the highest fluid particle's centre + l0 / 2; 'volume': "
-                "the fluid volume within radius over the disk's area; 'fraction': where the water fraction along "
+                "the fluid volume within radius over the disk's area (2-D: its area over the segment's length); "
+                "'fraction': where the water fraction along "
                 "the line (a smooth kernel of radius 'radius', default 2 l0, over the fluid particles) first falls "
                 "below one half, going up from the floor: spray and aerated sheets do not count"),
     "gap": F(None, 0.5, 100.0, "l0", "gauge, method 'column': the widest vertical gap within the column "

@@ -101,7 +101,7 @@ def summary(run: Run) -> str:
     if "x_station" in ds.variables:
         xs = var_values(ds["x_station"])
         lines.append(f"  stations    {len(xs)}, x = {xs[0]:.4g} to {xs[-1]:.4g} m")
-    if "probe_time" in ds.dimensions:  # a 3-D run's probes (output.netcdf3d)
+    if "probe_time" in ds.dimensions:  # the probes (output.probes)
         names = [n[6:] for n in ds.variables if n.startswith("probe_") and n != "probe_time"]
         lines.append(f"  probes      {len(names)} ({', '.join(names)}), {len(ds.dimensions['probe_time'])} samples")
     ev = _events(run)

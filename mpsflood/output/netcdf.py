@@ -113,6 +113,7 @@ class Writer:
         self.write_particles = write_particles
         self.room = _room(len(scene.pos), len(scene.stations), n_timbers, write_particles)
         self.checkpoint_record = None  # the record of the newest checkpoint this writer wrote or resumed from
+        self.np_ = 0  # probe samples written
         if mode == "a":
             self.ds = netCDF4.Dataset(self.path, "a")
             self.n = len(self.ds.dimensions["time"])
@@ -224,6 +225,13 @@ class Writer:
                 v.long_name = ln
         create_solid_force_vars(ds, scene)
         create_checkpoint_vars(ds, n_timbers, supply=getattr(scene, "supply", None) is not None)
+        if cfg.output.probes:  # the probe series (mpsflood.output.probes) and the samples a checkpoint had written
+            from .probes import create_probe_vars
+
+            create_probe_vars(ds, cfg.output.probes, 2)
+            v = ds.createVariable("ckpt_probe_samples", "f8", ("ckpt_slot",), fill_value=np.nan)
+            v.units = "1"
+            v.long_name = "checkpoint: probe samples written"
         ds.sync()  # the header is small: the file's first room is reserved at its first record
 
     def write(self, rec: dict) -> None:
@@ -242,18 +250,27 @@ class Writer:
             else:
                 var[k, :] = val
         ds.variables["time"][k] = rec["time"]
+        if "probe_series" in rec:
+            from .probes import write_probe_series
+
+            self.np_ = write_probe_series(ds, rec["probe_series"], self.np_)
         self.n += 1
         ds.sync()
 
     def checkpoint(self, model, record_index: int) -> None:
-        self._guard(f"the checkpoint of record {record_index}", write_checkpoint, self.ds, model, record_index)
+        probes = self.np_ if "ckpt_probe_samples" in self.ds.variables else None
+        self._guard(f"the checkpoint of record {record_index}", write_checkpoint, self.ds, model, record_index, (),
+                    None, probes)
         self.checkpoint_record = record_index
 
     def truncate_to(self, n: int) -> None:
         """Continue writing at record ``n`` (records after it are overwritten), resuming from the checkpoint of
-        record n - 1."""
+        record n - 1 (and at the probe sample it had written)."""
         self.n = n
         self.checkpoint_record = n - 1
+        ck = read_checkpoint(self.ds)
+        if ck is not None and "probe_samples" in ck:
+            self.np_ = int(ck["probe_samples"])
 
     def set_attrs(self, **attrs) -> None:
         self._guard("the run's status", self._set_attrs, attrs)
@@ -325,10 +342,10 @@ def _ckpt_times(ds) -> np.ndarray:
     return np.asarray(t.filled(np.nan) if np.ma.isMaskedArray(t) else t, float)
 
 
-def write_checkpoint(ds, model, record_index: int, extra=(), bodies=None) -> None:
+def write_checkpoint(ds, model, record_index: int, extra=(), bodies=None, probe_samples=None) -> None:
     """Into the slot of the older checkpoint (an empty slot first), so the newest one stays intact meanwhile.
     ``extra``: more scalars after the four of ``ckpt_state``; ``bodies``: the rows of ``ckpt_body`` (default: the
-    2-D timbers')."""
+    2-D timbers'); ``probe_samples``: a 2-D file's probe samples written (``ckpt_probe_samples``)."""
     times = _ckpt_times(ds)
     slot = 0 if not np.isfinite(times[0]) else 1 if not np.isfinite(times[1]) else int(np.argmin(times))
     ds["ckpt_time"][slot] = np.nan
@@ -346,6 +363,8 @@ def write_checkpoint(ds, model, record_index: int, extra=(), bodies=None) -> Non
                                  for b in model.timbers.bodies]
     if getattr(model, "supply", None) is not None:
         ds["ckpt_supply"][slot] = model.supply.state()
+    if probe_samples is not None:
+        ds["ckpt_probe_samples"][slot] = probe_samples
     ds.sync()
     ds["ckpt_time"][slot] = model.t
     ds.sync()
@@ -366,6 +385,8 @@ def read_checkpoint(ds) -> dict | None:
         out["body"] = np.asarray(ds["ckpt_body"][slot], float)
     if "ckpt_supply" in ds.variables:
         out["supply"] = np.asarray(ds["ckpt_supply"][slot], float)
+    if "ckpt_probe_samples" in ds.variables:
+        out["probe_samples"] = float(np.ma.filled(ds["ckpt_probe_samples"][slot], 0.0))
     if "n_escaped" in ds.variables:  # the checkpoint's record holds the escapes up to it
         k = int(out["state"][3])
         if k < len(ds.dimensions["time"]):

@@ -20,6 +20,7 @@ import numpy as np
 from .. import __version__
 from .. import kinds as K
 from .netcdf import SERIES_VARS, provenance
+from .probes import read_probes  # noqa: F401  (the 3-D file's probes, read as any run file's)
 
 # a 3-D channel's flow series (mpsflood.simulation3d.channel_series), each over the channel's width
 CHANNEL_SERIES_3D = {
@@ -166,25 +167,9 @@ class Writer3D:
         from .netcdf import create_checkpoint_vars
 
         create_checkpoint_vars(ds, n_timbers, dim=3)
-        probes = cfg.output.probes
-        if probes:
-            ds.createDimension("probe", len(probes))
-            ds.createDimension("probe_time", None)
-            pt = ds.createVariable("probe_time", "f8", ("probe_time",))
-            pt.units = "s"
-            pt.long_name = "time of the probe samples"
-            for pb in probes:
-                v = ds.createVariable(f"probe_{pb.name}", "f8", ("probe_time",))
-                if pb.type == "pressure":
-                    v.units = "Pa"
-                    v.long_name = f"pressure at probe {pb.name} ({pb.x:g}, {pb.y:g}, {pb.z:g}) m"
-                    v.point = np.array([pb.x, pb.y, pb.z])
-                else:
-                    v.units = "m"
-                    v.long_name = f"water height above the floor at gauge {pb.name} (x = {pb.x:g}, z = {pb.z:g} m)"
-                    v.line = np.array([pb.x, pb.z])
-                    v.method = pb.method
-                v.probe_type = pb.type
+        from .probes import create_probe_vars
+
+        create_probe_vars(ds, cfg.output.probes, 3)
         ds.sync()
 
     @staticmethod
@@ -224,15 +209,9 @@ class Writer3D:
             else:
                 var[k, :, :] = val
         ds.variables["time"][k] = rec["time"]
-        series = rec.get("probe_series")
-        if series is not None and len(series[0]):
-            t, vals = series
-            j0, j1 = self.np_, self.np_ + len(t)
-            ds.variables["probe_time"][j0:j1] = t
-            names = [n for n in ds.variables if n.startswith("probe_") and n != "probe_time"]
-            for q, name in enumerate(names):
-                ds.variables[name][j0:j1] = vals[:, q]
-            self.np_ = j1
+        from .probes import write_probe_series
+
+        self.np_ = write_probe_series(ds, rec.get("probe_series"), self.np_)
         self.n += 1
         ds.sync()
 
@@ -274,23 +253,3 @@ class Writer3D:
         if self.n == 0:
             return None
         return write_run_events(self.ds, cfg, self.n)
-
-
-def read_probes(path_or_ds) -> dict:
-    """{"time": (k,), name: (k,) ...} of a 3-D run file's probes (names without the ``probe_`` prefix)."""
-    import netCDF4
-
-    own = not hasattr(path_or_ds, "variables")
-    ds = netCDF4.Dataset(str(path_or_ds), "r") if own else path_or_ds
-    try:
-        if "probe_time" not in ds.variables:
-            return {}
-        out = {"time": np.asarray(ds["probe_time"][:], float)}
-        for name, var in ds.variables.items():
-            if name.startswith("probe_") and name != "probe_time":
-                a = var[:]
-                out[name[len("probe_"):]] = np.asarray(np.ma.filled(a.astype(float), np.nan), float)
-        return out
-    finally:
-        if own:
-            ds.close()

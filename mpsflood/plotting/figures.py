@@ -176,11 +176,11 @@ def _timber_tracks(ds, tt, ok, bridge):
 
 
 def _probes(ds):
-    """A 3-D run's probe series against time: the pressure points (kPa) and the height gauges (m), one panel each
+    """A run's probe series against time: the pressure points (kPa) and the height gauges (m), one panel each
     kind; None where the run has no sample."""
     import matplotlib.pyplot as plt
 
-    from ..output.netcdf3d import read_probes
+    from ..output.probes import read_probes
 
     series = read_probes(ds)
     t = series.pop("time", np.zeros(0))

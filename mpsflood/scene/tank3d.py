@@ -116,8 +116,7 @@ def check_3d(c) -> None:
             raise ConfigError("physics.gravity", f"got {len(c.physics.gravity)} components with scene.dimension "
                               "= 2; allowed: [g_x, g_y] in m/s^2")
         if c.output.probes:
-            raise ConfigError("output.probes", "given with scene.dimension = 2; allowed: only in a 3-D scene "
-                              "(scene.dimension = 3) so far")
+            _check_probes(c)
         if s.friction.side_walls:
             raise ConfigError("scene.friction.side_walls", "true with scene.dimension = 2; allowed: false (a 2-D "
                               "channel has no side walls)")
@@ -195,10 +194,12 @@ def _check_count(c, n: int) -> None:
 def _check_probes(c) -> None:
     """The probes' names and coordinates: each point or gauge line inside the tank or the channel (to its weir)."""
     s = c.scene
+    three = s.dimension == 3
     if s.type == "channel":
         from .channel3d import width
 
-        lim, where = ((0.0, s.channel.length), (0.0, s.channel.wall_height), (0.0, width(c))), "channel"
+        lim, where = ((0.0, s.channel.length), (0.0, s.channel.wall_height),
+                      (0.0, width(c) if three else 0.0)), "channel"
     else:
         lim, where = ((0.0, s.tank.width), (0.0, s.tank.height), (0.0, s.tank3d.span)), "tank"
     names = set()
@@ -210,12 +211,18 @@ def _check_probes(c) -> None:
             raise ConfigError(f"{p}.name", f"got {pb.name!r} twice; allowed: unique probe names")
         names.add(pb.name)
         need = ("x", "y", "z") if pb.type == "pressure" else ("x", "z")
+        if not three:
+            need = tuple(k for k in need if k != "z")
+            if pb.z is not None:
+                raise ConfigError(f"{p}.z", "given with scene.dimension = 2; allowed: x and y (a 2-D scene has no "
+                                  "z)")
         for key in need:
             if pb[key] is None:
                 raise ConfigError(f"{p}.{key}", f"missing; allowed: a number in m (a {pb.type} probe needs "
                                   f"{', '.join(need)})")
         if pb.type == "gauge" and pb.y is not None:
-            raise ConfigError(f"{p}.y", "given for a gauge; allowed: only x and z (a gauge is a vertical line)")
+            raise ConfigError(f"{p}.y", f"given for a gauge; allowed: only {' and '.join(need)} (a gauge is a "
+                              "vertical line)")
         for key in need:
             lo, hi = lim["xyz".index(key)]
             if not lo - 1e-9 <= pb[key] <= hi + 1e-9:
