@@ -11,6 +11,7 @@ markdown_extensions:
 nav:
   - Home: index.md
   - Usage: usage.md
+  - From a question to an answer: question.md
   - Scenes: scenes.md
   - Ensembles: ensembles.md
   - Three dimensions: three_d.md
