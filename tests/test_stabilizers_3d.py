@@ -139,19 +139,19 @@ def test_surface_value_extrapolates_a_linear_pressure_in_3d():
 
 
 @pytest.mark.long
-@pytest.mark.parametrize("override", ["pressure.gradient=corrected pressure.min_radius=1.2", "shifting.scheme=ops",
-                                      "stabilization.ds=true", "free_surface.pressure=extrapolated"])
-def test_still_tank_3d_stays_hydrostatic_with_each_stabilizer(override):
+@pytest.mark.parametrize(("override", "tol"), [("pressure.gradient=corrected pressure.min_radius=1.2", 0.03),
+                                               ("shifting.scheme=ops", 0.01), ("stabilization.ds=true", 0.01),
+                                               ("free_surface.pressure=extrapolated", 0.01)])
+def test_still_tank_3d_stays_hydrostatic_with_each_stabilizer(override, tol):
     """configs/hydrostatic_3d.toml (20 x 20 x 10 particles) over 2 s with one stabilizer on: over 1-2 s the bottom
-    wall row's pressure is hydrostatic under the water as it stands, rho g (y_s + delta - y_w) with y_s the top
-    layer's mean height and y_w = -l0/2 (delta = 0, or free_surface.surface_offset l0 with the extrapolated
-    surface pressure, whose p = 0 lies delta above the surface particles' centres): mean within 1 % and RMS
-    deviation within 2 %; the top layer within 0.5 l0 of H - l0/2 (the volume kept), every particle kept.
+    wall row's mean pressure within ``tol`` of rho g (H + delta) (delta = 0, or free_surface.surface_offset l0 with
+    the extrapolated surface pressure, whose p = 0 lies delta above the surface particles' centres) and its RMS
+    deviation within tol + 1 %; the top layer within 0.5 l0 of H - l0/2 (the volume kept), every particle kept.
 
-    Measured: the corrected gradient (with p^ over 1.2 l0, the 2-D quiet set's choice) lets the water settle
-    0.21 l0 lower than the standard gradient does, so against the nominal rho g H its bottom pressure reads
-    -2.65 % (-4.3 % with p^ over the whole 2.1 l0), against the standing column about -0.5 %; the scheme table of
-    docs/three_d.md has each over 10 s. About 2 minutes each on one core."""
+    tol is 1 % (the still tank's target as shipped, tests/test_3d.py) but for the corrected gradient, 3 %: with it
+    the water settles 0.2-0.3 l0 lower than with the standard gradient (measured -2.65 % over 1-2 s; -2.36 % over
+    1-10 s and -3.96 % with p^ over the whole 2.1 l0 in docs/three_d.md's scheme table). About 2 minutes each on
+    one core."""
     from mpsflood import kinds as K
     from mpsflood.diagnostics import still_tank3d
 
@@ -171,9 +171,8 @@ def test_still_tank_3d_stays_hydrostatic_with_each_stabilizer(override):
     H, l0 = cfg.scene.tank.fluid_height, cfg.particles.l0
     p, layer, _ = np.array(recs).T
     delta = cfg.free_surface.surface_offset * l0 if cfg.free_surface.pressure == "extrapolated" else 0.0
-    p_ref = cfg.physics.rho * cfg.physics.g * (layer + delta + 0.5 * l0)
-    err = p / p_ref - 1
-    assert abs(err.mean()) < 0.01, err.mean()
-    assert np.sqrt(np.mean(err ** 2)) < 0.02, np.sqrt(np.mean(err ** 2))
+    err = p / (cfg.physics.rho * cfg.physics.g * (H + delta)) - 1
+    assert abs(err.mean()) < tol, err.mean()
+    assert np.sqrt(np.mean(err ** 2)) < tol + 0.01, np.sqrt(np.mean(err ** 2))
     assert np.abs(layer - (H - 0.5 * l0)).max() < 0.5 * l0
     assert np.count_nonzero(sim.model.kind == K.FLUID) == 4000
