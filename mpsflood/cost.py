@@ -33,30 +33,18 @@ SPEED_FACTOR = 1.45
 
 
 def neighbours(re: float, dim: int) -> int:
-    """Neighbours of a lattice particle within re (in l0) on the square (2-D) or cubic (3-D) lattice."""
-    m = int(math.ceil(re))
-    n = 0
-    rng = range(-m, m + 1)
-    if dim == 2:
-        for i in rng:
-            for j in rng:
-                if 0 < i * i + j * j < re * re:
-                    n += 1
-    else:
-        for i in rng:
-            for j in rng:
-                for k in rng:
-                    if 0 < i * i + j * j + k * k < re * re:
-                        n += 1
-    return n
+    """Neighbours of a lattice particle within re (in l0) on the square (2-D) or cubic (3-D) lattice (the count of
+    :func:`mpsflood.kernels.mps.lattice_constants`)."""
+    from .kernels import mps as km
+
+    return int(km.lattice_constants(re, re, re, dim)[4])
 
 
 def threads() -> int:
-    """The thread count a run will use: NUMBA_NUM_THREADS, else the machine's cores."""
-    env = os.environ.get("NUMBA_NUM_THREADS")
-    if env and env.isdigit() and int(env) > 0:
-        return int(env)
-    return os.cpu_count() or 1
+    """The thread count a run will use (numba's: NUMBA_NUM_THREADS, else the machine's cores)."""
+    import numba
+
+    return int(numba.config.NUMBA_NUM_THREADS)
 
 
 def predict(cfg, model, n_particles: int, n_threads: int | None = None) -> dict:

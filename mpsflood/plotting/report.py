@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..output.reader import var_values
 from .figures import TIMBER_COLOURS, figures, nearest_record, save_figure
 
 CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
@@ -46,9 +47,10 @@ def _img(name: str, caption: str) -> str:
 
 
 def _scalar(ds, name):
+    """A variable's values (float; a 0-d one as a float), None when the file lacks it."""
     if name not in ds.variables:
         return None
-    v = np.ma.filled(np.ma.asarray(ds[name][...]).astype(float), np.nan)
+    v = var_values(ds[name]).astype(float)
     return float(v) if np.ndim(v) == 0 else v
 
 
@@ -104,7 +106,7 @@ def _backwater_figure(ds, bridge, reach: float):
     if not sel.any():
         return None
     t = np.asarray(ds["time"][:], float)
-    d = np.ma.filled(np.ma.asarray(ds["depth"][:, sel]).astype(float), np.nan)
+    d = var_values(ds["depth"]).astype(float)[:, sel]
     fig, ax = plt.subplots(figsize=(8, 3.2), layout="constrained")
     ax.plot(t, np.nanmean(d, axis=1), color="#1f77b4", label=f"mean depth over {reach:g} m upstream of the deck")
     ax.axhline(bridge.y0, color="k", ls="--", lw=0.8, label="deck soffit")
@@ -129,8 +131,8 @@ def _forces_figure(ds):
             for kind, ls in (("force", "-"), ("contact", ":"), ("total", "--")):
                 if f"bridge_part_{kind}_x" not in ds.variables:
                     continue
-                f = np.stack([np.ma.filled(ds[f"bridge_part_{kind}_{a}"][:, k].astype(float), np.nan)
-                              for a in "xyz"], axis=-1)
+                f = np.stack([var_values(ds[f"bridge_part_{kind}_{a}"]).astype(float)[:, k] for a in "xyz"],
+                             axis=-1)
                 label = {"force": "water pressure", "contact": "timbers' contact", "total": "total"}[kind]
                 ax.plot(t, np.linalg.norm(f, axis=-1) / 1e3, ls, label=label)
             ax.set_ylabel(f"|F| {parts[k] if k < len(parts) else k} (kN)")
@@ -140,7 +142,7 @@ def _forces_figure(ds):
     if "bridge_force_x" in ds.variables:
         fig, ax = plt.subplots(figsize=(8, 3.2), layout="constrained")
         for a, col in (("x", "#d62728"), ("y", "#1f77b4")):
-            ax.plot(t, np.ma.filled(ds[f"bridge_force_{a}"][:].astype(float), np.nan) / 1e3, color=col,
+            ax.plot(t, var_values(ds[f"bridge_force_{a}"]).astype(float) / 1e3, color=col,
                     label=f"F{a} on the deck")
         ax.set_xlabel("t (s)")
         ax.set_ylabel("force per metre of width (kN/m)")
