@@ -30,6 +30,26 @@ def run(name, *overrides, on_record=None):
     return sim, summ
 
 
+def still_tank3d_run(*overrides, t_first=1.0):
+    """configs/hydrostatic_3d.toml to ``time.end`` (in ``overrides``) recorded every 0.02 s: (sim, the records'
+    bottom-row pressure, top-layer height and column median from ``t_first`` on, arrays;
+    mpsflood.diagnostics.still_tank3d)."""
+    from mpsflood.diagnostics import still_tank3d
+
+    recs = []
+
+    def rec(sim):
+        m, s = sim.model, sim.cfg.scene
+        if m.t < t_first - 1e-9:
+            return
+        ncol = round(s.tank.width / m.l0) * round(s.tank3d.span / m.l0)
+        recs.append(still_tank3d(m.pos, m.vel, m.p, m.kind, m.l0, s.tank.width, s.tank3d.span, ncol)[:3])
+
+    sim, _ = run("hydrostatic_3d.toml", "time.output_interval=0.02", *overrides, on_record=rec)
+    p, layer, median = np.array(recs).T
+    return sim, p, layer, median
+
+
 def ppe_matrix(pos, kind, start, nbr, re_lap, a, a_hl):
     """The PPE matrix over every particle of a lattice (all unknowns), as the step assembles it."""
     n = len(pos)

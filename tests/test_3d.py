@@ -419,23 +419,11 @@ def test_still_tank_3d_keeps_hydrostatic_pressure():
 
     Reference: p = rho g (y_top - y), y_top the centre of the top particle layer (mps_methods.md 6); at the wall
     row (y = -l0/2) under water of height H that is rho g H."""
-    from mpsflood.diagnostics import still_tank3d
+    from .helpers import still_tank3d_run
 
-    from .helpers import run
-
-    recs = []
-
-    def rec(sim):
-        m, s = sim.model, sim.cfg.scene
-        if m.t < 1.0 - 1e-9:
-            return
-        ncol = round(s.tank.width / m.l0) * round(s.tank3d.span / m.l0)
-        recs.append(still_tank3d(m.pos, m.vel, m.p, m.kind, m.l0, s.tank.width, s.tank3d.span, ncol)[:3])
-
-    sim, _ = run("hydrostatic_3d.toml", "time.end=2.0", "time.output_interval=0.02", on_record=rec)
+    sim, p, layer, median = still_tank3d_run("time.end=2.0")
     cfg = sim.cfg
     H, l0 = cfg.scene.tank.fluid_height, cfg.particles.l0
-    p, layer, median = np.array(recs).T
     p_ref = cfg.physics.rho * cfg.physics.g * H
     assert abs(p.mean() / p_ref - 1) < 0.01
     assert np.sqrt(np.mean((p / p_ref - 1) ** 2)) < 0.02

@@ -153,23 +153,12 @@ def test_still_tank_3d_stays_hydrostatic_with_each_stabilizer(override, tol):
     1-10 s and -3.96 % with p^ over the whole 2.1 l0 in docs/three_d.md's scheme table). About 2 minutes each on
     one core."""
     from mpsflood import kinds as K
-    from mpsflood.diagnostics import still_tank3d
 
-    from .helpers import run
+    from .helpers import still_tank3d_run
 
-    recs = []
-
-    def rec(sim):
-        m, s = sim.model, sim.cfg.scene
-        if m.t < 1.0 - 1e-9:
-            return
-        ncol = round(s.tank.width / m.l0) * round(s.tank3d.span / m.l0)
-        recs.append(still_tank3d(m.pos, m.vel, m.p, m.kind, m.l0, s.tank.width, s.tank3d.span, ncol)[:3])
-
-    sim, _ = run("hydrostatic_3d.toml", "time.end=2.0", "time.output_interval=0.02", *override.split(), on_record=rec)
+    sim, p, layer, _ = still_tank3d_run("time.end=2.0", *override.split())
     cfg = sim.cfg
     H, l0 = cfg.scene.tank.fluid_height, cfg.particles.l0
-    p, layer, _ = np.array(recs).T
     delta = cfg.free_surface.surface_offset * l0 if cfg.free_surface.pressure == "extrapolated" else 0.0
     err = p / (cfg.physics.rho * cfg.physics.g * (H + delta)) - 1
     assert abs(err.mean()) < tol, err.mean()
