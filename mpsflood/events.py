@@ -512,15 +512,15 @@ def settings_from_config(cfg) -> Settings | None:
         return None
     ev = cfg.events
     th = Thresholds(**{k: getattr(ev, k) for k in Thresholds.__dataclass_fields__})
+    from .scene.supply import timber_shapes  # the [[scene.timbers]], then the supplied ones
+
+    shapes = timber_shapes(cfg)
     if s.dimension == 3:
         from .scene.timbers3d import half_sizes
 
-        h = np.array([half_sizes(tb, cfg.particles.l0) for tb in s.timbers], float).reshape(-1, 3)
+        h = np.array([half_sizes(tb, cfg.particles.l0) for tb in shapes], float).reshape(-1, 3)
         size = 2 * h.T
     else:
-        from .scene.supply import timber_shapes
-
-        shapes = timber_shapes(cfg)
         size = np.array([[_size(tb)[0] for tb in shapes], [_size(tb)[1] for tb in shapes]], float).reshape(2, -1)
     return Settings(
         deck=deck,

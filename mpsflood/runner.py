@@ -45,8 +45,6 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
     from .output.space import OutputError
     from .simulation import Simulation, SimulationError
 
-    if cfg.scene.dimension == 3:  # the 3-D file: z, w and the probe series (output.netcdf3d)
-        from .output.netcdf3d import Writer3D as Writer
     out = Path(out)
     sim = Simulation(cfg, progress=progress, log=log)
     m = sim.model

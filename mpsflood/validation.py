@@ -85,7 +85,7 @@ def running_mean(t, x, window) -> np.ndarray:
 def spheric_test2_scores(sim: dict, ref: dict | None = None, t_end: float = 6.0, filter_window: float = 0.01
                          ) -> dict:
     """Errors of a simulation's probe series (``sim``: {"time", "H2", "H4", "P1", "P3"}, e.g. from
-    :func:`mpsflood.output.netcdf3d.read_probes`) against the experiment, over 0 to min(t_end, the run's end):
+    :func:`mpsflood.output.probes.read_probes`) against the experiment, over 0 to min(t_end, the run's end):
 
     - ``H2_mae``, ``H4_mae`` (m): mean absolute error of the heights, the simulation interpolated to the
       experiment's times; the experiment's means over the same span beside them (``H2_ref_mean`` ...);

@@ -165,7 +165,7 @@ def test_3d_approach_flow_holds_manning_uniform_flow():
     Manning's at every record to 1.5 s (the 2-D channel: tests/test_channel.py). The records' discharge 0.5-1.5 m
     below the inflow line, over the width, is on average the soluble wall's U h = 3.6 m^2/s within 3 % (as the 2-D
     channel's; one record's is the count of about 100 particles in the 1 m slab, so it varies by several %)."""
-    from mpsflood.simulation3d import channel_series
+    from mpsflood.simulation import flow_series as channel_series
 
     cfg = _cfg("", NARROW)
     sim = Simulation(cfg)
@@ -311,7 +311,7 @@ def _log_run(with_piers: bool):
     """The log's (t, x, y, z, u) at each record, its fate by the outcome detector (mpsflood.events, the one of
     both dimensions), and the detector's outcomes."""
     from mpsflood import events as E
-    from mpsflood.simulation3d import channel_series
+    from mpsflood.simulation import flow_series as channel_series
 
     sim = Simulation(_cfg((PIERS if with_piers else "") + LOG, DECK + ["events.jam_duration=0.4"]))
     xs, qs, flow = [], [], []

@@ -21,7 +21,7 @@ from click.testing import CliRunner
 from mpsflood import config
 from mpsflood.cli import main
 from mpsflood.runner import run_to_file
-from mpsflood.simulation2d import ProgressBar, Simulation2D
+from mpsflood.simulation import ProgressBar, Simulation
 
 from .helpers import CONFIGS, ROOT, SMALL_TANK_3D
 from .test_channel3d import FLOW, LOG
@@ -68,7 +68,7 @@ def _ok(*args):
 
 
 def _interrupt_after(t_stop):
-    """An ``_after_step`` for Simulation2D that stops the run as SIGINT does once it passes ``t_stop`` (s)."""
+    """An ``_after_step`` for Simulation that stops the run as SIGINT does once it passes ``t_stop`` (s)."""
 
     def after_step(sim):
         if sim.model.t >= t_stop:
@@ -108,7 +108,7 @@ def run_file(tmp_path_factory):
             cfg = config.loads(CHANNEL_2D, ["time.end=0.3", "time.dt_min=1e-6", "time.output_interval=0.05",
                                             "output.checkpoint_every=1"])
             with pytest.MonkeyPatch.context() as mp:
-                mp.setattr(Simulation2D, "_after_step", _interrupt_after(0.12))
+                mp.setattr(Simulation, "_after_step", _interrupt_after(0.12))
                 res = run_to_file(cfg, out)
             assert res.status == "interrupted" and res.exit_code == 130, res.messages
             with netCDF4.Dataset(out) as ds:

@@ -269,3 +269,104 @@ def test_a_dormant_supply_changes_nothing_before_its_first_release():
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name)[:n], err_msg=name)
     np.testing.assert_array_equal(a.timbers.bodies[0].centre, b.timbers.bodies[0].centre)
     assert math.isnan(b.timbers.state()["timber_x"][1])
+
+
+# --- the drift supply in 3-D (issue 37): the same draws, with the width, yaw and place across drawn too -----------
+TANK3D = """
+title = "3-D tank with a supply"
+[particles]
+l0 = 0.04
+wall_layers = 2
+dummy_layers = 1
+[kernel]
+re_n = 2.1
+re_grad = 2.1
+re_lap = 2.1
+[pressure]
+source = "mixed"
+[time]
+end = {end}
+output_interval = 0.05
+dt_max = 0.004
+[scene]
+type = "tank"
+dimension = 3
+[scene.tank]
+width = 0.8
+height = 0.6
+fluid_width = 0.8
+fluid_height = 0.4
+[scene.tank3d]
+span = 0.8
+[scene.timber_supply]
+times = [{release}]
+length = [0.4, 0.48]
+thickness = [0.16, 0.2]
+specific_gravity = [0.5, 0.5]
+yaw = [0.3, 1.2]
+z = [0.35, 0.45]
+seed = 5
+"""
+
+
+def test_3d_draws_share_the_2d_numbers_and_add_width_yaw_and_z_within_their_ranges():
+    """Timber k's 3-D draws are its 2-D draws (length, thickness, sg, angle: the same generator, the same order)
+    with the width (default: its thickness), the yaw and z drawn after them, each within its range; the default
+    place across is where the turned timber fits, clear of the walls by l0 / 2."""
+    c3 = config.loads(TANK3D.format(end=1.0, release=0.2).replace("seed = 5", "seed = 5\ncount = 1"))
+    c2 = _tank("times = [0.2]\nlength = [0.4, 0.48]\nthickness = [0.16, 0.2]\nspecific_gravity = [0.5, 0.5]\n"
+               "seed = 5\n")
+    (d3,), (d2,) = draws(c3), draws(c2)
+    assert (d3.length, d3.thickness, d3.specific_gravity, d3.angle) == (d2.length, d2.thickness,
+                                                                         d2.specific_gravity, d2.angle)
+    assert d3.width == d3.thickness and 0.3 <= d3.yaw <= 1.2 and 0.35 <= d3.z <= 0.45
+    wide = config.loads(TANK3D.format(end=1.0, release=0.2).replace("z = [0.35, 0.45]\n", ""))
+    for d in draws(wide):
+        from mpsflood.scene.timbers3d import half_sizes, orientation
+
+        hz = float(np.abs(orientation(d))[2] @ half_sizes(d, 0.04))
+        assert hz + 0.02 - 1e-9 <= d.z <= 0.8 - hz - 0.02 + 1e-9
+
+
+def test_3d_supplied_log_is_released_afloat_with_its_drawn_heading_and_stays_afloat():
+    """A box log drawn (seed 5) 0.40-0.48 m long, 0.16-0.20 m thick, sg 0.5, yaw 0.3-1.2 rad, z 0.35-0.45 m,
+    released at t = 0.2 s into still water 0.4 m deep in a 3-D tank (l0 = 0.04 m):
+
+    - DORMANT with NaN timber_x before 0.2 s, TIMBER from the 0.2 s record on; the fluid it displaced is gone
+      from the count (fluid after = fluid before - displaced, exactly), and about its submerged volume: within
+      25 % of sg x (particle volume) / l0^3;
+    - at release its heading is the drawn yaw (1e-9) and its centre the drawn z;
+    - released at its Archimedes draft, it stays afloat: its mean centroid height over 0.8-1.5 s within 0.5 l0 of
+      the release height, and its heading within 3 degrees of the drawn yaw (still water turns nothing).
+    Measured: 169 displaced against 150; the centroid 0.40 l0 below its release height (the coarse 3-D draft's
+    excess, as in tests/test_3d_timbers.py); the heading within 2.2 degrees."""
+    from mpsflood.scene.timbers3d import half_sizes
+
+    cfg = config.loads(TANK3D.format(end=1.5, release=0.2))
+    (d,) = draws(cfg)
+    sim = Simulation(cfg)
+    m = sim.model
+    b = m.timbers.bodies[0]
+    fluid0 = int(np.count_nonzero(m.kind == K.FLUID))
+    y_release = b.centre[1]
+    out = []
+
+    def rec(s):
+        r = s.record()
+        out.append((s.model.t, set(np.unique(s.model.kind[b.index]).tolist()), r["timber_x"][0], r["timber_y"][0],
+                    r["timber_z"][0], r["timber_yaw"][0]))
+
+    sim.run(None, on_record=rec)
+    for t, kinds, x, *_ in out:
+        if t < 0.2 - 1e-9:
+            assert kinds == {K.DORMANT} and math.isnan(x), t
+        else:
+            assert kinds == {K.TIMBER} and math.isfinite(x), t
+    first = next(o for o in out if o[0] >= 0.2 - 1e-9)
+    assert abs(first[5] - d.yaw) < 1e-9 and abs(first[4] - d.z) < 1e-9
+    assert np.count_nonzero(m.kind == K.FLUID) == fluid0 - m.supply.displaced
+    vol = float(np.prod(2 * half_sizes(d, m.l0)))
+    assert abs(m.supply.displaced / (d.specific_gravity * vol / m.l0 ** 3) - 1) < 0.25, m.supply.displaced
+    late = np.array([(y, yaw) for t, _, _, y, _, yaw in out if t >= 0.8 - 1e-9])
+    assert abs(late[:, 0].mean() - y_release) < 0.5 * m.l0, (late[:, 0].mean(), y_release)
+    assert np.degrees(np.abs(late[:, 1] - d.yaw)).max() < 3.0

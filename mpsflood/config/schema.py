@@ -130,7 +130,16 @@ SUPPLY_SCHEMA = {  # [scene.timber_supply]: timbers released near the inflow dur
                       "(uniform)", lo_open=True),
     "specific_gravity": Field([0.7, 0.7], RANGE, "", 0.05, 1.0, doc="[lo, hi] of the drawn sigma / rho (uniform); "
                               "below 1: a supplied timber floats"),
-    "angle": Field([0.0, 0.0], RANGE, "rad", -math.pi, math.pi, doc="[lo, hi] of the drawn initial angle (uniform)"),
+    "angle": Field([0.0, 0.0], RANGE, "rad", -math.pi, math.pi, doc="[lo, hi] of the drawn initial angle (uniform; "
+                   "in 3-D the pitch about z)"),
+    "width": Field(None, RANGE, "m", 0.0, 10.0, doc="[lo, hi] of the drawn width across of a rectangular timber "
+                   "(3-D; uniform; default: its drawn thickness)", lo_open=True),
+    "yaw": Field([-0.5 * math.pi, 0.5 * math.pi], RANGE, "rad", -math.pi, math.pi,
+                 doc="[lo, hi] of the drawn yaw about the vertical, 0 along the flow (3-D; uniform; default: half a "
+                 "turn, any heading; a round log's axis is along its length)"),
+    "z": Field(None, RANGE, "m", -1e5, 1e5, doc="[lo, hi] of the drawn release z across, the centroid's (3-D; "
+               "uniform; default: anywhere across the channel or tank that the drawn timber fits, clear of the side "
+               "walls by l0 / 2)"),
     "u": F(None, -50.0, 50.0, "m/s", "x velocity at release (default: scene.channel.velocity; 0 in a tank)"),
     "v": F(0.0, -50.0, 50.0, "m/s", "y velocity at release"),
     "seed": I(0, 0, 2**63 - 1, "1", "seed of the draws: timber k's draws depend on (seed, k) alone"),

@@ -24,11 +24,21 @@ from .. import __version__
 from .. import kinds as K
 from .space import NO_ROOM, OutputError, OutputSpaceError, reserve, trim
 
+# the particle fields of a record in each dimension (2-D bed-aligned; 3-D: y up, z across)
 PARTICLE_VARS = {
     "x": ("m", "particle x (bed-aligned, downstream)"),
     "y": ("m", "particle y (normal to the bed, upward)"),
     "u": ("m s-1", "particle x velocity"),
     "v": ("m s-1", "particle y velocity"),
+    "p": ("Pa", "particle pressure"),
+}
+PARTICLE_VARS_3D = {
+    "x": ("m", "particle x (along the tank or down the bed)"),
+    "y": ("m", "particle y (upward, normal to the bed)"),
+    "z": ("m", "particle z (across)"),
+    "u": ("m s-1", "particle x velocity"),
+    "v": ("m s-1", "particle y velocity"),
+    "w": ("m s-1", "particle z velocity"),
     "p": ("Pa", "particle pressure"),
 }
 
@@ -43,6 +53,8 @@ SERIES_VARS = {
                   "left"),
 }
 
+# a channel's series (mpsflood.simulation.flow_series, force_series); in 3-D the discharges are over the width and
+# the forces are each bridge part's (PART_FORCE_VARS)
 CHANNEL_SERIES = {
     "bridge_force_x": ("N m-1", "pressure force on the bridge per metre of width, x (the deck's and every "
                        "bridge_part's, summed)"),
@@ -51,10 +63,29 @@ CHANNEL_SERIES = {
     "discharge_in": ("m2 s-1", "discharge per metre width measured 0.5-1.5 m below the inflow line"),
     "discharge_under": ("m2 s-1", "discharge per metre width under the bridge deck, at its middle (1 m column)"),
     "discharge_over": ("m2 s-1", "discharge per metre width over the bridge deck, at its middle (1 m column)"),
-    "n_removed": ("1", "particles removed through the outflow"),
+}
+CHANNEL_SERIES_3D = {
+    "discharge_in": ("m2 s-1", "discharge over the width per metre of width, 0.5-1.5 m below the inflow line"),
+    "discharge_under": ("m2 s-1", "discharge under the bridge deck per metre of the channel's width, at the deck's "
+                        "middle (1 m column)"),
+    "discharge_over": ("m2 s-1", "discharge over the bridge deck per metre of the channel's width, at the deck's "
+                       "middle (1 m column)"),
 }
 
 BRIDGE_SERIES = ("bridge_force_x", "bridge_force_y", "discharge_under", "discharge_over")
+
+# a 3-D channel's forces on each bridge part (dimension bridge_part: deck, pier_0, ...; attribute bridge_parts), N:
+# each name with _x, _y, _z
+PART_FORCE_VARS = {
+    "bridge_part_force": "pressure force of the water on each bridge part (deck, pier_0, ...: attribute "
+                         "bridge_parts), at the record",
+    "bridge_part_contact": "contact force of the timbers on each bridge part (deck, pier_0, ...: attribute "
+                           "bridge_parts): the momentum the timbers lost to it by collisions with its wall "
+                           "particles and by the rigid guard, over the time since the previous record (0 at the "
+                           "first record)",
+    "bridge_part_total": "total force on each bridge part (deck, pier_0, ...: attribute bridge_parts): "
+                         "bridge_part_force plus bridge_part_contact",
+}
 
 TIMBER_VARS = {
     "timber_x": ("m", "timber centroid x"),
@@ -67,6 +98,22 @@ TIMBER_VARS = {
 }
 # a supplied timber (scene.timber_supply, numbered after the [[scene.timbers]]) is NaN in timber_x ... timber_omega
 # (and 0 in timber_trapped) until its release
+
+# per timber in 3-D; y up, z across; the angles of R = R_y(yaw) R_z(pitch) R_x(roll); and timber_q (quaternion)
+TIMBER_VARS_3D = {
+    "timber_x": ("m", "timber centroid x"),
+    "timber_y": ("m", "timber centroid y"),
+    "timber_z": ("m", "timber centroid z"),
+    "timber_u": ("m s-1", "timber centroid x velocity"),
+    "timber_v": ("m s-1", "timber centroid y velocity"),
+    "timber_w": ("m s-1", "timber centroid z velocity"),
+    "timber_omega_x": ("rad s-1", "timber angular velocity, x component (right-handed)"),
+    "timber_omega_y": ("rad s-1", "timber angular velocity, y component (right-handed)"),
+    "timber_omega_z": ("rad s-1", "timber angular velocity, z component (right-handed)"),
+    "timber_yaw": ("rad", "timber yaw, about y (heading of the body x axis)"),
+    "timber_pitch": ("rad", "timber pitch, about z (elevation of the body x axis; the 2-D angle)"),
+    "timber_roll": ("rad", "timber roll, about x (twist about the body x axis)"),
+}
 
 
 SOFTWARE = ("mpsflood", "numba", "numpy", "scipy", "pyamg", "netCDF4")
@@ -92,26 +139,43 @@ def provenance() -> dict:
     return out
 
 
-def _room(npart: int, nstations: int, n_timbers: int, write_particles: bool) -> int:
+def _room(npart: int, nstations: int, n_timbers: int, write_particles: bool, dim: int = 2,
+          n_parts: int = 0) -> int:
     """Bytes one record and one checkpoint may add to the file at most: the raw (uncompressed) values, twice, and
     256 KiB for HDF5's own structures (chunk indices, headers, attributes, the outcomes)."""
-    record = (21 * npart if write_particles else 0) + 24 * nstations + 64 * n_timbers + 1024
-    ckpt = 41 * npart + 56 * n_timbers + 64
+    fields = 2 * dim + 1  # positions, velocities and the pressure, float32, and the kind
+    record = ((4 * fields + 1) * npart if write_particles else 0) + 24 * nstations + 8 * (8 + 5 * dim) * n_timbers \
+        + 72 * n_parts + 1024
+    ckpt = (16 * dim + 9) * npart + 8 * (7 if dim == 2 else 13) * n_timbers + 64
     return 2 * (record + ckpt) + 2 ** 18
 
 
+def _variable(ds, name, dtype, dims, units, long_name, **kw):
+    v = ds.createVariable(name, dtype, dims, **kw)
+    v.units = units
+    v.long_name = long_name
+    return v
+
+
 class Writer:
-    """The run's NetCDF file. Every write first reserves on disk the room it may need (:mod:`.space`), so a
-    full disk or a file-size limit stops the run with :class:`~.space.OutputSpaceError` before the record, the
-    file holding every record before it intact; any other failure of a write raises :class:`~.space.OutputError`
-    (the file may then be damaged)."""
+    """The run's NetCDF file, in either dimension (``dimension``: 2 or 3; a 3-D file has ``z`` and ``w``, the
+    timbers' quaternions and each bridge part's forces). Every write first reserves on disk the room it may need
+    (:mod:`.space`), so a full disk or a file-size limit stops the run with :class:`~.space.OutputSpaceError` before
+    the record, the file holding every record before it intact; any other failure of a write raises
+    :class:`~.space.OutputError` (the file may then be damaged).
+
+    Probes (``[[output.probes]]``): dimension ``probe_time`` (unlimited: the samples, at every step or every
+    ``output.probe_interval``, far denser than the records), a variable ``probe_<name>`` over it each (Pa for a
+    pressure point, m for a height gauge) with its position in attributes (:mod:`.probes`)."""
 
     def __init__(self, path, cfg, scene, n_timbers: int, write_particles: bool = True, mode: str = "w"):
         import netCDF4
 
         self.path = str(path)
+        self.dim = int(scene.pos.shape[1])
         self.write_particles = write_particles
-        self.room = _room(len(scene.pos), len(scene.stations), n_timbers, write_particles)
+        self.room = _room(len(scene.pos), len(scene.stations), n_timbers, write_particles, self.dim,
+                          len(scene.info.get("force_parts") or ()))
         self.checkpoint_record = None  # the record of the newest checkpoint this writer wrote or resumed from
         self.np_ = 0  # probe samples written
         if mode == "a":
@@ -136,12 +200,14 @@ class Writer:
         except (OSError, RuntimeError) as e:
             raise OutputError(self.path, what, e, kept=False) from None
 
+    # --- the file's layout ---------------------------------------------------------------------------------
     def _create(self, cfg, scene, n_timbers, write_particles):
         import netCDF4
 
         ds = netCDF4.Dataset(self.path, "w", format="NETCDF4")
         self.ds = ds
         self.n = 0
+        three = self.dim == 3
         ds.Conventions = "CF-1.8"
         ds.title = cfg.title
         ds.source = f"mpsflood {__version__} (MPS, Koshizuka & Oka 1996; Gotoh, Sakai & Hayashi 2002)"
@@ -149,91 +215,118 @@ class Writer:
         ds.config_toml = cfg.text
         ds.config_source = cfg.source
         ds.l0 = cfg.particles.l0
-        ds.frame = "bed-aligned: x down the bed, y normal to it; gravity tilted by the slope"
+        ds.dimension = np.int32(self.dim)
+        if not three:
+            ds.frame = "bed-aligned: x down the bed, y normal to it; gravity tilted by the slope"
+        elif scene.open_domain:
+            ds.frame = "x down the bed, y normal to it, z across"
+        else:
+            ds.frame = "x along the tank, y up, z across"
         ds.status = "running"
         for key, val in provenance().items():
             setattr(ds, key, val)
         npart = len(scene.pos)
         ds.createDimension("time", None)
         ds.createDimension("particle", npart)
-        ds.createDimension("x_station", len(scene.stations))
-        t = ds.createVariable("time", "f8", ("time",))
-        t.units = "s"
-        t.long_name = "simulated time"
+        t = _variable(ds, "time", "f8", ("time",), "s", "simulated time")
         t.standard_name = "time"
         t.axis = "T"
-        xs = ds.createVariable("x_station", "f8", ("x_station",))
-        xs.units = "m"
-        xs.long_name = "x of depth stations along the bed (station centres)"
-        xs.axis = "X"
-        xs[:] = scene.stations
-        pv = ds.createVariable("particle", "i4", ("particle",))
-        pv.units = "1"
-        pv.long_name = "particle index (0-based, fixed for the whole run)"
+        pv = _variable(ds, "particle", "i4", ("particle",), "1", "particle index (0-based, fixed for the whole run)")
         pv[:] = np.arange(npart, dtype=np.int32)
-        d = ds.createVariable("depth", "f4", ("time", "x_station"), zlib=True, complevel=1)
-        d.units = "m"
-        d.long_name = "water depth normal to the bed (fluid area per station width)"
-        if n_timbers:
-            dtot = ds.createVariable("depth_total", "f4", ("time", "x_station"), zlib=True, complevel=1)
-            dtot.units = "m"
-            dtot.long_name = "thickness of water and timbers normal to the bed (fluid + timber area per station width)"
-        um = ds.createVariable("depth_mean_u", "f4", ("time", "x_station"), zlib=True, complevel=1)
-        um.units = "m s-1"
-        um.long_name = "depth-mean x velocity at the station"
+        if len(scene.stations):  # a 3-D tank has none
+            self._stations(ds, scene, n_timbers)
         if write_particles:
-            out = cfg.output
-            comp = {"zlib": True, "complevel": int(out.complevel), "shuffle": True} if out.compress else {}
-            for name, (units, ln) in PARTICLE_VARS.items():
-                v = ds.createVariable(name, "f4", ("time", "particle"), chunksizes=(1, npart), **comp)
-                v.units = units
-                v.long_name = ln
-            kv = ds.createVariable("kind", "i1", ("time", "particle"), chunksizes=(1, npart), **comp)
-            kv.units = "1"
-            kv.long_name = "particle kind"
-            names = K.NAMES if getattr(scene, "supply", None) is not None else K.NAMES[: K.DORMANT]  # dormant: a supply
-            kv.flag_values = np.arange(len(names), dtype=np.int8)
-            kv.flag_meanings = " ".join(names)
-            bv = ds.createVariable("body", "i2", ("particle",))
-            bv.units = "1"
-            bv.long_name = "timber number (0-based) of the particle, -1 for none"
-            bv[:] = scene.body
+            self._particles(ds, cfg, scene)
         for name, (units, ln) in SERIES_VARS.items():
-            v = ds.createVariable(name, "f8" if name in ("dt", "ppe_residual") else "i8", ("time",))
-            v.units = units
-            v.long_name = ln
+            _variable(ds, name, "f8" if name in ("dt", "ppe_residual") else "i8", ("time",), units, ln)
+        if scene.open_domain or three:
+            _variable(ds, "n_removed", "i8", ("time",), "1",
+                      "particles removed through the outflow" if scene.open_domain else
+                      "fluid particles removed after leaving over the top of the walls")
         if scene.open_domain:
-            has_bridge = scene.info.get("bridge") is not None
-            for name, (units, ln) in CHANNEL_SERIES.items():
-                if name in BRIDGE_SERIES and not has_bridge:
-                    continue  # no bridge: no bridge series (absent, not a number that means nothing)
-                if name == "n_removed":
-                    v = ds.createVariable(name, "i8", ("time",))
-                else:
-                    v = ds.createVariable(name, "f8", ("time",), fill_value=np.nan)
-                v.units = units
-                v.long_name = ln
+            self._channel(ds, scene)
         if n_timbers:
-            ds.createDimension("timber", n_timbers)
-            tv = ds.createVariable("timber", "i4", ("timber",))
-            tv.units = "1"
-            tv.long_name = "timber number (1-based, as in the config)"
-            tv[:] = np.arange(1, n_timbers + 1)
-            for name, (units, ln) in TIMBER_VARS.items():
-                v = ds.createVariable(name, "i1" if name == "timber_trapped" else "f8", ("time", "timber"))
-                v.units = units
-                v.long_name = ln
+            self._timbers(ds, n_timbers)
+        self._parts(ds, scene)
         create_solid_force_vars(ds, scene)
-        create_checkpoint_vars(ds, n_timbers, supply=getattr(scene, "supply", None) is not None)
-        if cfg.output.probes:  # the probe series (mpsflood.output.probes) and the samples a checkpoint had written
+        create_checkpoint_vars(ds, n_timbers, supply=getattr(scene, "supply", None) is not None, dim=self.dim)
+        if cfg.output.probes:  # the probe series (mpsflood.output.probes)
             from .probes import create_probe_vars
 
-            create_probe_vars(ds, cfg.output.probes, 2)
-            v = ds.createVariable("ckpt_probe_samples", "f8", ("ckpt_slot",), fill_value=np.nan)
-            v.units = "1"
-            v.long_name = "checkpoint: probe samples written"
+            create_probe_vars(ds, cfg.output.probes, self.dim)
+            if not three:  # the samples a checkpoint had written (3-D: the checkpoint's state holds them)
+                _variable(ds, "ckpt_probe_samples", "f8", ("ckpt_slot",), "1", "checkpoint: probe samples written",
+                          fill_value=np.nan)
         ds.sync()  # the header is small: the file's first room is reserved at its first record
 
+    def _stations(self, ds, scene, n_timbers) -> None:
+        """The depth stations and the depth series on them (mpsflood.simulation.flow_series)."""
+        ds.createDimension("x_station", len(scene.stations))
+        xs = _variable(ds, "x_station", "f8", ("x_station",), "m", "x of depth stations along the bed (station "
+                       "centres)")
+        xs.axis = "X"
+        xs[:] = scene.stations
+        over = "; the mean over the width (fluid volume per station bin over its bed area)" if self.dim == 3 else \
+            " (fluid area per station width)"
+        z = {"zlib": True, "complevel": 1}
+        _variable(ds, "depth", "f4", ("time", "x_station"), "m", "water depth normal to the bed" + over, **z)
+        if n_timbers:
+            _variable(ds, "depth_total", "f4", ("time", "x_station"), "m", "thickness of water and timbers normal "
+                      "to the bed" + over.replace("fluid", "fluid + timber"), **z)
+        _variable(ds, "depth_mean_u", "f4", ("time", "x_station"), "m s-1", "depth-mean x velocity at the station",
+                  **z)
+
+    def _particles(self, ds, cfg, scene) -> None:
+        out = cfg.output
+        npart = len(scene.pos)
+        comp = {"zlib": True, "complevel": int(out.complevel), "shuffle": True} if out.compress else {}
+        for name, (units, ln) in (PARTICLE_VARS_3D if self.dim == 3 else PARTICLE_VARS).items():
+            _variable(ds, name, "f4", ("time", "particle"), units, ln, chunksizes=(1, npart), **comp)
+        kv = _variable(ds, "kind", "i1", ("time", "particle"), "1", "particle kind", chunksizes=(1, npart), **comp)
+        names = K.NAMES if getattr(scene, "supply", None) is not None else K.NAMES[: K.DORMANT]  # dormant: a supply
+        kv.flag_values = np.arange(len(names), dtype=np.int8)
+        kv.flag_meanings = " ".join(names)
+        bv = _variable(ds, "body", "i2", ("particle",), "1", "timber number (0-based) of the particle, -1 for none")
+        bv[:] = scene.body
+
+    def _channel(self, ds, scene) -> None:
+        """The discharges (and in 2-D the bridge's force per metre of width); a bridge's series only with one."""
+        has_bridge = scene.info.get("bridge") is not None
+        if self.dim == 3:
+            names = (["discharge_in"] if scene.inflow else []) + (["discharge_under", "discharge_over"]
+                                                                  if has_bridge else [])
+            for name in names:
+                _variable(ds, name, "f8", ("time",), *CHANNEL_SERIES_3D[name])
+            return
+        for name, (units, ln) in CHANNEL_SERIES.items():
+            if name in BRIDGE_SERIES and not has_bridge:
+                continue  # no bridge: no bridge series (absent, not a number that means nothing)
+            _variable(ds, name, "f8", ("time",), units, ln, fill_value=np.nan)
+
+    def _timbers(self, ds, n_timbers) -> None:
+        ds.createDimension("timber", n_timbers)
+        tv = _variable(ds, "timber", "i4", ("timber",), "1", "timber number (1-based, as in the config)")
+        tv[:] = np.arange(1, n_timbers + 1)
+        for name, (units, ln) in (TIMBER_VARS_3D if self.dim == 3 else TIMBER_VARS).items():
+            _variable(ds, name, "i1" if name == "timber_trapped" else "f8", ("time", "timber"), units, ln)
+        if self.dim == 3:
+            ds.createDimension("quaternion", 4)
+            _variable(ds, "timber_q", "f8", ("time", "timber", "quaternion"), "1",
+                      "timber orientation, unit quaternion (w, x, y, z), body frame to world")
+            ds.euler_convention = "R = R_y(yaw) R_z(pitch) R_x(roll); x along, y up, z across"
+
+    def _parts(self, ds, scene) -> None:
+        """A 3-D channel's bridge parts (deck, pier_0, ...): the pressure, contact and total force on each."""
+        parts = scene.info.get("force_parts") or []
+        if not parts:
+            return
+        ds.createDimension("bridge_part", len(parts))
+        ds.bridge_parts = " ".join(name for name, _, _ in parts)
+        for ax in "xyz":
+            for name, ln in PART_FORCE_VARS.items():
+                _variable(ds, f"{name}_{ax}", "f8", ("time", "bridge_part"), "N", f"{ln}, {ax} component")
+
+    # --- writing -------------------------------------------------------------------------------------------
     def write(self, rec: dict) -> None:
         """Write one record (a dict of arrays and scalars keyed by variable name) and flush it."""
         self._guard(f"record {self.n} (t = {rec['time']:.6g} s)", self._write, rec)
@@ -247,8 +340,10 @@ class Writer:
             var = ds.variables[name]
             if var.ndim == 1:
                 var[k] = val
-            else:
+            elif var.ndim == 2:
                 var[k, :] = val
+            else:
+                var[k, :, :] = val
         ds.variables["time"][k] = rec["time"]
         if "probe_series" in rec:
             from .probes import write_probe_series
@@ -258,9 +353,15 @@ class Writer:
         ds.sync()
 
     def checkpoint(self, model, record_index: int) -> None:
-        probes = self.np_ if "ckpt_probe_samples" in self.ds.variables else None
-        self._guard(f"the checkpoint of record {record_index}", write_checkpoint, self.ds, model, record_index, (),
-                    None, probes)
+        """The state to resume from after record ``record_index`` (:func:`write_checkpoint`; a 3-D file's state
+        also holds the removal counts and the probe samples written: :data:`CKPT_STATE_3D`)."""
+        if self.dim == 3:
+            extra, probes = (*model.checkpoint_counts(), self.np_), None
+        else:
+            extra, probes = (), (self.np_ if "ckpt_probe_samples" in self.ds.variables else None)
+        bodies = model.timbers.checkpoint_rows() if model.timbers is not None else None
+        self._guard(f"the checkpoint of record {record_index}", write_checkpoint, self.ds, model, record_index,
+                    extra, bodies, probes)
         self.checkpoint_record = record_index
 
     def truncate_to(self, n: int) -> None:
@@ -271,6 +372,8 @@ class Writer:
         ck = read_checkpoint(self.ds)
         if ck is not None and "probe_samples" in ck:
             self.np_ = int(ck["probe_samples"])
+        elif ck is not None and len(ck["state"]) > 7:
+            self.np_ = int(ck["state"][7])
 
     def set_attrs(self, **attrs) -> None:
         self._guard("the run's status", self._set_attrs, attrs)
@@ -300,7 +403,7 @@ class Writer:
 
 
 # --- checkpoints: two alternating float64 slots, so a crash while writing one leaves the other intact -----------
-# a 3-D file's checkpoint (mpsflood.output.netcdf3d): positions over xyz, the timbers' 13 numbers, and four more
+# a 3-D file's checkpoint: positions over xyz, the timbers' 13 numbers, and four more
 # scalars (particles removed over the walls, escaped, removed at the outflow, probe samples written)
 CKPT_STATE_3D = ("time (s), steps, inflow particles converted, record index, removed over the walls, escaped, "
                  "removed at the outflow, probe samples written")
@@ -344,8 +447,8 @@ def _ckpt_times(ds) -> np.ndarray:
 
 def write_checkpoint(ds, model, record_index: int, extra=(), bodies=None, probe_samples=None) -> None:
     """Into the slot of the older checkpoint (an empty slot first), so the newest one stays intact meanwhile.
-    ``extra``: more scalars after the four of ``ckpt_state``; ``bodies``: the rows of ``ckpt_body`` (default: the
-    2-D timbers'); ``probe_samples``: a 2-D file's probe samples written (``ckpt_probe_samples``)."""
+    ``extra``: more scalars after the four of ``ckpt_state``; ``bodies``: the rows of ``ckpt_body`` (the timbers'
+    :meth:`checkpoint_rows`); ``probe_samples``: a 2-D file's probe samples written (``ckpt_probe_samples``)."""
     times = _ckpt_times(ds)
     slot = 0 if not np.isfinite(times[0]) else 1 if not np.isfinite(times[1]) else int(np.argmin(times))
     ds["ckpt_time"][slot] = np.nan
@@ -358,9 +461,6 @@ def write_checkpoint(ds, model, record_index: int, extra=(), bodies=None, probe_
     ds["ckpt_state"][slot] = [model.t, model.steps, conv, record_index, *extra]
     if bodies is not None:
         ds["ckpt_body"][slot] = bodies
-    elif model.timbers is not None:
-        ds["ckpt_body"][slot] = [[b.centre[0], b.centre[1], b.angle, b.vel[0], b.vel[1], b.omega, float(b.trapped)]
-                                 for b in model.timbers.bodies]
     if getattr(model, "supply", None) is not None:
         ds["ckpt_supply"][slot] = model.supply.state()
     if probe_samples is not None:

@@ -194,7 +194,7 @@ class Run:
         rec = {name: var_values(ds[name][k]).astype(float) for name in ("x", "y", "u", "v", "p")}
         rec["kind"] = var_values(ds["kind"][k]).astype(np.int8)
         rec["speed"] = np.hypot(rec["u"], rec["v"])
-        if "z" in ds.variables:  # a 3-D run (output.netcdf3d): the across coordinate and velocity
+        if "z" in ds.variables:  # a 3-D run (output.netcdf, dimension = 3): the across coordinate and velocity
             rec["z"] = var_values(ds["z"][k]).astype(float)
             rec["w"] = var_values(ds["w"][k]).astype(float)
             rec["speed"] = np.sqrt(rec["u"] ** 2 + rec["v"] ** 2 + rec["w"] ** 2)

@@ -76,6 +76,11 @@ class Timbers:
             out["timber_trapped"][held] = 0
         return out
 
+    def checkpoint_rows(self) -> list:
+        """One checkpoint row per timber: x, y, angle, u, v, omega, trapped (:meth:`restore` reads it)."""
+        return [[b.centre[0], b.centre[1], b.angle, b.vel[0], b.vel[1], b.omega, float(b.trapped)]
+                for b in self.bodies]
+
     def restore(self, rows) -> None:
         """Set the bodies from a checkpoint's rows (x, y, angle, u, v, omega, trapped) per timber."""
         for b, row in zip(self.bodies, rows, strict=True):

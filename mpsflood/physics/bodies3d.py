@@ -250,6 +250,8 @@ class Timbers3D:
         step = c.step
         for k, b in enumerate(self.bodies):
             step[k] = 0.0
+            if b.held:
+                continue
             km.part_impulses(pos, vstar, dv, dx, dt, co.separate, st.kind, c.part, st.density, b.index, start, nbr,
                              co.distance * l0, co.restitution, step[k])
 
@@ -260,6 +262,8 @@ class Timbers3D:
         depth = np.zeros((len(boxes), 3))
         cdepth = np.zeros(0 if self.cylinders is None else len(self.cylinders))
         for k, b in enumerate(self.bodies):
+            if b.held:  # a supplied timber not yet released (DORMANT)
+                continue
             idx = b.index
             r = b.q0 @ quat_matrix(b.quat).T
             v0 = b.vel
@@ -309,7 +313,8 @@ class Timbers3D:
         return float(np.arcsin(min(1.0, abs(a[1]))))
 
     def state(self) -> dict:
-        """Arrays per timber: centroid, velocity, angular velocity, yaw / pitch / roll and the quaternion."""
+        """Arrays per timber: centroid, velocity, angular velocity, yaw / pitch / roll and the quaternion; NaN for a
+        supplied timber not yet released."""
         bs = self.bodies
         c = np.array([b.centre for b in bs]).reshape(-1, 3)
         v = np.array([b.vel for b in bs]).reshape(-1, 3)
@@ -320,7 +325,16 @@ class Timbers3D:
                "timber_omega_x": w[:, 0], "timber_omega_y": w[:, 1], "timber_omega_z": w[:, 2],
                "timber_yaw": e[:, 0], "timber_pitch": e[:, 1], "timber_roll": e[:, 2],
                "timber_q": np.array([b.quat for b in bs]).reshape(-1, 4)}
+        held = np.array([b.held for b in bs], bool)
+        if held.any():  # a supplied timber not yet released: NaN, as in 2-D
+            for v in out.values():
+                v[held] = np.nan
         return out
+
+    def checkpoint_rows(self) -> list:
+        """One checkpoint row per timber: centroid x, y, z, quaternion w, x, y, z, velocity, angular velocity
+        (:meth:`restore` reads it)."""
+        return [[*b.centre, *b.quat, *b.vel, *b.omega] for b in self.bodies]
 
     def restore(self, rows) -> None:
         """Set the bodies from a checkpoint's rows (centroid, quaternion, velocity, angular velocity) per timber."""

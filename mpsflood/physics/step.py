@@ -337,7 +337,7 @@ class Model(ModelBase):
 
     def checkpoint_counts(self) -> tuple[int, int, int]:
         """(removed over the walls of an open tank, escaped from a channel, removed at the outflow): what a 3-D
-        checkpoint keeps beside the particles (mpsflood.output.netcdf3d)."""
+        checkpoint keeps beside the particles (mpsflood.output.netcdf)."""
         return self.removed, self._escaped, self.outflow.removed if self.outflow is not None else 0
 
     # --- checkpoints ---------------------------------------------------------------------------------------
@@ -353,6 +353,8 @@ class Model(ModelBase):
             self.removed, self._escaped = int(st[4]), int(st[5])
             if self.outflow is not None:
                 self.outflow.removed = int(st[6])
+            if self.supply is not None:
+                self.supply.restore(ck.get("supply", (0.0, 0.0)))
         else:
             displaced = 0
             if self.supply is not None:

@@ -53,13 +53,11 @@ class Supply:
             self.on_release()
 
     def _near(self, b, d, kinds, grow):
-        from ..scene.supply import footprint
-
         m = self.particles
         cand = np.flatnonzero(np.isin(m.kind, kinds))
         if cand.size == 0:
             return cand
-        return cand[footprint(m.pos[cand], d, b.centre, b.angle, grow)]
+        return cand[_footprint(m.pos[cand], d, b, grow)]
 
     def _blocked(self, b, d) -> bool:
         return self._near(b, d, [K.TIMBER], self.l0).size > 0
@@ -68,8 +66,7 @@ class Supply:
         m = self.particles
         l0 = self.l0
         idx = b.index
-        c, s = np.cos(b.angle), np.sin(b.angle)
-        q = b.q0 @ np.array([[c, s], [-s, c]])
+        q = b.q0 @ _rotation(b).T  # the body-frame offsets turned to the world
         tp = b.centre + q
         # the fluid in the footprint, and any closer than CLEAR l0 to a timber particle
         cand = self._near(b, d, [K.FLUID], 2 * l0)
@@ -85,8 +82,11 @@ class Supply:
             self.displaced += int(gone.size)
         m.pos[idx] = tp
         m.kind[idx] = K.TIMBER
-        m.vel[idx, 0] = b.vel[0] - b.omega * q[:, 1]
-        m.vel[idx, 1] = b.vel[1] + b.omega * q[:, 0]
+        if q.shape[1] == 3:
+            m.vel[idx] = b.vel + np.cross(b.omega, q)
+        else:
+            m.vel[idx, 0] = b.vel[0] - b.omega * q[:, 1]
+            m.vel[idx, 1] = b.vel[1] + b.omega * q[:, 0]
         m.p[idx] = 0.0
         b.held = False
 
@@ -104,7 +104,22 @@ class Supply:
         return [float(self.displaced), float(self.next)]
 
 
-def _footprint(pts, d, b):
+def _rotation(b) -> np.ndarray:
+    """The body's rotation matrix: from its angle (2-D) or its unit quaternion (3-D)."""
+    if getattr(b, "quat", None) is not None:
+        from ..scene.timbers3d import quat_matrix
+
+        return quat_matrix(b.quat)
+    c, s = np.cos(b.angle), np.sin(b.angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def _footprint(pts, d, b, grow: float = 0.0):
+    """Which points lie inside the timber ``d`` (its nominal shape grown by ``grow``, m) where body ``b`` is."""
+    if pts.shape[1] == 3:
+        from ..scene.timbers3d import inside
+
+        return inside(d, None, b.centre, _rotation(b), pts, grow=grow)
     from ..scene.supply import footprint
 
-    return footprint(pts, d, b.centre, b.angle)
+    return footprint(pts, d, b.centre, b.angle, grow)

@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, INFLOW, TIMBER, WALL
 from .base import Scene
-from .common3d import check_timbers_in, grid_points, in_box, lattice, layer_depth, place_timbers
+from .common3d import check_timbers_in, grid_points, in_box, lattice, layer_depth, place_timbers, with_supply
 from .layout import channel_layout
 
 DEFAULT_WIDTH = 2.0  # m, scene.channel.width when not given
@@ -168,6 +168,7 @@ def build_channel3d(cfg) -> Scene:
     pos = np.vstack([fpos, wpos, bpos, tpos])
     kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(n_block, INFLOW, np.int8),
                            np.full(len(tpos), TIMBER, np.int8)])
+    pos, kind, schedule = with_supply(cfg, pos, kind, bodies)
     n = len(pos)
     vel = np.zeros((n, 3))
     moving = (kind == FLUID) | (kind == INFLOW)
@@ -175,7 +176,8 @@ def build_channel3d(cfg) -> Scene:
     body = np.full(n, -1, np.int32)
     for k, b in enumerate(bodies):
         body[b.index] = k
-        vel[b.index] = b.vel
+        if not b.held:  # a supplied timber rests, DORMANT, until its release
+            vel[b.index] = b.vel
     inflow = {"x": 0.0, "u": U, "h": h, "reach": lay["reach"]} if s.inflow.enabled else None
     if stream is not None:
         inflow["profile"] = stream
@@ -192,6 +194,7 @@ def build_channel3d(cfg) -> Scene:
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=np.arange(0.5 * cfg.output.station_dx, L, cfg.output.station_dx), inflow=inflow, friction=fr,
+        supply=schedule,
         info={"depth": h, "velocity": U, "width": W, "dimension": 3, "channel3d": True,
               # the deck (x0, x1, underside, top), as the 2-D scene's: the discharge under and over it
               "bridge": ((s.bridge.x, s.bridge.x + s.bridge.length, s.bridge.clearance,
@@ -205,7 +208,7 @@ def build_channel3d(cfg) -> Scene:
               "wall_part": wall_part,
               "box_part": [names.index(k) if k in names else -1 for k in lay["boxes"]],
               "cylinder_part": [names.index(k) if k in names else -1 for k in lay["cylinders"]],
-              # the run's check (simulation3d): a particle past the removal line waits for the next neighbour-list
+              # the run's check (simulation.py): a particle past the removal line waits for the next neighbour-list
               # rebuild to be removed, so the check's downstream bound lies 2 m beyond it
               "bounds3d": (bounds[0], bounds[1] + 2.0, bounds[2], ytop, -th - margin, W + th + margin)},
     )

@@ -79,6 +79,19 @@ def place_timbers(cfg, fpos, n_before, u_default=0.0):
     return fpos[keep], tpos, bodies
 
 
+def with_supply(cfg, pos, kind, bodies):
+    """A 3-D scene's particles with the drift supply's (``[scene.timber_supply]``, DORMANT at their release points,
+    after every other particle; their bodies appended to ``bodies``, held): (positions, kinds, release schedule or
+    None)."""
+    from .supply import supply_arrays
+
+    got = supply_arrays(cfg, len(pos), bodies)
+    if got is None:
+        return pos, kind, None
+    spos, skind, _, _, schedule = got
+    return np.vstack([pos, spos]), np.concatenate([kind, skind]), schedule
+
+
 def afloat_y3d(c, tb, surface=None) -> float:
     """The centroid y of a 3-D timber floating at its Archimedes draft in the undisturbed surface ``surface``
     (default scene.tank.fluid_height), as :func:`mpsflood.config.checks.afloat_y` in 2-D: the submerged share of

@@ -69,6 +69,11 @@ def timber_starts(cfg) -> list[str]:
         if ds:
             out.append(f"timber supply: {len(ds)} timbers released at x = {ds[0].x:g} m from {ds[0].time:g} to "
                        f"{ds[-1].time:g} s, each at its own y (afloat unless scene.timber_supply.y)")
+            if hasattr(ds[0], "z"):  # 3-D: each drawn place across and heading
+                z = [d.z for d in ds]
+                yaw = [math.degrees(d.yaw) for d in ds]
+                out.append(f"  drawn across: z {min(z):.3g} to {max(z):.3g} m; yaw {min(yaw):.0f} to {max(yaw):.0f} "
+                           "degrees (0: along the flow)")
     return out
 
 

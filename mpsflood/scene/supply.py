@@ -11,7 +11,7 @@ particles, as ``DORMANT`` particles at the release point: frozen and out of ever
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -43,6 +43,30 @@ class Drawn:
     y: float
     u: float
     v: float
+
+
+@dataclass(frozen=True)
+class Drawn3D:
+    """One supplied timber of a 3-D scene: as :class:`Drawn` with the width across, the yaw about the vertical and
+    the release z; a round log lies along its length (body x, ``axis = 'x'``), so the yaw turns it. Duck-types a
+    3-D ``[[scene.timbers]]`` entry (mpsflood.scene.timbers3d)."""
+
+    time: float
+    shape: str
+    length: float
+    thickness: float
+    width: float | None
+    diameter: float | None
+    specific_gravity: float
+    angle: float  # pitch about z (the 2-D angle)
+    yaw: float
+    x: float
+    y: float
+    z: float
+    u: float
+    v: float
+    roll: float = 0.0
+    axis: str = "x"
 
 
 def given(sup) -> bool:
@@ -92,8 +116,10 @@ def _surface(cfg) -> float:
     return s.channel.depth if s.type == "channel" else s.tank.fluid_height
 
 
-def draws(cfg) -> list[Drawn]:
-    """The supplied timbers of the config, in release order."""
+def draws(cfg) -> list:
+    """The supplied timbers of the config, in release order (:class:`Drawn`; in 3-D :class:`Drawn3D`)."""
+    if cfg.scene.dimension == 3:
+        return draws3d(cfg)
     sup = cfg.scene.timber_supply
     l0 = cfg.particles.l0
     raw = []
@@ -122,6 +148,61 @@ def draws(cfg) -> list[Drawn]:
         rnd = shape == "round"
         out.append(Drawn(t, shape, math.nan if rnd else length, math.nan if rnd else thickness,
                          diameter if rnd else None, sg, angle, x, y, u, sup.v))
+    return out
+
+
+def _room3d(cfg) -> tuple[float, float, float]:
+    """(x of the release by default, z0, z1 of the space across) of a 3-D channel or tank."""
+    sc = cfg.scene
+    if sc.type == "channel":
+        from .channel3d import width
+
+        return math.nan, 0.0, width(cfg)
+    return sc.tank3d.fluid_x + 0.5 * sc.tank.fluid_width, 0.0, sc.tank3d.span
+
+
+def draws3d(cfg) -> list[Drawn3D]:
+    """The supplied timbers of a 3-D config, in release order. Timber k draws, with the generator of (seed, k), its
+    shape, length, thickness, diameter, specific gravity and pitch as in 2-D (the same numbers), then its width, yaw
+    and its place across: z uniform over ``z`` when given, else over where the turned timber fits across the
+    channel (or tank) clear of the side walls by l0 / 2. x: ``x``, else 1 m plus half the longest drawn timber's
+    extent along x downstream of the inflow line (a tank: the middle of its water). y: ``y``, else floating at its
+    Archimedes draft in the undisturbed surface (:func:`mpsflood.scene.common3d.afloat_y3d`; NaN where that has no
+    answer, a round log pitched: the check asks for y)."""
+    from .common3d import afloat_y3d
+    from .timbers3d import half_sizes, orientation
+
+    sup = cfg.scene.timber_supply
+    l0 = cfg.particles.l0
+    x_def, z0, z1 = _room3d(cfg)
+    raw = []
+    for k, t in enumerate(release_times(sup)[:MAX_TIMBERS]):
+        rng = np.random.default_rng([sup.seed, k])
+        shape = sup.shapes[int(rng.integers(len(sup.shapes)))]
+        length, thickness, diameter, sg, angle = (float(rng.uniform(*r)) for r in (
+            sup.length, sup.thickness, sup.diameter, sup.specific_gravity, sup.angle))
+        width = float(rng.uniform(*sup.width)) if sup.width is not None else thickness
+        yaw = float(rng.uniform(*sup.yaw))
+        zf = float(rng.uniform())
+        rnd = shape == "round"
+        d = Drawn3D(t, shape, length, math.nan if rnd else thickness, None if rnd else width,
+                    diameter if rnd else None, sg, angle, yaw, math.nan, math.nan, math.nan, 0.0, sup.v)
+        h = np.abs(orientation(d)) @ half_sizes(d, l0)  # the turned timber's half extents
+        raw.append((d, h, zf))
+    if sup.x is not None:
+        x = sup.x
+    elif cfg.scene.type == "channel":
+        x = 1.0 + max((h[0] for _, h, _ in raw), default=0.0)
+    else:
+        x = x_def
+    u = sup.u if sup.u is not None else (cfg.scene.channel.velocity if cfg.scene.type == "channel" else 0.0)
+    surface = cfg.scene.channel.depth if cfg.scene.type == "channel" else cfg.scene.tank.fluid_height
+    out = []
+    for d, h, zf in raw:
+        lo, hi = sup.z if sup.z is not None else (z0 + h[2] + 0.5 * l0, z1 - h[2] - 0.5 * l0)
+        d = replace(d, x=x, z=lo + zf * (hi - lo), u=u)
+        y = sup.y if sup.y is not None else afloat_y3d(cfg, d, surface)
+        out.append(replace(d, y=math.nan if y is None else y))
     return out
 
 
@@ -160,6 +241,8 @@ def append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, n_b
     Returns the release schedule [(time, body number)]."""
     l0 = cfg.particles.l0
     schedule = []
+    if cfg.scene.dimension == 3:
+        return _append_supply3d(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, n_before)
     for d in draws(cfg):
         tp, q0, centre, tv = timber_particles(d, l0, d.u)
         k = len(bodies)
@@ -173,6 +256,39 @@ def append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, n_b
                            vel=tv.copy(), held=True))
         schedule.append((d.time, k))
     return schedule
+
+
+def _append_supply3d(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, n_before) -> list:
+    from .timbers3d import Body3D, matrix_quat, timber_particles3d
+
+    l0 = cfg.particles.l0
+    schedule = []
+    for d in draws3d(cfg):
+        centre = np.array([d.x, d.y, d.z], float)
+        tp, q0, rot, ax = timber_particles3d(d, l0, centre)
+        k = len(bodies)
+        parts_pos.append(tp)
+        parts_kind.append(np.full(len(tp), DORMANT, np.int8))
+        parts_vel.append(np.zeros((len(tp), 3)))
+        parts_body.append(np.full(len(tp), k, np.int32))
+        bodies.append(Body3D(index=np.arange(n_before, n_before + len(tp)), q0=q0, centre=centre, quat=matrix_quat(rot),
+                             sg=float(d.specific_gravity), vel=np.array([d.u, d.v, 0.0]), axis=ax, held=True))
+        n_before += len(tp)
+        schedule.append((d.time, k))
+    return schedule
+
+
+def supply_arrays(cfg, n_before: int, bodies: list):
+    """A 3-D scene's supplied timbers after its other particles: (positions, kinds, velocities, body numbers,
+    schedule), the bodies appended to ``bodies``; None without a supply."""
+    if not given(cfg.scene.timber_supply):
+        return None
+    pp, pk, pv, pb = [], [], [], []
+    schedule = append_supply(cfg, pp, pk, pv, pb, bodies, n_before)
+    d = cfg.scene.dimension
+    if not pp:
+        return np.zeros((0, d)), np.zeros(0, np.int8), np.zeros((0, d)), np.zeros(0, np.int32), schedule
+    return np.vstack(pp), np.concatenate(pk), np.vstack(pv), np.concatenate(pb), schedule
 
 
 # --- checks before anything runs --------------------------------------------------------------------------------
@@ -205,11 +321,27 @@ def check_supply(c) -> int:
         if sup[key][0] < n * l0 - 1e-12:
             raise ConfigError(f"{KEY}.{key}", f"got {show(sup[key])}; allowed: lo at least {n} l0 = {n * l0:g} m, "
                               f"so a timber is at least {'two' if n == 2 else 'three'} particles across")
+    three = c.scene.dimension == 3
+    if not three:
+        for key, default in (("width", None), ("z", None), ("yaw", [-0.5 * math.pi, 0.5 * math.pi])):
+            if sup[key] is not None and (default is None or not np.allclose(sup[key], default)):
+                raise ConfigError(f"{KEY}.{key}", f"got {show(sup[key])} with scene.dimension = 2; allowed: not set "
+                                  "(the drawn width, yaw and z across are a 3-D supply's)")
+    elif sup.width is not None and "rectangle" in shapes and sup.width[0] < 2 * l0 - 1e-12:
+        raise ConfigError(f"{KEY}.width", f"got {show(sup.width)}; allowed: lo at least 2 l0 = {2 * l0:g} m, so a "
+                          "timber is at least two particles across")
     ds = draws(c)
-    _check_places(c, ds)
+    if three:
+        _check_places3d(c, ds)
+    else:
+        _check_places(c, ds)
     npart = 0
     for d in ds:
-        if d.shape == "round":
+        if three:
+            from .timbers3d import body_offsets
+
+            npart += len(body_offsets(d, l0)[0])
+        elif d.shape == "round":
             npart += len(_round_count(d.diameter, l0))
         else:
             npart += max(round(d.length / l0), 1) * max(round(d.thickness / l0), 1)
@@ -253,6 +385,54 @@ def _check_places(c, ds) -> None:
                 key = f"{KEY}.x" if sup.x is not None or sup.y is None else ykey
                 raise ConfigError(key, f"releases {what} at x = {d.x:g}, y = {d.y:g} m into {name}; allowed: a "
                                   "release point where every drawn timber is clear of every solid by l0 / 2")
+
+
+def _check_places3d(c, ds) -> None:
+    """Each drawn 3-D timber at its release point: afloat where y is not given, inside the channel (downstream of
+    the inflow line) or the tank along each axis, and clear of the solids (the deck, the piers, the tank's boxes:
+    their bounding boxes)."""
+    from .timbers3d import half_sizes, orientation
+
+    s = c.scene
+    sup = s.timber_supply
+    l0 = c.particles.l0
+    _, z0, z1 = _room3d(c)
+    if s.type == "channel":
+        from .channel3d import pier_boxes
+
+        where = "the channel, downstream of the inflow line"
+        lim = ((0.0, s.channel.length), (0.5 * l0, math.inf), (z0, z1))
+        br = s.bridge
+        solids = []
+        if br.enabled:
+            solids.append(("the bridge deck", ((br.x, br.x + br.length), (br.clearance, br.clearance + br.thickness),
+                                               (z0, z1))))
+            solids += [(f"scene.bridge.piers[{i}]", tuple(tuple(a) for a in b))
+                       for i, b in enumerate(pier_boxes(c), 1)]
+    else:
+        where = "the tank"
+        lim = ((0.0, s.tank.width), (0.5 * l0, s.tank.height), (z0, z1))
+        solids = [(f"scene.boxes[{i}]", (tuple(b.x), tuple(b.y), tuple(b.z))) for i, b in enumerate(s.boxes, 1)]
+    for k, d in enumerate(ds):
+        what = f"supplied timber {k + 1} ({_describe(d)}, yaw {d.yaw:.3g} rad)"
+        if not math.isfinite(d.y):
+            raise ConfigError(f"{KEY}.y", f"missing for {what}: a round log pitched has no afloat height; allowed: a "
+                              "number in m")
+        h = np.abs(orientation(d)) @ half_sizes(d, l0)
+        c0 = (d.x, d.y, d.z)
+        for a, ax in enumerate("xyz"):
+            lo, hi = lim[a]
+            if c0[a] - h[a] < lo - 1e-9 or c0[a] + h[a] > hi + 1e-9:
+                given_ = sup[ax] is not None
+                got = f"got {show(sup[ax])}" if given_ else f"the default {c0[a]:g} m"
+                room = f"{lo + h[a]:g} <= {ax} <= {hi - h[a]:g} m" if hi - lo >= 2 * h[a] else (
+                    f"none: it spans {2 * h[a]:g} m along {ax}, more than the {hi - lo:g} m there")
+                raise ConfigError(f"{KEY}.{ax}", f"{got}; allowed: {what} inside {where}, {room}")
+        for name, b in solids:
+            if all(c0[a] + h[a] + 0.5 * l0 > b[a][0] and c0[a] - h[a] - 0.5 * l0 < b[a][1] for a in range(3)):
+                raise ConfigError(f"{KEY}.x", f"releases {what} at x = {d.x:g}, y = {d.y:g}, z = {d.z:g} m into "
+                                  f"{name}; allowed: a release point where every drawn timber is clear of every "
+                                  "solid by l0 / 2")
 
 
 def _describe(d) -> str:

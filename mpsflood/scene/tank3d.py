@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, TIMBER, WALL
 from .base import Scene
-from .common3d import check_timbers_in, grid_points, in_box, lattice, layer_depth, place_timbers
+from .common3d import check_timbers_in, grid_points, in_box, lattice, layer_depth, place_timbers, with_supply
 
 
 def boxes(cfg) -> list:
@@ -69,17 +69,19 @@ def build_tank3d(cfg):
     fpos, tpos, bodies = place_timbers(cfg, fpos, len(fpos) + len(wpos))
     pos = np.vstack([fpos, wpos, tpos])
     kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(len(tpos), TIMBER, np.int8)])
+    pos, kind, schedule = with_supply(cfg, pos, kind, bodies)
     n = len(pos)
     body = np.full(n, -1, np.int32)
     vel = np.zeros((n, 3))
     for k, b in enumerate(bodies):
         body[b.index] = k
-        vel[b.index] = b.vel
+        if not b.held:  # a supplied timber rests, DORMANT, until its release
+            vel[b.index] = b.vel
     margin = 0.5 * l0
     ytop = math.inf if t3.open_top else H
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies,
-        bounds=(-margin, W + margin, -margin, ytop), open_domain=False, stations=np.zeros(0),
+        bounds=(-margin, W + margin, -margin, ytop), open_domain=False, stations=np.zeros(0), supply=schedule,
         info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": W, "tank_height": H,
               "tank_span": S, "open_top": bool(t3.open_top), "boxes": bx, "dimension": 3,
               "bounds3d": (-margin, W + margin, -margin, ytop, -margin, S + margin)},
@@ -139,10 +141,6 @@ def check_3d(c) -> None:
         if items:
             hint = "; use [[scene.boxes]]" if key == "scene.solids" else " (a 3-D timber moves freely)"
             raise ConfigError(key, f"given with scene.dimension = 3; allowed: none in a 3-D scene yet{hint}")
-    sup = s.timber_supply
-    if sup.rate is not None or sup.times is not None:
-        raise ConfigError("scene.timber_supply.rate", "given with scene.dimension = 3; allowed: no drift supply "
-                          "in a 3-D scene yet")
     if c.physics.gravity is not None and len(c.physics.gravity) != 3:
         raise ConfigError("physics.gravity", f"got {len(c.physics.gravity)} components with scene.dimension = 3; "
                           "allowed: [g_x, g_y, g_z] in m/s^2 (z across), or not set (physics.g along -y, tilted "

@@ -147,15 +147,26 @@ def orientation(tb) -> np.ndarray:
     return euler_matrix(tb.yaw or 0.0, tb.angle, tb.roll or 0.0)
 
 
-def inside(tb, l0, centre, rot, pts) -> np.ndarray:
-    """Which points lie inside the timber's solid (its particle extent) placed at centre with rotation rot."""
+def inside(tb, l0, centre, rot, pts, grow: float = 0.0) -> np.ndarray:
+    """Which points lie inside the timber's solid placed at centre with rotation rot, grown by ``grow`` (m) on
+    every side: its particle extent (whole particles of ``l0``), or with ``l0 = None`` its nominal sizes."""
     d = (pts - centre) @ rot  # body-frame coordinates
-    h = half_sizes(tb, l0)
+    h = half_sizes(tb, l0) if l0 is not None else nominal_half_sizes(tb)
     if tb.shape == "round":
         ax = 2 if log_axis(tb) == "z" else 0
         rest = [a for a in range(3) if a != ax]
-        return (np.hypot(d[:, rest[0]], d[:, rest[1]]) < 0.5 * tb.diameter) & (np.abs(d[:, ax]) < h[ax])
-    return np.all(np.abs(d) < h, axis=1)
+        return ((np.hypot(d[:, rest[0]], d[:, rest[1]]) < 0.5 * tb.diameter + grow)
+                & (np.abs(d[:, ax]) < h[ax] + grow))
+    return np.all(np.abs(d) < h + grow, axis=1)
+
+
+def nominal_half_sizes(tb) -> np.ndarray:
+    """Body-frame half sizes (3,) of the timber as configured (its length, thickness, width or diameter)."""
+    if tb.shape == "round":
+        d = tb.diameter
+        return 0.5 * (np.array([tb.length, d, d]) if log_axis(tb) == "x" else np.array([d, d, tb.length]))
+    w = tb.thickness if tb.width is None else tb.width
+    return 0.5 * np.array([tb.length, tb.thickness, w])
 
 
 def timber_particles3d(tb, l0, centre):
