@@ -516,7 +516,7 @@ def settings_from_config(cfg) -> Settings | None:
 
     shapes = timber_shapes(cfg)
     if s.dimension == 3:
-        from .scene.timbers3d import half_sizes
+        from .scene.timbers import half_sizes
 
         h = np.array([half_sizes(tb, cfg.particles.l0) for tb in shapes], float).reshape(-1, 3)
         size = 2 * h.T

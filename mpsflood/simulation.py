@@ -82,7 +82,7 @@ def flow_series(m, scene, station_dx) -> dict:
 
 def part_contact(m, n_parts: int) -> np.ndarray:
     """(n_parts, 3) the timbers' contact force on each bridge part (N): the momentum they gave it by collisions and
-    the rigid guards since the last record over the time since it (:class:`mpsflood.physics.bodies3d.PartContact`;
+    the rigid guards since the last record over the time since it (:class:`mpsflood.physics.bodies.PartContact`;
     the sums restart here). Zeros at the first record (a relaxation's contacts dropped) and without timbers; NaN
     where the contact is not counted (collision.enabled = false)."""
     if m.timbers is None:

@@ -13,10 +13,17 @@ import pytest
 from mpsflood import config
 from mpsflood import kinds as K
 from mpsflood.config import ConfigError
-from mpsflood.physics.bodies3d import cylinder_guard, rigid_guard, rigid_motion
+from mpsflood.physics.bodies import cylinder_guard, rigid_guard, rigid_motion
 from mpsflood.scene.supply import segment_draft
-from mpsflood.scene.timbers import round_offsets
-from mpsflood.scene.timbers3d import body_offsets, euler_matrix, matrix_euler, matrix_quat, quat_matrix, rotate_quat
+from mpsflood.scene.timbers import (
+    body_offsets,
+    euler_matrix,
+    matrix_euler,
+    matrix_quat,
+    quat_matrix,
+    rotate_quat,
+    round_offsets,
+)
 from mpsflood.simulation import Simulation
 
 from .helpers import CONFIGS

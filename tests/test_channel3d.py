@@ -335,7 +335,7 @@ def _turn_run(profile: bool):
     """Angle (deg) between the log's axis and the stream at each record (every 0.25 s from 0.25 s), for a round
     log (0.6 m x 2.0 m) released across the coarse approach flow 3.2 m wide with its centre at z = 1.1 m (its ends
     0.1 and 2.1 m from the wall z = 0): in the developed profile of the walls' law, or in the uniform stream."""
-    from mpsflood.scene.timbers3d import matrix_euler, quat_matrix
+    from mpsflood.scene.timbers import matrix_euler, quat_matrix
 
     log = LOG.replace("length = 2.4", "length = 2.0").replace('axis = "z"', 'axis = "x"\nyaw = 1.5707963')
     log = log.replace("z = 1.6", "z = 1.1")

@@ -1,6 +1,6 @@
 """The timbers' contact force on each bridge part of a 3-D channel (issue 38, item 2): the collisions of a timber's
 particles with a part's wall particles and the rigid guards' removal of its velocity into the part, the momentum
-the timbers lose to it over the time between two records (mpsflood.physics.bodies3d.PartContact), written beside
+the timbers lose to it over the time between two records (mpsflood.physics.bodies.PartContact), written beside
 the water's pressure on the part (``bridge_part_contact_*``, ``bridge_part_total_*``), and the peaks of the three
 per part in the outcomes (``peak_part_force_pressure``, ``_contact``, ``_total``), in ``mpsflood info`` and in
 an ensemble's member table (``peak_pier_force``).
@@ -20,7 +20,7 @@ import pytest
 from mpsflood import config
 from mpsflood import kinds as K
 from mpsflood.kernels import mps as km
-from mpsflood.physics.bodies3d import PartContact, cylinder_guard, rigid_guard
+from mpsflood.physics.bodies import PartContact, cylinder_guard, rigid_guard
 from mpsflood.simulation import Simulation
 
 from .test_channel3d import DECK, FLOW, LOG, PIERS

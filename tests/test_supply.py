@@ -322,7 +322,7 @@ def test_3d_draws_share_the_2d_numbers_and_add_width_yaw_and_z_within_their_rang
     assert d3.width == d3.thickness and 0.3 <= d3.yaw <= 1.2 and 0.35 <= d3.z <= 0.45
     wide = config.loads(TANK3D.format(end=1.0, release=0.2).replace("z = [0.35, 0.45]\n", ""))
     for d in draws(wide):
-        from mpsflood.scene.timbers3d import half_sizes, orientation
+        from mpsflood.scene.timbers import half_sizes, orientation
 
         hz = float(np.abs(orientation(d))[2] @ half_sizes(d, 0.04))
         assert hz + 0.02 - 1e-9 <= d.z <= 0.8 - hz - 0.02 + 1e-9
@@ -340,7 +340,7 @@ def test_3d_supplied_log_is_released_afloat_with_its_drawn_heading_and_stays_afl
       the release height, and its heading within 3 degrees of the drawn yaw (still water turns nothing).
     Measured: 169 displaced against 150; the centroid 0.40 l0 below its release height (the coarse 3-D draft's
     excess, as in tests/test_3d_timbers.py); the heading within 2.2 degrees."""
-    from mpsflood.scene.timbers3d import half_sizes
+    from mpsflood.scene.timbers import half_sizes
 
     cfg = config.loads(TANK3D.format(end=1.5, release=0.2))
     (d,) = draws(cfg)

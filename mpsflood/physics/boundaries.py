@@ -289,7 +289,7 @@ class BoxGuard:
 
     def faces(self):
         """What the timbers' rigid guard needs (x1, top, z1, lid, depth, boxes; a channel: boxes only):
-        :mod:`mpsflood.physics.bodies3d`."""
+        :mod:`mpsflood.physics.bodies`."""
         if self.channel:
             return (None, None, None, False, self.depth, self.boxes)
         return (self.box[1], self.box[2], self.box[4], not self.open_top, self.depth, self.boxes)

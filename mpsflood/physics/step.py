@@ -10,7 +10,7 @@ once for any d (:mod:`mpsflood.kernels.mps`, :mod:`mpsflood.kernels.neighbours`)
 present or absent objects, so a scene pays only for what it has (bed resistance, timbers, inflow, outflow, walls,
 viscosity, SPS turbulence, shifting, dynamic stabilization, the extrapolated surface pressure, a drift supply).
 What differs with the dimension is in those objects: the rigid bodies (a 2-D body turns about z, a 3-D one
-carries a quaternion: :mod:`.bodies`, :mod:`.bodies3d`) and the walls (2-D rectangles and polygons, 3-D boxes and
+carries a quaternion: one :class:`.bodies.Timbers`) and the walls (2-D rectangles and polygons, 3-D boxes and
 cylinders: :mod:`.boundaries`). Options not yet measured in 3-D are refused
 by the config (:func:`mpsflood.scene.tank3d.check_3d`).
 """
@@ -89,14 +89,11 @@ class Model(ModelBase):
         self._fixed_rows = pr.amg_reuse > 1
         self.timbers = None
         if scene.bodies:  # rigid timbers: their density sigma in the correction and the collisions
-            if dim == 3:
-                from .bodies3d import Timbers3D
+            from .bodies import Timbers
 
-                self.timbers = Timbers3D(scene.bodies, st, me.rho, self.boxguard.faces(), self.boxguard.cylinders)
-            else:
-                from .bodies import Timbers
-
-                self.timbers = Timbers(scene.bodies, st, me.rho)
+            # 3-D: the rigid guards out of the walls' boxes and the round piers
+            guard = (self.boxguard.faces(), self.boxguard.cylinders) if self.boxguard is not None else (None, None)
+            self.timbers = Timbers(scene.bodies, st, me.rho, *guard)
         self._inv_rho = 1.0 / st.density
         # the scheme variants, chosen once by name (mpsflood.physics.schemes)
         self.source = schemes.source(me, st, pr)

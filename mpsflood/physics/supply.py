@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import kinds as K
+from .bodies import rotation, spin
 
 CLEAR = 0.8  # l0: fluid closer than this to a released timber's particle is displaced
 
@@ -66,7 +67,7 @@ class Supply:
         m = self.particles
         l0 = self.l0
         idx = b.index
-        q = b.q0 @ _rotation(b).T  # the body-frame offsets turned to the world
+        q = b.q0 @ rotation(b).T  # the body-frame offsets turned to the world
         tp = b.centre + q
         # the fluid in the footprint, and any closer than CLEAR l0 to a timber particle
         cand = self._near(b, d, [K.FLUID], 2 * l0)
@@ -82,11 +83,7 @@ class Supply:
             self.displaced += int(gone.size)
         m.pos[idx] = tp
         m.kind[idx] = K.TIMBER
-        if q.shape[1] == 3:
-            m.vel[idx] = b.vel + np.cross(b.omega, q)
-        else:
-            m.vel[idx, 0] = b.vel[0] - b.omega * q[:, 1]
-            m.vel[idx, 1] = b.vel[1] + b.omega * q[:, 0]
+        m.vel[idx] = b.vel + spin(b, q)
         m.p[idx] = 0.0
         b.held = False
 
@@ -104,22 +101,12 @@ class Supply:
         return [float(self.displaced), float(self.next)]
 
 
-def _rotation(b) -> np.ndarray:
-    """The body's rotation matrix: from its angle (2-D) or its unit quaternion (3-D)."""
-    if getattr(b, "quat", None) is not None:
-        from ..scene.timbers3d import quat_matrix
-
-        return quat_matrix(b.quat)
-    c, s = np.cos(b.angle), np.sin(b.angle)
-    return np.array([[c, -s], [s, c]])
-
-
 def _footprint(pts, d, b, grow: float = 0.0):
     """Which points lie inside the timber ``d`` (its nominal shape grown by ``grow``, m) where body ``b`` is."""
     if pts.shape[1] == 3:
-        from ..scene.timbers3d import inside
+        from ..scene.timbers import inside
 
-        return inside(d, None, b.centre, _rotation(b), pts, grow=grow)
+        return inside(d, None, b.centre, rotation(b), pts, grow=grow)
     from ..scene.supply import footprint
 
     return footprint(pts, d, b.centre, b.angle, grow)

@@ -15,8 +15,8 @@ removed ``scene.outflow.removal_distance`` past the weir's downstream face, or s
 it below the bed's underside. Every solid is an axis-aligned box (bed, side walls, weir, deck, rectangular piers)
 or a vertical cylinder (a round pier: its lattice points within the radius of its axis, a staircase of wall
 particles); the water's and the timbers' wall guards use them (:func:`mpsflood.kernels.guards.guard_boxes`,
-:func:`mpsflood.kernels.guards.guard_cylinders`, :func:`mpsflood.physics.bodies3d.rigid_guard`,
-:func:`mpsflood.physics.bodies3d.cylinder_guard`).
+:func:`mpsflood.kernels.guards.guard_cylinders`, :func:`mpsflood.physics.bodies.rigid_guard`,
+:func:`mpsflood.physics.bodies.cylinder_guard`).
 """
 
 from __future__ import annotations
@@ -203,7 +203,7 @@ def build_channel3d(cfg) -> Scene:
               "boxes": box_arr, "cylinders": [tuple(c) for c in cyls], "x_remove": lay["x_remove"],
               "piers": pier_boxes(cfg) if s.bridge.enabled else [],
               "force_parts": parts,
-              # the timbers' contact on the same parts (mpsflood.physics.bodies3d.Timbers3D.collided): each wall
+              # the timbers' contact on the same parts (mpsflood.physics.bodies.Timbers.collided): each wall
               # and dummy particle's part (the index in force_parts, -1: none), and each box's and cylinder's
               "wall_part": wall_part,
               "box_part": [names.index(k) if k in names else -1 for k in lay["boxes"]],

@@ -53,7 +53,7 @@ def place_timbers(cfg, fpos, n_before, u_default=0.0):
     timber positions, bodies)."""
     from scipy.spatial import cKDTree
 
-    from .timbers3d import Body3D, inside, matrix_quat, timber_particles3d
+    from .timbers import Body, inside, matrix_quat, timber_particles3d
 
     l0 = cfg.particles.l0
     keep = np.ones(len(fpos), bool)
@@ -68,7 +68,7 @@ def place_timbers(cfg, fpos, n_before, u_default=0.0):
         idx = np.arange(n_before, n_before + len(tp))
         n_before += len(tp)
         u = (u_default(tb.z) if callable(u_default) else u_default) if tb.u is None else tb.u
-        bodies.append(Body3D(index=idx, q0=q0, centre=centre, quat=matrix_quat(rot), sg=float(tb.specific_gravity),
+        bodies.append(Body(index=idx, q0=q0, centre=centre, quat=matrix_quat(rot), sg=float(tb.specific_gravity),
                              vel=np.array([u, tb.v, 0.0]), axis=ax))
         parts.append(tp)
     tpos = np.vstack(parts) if parts else np.zeros((0, 3))
@@ -99,7 +99,7 @@ def afloat_y3d(c, tb, surface=None) -> float:
     horizontal, the circular segment holding that share of the section's area; specific gravity 1 or more: on the
     floor (its lowest particle l0 / 2 above it). None for a round log with a tilted axis (give y)."""
     from .supply import segment_draft
-    from .timbers3d import half_sizes, log_axis, orientation
+    from .timbers import half_sizes, log_axis, orientation
 
     l0 = c.particles.l0
     rot = orientation(tb)
@@ -122,7 +122,7 @@ def check_timbers_in(c, surface, lim, boxes, where, z_default) -> None:
     """The [[scene.timbers]] of a 3-D scene: sizes against l0, the afloat y (in the surface at height
     ``surface``), each inside the limits ``lim`` ((x0, x1), (y0, y1), (z0, z1)) of the tank or channel
     (``where``), clear of the solid ``boxes`` and of each other (their bounding boxes, at the particle extent)."""
-    from .timbers3d import half_sizes, orientation
+    from .timbers import half_sizes, orientation
 
     s = c.scene
     l0 = c.particles.l0

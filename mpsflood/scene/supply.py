@@ -49,7 +49,7 @@ class Drawn:
 class Drawn3D:
     """One supplied timber of a 3-D scene: as :class:`Drawn` with the width across, the yaw about the vertical and
     the release z; a round log lies along its length (body x, ``axis = 'x'``), so the yaw turns it. Duck-types a
-    3-D ``[[scene.timbers]]`` entry (mpsflood.scene.timbers3d)."""
+    3-D ``[[scene.timbers]]`` entry (mpsflood.scene.timbers)."""
 
     time: float
     shape: str
@@ -170,7 +170,7 @@ def draws3d(cfg) -> list[Drawn3D]:
     Archimedes draft in the undisturbed surface (:func:`mpsflood.scene.common3d.afloat_y3d`; NaN where that has no
     answer, a round log pitched: the check asks for y)."""
     from .common3d import afloat_y3d
-    from .timbers3d import half_sizes, orientation
+    from .timbers import half_sizes, orientation
 
     sup = cfg.scene.timber_supply
     l0 = cfg.particles.l0
@@ -259,7 +259,7 @@ def append_supply(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, n_b
 
 
 def _append_supply3d(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, n_before) -> list:
-    from .timbers3d import Body3D, matrix_quat, timber_particles3d
+    from .timbers import matrix_quat, timber_particles3d
 
     l0 = cfg.particles.l0
     schedule = []
@@ -271,7 +271,7 @@ def _append_supply3d(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, 
         parts_kind.append(np.full(len(tp), DORMANT, np.int8))
         parts_vel.append(np.zeros((len(tp), 3)))
         parts_body.append(np.full(len(tp), k, np.int32))
-        bodies.append(Body3D(index=np.arange(n_before, n_before + len(tp)), q0=q0, centre=centre, quat=matrix_quat(rot),
+        bodies.append(Body(index=np.arange(n_before, n_before + len(tp)), q0=q0, centre=centre, quat=matrix_quat(rot),
                              sg=float(d.specific_gravity), vel=np.array([d.u, d.v, 0.0]), axis=ax, held=True))
         n_before += len(tp)
         schedule.append((d.time, k))
@@ -338,7 +338,7 @@ def check_supply(c) -> int:
     npart = 0
     for d in ds:
         if three:
-            from .timbers3d import body_offsets
+            from .timbers import body_offsets
 
             npart += len(body_offsets(d, l0)[0])
         elif d.shape == "round":
@@ -391,7 +391,7 @@ def _check_places3d(c, ds) -> None:
     """Each drawn 3-D timber at its release point: afloat where y is not given, inside the channel (downstream of
     the inflow line) or the tank along each axis, and clear of the solids (the deck, the piers, the tank's boxes:
     their bounding boxes)."""
-    from .timbers3d import half_sizes, orientation
+    from .timbers import half_sizes, orientation
 
     s = c.scene
     sup = s.timber_supply
