@@ -41,7 +41,6 @@ DIMENSIONS = {
     "scene.friction.eddy_coefficient": "3-D (the side walls' lateral eddy viscosity)",
     "scene.inflow.lateral_profile": "3-D (a 2-D channel has no width)",
     "scene.solids": "2-D (3-D solids are [[scene.boxes]] and piers so far)",
-    "scene.trap": "2-D (a 3-D timber moves freely)",
     "scene.timber_supply.width": "3-D",
     "scene.timber_supply.yaw": "3-D",
     "scene.timber_supply.z": "3-D",

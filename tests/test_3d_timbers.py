@@ -309,3 +309,63 @@ def test_3d_timber_output_file(tmp_path):
         for v in ("timber_x", "timber_z", "timber_u", "timber_v", "timber_w", "timber_omega_x",
                   "timber_omega_y", "timber_omega_z"):
             assert np.all(np.isfinite(ds.variables[v][:]))
+
+
+TRAP3D = """
+title = "3-D trap"
+[particles]
+l0 = 0.04
+wall_layers = 2
+dummy_layers = 1
+[kernel]
+re_n = 2.1
+re_grad = 2.1
+re_lap = 2.1
+[pressure]
+source = "mixed"
+[time]
+end = 0.3
+output_interval = 0.05
+dt_max = 0.004
+[scene]
+type = "tank"
+dimension = 3
+[scene.tank]
+width = 0.8
+height = 0.8
+fluid_width = 0.8
+fluid_height = 0.4
+[scene.tank3d]
+span = 0.6
+[[scene.timbers]]
+length = 0.4
+thickness = 0.16
+width = 0.16
+x = 0.4
+y = 0.55
+z = 0.3
+specific_gravity = 0.5
+u = 0.0
+[[scene.trap]]
+time = 0.15
+timbers = [1]
+"""
+
+
+def test_a_trap_rule_holds_a_3d_timber_from_its_time_and_it_falls_freely_before():
+    """Traps in 3-D (one rigid body for both dimensions): a box log released 7 cm above still water falls freely
+    until it meets the water (at 0.1 s its drop is g t^2 / 2 = 49 mm within 5 %), and the trap rule at 0.15 s holds
+    it: from the 0.15 s record on its centroid stays where the trap caught it (1e-12 m) and timber_trapped is 1,
+    before it 0."""
+    cfg = config.loads(TRAP3D)
+    sim = Simulation(cfg)
+    b = sim.model.timbers.bodies[0]
+    y0 = b.centre[1]
+    out = []
+    sim.run(None, on_record=lambda s: out.append((s.model.t, b.centre.copy(), s.record()["timber_trapped"][0])))
+    at = {round(t, 6): (c, tr) for t, c, tr in out}
+    drop = y0 - at[0.1][0][1]
+    assert abs(drop / (0.5 * 9.81 * 0.1 ** 2) - 1) < 0.05, drop
+    assert at[0.1][1] == 0 and at[0.15][1] == 1 and at[0.3][1] == 1
+    held = [c for t, c, _ in out if t >= 0.15 - 1e-9]
+    assert np.abs(np.array(held) - held[0]).max() < 1e-12

@@ -113,6 +113,7 @@ TIMBER_VARS_3D = {
     "timber_yaw": ("rad", "timber yaw, about y (heading of the body x axis)"),
     "timber_pitch": ("rad", "timber pitch, about z (elevation of the body x axis; the 2-D angle)"),
     "timber_roll": ("rad", "timber roll, about x (twist about the body x axis)"),
+    "timber_trapped": ("1", "timber held fixed by a trap rule (1) or free (0)"),
 }
 
 
@@ -146,7 +147,7 @@ def _room(npart: int, nstations: int, n_timbers: int, write_particles: bool, dim
     fields = 2 * dim + 1  # positions, velocities and the pressure, float32, and the kind
     record = ((4 * fields + 1) * npart if write_particles else 0) + 24 * nstations + 8 * (8 + 5 * dim) * n_timbers \
         + 72 * n_parts + 1024
-    ckpt = (16 * dim + 9) * npart + 8 * (7 if dim == 2 else 13) * n_timbers + 64
+    ckpt = (16 * dim + 9) * npart + 8 * (7 if dim == 2 else 14) * n_timbers + 64
     return 2 * (record + ckpt) + 2 ** 18
 
 
@@ -407,7 +408,8 @@ class Writer:
 # scalars (particles removed over the walls, escaped, removed at the outflow, probe samples written)
 CKPT_STATE_3D = ("time (s), steps, inflow particles converted, record index, removed over the walls, escaped, "
                  "removed at the outflow, probe samples written")
-CKPT_BODY_3D = "checkpoint: timber centroid x, y, z, quaternion w, x, y, z, velocity u, v, w, omega x, y, z"
+CKPT_BODY_3D = ("checkpoint: timber centroid x, y, z, quaternion w, x, y, z, velocity u, v, w, omega x, y, z, "
+                "trapped")
 
 
 def create_checkpoint_vars(ds, ntimber: int, supply: bool = False, dim: int = 2) -> None:
@@ -426,7 +428,7 @@ def create_checkpoint_vars(ds, ntimber: int, supply: bool = False, dim: int = 2)
     }
     ds.createDimension("ckpt_scalar", 4 if dim == 2 else 8)
     if ntimber:
-        ds.createDimension("body_state", 7 if dim == 2 else 13)
+        ds.createDimension("body_state", 7 if dim == 2 else 14)
         specs["ckpt_body"] = ("f8", ("ckpt_slot", "timber", "body_state"), "1",
                               "checkpoint: timber x, y, angle, u, v, omega, trapped" if dim == 2 else CKPT_BODY_3D)
     if supply:

@@ -361,7 +361,7 @@ class Timbers:
     def state(self) -> dict:
         """Arrays per timber, NaN for a supplied timber not yet released: 2-D x, y, angle, u, v, omega, trapped (0
         for one not released); 3-D the centroid, velocity, angular velocity, yaw / pitch / roll and the
-        quaternion."""
+        quaternion, and in both whether a trap holds it."""
         bs = self.bodies
         held = np.array([b.held for b in bs], bool)
         if bs and bs[0].quat is not None:
@@ -377,6 +377,7 @@ class Timbers:
             if held.any():
                 for val in out.values():
                     val[held] = np.nan
+            out["timber_trapped"] = np.array([int(b.trapped and not b.held) for b in bs], np.int8)
             return out
         out = {
             "timber_x": np.array([b.centre[0] for b in bs]),
@@ -395,9 +396,9 @@ class Timbers:
 
     def checkpoint_rows(self) -> list:
         """One checkpoint row per timber (:meth:`restore` reads it): 2-D x, y, angle, u, v, omega, trapped; 3-D the
-        centroid x, y, z, the quaternion w, x, y, z, the velocity and the angular velocity."""
+        centroid x, y, z, the quaternion w, x, y, z, the velocity, the angular velocity and trapped."""
         if self.bodies and self.bodies[0].quat is not None:
-            return [[*b.centre, *b.quat, *b.vel, *b.omega] for b in self.bodies]
+            return [[*b.centre, *b.quat, *b.vel, *b.omega, float(b.trapped)] for b in self.bodies]
         return [[b.centre[0], b.centre[1], b.angle, b.vel[0], b.vel[1], b.omega, float(b.trapped)]
                 for b in self.bodies]
 
@@ -407,6 +408,7 @@ class Timbers:
             if b.quat is not None:
                 b.centre, b.quat = row[0:3].copy(), row[3:7].copy()
                 b.vel, b.omega = row[7:10].copy(), row[10:13].copy()
+                b.trapped = bool(row[13]) if len(row) > 13 else False  # a file before 3-D traps: free
             else:
                 b.centre = row[:2].copy()
                 b.angle = float(row[2])

@@ -137,10 +137,9 @@ def check_3d(c) -> None:
         if s.friction.side_walls:
             raise ConfigError("scene.friction.side_walls", "true with scene.type = 'tank'; allowed: false (the "
                               "walls' law is a 3-D channel's)")
-    for key, items in (("scene.trap", s.trap), ("scene.solids", s.solids)):
-        if items:
-            hint = "; use [[scene.boxes]]" if key == "scene.solids" else " (a 3-D timber moves freely)"
-            raise ConfigError(key, f"given with scene.dimension = 3; allowed: none in a 3-D scene yet{hint}")
+    if s.solids:
+        raise ConfigError("scene.solids", "given with scene.dimension = 3; allowed: none in a 3-D scene yet; use "
+                          "[[scene.boxes]]")
     if c.physics.gravity is not None and len(c.physics.gravity) != 3:
         raise ConfigError("physics.gravity", f"got {len(c.physics.gravity)} components with scene.dimension = 3; "
                           "allowed: [g_x, g_y, g_z] in m/s^2 (z across), or not set (physics.g along -y, tilted "
