@@ -16,12 +16,12 @@ install: $(BIN)/python
 # the fast tier in one worker process per core (pytest-xdist; TEST_WORKERS=0 runs them in this process)
 TEST_WORKERS ?= auto
 test: install
-	$(BIN)/python -m pytest -q -m "not slow and not long" -n $(TEST_WORKERS) --durations=15 tests
+	$(BIN)/python -m pytest -q -m "not slow and not long" -n $(TEST_WORKERS) --dist worksteal --durations=15 tests
 
 # the physics checks of half a minute or more (uniform flow, the 3-D still tank, piers, the 3-D ensemble, the
 # bench's smoke slice); CI runs them after make test
 test-long: install
-	$(BIN)/python -m pytest -q -m "long" -n $(TEST_WORKERS) --durations=10 tests
+	$(BIN)/python -m pytest -q -m "long" -n $(TEST_WORKERS) --dist worksteal --durations=10 tests
 
 # the wheel installed into a fresh venv outside the checkout, used from an empty folder (.ci/check_wheel)
 check-wheel: install
