@@ -104,7 +104,7 @@ def force_series(m, scene) -> dict:
         if parts:
             from .scene.channel3d import part_forces
 
-            f = part_forces(m.p, parts, m.l0)
+            f = part_forces(m.p, parts, m.l0, scene.info.get("part_offsets"), m.rho, m.g)
             c = part_contact(m, len(parts))
             for name, v in (("force", f), ("contact", c), ("total", f + c)):
                 rec[f"bridge_part_{name}_x"], rec[f"bridge_part_{name}_y"], rec[f"bridge_part_{name}_z"] = v.T

@@ -247,7 +247,6 @@ re_lap = 2.1
 
 @pytest.mark.parametrize("override, key", [
     ("physics.gravity=[0.0, -9.81]", "physics.gravity"),
-    ("scene.trap=[{timbers = [1], time = 0.5}]", "scene.trap"),
 ])
 def test_options_3d_does_not_support_are_refused_naming_the_key(override, key):
     with pytest.raises(ConfigError) as e:
@@ -453,3 +452,19 @@ def test_3d_export_writes_the_across_coordinate(tmp_path):
     pts = vtk_to_numpy(rd.GetOutput().GetPoints().GetData())
     assert np.allclose(pts[:, 2], rec["z"], atol=1e-6)
     assert pts[:, 2].min() < 0 < 0.2 < pts[:, 2].max()  # walls on both sides across
+
+
+def test_solids_and_a_supply_are_accepted_in_3d():
+    """Keys once 2-D only (issue 37): a drawn solid (extruded across) and a drift supply (with its 3-D draws) load
+    in a 3-D tank (a trap rule: tests/test_3d_timbers.py); the supply's z is refused in 2-D, naming the key."""
+    solid = ("scene.solids=[{name = 'block', polygon = [[0.1, 0.05], [0.2, 0.05], [0.2, 0.1], [0.1, 0.1]], "
+             "z = [0.05, 0.15]}]")
+    cfg = config.loads(BASE3D, [solid])
+    assert cfg.scene.solids[0].z == [0.05, 0.15]
+    cfg = config.loads(BASE3D, ["scene.timber_supply.times=[0.1]", "scene.timber_supply.length=[0.1, 0.1]",
+                                "scene.timber_supply.thickness=[0.06, 0.06]", "scene.timber_supply.yaw=[0.2, 0.3]"])
+    assert cfg.scene.timber_supply.yaw == [0.2, 0.3]
+    with pytest.raises(ConfigError) as e:
+        config.load(CONFIGS / "hydrostatic.toml", ["scene.timber_supply.times=[0.5]",
+                                                   "scene.timber_supply.z=[0.1, 0.2]"])
+    assert e.value.key == "scene.timber_supply.z"

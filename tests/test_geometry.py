@@ -286,3 +286,67 @@ def test_force_series_are_written_to_the_netcdf(tmp_path):
     with netCDF4.Dataset(tmp_path / "d.nc") as ds:
         assert ds["diamond_force_y"].units == "N m-1"
         assert len(ds["diamond_force_y"][:]) == 2 and ds["diamond_force_y"][1] > 0
+
+
+BLOCK3D = """
+title = "3-D submerged block"
+[particles]
+l0 = 0.04
+wall_layers = 2
+dummy_layers = 1
+[kernel]
+re_n = 2.1
+re_grad = 2.1
+re_lap = 2.1
+[pressure]
+source = "mixed"
+[time]
+end = 2.0
+output_interval = 0.05
+dt_max = 0.004
+[scene]
+type = "tank"
+dimension = 3
+[scene.tank]
+width = 0.8
+height = 0.7
+fluid_width = 0.8
+fluid_height = 0.52
+[scene.tank3d]
+span = 0.6
+[[scene.solids]]
+name = "block"
+polygon = [[0.24, 0.16], [0.56, 0.16], [0.56, 0.32], [0.24, 0.32]]
+z = [0.2, 0.4]
+force = true
+"""
+
+
+@pytest.mark.long
+def test_a_3d_solid_is_its_polygon_extruded_and_feels_its_buoyancy():
+    """[[scene.solids]] in 3-D: a rectangle in x-y (0.32 x 0.16 m) extruded over z 0.2-0.4 m, fixed under 0.2 m of
+    still water in a 3-D tank (l0 = 0.04 m): no water inside it; over 1-2 s the mean vertical pressure force on it
+    (its face particles' pressure carried to the faces, as a 2-D drawn solid's) is its buoyancy rho g V = 100.5 N
+    within 10 % (the 2-D diamond's 7 %, widened for the coarser 3-D lattice: the block is four particles high),
+    and the horizontal components within 2 % of it (zero by symmetry); the series is the file's bridge_part
+    'block'."""
+    from mpsflood.scene.common3d import in_prism, prisms
+
+    cfg = config.loads(BLOCK3D)
+    sim = Simulation(cfg)
+    m = sim.model
+    pr = prisms(cfg)[0]
+    assert not in_prism(m.pos[m.kind == K.FLUID], pr).any()
+    assert [name for name, _, _ in sim.scene.info["force_parts"]] == ["block"]
+    out = []
+
+    def rec(s):
+        if s.model.t >= 1.0 - 1e-9:
+            r = s.record()
+            out.append([r[f"bridge_part_force_{ax}"][0] for ax in "xyz"])
+
+    sim.run(None, on_record=rec)
+    f = np.array(out).mean(axis=0)
+    buoy = 1000.0 * 9.81 * 0.32 * 0.16 * 0.2
+    assert abs(f[1] / buoy - 1) < 0.10, f
+    assert abs(f[0]) < 0.02 * buoy and abs(f[2]) < 0.02 * buoy, f

@@ -60,16 +60,18 @@ def test_the_reference_says_in_which_dimensions_each_key_applies():
 
     for k in keys.walk():
         assert keys.dimensions(k.dotted).startswith(("2-D", "3-D")), k.dotted
-    assert keys.dimensions("scene.solids").startswith("2-D (")
+    assert keys.dimensions("scene.solids").startswith("2-D, 3-D (") and keys.dimensions("scene.solids.z") == "3-D"
     assert keys.dimensions("scene.bridge.piers.z") == "3-D"
     assert keys.dimensions("pressure.source") == "2-D, 3-D"
     assert "| dimensions |" in keys.markdown()
     from .helpers import CONFIGS
 
     assert keys.dimensions("shifting.scheme") == keys.dimensions("stabilization.ds") == "2-D, 3-D"
-    for cfg_name, override, key in (("hydrostatic_3d.toml", "scene.trap=[{timbers = [1], time = 0.5}]", "scene.trap"),
-                                    ("hydrostatic.toml", "scene.friction.side_walls=true",
-                                     "scene.friction.side_walls")):
+    for cfg_name, overrides, key in (("hydrostatic.toml", ["scene.timber_supply.times=[0.5]",
+                                                           "scene.timber_supply.yaw=[0.1, 0.2]"],
+                                      "scene.timber_supply.yaw"),
+                                     ("hydrostatic.toml", ["scene.friction.side_walls=true"],
+                                      "scene.friction.side_walls")):
         with pytest.raises(config.ConfigError) as e:
-            config.load(CONFIGS / cfg_name, [override])
+            config.load(CONFIGS / cfg_name, overrides)
         assert e.value.key == key

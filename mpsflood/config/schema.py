@@ -149,7 +149,10 @@ SOLID_SCHEMA = {
     "name": S(None, doc="name of the solid (letters, digits, _; unique); names the force series <name>_force_x/_y"),
     "polygon": Field(None, POLY, "m", doc="vertices [[x, y], ...] in the scene frame (closed automatically): 3 to "
                      "200 points, not self-intersecting, inside the domain"),
-    "force": B(False, "write the pressure force on the solid per metre of width, <name>_force_x/_y (N/m)"),
+    "z": Field(None, RANGE, "m", -1e4, 1e4, doc="[z0, z1] of a 3-D solid across: the polygon (in x-y) extruded over "
+               "it (3-D; default: the channel's width, or the tank's span)"),
+    "force": B(False, "write the pressure force on the solid per metre of width, <name>_force_x/_y (N/m); 3-D: the "
+               "force on it (N) in the bridge_part series under its name"),
     "bridge_part": B(False, "a part of the bridge (a girder, a drawn deck, a parapet): its force (written as "
                      "<name>_force_x/_y, as with force = true) is summed into bridge_force_x/_y, and the outcomes "
                      "(jam, blocked, overtopped, backwater, discharge under and over) are taken at the bridge made "

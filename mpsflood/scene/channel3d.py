@@ -28,7 +28,18 @@ import numpy as np
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, INFLOW, TIMBER, WALL
 from .base import Scene
-from .common3d import check_timbers_in, grid_points, in_box, lattice, layer_depth, place_timbers, with_supply
+from .common3d import (
+    check_timbers_in,
+    face_normals,
+    grid_points,
+    in_box,
+    in_prism,
+    lattice,
+    layer_depth,
+    place_timbers,
+    prisms,
+    with_supply,
+)
 from .layout import channel_layout
 
 DEFAULT_WIDTH = 2.0  # m, scene.channel.width when not given
@@ -59,14 +70,16 @@ def in_cylinder(pts, cyl):
             & (pts[..., 1] < y1))
 
 
-def in_solids(pts, boxes, cylinders):
-    """Points inside any of the ``boxes`` (:func:`mpsflood.scene.common3d.in_box`) or ``cylinders``
-    (:func:`in_cylinder`)."""
+def in_solids(pts, boxes, cylinders, prisms=()):
+    """Points inside any of the ``boxes`` (:func:`mpsflood.scene.common3d.in_box`), ``cylinders``
+    (:func:`in_cylinder`) or ``prisms`` (the extruded [[scene.solids]], :func:`mpsflood.scene.common3d.in_prism`)."""
     solid = np.zeros(pts.shape[:-1], bool)
     for b in boxes:
         solid |= in_box(pts, b)
     for c in cylinders:
         solid |= in_cylinder(pts, c)
+    for pr in prisms:
+        solid |= in_prism(pts, pr)
     return solid
 
 
@@ -103,8 +116,8 @@ def layout3d(cfg) -> dict:
                 bx[f"pier_{i}"] = (px, (py[0], b.clearance + b.thickness), pz)
     reach = lay["reach"]
     x_remove = x_weir1 + o.removal_distance if o.enabled else x_end
-    return {"boxes": bx, "cylinders": cyl, "x_weir1": x_weir1, "x_up": x_up, "x_end": x_end, "top": top,
-            "width": W, "th": th, "reach": reach, "x_remove": x_remove}
+    return {"boxes": bx, "cylinders": cyl, "prisms": prisms(cfg), "x_weir1": x_weir1, "x_up": x_up, "x_end": x_end,
+            "top": top, "width": W, "th": th, "reach": reach, "x_remove": x_remove}
 
 
 def build_channel3d(cfg) -> Scene:
@@ -120,12 +133,13 @@ def build_channel3d(cfg) -> Scene:
     W, th, top = lay["width"], lay["th"], lay["top"]
     boxes = list(lay["boxes"].values())
     cyls = list(lay["cylinders"].values())
+    prs = lay["prisms"]
     xs = lattice(lay["x_up"], lay["x_end"] + th, l0)
     ys = lattice(-th, top, l0)
     zs = lattice(-th, W + th, l0)
     X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
     P = np.stack([X, Y, Z], axis=-1)
-    solid = in_solids(P, boxes, cyls)
+    solid = in_solids(P, boxes, cyls, prs)
     # beyond the grid: solid upstream, downstream and below (no faces there); open above, over the channel only
     pad = np.pad(solid, ((0, 0), (0, 1), (0, 0)), constant_values=True)
     pad[:, -1, :] = ~solid[:, -1, :]
@@ -136,7 +150,7 @@ def build_channel3d(cfg) -> Scene:
     # the water: the channel full at depth h, outside every box
     fy, fz = lattice(0.0, h, l0), lattice(0.0, W, l0)
     fpos = grid_points(lattice(0.0, L, l0), fy, fz)
-    fpos = fpos[~in_solids(fpos, boxes, cyls)]
+    fpos = fpos[~in_solids(fpos, boxes, cyls, prs)]
     n_block = 0
     bpos = np.zeros((0, 3))
     if s.inflow.enabled:
@@ -144,7 +158,7 @@ def build_channel3d(cfg) -> Scene:
         # outside the side walls as the water is: a width that is no whole number of l0 puts the lattice's last
         # column past the wall's face, on the wall's own points (two particles at one place: a blow-up at the
         # first step)
-        bpos = bpos[~in_solids(bpos, boxes, cyls)]
+        bpos = bpos[~in_solids(bpos, boxes, cyls, prs)]
         n_block = len(bpos)
     fr = None
     if s.friction.enabled and s.friction.manning_n > 0:
@@ -188,9 +202,9 @@ def build_channel3d(cfg) -> Scene:
     margin = 0.5 * l0
     bounds = (x_lo, lay["x_remove"] + margin, ymin - margin, ytop)
     box_arr = [(tuple(b[0]), tuple(b[1]), tuple(b[2])) for b in boxes]
-    parts = _force_parts(cfg, pos, kind, boxes, lay["cylinders"], l0) if s.bridge.enabled else []
+    parts, offsets = _force_parts(cfg, pos, kind, boxes, lay["cylinders"], prs, l0)
     names = [name for name, _, _ in parts]
-    wall_part = wall_parts(cfg, pos, kind, lay["cylinders"]) if s.bridge.enabled else np.full(n, -1, np.int32)
+    wall_part = wall_parts(cfg, pos, kind, lay["cylinders"], prs)
     return Scene(
         pos=pos, vel=vel, kind=kind, body=body, bodies=bodies, bounds=bounds, open_domain=True,
         stations=np.arange(0.5 * cfg.output.station_dx, L, cfg.output.station_dx), inflow=inflow, friction=fr,
@@ -203,6 +217,9 @@ def build_channel3d(cfg) -> Scene:
               "boxes": box_arr, "cylinders": [tuple(c) for c in cyls], "x_remove": lay["x_remove"],
               "piers": pier_boxes(cfg) if s.bridge.enabled else [],
               "force_parts": parts,
+              # a drawn solid's face particles' offsets to their faces (the hydrostatic carry; None: the deck's
+              # and the piers', their particles' own pressure)
+              "part_offsets": offsets,
               # the timbers' contact on the same parts (mpsflood.physics.bodies.Timbers.collided): each wall
               # and dummy particle's part (the index in force_parts, -1: none), and each box's and cylinder's
               "wall_part": wall_part,
@@ -231,65 +248,76 @@ def _lateral_profile(cfg, fr, fz) -> tuple[np.ndarray, np.ndarray]:
     return z, u
 
 
-def _part_members(cfg, cylinders) -> list:
-    """[(name, member)] of the deck and each pier: ``member(q)`` tells the points (..., 3) that belong to the part
-    (the deck's box over the channel's width; a pier's box from the bed to the soffit, a round one's cylinder
-    within it). ``cylinders``: the round piers by name (:func:`layout3d`)."""
+def _part_members(cfg, cylinders, prs=()) -> list:
+    """[(name, member)] of the deck, each pier and each drawn solid with ``force`` or ``bridge_part``: ``member(q)``
+    tells the points (..., 3) that belong to the part (the deck's box over the channel's width; a pier's box from
+    the bed to the soffit, a round one's cylinder within it; a solid's prism). ``cylinders``: the round piers by
+    name (:func:`layout3d`); ``prs``: the prisms (:func:`mpsflood.scene.common3d.prisms`)."""
+    own = []
     b = cfg.scene.bridge
-    W = width(cfg)
-    deck = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), (0.0, W))
-    own = [("deck", lambda q: in_box(q, deck))]
-    for i, pb in enumerate(pier_boxes(cfg)):
-        c = cylinders.get(f"pier_{i}")
-        if c is not None:
-            own.append((f"pier_{i}", lambda q, c=c, pb=pb: in_cylinder(q, c) & in_box(q, pb)))
-        else:
-            own.append((f"pier_{i}", lambda q, pb=pb: in_box(q, pb)))
+    if b.enabled:
+        W = width(cfg)
+        deck = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), (0.0, W))
+        own.append(("deck", lambda q: in_box(q, deck)))
+        for i, pb in enumerate(pier_boxes(cfg)):
+            c = cylinders.get(f"pier_{i}")
+            if c is not None:
+                own.append((f"pier_{i}", lambda q, c=c, pb=pb: in_cylinder(q, c) & in_box(q, pb)))
+            else:
+                own.append((f"pier_{i}", lambda q, pb=pb: in_box(q, pb)))
+    for pr in prs:
+        if pr[3] or pr[4]:  # force = true, or a part of the bridge
+            own.append((pr[0], lambda q, pr=pr: in_prism(q, pr)))
     return own
 
 
-def wall_parts(cfg, pos, kind, cylinders) -> np.ndarray:
-    """(n,) int32: the bridge part (index in :func:`_force_parts`' list: deck, pier_0, ...) of each wall and dummy
-    particle, by the parts' own geometry (:func:`_part_members`); -1 for every other particle. The timbers'
-    collisions with these particles are the contact force on the part."""
+def wall_parts(cfg, pos, kind, cylinders, prs=()) -> np.ndarray:
+    """(n,) int32: the part (index in :func:`_force_parts`' list: deck, pier_0, ..., the drawn solids with a force)
+    of each wall and dummy particle, by the parts' own geometry (:func:`_part_members`); -1 for every other
+    particle. The timbers' collisions with these particles are the contact force on the part."""
     out = np.full(len(pos), -1, np.int32)
     fixed = (kind == WALL) | (kind == DUMMY)
-    for k, (_, member) in enumerate(_part_members(cfg, cylinders)):
+    for k, (_, member) in enumerate(_part_members(cfg, cylinders, prs)):
         out[member(pos) & fixed & (out < 0)] = k
     return out
 
 
-def _force_parts(cfg, pos, kind, boxes, cylinders, l0) -> list:
-    """The deck's and each pier's face particles and their outward normals, for the pressure force on each part:
-    [(name, index (n,), normal (n, 3))]. A face particle is a wall particle of the part whose neighbour lattice
-    point one l0 outwards along an axis lies in no solid (the outermost layer of an exposed face); a particle on
-    an edge has the sum of its faces' normals (each face element l0^2), as the 2-D deck's. A round pier's faces
-    are its staircase's: their normals along x sum to its diameter's projection, as a cylinder's do.
-    ``cylinders``: the round piers by name (:func:`layout3d`)."""
+def _force_parts(cfg, pos, kind, boxes, cylinders, prs, l0) -> tuple[list, list]:
+    """The deck's, each pier's and each drawn solid's (with ``force`` or ``bridge_part``) face particles and their
+    outward normals, for the pressure force on each part: ([(name, index (n,), normal (n, 3))], [offsets]). A face
+    particle is a wall particle of the part whose neighbour lattice point one l0 outwards along an axis lies in no
+    solid (the outermost layer of an exposed face); a particle on an edge has the sum of its faces' normals (each
+    face element l0^2), as the 2-D deck's. A round pier's faces are its staircase's: their normals along x sum to
+    its diameter's projection, as a cylinder's do. ``offsets``: per part, None (the deck and the piers: their face
+    particles' own pressure) or, for a drawn solid, each face particle's offset (n, 3) to its face, l0 / 2 along
+    each normal, over which its pressure is carried hydrostatically as in 2-D (:func:`part_forces`)."""
     cyls = list(cylinders.values())
-    out = []
-    for name, member in _part_members(cfg, cylinders):
-        idx = np.flatnonzero(member(pos) & (kind == WALL))
-        p = pos[idx]
-        nrm = np.zeros((len(idx), 3))
-        for a in range(3):
-            for sgn in (-1.0, 1.0):
-                q = p.copy()
-                q[:, a] += sgn * l0
-                nrm[~in_solids(q, boxes, cyls), a] += sgn
-        face = np.any(nrm != 0.0, axis=1)
-        out.append((name, idx[face], nrm[face]))
-    return out
+    out, offsets = [], []
+    drawn = {pr[0] for pr in prs}
+    for name, member in _part_members(cfg, cylinders, prs):
+        idx, nrm = face_normals(pos, np.flatnonzero(member(pos) & (kind == WALL)),
+                                lambda q: in_solids(q, boxes, cyls, prs), l0)
+        out.append((name, idx, nrm))
+        offsets.append(0.5 * l0 * nrm if name in drawn else None)
+    return out, offsets
 
 
-def part_forces(p, parts, l0) -> np.ndarray:
-    """(n_parts, 3) pressure force on each part, N (:func:`mpsflood.diagnostics.face_force`, l0^2 a particle)."""
+def part_forces(p, parts, l0, offsets=None, rho=1000.0, g=None) -> np.ndarray:
+    """(n_parts, 3) pressure force on each part, N (:func:`mpsflood.diagnostics.face_force`, l0^2 a particle). A
+    part with ``offsets`` (a drawn solid) takes each face particle's pressure carried to its face,
+    p_face = max(p_i + rho g . offset, 0), as a 2-D drawn solid does (:func:`mpsflood.diagnostics.solid_force`)."""
     from ..diagnostics import face_force
 
     out = np.zeros((len(parts), 3))
     for k, (_, idx, nrm) in enumerate(parts):
-        if len(idx):
+        if not len(idx):
+            continue
+        off = offsets[k] if offsets is not None else None
+        if off is None:
             out[k] = face_force(p, idx, nrm, l0 ** 2)
+        else:
+            pf = np.maximum(p[idx] + rho * (off @ np.asarray(g, float)), 0.0)
+            out[k] = -(pf[:, None] * nrm).sum(axis=0) * l0 ** 2
     return out
 
 

@@ -43,8 +43,37 @@ def _domain(c):
         "scene.channel.length, 0 <= y <= scene.channel.wall_height (or 10 x depth)"
 
 
+def _check_name_and_polygon(key, sd, names, i, l0):
+    """A solid's name (present, well formed, unique) and polygon (simple, spanning an area); returns its vertices."""
+    if sd.name is None:
+        raise ConfigError(f"{key}.name", "missing; allowed: a name of letters, digits and _ (every solid "
+                          "needs one)")
+    if not _NAME.fullmatch(sd.name) or sd.name == "bridge":
+        raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a letter, then up to 39 letters, digits "
+                          "or _, and not 'bridge' (it names the series <name>_force_x)")
+    if sd.name in names:
+        raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a name no other solid has "
+                          f"(scene.solids[{names[sd.name]}] has it)")
+    names[sd.name] = i
+    if sd.polygon is None:
+        raise ConfigError(f"{key}.polygon", "missing; allowed: a list of 3 to 200 points [[x, y], ...] in m")
+    v = geo.closed(sd.polygon)
+    cross = geo.self_intersection(v)
+    if cross is not None:
+        a, b = cross
+        raise ConfigError(f"{key}.polygon", f"edges {a} (points {a}-{(a + 1) % len(v)}) and {b} (points {b}-"
+                          f"{(b + 1) % len(v)}) cross; allowed: a simple polygon (no edge crossing another)")
+    area = abs(geo.signed_area(v))
+    if len(v) < 3 or area < 0.25 * l0 * l0:
+        raise ConfigError(f"{key}.polygon", f"got {len(v)} distinct points spanning {area:.3g} m^2; allowed: at "
+                          "least three points that span an area (not all on one line)")
+    return v
+
+
 def check_solids(c) -> None:
     s = c.scene
+    if s.dimension == 3:
+        return check_solids3d(c)
     p_ = c.particles
     l0 = p_.l0
     nl = p_.wall_layers + p_.dummy_layers
@@ -53,28 +82,11 @@ def check_solids(c) -> None:
     polys = []
     for i, sd in enumerate(s.solids, 1):
         key = f"scene.solids[{i}]"
-        if sd.name is None:
-            raise ConfigError(f"{key}.name", "missing; allowed: a name of letters, digits and _ (every solid "
-                              "needs one)")
-        if not _NAME.fullmatch(sd.name) or sd.name == "bridge":
-            raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a letter, then up to 39 letters, digits "
-                              "or _, and not 'bridge' (it names the series <name>_force_x)")
-        if sd.name in names:
-            raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a name no other solid has "
-                              f"(scene.solids[{names[sd.name]}] has it)")
-        names[sd.name] = i
-        if sd.polygon is None:
-            raise ConfigError(f"{key}.polygon", "missing; allowed: a list of 3 to 200 points [[x, y], ...] in m")
-        v = geo.closed(sd.polygon)
-        cross = geo.self_intersection(v)
-        if cross is not None:
-            a, b = cross
-            raise ConfigError(f"{key}.polygon", f"edges {a} (points {a}-{(a + 1) % len(v)}) and {b} (points {b}-"
-                              f"{(b + 1) % len(v)}) cross; allowed: a simple polygon (no edge crossing another)")
+        if sd.z is not None:
+            raise ConfigError(f"{key}.z", f"got {sd.z}; allowed: not set with scene.dimension = 2 (a 2-D solid spans "
+                              "the whole width; z is the extent of a 3-D solid across)")
+        v = _check_name_and_polygon(key, sd, names, i, l0)
         area = abs(geo.signed_area(v))
-        if len(v) < 3 or area < 0.25 * l0 * l0:
-            raise ConfigError(f"{key}.polygon", f"got {len(v)} distinct points spanning {area:.3g} m^2; allowed: at "
-                              "least three points that span an area (not all on one line)")
         if area / (l0 * l0) > 5_000_000:
             raise ConfigError("particles.l0", f"got {l0:g}; {key} would need {area / l0 ** 2:.3g} particles; "
                               "allowed: at most 5,000,000")
@@ -114,3 +126,54 @@ def check_solids(c) -> None:
             raise ConfigError(f"{key}.polygon", f"is {t:.3g} m thick near ({x:.3g}, {y:.3g}) m with water on both "
                               f"sides; allowed: at least (particles.wall_layers + particles.dummy_layers) l0 = "
                               f"{nl * l0:.3g} m thick, so each face has its wall and dummy layers")
+
+
+def check_solids3d(c) -> None:
+    """The [[scene.solids]] of a 3-D scene, each a polygon in x-y extruded over z0 < z < z1: name and polygon as in
+    2-D; the polygon inside the channel (0 <= x <= its length, 0 <= y <= its wall height) or the tank, z inside the
+    width (the tank's span) and at least (wall_layers + dummy_layers) l0 across unless it meets a side wall, so that
+    each face has its full wall and dummy layers; clear of the timbers by l0 / 2 (their bounding boxes)."""
+    from .common3d import prisms
+    from .timbers import half_sizes, orientation
+
+    s = c.scene
+    l0 = c.particles.l0
+    nl = c.particles.wall_layers + c.particles.dummy_layers
+    if s.type == "channel":
+        from .channel3d import width
+
+        x0, x1, y0, y1, across = 0.0, s.channel.length, 0.0, s.channel.wall_height, width(c)
+        where = "the channel: 0 <= x <= scene.channel.length, 0 <= y <= scene.channel.wall_height"
+    else:
+        x0, x1, y0, y1, across = 0.0, s.tank.width, 0.0, s.tank.height, s.tank3d.span
+        where = "the tank's inside: 0 <= x <= scene.tank.width, 0 <= y <= scene.tank.height"
+    names = {}
+    for i, (sd, pr) in enumerate(zip(s.solids, prisms(c), strict=True), 1):
+        key = f"scene.solids[{i}]"
+        v = _check_name_and_polygon(key, sd, names, i, l0)
+        if sd.name == "deck" or re.fullmatch(r"pier_\d+", sd.name):
+            raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a name other than the bridge's parts' (deck, "
+                              "pier_0, pier_1, ...)")
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        if lo[0] < x0 - 1e-9 or hi[0] > x1 + 1e-9 or lo[1] < y0 - 1e-9 or hi[1] > y1 + 1e-9:
+            raise ConfigError(f"{key}.polygon", f"spans x {lo[0]:g} to {hi[0]:g}, y {lo[1]:g} to {hi[1]:g} m; "
+                              f"allowed: every point inside {where} (x {x0:g} to {x1:g}, y {y0:g} to {y1:g} m)")
+        z0, z1 = pr[2]
+        if z0 < -1e-9 or z1 > across + 1e-9 or z1 <= z0:
+            raise ConfigError(f"{key}.z", f"got [{z0:g}, {z1:g}]; allowed: 0 <= z0 < z1 <= {across:g} m (across "
+                              "the channel's width or the tank's span)")
+        meets = z0 <= 1e-9 or z1 >= across - 1e-9
+        if not meets and z1 - z0 < nl * l0 - 1e-9:
+            raise ConfigError(f"{key}.z", f"got [{z0:g}, {z1:g}], {z1 - z0:g} m across; allowed: at least "
+                              f"(wall_layers + dummy_layers) l0 = {nl * l0:g} m, or reaching a side wall (each face "
+                              "needs its wall and dummy layers)")
+        if (hi - lo).prod() * (z1 - z0) / l0 ** 3 > 5_000_000:
+            raise ConfigError("particles.l0", f"got {l0:g}; {key} would need more than 5,000,000 particles")
+        for k, tb in enumerate(s.timbers, 1):
+            if tb.x is None or tb.y is None or tb.z is None:
+                continue
+            h = np.abs(orientation(tb)) @ half_sizes(tb, l0) + 0.5 * l0
+            if (tb.x + h[0] > lo[0] and tb.x - h[0] < hi[0] and tb.y + h[1] > lo[1] and tb.y - h[1] < hi[1]
+                    and tb.z + h[2] > z0 and tb.z - h[2] < z1):
+                raise ConfigError(f"{key}.polygon", f"overlaps scene.timbers[{k}] (x = {tb.x:g}, y = {tb.y:g}, z = "
+                                  f"{tb.z:g}); allowed: a solid clear of every timber by l0 / 2")

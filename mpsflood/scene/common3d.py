@@ -31,6 +31,49 @@ def in_box(pts, box):
             & (pts[..., 2] > z0) & (pts[..., 2] < z1))
 
 
+def prisms(cfg) -> list:
+    """The ``[[scene.solids]]`` of a 3-D scene as prisms: [(name, polygon (k, 2) in x-y, (z0, z1), force,
+    bridge_part)], the polygon extruded over z0 < z < z1 (default: the channel's width or the tank's span)."""
+    from . import geometry as geo
+
+    s = cfg.scene
+    if s.type == "channel":
+        from .channel3d import width
+
+        across = (0.0, width(cfg))
+    else:
+        across = (0.0, s.tank3d.span)
+    return [(sd.name, geo.closed(sd.polygon), tuple(sd.z) if sd.z is not None else across, bool(sd.force),
+             bool(sd.bridge_part)) for sd in s.solids]
+
+
+def in_prism(pts, prism) -> np.ndarray:
+    """Points (..., 3) strictly inside a prism of :func:`prisms`: inside its polygon in x-y and z0 < z < z1."""
+    from . import geometry as geo
+
+    _, poly, (z0, z1), _, _ = prism
+    flat = pts.reshape(-1, 3)
+    out = (flat[:, 2] > z0) & (flat[:, 2] < z1)
+    if out.any():
+        out[out] = geo.inside(poly, flat[out, :2])
+    return out.reshape(pts.shape[:-1])
+
+
+def face_normals(pos, idx, solid_at, l0) -> tuple[np.ndarray, np.ndarray]:
+    """The exposed faces among the wall particles ``idx``: (their indices, outward normals (n, 3)). A face particle
+    has a lattice neighbour one l0 outwards along an axis in no solid (``solid_at(q)``: points (n, 3) -> bool);
+    one on an edge has the sum of its faces' normals (each face element l0^2)."""
+    p = pos[idx]
+    nrm = np.zeros((len(idx), 3))
+    for a in range(3):
+        for sgn in (-1.0, 1.0):
+            q = p.copy()
+            q[:, a] += sgn * l0
+            nrm[~solid_at(q), a] += sgn
+    face = np.any(nrm != 0.0, axis=1)
+    return idx[face], nrm[face]
+
+
 def layer_depth(solid, n_layers):
     """Chessboard lattice distance of each solid point to the nearest open point, up to n_layers (0: open, or
     deeper)."""

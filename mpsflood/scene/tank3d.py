@@ -18,7 +18,18 @@ import numpy as np
 from ..errors import ConfigError
 from ..kinds import DUMMY, FLUID, TIMBER, WALL
 from .base import Scene
-from .common3d import check_timbers_in, grid_points, in_box, lattice, layer_depth, place_timbers, with_supply
+from .common3d import (
+    check_timbers_in,
+    face_normals,
+    grid_points,
+    in_box,
+    in_prism,
+    lattice,
+    layer_depth,
+    place_timbers,
+    prisms,
+    with_supply,
+)
 
 
 def boxes(cfg) -> list:
@@ -46,8 +57,11 @@ def build_tank3d(cfg):
         inner &= Y < H
     solid = ~inner
     bx = boxes(cfg)
+    prs = prisms(cfg)  # the [[scene.solids]] extruded across
     for b in bx:
         solid |= in_box(P, b)
+    for pr in prs:
+        solid |= in_prism(P, pr)
     # the open space above an open tank lies outside the grid: count it as open beyond the top plane
     pad = np.pad(solid, ((0, 0), (0, 1), (0, 0)), constant_values=not t3.open_top)
     if t3.open_top:  # above the walls is open only over the tank's inside (the walls' tops are not faces)
@@ -66,6 +80,8 @@ def build_tank3d(cfg):
     fpos = fpos[(fpos[:, 0] > 0) & (fpos[:, 0] < W) & (fpos[:, 2] > 0) & (fpos[:, 2] < S)]
     for b in bx:
         fpos = fpos[~in_box(fpos, b)]
+    for pr in prs:
+        fpos = fpos[~in_prism(fpos, pr)]
     fpos, tpos, bodies = place_timbers(cfg, fpos, len(fpos) + len(wpos))
     pos = np.vstack([fpos, wpos, tpos])
     kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(len(tpos), TIMBER, np.int8)])
@@ -77,6 +93,7 @@ def build_tank3d(cfg):
         body[b.index] = k
         if not b.held:  # a supplied timber rests, DORMANT, until its release
             vel[b.index] = b.vel
+    parts, offsets, wall_part = _solid_parts(cfg, pos, kind, bx, prs)
     margin = 0.5 * l0
     ytop = math.inf if t3.open_top else H
     return Scene(
@@ -84,8 +101,44 @@ def build_tank3d(cfg):
         bounds=(-margin, W + margin, -margin, ytop), open_domain=False, stations=np.zeros(0), supply=schedule,
         info={"fluid_height": t.fluid_height, "fluid_width": t.fluid_width, "tank_width": W, "tank_height": H,
               "tank_span": S, "open_top": bool(t3.open_top), "boxes": bx, "dimension": 3,
+              # the drawn solids with a force (their pressure and the timbers' contact, as a channel's bridge parts)
+              "force_parts": parts, "part_offsets": offsets, "wall_part": wall_part, "box_part": [-1] * len(bx),
+              "cylinder_part": [],
               "bounds3d": (-margin, W + margin, -margin, ytop, -margin, S + margin)},
     )
+
+
+def _solid_parts(cfg, pos, kind, bx, prs):
+    """The drawn solids with ``force`` or ``bridge_part`` as force parts (as a channel's bridge parts,
+    :func:`mpsflood.scene.channel3d._force_parts`): ([(name, face index, normals)], [offsets], each wall and dummy
+    particle's part or -1)."""
+    l0 = cfg.particles.l0
+    t, t3 = cfg.scene.tank, cfg.scene.tank3d
+    W, H, S = t.width, t.height, t3.span
+
+    def solid_at(q):
+        inner = (q[:, 0] > 0) & (q[:, 0] < W) & (q[:, 1] > 0) & (q[:, 2] > 0) & (q[:, 2] < S)
+        if not t3.open_top:
+            inner &= q[:, 1] < H
+        out = ~inner
+        for b in bx:
+            out |= in_box(q, b)
+        for pr in prs:
+            out |= in_prism(q, pr)
+        return out
+
+    parts, offsets = [], []
+    wall_part = np.full(len(pos), -1, np.int32)
+    fixed = (kind == WALL) | (kind == DUMMY)
+    for pr in prs:
+        if not (pr[3] or pr[4]):
+            continue
+        member = in_prism(pos, pr)
+        wall_part[member & fixed & (wall_part < 0)] = len(parts)
+        idx, nrm = face_normals(pos, np.flatnonzero(member & (kind == WALL)), solid_at, l0)
+        parts.append((pr[0], idx, nrm))
+        offsets.append(0.5 * l0 * nrm)
+    return parts, offsets, wall_part
 
 
 def count_estimate(cfg) -> int:
@@ -137,9 +190,6 @@ def check_3d(c) -> None:
         if s.friction.side_walls:
             raise ConfigError("scene.friction.side_walls", "true with scene.type = 'tank'; allowed: false (the "
                               "walls' law is a 3-D channel's)")
-    if s.solids:
-        raise ConfigError("scene.solids", "given with scene.dimension = 3; allowed: none in a 3-D scene yet; use "
-                          "[[scene.boxes]]")
     if c.physics.gravity is not None and len(c.physics.gravity) != 3:
         raise ConfigError("physics.gravity", f"got {len(c.physics.gravity)} components with scene.dimension = 3; "
                           "allowed: [g_x, g_y, g_z] in m/s^2 (z across), or not set (physics.g along -y, tilted "
