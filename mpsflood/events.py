@@ -493,8 +493,7 @@ def part_boxes(cfg) -> tuple:
     from the bed to the soffit, and each drawn solid with ``bridge_part`` (its prism's bounding box)."""
     if cfg.scene.dimension != 3:
         return tuple(Part.from_bounds(name, *box) for name, box in bridge_parts(cfg))
-    from .scene.channel3d import pier_boxes, width
-    from .scene.common3d import prisms
+    from .scene.common3d import pier_boxes, prisms, width
 
     b = cfg.scene.bridge
     if cfg.scene.type != "channel" or not b.enabled:

@@ -29,3 +29,15 @@ def check_timber_shape(p: str, tb, rect_sizes: str) -> bool:
         raise ConfigError(f"{p}.diameter", f"got {tb.diameter:g}; allowed: only with shape = 'round' (a "
                           f"rectangular timber has {rect_sizes})")
     return round_
+
+
+def segment_draft(diameter: float, sg: float) -> float:
+    """Draft d of a floating disk: the circular segment of depth d holds sg of the disk's area (bisection)."""
+    r = 0.5 * diameter
+    target = sg * math.pi * r * r
+    lo, hi = 0.0, 2 * r
+    for _ in range(80):
+        d = 0.5 * (lo + hi)
+        seg = r * r * math.acos((r - d) / r) - (r - d) * math.sqrt(max(2 * r * d - d * d, 0.0))
+        lo, hi = (d, hi) if seg < target else (lo, d)
+    return 0.5 * (lo + hi)

@@ -20,7 +20,7 @@ def stream_radius(c: Section) -> float:
     s = c.scene
     width = None
     if s.dimension == 3:
-        from ..scene.channel3d import DEFAULT_WIDTH
+        from ..scene.common3d import DEFAULT_WIDTH
 
         width = DEFAULT_WIDTH if s.channel.width is None else s.channel.width
     return hy.hydraulic_radius(s.channel.depth, width, s.friction.side_walls)

@@ -214,6 +214,6 @@ def solid_boxes(run: Run, bridge, view: str) -> list[tuple[float, float, float, 
     if view == "side":
         return [(bridge.x0, bridge.x1, bridge.y0, bridge.y1)]
     cfg = run.cfg()
-    from ..scene.channel3d import pier_boxes, width
+    from ..scene.common3d import pier_boxes, width
 
     return [(bridge.x0, bridge.x1, 0.0, width(cfg))] + [(b[0][0], b[0][1], b[2][0], b[2][1]) for b in pier_boxes(cfg)]

@@ -36,30 +36,13 @@ from .common3d import (
     in_prism,
     lattice,
     layer_depth,
+    pier_boxes,
     place_timbers,
     prisms,
-    with_supply,
+    width,
 )
 from .layout import channel_layout
-
-DEFAULT_WIDTH = 2.0  # m, scene.channel.width when not given
-
-
-def width(cfg) -> float:
-    w = cfg.scene.channel.width
-    return DEFAULT_WIDTH if w is None else float(w)
-
-
-def pier_boxes(cfg) -> list:
-    """The piers' boxes ((x0, x1), (y0, y1), (z0, z1)), m: under the deck, from the bed to the soffit, centred
-    along the deck; a round pier's is the square around its circle (its bounding box)."""
-    b = cfg.scene.bridge
-    out = []
-    for pr in b.piers:
-        ln = pr.width if pr.shape == "round" else (b.length if pr.length is None else pr.length)
-        x0 = b.x + 0.5 * (b.length - ln)
-        out.append(((x0, x0 + ln), (0.0, b.clearance), (pr.z - 0.5 * pr.width, pr.z + 0.5 * pr.width)))
-    return out
+from .supply import with_supply
 
 
 def in_cylinder(pts, cyl):

@@ -140,7 +140,7 @@ def check_solids3d(c) -> None:
     l0 = c.particles.l0
     nl = c.particles.wall_layers + c.particles.dummy_layers
     if s.type == "channel":
-        from .channel3d import width
+        from .common3d import width
 
         x0, x1, y0, y1, across = 0.0, s.channel.length, 0.0, s.channel.wall_height, width(c)
         where = "the channel: 0 <= x <= scene.channel.length, 0 <= y <= scene.channel.wall_height"

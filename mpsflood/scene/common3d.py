@@ -31,6 +31,26 @@ def in_box(pts, box):
             & (pts[..., 2] > z0) & (pts[..., 2] < z1))
 
 
+DEFAULT_WIDTH = 2.0  # m, scene.channel.width when not given
+
+
+def width(cfg) -> float:
+    w = cfg.scene.channel.width
+    return DEFAULT_WIDTH if w is None else float(w)
+
+
+def pier_boxes(cfg) -> list:
+    """The piers' boxes ((x0, x1), (y0, y1), (z0, z1)), m: under the deck, from the bed to the soffit, centred
+    along the deck; a round pier's is the square around its circle (its bounding box)."""
+    b = cfg.scene.bridge
+    out = []
+    for pr in b.piers:
+        ln = pr.width if pr.shape == "round" else (b.length if pr.length is None else pr.length)
+        x0 = b.x + 0.5 * (b.length - ln)
+        out.append(((x0, x0 + ln), (0.0, b.clearance), (pr.z - 0.5 * pr.width, pr.z + 0.5 * pr.width)))
+    return out
+
+
 def prisms(cfg) -> list:
     """The ``[[scene.solids]]`` of a 3-D scene as prisms: [(name, polygon (k, 2) in x-y, (z0, z1), force,
     bridge_part)], the polygon extruded over z0 < z < z1 (default: the channel's width or the tank's span)."""
@@ -38,8 +58,6 @@ def prisms(cfg) -> list:
 
     s = cfg.scene
     if s.type == "channel":
-        from .channel3d import width
-
         across = (0.0, width(cfg))
     else:
         across = (0.0, s.tank3d.span)
@@ -122,26 +140,13 @@ def place_timbers(cfg, fpos, n_before, u_default=0.0):
     return fpos[keep], tpos, bodies
 
 
-def with_supply(cfg, pos, kind, bodies):
-    """A 3-D scene's particles with the drift supply's (``[scene.timber_supply]``, DORMANT at their release points,
-    after every other particle; their bodies appended to ``bodies``, held): (positions, kinds, release schedule or
-    None)."""
-    from .supply import supply_arrays
-
-    got = supply_arrays(cfg, len(pos), bodies)
-    if got is None:
-        return pos, kind, None
-    spos, skind, _, _, schedule = got
-    return np.vstack([pos, spos]), np.concatenate([kind, skind]), schedule
-
-
 def afloat_y3d(c, tb, surface=None) -> float:
     """The centroid y of a 3-D timber floating at its Archimedes draft in the undisturbed surface ``surface``
     (default scene.tank.fluid_height), as :func:`mpsflood.config.checks.afloat_y` in 2-D: the submerged share of
     its vertical particle extent is its specific gravity (a box: exact when level), or, for a round log whose axis is
     horizontal, the circular segment holding that share of the section's area; specific gravity 1 or more: on the
     floor (its lowest particle l0 / 2 above it). None for a round log with a tilted axis (give y)."""
-    from .supply import segment_draft
+    from ..shapes import segment_draft
     from .timbers import half_sizes, log_axis, orientation
 
     l0 = c.particles.l0

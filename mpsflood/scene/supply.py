@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import ConfigError, show
 from ..kinds import DORMANT
-from ..shapes import corners
+from ..shapes import corners, segment_draft
 from . import geometry as geo
 from .layout import base_rects
 from .timbers import Body, round_offsets, timber_particles
@@ -89,18 +89,6 @@ def release_times(sup) -> list[float]:
     return ts
 
 
-def segment_draft(diameter: float, sg: float) -> float:
-    """Draft d of a floating disk: the circular segment of depth d holds sg of the disk's area (bisection)."""
-    r = 0.5 * diameter
-    target = sg * math.pi * r * r
-    lo, hi = 0.0, 2 * r
-    for _ in range(80):
-        d = 0.5 * (lo + hi)
-        seg = r * r * math.acos((r - d) / r) - (r - d) * math.sqrt(max(2 * r * d - d * d, 0.0))
-        lo, hi = (d, hi) if seg < target else (lo, d)
-    return 0.5 * (lo + hi)
-
-
 def half_extents(shape, length, thickness, diameter, angle, l0) -> tuple[float, float]:
     """Half extents (m) of the timber's bounding box, at the particle extent (whole particles of l0)."""
     if shape == "round":
@@ -155,7 +143,7 @@ def _room3d(cfg) -> tuple[float, float, float]:
     """(x of the release by default, z0, z1 of the space across) of a 3-D channel or tank."""
     sc = cfg.scene
     if sc.type == "channel":
-        from .channel3d import width
+        from .common3d import width
 
         return math.nan, 0.0, width(cfg)
     return sc.tank3d.fluid_x + 0.5 * sc.tank.fluid_width, 0.0, sc.tank3d.span
@@ -278,6 +266,17 @@ def _append_supply3d(cfg, parts_pos, parts_kind, parts_vel, parts_body, bodies, 
     return schedule
 
 
+def with_supply(cfg, pos, kind, bodies):
+    """A 3-D scene's particles with the drift supply's (``[scene.timber_supply]``, DORMANT at their release points,
+    after every other particle; their bodies appended to ``bodies``, held): (positions, kinds, release schedule or
+    None)."""
+    got = supply_arrays(cfg, len(pos), bodies)
+    if got is None:
+        return pos, kind, None
+    spos, skind, _, _, schedule = got
+    return np.vstack([pos, spos]), np.concatenate([kind, skind]), schedule
+
+
 def supply_arrays(cfg, n_before: int, bodies: list):
     """A 3-D scene's supplied timbers after its other particles: (positions, kinds, velocities, body numbers,
     schedule), the bodies appended to ``bodies``; None without a supply."""
@@ -398,7 +397,7 @@ def _check_places3d(c, ds) -> None:
     l0 = c.particles.l0
     _, z0, z1 = _room3d(c)
     if s.type == "channel":
-        from .channel3d import pier_boxes
+        from .common3d import pier_boxes
 
         where = "the channel, downstream of the inflow line"
         lim = ((0.0, s.channel.length), (0.5 * l0, math.inf), (z0, z1))

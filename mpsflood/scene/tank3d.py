@@ -28,8 +28,8 @@ from .common3d import (
     layer_depth,
     place_timbers,
     prisms,
-    with_supply,
 )
+from .supply import with_supply
 
 
 def boxes(cfg) -> list:
@@ -243,7 +243,7 @@ def _check_probes(c) -> None:
     s = c.scene
     three = s.dimension == 3
     if s.type == "channel":
-        from .channel3d import width
+        from .common3d import width
 
         lim, where = ((0.0, s.channel.length), (0.0, s.channel.wall_height),
                       (0.0, width(c) if three else 0.0)), "channel"
