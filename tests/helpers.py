@@ -77,3 +77,36 @@ def same_run(a, b):
         for name in da.variables:
             x, y = np.asarray(da[name][...]), np.asarray(db[name][...])
             np.testing.assert_array_equal(x, y, err_msg=name)
+
+
+def small_tank3d(tables: str, end="1.0", height=0.6, fluid_height=0.4, span=0.8, title="3-D tank") -> str:
+    """The TOML of a small 3-D tank (0.8 m long, l0 = 0.04 m, Koshizuka & Oka's radii 2.1 l0, the mixed source,
+    records every 0.05 s) holding still water ``fluid_height`` deep, with ``tables`` (the scene's timbers, solids,
+    supply, traps) after it."""
+    return f"""
+title = "{title}"
+[particles]
+l0 = 0.04
+wall_layers = 2
+dummy_layers = 1
+[kernel]
+re_n = 2.1
+re_grad = 2.1
+re_lap = 2.1
+[pressure]
+source = "mixed"
+[time]
+end = {end}
+output_interval = 0.05
+dt_max = 0.004
+[scene]
+type = "tank"
+dimension = 3
+[scene.tank]
+width = 0.8
+height = {height}
+fluid_width = 0.8
+fluid_height = {fluid_height}
+[scene.tank3d]
+span = {span}
+""" + tables

@@ -26,7 +26,7 @@ from mpsflood.scene.timbers import (
 )
 from mpsflood.simulation import Simulation
 
-from .helpers import CONFIGS
+from .helpers import CONFIGS, small_tank3d
 
 RNG = np.random.default_rng(29)
 
@@ -311,33 +311,7 @@ def test_3d_timber_output_file(tmp_path):
             assert np.all(np.isfinite(ds.variables[v][:]))
 
 
-TRAP3D = """
-title = "3-D trap"
-[particles]
-l0 = 0.04
-wall_layers = 2
-dummy_layers = 1
-[kernel]
-re_n = 2.1
-re_grad = 2.1
-re_lap = 2.1
-[pressure]
-source = "mixed"
-[time]
-end = 0.3
-output_interval = 0.05
-dt_max = 0.004
-[scene]
-type = "tank"
-dimension = 3
-[scene.tank]
-width = 0.8
-height = 0.8
-fluid_width = 0.8
-fluid_height = 0.4
-[scene.tank3d]
-span = 0.6
-[[scene.timbers]]
+TRAP3D = small_tank3d("""[[scene.timbers]]
 length = 0.4
 thickness = 0.16
 width = 0.16
@@ -349,7 +323,7 @@ u = 0.0
 [[scene.trap]]
 time = 0.15
 timbers = [1]
-"""
+""", end=0.3, height=0.8, span=0.6, title="3-D trap")
 
 
 def test_a_trap_rule_holds_a_3d_timber_from_its_time_and_it_falls_freely_before():

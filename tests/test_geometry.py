@@ -16,7 +16,7 @@ from mpsflood.config import ConfigError
 from mpsflood.scene import build, geometry
 from mpsflood.simulation import Simulation
 
-from .helpers import CONFIGS, column_top
+from .helpers import CONFIGS, column_top, small_tank3d
 
 DATA = Path(__file__).parent / "data"
 
@@ -288,38 +288,12 @@ def test_force_series_are_written_to_the_netcdf(tmp_path):
         assert len(ds["diamond_force_y"][:]) == 2 and ds["diamond_force_y"][1] > 0
 
 
-BLOCK3D = """
-title = "3-D submerged block"
-[particles]
-l0 = 0.04
-wall_layers = 2
-dummy_layers = 1
-[kernel]
-re_n = 2.1
-re_grad = 2.1
-re_lap = 2.1
-[pressure]
-source = "mixed"
-[time]
-end = 2.0
-output_interval = 0.05
-dt_max = 0.004
-[scene]
-type = "tank"
-dimension = 3
-[scene.tank]
-width = 0.8
-height = 0.7
-fluid_width = 0.8
-fluid_height = 0.52
-[scene.tank3d]
-span = 0.6
-[[scene.solids]]
+BLOCK3D = small_tank3d("""[[scene.solids]]
 name = "block"
 polygon = [[0.24, 0.16], [0.56, 0.16], [0.56, 0.32], [0.24, 0.32]]
 z = [0.2, 0.4]
 force = true
-"""
+""", end=2.0, height=0.7, fluid_height=0.52, span=0.6, title="3-D submerged block")
 
 
 @pytest.mark.long

@@ -18,7 +18,7 @@ from mpsflood.scene.supply import draws, release_times, segment_draft
 from mpsflood.scene.timbers import round_offsets
 from mpsflood.simulation import Simulation
 
-from .helpers import CONFIGS, column_top
+from .helpers import CONFIGS, column_top, small_tank3d
 
 TANK = """
 title = "tank with a supply"
@@ -272,33 +272,7 @@ def test_a_dormant_supply_changes_nothing_before_its_first_release():
 
 
 # --- the drift supply in 3-D (issue 37): the same draws, with the width, yaw and place across drawn too -----------
-TANK3D = """
-title = "3-D tank with a supply"
-[particles]
-l0 = 0.04
-wall_layers = 2
-dummy_layers = 1
-[kernel]
-re_n = 2.1
-re_grad = 2.1
-re_lap = 2.1
-[pressure]
-source = "mixed"
-[time]
-end = {end}
-output_interval = 0.05
-dt_max = 0.004
-[scene]
-type = "tank"
-dimension = 3
-[scene.tank]
-width = 0.8
-height = 0.6
-fluid_width = 0.8
-fluid_height = 0.4
-[scene.tank3d]
-span = 0.8
-[scene.timber_supply]
+TANK3D = small_tank3d("""[scene.timber_supply]
 times = [{release}]
 length = [0.4, 0.48]
 thickness = [0.16, 0.2]
@@ -306,7 +280,7 @@ specific_gravity = [0.5, 0.5]
 yaw = [0.3, 1.2]
 z = [0.35, 0.45]
 seed = 5
-"""
+""", end="{end}", title="3-D tank with a supply")
 
 
 def test_3d_draws_share_the_2d_numbers_and_add_width_yaw_and_z_within_their_ranges():

@@ -104,19 +104,24 @@ def _surface(cfg) -> float:
     return s.channel.depth if s.type == "channel" else s.tank.fluid_height
 
 
+def _draw_each(sup):
+    """Per release time: (time, (shape, length, thickness, diameter, specific gravity, angle), the timber's
+    generator after those draws): timber k draws from the generator of (seed, k) alone, in this order."""
+    for k, t in enumerate(release_times(sup)[:MAX_TIMBERS]):
+        rng = np.random.default_rng([sup.seed, k])
+        shape = sup.shapes[int(rng.integers(len(sup.shapes)))]
+        length, thickness, diameter, sg, angle = (float(rng.uniform(*r)) for r in (
+            sup.length, sup.thickness, sup.diameter, sup.specific_gravity, sup.angle))
+        yield t, (shape, length, thickness, diameter, sg, angle), rng
+
+
 def draws(cfg) -> list:
     """The supplied timbers of the config, in release order (:class:`Drawn`; in 3-D :class:`Drawn3D`)."""
     if cfg.scene.dimension == 3:
         return draws3d(cfg)
     sup = cfg.scene.timber_supply
     l0 = cfg.particles.l0
-    raw = []
-    for k, t in enumerate(release_times(sup)[:MAX_TIMBERS]):
-        rng = np.random.default_rng([sup.seed, k])
-        shape = sup.shapes[int(rng.integers(len(sup.shapes)))]
-        length, thickness, diameter, sg, angle = (float(rng.uniform(*r)) for r in (
-            sup.length, sup.thickness, sup.diameter, sup.specific_gravity, sup.angle))
-        raw.append((t, shape, length, thickness, diameter, sg, angle))
+    raw = [(t, *drawn[:6]) for t, drawn, _ in _draw_each(sup)]
     hxs = [half_extents(sh, L, T, D, a, l0)[0] for _, sh, L, T, D, _, a in raw]
     if sup.x is not None:
         x = sup.x
@@ -164,11 +169,7 @@ def draws3d(cfg) -> list[Drawn3D]:
     l0 = cfg.particles.l0
     x_def, z0, z1 = _room3d(cfg)
     raw = []
-    for k, t in enumerate(release_times(sup)[:MAX_TIMBERS]):
-        rng = np.random.default_rng([sup.seed, k])
-        shape = sup.shapes[int(rng.integers(len(sup.shapes)))]
-        length, thickness, diameter, sg, angle = (float(rng.uniform(*r)) for r in (
-            sup.length, sup.thickness, sup.diameter, sup.specific_gravity, sup.angle))
+    for t, (shape, length, thickness, diameter, sg, angle), rng in _draw_each(sup):
         width = float(rng.uniform(*sup.width)) if sup.width is not None else thickness
         yaw = float(rng.uniform(*sup.yaw))
         zf = float(rng.uniform())
