@@ -493,17 +493,16 @@ def part_boxes(cfg) -> tuple:
     from the bed to the soffit, and each drawn solid with ``bridge_part`` (its prism's bounding box)."""
     if cfg.scene.dimension != 3:
         return tuple(Part.from_bounds(name, *box) for name, box in bridge_parts(cfg))
-    from .scene.common3d import pier_boxes, prisms, width
+    from .scene.common3d import pier_boxes, prism_box, prisms, width
 
     b = cfg.scene.bridge
     if cfg.scene.type != "channel" or not b.enabled:
         return ()
     out = [Part.from_bounds("deck", b.x, b.x + b.length, b.clearance, b.clearance + b.thickness, 0.0, width(cfg))]
     out += [Part.from_bounds(f"pier_{i}", *px, *py, *pz) for i, (px, py, pz) in enumerate(pier_boxes(cfg))]
-    for name, poly, (z0, z1), _, bridge_part in prisms(cfg):  # a drawn part of the bridge: its bounding box
-        if bridge_part:
-            lo, hi = poly.min(axis=0), poly.max(axis=0)
-            out.append(Part.from_bounds(name, lo[0], hi[0], lo[1], hi[1], z0, z1))
+    for pr in prisms(cfg):  # a drawn part of the bridge: its bounding box
+        if pr[4]:
+            out.append(Part.from_bounds(pr[0], *(v for ax in prism_box(pr) for v in ax)))
     return tuple(out)
 
 

@@ -42,6 +42,8 @@ DIMENSIONS = {
     "scene.inflow.lateral_profile": "3-D (a 2-D channel has no width)",
     "scene.solids": "2-D, 3-D (in 3-D the polygon extruded over scene.solids.z)",
     "scene.solids.z": "3-D",
+    "scene.solids.plan": "3-D",
+    "scene.solids.y": "3-D",
     "scene.timber_supply.width": "3-D",
     "scene.timber_supply.yaw": "3-D",
     "scene.timber_supply.z": "3-D",

@@ -16,6 +16,8 @@ from mpsflood.config import ConfigError
 from mpsflood.scene import build
 from mpsflood.simulation import Simulation
 
+from .helpers import CONFIGS
+
 SLOPE = 1.0 / 30.0
 N_MANNING = 0.051
 
@@ -567,3 +569,41 @@ def test_a_3d_channel_run_resumed_from_its_checkpoint_ends_bit_for_bit_as_the_un
         for name in ("x", "y", "z", "u", "v", "w", "p", "kind", "timber_q", "depth", "probe_time", "probe_g"):
             np.testing.assert_array_equal(a[name][:], b[name][:], err_msg=name)
         assert b.status == "completed"
+
+
+def test_plan_solids_rebuild_the_box_piers_exactly_and_a_pier_nose_keeps_the_water_out():
+    """[[scene.solids]] with plan = true (a polygon in x-z extruded upwards): pier_jam_3d's two piers drawn as plan
+    rectangles give the same particles (positions and kinds, bit for bit) as the same piers built as boxes, and the
+    same face particles and normals for the force on each; a pier with a pointed nose upstream (a plan pentagon)
+    has no water inside its outline and its face particles' normals point out of it (their sum along x is the
+    nose's and tail's exposure: zero for a symmetric outline)."""
+    from mpsflood.scene.common3d import in_prism, prisms
+
+    base = ["particles.l0=0.125", "scene.timbers=[]"]
+    boxes = build(config.load(CONFIGS / "pier_jam_3d.toml", base + ["scene.bridge.piers.1.shape='rectangle'",
+                                                                    "scene.bridge.piers.2.shape='rectangle'"]))
+    rect = ("scene.solids=[{name = 'p0', plan = true, polygon = [[7.0, 0.6], [9.0, 0.6], [9.0, 0.9], [7.0, 0.9]], "
+            "bridge_part = true}, {name = 'p1', plan = true, polygon = [[7.0, 2.1], [9.0, 2.1], [9.0, 2.4], "
+            "[7.0, 2.4]], bridge_part = true}]")
+    drawn = build(config.load(CONFIGS / "pier_jam_3d.toml", base + ["scene.bridge.piers=[]", rect]))
+
+    def ordered(s):
+        o = np.lexsort((s.pos[:, 2], s.pos[:, 1], s.pos[:, 0], s.kind))
+        return s.pos[o], s.kind[o]
+
+    (pa, ka), (pb, kb) = ordered(boxes), ordered(drawn)
+    assert np.array_equal(pa, pb) and np.array_equal(ka, kb)
+    for (na, ia, ra), (nb, ib, rb) in zip(boxes.info["force_parts"], drawn.info["force_parts"], strict=True):
+        oa, ob = np.lexsort(boxes.pos[ia].T), np.lexsort(drawn.pos[ib].T)
+        assert np.array_equal(boxes.pos[ia][oa], drawn.pos[ib][ob]) and np.array_equal(ra[oa], rb[ob]), (na, nb)
+    nose = ("scene.solids=[{name = 'nosed', plan = true, polygon = [[7.0, 1.5], [7.4, 1.35], [9.0, 1.35], "
+            "[9.0, 1.65], [7.4, 1.65]], bridge_part = true}]")
+    cfg = config.load(CONFIGS / "pier_jam_3d.toml", base + ["scene.bridge.piers=[]", nose])
+    sc = build(cfg)
+    pr = prisms(cfg)[0]
+    assert not in_prism(sc.pos[sc.kind == K.FLUID], pr).any()
+    name, idx, nrm = sc.info["force_parts"][1]
+    assert name == "nosed" and len(idx) > 0
+    below = sc.pos[idx, 1] < 1.4  # under the deck: the pier's own faces
+    assert abs(nrm[below, 2].sum()) < 1e-9 and abs(nrm[below, 0].sum()) < 1e-9
+    assert (nrm[below & (sc.pos[idx, 0] < 7.4), 0] <= 0).all()  # the nose's faces look upstream

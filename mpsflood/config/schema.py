@@ -151,6 +151,12 @@ SOLID_SCHEMA = {
                      "200 points, not self-intersecting, inside the domain"),
     "z": Field(None, RANGE, "m", -1e4, 1e4, doc="[z0, z1] of a 3-D solid across: the polygon (in x-y) extruded over "
                "it (3-D; default: the channel's width, or the tank's span)"),
+    "plan": B(False, "3-D: the polygon is the solid's plan, [[x, z], ...] seen from above, extruded upwards over "
+              "scene.solids.y (a pier with a nose, a skewed pier, an abutment); false: its elevation [[x, y], ...] "
+              "extruded across over z"),
+    "y": Field(None, RANGE, "m", -1e4, 1e4, doc="[y0, y1] of a plan solid (plan = true): its extent upwards (3-D; "
+               "default: from below the bed up to the deck's top in a channel with a bridge, else to the wall "
+               "height or the tank's height)"),
     "force": B(False, "write the pressure force on the solid per metre of width, <name>_force_x/_y (N/m); 3-D: the "
                "force on it (N) in the bridge_part series under its name"),
     "bridge_part": B(False, "a part of the bridge (a girder, a drawn deck, a parapet): its force (written as "

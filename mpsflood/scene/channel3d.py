@@ -277,9 +277,11 @@ def _force_parts(cfg, pos, kind, boxes, cylinders, prs, l0) -> tuple[list, list]
     cyls = list(cylinders.values())
     out, offsets = [], []
     drawn = {pr[0] for pr in prs}
+    taken = np.zeros(len(pos), bool)  # a particle belongs to the first part that claims it (as in wall_parts)
     for name, member in _part_members(cfg, cylinders, prs):
-        idx, nrm = face_normals(pos, np.flatnonzero(member(pos) & (kind == WALL)),
-                                lambda q: in_solids(q, boxes, cyls, prs), l0)
+        own = member(pos) & (kind == WALL) & ~taken
+        taken |= own
+        idx, nrm = face_normals(pos, np.flatnonzero(own), lambda q: in_solids(q, boxes, cyls, prs), l0)
         out.append((name, idx, nrm))
         offsets.append(0.5 * l0 * nrm if name in drawn else None)
     return out, offsets

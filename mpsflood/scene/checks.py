@@ -82,9 +82,10 @@ def check_solids(c) -> None:
     polys = []
     for i, sd in enumerate(s.solids, 1):
         key = f"scene.solids[{i}]"
-        if sd.z is not None:
-            raise ConfigError(f"{key}.z", f"got {sd.z}; allowed: not set with scene.dimension = 2 (a 2-D solid spans "
-                              "the whole width; z is the extent of a 3-D solid across)")
+        for k_, bad in (("z", sd.z is not None), ("y", sd.y is not None), ("plan", bool(sd.plan))):
+            if bad:
+                raise ConfigError(f"{key}.{k_}", f"got {sd[k_]}; allowed: not set with scene.dimension = 2 (a 2-D "
+                                  "solid is its elevation over the whole width; z, y and plan shape a 3-D solid)")
         v = _check_name_and_polygon(key, sd, names, i, l0)
         area = abs(geo.signed_area(v))
         if area / (l0 * l0) > 5_000_000:
@@ -129,11 +130,12 @@ def check_solids(c) -> None:
 
 
 def check_solids3d(c) -> None:
-    """The [[scene.solids]] of a 3-D scene, each a polygon in x-y extruded over z0 < z < z1: name and polygon as in
-    2-D; the polygon inside the channel (0 <= x <= its length, 0 <= y <= its wall height) or the tank, z inside the
-    width (the tank's span) and at least (wall_layers + dummy_layers) l0 across unless it meets a side wall, so that
-    each face has its full wall and dummy layers; clear of the timbers by l0 / 2 (their bounding boxes)."""
-    from .common3d import prisms
+    """The [[scene.solids]] of a 3-D scene, each a polygon in x-y extruded across over z0 < z < z1, or with ``plan``
+    a polygon in x-z extruded upwards over y0 < y < y1: name and polygon as in 2-D; the polygon inside the channel
+    (0 <= x <= its length, 0 <= y <= its wall height, 0 <= z <= its width) or the tank; an elevation's z range at
+    least (wall_layers + dummy_layers) l0 across unless it meets a side wall, so that each face has its full wall and
+    dummy layers; clear of the timbers by l0 / 2 (their bounding boxes)."""
+    from .common3d import prism_box, prisms
     from .timbers import half_sizes, orientation
 
     s = c.scene
@@ -150,30 +152,41 @@ def check_solids3d(c) -> None:
     names = {}
     for i, (sd, pr) in enumerate(zip(s.solids, prisms(c), strict=True), 1):
         key = f"scene.solids[{i}]"
-        v = _check_name_and_polygon(key, sd, names, i, l0)
+        _check_name_and_polygon(key, sd, names, i, l0)
         if sd.name == "deck" or re.fullmatch(r"pier_\d+", sd.name):
             raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a name other than the bridge's parts' (deck, "
                               "pier_0, pier_1, ...)")
-        lo, hi = v.min(axis=0), v.max(axis=0)
-        if lo[0] < x0 - 1e-9 or hi[0] > x1 + 1e-9 or lo[1] < y0 - 1e-9 or hi[1] > y1 + 1e-9:
-            raise ConfigError(f"{key}.polygon", f"spans x {lo[0]:g} to {hi[0]:g}, y {lo[1]:g} to {hi[1]:g} m; "
-                              f"allowed: every point inside {where} (x {x0:g} to {x1:g}, y {y0:g} to {y1:g} m)")
-        z0, z1 = pr[2]
-        if z0 < -1e-9 or z1 > across + 1e-9 or z1 <= z0:
-            raise ConfigError(f"{key}.z", f"got [{z0:g}, {z1:g}]; allowed: 0 <= z0 < z1 <= {across:g} m (across "
-                              "the channel's width or the tank's span)")
-        meets = z0 <= 1e-9 or z1 >= across - 1e-9
-        if not meets and z1 - z0 < nl * l0 - 1e-9:
-            raise ConfigError(f"{key}.z", f"got [{z0:g}, {z1:g}], {z1 - z0:g} m across; allowed: at least "
-                              f"(wall_layers + dummy_layers) l0 = {nl * l0:g} m, or reaching a side wall (each face "
-                              "needs its wall and dummy layers)")
-        if (hi - lo).prod() * (z1 - z0) / l0 ** 3 > 5_000_000:
+        (bx0, bx1), (by0, by1), (bz0, bz1) = prism_box(pr)
+        plan = pr[5]
+        if (sd.z is not None and plan) or (sd.y is not None and not plan):
+            k_, other = ("z", "y") if plan else ("y", "z")
+            raise ConfigError(f"{key}.{k_}", f"given with plan = {str(plan).lower()}; allowed: {other} (the "
+                              f"extent of {'a plan' if plan else 'an elevation'} solid is along {other})")
+        if plan:
+            if bx0 < x0 - 1e-9 or bx1 > x1 + 1e-9 or bz0 < -1e-9 or bz1 > across + 1e-9:
+                raise ConfigError(f"{key}.polygon", f"spans x {bx0:g} to {bx1:g}, z {bz0:g} to {bz1:g} m; allowed: "
+                                  f"every point [x, z] of a plan inside x {x0:g} to {x1:g}, z 0 to {across:g} m")
+            if by1 <= by0 or by1 > y1 + 1e-9:
+                raise ConfigError(f"{key}.y", f"got [{by0:g}, {by1:g}]; allowed: y0 < y1 <= {y1:g} m")
+        else:
+            if bx0 < x0 - 1e-9 or bx1 > x1 + 1e-9 or by0 < y0 - 1e-9 or by1 > y1 + 1e-9:
+                raise ConfigError(f"{key}.polygon", f"spans x {bx0:g} to {bx1:g}, y {by0:g} to {by1:g} m; allowed: "
+                                  f"every point inside {where} (x {x0:g} to {x1:g}, y {y0:g} to {y1:g} m)")
+            if bz0 < -1e-9 or bz1 > across + 1e-9 or bz1 <= bz0:
+                raise ConfigError(f"{key}.z", f"got [{bz0:g}, {bz1:g}]; allowed: 0 <= z0 < z1 <= {across:g} m "
+                                  "(across the channel's width or the tank's span)")
+            meets = bz0 <= 1e-9 or bz1 >= across - 1e-9
+            if not meets and bz1 - bz0 < nl * l0 - 1e-9:
+                raise ConfigError(f"{key}.z", f"got [{bz0:g}, {bz1:g}], {bz1 - bz0:g} m across; allowed: at least "
+                                  f"(wall_layers + dummy_layers) l0 = {nl * l0:g} m, or reaching a side wall (each "
+                                  "face needs its wall and dummy layers)")
+        if (bx1 - bx0) * (by1 - by0) * (bz1 - bz0) / l0 ** 3 > 5_000_000:
             raise ConfigError("particles.l0", f"got {l0:g}; {key} would need more than 5,000,000 particles")
         for k, tb in enumerate(s.timbers, 1):
             if tb.x is None or tb.y is None or tb.z is None:
                 continue
             h = np.abs(orientation(tb)) @ half_sizes(tb, l0) + 0.5 * l0
-            if (tb.x + h[0] > lo[0] and tb.x - h[0] < hi[0] and tb.y + h[1] > lo[1] and tb.y - h[1] < hi[1]
-                    and tb.z + h[2] > z0 and tb.z - h[2] < z1):
+            if (tb.x + h[0] > bx0 and tb.x - h[0] < bx1 and tb.y + h[1] > by0 and tb.y - h[1] < by1
+                    and tb.z + h[2] > bz0 and tb.z - h[2] < bz1):
                 raise ConfigError(f"{key}.polygon", f"overlaps scene.timbers[{k}] (x = {tb.x:g}, y = {tb.y:g}, z = "
                                   f"{tb.z:g}); allowed: a solid clear of every timber by l0 / 2")

@@ -52,28 +52,52 @@ def pier_boxes(cfg) -> list:
 
 
 def prisms(cfg) -> list:
-    """The ``[[scene.solids]]`` of a 3-D scene as prisms: [(name, polygon (k, 2) in x-y, (z0, z1), force,
-    bridge_part)], the polygon extruded over z0 < z < z1 (default: the channel's width or the tank's span)."""
+    """The ``[[scene.solids]]`` of a 3-D scene as prisms: [(name, polygon (k, 2), (lo, hi), force, bridge_part,
+    plan)]. An elevation solid (``plan = false``): the polygon in x-y extruded across over z = (lo, hi) (default:
+    the channel's width or the tank's span); a plan solid: the polygon in x-z extruded upwards over y = (lo, hi)
+    (default: from the bed's underside up to the deck's top in a channel with a bridge, else to the wall height;
+    a tank: its floor to its height)."""
     from . import geometry as geo
 
     s = cfg.scene
+    nl = cfg.particles.wall_layers + cfg.particles.dummy_layers
+    th = (nl + 1) * cfg.particles.l0
     if s.type == "channel":
         across = (0.0, width(cfg))
+        b = s.bridge
+        up = (-th, b.clearance + b.thickness if b.enabled else s.channel.wall_height)
     else:
         across = (0.0, s.tank3d.span)
-    return [(sd.name, geo.closed(sd.polygon), tuple(sd.z) if sd.z is not None else across, bool(sd.force),
-             bool(sd.bridge_part)) for sd in s.solids]
+        up = (-th, s.tank.height)
+    out = []
+    for sd in s.solids:
+        plan = bool(sd.plan)
+        given = sd.y if plan else sd.z
+        rng = tuple(given) if given is not None else (up if plan else across)
+        out.append((sd.name, geo.closed(sd.polygon), rng, bool(sd.force), bool(sd.bridge_part), plan))
+    return out
+
+
+def prism_box(prism) -> tuple:
+    """The bounding box ((x0, x1), (y0, y1), (z0, z1)) of a prism of :func:`prisms`."""
+    _, poly, (lo, hi), _, _, plan = prism
+    a, b = poly.min(axis=0), poly.max(axis=0)
+    if plan:
+        return (a[0], b[0]), (lo, hi), (a[1], b[1])
+    return (a[0], b[0]), (a[1], b[1]), (lo, hi)
 
 
 def in_prism(pts, prism) -> np.ndarray:
-    """Points (..., 3) strictly inside a prism of :func:`prisms`: inside its polygon in x-y and z0 < z < z1."""
+    """Points (..., 3) strictly inside a prism of :func:`prisms`: inside its polygon (in x-y, or in x-z for a plan
+    solid) and strictly within its extrusion's range (z, or y)."""
     from . import geometry as geo
 
-    _, poly, (z0, z1), _, _ = prism
+    _, poly, (lo, hi), _, _, plan = prism
     flat = pts.reshape(-1, 3)
-    out = (flat[:, 2] > z0) & (flat[:, 2] < z1)
+    along, across = (1, (0, 2)) if plan else (2, (0, 1))
+    out = (flat[:, along] > lo) & (flat[:, along] < hi)
     if out.any():
-        out[out] = geo.inside(poly, flat[out, :2])
+        out[out] = geo.inside(poly, flat[out][:, across])
     return out.reshape(pts.shape[:-1])
 
 

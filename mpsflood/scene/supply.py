@@ -413,11 +413,9 @@ def _check_places3d(c, ds) -> None:
         where = "the tank"
         lim = ((0.0, s.tank.width), (0.5 * l0, s.tank.height), (z0, z1))
         solids = [(f"scene.boxes[{i}]", (tuple(b.x), tuple(b.y), tuple(b.z))) for i, b in enumerate(s.boxes, 1)]
-    from .common3d import prisms
+    from .common3d import prism_box, prisms
 
-    for i, (_, poly, zr, _, _) in enumerate(prisms(c), 1):  # the drawn solids: their bounding boxes
-        lo, hi = poly.min(axis=0), poly.max(axis=0)
-        solids.append((f"scene.solids[{i}]", ((lo[0], hi[0]), (lo[1], hi[1]), tuple(zr))))
+    solids += [(f"scene.solids[{i}]", prism_box(pr)) for i, pr in enumerate(prisms(c), 1)]  # their bounding boxes
     for k, d in enumerate(ds):
         what = f"supplied timber {k + 1} ({_describe(d)}, yaw {d.yaw:.3g} rad)"
         if not math.isfinite(d.y):

@@ -133,8 +133,8 @@ def _solid_parts(cfg, pos, kind, bx, prs):
     for pr in prs:
         if not (pr[3] or pr[4]):
             continue
-        member = in_prism(pos, pr)
-        wall_part[member & fixed & (wall_part < 0)] = len(parts)
+        member = in_prism(pos, pr) & fixed & (wall_part < 0)  # the first solid that claims a particle owns it
+        wall_part[member] = len(parts)
         idx, nrm = face_normals(pos, np.flatnonzero(member & (kind == WALL)), solid_at, l0)
         parts.append((pr[0], idx, nrm))
         offsets.append(0.5 * l0 * nrm)
