@@ -501,8 +501,8 @@ def part_boxes(cfg) -> tuple:
     out = [Part.from_bounds("deck", b.x, b.x + b.length, b.clearance, b.clearance + b.thickness, 0.0, width(cfg))]
     out += [Part.from_bounds(f"pier_{i}", *px, *py, *pz) for i, (px, py, pz) in enumerate(pier_boxes(cfg))]
     for pr in prisms(cfg):  # a drawn part of the bridge: its bounding box
-        if pr[4]:
-            out.append(Part.from_bounds(pr[0], *(v for ax in prism_box(pr) for v in ax)))
+        if pr.bridge_part:
+            out.append(Part.from_bounds(pr.name, *(v for ax in prism_box(pr) for v in ax)))
     return tuple(out)
 
 

@@ -49,5 +49,6 @@ def slope_for(u: float, radius: float, n: float) -> float:
 
 
 def froude(u: float, depth: float, g: float) -> float:
-    """Fr = U / sqrt(g h)."""
-    return u / math.sqrt(g * depth)
+    """Fr = U / sqrt(g h); infinite without gravity (g h = 0)."""
+    gh = g * depth
+    return u / math.sqrt(gh) if gh > 0 else math.inf

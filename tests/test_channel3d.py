@@ -607,3 +607,38 @@ def test_plan_solids_rebuild_the_box_piers_exactly_and_a_pier_nose_keeps_the_wat
     below = sc.pos[idx, 1] < 1.4  # under the deck: the pier's own faces
     assert abs(nrm[below, 2].sum()) < 1e-9 and abs(nrm[below, 0].sum()) < 1e-9
     assert (nrm[below & (sc.pos[idx, 0] < 7.4), 0] <= 0).all()  # the nose's faces look upstream
+
+
+def test_a_bridge_from_a_drawing_builds_as_the_same_bridge_from_boxes(tmp_path):
+    """configs/mesh_bridge_3d.toml: its piers from configs/meshes/two_piers.stl (mm, z up, placed by scale, up and
+    offset) give the same particles bit for bit as pier_jam_3d's piers built as boxes, and the same faces for the
+    force (the mesh's one part 'piers' has both box piers' face particles and normals); a mesh that is not closed
+    and a missing file are refused naming scene.solids[1].mesh."""
+    pytest.importorskip("trimesh")
+    base = ["particles.l0=0.125", "scene.timbers=[]"]
+    boxes = build(config.load(CONFIGS / "pier_jam_3d.toml", base + ["scene.bridge.piers.1.shape='rectangle'",
+                                                                    "scene.bridge.piers.2.shape='rectangle'"]))
+    mesh = build(config.load(CONFIGS / "mesh_bridge_3d.toml", ["particles.l0=0.125"]))
+
+    def ordered(s):
+        o = np.lexsort((s.pos[:, 2], s.pos[:, 1], s.pos[:, 0], s.kind))
+        return s.pos[o], s.kind[o]
+
+    (pa, ka), (pb, kb) = ordered(boxes), ordered(mesh)
+    assert np.array_equal(pa, pb) and np.array_equal(ka, kb)
+    fa, fb = boxes.info["force_parts"], mesh.info["force_parts"]
+    assert [p[0] for p in fb] == ["deck", "piers"]
+    ia = np.concatenate([fa[1][1], fa[2][1]])
+    ra = np.vstack([fa[1][2], fa[2][2]])
+    oa, ob = np.lexsort(boxes.pos[ia].T), np.lexsort(mesh.pos[fb[1][1]].T)
+    assert np.array_equal(boxes.pos[ia][oa], mesh.pos[fb[1][1]][ob]) and np.array_equal(ra[oa], fb[1][2][ob])
+    import trimesh
+
+    box = trimesh.creation.box(extents=(0.3, 0.3, 1.0))
+    box.apply_translation((8.0, 1.5, 0.5))
+    open_ = trimesh.Trimesh(box.vertices, box.faces[:-1])  # one triangle short of closed
+    open_.export(tmp_path / "open.stl")
+    for name, needle in (("open.stl", "not watertight"), ("none.stl", "cannot read")):
+        with pytest.raises(ConfigError) as e:
+            config.load(CONFIGS / "mesh_bridge_3d.toml", [f"scene.solids.1.mesh='{tmp_path / name}'"])
+        assert e.value.key == "scene.solids[1].mesh" and needle in str(e.value), str(e.value)

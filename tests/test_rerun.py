@@ -135,13 +135,15 @@ def test_the_version_comes_from_one_place():
 
 def test_the_shipped_configs_are_the_repository_configs_and_the_reference_data_package_data():
     """The package's configs are the top-level configs/ (the same files: mpsflood/configs links to it), and the
-    wheel's package data takes both them and the reference curves."""
+    wheel's package data takes both them (with the meshes they read) and the reference curves."""
     here = sorted(p.stem for p in (ROOT / "configs").glob("*.toml"))
     assert resources.config_names() == here
     for name in here:
         assert resources.config_text(name) == (ROOT / "configs" / f"{name}.toml").read_text(encoding="utf-8")
     data = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]["setuptools"]
-    assert set(data["package-data"]["mpsflood"]) == {"configs/*.toml", "reference_data/*.csv"}
+    assert set(data["package-data"]["mpsflood"]) == {"configs/*.toml", "configs/meshes/*.stl", "reference_data/*.csv"}
+    meshes = sorted(p.name for p in (ROOT / "configs" / "meshes").glob("*.stl"))
+    assert meshes and all(resources.configs().joinpath("meshes", n).is_file() for n in meshes)
     csvs = sorted(p.name for p in (ROOT / "mpsflood" / "reference_data").glob("*.csv"))
     assert csvs and all(resources.reference_data(n).is_file() for n in csvs)
 

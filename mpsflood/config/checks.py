@@ -45,7 +45,7 @@ def stream_line(c: Section) -> str | None:
         if fr.solve != "none":
             solved = "scene.friction.manning_n" if fr.solve == "manning_n" else "physics.slope"
             line += f"; {solved} solved for it (scene.friction.solve = {fr.solve!r})"
-        elif abs(u / ch.velocity - 1.0) > 0.02:
+        elif abs(u - ch.velocity) > 0.02 * abs(ch.velocity):  # (a still channel, U = 0: any u is not it)
             line += ("; not uniform: scene.friction.solve = 'manning_n' or 'slope' makes it so")
     return line
 

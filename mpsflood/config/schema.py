@@ -151,6 +151,17 @@ SOLID_SCHEMA = {
                      "200 points, not self-intersecting, inside the domain"),
     "z": Field(None, RANGE, "m", -1e4, 1e4, doc="[z0, z1] of a 3-D solid across: the polygon (in x-y) extruded over "
                "it (3-D; default: the channel's width, or the tank's span)"),
+    "mesh": S(None, doc="3-D: the solid from a mesh file (STL, OBJ or PLY; watertight), path relative to the config "
+              "file, instead of polygon; read with trimesh (pip install 'mpsflood[mesh]')"),
+    "scale": F(1.0, 1e-6, 1e6, "m per unit", "3-D mesh: the file's unit in metres (0.001 for a drawing in mm)",
+               lo_open=True),
+    "up": S("z", ("y", "z"), "3-D mesh: the file's vertical axis: 'z' (most CAD drawings: the file's x stays x, down "
+            "the channel, its z becomes y, up, and its y becomes -z, across, so the axes stay right-handed) or 'y' "
+            "(the file's axes are the scene's)"),
+    "rotate": Field(None, VEC, "rad", doc="3-D mesh: [yaw, pitch, roll] of R = R_y(yaw) R_z(pitch) R_x(roll), turned "
+                    "after the scale and the up axis, about the file's origin (default: none)"),
+    "offset": Field(None, VEC, "m", doc="3-D mesh: [x, y, z] where the file's origin goes, after the rotation "
+                    "(default: [0, 0, 0])"),
     "plan": B(False, "3-D: the polygon is the solid's plan, [[x, z], ...] seen from above, extruded upwards over "
               "scene.solids.y (a pier with a nose, a skewed pier, an abutment); false: its elevation [[x, y], ...] "
               "extruded across over z"),

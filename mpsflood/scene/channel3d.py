@@ -249,8 +249,8 @@ def _part_members(cfg, cylinders, prs=()) -> list:
             else:
                 own.append((f"pier_{i}", lambda q, pb=pb: in_box(q, pb)))
     for pr in prs:
-        if pr[3] or pr[4]:  # force = true, or a part of the bridge
-            own.append((pr[0], lambda q, pr=pr: in_prism(q, pr)))
+        if pr.force or pr.bridge_part:  # force = true, or a part of the bridge
+            own.append((pr.name, lambda q, pr=pr: in_prism(q, pr)))
     return own
 
 
@@ -276,7 +276,7 @@ def _force_parts(cfg, pos, kind, boxes, cylinders, prs, l0) -> tuple[list, list]
     each normal, over which its pressure is carried hydrostatically as in 2-D (:func:`part_forces`)."""
     cyls = list(cylinders.values())
     out, offsets = [], []
-    drawn = {pr[0] for pr in prs}
+    drawn = {pr.name for pr in prs}
     taken = np.zeros(len(pos), bool)  # a particle belongs to the first part that claims it (as in wall_parts)
     for name, member in _part_members(cfg, cylinders, prs):
         own = member(pos) & (kind == WALL) & ~taken

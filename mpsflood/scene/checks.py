@@ -55,6 +55,14 @@ def _check_name_and_polygon(key, sd, names, i, l0):
         raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a name no other solid has "
                           f"(scene.solids[{names[sd.name]}] has it)")
     names[sd.name] = i
+    if sd.mesh is not None:  # a 3-D solid from a drawing (mpsflood.scene.common3d.load_mesh)
+        if sd.polygon is not None:
+            raise ConfigError(f"{key}.polygon", "given with mesh; allowed: either polygon or mesh, not both")
+        for k_ in ("plan", "y", "z"):
+            if sd[k_]:
+                raise ConfigError(f"{key}.{k_}", f"got {sd[k_]} with mesh; allowed: not set (a mesh is placed by "
+                                  "scale, up, rotate and offset)")
+        return None
     if sd.polygon is None:
         raise ConfigError(f"{key}.polygon", "missing; allowed: a list of 3 to 200 points [[x, y], ...] in m")
     v = geo.closed(sd.polygon)
@@ -82,10 +90,11 @@ def check_solids(c) -> None:
     polys = []
     for i, sd in enumerate(s.solids, 1):
         key = f"scene.solids[{i}]"
-        for k_, bad in (("z", sd.z is not None), ("y", sd.y is not None), ("plan", bool(sd.plan))):
+        for k_, bad in (("z", sd.z is not None), ("y", sd.y is not None), ("plan", bool(sd.plan)),
+                        ("mesh", sd.mesh is not None)):
             if bad:
                 raise ConfigError(f"{key}.{k_}", f"got {sd[k_]}; allowed: not set with scene.dimension = 2 (a 2-D "
-                                  "solid is its elevation over the whole width; z, y and plan shape a 3-D solid)")
+                                  "solid is its elevation over the whole width; z, y, plan and mesh shape a 3-D solid)")
         v = _check_name_and_polygon(key, sd, names, i, l0)
         area = abs(geo.signed_area(v))
         if area / (l0 * l0) > 5_000_000:
@@ -129,6 +138,18 @@ def check_solids(c) -> None:
                               f"{nl * l0:.3g} m thick, so each face has its wall and dummy layers")
 
 
+def check_solid_keys3d(c) -> None:
+    """Each 3-D solid's own keys (name, polygon or mesh), before anything builds their prisms
+    (:func:`mpsflood.scene.common3d.prisms`)."""
+    names = {}
+    for i, sd in enumerate(c.scene.solids, 1):
+        key = f"scene.solids[{i}]"
+        _check_name_and_polygon(key, sd, names, i, c.particles.l0)
+        if sd.name == "deck" or re.fullmatch(r"pier_\d+", sd.name):
+            raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a name other than the bridge's parts' (deck, "
+                              "pier_0, pier_1, ...)")
+
+
 def check_solids3d(c) -> None:
     """The [[scene.solids]] of a 3-D scene, each a polygon in x-y extruded across over z0 < z < z1, or with ``plan``
     a polygon in x-z extruded upwards over y0 < y < y1: name and polygon as in 2-D; the polygon inside the channel
@@ -149,20 +170,23 @@ def check_solids3d(c) -> None:
     else:
         x0, x1, y0, y1, across = 0.0, s.tank.width, 0.0, s.tank.height, s.tank3d.span
         where = "the tank's inside: 0 <= x <= scene.tank.width, 0 <= y <= scene.tank.height"
-    names = {}
+    check_solid_keys3d(c)
     for i, (sd, pr) in enumerate(zip(s.solids, prisms(c), strict=True), 1):
         key = f"scene.solids[{i}]"
-        _check_name_and_polygon(key, sd, names, i, l0)
-        if sd.name == "deck" or re.fullmatch(r"pier_\d+", sd.name):
-            raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a name other than the bridge's parts' (deck, "
-                              "pier_0, pier_1, ...)")
         (bx0, bx1), (by0, by1), (bz0, bz1) = prism_box(pr)
-        plan = pr[5]
-        if (sd.z is not None and plan) or (sd.y is not None and not plan):
+        plan = pr.plan
+        if pr.triangles is not None:
+            lo_, hi_ = (x0, -math.inf, 0.0), (x1, y1, across)
+            for a, ax in enumerate("xyz"):
+                b0, b1 = prism_box(pr)[a]
+                if b0 < lo_[a] - 1e-9 or b1 > hi_[a] + 1e-9:
+                    raise ConfigError(f"{key}.offset", f"places the mesh over {ax} {b0:g} to {b1:g} m; allowed: "
+                                      f"inside {where}, 0 <= z <= {across:g} m (check scale, up, rotate and offset)")
+        elif (sd.z is not None and plan) or (sd.y is not None and not plan):
             k_, other = ("z", "y") if plan else ("y", "z")
             raise ConfigError(f"{key}.{k_}", f"given with plan = {str(plan).lower()}; allowed: {other} (the "
                               f"extent of {'a plan' if plan else 'an elevation'} solid is along {other})")
-        if plan:
+        elif plan:
             if bx0 < x0 - 1e-9 or bx1 > x1 + 1e-9 or bz0 < -1e-9 or bz1 > across + 1e-9:
                 raise ConfigError(f"{key}.polygon", f"spans x {bx0:g} to {bx1:g}, z {bz0:g} to {bz1:g} m; allowed: "
                                   f"every point [x, z] of a plan inside x {x0:g} to {x1:g}, z 0 to {across:g} m")

@@ -5,6 +5,7 @@ their checks."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -51,12 +52,107 @@ def pier_boxes(cfg) -> list:
     return out
 
 
+@dataclass(frozen=True)
+class Solid3D:
+    """A drawn solid of a 3-D scene (``[[scene.solids]]``): an elevation polygon (x-y) extruded across over z =
+    ``rng``, a plan polygon (x-z) extruded upwards over y = ``rng``, or a closed triangle mesh (``triangles``
+    (T, 3, 3), m, in the scene frame). ``box``: its bounding box ((x0, x1), (y0, y1), (z0, z1))."""
+
+    name: str
+    force: bool
+    bridge_part: bool
+    box: tuple
+    poly: np.ndarray | None = None
+    rng: tuple = ()
+    plan: bool = False
+    triangles: np.ndarray | None = None
+
+    def contains(self, pts) -> np.ndarray:
+        """Points (..., 3) strictly inside the solid (a mesh: by the winding number, :func:`inside_mesh`)."""
+        from . import geometry as geo
+
+        flat = pts.reshape(-1, 3)
+        (x0, x1), (y0, y1), (z0, z1) = self.box
+        out = ((flat[:, 0] > x0) & (flat[:, 0] < x1) & (flat[:, 1] > y0) & (flat[:, 1] < y1) & (flat[:, 2] > z0)
+               & (flat[:, 2] < z1))
+        if out.any():
+            if self.triangles is not None:
+                out[out] = inside_mesh(self.triangles, flat[out])
+            else:
+                out[out] = geo.inside(self.poly, flat[out][:, [0, 2] if self.plan else [0, 1]])
+        return out.reshape(pts.shape[:-1])
+
+
+def inside_mesh(tri: np.ndarray, pts: np.ndarray, chunk: int = 4096) -> np.ndarray:
+    """Points (n, 3) inside the closed triangle mesh ``tri`` (T, 3, 3): the winding number, the sum of the solid
+    angles of the triangles seen from the point over 4 pi (Van Oosterom and Strackee's formula), above one half.
+    Exact for a watertight mesh of either orientation; a point on the surface counts as either."""
+    out = np.zeros(len(pts), bool)
+    for s in range(0, len(pts), chunk):
+        p = pts[s:s + chunk, None, None, :]
+        a, b, c = (tri[None, :, k, :] - p[:, :, 0, :] for k in range(3))
+        la, lb, lc = (np.linalg.norm(v, axis=-1) for v in (a, b, c))
+        det = np.einsum("ntk,ntk->nt", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("ntk,ntk->nt", a, b) * lc + np.einsum("ntk,ntk->nt", a, c) * lb
+               + np.einsum("ntk,ntk->nt", b, c) * la)
+        w = np.arctan2(det, den).sum(axis=1) / (2.0 * np.pi)
+        out[s:s + chunk] = np.abs(w) > 0.5
+    return out
+
+
+def load_mesh(path, scale: float = 1.0, up: str = "z", rotate=None, offset=None) -> np.ndarray:
+    """The triangles (T, 3, 3) of a mesh file in the scene frame: read with trimesh, scaled by ``scale`` (the
+    file's unit in m), its vertical axis ``up`` turned to y ('z': the file's (x, y, z) to (x, z, -y)), turned by
+    ``rotate`` = [yaw, pitch, roll] (R = R_y(yaw) R_z(pitch) R_x(roll)) and moved to ``offset``. ValueError when the
+    file cannot be read or the mesh is not watertight (a closed surface is what has an inside)."""
+    try:
+        import trimesh
+    except ImportError:
+        raise ValueError("needs the trimesh package to read a mesh: pip install 'mpsflood[mesh]'") from None
+    from .timbers import euler_matrix
+
+    try:
+        m = trimesh.load(str(path), force="mesh")
+    except Exception as e:  # trimesh raises many kinds for a file it cannot read
+        raise ValueError(f"cannot read {path}: {e}") from None
+    if len(m.faces) == 0:
+        raise ValueError(f"{path} holds no triangles")
+    if not m.is_watertight:
+        raise ValueError(f"{path} is not watertight (its surface has holes or open edges, so it has no inside); "
+                         "close it in the drawing (or trimesh's repair) first")
+    v = np.asarray(m.vertices, float) * scale
+    if up == "z":
+        v = np.column_stack([v[:, 0], v[:, 2], -v[:, 1]])
+    if rotate is not None:
+        v = v @ euler_matrix(*rotate).T
+    if offset is not None:
+        v = v + np.asarray(offset, float)
+    return v[np.asarray(m.faces)]
+
+
+def mesh_path(cfg, name: str):
+    """Where a solid's mesh file is: an absolute path as given; a relative one in the config's folder (a run
+    file's: its folder), else the current folder, else the shipped configs' (``mpsflood run NAME``)."""
+    from pathlib import Path
+
+    from ..resources import configs
+
+    p = Path(name)
+    if p.is_absolute():
+        return p
+    tries = []
+    src = getattr(cfg, "__dict__", {}).get("source") or getattr(cfg, "__dict__", {}).get("_source")
+    if src and not str(src).startswith("<"):
+        tries.append(Path(src).parent / p)
+    tries += [Path.cwd() / p, Path(str(configs().joinpath(name)))]
+    return next((t for t in tries if t.is_file()), tries[0])
+
+
 def prisms(cfg) -> list:
-    """The ``[[scene.solids]]`` of a 3-D scene as prisms: [(name, polygon (k, 2), (lo, hi), force, bridge_part,
-    plan)]. An elevation solid (``plan = false``): the polygon in x-y extruded across over z = (lo, hi) (default:
-    the channel's width or the tank's span); a plan solid: the polygon in x-z extruded upwards over y = (lo, hi)
-    (default: from the bed's underside up to the deck's top in a channel with a bridge, else to the wall height;
-    a tank: its floor to its height)."""
+    """The ``[[scene.solids]]`` of a 3-D scene as :class:`Solid3D`: an elevation polygon extruded across over z
+    (default: the channel's width or the tank's span); a plan polygon extruded upwards over y (default: from the
+    bed's underside up to the deck's top in a channel with a bridge, else to the wall height; a tank: its floor to
+    its height); a mesh from its file (relative to the config's folder)."""
     from . import geometry as geo
 
     s = cfg.scene
@@ -70,35 +166,35 @@ def prisms(cfg) -> list:
         across = (0.0, s.tank3d.span)
         up = (-th, s.tank.height)
     out = []
-    for sd in s.solids:
+    for i, sd in enumerate(s.solids, 1):
+        common = {"name": sd.name, "force": bool(sd.force), "bridge_part": bool(sd.bridge_part)}
+        if sd.mesh is not None:
+            path = mesh_path(cfg, sd.mesh)
+            try:
+                tri = load_mesh(path, sd.scale, sd.up, sd.rotate, sd.offset)
+            except ValueError as e:
+                raise ConfigError(f"scene.solids[{i}].mesh", f"got {sd.mesh!r}: {e}") from None
+            lo, hi = tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)
+            out.append(Solid3D(**common, box=tuple(zip(lo, hi, strict=True)), triangles=tri))
+            continue
+        poly = geo.closed(sd.polygon)
         plan = bool(sd.plan)
         given = sd.y if plan else sd.z
         rng = tuple(given) if given is not None else (up if plan else across)
-        out.append((sd.name, geo.closed(sd.polygon), rng, bool(sd.force), bool(sd.bridge_part), plan))
+        a, c = poly.min(axis=0), poly.max(axis=0)
+        box = ((a[0], c[0]), rng, (a[1], c[1])) if plan else ((a[0], c[0]), (a[1], c[1]), rng)
+        out.append(Solid3D(**common, box=box, poly=poly, rng=rng, plan=plan))
     return out
 
 
 def prism_box(prism) -> tuple:
-    """The bounding box ((x0, x1), (y0, y1), (z0, z1)) of a prism of :func:`prisms`."""
-    _, poly, (lo, hi), _, _, plan = prism
-    a, b = poly.min(axis=0), poly.max(axis=0)
-    if plan:
-        return (a[0], b[0]), (lo, hi), (a[1], b[1])
-    return (a[0], b[0]), (a[1], b[1]), (lo, hi)
+    """The bounding box ((x0, x1), (y0, y1), (z0, z1)) of a drawn solid (:class:`Solid3D`)."""
+    return prism.box
 
 
 def in_prism(pts, prism) -> np.ndarray:
-    """Points (..., 3) strictly inside a prism of :func:`prisms`: inside its polygon (in x-y, or in x-z for a plan
-    solid) and strictly within its extrusion's range (z, or y)."""
-    from . import geometry as geo
-
-    _, poly, (lo, hi), _, _, plan = prism
-    flat = pts.reshape(-1, 3)
-    along, across = (1, (0, 2)) if plan else (2, (0, 1))
-    out = (flat[:, along] > lo) & (flat[:, along] < hi)
-    if out.any():
-        out[out] = geo.inside(poly, flat[out][:, across])
-    return out.reshape(pts.shape[:-1])
+    """Points (..., 3) strictly inside a drawn solid (:meth:`Solid3D.contains`)."""
+    return prism.contains(pts)
 
 
 def face_normals(pos, idx, solid_at, l0) -> tuple[np.ndarray, np.ndarray]:

@@ -131,12 +131,12 @@ def _solid_parts(cfg, pos, kind, bx, prs):
     wall_part = np.full(len(pos), -1, np.int32)
     fixed = (kind == WALL) | (kind == DUMMY)
     for pr in prs:
-        if not (pr[3] or pr[4]):
+        if not (pr.force or pr.bridge_part):
             continue
         member = in_prism(pos, pr) & fixed & (wall_part < 0)  # the first solid that claims a particle owns it
         wall_part[member] = len(parts)
         idx, nrm = face_normals(pos, np.flatnonzero(member & (kind == WALL)), solid_at, l0)
-        parts.append((pr[0], idx, nrm))
+        parts.append((pr.name, idx, nrm))
         offsets.append(0.5 * l0 * nrm)
     return parts, offsets, wall_part
 
@@ -190,6 +190,10 @@ def check_3d(c) -> None:
         if s.friction.side_walls:
             raise ConfigError("scene.friction.side_walls", "true with scene.type = 'tank'; allowed: false (the "
                               "walls' law is a 3-D channel's)")
+    if s.solids:  # their own keys before the channel's layout builds them
+        from .checks import check_solid_keys3d
+
+        check_solid_keys3d(c)
     if c.physics.gravity is not None and len(c.physics.gravity) != 3:
         raise ConfigError("physics.gravity", f"got {len(c.physics.gravity)} components with scene.dimension = 3; "
                           "allowed: [g_x, g_y, g_z] in m/s^2 (z across), or not set (physics.g along -y, tilted "
