@@ -493,7 +493,7 @@ def part_boxes(cfg) -> tuple:
     from the bed to the soffit, and each drawn solid with ``bridge_part`` (its prism's bounding box)."""
     if cfg.scene.dimension != 3:
         return tuple(Part.from_bounds(name, *box) for name, box in bridge_parts(cfg))
-    from .scene.common3d import pier_boxes, prism_box, prisms, width
+    from .scene.common3d import pier_boxes, prisms, width
 
     b = cfg.scene.bridge
     if cfg.scene.type != "channel" or not b.enabled:
@@ -502,7 +502,7 @@ def part_boxes(cfg) -> tuple:
     out += [Part.from_bounds(f"pier_{i}", *px, *py, *pz) for i, (px, py, pz) in enumerate(pier_boxes(cfg))]
     for pr in prisms(cfg):  # a drawn part of the bridge: its bounding box
         if pr.bridge_part:
-            out.append(Part.from_bounds(pr.name, *(v for ax in prism_box(pr) for v in ax)))
+            out.append(Part.from_bounds(pr.name, *(v for ax in pr.box for v in ax)))
     return tuple(out)
 
 

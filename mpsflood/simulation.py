@@ -102,7 +102,7 @@ def force_series(m, scene) -> dict:
     if m.dim == 3:
         parts = scene.info.get("force_parts")
         if parts:
-            from .scene.channel3d import part_forces
+            from .scene.common3d import part_forces
 
             f = part_forces(m.p, parts, m.l0, scene.info.get("part_offsets"), m.rho, m.g)
             c = part_contact(m, len(parts))

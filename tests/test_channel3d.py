@@ -577,7 +577,7 @@ def test_plan_solids_rebuild_the_box_piers_exactly_and_a_pier_nose_keeps_the_wat
     same face particles and normals for the force on each; a pier with a pointed nose upstream (a plan pentagon)
     has no water inside its outline and its face particles' normals point out of it (their sum along x is the
     nose's and tail's exposure: zero for a symmetric outline)."""
-    from mpsflood.scene.common3d import in_prism, prisms
+    from mpsflood.scene.common3d import prisms
 
     base = ["particles.l0=0.125", "scene.timbers=[]"]
     boxes = build(config.load(CONFIGS / "pier_jam_3d.toml", base + ["scene.bridge.piers.1.shape='rectangle'",
@@ -601,7 +601,7 @@ def test_plan_solids_rebuild_the_box_piers_exactly_and_a_pier_nose_keeps_the_wat
     cfg = config.load(CONFIGS / "pier_jam_3d.toml", base + ["scene.bridge.piers=[]", nose])
     sc = build(cfg)
     pr = prisms(cfg)[0]
-    assert not in_prism(sc.pos[sc.kind == K.FLUID], pr).any()
+    assert not pr.contains(sc.pos[sc.kind == K.FLUID]).any()
     name, idx, nrm = sc.info["force_parts"][1]
     assert name == "nosed" and len(idx) > 0
     below = sc.pos[idx, 1] < 1.4  # under the deck: the pier's own faces

@@ -304,13 +304,13 @@ def test_a_3d_solid_is_its_polygon_extruded_and_feels_its_buoyancy():
     within 10 % (the 2-D diamond's 7 %, widened for the coarser 3-D lattice: the block is four particles high),
     and the horizontal components within 2 % of it (zero by symmetry); the series is the file's bridge_part
     'block'."""
-    from mpsflood.scene.common3d import in_prism, prisms
+    from mpsflood.scene.common3d import prisms
 
     cfg = config.loads(BLOCK3D)
     sim = Simulation(cfg)
     m = sim.model
     pr = prisms(cfg)[0]
-    assert not in_prism(m.pos[m.kind == K.FLUID], pr).any()
+    assert not pr.contains(m.pos[m.kind == K.FLUID]).any()
     assert [name for name, _, _ in sim.scene.info["force_parts"]] == ["block"]
     out = []
 

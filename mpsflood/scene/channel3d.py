@@ -33,9 +33,9 @@ from .common3d import (
     face_normals,
     grid_points,
     in_box,
-    in_prism,
     lattice,
     layer_depth,
+    part_forces,  # noqa: F401  (the parts' forces, kept importable from here)
     pier_boxes,
     place_timbers,
     prisms,
@@ -55,14 +55,15 @@ def in_cylinder(pts, cyl):
 
 def in_solids(pts, boxes, cylinders, prisms=()):
     """Points inside any of the ``boxes`` (:func:`mpsflood.scene.common3d.in_box`), ``cylinders``
-    (:func:`in_cylinder`) or ``prisms`` (the extruded [[scene.solids]], :func:`mpsflood.scene.common3d.in_prism`)."""
+    (:func:`in_cylinder`) or ``prisms`` (the drawn [[scene.solids]], :meth:`mpsflood.scene.common3d.Solid3D.contains`).
+    """
     solid = np.zeros(pts.shape[:-1], bool)
     for b in boxes:
         solid |= in_box(pts, b)
     for c in cylinders:
         solid |= in_cylinder(pts, c)
     for pr in prisms:
-        solid |= in_prism(pts, pr)
+        solid |= pr.contains(pts)
     return solid
 
 
@@ -250,7 +251,7 @@ def _part_members(cfg, cylinders, prs=()) -> list:
                 own.append((f"pier_{i}", lambda q, pb=pb: in_box(q, pb)))
     for pr in prs:
         if pr.force or pr.bridge_part:  # force = true, or a part of the bridge
-            own.append((pr.name, lambda q, pr=pr: in_prism(q, pr)))
+            own.append((pr.name, lambda q, pr=pr: pr.contains(q)))
     return own
 
 
@@ -285,25 +286,6 @@ def _force_parts(cfg, pos, kind, boxes, cylinders, prs, l0) -> tuple[list, list]
         out.append((name, idx, nrm))
         offsets.append(0.5 * l0 * nrm if name in drawn else None)
     return out, offsets
-
-
-def part_forces(p, parts, l0, offsets=None, rho=1000.0, g=None) -> np.ndarray:
-    """(n_parts, 3) pressure force on each part, N (:func:`mpsflood.diagnostics.face_force`, l0^2 a particle). A
-    part with ``offsets`` (a drawn solid) takes each face particle's pressure carried to its face,
-    p_face = max(p_i + rho g . offset, 0), as a 2-D drawn solid does (:func:`mpsflood.diagnostics.solid_force`)."""
-    from ..diagnostics import face_force
-
-    out = np.zeros((len(parts), 3))
-    for k, (_, idx, nrm) in enumerate(parts):
-        if not len(idx):
-            continue
-        off = offsets[k] if offsets is not None else None
-        if off is None:
-            out[k] = face_force(p, idx, nrm, l0 ** 2)
-        else:
-            pf = np.maximum(p[idx] + rho * (off @ np.asarray(g, float)), 0.0)
-            out[k] = -(pf[:, None] * nrm).sum(axis=0) * l0 ** 2
-    return out
 
 
 def count_estimate(cfg) -> int:

@@ -156,7 +156,7 @@ def check_solids3d(c) -> None:
     (0 <= x <= its length, 0 <= y <= its wall height, 0 <= z <= its width) or the tank; an elevation's z range at
     least (wall_layers + dummy_layers) l0 across unless it meets a side wall, so that each face has its full wall and
     dummy layers; clear of the timbers by l0 / 2 (their bounding boxes)."""
-    from .common3d import prism_box, prisms
+    from .common3d import prisms
     from .timbers import half_sizes, orientation
 
     s = c.scene
@@ -173,12 +173,12 @@ def check_solids3d(c) -> None:
     check_solid_keys3d(c)
     for i, (sd, pr) in enumerate(zip(s.solids, prisms(c), strict=True), 1):
         key = f"scene.solids[{i}]"
-        (bx0, bx1), (by0, by1), (bz0, bz1) = prism_box(pr)
+        (bx0, bx1), (by0, by1), (bz0, bz1) = pr.box
         plan = pr.plan
         if pr.triangles is not None:
             lo_, hi_ = (x0, -math.inf, 0.0), (x1, y1, across)
             for a, ax in enumerate("xyz"):
-                b0, b1 = prism_box(pr)[a]
+                b0, b1 = pr.box[a]
                 if b0 < lo_[a] - 1e-9 or b1 > hi_[a] + 1e-9:
                     raise ConfigError(f"{key}.offset", f"places the mesh over {ax} {b0:g} to {b1:g} m; allowed: "
                                       f"inside {where}, 0 <= z <= {across:g} m (check scale, up, rotate and offset)")

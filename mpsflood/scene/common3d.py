@@ -4,6 +4,7 @@ their checks."""
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -101,6 +102,24 @@ def inside_mesh(tri: np.ndarray, pts: np.ndarray, chunk: int = 4096) -> np.ndarr
 
 
 def load_mesh(path, scale: float = 1.0, up: str = "z", rotate=None, offset=None) -> np.ndarray:
+    """:func:`_load_mesh`, read once per file version and placement (the checks, the layout, the outcomes and the
+    build each ask for the solids)."""
+    import os
+
+    try:
+        stamp = os.stat(path).st_mtime_ns
+    except OSError:
+        stamp = None
+    return _load_mesh_cached(str(path), stamp, float(scale), up, None if rotate is None else tuple(rotate),
+                             None if offset is None else tuple(offset)).copy()
+
+
+@functools.lru_cache(maxsize=16)
+def _load_mesh_cached(path, stamp, scale, up, rotate, offset):
+    return _load_mesh(path, scale, up, rotate, offset)
+
+
+def _load_mesh(path, scale: float = 1.0, up: str = "z", rotate=None, offset=None) -> np.ndarray:
     """The triangles (T, 3, 3) of a mesh file in the scene frame: read with trimesh, scaled by ``scale`` (the
     file's unit in m), its vertical axis ``up`` turned to y ('z': the file's (x, y, z) to (x, z, -y)), turned by
     ``rotate`` = [yaw, pitch, roll] (R = R_y(yaw) R_z(pitch) R_x(roll)) and moved to ``offset``. ValueError when the
@@ -187,16 +206,6 @@ def prisms(cfg) -> list:
     return out
 
 
-def prism_box(prism) -> tuple:
-    """The bounding box ((x0, x1), (y0, y1), (z0, z1)) of a drawn solid (:class:`Solid3D`)."""
-    return prism.box
-
-
-def in_prism(pts, prism) -> np.ndarray:
-    """Points (..., 3) strictly inside a drawn solid (:meth:`Solid3D.contains`)."""
-    return prism.contains(pts)
-
-
 def face_normals(pos, idx, solid_at, l0) -> tuple[np.ndarray, np.ndarray]:
     """The exposed faces among the wall particles ``idx``: (their indices, outward normals (n, 3)). A face particle
     has a lattice neighbour one l0 outwards along an axis in no solid (``solid_at(q)``: points (n, 3) -> bool);
@@ -210,6 +219,25 @@ def face_normals(pos, idx, solid_at, l0) -> tuple[np.ndarray, np.ndarray]:
             nrm[~solid_at(q), a] += sgn
     face = np.any(nrm != 0.0, axis=1)
     return idx[face], nrm[face]
+
+
+def part_forces(p, parts, l0, offsets=None, rho=1000.0, g=None) -> np.ndarray:
+    """(n_parts, 3) pressure force on each part, N (:func:`mpsflood.diagnostics.face_force`, l0^2 a particle). A
+    part with ``offsets`` (a drawn solid) takes each face particle's pressure carried to its face,
+    p_face = max(p_i + rho g . offset, 0), as a 2-D drawn solid does (:func:`mpsflood.diagnostics.solid_force`)."""
+    from ..diagnostics import face_force
+
+    out = np.zeros((len(parts), 3))
+    for k, (_, idx, nrm) in enumerate(parts):
+        if not len(idx):
+            continue
+        off = offsets[k] if offsets is not None else None
+        if off is None:
+            out[k] = face_force(p, idx, nrm, l0 ** 2)
+        else:
+            pf = np.maximum(p[idx] + rho * (off @ np.asarray(g, float)), 0.0)
+            out[k] = -(pf[:, None] * nrm).sum(axis=0) * l0 ** 2
+    return out
 
 
 def layer_depth(solid, n_layers):

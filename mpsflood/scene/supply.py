@@ -413,9 +413,9 @@ def _check_places3d(c, ds) -> None:
         where = "the tank"
         lim = ((0.0, s.tank.width), (0.5 * l0, s.tank.height), (z0, z1))
         solids = [(f"scene.boxes[{i}]", (tuple(b.x), tuple(b.y), tuple(b.z))) for i, b in enumerate(s.boxes, 1)]
-    from .common3d import prism_box, prisms
+    from .common3d import prisms
 
-    solids += [(f"scene.solids[{i}]", prism_box(pr)) for i, pr in enumerate(prisms(c), 1)]  # their bounding boxes
+    solids += [(f"scene.solids[{i}]", pr.box) for i, pr in enumerate(prisms(c), 1)]  # their bounding boxes
     for k, d in enumerate(ds):
         what = f"supplied timber {k + 1} ({_describe(d)}, yaw {d.yaw:.3g} rad)"
         if not math.isfinite(d.y):

@@ -23,7 +23,6 @@ from .common3d import (
     face_normals,
     grid_points,
     in_box,
-    in_prism,
     lattice,
     layer_depth,
     place_timbers,
@@ -61,7 +60,7 @@ def build_tank3d(cfg):
     for b in bx:
         solid |= in_box(P, b)
     for pr in prs:
-        solid |= in_prism(P, pr)
+        solid |= pr.contains(P)
     # the open space above an open tank lies outside the grid: count it as open beyond the top plane
     pad = np.pad(solid, ((0, 0), (0, 1), (0, 0)), constant_values=not t3.open_top)
     if t3.open_top:  # above the walls is open only over the tank's inside (the walls' tops are not faces)
@@ -81,7 +80,7 @@ def build_tank3d(cfg):
     for b in bx:
         fpos = fpos[~in_box(fpos, b)]
     for pr in prs:
-        fpos = fpos[~in_prism(fpos, pr)]
+        fpos = fpos[~pr.contains(fpos)]
     fpos, tpos, bodies = place_timbers(cfg, fpos, len(fpos) + len(wpos))
     pos = np.vstack([fpos, wpos, tpos])
     kind = np.concatenate([np.full(len(fpos), FLUID, np.int8), wkind, np.full(len(tpos), TIMBER, np.int8)])
@@ -124,7 +123,7 @@ def _solid_parts(cfg, pos, kind, bx, prs):
         for b in bx:
             out |= in_box(q, b)
         for pr in prs:
-            out |= in_prism(q, pr)
+            out |= pr.contains(q)
         return out
 
     parts, offsets = [], []
@@ -133,7 +132,7 @@ def _solid_parts(cfg, pos, kind, bx, prs):
     for pr in prs:
         if not (pr.force or pr.bridge_part):
             continue
-        member = in_prism(pos, pr) & fixed & (wall_part < 0)  # the first solid that claims a particle owns it
+        member = pr.contains(pos) & fixed & (wall_part < 0)  # the first solid that claims a particle owns it
         wall_part[member] = len(parts)
         idx, nrm = face_normals(pos, np.flatnonzero(member & (kind == WALL)), solid_at, l0)
         parts.append((pr.name, idx, nrm))
