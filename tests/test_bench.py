@@ -85,16 +85,15 @@ def test_bench_paper_cases_runs_only_when_named_and_counts_outcomes(tmp_path):
 
 
 def test_every_module_section_has_the_contract_the_suite_calls():
-    """Each section that is a module of its own (bench.ENSEMBLE_SECTIONS) is importable by its name and has the
+    """Each section with an API of its own (bench.ENSEMBLE_SECTIONS) is reachable by its name and has the
     TITLE, section(smoke) and markdown(rows) that run_bench calls (throughput3d was listed but not reachable)."""
     import inspect
-    from importlib import import_module
 
-    from mpsflood.bench import ENSEMBLE_SECTIONS, SECTIONS
+    from mpsflood.bench import ENSEMBLE_SECTIONS, SECTIONS, section_api
 
     for name in ENSEMBLE_SECTIONS:
         assert name in SECTIONS
-        mod = import_module(f"mpsflood.bench.{name}")
+        mod = section_api(name)
         assert isinstance(mod.TITLE, str) and mod.TITLE
         assert "smoke" in inspect.signature(mod.section).parameters
         assert len(inspect.signature(mod.markdown).parameters) == 1

@@ -642,3 +642,28 @@ def test_a_bridge_from_a_drawing_builds_as_the_same_bridge_from_boxes(tmp_path):
         with pytest.raises(ConfigError) as e:
             config.load(CONFIGS / "mesh_bridge_3d.toml", [f"scene.solids.1.mesh='{tmp_path / name}'"])
         assert e.value.key == "scene.solids[1].mesh" and needle in str(e.value), str(e.value)
+
+
+@pytest.mark.parametrize(("solid", "thin"), [
+    ("{name = 'plate', polygon = [[5.0, 0.0], [5.1, 0.0], [5.1, 1.2], [5.0, 1.2]], z = [0.5, 2.5]}", True),
+    ("{name = 'plate', polygon = [[5.0, 0.0], [5.3, 0.0], [5.3, 1.2], [5.0, 1.2]], z = [0.5, 2.5]}", False),
+    ("{name = 'fin', plan = true, polygon = [[4.0, 1.4], [5.5, 1.4], [5.5, 1.55], [4.0, 1.55]], y = [0.0, 1.0]}",
+     True),
+    ("{name = 'fin', plan = true, polygon = [[4.0, 1.35], [5.5, 1.35], [5.5, 1.65], [4.0, 1.65]], y = [0.0, 1.0]}",
+     False),
+    # resting on a side wall, water on one side only: thin is allowed
+    ("{name = 'ledge', plan = true, polygon = [[4.0, 0.0], [5.5, 0.0], [5.5, 0.1], [4.0, 0.1]], y = [0.0, 1.0]}",
+     False),
+])
+def test_a_3d_solid_thinner_than_its_wall_layers_with_water_on_both_sides_is_refused(solid, thin):
+    """A thickness rule in a 3-D solid's own plane (issue 38): a plate 0.1 m (1 l0) thick standing on the bed, or a
+    fin 0.15 m across in plan, has water on both faces and is thinner than 2 l0 (two particles across, as a round
+    pier must be): refused naming scene.solids[1].polygon and the thickness; 0.3 m thick (as pier_jam_3d's piers),
+    or a thin ledge against a side wall (water on one side), is accepted."""
+    sets = ["scene.timbers=[]", f"scene.solids=[{solid}]"]
+    if thin:
+        with pytest.raises(ConfigError) as e:
+            config.load(CONFIGS / "pier_jam_3d.toml", sets)
+        assert e.value.key == "scene.solids[1].polygon" and "thick near" in str(e.value)
+    else:
+        assert config.load(CONFIGS / "pier_jam_3d.toml", sets).scene.solids[0].name in ("plate", "fin", "ledge")

@@ -15,7 +15,7 @@ import netCDF4
 
 def main(argv=None) -> None:
     from mpsflood import config
-    from mpsflood.bench.throughput3d import timed_steps
+    from mpsflood.bench.throughput import timed_steps
     from mpsflood.output.netcdf import read_checkpoint
     from mpsflood.simulation import Simulation
 
@@ -29,7 +29,7 @@ def main(argv=None) -> None:
         raise SystemExit(f"{argv[1]}: no checkpoint")
     sim.restore(ck)
     m = sim.model
-    r = timed_steps(sim, steps)
+    r = timed_steps(m, steps, warmup=0)
     print(f"t = {m.t:.3f} s: {r['step_ms']:.1f} ms a step over {steps} steps, {m.n_active} particles active, "
           f"{m.ppe_unknowns} PPE unknowns, {r['ppe_iterations_mean']:.1f} CG iterations a solve")
     tot = sum(r["phase_ms"].values())

@@ -27,8 +27,17 @@ ON_REQUEST = ("timestep", "sound_speed", "paper_cases", "throughput3d")
 ONLY = ("paper_cases",)
 # run with --full or --only, not in --smoke (the CI slice): the 3-D sizes take minutes
 NOT_SMOKE = ("throughput3d",)
-# the sections that are modules of their own (mpsflood/bench/<name>.py), run after the others in this order
+# the sections with a TITLE, section(smoke) and markdown(rows) of their own, run after the others in this order:
+# a module mpsflood/bench/<name>.py, or an object named in SECTION_APIS ("module:attribute")
 ENSEMBLE_SECTIONS = ("timestep", "sound_speed", "paper_cases", "throughput3d")
+SECTION_APIS = {"throughput3d": "throughput:THROUGHPUT3D"}  # one timing loop for 2-D and 3-D
+
+
+def section_api(name: str):
+    """The TITLE, section(smoke) and markdown(rows) of an ENSEMBLE_SECTIONS section."""
+    mod, _, attr = SECTION_APIS.get(name, name).partition(":")
+    m = import_module(f".{mod}", __name__)
+    return getattr(m, attr) if attr else m
 
 
 def check_sections(names) -> list[str]:
@@ -117,7 +126,7 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
         (out / "output.md").write_text(markdown(res["output"]) + "\n")
     for name in ENSEMBLE_SECTIONS:  # each module: TITLE, section(smoke) -> rows, markdown(rows)
         if name in sections:
-            mod = import_module(f".{name}", __name__)
+            mod = section_api(name)
             print(mod.TITLE)
             res[name] = mod.section(smoke)
             save()

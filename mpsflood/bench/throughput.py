@@ -1,6 +1,13 @@
-"""The bench's throughput section: particle-steps per second and the phase table of the Koshizuka & Oka dam
-break by size and thread count, each point in a fresh process (numba reads NUMBA_NUM_THREADS at start-up), the
-first step (compilation or the cache) timed apart; the growth of each phase with N."""
+"""The bench's throughput sections, one timing loop for both dimensions: particle-steps per second and the phase
+table by size and thread count, each point in a fresh process (numba reads NUMBA_NUM_THREADS at start-up), the
+first step (compilation or the cache) timed apart.
+
+- ``throughput``: the Koshizuka & Oka dam break (2-D), with the growth of each phase with N;
+- ``throughput3d`` (``mpsflood bench --only throughput3d``; also with --full): SPHERIC test 2
+  (configs/spheric_test2.toml) at spacings giving about 21 k, 36 k (the default l0 = 0.04 m) and 108 k particles,
+  the fluid and the wall particles apart (in 3-D the walls and dummies outnumber the water). Its section API
+  (TITLE, section, markdown) is :data:`THROUGHPUT3D`.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +19,7 @@ import platform
 import subprocess
 import sys
 import time
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -31,6 +39,27 @@ def machine():
 
 
 # --- one throughput measurement (runs in a subprocess with a fixed thread count) ------------------------------
+def timed_steps(m, steps: int, warmup: int = 3) -> dict:
+    """Advance the model ``m`` one step (which compiles on a cold cache), ``warmup`` more (the AMG's and the
+    caches'), then ``steps`` timed: the first step's s, the wall s and ms a step of the timed ones, their PPE
+    iterations a solve and the ms a step of each phase."""
+    t0 = time.perf_counter()
+    m.step(m.stable_dt())
+    first = time.perf_counter() - t0
+    for _ in range(warmup):
+        m.step(m.stable_dt())
+    m.timers.total.clear()
+    its = []
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        m.step(m.stable_dt())
+        its.append(m.last_iters)
+    wall = time.perf_counter() - t0
+    return {"first_step_s": first, "wall_s": wall, "step_ms": 1e3 * wall / steps,
+            "ppe_iterations_mean": float(np.mean(its)),
+            "phase_ms": {k: 1e3 * v / steps for k, v in m.timers.total.items()}}
+
+
 def throughput_point(name: str, overrides: list[str], steps: int) -> dict:
     from ..physics.step import Model
     from ..scene import build
@@ -41,32 +70,24 @@ def throughput_point(name: str, overrides: list[str], steps: int) -> dict:
     t0 = time.perf_counter()
     m = Model(cfg, build(cfg))
     t_build = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    m.step(m.stable_dt())
-    t_first = time.perf_counter() - t0
-    for _ in range(3):  # warm-up: AMG and caches
-        m.step(m.stable_dt())
-    m.timers.total.clear()
-    npart = int(np.count_nonzero(m.active()))
-    t0 = time.perf_counter()
-    its = []
-    for _ in range(steps):
-        m.step(m.stable_dt())
-        its.append(m.last_iters)
-    wall = time.perf_counter() - t0
-    phases = {k: 1e3 * v / steps for k, v in m.timers.total.items()}
+    r = timed_steps(m, steps)
+    active = m.active()
+    npart = int(np.count_nonzero(active))
+    nfluid = int(np.count_nonzero(active & (m.kind == 0)))
     spmv_ms = _spmv_ms(m.last_matrix)
-    it_ms = phases.get("solve", 0.0) / max(float(np.mean(its)), 1e-9)
+    it_ms = r["phase_ms"].get("solve", 0.0) / max(r["ppe_iterations_mean"], 1e-9)
     h_ = m.solver.hierarchy
-    return {"case": name, "overrides": overrides, "config_hash": h, "particles": npart,
-            "ppe_unknowns": m.ppe_unknowns, "ppe_iterations_mean": float(np.mean(its)),
+    return {"case": name, "overrides": overrides, "config_hash": h, "dimension": cfg.scene.dimension,
+            "particles": npart, "fluid": nfluid,
+            "ppe_unknowns": m.ppe_unknowns, "ppe_iterations_mean": r["ppe_iterations_mean"],
             "ppe_nnz": int(m.last_matrix.nnz), "spmv_ms": spmv_ms, "cg_iteration_ms": it_ms,
             "cg_iteration_spmv": it_ms / spmv_ms if spmv_ms > 0 else float("nan"),
             "amg_levels": h_.levels if h_ is not None else 0,
             "amg_complexity": h_.complexity if h_ is not None else float("nan"),
             "threads": int(os.environ.get("NUMBA_NUM_THREADS", os.cpu_count() or 1)),
-            "scene_build_s": t_build, "first_step_s": t_first, "step_ms": 1e3 * wall / steps,
-            "particle_steps_per_s": npart * steps / wall, "phase_ms": phases}
+            "scene_build_s": t_build, "first_step_s": r["first_step_s"], "step_ms": r["step_ms"],
+            "particle_steps_per_s": npart * steps / r["wall_s"], "fluid_steps_per_s": nfluid * steps / r["wall_s"],
+            "phase_ms": r["phase_ms"]}
 
 
 def _spmv_ms(A, repeat=50) -> float:
@@ -158,3 +179,49 @@ def write_csv(rows, path) -> None:
                         f"{r['spmv_ms']:.4f}", f"{r['cg_iteration_ms']:.3f}", f"{r['cg_iteration_spmv']:.1f}",
                         r["amg_levels"], f"{r['amg_complexity']:.2f}"]
                        + [f"{r['phase_ms'].get(p, 0.0):.3f}" for p in phases])
+
+
+# --- the 3-D section: SPHERIC test 2 by spacing and thread count ------------------------------------------------
+SPHERIC_SPACINGS = (0.05, 0.04, 0.025)  # about 21 k, 36 k, 108 k particles
+
+
+def spheric_section(smoke: bool = False, threads=(1, 2)) -> list[dict]:
+    """SPHERIC test 2 from rest at each spacing and thread count (each point a fresh process; a failed point is
+    a row with its status and the end of its stderr, the others go on)."""
+    spacings, steps = ((0.05,), 3) if smoke else (SPHERIC_SPACINGS, 15)
+    rows = []
+    for th in threads:
+        for l0 in spacings:
+            try:
+                r = _sub_throughput("spheric_test2.toml", [f"particles.l0={l0}", "output.particles=false"], steps,
+                                    th)
+            except RuntimeError as e:
+                rows.append({"l0": l0, "threads": th, "status": "failed", "detail": str(e)[-300:]})
+                print(f"  l0 = {l0:g} m, {th} thread(s): failed")
+                continue
+            r.update(l0=l0, status="ok", steps=steps)
+            rows.append(r)
+            print(f"  l0 = {l0:g} m, {r['particles']:7d} particles ({r['fluid']} fluid), {th} thread(s): "
+                  f"{r['step_ms']:7.1f} ms/step, {r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s "
+                  f"({r['fluid_steps_per_s'] / 1e6:.3f} M fluid), PPE {r['ppe_iterations_mean']:.1f} iterations; "
+                  + " ".join(f"{k}={v:.1f}" for k, v in sorted(r["phase_ms"].items())))
+    return rows
+
+
+def spheric_markdown(rows: list[dict]) -> str:
+    ok = [r for r in rows if r.get("status") == "ok"]
+    phases = sorted({p for r in ok for p in r["phase_ms"]})
+    head = ("| l0 m | particles | fluid | threads | ms/step | M particle-steps/s | M fluid-steps/s | PPE its | "
+            + " | ".join(phases) + " |")
+    lines = ["### 3-D throughput (SPHERIC test 2 from rest)", "", head, "|" + "---|" * (8 + len(phases))]
+    for r in ok:
+        lines.append(f"| {r['l0']:g} | {r['particles']} | {r['fluid']} | {r['threads']} | {r['step_ms']:.1f} | "
+                     f"{r['particle_steps_per_s'] / 1e6:.3f} | {r['fluid_steps_per_s'] / 1e6:.3f} | "
+                     f"{r['ppe_iterations_mean']:.1f} | "
+                     + " | ".join(f"{r['phase_ms'].get(p, 0.0):.1f}" for p in phases) + " |")
+    return "\n".join(lines)
+
+
+THROUGHPUT3D = SimpleNamespace(
+    TITLE="3-D throughput (SPHERIC test 2 dam break from rest; ms per step by phase):",
+    section=spheric_section, markdown=spheric_markdown)

@@ -11,19 +11,40 @@ import numba
 _FLAGS = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract"})
 
 
+def stable_uuid(k, name: str) -> None:
+    """Give the dispatcher ``k`` an identity that is the same in every process.
+
+    A kernel that calls ``other[D]`` holds that dispatcher in its closure, and numba keys its on-disk cache on a
+    pickle of the closure's contents (the pickle takes in, by value, the functions the closure holds and the
+    kernels their code names); a dispatcher pickles with its uuid, by default a random one drawn per process.
+    Left so, every process missed the cache, compiled the kernels again (13-23 s at each run's first step) and
+    added one more entry to the cache's index. Named by module, kernel and dimension, the pickle (and with it the
+    cache key) is the same from run to run; tests/test_jit_cache.py checks it."""
+    if getattr(k, "_MemoMixin__uuid", None) is None:
+        k._set_uuid(f"mpsflood:{name}")
+
+
+def _named(k, fn):
+    """A module-level kernel gets its stable identity here (:func:`stable_uuid`); one made inside a
+    :class:`DimKernel` factory gets it there, with its dimension."""
+    if "<locals>" not in fn.__qualname__:
+        stable_uuid(k, f"{fn.__module__}.{fn.__qualname__}")
+    return k
+
+
 def jit(fn):
     """Serial kernel."""
-    return numba.njit(**_FLAGS)(fn)
+    return _named(numba.njit(**_FLAGS)(fn), fn)
 
 
 def pjit(fn):
     """Parallel kernel (``numba.prange`` loops)."""
-    return numba.njit(parallel=True, **_FLAGS)(fn)
+    return _named(numba.njit(parallel=True, **_FLAGS)(fn), fn)
 
 
 def ijit(fn):
     """A helper inlined into the kernels that call it (numba IR inlining: the same operations as if written out)."""
-    return numba.njit(inline="always", **_FLAGS)(fn)
+    return _named(numba.njit(inline="always", **_FLAGS)(fn), fn)
 
 
 prange = numba.prange
@@ -90,6 +111,7 @@ class DimKernel:
             if dim not in (2, 3):
                 raise ValueError(f"{self.__name__}: dimension {dim}; allowed: 2 or 3")
             k = self._made[dim] = self.factory(dim)
+            stable_uuid(k, f"{self.__module__}.{self.__qualname__}[{dim}]")
         return k
 
     def __call__(self, *args):

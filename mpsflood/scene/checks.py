@@ -171,7 +171,8 @@ def check_solids3d(c) -> None:
         x0, x1, y0, y1, across = 0.0, s.tank.width, 0.0, s.tank.height, s.tank3d.span
         where = "the tank's inside: 0 <= x <= scene.tank.width, 0 <= y <= scene.tank.height"
     check_solid_keys3d(c)
-    for i, (sd, pr) in enumerate(zip(s.solids, prisms(c), strict=True), 1):
+    prs = prisms(c)
+    for i, (sd, pr) in enumerate(zip(s.solids, prs, strict=True), 1):
         key = f"scene.solids[{i}]"
         (bx0, bx1), (by0, by1), (bz0, bz1) = pr.box
         plan = pr.plan
@@ -214,3 +215,34 @@ def check_solids3d(c) -> None:
                     and tb.z + h[2] > bz0 and tb.z - h[2] < bz1):
                 raise ConfigError(f"{key}.polygon", f"overlaps scene.timbers[{k}] (x = {tb.x:g}, y = {tb.y:g}, z = "
                                   f"{tb.z:g}); allowed: a solid clear of every timber by l0 / 2")
+    _check_thin_prisms(c, prs, across)
+
+
+def _check_thin_prisms(c, prs, across) -> None:
+    """Each polygon solid of a 3-D scene at least 2 l0 thick in its own plane wherever water can reach both sides
+    (:func:`mpsflood.scene.geometry.thin_spot`), as a round pier must be two particles across: thinner, its two
+    faces' wall particles merge into one row with no inside. An elevation is taken within the union of the scene's
+    bed, walls and deck (x-y) and the other elevations over an overlapping z range; a plan within the side walls
+    (x-z) and the other plans over an overlapping y range. A mesh is not examined.
+
+    2-D asks for (wall_layers + dummy_layers) l0 (tests/test_geometry.py); 3-D asks for what its piers are allowed
+    (scene.bridge.piers: a box at least l0, a cylinder 2 l0), whose forces are validated at 3 l0 across
+    (tests/test_pier_contact.py, docs/three_d.md)."""
+    l0 = c.particles.l0
+    far = 1e3 * (1.0 + across)
+    e = 0.01 * l0  # the side walls reach e into the channel: a solid against a wall is one with it
+    side = [geo.rectangle(-far, far, -4 * l0, e), geo.rectangle(-far, far, across - e, across + 4 * l0)]
+    bed = [geo.rectangle(*r) for r in base_rects(c)]
+    for i, pr in enumerate(prs, 1):
+        if pr.poly is None:
+            continue
+        same = [q for q in prs if q is not pr and q.poly is not None and q.plan == pr.plan
+                and q.rng[0] < pr.rng[1] and q.rng[1] > pr.rng[0]]
+        near = [pr.poly] + [q.poly for q in same] + (side if pr.plan else bed)
+        spot = geo.thin_spot(0, near, l0, 1, 1)
+        if spot is not None:
+            a, b, t = spot
+            plane = "(x, z)" if pr.plan else "(x, y)"
+            raise ConfigError(f"scene.solids[{i}].polygon", f"is {t:.3g} m thick near {plane} = ({a:.3g}, {b:.3g}) m "
+                              f"with water on both sides; allowed: at least 2 l0 = {2 * l0:.3g} m thick in 3-D (two "
+                              "particles across, as a round pier), or touching a wall or another solid")

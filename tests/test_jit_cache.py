@@ -1,0 +1,56 @@
+"""The compiled kernels are cached on disk and found again by the next process (the brief: cache compiled kernels).
+
+A kernel written for any dimension holds the helpers it calls (``dist2[D]``, ...) in its closure, and numba keys
+its cache on a pickle of the closure; with the dispatchers' random per-process uuids every run missed the cache and
+compiled again (13-23 s at each run's first step). mpsflood.kernels.jit.stable_uuid names them instead."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+SCRIPT = r"""
+import hashlib, importlib, json, pkgutil
+import numpy as np
+import mpsflood.kernels as K
+from mpsflood.kernels.jit import DimKernel
+from numba.core.serialize import dumps
+
+keys = {}
+for m in pkgutil.iter_modules(K.__path__):
+    mod = importlib.import_module(f"mpsflood.kernels.{m.name}")
+    for name, obj in sorted(vars(mod).items()):
+        if isinstance(obj, DimKernel):
+            for D in (2, 3):
+                cl = obj[D].py_func.__closure__ or ()
+                keys[f"{m.name}.{name}[{D}]"] = hashlib.sha256(dumps(tuple(c.cell_contents for c in cl))).hexdigest()
+from mpsflood.kernels import mps, neighbours
+pos = np.ascontiguousarray(np.random.default_rng(0).uniform(0, 0.2, (200, 2)))
+start, nbr = neighbours.build(pos, np.ones(200, bool), 0.021)
+out, count = np.zeros(200), np.zeros(200, np.int64)
+k = mps.number_density[2]
+k(pos, start, nbr, 0.021, np.ones(200, np.bool_), out, count)
+print("RESULT", json.dumps({"keys": keys, "hits": sum(k.stats.cache_hits.values()),
+                            "misses": sum(k.stats.cache_misses.values()), "n": float(out.sum())}))
+"""
+
+
+def _run():
+    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+    p = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    line = next(ln for ln in p.stdout.splitlines() if ln.startswith("RESULT "))
+    return json.loads(line[7:])
+
+
+def test_a_dimension_kernel_compiled_by_one_process_is_loaded_from_the_cache_by_the_next():
+    """Two processes: the cache keys of every by-dimension kernel (the pickled closures) are the same in both, and
+    the second process loads number_density[2] (which calls dist2[2] from its closure) from the disk cache the
+    first one filled (a hit, no miss), with the same result."""
+    a = _run()
+    b = _run()
+    assert a["keys"] == b["keys"] and len(a["keys"]) > 40
+    assert b["hits"] >= 1 and b["misses"] == 0, b
+    assert a["n"] == b["n"] > 0
