@@ -37,8 +37,8 @@ print("RESULT", json.dumps({"keys": keys, "hits": sum(k.stats.cache_hits.values(
 """
 
 
-def _run():
-    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+def _run(seed):
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONHASHSEED=str(seed))
     p = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=600)
     assert p.returncode == 0, p.stderr[-2000:]
     line = next(ln for ln in p.stdout.splitlines() if ln.startswith("RESULT "))
@@ -46,11 +46,11 @@ def _run():
 
 
 def test_a_dimension_kernel_compiled_by_one_process_is_loaded_from_the_cache_by_the_next():
-    """Two processes: the cache keys of every by-dimension kernel (the pickled closures) are the same in both, and
+    """Two processes (with different string hash seeds, as any two runs have): the cache keys of every by-dimension kernel (the pickled closures) are the same in both, and
     the second process loads number_density[2] (which calls dist2[2] from its closure) from the disk cache the
     first one filled (a hit, no miss), with the same result."""
-    a = _run()
-    b = _run()
+    a = _run(1)
+    b = _run(2)  # another string hash seed: no set's order may enter a key
     assert a["keys"] == b["keys"] and len(a["keys"]) > 40
     assert b["hits"] >= 1 and b["misses"] == 0, b
     assert a["n"] == b["n"] > 0

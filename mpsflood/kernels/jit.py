@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import numba
 
-_FLAGS = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz", "arcp", "contract"})
+# fastmath as a dict, not a set: the flags go into the pickle numba keys a closure's cache on (stable_uuid), and a
+# set's order changes from process to process with the string hash seed
+_FLAGS = dict(cache=True, nogil=True, error_model="numpy", fastmath={"nsz": True, "arcp": True, "contract": True})
 
 
 def stable_uuid(k, name: str) -> None:
@@ -17,7 +19,8 @@ def stable_uuid(k, name: str) -> None:
     A kernel that calls ``other[D]`` holds that dispatcher in its closure, and numba keys its on-disk cache on a
     pickle of the closure's contents (the pickle takes in, by value, the functions the closure holds and the
     kernels their code names); a dispatcher pickles with its uuid, by default a random one drawn per process.
-    Left so, every process missed the cache, compiled the kernels again (13-23 s at each run's first step) and
+    Left so (and with the fastmath flags as a set, whose order follows the process's string hash seed), every
+    process missed the cache, compiled the kernels again (13-23 s at each run's first step) and
     added one more entry to the cache's index. Named by module, kernel and dimension, the pickle (and with it the
     cache key) is the same from run to run; tests/test_jit_cache.py checks it."""
     if getattr(k, "_MemoMixin__uuid", None) is None:
