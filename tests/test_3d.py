@@ -468,3 +468,26 @@ def test_solids_and_a_supply_are_accepted_in_3d():
         config.load(CONFIGS / "hydrostatic.toml", ["scene.timber_supply.times=[0.5]",
                                                    "scene.timber_supply.z=[0.1, 0.2]"])
     assert e.value.key == "scene.timber_supply.z"
+
+
+def test_3d_csv_export_has_z_and_w_columns_equal_to_the_record(tmp_path):
+    """`mpsflood export --format csv` of a 3-D run (issue 38: the docs said its CSV had no z and w): columns x, y, z,
+    u, v, w, speed, p, kind, body, the positions and velocities those of the record to the written precision (7
+    significant figures), the speed |(u, v, w)|."""
+    from mpsflood.output.reader import Run
+    from mpsflood.output.vtk import CSV_COLUMNS_3D, export
+    from mpsflood.runner import run_to_file
+
+    cfg = config.loads(BASE3D + "[time]\nend = 0.002\noutput_interval = 0.002\n")
+    run_to_file(cfg, tmp_path / "r.nc")
+    with Run(tmp_path / "r.nc") as run:
+        files = export(run, tmp_path / "csv", [1], "csv")
+        rec = run.record(1)
+    lines = files[0].read_text().splitlines()
+    assert lines[1].split(",") == list(CSV_COLUMNS_3D)
+    data = np.loadtxt(files[0], delimiter=",", skiprows=2)
+    for k, key in enumerate(("x", "y", "z", "u", "v", "w")):
+        np.testing.assert_allclose(data[:, k], rec[key], rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(data[:, 6], np.sqrt(rec["u"] ** 2 + rec["v"] ** 2 + rec["w"] ** 2), rtol=1e-6,
+                               atol=1e-9)
+    assert np.abs(rec["w"]).max() > 0 or np.abs(rec["u"]).max() > 0  # a moving record, not the rest state

@@ -46,9 +46,9 @@ def _run(seed):
 
 
 def test_a_dimension_kernel_compiled_by_one_process_is_loaded_from_the_cache_by_the_next():
-    """Two processes (with different string hash seeds, as any two runs have): the cache keys of every by-dimension kernel (the pickled closures) are the same in both, and
-    the second process loads number_density[2] (which calls dist2[2] from its closure) from the disk cache the
-    first one filled (a hit, no miss), with the same result."""
+    """Two processes (with different string hash seeds, as any two runs have): the cache keys of every by-dimension
+    kernel (the pickled closures) are the same in both, and the second process loads number_density[2] (which calls
+    dist2[2] from its closure) from the disk cache the first one filled (a hit, no miss), with the same result."""
     a = _run(1)
     b = _run(2)  # another string hash seed: no set's order may enter a key
     assert a["keys"] == b["keys"] and len(a["keys"]) > 40

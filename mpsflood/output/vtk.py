@@ -8,7 +8,7 @@ Points lie in the bed-aligned frame (x down the bed, y normal to it, z = 0; a 3-
 third component w). Timbers and walls are told apart
 by ``kind`` and ``body`` (ParaView: Threshold on ``kind``).
 
-CSV: one file per record, columns x, y, u, v, speed, p, kind, body.
+CSV: one file per record, columns x, y, u, v, speed, p, kind, body; a 3-D run's with z after y and w after v.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from .reader import Run
 
 FORMATS = ("vtk", "csv")
 CSV_COLUMNS = ("x_m", "y_m", "u_m_s", "v_m_s", "speed_m_s", "p_Pa", "kind", "body")
+CSV_COLUMNS_3D = ("x_m", "y_m", "z_m", "u_m_s", "v_m_s", "w_m_s", "speed_m_s", "p_Pa", "kind", "body")
 
 
 def _polydata(rec: dict, body: np.ndarray):
@@ -101,12 +102,13 @@ def _write_pvd(entries: list[tuple[float, str]], path: Path) -> None:
 
 
 def _write_csv(rec: dict, body: np.ndarray, path: Path) -> None:
-    cols = np.column_stack([rec["x"], rec["y"], rec["u"], rec["v"], rec["speed"], rec["p"], rec["kind"], body])
+    names = CSV_COLUMNS_3D if "z" in rec else CSV_COLUMNS
+    cols = np.column_stack([rec[c.split("_")[0] if c != "p_Pa" else "p"] for c in names[:-2]] + [rec["kind"], body])
     kinds = ", ".join(f"{c} {n}" for c, n in enumerate(K.NAMES))
     with open(path, "w", encoding="utf-8") as f:
         f.write(f"# mpsflood record, t = {rec['time']:.6g} s; kind: {kinds}; body: timber number (0-based), -1 none\n")
-        f.write(",".join(CSV_COLUMNS) + "\n")
-        np.savetxt(f, cols, fmt=["%.7g"] * 6 + ["%d", "%d"], delimiter=",")
+        f.write(",".join(names) + "\n")
+        np.savetxt(f, cols, fmt=["%.7g"] * (len(names) - 2) + ["%d", "%d"], delimiter=",")
 
 
 def export(run: Run, outdir, indices: list[int], fmt: str = "vtk",
