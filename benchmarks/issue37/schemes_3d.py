@@ -4,6 +4,8 @@ SPHERIC test 2 over its first seconds, beside the configs as shipped: the table 
 
     NUMBA_NUM_THREADS=1 python benchmarks/issue37/schemes_3d.py tank [--end 10] [--json OUT]
     NUMBA_NUM_THREADS=1 python benchmarks/issue37/schemes_3d.py spheric [--end 1.5] [--json OUT]
+    ... [--options "SET ..." "SET ..."]   other override sets than the schemes ("" for the config as shipped;
+                                          the 3-D radii study of issue 39: benchmarks/issue39/radii_3d.sh)
 
 The measures, fixed before any run: the still tank's bottom pressure (mean and RMS deviation from rho g H over 1 s
 to the end), the surface (top layer and column median, the largest distance from H - l0/2, in l0) and the RMS
@@ -80,8 +82,9 @@ def main(argv=None):
     ap.add_argument("--end", type=float)
     ap.add_argument("--json")
     ap.add_argument("--skip", type=int, default=0, help="leave out the first SKIP options (already measured)")
+    ap.add_argument("--options", nargs="+", help="override sets to run instead of the schemes")
     a = ap.parse_args(argv)
-    opts = OPTIONS[a.skip:]
+    opts = (a.options if a.options is not None else OPTIONS)[a.skip:]
     rows = tank(a.end or 10.0, opts) if a.case == "tank" else spheric(a.end or 1.5, opts)
     if a.json:
         Path(a.json).write_text(json.dumps(rows, indent=1, default=float))
