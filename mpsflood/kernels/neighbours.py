@@ -120,16 +120,22 @@ def fill_strided(D):
                         d2 = gy * gy + gz * gz
                         if d2 >= r2max:
                             continue
-                        half = np.sqrt(r2max - d2) + SLACK
-                        xa = max(x0, min(max(int((xi - half - lo[0]) / cell), 0), nx - 1))
-                        xb = min(x1, min(max(int((xi + half - lo[0]) / cell), 0), nx - 1))
+                        xa, xb = x0, x1
+                        if D == 3:  # in 2-D the stencil's runs are 5 cells long and the cut does not pay
+                            half = np.sqrt(r2max - d2) + SLACK
+                            xa = max(x0, min(max(int((xi - half - lo[0]) / cell), 0), nx - 1))
+                            xb = min(x1, min(max(int((xi + half - lo[0]) / cell), 0), nx - 1))
                         row = (zz * ny + yy) * nx
                         for s in range(cell_start[row + xa], cell_start[row + xb + 1]):
                             j = order[s]
-                            r2 = 0.0
-                            for a in range(D):
-                                d = spos[s, a] - pos[i, a]
-                                r2 += d * d
+                            # from the particle's coordinates held in registers: read again from pos after each
+                            # write to buf (which numba cannot prove apart), they cost 2-D 20 % of the pass
+                            rx = spos[s, 0] - xi
+                            ry = spos[s, 1] - yi
+                            r2 = rx * rx + ry * ry
+                            if D == 3:
+                                rz = spos[s, 2] - zi
+                                r2 += rz * rz
                             buf[base + min(k, cap)] = j
                             k += (r2 < r2max) & (j != i)
                 counts[i] = k
