@@ -17,7 +17,8 @@ out=${1:-benchmarks/results/issue39}
 mkdir -p "$out"
 py=${PYTHON:-.venv/bin/python}
 sets=()
-for R in 2.1 2.6 3.1; do sets+=("kernel.re_n=$R kernel.re_grad=$R kernel.re_lap=$R"); done
+# 3.1 l0 needs wall_layers + dummy_layers >= 3.1 (the configs have 2 + 1): one more dummy layer, as the channel has
+for R in 2.1 2.6 3.1; do sets+=("kernel.re_n=$R kernel.re_grad=$R kernel.re_lap=$R$([[ $R == 3.1 ]] && echo " particles.dummy_layers=2")"); done
 "$py" benchmarks/issue37/schemes_3d.py spheric --end 1.5 --json "$out/radii_3d_spheric.json" --options "${sets[@]}" \
   | tee "$out/radii_3d_spheric.txt"
 "$py" benchmarks/issue37/schemes_3d.py tank --end 3 --json "$out/radii_3d_tank.json" --options "${sets[@]}" \
