@@ -49,13 +49,16 @@ def series(path):
 
 
 def main(argv=None):
+    """``--compare`` as the first argument: compare the files already in OUTDIR without running."""
     argv = sys.argv[1:] if argv is None else argv
+    only_compare = bool(argv) and argv[0] == "--compare"
+    argv = argv[1:] if only_compare else argv
     l0 = float(argv[0]) if argv else 0.1
     end = float(argv[1]) if len(argv) > 1 else 1.0
     outdir = Path(argv[2]) if len(argv) > 2 else ROOT / "benchmarks" / "results" / "issue38"
     outdir.mkdir(parents=True, exist_ok=True)
     common = [f"particles.l0={l0}", f"time.end={end}", "output.particles=false"]
-    walls = {
+    walls = {"mesh": float("nan"), "boxes": float("nan")} if only_compare else {
         "mesh": run("mesh", CFG / "mesh_bridge_3d.toml", common, outdir / "mesh.nc"),
         "boxes": run("boxes", CFG / "pier_jam_3d.toml", common + [
             "scene.timbers=[]", "scene.bridge.piers.1.shape=rectangle", "scene.bridge.piers.2.shape=rectangle"],
@@ -64,6 +67,8 @@ def main(argv=None):
     late = a["time"] >= 0.5 * end - 1e-9
     plate = a["probe_time"] >= 0.5 * end - 1e-9
     rows = {}
+    for key in ("upstream", "approach"):  # the probes sample every step, and the two runs' steps differ
+        b[key] = np.interp(a["probe_time"], b["probe_time"], b[key])
     for key, sel in (("upstream", plate), ("approach", plate), ("depth_mean", late), ("deck_x", late),
                      ("piers_x", late)):
         d = np.abs(a[key][sel] - b[key][sel])
