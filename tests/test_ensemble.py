@@ -327,3 +327,26 @@ def test_report_of_the_ensemble_is_one_page_with_its_figures(local_ensemble, tmp
     imgs = re.findall(r'<img src="([^"]+)"', page)
     assert set(imgs) == {"fragility.png", "peaks.png"} and all((tmp_path / "rep" / f).is_file() for f in imgs)
     assert "4 (2 completed, 2 failed)" in page and "[ensemble]" in page
+
+
+def test_the_3d_fragility_config_sweeps_gap_over_length_and_the_summary_stores_it(tmp_path):
+    """configs/fragility_piers_3d.toml (issue 39): the drift supply's length swept as one number a point (a range
+    [lo, hi] takes v as [v, v]), 16 members a point; every member's log has its point's length, and the summary's
+    gap_over_length is the piers' clear gap (2.25 - 0.75 - 0.3 = 1.2 m) over it: 0.5, 0.75, 1.0, 1.25, 1.5 to 1e-12,
+    with the swept length as its coordinate."""
+    import netCDF4
+
+    from mpsflood.ensemble.stats import write_summary
+
+    path = CONFIGS / "fragility_piers_3d.toml"
+    pl = plan(path.read_text(), source=str(path))
+    lengths = [pt["scene.timber_supply.length"] for pt in pl.points]
+    assert lengths == [2.4, 1.6, 1.2, 0.96, 0.8] and len(pl.members) == 5 * 16
+    for m in pl.members[::7]:
+        assert member_config(pl, m).scene.timber_supply.length == [lengths[m.point]] * 2
+    small = plan(path.read_text(), source=str(path), members=1)
+    write_summary(tmp_path / "ensemble.nc", small, [{"status": "not_run"} for _ in small.members])
+    with netCDF4.Dataset(tmp_path / "ensemble.nc") as ds:
+        g = ds["gap_over_length"]
+        np.testing.assert_allclose(g[:], [0.5, 0.75, 1.0, 1.25, 1.5], rtol=1e-12)
+        assert g.coordinates == "scene.timber_supply.length"

@@ -344,3 +344,15 @@ def test_3d_supplied_log_is_released_afloat_with_its_drawn_heading_and_stays_afl
     late = np.array([(y, yaw) for t, _, _, y, _, yaw in out if t >= 0.8 - 1e-9])
     assert abs(late[:, 0].mean() - y_release) < 0.5 * m.l0, (late[:, 0].mean(), y_release)
     assert np.degrees(np.abs(late[:, 1] - d.yaw)).max() < 3.0
+
+
+def test_a_range_key_takes_one_number_as_a_fixed_value():
+    """A range [lo, hi] (the supply's length, say) given one number v is [v, v]: every drawn timber then has that
+    length; a string is refused naming the key and the allowed forms."""
+    from mpsflood.config import ConfigError
+
+    cfg = config.load(CONFIGS / "drift_supply.toml", ["scene.timber_supply.length=1.5"])
+    assert cfg.scene.timber_supply.length == [1.5, 1.5]
+    with pytest.raises(ConfigError) as e:
+        config.load(CONFIGS / "drift_supply.toml", ["scene.timber_supply.length='long'"])
+    assert e.value.key == "scene.timber_supply.length" and "one number v for [v, v]" in str(e.value)

@@ -141,12 +141,14 @@ def check_value(path: str, f: Field, v):
         units = f" {f.units}" if f.units else ""
         lb = "(" if f.lo_open else "["
         within = f"{lb}{f.lo:g}, {f.hi:g}]{units}"
+        if _finite(v):  # one number: a fixed value, [v, v] (so that an ensemble can sweep it)
+            v = [v, v]
         ok = isinstance(v, list) and len(v) == 2 and all(_finite(x) for x in v)
         if ok:
             lo, hi = float(v[0]), float(v[1])
             ok = all(f.lo < x if f.lo_open else f.lo <= x for x in (lo, hi)) and lo <= f.hi and hi <= f.hi
         if not ok:
-            raise bad(f"a range [lo, hi] of two numbers in {within}")
+            raise bad(f"a range [lo, hi] of two numbers in {within} (or one number v for [v, v])")
         if lo > hi:
             raise bad(f"a range [lo, hi] with lo <= hi, both in {within}")
         return [lo, hi]

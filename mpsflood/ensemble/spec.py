@@ -140,7 +140,10 @@ def plan(text: str, overrides=(), source: str = "<string>", members: int | None 
                 except ConfigError as e:
                     raise ConfigError(f"{_entry(i)}.key", f"got {key!r}: {e}") from None
                 raise ConfigError(f"{_entry(i)}.key", f"got {key!r}; allowed: a key of the config") from None
-            if isinstance(base, (dict, list)) or hasattr(base, "to_dict"):
+            # a range [lo, hi] takes one number as [v, v] (a drift supply's fixed length at each grid point)
+            is_range = isinstance(base, list) and len(base) == 2 and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in base)
+            if isinstance(base, (dict, list)) and not is_range or hasattr(base, "to_dict"):
                 raise ConfigError(f"{_entry(i)}.key", f"got {key!r}, a table; allowed: a key that holds a value")
             if e.perturb != "none" and e.mode == "add" and not isinstance(base, (int, float)):
                 raise ConfigError(f"{_entry(i)}.mode", f"'add' needs a number at {key} (it holds {base!r}); allowed: "

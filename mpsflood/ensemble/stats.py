@@ -122,6 +122,35 @@ def _units(key: str) -> str:
     return {"m/s": "m s-1", "m/s^2": "m s-2"}.get(units, units)
 
 
+def gap_over_length(cfg) -> float:
+    """The clear gap between two neighbouring piers over the log length, for a 3-D channel with two piers or more
+    and a timber (the smallest gap; the first timber's length, or the middle of the drift supply's length range):
+    the ratio a jam at piers scales with (docs/ensembles.md). NaN for any other scene."""
+    s = cfg.scene
+    if s.dimension != 3 or s.type != "channel" or len(s.bridge.piers) < 2:
+        return math.nan
+    if s.timbers:
+        length = s.timbers[0].length
+    elif s.timber_supply.times:
+        length = 0.5 * (s.timber_supply.length[0] + s.timber_supply.length[1])
+    else:
+        return math.nan
+    spans = sorted((p.z - 0.5 * p.width, p.z + 0.5 * p.width) for p in s.bridge.piers)
+    gap = min(b[0] - a[1] for a, b in zip(spans, spans[1:]))
+    return gap / length if length > 0 else math.nan
+
+
+def _point_gap_over_length(pl) -> list[float]:
+    """:func:`gap_over_length` of each grid point: the mean over its members (they agree unless a draw changes the
+    length or the piers)."""
+    from .spec import member_config
+
+    vals: dict[int, list[float]] = {}
+    for m in pl.members:
+        vals.setdefault(m.point, []).append(gap_over_length(member_config(pl, m)))
+    return [float(np.mean(vals[p])) if vals.get(p) else math.nan for p in range(len(pl.points))]
+
+
 def write_summary(path, pl, rows: list[dict]) -> dict:
     """Write ``ensemble.nc`` for the plan ``pl`` and the member rows (in member order); returns the per-point
     statistics."""
@@ -219,6 +248,10 @@ def write_summary(path, pl, rows: list[dict]) -> dict:
             f.flag_meanings = "none " + " ".join(FATES)
             var("timber_deck_time", "f8", ("member", "timber"), "s", "time each timber first reaches the deck face",
                 deck)
+        if not math.isnan(gap_over_length(pl.base)):
+            var("gap_over_length", "f8", ("point",), "1", "clear gap between neighbouring piers over the log "
+                "length at the grid point (the smallest gap; the first timber or the supply's mean length)",
+                _point_gap_over_length(pl))
         var("n_completed", "i4", ("point",), "1", "completed members at the grid point",
             [s["n_completed"] for s in stats])
         var("n_failed", "i4", ("point",), "1", "failed members at the grid point", [s["n_failed"] for s in stats])
