@@ -136,7 +136,7 @@ def gap_over_length(cfg) -> float:
     else:
         return math.nan
     spans = sorted((p.z - 0.5 * p.width, p.z + 0.5 * p.width) for p in s.bridge.piers)
-    gap = min(b[0] - a[1] for a, b in zip(spans, spans[1:]))
+    gap = min(b[0] - a[1] for a, b in zip(spans[:-1], spans[1:], strict=True))
     return gap / length if length > 0 else math.nan
 
 
