@@ -34,7 +34,7 @@ OPTIONS = ("", "pressure.source=hs pressure.sound_speed_factor=0",
            "stabilization.ds=true", "free_surface.pressure=extrapolated")
 
 
-def tank(end: float, options=OPTIONS) -> list:
+def tank(end: float, options=OPTIONS, save=lambda rows: None) -> list:
     from tank3d_scan import scan_point
 
     out = []
@@ -42,13 +42,14 @@ def tank(end: float, options=OPTIONS) -> list:
         r = scan_point(opt.split(), t_end=end, t_first=1.0)
         r["option"] = opt or "as shipped"
         out.append(r)
+        save(out)
         print(f"{r['option']:34s} bottom p mean {100 * r['mean']:+.2f} %  RMS {100 * r['rms']:.2f} %  surface "
               f"{r['top_layer_l0']:.2f} / {r['column_median_l0']:.2f} l0  speed {1e3 * r['rms_speed']:.1f} mm/s  "
               f"{r['wall_s']:.0f} s", flush=True)
     return out
 
 
-def spheric(end: float, options=OPTIONS) -> list:
+def spheric(end: float, options=OPTIONS, save=lambda rows: None) -> list:
     import subprocess
     import tempfile
 
@@ -69,6 +70,7 @@ def spheric(end: float, options=OPTIONS) -> list:
             sc = spheric_test2_scores(read_probes(path), t_end=end)
             r = {"option": opt or "as shipped", "wall_s": wall, **sc}
             out.append(r)
+            save(out)
             print(f"{r['option']:34s} H2 {sc['H2_mae']:.4f} m  H4 {sc['H4_mae']:.4f} m  P1 > 1 kPa at "
                   f"{sc['P1_first_1kPa']:.3f} s (exp. {sc['P1_first_1kPa_ref']:.3f})  P1 peak (filtered) "
                   f"{sc['P1_peak_filtered'] / 1e3:.2f} kPa (exp. {sc['P1_peak_filtered_ref'] / 1e3:.2f})  "
@@ -85,9 +87,11 @@ def main(argv=None):
     ap.add_argument("--options", nargs="+", help="override sets to run instead of the schemes")
     a = ap.parse_args(argv)
     opts = (a.options if a.options is not None else OPTIONS)[a.skip:]
-    rows = tank(a.end or 10.0, opts) if a.case == "tank" else spheric(a.end or 1.5, opts)
-    if a.json:
-        Path(a.json).write_text(json.dumps(rows, indent=1, default=float))
+    def save(rows):  # after every option, so a failed one keeps the rows before it
+        if a.json:
+            Path(a.json).write_text(json.dumps(rows, indent=1, default=float))
+
+    (tank(a.end or 10.0, opts, save) if a.case == "tank" else spheric(a.end or 1.5, opts, save))
 
 
 if __name__ == "__main__":
