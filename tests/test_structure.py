@@ -104,14 +104,21 @@ def test_no_private_name_imported_across_modules():
     assert bad == []
 
 
+# numba has no public way to name a dispatcher, and its cache keys on the name (mpsflood.kernels.jit.stable_uuid:
+# without it no run finds its kernels in the cache)
+PRIVATE_ALLOWED = {"mpsflood/kernels/jit.py: k._set_uuid"}
+
+
 def test_no_private_attribute_of_another_module_object():
     """``sim._stop_signal``-style reads of another module's private state (a name bound by an import, or a
-    ``Simulation`` the caller made) are spelled through public names."""
+    ``Simulation`` the caller made) are spelled through public names (but for :data:`PRIVATE_ALLOWED`, each with
+    its reason)."""
     bad = []
     for path in _modules("mpsflood").values():
         tree = ast.parse(path.read_text(), str(path))
         for node in ast.walk(tree):
             if (isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
                     and isinstance(node.value, ast.Name) and node.value.id not in ("self", "cls")):
-                bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: {node.value.id}.{node.attr}")
+                if f"{path.relative_to(ROOT)}: {node.value.id}.{node.attr}" not in PRIVATE_ALLOWED:
+                    bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: {node.value.id}.{node.attr}")
     assert bad == []
