@@ -9,9 +9,13 @@ export OPENBLAS_NUM_THREADS ?= 1
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
 
-install: $(BIN)/python
+# installed once per change of pyproject.toml (the stamp), not again by each target that needs it
+install: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml | $(BIN)/python
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q -e ".[dev,docs]"
+	touch $@
 
 # the fast tier in one worker process per core (pytest-xdist; TEST_WORKERS=0 runs them in this process)
 TEST_WORKERS ?= auto
