@@ -404,7 +404,7 @@ def test_a_round_pier_takes_less_drag_than_a_square_one():
     about half a square one's in deep cross flow (C_d 1.0-1.2 against 2.0-2.2; Hoerner 1965). Asserted: the
     square's C_d between 1.1 and 1.8, the round's between 0.6 and 1.25, and the round's force below 0.8 of the
     square's."""
-    from mpsflood.scene.channel3d import part_forces
+    from mpsflood.scene.common3d import part_forces
 
     cd = {}
     for shape in ("rectangle", "round"):
@@ -465,7 +465,7 @@ def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face(shape, wi
     rho g h^2 w / 2 (1962 N for the box 0.4 m wide, 2943 N for the round pier 0.6 m across) within 15 % after
     0.6 s (measured: the box -11 % at l0 = 0.2 m, -9 % at l0 = 0.1 m: the wall particles' pressure of MPS, the
     surface row at p = 0), and the net x force of the pier's faces is below 3 % of it."""
-    from mpsflood.scene.channel3d import part_forces
+    from mpsflood.scene.common3d import part_forces
 
     text = STILL.replace("width = 0.4\n", f'width = {width}\nshape = "{shape}"\n')
     cfg = config.loads(text, [f"particles.l0={l0}"])

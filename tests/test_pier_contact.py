@@ -161,7 +161,7 @@ def held_run(log: bool = True, end: float = 2.0, every: float = 0.05) -> dict:
     ``contact`` and its rigid guards' share ``guard`` (n, 3, 3; N), the other solids' ``rest`` (n, 3), the log's
     load besides contact ``other``, its ``centre`` and ``vel`` (n, 3), each record's ``span`` (s); the log's
     ``mass`` (kg) and the gravity vector ``g``. ``window(r, t0, t1)`` takes means over (t0, t1]."""
-    from mpsflood.scene.channel3d import part_forces
+    from mpsflood.scene.common3d import part_forces
 
     sim = Simulation(config.loads(FLOW + PIERS + (LOG if log else ""),
                                   DECK + [f"time.end={end}", f"time.output_interval={every}"]))

@@ -85,7 +85,7 @@ def cfg_text(shape: str, l0: float, diameter: float, width: float, end: float, l
 
 
 def run_one(shape: str, l0: float, diameter: float, width: float, end: float, length: float = 14.0) -> dict:
-    from mpsflood.scene.channel3d import part_forces
+    from mpsflood.scene.common3d import part_forces
     from mpsflood.simulation import Simulation
 
     cfg = config.loads(cfg_text(shape, l0, diameter, width, end, length))

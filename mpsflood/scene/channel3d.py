@@ -35,7 +35,6 @@ from .common3d import (
     in_box,
     lattice,
     layer_depth,
-    part_forces,  # noqa: F401  (the parts' forces, kept importable from here)
     pier_boxes,
     place_timbers,
     prisms,
@@ -274,7 +273,7 @@ def _force_parts(cfg, pos, kind, boxes, cylinders, prs, l0) -> tuple[list, list]
     face element l0^2), as the 2-D deck's. A round pier's faces are its staircase's: their normals along x sum to
     its diameter's projection, as a cylinder's do. ``offsets``: per part, None (the deck and the piers: their face
     particles' own pressure) or, for a drawn solid, each face particle's offset (n, 3) to its face, l0 / 2 along
-    each normal, over which its pressure is carried hydrostatically as in 2-D (:func:`part_forces`)."""
+    each normal, over which its pressure is carried hydrostatically as in 2-D (:func:`.common3d.part_forces`)."""
     cyls = list(cylinders.values())
     out, offsets = [], []
     drawn = {pr.name for pr in prs}
