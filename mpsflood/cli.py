@@ -560,11 +560,15 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
 @click.option("--threads", default=None, help="comma-separated thread counts (default 1,2)")
 @click.option("--only", default=None,
               help="comma-separated sections to run (throughput, work_precision, variants, scene_costs, stability, "
-                   "output, timestep, sound_speed, paper_cases); their results are merged into the folder's "
+                   "output, timestep, sound_speed, paper_cases, throughput3d, work_precision3d); their results are "
+                   "merged into the folder's "
                    "results.json. timestep (the Courant number against the dam-break fronts, as ensembles, "
                    "minutes) and sound_speed (the weakly compressible PPE against the dam-break impact and fronts, "
                    "ensembles, minutes) run only when named, or with --full or --smoke; paper_cases (the paper's "
-                   "three cases as placement ensembles per pressure setting, about 40 minutes) only when named")
+                   "three cases as placement ensembles per pressure setting, about 40 minutes) only when named; "
+                   "throughput3d (SPHERIC test 2 by spacing) and work_precision3d (the 3-D time step and radii "
+                   "against SPHERIC, the still tank and the approach flow, about 45 minutes; a one-minute slice "
+                   "with --smoke) with --full or when named")
 def bench(full, smoke, outdir, threads, only):
     """Benchmarks: throughput by phase, work-precision, pressure-scheme variants, scene costs, stability map, output
     costs, and (on request) the time step's cost in accuracy and the weakly compressible PPE's ensembles."""

@@ -2,11 +2,11 @@
 
 Sections: throughput (:mod:`.throughput`), work_precision (:mod:`.work_precision`), variants (:mod:`.variants`),
 scene_costs (:mod:`.scene_costs`), stability (:mod:`.stability`), output (:mod:`.output`), and on request timestep,
-sound_speed, paper_cases and throughput3d (modules of the same names). Results go to ``outdir`` as JSON (machine,
-versions, config hash per point) and CSV, with PNG plots. Wall times exclude compilation: the first step of each
-run (which compiles or loads the numba cache) is timed apart. Thread counts are set per subprocess (numba reads
-NUMBA_NUM_THREADS at start-up). The probes the sections share (a timed run, the dam-break points) are in
-:mod:`.common`, which imports none of the sections.
+sound_speed, paper_cases, throughput3d and work_precision3d (modules of the same names). Results go to ``outdir``
+as JSON (machine, versions, config hash per point) and CSV, with PNG plots. Wall times exclude compilation: the
+first step of each run (which compiles or loads the numba cache) is timed apart. Thread counts are set per
+subprocess (numba reads NUMBA_NUM_THREADS at start-up). The probes the sections share (a timed run, the dam-break
+points) are in :mod:`.common`, which imports none of the sections.
 """
 
 from __future__ import annotations
@@ -20,16 +20,16 @@ from pathlib import Path
 from .common import ROOT_CONFIGS
 
 SECTIONS = ("throughput", "work_precision", "variants", "scene_costs", "stability", "output", "timestep",
-            "sound_speed", "paper_cases", "throughput3d")
+            "sound_speed", "paper_cases", "throughput3d", "work_precision3d")
 # run with --full, --smoke or --only only (the ensembles take minutes)
-ON_REQUEST = ("timestep", "sound_speed", "paper_cases", "throughput3d")
+ON_REQUEST = ("timestep", "sound_speed", "paper_cases", "throughput3d", "work_precision3d")
 # run with --only only: the paper's cases as ensembles per pressure setting take about 40 minutes on 2 cores
 ONLY = ("paper_cases",)
 # run with --full or --only, not in --smoke (the CI slice): the 3-D sizes take minutes
-NOT_SMOKE = ("throughput3d",)
+NOT_SMOKE = ("throughput3d", "work_precision3d")
 # the sections with a TITLE, section(smoke) and markdown(rows) of their own, run after the others in this order:
 # a module mpsflood/bench/<name>.py, or an object named in SECTION_APIS ("module:attribute")
-ENSEMBLE_SECTIONS = ("timestep", "sound_speed", "paper_cases", "throughput3d")
+ENSEMBLE_SECTIONS = ("timestep", "sound_speed", "paper_cases", "throughput3d", "work_precision3d")
 SECTION_APIS = {"throughput3d": "throughput:THROUGHPUT3D"}  # one timing loop for 2-D and 3-D
 
 
@@ -131,6 +131,11 @@ def run_bench(outdir, full=False, smoke=False, threads=None, only=None):
             res[name] = mod.section(smoke)
             save()
             (out / f"{name}.md").write_text(mod.markdown(res[name]) + "\n")
+            if hasattr(mod, "plot"):  # a figure of its own (work_precision3d's Pareto panels)
+                try:
+                    mod.plot(res[name], out)
+                except ImportError:  # pragma: no cover
+                    print("  (matplotlib missing: no plot)")
     print(f"results in {out} ({res['total_wall_s']:.0f} s)")
     return res
 
