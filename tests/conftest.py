@@ -16,6 +16,7 @@ SLOWEST = (
     "tests/test_bench.py::test_bench_paper_cases_runs_only_when_named_and_counts_outcomes",
     "tests/test_channel3d.py::test_a_round_pier_takes_less_drag_than_a_square_one",
     "tests/test_bench.py::test_bench_smoke_writes_complete_finite_results",
+    "tests/test_bench.py::test_bench_work_precision3d_smoke_holds_the_still_tank_and_the_uniform_flow",
     "tests/test_channel3d.py::test_a_log_released_across_a_sheared_stream_turns_towards_the_flow_direction",
     "tests/test_channel3d.py::test_a_3d_ensemble_draws_the_log_across_and_every_member_is_held",
     "tests/test_3d_timbers.py::test_round_log_released_on_the_floor_rises_and_floats",

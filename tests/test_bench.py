@@ -97,3 +97,45 @@ def test_every_module_section_has_the_contract_the_suite_calls():
         assert isinstance(mod.TITLE, str) and mod.TITLE
         assert "smoke" in inspect.signature(mod.section).parameters
         assert len(inspect.signature(mod.markdown).parameters) == 1
+
+
+def test_work_precision3d_rule_takes_a_setting_only_where_every_case_accepts_it():
+    """The 3-D work-precision rule (mpsflood.bench.work_precision3d): a setting is within the acceptance where the
+    still tank's mean is within 1 % and RMS within 2 %, the approach flow's depth and U within 3 %, and SPHERIC's
+    H2 and H4 errors within 1.1 times the shipped config's with P1's first time within 0.03 s; a setting that
+    fails one case fails for all (one set of time-step defaults), and a failed run fails its setting."""
+    from mpsflood.bench.work_precision3d import accepted
+
+    sph = {"case": "spheric", "status": "ok", "P1_first_1kPa_ref": 0.393}
+    rows = [{**sph, "overrides": [], "H2_mae": 0.020, "H4_mae": 0.030, "P1_first_1kPa": 0.41},
+            {**sph, "overrides": ["time.cfl=0.3"], "H2_mae": 0.021, "H4_mae": 0.032, "P1_first_1kPa": 0.42},
+            {**sph, "overrides": ["time.cfl=0.4"], "H2_mae": 0.023, "H4_mae": 0.030, "P1_first_1kPa": 0.41},
+            {**sph, "overrides": ["time.dt_max=0.004"], "H2_mae": 0.02, "H4_mae": 0.03, "P1_first_1kPa": 0.42},
+            {"case": "channel", "status": "ok", "overrides": ["time.cfl=0.3"], "depth_error": 0.01, "u_error": 0.02},
+            {"case": "channel", "status": "failed (blowup)", "overrides": ["time.cfl=0.5"]},
+            {"case": "tank", "status": "ok", "overrides": ["time.dt_max=0.002"], "mean": -0.009, "rms": 0.019},
+            {"case": "tank", "status": "ok", "overrides": ["time.dt_max=0.004"], "mean": -0.011, "rms": 0.019}]
+    verdict = accepted(rows)
+    assert verdict == {"as shipped": True, "time.cfl=0.3": True, "time.cfl=0.4": False,
+                       "time.dt_max=0.004": False, "time.cfl=0.5": False, "time.dt_max=0.002": True}
+    assert [r["accepted"] for r in rows] == [True, True, False, True, True, False, True, False]
+
+
+@pytest.mark.smoke
+@pytest.mark.long
+def test_bench_work_precision3d_smoke_holds_the_still_tank_and_the_uniform_flow(tmp_path):
+    """`--only work_precision3d --smoke` (coarse, short; about a minute): the 3-D still tank as shipped at l0 0.04 m
+    keeps its bottom pressure's mean within 1 % of rho g H over 1-1.5 s, and the 3-D approach flow at l0 0.2 m,
+    as shipped and at CFL 0.3, keeps its depth over x = 4-12 m within 3 % of the inflow's 1.0 m and its mean U
+    within 3 % of Manning's for that depth over 1-1.5 s; the table has a row per run and the figure is written."""
+    r = mpsflood("bench", "--smoke", "--only", "work_precision3d", "-o", str(tmp_path))
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = json.loads((tmp_path / "results.json").read_text())["work_precision3d"]
+    assert all(row["status"] == "ok" for row in rows), rows
+    tank = next(row for row in rows if row["case"] == "tank" and not row["overrides"])
+    assert abs(tank["mean"]) < 0.01, tank
+    for row in (row for row in rows if row["case"] == "channel"):
+        assert row["depth_error"] < 0.03 and row["u_error"] < 0.03, row
+        assert 3.3 < row["u_manning_m_s"] < 3.7
+    assert (tmp_path / "work_precision3d.md").read_text().count("| spheric |") == 2
+    assert (tmp_path / "work_precision3d.png").stat().st_size > 10_000
