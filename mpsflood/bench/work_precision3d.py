@@ -170,9 +170,9 @@ def section(smoke: bool) -> list[dict]:
 
 
 def plot(rows: list[dict], out) -> None:
-    """Wall time against error per case (three panels), the Pareto front of each in red."""
+    """Wall time against error per case (three panels, linear axes from zero: each case's points lie within a
+    factor of a few), the Pareto front of each in red."""
     import matplotlib
-    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -187,14 +187,14 @@ def plot(rows: list[dict], out) -> None:
         key = ERROR_KEY[case]
         pts = [r for r in rows if r["case"] == case and math.isfinite(r.get(key, math.inf))]
         for r in pts:
-            ax.loglog(r["wall_s"], max(r[key], 1e-5), "o", c="#3a7bd5" if r.get("accepted") else "#999999")
+            ax.plot(r["wall_s"], r[key], "o", c="#3a7bd5" if r.get("accepted") else "#999999")
             ax.annotate(" ".join(o.split("=")[0].split(".")[-1] + "=" + o.split("=", 1)[1] for o in r["overrides"])
                         or "as shipped",
-                        (r["wall_s"], max(r[key], 1e-5)), fontsize=6)
+                        (r["wall_s"], r[key]), fontsize=6)
         fr = pareto(pts, key)
-        ax.loglog([r["wall_s"] for r in fr], [max(r[key], 1e-5) for r in fr], "-", c="#d62728", label="Pareto front")
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.plot([r["wall_s"] for r in fr], [r[key] for r in fr], "-", c="#d62728", label="Pareto front")
+        ax.set_xlim(left=0)
+        ax.set_ylim(bottom=0)
         ax.set_xlabel("wall time (s, compile excluded)")
         ax.set_ylabel(labels[case])
         ax.legend(fontsize=7)
@@ -223,6 +223,9 @@ def markdown(rows: list[dict]) -> str:
                  f"Manning's {r['u_manning_m_s']:.3f} ({100 * r['u_error']:.1f} %)")
         lines.append(f"| {r['case']} | {s} | {r['wall_s']:.1f} | {r.get('steps', '')} | {m} | "
                      f"{'yes' if r.get('accepted') else 'no'} |")
-    lines += ["", "Settings within the acceptance on every case that ran them: "
-              + (", ".join(k for k, v in verdict.items() if v) or "none")]
+    ran = {}
+    for r in rows:
+        ran.setdefault(" ".join(r["overrides"]) or "as shipped", []).append(r["case"])
+    lines += ["", "Settings within the acceptance on every case that ran them (the cases in brackets): "
+              + (", ".join(f"{k} ({', '.join(ran[k])})" for k, v in verdict.items() if v) or "none")]
     return "\n".join(lines)
