@@ -143,20 +143,22 @@ def test_surface_value_extrapolates_a_linear_pressure_in_3d():
                                                ("shifting.scheme=ops", 0.01), ("stabilization.ds=true", 0.01),
                                                ("free_surface.pressure=extrapolated", 0.01)])
 def test_still_tank_3d_stays_hydrostatic_with_each_stabilizer(override, tol):
-    """configs/hydrostatic_3d.toml (20 x 20 x 10 particles) over 2 s with one stabilizer on: over 1-2 s the bottom
-    wall row's mean pressure within ``tol`` of rho g (H + delta) (delta = 0, or free_surface.surface_offset l0 with
-    the extrapolated surface pressure, whose p = 0 lies delta above the surface particles' centres) and its RMS
-    deviation within tol + 1 %; the top layer within 0.5 l0 of H - l0/2 (the volume kept), every particle kept.
+    """configs/hydrostatic_3d.toml at l0 = 0.025 m (16 x 16 x 8 particles, half the shipped 20 x 20 x 10 for CI's
+    time) over 2 s with one stabilizer on: over 1-2 s the bottom wall row's mean pressure within ``tol`` of
+    rho g (H + delta) (delta = 0, or free_surface.surface_offset l0 with the extrapolated surface pressure, whose
+    p = 0 lies delta above the surface particles' centres) and its RMS deviation within tol + 1 %; the top layer
+    within 0.5 l0 of H - l0/2 (the volume kept), every particle kept.
 
     tol is 1 % (the still tank's target as shipped, tests/test_3d.py) but for the corrected gradient, 3 %: with it
-    the water settles 0.2-0.3 l0 lower than with the standard gradient (measured -2.65 % over 1-2 s; -2.36 % over
-    1-10 s and -3.96 % with p^ over the whole 2.1 l0 in docs/three_d.md's scheme table). About 2 minutes each on
-    one core."""
+    the water settles 0.2-0.3 l0 lower than with the standard gradient (measured -2.65 % over 1-2 s at 0.02 m,
+    -2.76 % at 0.025 m; -2.36 % over 1-10 s and -3.96 % with p^ over the whole 2.1 l0 in docs/three_d.md's scheme
+    table). At 0.025 m the others measured -0.50 % (RMS 0.64 %) with shifting, -0.57 % (0.89 %) with DS and
+    -0.61 % (0.89 %) with the extrapolated surface. About a minute each on one core."""
     from mpsflood import kinds as K
 
     from .helpers import still_tank3d_run
 
-    sim, p, layer, _ = still_tank3d_run("time.end=2.0", *override.split())
+    sim, p, layer, _ = still_tank3d_run("time.end=2.0", "particles.l0=0.025", *override.split())
     cfg = sim.cfg
     H, l0 = cfg.scene.tank.fluid_height, cfg.particles.l0
     delta = cfg.free_surface.surface_offset * l0 if cfg.free_surface.pressure == "extrapolated" else 0.0
@@ -164,4 +166,4 @@ def test_still_tank_3d_stays_hydrostatic_with_each_stabilizer(override, tol):
     assert abs(err.mean()) < tol, err.mean()
     assert np.sqrt(np.mean(err ** 2)) < tol + 0.01, np.sqrt(np.mean(err ** 2))
     assert np.abs(layer - (H - 0.5 * l0)).max() < 0.5 * l0
-    assert np.count_nonzero(sim.model.kind == K.FLUID) == 4000
+    assert np.count_nonzero(sim.model.kind == K.FLUID) == 16 * 16 * 8
