@@ -542,7 +542,8 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
         for sig, handler in old.items():
             signal.signal(sig, handler)
     click.echo(summary_table(pl, res["stats"]))
-    click.echo(f"{res['ran']} members run, {res['skipped']} skipped, wall {res['wall_s']:.1f} s -> "
+    left = f" ({res['ran'] - res['finished']} not finished: run the same command again)" if res["interrupted"] else ""
+    click.echo(f"{res['finished']} members run{left}, {res['skipped']} skipped, wall {res['wall_s']:.1f} s -> "
                f"{Path(outdir) / 'ensemble.nc'}", err=True)
     full = sum(r.get("failure_check") == "output" for r in res["rows"])
     if full:  # exit 4, as `mpsflood run` does

@@ -216,8 +216,9 @@ def test_a_folder_of_another_ensemble_is_refused(local_ensemble):
 
 
 def test_sigint_stops_the_ensemble_and_keeps_finished_members(tmp_path):
-    """Interrupted once the first member has completed: exit 130, the summary written, a re-run skips the
-    finished members (their files untouched) and finishes the rest."""
+    """Interrupted once the first member has completed: exit 130, the summary written, the count of members that
+    finished (not of those started), a re-run skips the finished members (their files untouched) and finishes
+    the rest."""
     from mpsflood.ensemble.stats import read_member
 
     out = tmp_path / "e"
@@ -234,6 +235,10 @@ def test_sigint_stops_the_ensemble_and_keeps_finished_members(tmp_path):
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
     assert "run the same command again to resume" in err
+    import re
+
+    ran = re.search(r"(\d+) members run \((\d+) not finished", err)  # what finished, not what was started
+    assert ran and int(ran[1]) >= 1 and int(ran[1]) + int(ran[2]) == 6, err
     assert (out / "ensemble.nc").exists()
     kept = (out / "member_0000.nc").stat().st_mtime_ns
     r = mpsflood(*args)

@@ -81,9 +81,11 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
     """Run every unfinished member of ``pl`` into ``outdir`` and write ``outdir/ensemble.nc`` (``rows``: the
     members' rows from :func:`check_folder`, if the caller has read them already).
 
-    Returns ``{"rows", "stats", "ran", "skipped", "wall_s", "interrupted"}``. ``on_done(index, row)`` is called
-    as each member finishes (a progress bar). KeyboardInterrupt cancels the members still running (their files
-    keep their checkpoints), writes the summary of what finished, and is re-raised."""
+    Returns ``{"rows", "stats", "ran", "finished", "skipped", "wall_s", "interrupted"}`` (``ran``: the members
+    this call started; ``finished``: those of them that ended, completed or failed, before it returned).
+    ``on_done(index, row)`` is called as each member finishes (a progress bar). KeyboardInterrupt cancels the
+    members still running (their files keep their checkpoints), writes the summary of what finished, and is
+    re-raised."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     out = Path(outdir)
@@ -149,6 +151,7 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
         raise EnsembleError(f"cannot write {out / 'ensemble.nc'}: {e}; the member files are kept: free some room "
                             "and run the same command again") from None
     res = {"rows": rows, "stats": stats["points"], "ran": len(todo), "skipped": skipped,
+           "finished": sum(rows[i]["status"] in FINAL for i in todo),
            "wall_s": time.perf_counter() - t0, "interrupted": interrupted}
     if interrupted:
         raise KeyboardInterrupt(res)
