@@ -248,6 +248,8 @@ def test_sigint_stops_the_ensemble_and_keeps_finished_members(tmp_path):
     with netCDF4.Dataset(out / "ensemble.nc") as ds:
         meanings = ds["status"].flag_meanings.split()
         assert [meanings[s] for s in ds["status"][:]] == ["completed", "failed"] * 3
+        wall = ds["run_wall_s"][:]  # each member's wall time (a resumed one's parts summed): what a member costs
+        assert ds["run_wall_s"].units == "s" and np.all(np.isfinite(wall[::2])) and np.all(wall[::2] > 0), wall
 
 
 # --- an external scheduler ------------------------------------------------------------------------------------------

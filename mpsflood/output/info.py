@@ -78,6 +78,9 @@ def summary(run: Run) -> str:
         status += f" ({getattr(ds, 'failure_check', '?')}): {getattr(ds, 'failure', '')}"
     elif status == "interrupted":
         status += f" at t = {float(getattr(ds, 'interrupted_at', np.nan)):.4g} s"
+    if "run_wall_s" in ds.ncattrs():  # the run's wall time (its resumed parts summed), with its steps
+        status += (f"; {int(getattr(ds, 'run_steps', 0))} steps in {float(ds.run_wall_s):.1f} s of wall time "
+                   "(compile included)")
     lines.append(f"  status      {status}")
     scene = cfg.get("scene", {}).get("type", "tank")
     lines.append(f"  config      {getattr(ds, 'config_source', '?')}; scene {scene}, l0 = {run.l0:g} m")
