@@ -57,9 +57,24 @@ def is_ensemble_file(path) -> bool:
         return False
 
 
+def fragility_axis(ds):
+    """The x axis of an ensemble summary's figures: (the swept key or None, its values per point, the label). The
+    first numeric sweep; where the summary has ``gap_over_length`` and one key is swept (a 3-D pier study), the
+    ratio instead (the swept key stays the curves' key); without a numeric sweep, the point numbers."""
+    swept = [k for k in str(getattr(ds, "swept_keys", "")).split() if k in ds.variables]
+    numeric = [k for k in swept if ds[k].dtype != str]
+    if not numeric:
+        return None, np.arange(len(ds.dimensions["point"]), dtype=float), "point"
+    xkey = numeric[0]
+    if "gap_over_length" in ds.variables and len(swept) == 1:
+        return xkey, np.asarray(ds["gap_over_length"][:], float), "clear gap between the piers / log length"
+    return xkey, np.asarray(ds[xkey][:], float), f"{xkey} ({ds[xkey].units})"
+
+
 def plot_ensemble(path, outdir) -> list[str]:
     """``fragility.png`` (each probability with its 95 % interval against the first swept key, when there is a
-    sweep) and ``peaks.png`` (the members' peak backwater and bridge force per grid point)."""
+    sweep; against ``gap_over_length`` where the summary has it and one key is swept) and ``peaks.png`` (the
+    members' peak backwater and bridge force per grid point; the peak pier force where the members have one)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -72,13 +87,7 @@ def plot_ensemble(path, outdir) -> list[str]:
     with netCDF4.Dataset(path) as ds:
         swept = [k for k in str(getattr(ds, "swept_keys", "")).split() if k in ds.variables]
         npnt = len(ds.dimensions["point"])
-        numeric = [k for k in swept if ds[k].dtype != str]
-        if numeric:  # the first numeric sweep on the x axis; one curve per value of the other sweeps
-            xkey = numeric[0]
-            x = np.asarray(ds[xkey][:], float)
-            xlabel = f"{xkey} ({ds[xkey].units})"
-        else:
-            xkey, x, xlabel = None, np.arange(npnt, dtype=float), "point"
+        xkey, x, xlabel = fragility_axis(ds)
         others = [k for k in swept if k != xkey]
         label_of = [", ".join(f"{k} = {_show(ds[k][p])}" for k in others) for p in range(npnt)]
         groups = list(dict.fromkeys(label_of))
@@ -125,8 +134,10 @@ def plot_ensemble(path, outdir) -> list[str]:
         member_point = np.asarray(ds["member_point"][:])
         status = np.asarray(ds["status"][:])
         fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
-        for ax, (name, scale, label) in zip(axes, (("peak_backwater", 1.0, "peak backwater depth (m)"),
-                                                   ("peak_bridge_force", 1e-3, "peak bridge force (kN/m)")),
+        force = ("peak_bridge_force", 1e-3, "peak bridge force (kN/m)")
+        if "peak_pier_force" in ds.variables and np.isfinite(np.asarray(ds["peak_pier_force"][:], float)).any():
+            force = ("peak_pier_force", 1e-3, "peak force on a pier (kN; pressure and contact)")  # 3-D piers
+        for ax, (name, scale, label) in zip(axes, (("peak_backwater", 1.0, "peak backwater depth (m)"), force),
                                             strict=True):
             vals = np.asarray(ds[name][:], float) * scale
             data = [vals[(member_point == p) & (status == 0) & np.isfinite(vals)] for p in range(npnt)]
