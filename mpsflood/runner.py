@@ -79,7 +79,6 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
             out.unlink(missing_ok=True)
             messages.append(f"mpsflood: error: {e}; free some room (or raise the limit) and run it again")
             return RunResult(str(out), "failed", EXIT_OUTPUT, 0.0, 0, None, None, "output", str(e), messages)
-    before = float(getattr(writer.ds, "run_wall_s", 0.0)) if resume else 0.0  # a resumed run's earlier wall time
     try:
         summ = sim.run(writer)
     except SimulationError as e:
@@ -102,8 +101,7 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
         raise
     code = 0
     try:
-        wall = {"run_wall_s": before + summ.wall, "run_steps": summ.steps + (int(getattr(writer.ds, "run_steps", 0))
-                                                                           if resume else 0)}
+        wall = writer.wall_attrs(m)
         if summ.status == "interrupted":
             writer.set_attrs(status="interrupted", interrupted_at=m.t, **wall)
             code = 130 if sim.stop_signal == signal.SIGINT else 143

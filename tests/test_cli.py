@@ -148,7 +148,8 @@ def test_sigkill_leaves_a_readable_file(tmp_path):
 def test_resume_matches_an_uninterrupted_run_with_inflow_and_outflow(tmp_path):
     """Channel (soluble wall inflow, outflow active), a checkpoint every 2 records: a run stopped at 0.3 s holds
     its newest checkpoint at 0.2 s; resumed from there to 0.6 s (record 0.3 s written again) it ends bit for bit
-    where the uninterrupted run does (caches are rebuilt at every checkpoint in both)."""
+    where the uninterrupted run does (caches are rebuilt at every checkpoint in both), and its run_steps equal the
+    uninterrupted run's (its run_wall_s adds the second part's to the first's)."""
     base = [str(CONFIGS / "channel.toml"), "--set", "time.output_interval=0.1", "--set", "scene.channel.length=20",
             "--set", "scene.bridge.x=12", "--set", "scene.inflow.block_length=5",
             "--set", "scene.outflow.tank_length=5", "--set", "output.checkpoint_every=2"]
@@ -160,6 +161,7 @@ def test_resume_matches_an_uninterrupted_run_with_inflow_and_outflow(tmp_path):
     with netCDF4.Dataset(part) as b:
         assert len(b["time"]) == 4
         np.testing.assert_allclose(np.sort(b["ckpt_time"][:]), [0.0, 0.2], atol=1e-12)
+        first_wall = float(b.run_wall_s)
     r = mpsflood("run", *base, "--set", "time.end=0.6", "--resume", str(part))
     assert r.returncode == 0, r.stderr
     assert "resuming" in r.stderr and "(record 2)" in r.stderr
@@ -169,6 +171,8 @@ def test_resume_matches_an_uninterrupted_run_with_inflow_and_outflow(tmp_path):
             np.testing.assert_array_equal(a[name][:], b[name][:])
         np.testing.assert_array_equal(a["ckpt_pos"][:], b["ckpt_pos"][:])
         assert b.status == "completed"
+        # the run's cost: the resumed file counts the steps of the uninterrupted run and the wall of both parts
+        assert b.run_steps == a.run_steps > 0 and b.run_wall_s > first_wall > 0
 
 
 def test_resume_without_checkpoint_is_a_clear_error(tmp_path):

@@ -232,9 +232,9 @@ def write_summary(path, pl, rows: list[dict]) -> dict:
         var("n_escaped", "f8", ("member",), "1", "fluid particles of the member's run removed after a splash out "
             "of the domain, at its last record (NaN: no record; escapes.action)", [r.get("n_escaped", math.nan)
                                                                                   for r in rows])
-        var("run_wall_s", "f8", ("member",), "s", "wall time of the member's run (its resumed parts summed, compile "
-            "included; NaN: not finished, or killed without its own stop)", [r.get("run_wall_s", math.nan)
-                                                                             for r in rows])
+        var("run_wall_s", "f8", ("member",), "s", "wall time of the member's run (its resumed parts summed, each "
+            "to its end or newest checkpoint; compile included; NaN: not run, or from an older mpsflood)",
+            [r.get("run_wall_s", math.nan) for r in rows])
         nt = max((len(r["timber_fate"]) for r in rows if "timber_fate" in r), default=0)
         if nt:
             from ..events import FATES

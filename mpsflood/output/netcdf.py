@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
+import time
 
 # readers (a plot, xarray) can open the file while the run still writes it
 os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
@@ -179,9 +180,12 @@ class Writer:
                           len(scene.info.get("force_parts") or ()))
         self.checkpoint_record = None  # the record of the newest checkpoint this writer wrote or resumed from
         self.np_ = 0  # probe samples written
+        self._opened = time.perf_counter()  # the run's wall time: this writer's, plus a resumed file's before it
+        self._wall_before = 0.0
         if mode == "a":
             self.ds = netCDF4.Dataset(self.path, "a")
             self.n = len(self.ds.dimensions["time"])
+            self._wall_before = float(getattr(self.ds, "run_wall_s", 0.0))
             return
         self.ds = None
         try:
@@ -364,6 +368,12 @@ class Writer:
         self._guard(f"the checkpoint of record {record_index}", write_checkpoint, self.ds, model, record_index,
                     extra, bodies, probes)
         self.checkpoint_record = record_index
+        self.ds.setncatts(self.wall_attrs(model))  # kept with the state: a killed run resumes counting from here
+
+    def wall_attrs(self, model) -> dict:
+        """``run_wall_s`` (the wall seconds of every run that wrote this file, a resumed one's earlier parts from
+        their newest checkpoint or end) and ``run_steps`` (the model's steps, which a resume restores)."""
+        return {"run_wall_s": self._wall_before + time.perf_counter() - self._opened, "run_steps": int(model.steps)}
 
     def truncate_to(self, n: int) -> None:
         """Continue writing at record ``n`` (records after it are overwritten), resuming from the checkpoint of
