@@ -667,3 +667,20 @@ def test_a_3d_solid_thinner_than_its_wall_layers_with_water_on_both_sides_is_ref
         assert e.value.key == "scene.solids[1].polygon" and "thick near" in str(e.value)
     else:
         assert config.load(CONFIGS / "pier_jam_3d.toml", sets).scene.solids[0].name in ("plate", "fin", "ledge")
+
+
+@pytest.mark.parametrize(("gap", "ok"), [(0.05, False), (0.0, True), (0.1, True), (0.2, True)])
+def test_two_3d_plan_solids_a_slot_apart_are_refused_as_in_2d(gap, ok):
+    """Two plan solids (0.3 m blocks over the same height) side by side across the flow: a slot narrower than one
+    particle row (0.05 m at l0 = 0.1 m) would hold no water particle and split neither wall, so it is refused naming
+    the second solid and the gap; touching (one wall), l0 or wider is accepted."""
+    z1 = 1.0 + 0.3 + gap
+    sets = ["scene.timbers=[]", "scene.solids=[{name = 'a', plan = true, polygon = [[4.0, 1.0], [4.3, 1.0], "
+            "[4.3, 1.3], [4.0, 1.3]], y = [0.0, 1.0]}, {name = 'b', plan = true, polygon = [[4.0, "
+            f"{z1}], [4.3, {z1}], [4.3, {z1 + 0.3}], [4.0, {z1 + 0.3}]], y = [0.0, 1.0]}}]", "particles.l0=0.1"]
+    if ok:
+        assert len(config.load(CONFIGS / "pier_jam_3d.toml", sets).scene.solids) == 2
+    else:
+        with pytest.raises(ConfigError) as e:
+            config.load(CONFIGS / "pier_jam_3d.toml", sets)
+        assert e.value.key == "scene.solids[2].polygon" and "gap of 0.05 m" in str(e.value), str(e.value)

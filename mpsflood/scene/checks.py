@@ -215,7 +215,25 @@ def check_solids3d(c) -> None:
                     and tb.z + h[2] > bz0 and tb.z - h[2] < bz1):
                 raise ConfigError(f"{key}.polygon", f"overlaps scene.timbers[{k}] (x = {tb.x:g}, y = {tb.y:g}, z = "
                                   f"{tb.z:g}); allowed: a solid clear of every timber by l0 / 2")
+    _check_prism_gaps(prs, l0)
     _check_thin_prisms(c, prs, across)
+
+
+def _check_prism_gaps(prs, l0) -> None:
+    """Two polygon solids of a 3-D scene drawn in the same plane over overlapping extrusion ranges either touch or
+    overlap (one wall) or leave a gap of at least l0 in that plane (one particle row), as in 2-D; solids in other
+    planes, or whose ranges do not overlap, are not compared (a mesh is not examined)."""
+    for i, pr in enumerate(prs, 1):
+        if pr.poly is None:
+            continue
+        for k, q in enumerate(prs[:i - 1], 1):
+            if q.poly is None or q.plan != pr.plan or not (q.rng[0] < pr.rng[1] and q.rng[1] > pr.rng[0]):
+                continue
+            d = geo.polygon_distance(pr.poly, q.poly)
+            if 0.0 < d < l0 - 1e-9:
+                raise ConfigError(f"scene.solids[{i}].polygon", f"leaves a gap of {d:.3g} m to scene.solids[{k}] "
+                                  f"in the {'plan' if pr.plan else 'elevation'}; allowed: a gap of at least l0 = "
+                                  f"{l0:g} m (one particle row), or touching it")
 
 
 def _check_thin_prisms(c, prs, across) -> None:
