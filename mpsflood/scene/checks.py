@@ -170,8 +170,7 @@ def check_solids3d(c) -> None:
     else:
         x0, x1, y0, y1, across = 0.0, s.tank.width, 0.0, s.tank.height, s.tank3d.span
         where = "the tank's inside: 0 <= x <= scene.tank.width, 0 <= y <= scene.tank.height"
-    check_solid_keys3d(c)
-    prs = prisms(c)
+    prs = prisms(c)  # their own keys were checked by check_3d (check_solid_keys3d), which cross_check runs first
     for i, (sd, pr) in enumerate(zip(s.solids, prs, strict=True), 1):
         key = f"scene.solids[{i}]"
         (bx0, bx1), (by0, by1), (bz0, bz1) = pr.box
