@@ -82,7 +82,7 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
             and sup.times is None):
         raise ConfigError("scene.timber_supply.rate", "missing; allowed: a rate in 1/s or a list of release times "
                           "(scene.timber_supply.times), one of the two")
-    object.__setattr__(root, "_source", source)  # where the config came from: a mesh's path is relative to it
+    object.__setattr__(root, "config_file", source)  # where the config came from: a mesh's path is relative to it
     cross_check(root)
     full = text
     if overrides:

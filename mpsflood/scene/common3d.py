@@ -160,7 +160,8 @@ def mesh_path(cfg, name: str):
     if p.is_absolute():
         return p
     tries = []
-    src = getattr(cfg, "__dict__", {}).get("source") or getattr(cfg, "__dict__", {}).get("_source")
+    own = getattr(cfg, "__dict__", {})  # a Config has its source; the parsed root Section its config_file
+    src = own.get("source") or own.get("config_file")
     if src and not str(src).startswith("<"):
         tries.append(Path(src).parent / p)
     tries += [Path.cwd() / p, Path(str(configs().joinpath(name)))]
