@@ -362,3 +362,6 @@ def test_the_3d_fragility_config_sweeps_gap_over_length_and_the_summary_stores_i
         key, x, label = fragility_axis(ds)  # the figures' x axis: the ratio, not the swept length
         assert key == "scene.timber_supply.length" and "gap" in label
         np.testing.assert_allclose(x, [0.5, 0.75, 1.0, 1.25, 1.5], rtol=1e-12)
+    from mpsflood.ensemble.report import ensemble_info
+
+    assert "length = 1.2 (gap / log length 1)" in ensemble_info(tmp_path / "ensemble.nc")

@@ -175,6 +175,8 @@ def ensemble_info(path) -> str:
                  f"  drawn       {getattr(ds, 'drawn_keys', '') or '-'}", f"  swept       {' '.join(swept) or '-'}"]
         for p in range(len(ds.dimensions["point"])):
             at = ", ".join(f"{k} = {_show(ds[k][p])}" for k in swept) or "all members"
+            if "gap_over_length" in ds.variables:  # a 3-D pier study: the ratio users read
+                at += f" (gap / log length {float(ds['gap_over_length'][p]):.3g})"
             probs = "; ".join(
                 f"P({e}) = " + _pct(*(float(ds[f"p_{e}{side}"][p]) for side in ("", "_low", "_high"))) for e in EVENTS)
             lines.append(f"  {at}: {int(ds['n_completed'][p])} completed; {probs}")
