@@ -126,6 +126,16 @@ def column_top(pos, kind, l0, x0=-np.inf, x1=np.inf):
     return float(np.median(top[np.isfinite(top)]))
 
 
+def bottom_pressure(pos, kind, p, l0, width, span=None) -> float:
+    """Mean pressure (Pa) of a tank's bottom wall row (y = -l0/2) over its middle: the quarter to three quarters of
+    ``width`` along x and, in 3-D (``span`` given), of ``span`` across."""
+    x, y = pos[:, 0], pos[:, 1]
+    sel = (kind == K.WALL) & (np.abs(y + 0.5 * l0) < 1e-9) & (x > 0.25 * width) & (x < 0.75 * width)
+    if span is not None:
+        sel &= (pos[:, 2] > 0.25 * span) & (pos[:, 2] < 0.75 * span)
+    return float(p[sel].mean())
+
+
 def still_tank3d(pos, vel, p, kind, l0, width, span, n_columns):
     """The still 3-D tank's figures at one instant (tests/test_3d.py, benchmarks/tank3d_scan.py): the mean pressure
     of the bottom wall row (y = -l0/2) over the tank's middle (the quarter to three quarters of ``width`` along x
@@ -134,8 +144,6 @@ def still_tank3d(pos, vel, p, kind, l0, width, span, n_columns):
     speed, m/s. The column median is the 2-D measure (:func:`column_top`); in 3-D the particles drift across the
     column bins and leave some without their top particle, which lowers it."""
     x, y, z = pos.T
-    mid = (x > 0.25 * width) & (x < 0.75 * width) & (z > 0.25 * span) & (z < 0.75 * span)
-    bot = (kind == K.WALL) & (np.abs(y + 0.5 * l0) < 1e-9) & mid
     f = kind == K.FLUID
     col = np.floor(x[f] / l0).astype(np.int64) * 1_000_003 + np.floor(z[f] / l0).astype(np.int64)
     _, inv = np.unique(col, return_inverse=True)
@@ -143,4 +151,4 @@ def still_tank3d(pos, vel, p, kind, l0, width, span, n_columns):
     np.maximum.at(top, inv, y[f])
     layer = np.sort(y[f])[-n_columns:].mean()
     speed = np.sqrt((vel[f] ** 2).sum(axis=1).mean())
-    return float(p[bot].mean()), float(layer), float(np.median(top)), float(speed)
+    return bottom_pressure(pos, kind, p, l0, width, span), float(layer), float(np.median(top)), float(speed)

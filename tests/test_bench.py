@@ -104,7 +104,7 @@ def test_work_precision3d_rule_takes_a_setting_only_where_every_case_accepts_it(
     still tank's mean is within 1 % and RMS within 2 %, the approach flow's depth and U within 3 %, and SPHERIC's
     H2 and H4 errors within 1.1 times the shipped config's with P1's first time within 0.03 s; a setting that
     fails one case fails for all (one set of time-step defaults), and a failed run fails its setting."""
-    from mpsflood.bench.work_precision3d import accepted
+    from mpsflood.bench.work_precision import accepted
 
     sph = {"case": "spheric", "status": "ok", "P1_first_1kPa_ref": 0.393}
     rows = [{**sph, "overrides": [], "H2_mae": 0.020, "H4_mae": 0.030, "P1_first_1kPa": 0.41},

@@ -2,11 +2,12 @@
 
 Sections: throughput (:mod:`.throughput`), work_precision (:mod:`.work_precision`), variants (:mod:`.variants`),
 scene_costs (:mod:`.scene_costs`), stability (:mod:`.stability`), output (:mod:`.output`), and on request timestep,
-sound_speed, paper_cases, throughput3d and work_precision3d (modules of the same names). Results go to ``outdir``
-as JSON (machine, versions, config hash per point) and CSV, with PNG plots. Wall times exclude compilation: the
-first step of each run (which compiles or loads the numba cache) is timed apart. Thread counts are set per
-subprocess (numba reads NUMBA_NUM_THREADS at start-up). The probes the sections share (a timed run, the dam-break
-points) are in :mod:`.common`, which imports none of the sections.
+sound_speed, paper_cases (modules of the same names), throughput3d and work_precision3d (the 3-D halves of
+throughput and work_precision: :data:`SECTION_APIS`). Results go to ``outdir`` as JSON (machine, versions, config
+hash per point) and CSV, with PNG plots. Wall times exclude compilation: the first step of each run (which
+compiles or loads the numba cache) is timed apart. Thread counts are set per subprocess (numba reads
+NUMBA_NUM_THREADS at start-up). The probes the sections share (a timed run, the dam-break points) are in
+:mod:`.common`, which imports none of the sections.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ NOT_SMOKE = ("throughput3d", "work_precision3d")
 # the sections with a TITLE, section(smoke) and markdown(rows) of their own, run after the others in this order:
 # a module mpsflood/bench/<name>.py, or an object named in SECTION_APIS ("module:attribute")
 ENSEMBLE_SECTIONS = ("timestep", "sound_speed", "paper_cases", "throughput3d", "work_precision3d")
-SECTION_APIS = {"throughput3d": "throughput:THROUGHPUT3D"}  # one timing loop for 2-D and 3-D
+SECTION_APIS = {"throughput3d": "throughput:THROUGHPUT3D",  # one timing loop for 2-D and 3-D
+                "work_precision3d": "work_precision:WORK_PRECISION3D"}  # one plot and still-tank measure
 
 
 def section_api(name: str):

@@ -365,10 +365,13 @@ class Writer:
         else:
             extra, probes = (), (self.np_ if "ckpt_probe_samples" in self.ds.variables else None)
         bodies = model.timbers.checkpoint_rows() if model.timbers is not None else None
-        self._guard(f"the checkpoint of record {record_index}", write_checkpoint, self.ds, model, record_index,
-                    extra, bodies, probes)
+        self._guard(f"the checkpoint of record {record_index}", self._checkpoint, model, record_index, extra, bodies,
+                    probes)
         self.checkpoint_record = record_index
-        self.ds.setncatts(self.wall_attrs(model))  # kept with the state: a killed run resumes counting from here
+
+    def _checkpoint(self, model, record_index, extra, bodies, probes) -> None:
+        self.ds.setncatts(self.wall_attrs(model))  # with the state: a killed run resumes counting its wall from here
+        write_checkpoint(self.ds, model, record_index, extra, bodies, probes)
 
     def wall_attrs(self, model) -> dict:
         """``run_wall_s`` (the wall seconds of every run that wrote this file, a resumed one's earlier parts from
