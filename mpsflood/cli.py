@@ -194,6 +194,18 @@ def check(config_path, overrides):
     from .cost import predict
 
     click.echo(f"  {cost_line(predict(cfg, m, len(scene.pos)))}")
+    if cfg.ensemble.vary:  # an ensemble config: its members on `mpsflood ensemble`'s default local cluster
+        from .cost import ensemble_line, ensemble_predict
+        from .ensemble.run import default_workers
+        from .ensemble.spec import plan
+
+        from .config import ConfigError
+
+        try:
+            pl = plan(cfg.text, list(overrides), cfg.source)
+        except ConfigError as e:
+            _fail(str(e))
+        click.echo(f"  {ensemble_line(ensemble_predict(pl, default_workers(1), 1))}")
     from .config.checks import stream_line
 
     stream = stream_line(cfg)
@@ -503,6 +515,13 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
     where = scheduler or f"a local cluster of {k} worker processes"
     click.echo(f"{n} members ({len(pl.points)} grid points x {pl.members_per_point}) on {where}, "
                f"{threads} thread(s) each -> {outdir}", err=True)
+    todo = [m for m, r in zip(pl.members, rows, strict=True) if r["status"] not in ("completed", "failed")]
+    if todo and not scheduler:  # what is left to run, on this machine
+        from dataclasses import replace
+
+        from .cost import ensemble_line, ensemble_predict
+
+        click.echo(ensemble_line(ensemble_predict(replace(pl, members=todo), k, threads)), err=True)
     done = {"n": 0}
 
     def report(i, row):

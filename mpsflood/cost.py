@@ -30,6 +30,12 @@ THREAD_GAIN = 0.6  # S(2) = 1.6: the gain of the second thread (1.5 in 2-D, 1.6-
 # the largest speed a run reaches, in units of its scale max(u0, sqrt(2 g H)): sg07 took 1.51 and sg07_3d 1.41
 # times the steps of a run at the scale itself
 SPEED_FACTOR = 1.45
+# a member's slowdown with other members running beside it on the same machine (an ensemble's local workers share
+# its memory bandwidth): on the quiet 2-core machine a fragility member's first 0.4 s (configs/fragility_piers_3d.toml,
+# 119 steps) took 54.4 s alone on 1 thread, 35.0 s alone on 2, and 62.8 and 64.7 s as two members side by side on 1
+# thread each (benchmarks/ensemble_workers.sh): 2 workers x 1 thread finish 1.7 members in the time one thread takes
+# for one, 1 worker x 2 threads 1.55
+WORKER_SHARE = 1.17
 
 
 def neighbours(re: float, dim: int) -> int:
@@ -70,11 +76,49 @@ def predict(cfg, model, n_particles: int, n_threads: int | None = None) -> dict:
             "particle_steps": ps}
 
 
+def ensemble_predict(pl, workers: int, threads: int) -> dict:
+    """The prediction for the members of the ensemble plan ``pl`` (:func:`mpsflood.ensemble.spec.plan`) still to
+    run on a local cluster of ``workers`` processes of ``threads`` threads: each grid point's first member is built
+    and predicted (:func:`predict`; a sweep of l0 or of the geometry changes the cost) and stands for its point.
+    ``pl.members`` may be a subset (the members not yet finished). Returns ``members``, ``points``, ``seconds`` (the
+    whole ensemble's wall time), ``member_s`` (min, max of a member on its own), ``workers``, ``threads``,
+    ``share`` (the slowdown of a member beside the others, :data:`WORKER_SHARE` where more than one runs)."""
+    from .ensemble.spec import member_config
+    from .physics.step import Model
+    from .scene import build
+
+    per_point = {}
+    for m in pl.members:
+        if m.point not in per_point:
+            cfg = member_config(pl, m)
+            scene = build(cfg)
+            per_point[m.point] = predict(cfg, Model(cfg, scene), len(scene.pos), threads)["seconds"]
+    n = len(pl.members)
+    busy = max(1, min(workers, n))
+    share = WORKER_SHARE if busy > 1 else 1.0
+    work = sum(per_point[m.point] for m in pl.members)
+    vals = list(per_point.values()) or [0.0]
+    return {"members": n, "points": len(per_point), "seconds": work * share / busy,
+            "member_s": (min(vals), max(vals)), "workers": busy, "threads": threads, "share": share}
+
+
+def _shown(s: float) -> str:
+    return f"{s:.0f} s" if s < 120 else (f"{s / 60:.1f} min" if s < 7200 else f"{s / 3600:.1f} h")
+
+
+def ensemble_line(p: dict) -> str:
+    """The ``check`` / ``ensemble`` line of an ensemble's prediction."""
+    lo, hi = p["member_s"]
+    each = _shown(lo) if _shown(lo) == _shown(hi) else f"{_shown(lo)} to {_shown(hi)}"
+    beside = f", each {p['share']:.2f}x slower beside the others" if p["share"] > 1 else ""
+    return (f"predicted ensemble wall time: {_shown(p['seconds'])} for {p['members']} members on {p['workers']} "
+            f"local worker{'s' if p['workers'] != 1 else ''} x {p['threads']} thread{'s' if p['threads'] != 1 else ''}"
+            f" (a member {each} on its own{beside}; mpsflood.cost)")
+
+
 def line(p: dict) -> str:
     """The ``check`` line of a prediction."""
-    s = p["seconds"]
-    shown = f"{s:.0f} s" if s < 120 else (f"{s / 60:.1f} min" if s < 7200 else f"{s / 3600:.1f} h")
-    return (f"predicted wall time: {shown} on {p['threads']} thread{'s' if p['threads'] != 1 else ''} (about "
+    return (f"predicted wall time: {_shown(p['seconds'])} on {p['threads']} thread{'s' if p['threads'] != 1 else ''} (about "
             f"{p['steps']} steps of {p['dt']:.3g} s, {p['particle_steps'] / 1e6:.3g} M particle-steps, "
             f"{p['neighbours']} neighbours a particle; kernels cached; mpsflood.cost, within a factor of 2 on the "
             "machine it was calibrated on)")

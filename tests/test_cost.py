@@ -53,3 +53,55 @@ def test_check_prints_the_predicted_wall_time_with_its_set_values():
     lines = [next(x for x in r.stdout.splitlines() if "predicted wall time:" in x) for r in (r1, r2)]
     steps = [int(x.split("about ")[1].split(" steps")[0]) for x in lines]
     assert steps[1] > steps[0]
+
+
+ENSEMBLE = (CONFIGS / "hydrostatic.toml").read_text() + """
+[ensemble]
+members = 3
+seed = 5
+
+[[ensemble.vary]]
+key = "particles.l0"
+values = [0.04, 0.02]
+
+[[ensemble.vary]]
+key = "time.end"
+perturb = "uniform"
+low = 0.5
+high = 0.6
+"""
+
+
+def test_ensemble_prediction_sums_its_members_by_grid_point_over_the_workers():
+    """An ensemble's prediction: each grid point's members cost what `predict` says of the point's first member
+    (a sweep of l0: the finer point costs more), summed over the members, divided over the workers and slowed by
+    WORKER_SHARE where more than one runs; one worker has no share."""
+    from mpsflood.ensemble.spec import member_config, plan
+
+    pl = plan(ENSEMBLE, source=str(CONFIGS / "hydrostatic.toml"))
+    each = []
+    for p in range(2):
+        cfg = member_config(pl, next(m for m in pl.members if m.point == p))
+        scene = build(cfg)
+        each.append(cost.predict(cfg, Model(cfg, scene), len(scene.pos), 1)["seconds"])
+    assert each[1] > 3 * each[0]  # l0 halved: nearly 4 x the particles (the walls fewer), as many steps or more
+    two = cost.ensemble_predict(pl, 2, 1)
+    assert two["members"] == 6 and two["share"] == cost.WORKER_SHARE
+    assert two["seconds"] == pytest.approx(3 * sum(each) * cost.WORKER_SHARE / 2)
+    assert two["member_s"] == pytest.approx((each[0], each[1]))
+    one = cost.ensemble_predict(pl, 1, 1)
+    assert one["share"] == 1.0 and one["seconds"] == pytest.approx(3 * sum(each))
+
+
+def test_check_of_an_ensemble_config_prints_the_ensemble_wall_time(tmp_path):
+    """`mpsflood check` of a config with [[ensemble.vary]] adds the ensemble's line (its members on the default
+    local cluster); a config without one does not."""
+    from .test_cli import mpsflood
+
+    f = tmp_path / "ens.toml"
+    f.write_text(ENSEMBLE)
+    r = mpsflood("check", str(f), "--set", "ensemble.members=2")
+    assert r.returncode == 0, r.stderr
+    assert "predicted ensemble wall time:" in r.stdout and "for 4 members" in r.stdout
+    r = mpsflood("check", str(CONFIGS / "hydrostatic.toml"))
+    assert "ensemble" not in r.stdout
