@@ -195,11 +195,10 @@ def check(config_path, overrides):
 
     click.echo(f"  {cost_line(predict(cfg, m, len(scene.pos)))}")
     if cfg.ensemble.vary:  # an ensemble config: its members on `mpsflood ensemble`'s default local cluster
+        from .config import ConfigError
         from .cost import ensemble_line, ensemble_predict
         from .ensemble.run import default_workers
         from .ensemble.spec import plan
-
-        from .config import ConfigError
 
         try:
             pl = plan(cfg.text, list(overrides), cfg.source)

@@ -118,7 +118,8 @@ def ensemble_line(p: dict) -> str:
 
 def line(p: dict) -> str:
     """The ``check`` line of a prediction."""
-    return (f"predicted wall time: {_shown(p['seconds'])} on {p['threads']} thread{'s' if p['threads'] != 1 else ''} (about "
+    plural = "s" if p["threads"] != 1 else ""
+    return (f"predicted wall time: {_shown(p['seconds'])} on {p['threads']} thread{plural} (about "
             f"{p['steps']} steps of {p['dt']:.3g} s, {p['particle_steps'] / 1e6:.3g} M particle-steps, "
             f"{p['neighbours']} neighbours a particle; kernels cached; mpsflood.cost, within a factor of 2 on the "
             "machine it was calibrated on)")
