@@ -227,16 +227,28 @@ def _surface(m, x_far, half):
     return float(np.median(y[last])) + 0.5 * m.l0
 
 
-def float_log(sg, t_end, t_from, *overrides):
+def _pressure_surface(m, x_far, half):
+    """Where the water's own pressure vanishes away from the log: the height of p = 0 on the straight line fitted
+    to the pressure of the fluid particles with |x - x_far| >= half, from 2 l0 above the bed to 3 l0 below the
+    surface (:func:`_surface`)."""
+    f = m.kind == K.FLUID
+    p, y = m.p[f], m.pos[f, 1]
+    sel = (np.abs(m.pos[f, 0] - x_far) >= half) & (y > 2 * m.l0) & (y < _surface(m, x_far, half) - 3 * m.l0)
+    k, c = np.polyfit(y[sel], p[sel], 1)
+    return -c / k
+
+
+def float_log(sg, t_end, t_from, *overrides, measures=None):
     """Run configs/archimedes_3d.toml at specific gravity sg to t_end; from t_from on, per record: the draft (the
     surface 2 l0 clear of the log less the log's bottom, centroid y - d / 2) and the axis' tilt from the
-    horizontal (deg). Returns (mean draft, Archimedes draft, max tilt, the sim)."""
+    horizontal (deg). Returns (mean draft, Archimedes draft, max tilt, the sim); ``measures`` (a dict) gets
+    ``pressure_draft``, the mean draft below the water's p = 0 line (:func:`_pressure_surface`) instead."""
     cfg = config.load(CONFIGS / "archimedes_3d.toml", [f"scene.timbers.1.specific_gravity={sg}",
                                                         f"time.end={t_end}", *overrides])
     tb = cfg.scene.timbers[0]
     d = tb.diameter
     sim = Simulation(cfg)
-    drafts, tilts = [], []
+    drafts, tilts, under_p = [], [], []
 
     def rec(s):
         m = s.model
@@ -244,8 +256,12 @@ def float_log(sg, t_end, t_from, *overrides):
         if m.t >= t_from - 1e-9:
             b = m.timbers.bodies[0]
             drafts.append(_surface(m, tb.x, 0.5 * d + 2 * m.l0) - (b.centre[1] - 0.5 * d))
+            if measures is not None:
+                under_p.append(_pressure_surface(m, tb.x, 0.5 * d + 2 * m.l0) - (b.centre[1] - 0.5 * d))
 
     sim.run(None, on_record=rec)
+    if measures is not None:
+        measures["pressure_draft"] = float(np.mean(under_p))
     return float(np.mean(drafts)), segment_draft(d, sg), max(tilts), sim
 
 
@@ -255,11 +271,15 @@ def test_round_log_floats_at_its_archimedes_draft_sg05():
     specific gravity 0.5, released at rest at its Archimedes draft: over 0.5-1.5 s its mean draft is the
     circular segment's (0.08 m) within 8 %, its axis stays horizontal within 2 deg over the whole run, it stays
     in place (0.5 l0) and the rigid guard never acts. Measured: 0.0743 m, -7.1 % (it rides 0.3 l0 high; -5.2 %
-    at l0 = 0.016 m, so the error shrinks with l0; the issue's 5 % is not met at this resolution: the log's dry
-    upper rows keep a positive pressure, docs/three_d.md); tilt 0.18 deg."""
-    draft, target, tilt, sim = float_log(0.5, 1.5, 0.5)
+    at l0 = 0.016 m, so the error shrinks with l0; the issue's 3 % is not met at this resolution); tilt 0.18 deg.
+    Below the water's own p = 0 line (0.25 l0 above that surface: the water packs denser than its nominal
+    density, docs/three_d.md) the draft is the segment's within 3 %: the log takes the buoyancy of the pressure
+    it meets. Measured: -0.89 %."""
+    got = {}
+    draft, target, tilt, sim = float_log(0.5, 1.5, 0.5, measures=got)
     b = sim.model.timbers.bodies[0]
     assert abs(draft / target - 1) < 0.08, (draft, target)
+    assert abs(got["pressure_draft"] / target - 1) < 0.03, (got, target)
     assert tilt < 2.0
     assert np.hypot(b.centre[0] - 0.2, b.centre[2] - 0.22) < 0.5 * 0.02
     assert sim.model.timbers.corrections == 0
