@@ -215,6 +215,20 @@ def test_a_folder_of_another_ensemble_is_refused(local_ensemble):
     assert "was made by a different ensemble" in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
+def test_a_config_whose_comments_changed_resumes_the_same_folder(local_ensemble, tmp_path):
+    """An edit of the config's comments (a cost note brought up to date) changes no member: the folder is the
+    same ensemble and its finished members are skipped; a changed value is still refused."""
+    out, _ = local_ensemble
+    edited = tmp_path / "tiny.toml"
+    edited.write_text("# a new first line\n" + TINY.read_text(encoding="utf-8").replace("\n#", "\n# edited:", 1),
+                      encoding="utf-8")
+    r = mpsflood("ensemble", str(edited), "-o", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert "4 of 4 members already finished" in r.stderr
+    r = mpsflood("ensemble", str(edited), "-o", str(out), "--set", "time.end=0.5", "--no-progress")
+    assert r.returncode == 2 and "was made by a different ensemble" in r.stderr
+
+
 def test_sigint_stops_the_ensemble_and_keeps_finished_members(tmp_path):
     """Interrupted once the first member has completed: exit 130, the summary written, the count of members that
     finished (not of those started), a re-run skips the finished members (their files untouched) and finishes

@@ -28,16 +28,31 @@ class EnsembleError(RuntimeError):
     folder holds members of a different ensemble."""
 
 
+def same_member(recorded: str, text: str) -> bool:
+    """A member file's recorded config text runs the same member as ``text``: the same text, or the same values
+    once each text's recorded overrides are applied (an edit of the config's comments or layout changes nothing
+    that runs)."""
+    if recorded == text:
+        return True
+    from ..config import ConfigError, from_embedded
+
+    try:
+        return from_embedded(recorded).root.to_dict() == from_embedded(text).root.to_dict()
+    except ConfigError:
+        return False
+
+
 def check_folder(pl: Plan, out, rows: list[dict] | None = None) -> list[dict]:
-    """Every existing member file must have been made from this member's config (same file, overrides, draws).
-    Returns the members' rows (:func:`read_member`), read here unless given."""
+    """Every existing member file must have been made from this member's config (same values: file, overrides,
+    draws; its comments may differ, :func:`same_member`). Returns the members' rows (:func:`read_member`), read
+    here unless given."""
     out = Path(out)
     if rows is None:
         rows = [read_member(out / f"{m.name}.nc") for m in pl.members]
     for m, r in zip(pl.members, rows, strict=True):
         if r["status"] == "not_run" or "config_toml" not in r:
             continue
-        if r["config_toml"] != m.text:
+        if not same_member(r["config_toml"], m.text):
             raise EnsembleError(f"{out / (m.name + '.nc')} was made by a different ensemble (another config, --set, "
                                 "seed or number of grid points); use another -o folder or remove its member files")
     return rows
