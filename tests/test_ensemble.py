@@ -229,6 +229,26 @@ def test_a_config_whose_comments_changed_resumes_the_same_folder(local_ensemble,
     assert r.returncode == 2 and "was made by a different ensemble" in r.stderr
 
 
+def test_a_second_ensemble_on_the_machine_runs_without_a_port_warning(tmp_path):
+    """Port 8787 taken (by another ensemble's scheduler, or here by a socket): the local cluster's scheduler
+    serves its HTTP endpoint elsewhere, as Dask does, and the ensemble's output has no warning of it."""
+    import socket
+
+    sock = socket.socket()
+    try:
+        sock.bind(("127.0.0.1", 8787))
+        sock.listen(1)
+    except OSError:  # taken already: the case itself
+        pass
+    try:
+        r = mpsflood("ensemble", str(TINY), "-o", str(tmp_path / "e"), "--workers", "1", "--members", "1",
+                     "--no-progress")
+    finally:
+        sock.close()
+    assert r.returncode == 0, r.stderr
+    assert "8787" not in r.stderr and "Warning" not in r.stderr, r.stderr
+
+
 def test_sigint_stops_the_ensemble_and_keeps_finished_members(tmp_path):
     """Interrupted once the first member has completed: exit 130, the summary written, the count of members that
     finished (not of those started), a re-run skips the finished members (their files untouched) and finishes

@@ -14,6 +14,7 @@ import asyncio
 import os
 import time
 import uuid
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -121,9 +122,13 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
                     client = Client(scheduler, timeout="10s")
                 else:
                     k = workers or default_workers(threads)
-                    cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                           dashboard_address="127.0.0.1:8787" if dashboard else None,
-                                           silence_logs=40)
+                    with warnings.catch_warnings():  # a second ensemble on the machine: its scheduler's HTTP
+                        # endpoint takes another port than 8787 (no dashboard unless asked), which Dask warns of
+                        if not dashboard:
+                            warnings.filterwarnings("ignore", message="Port 8787 is already in use")
+                        cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                               dashboard_address="127.0.0.1:8787" if dashboard else None,
+                                               silence_logs=40)
                     client = Client(cluster)
             except (OSError, ValueError, TimeoutError) as e:
                 raise EnsembleError(f"--scheduler {scheduler}: cannot reach it ({e})" if scheduler else
