@@ -584,9 +584,9 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
                    "results.json. timestep (the Courant number against the dam-break fronts, as ensembles, "
                    "minutes) and sound_speed (the weakly compressible PPE against the dam-break impact and fronts, "
                    "ensembles, minutes) run only when named, or with --full or --smoke; paper_cases (the paper's "
-                   "three cases as placement ensembles per pressure setting, about 40 minutes) only when named; "
+                   "three cases as placement ensembles per pressure setting, about 31 minutes) only when named; "
                    "throughput3d (SPHERIC test 2 by spacing) and work_precision3d (the 3-D time step and radii "
-                   "against SPHERIC, the still tank and the approach flow, about 45 minutes; a one-minute slice "
+                   "against SPHERIC, the still tank and the approach flow, about 40 minutes; a one-minute slice "
                    "with --smoke) with --full or when named")
 def bench(full, smoke, outdir, threads, only):
     """Benchmarks: throughput by phase, work-precision, pressure-scheme variants, scene costs, stability map, output

@@ -216,12 +216,13 @@ def test_a_folder_of_another_ensemble_is_refused(local_ensemble):
 
 
 def test_a_config_whose_comments_changed_resumes_the_same_folder(local_ensemble, tmp_path):
-    """An edit of the config's comments (a cost note brought up to date) changes no member: the folder is the
-    same ensemble and its finished members are skipped; a changed value is still refused."""
+    """An edit of the config's comments or title (a cost note brought up to date) changes no member: the folder is
+    the same ensemble and its finished members are skipped; a changed value is still refused."""
     out, _ = local_ensemble
     edited = tmp_path / "tiny.toml"
-    edited.write_text("# a new first line\n" + TINY.read_text(encoding="utf-8").replace("\n#", "\n# edited:", 1),
-                      encoding="utf-8")
+    text = TINY.read_text(encoding="utf-8").replace("\n#", "\n# edited:", 1)
+    assert '\ntitle = "' in text
+    edited.write_text("# a new first line\n" + text.replace('\ntitle = "', '\ntitle = "renamed: ', 1), encoding="utf-8")
     r = mpsflood("ensemble", str(edited), "-o", str(out), "--no-progress")
     assert r.returncode == 0, r.stderr
     assert "4 of 4 members already finished" in r.stderr

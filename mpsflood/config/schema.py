@@ -303,8 +303,8 @@ SCHEMA: dict[str, Any] = {
                                    "density. 'surface': p = 0, so the fluid is compressed by p / (rho c^2) and a "
                                    "still column's surface drops by H / (4 factor^2); 'mean': the scene's mean "
                                    "hydrostatic pressure rho g H / 2, compressed by (p - rho g H / 2) / (rho c^2), "
-                                   "so that a column keeps its volume and its surface height (README, 'The "
-                                   "compressible PPE and the paper's cases')"),
+                                   "so that a column keeps its volume and its surface height (docs/performance.md, "
+                                   "'Pressure settings and the paper's cases')"),
         "solver": S("rs_cg", ("rs_cg", "sa_cg", "rs_cg_pyamg", "direct"),
                     "Ruge-Stuben or smoothed-aggregation AMG-CG (PyAMG hierarchy, compiled cycle and CG), "
                     "PyAMG's own Ruge-Stuben cycle and CG, or SuperLU"),

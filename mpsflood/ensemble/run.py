@@ -31,14 +31,19 @@ class EnsembleError(RuntimeError):
 
 def same_member(recorded: str, text: str) -> bool:
     """A member file's recorded config text runs the same member as ``text``: the same text, or the same values
-    once each text's recorded overrides are applied (an edit of the config's comments or layout changes nothing
-    that runs)."""
+    once each text's recorded overrides are applied, the title aside (an edit of the config's comments, layout
+    or title changes nothing that runs)."""
     if recorded == text:
         return True
     from ..config import ConfigError, from_embedded
 
+    def values(t):
+        d = from_embedded(t).root.to_dict()
+        d.pop("title", None)
+        return d
+
     try:
-        return from_embedded(recorded).root.to_dict() == from_embedded(text).root.to_dict()
+        return values(recorded) == values(text)
     except ConfigError:
         return False
 
