@@ -50,8 +50,8 @@ def main(sg: float, end: float, overrides: list[str]) -> None:
     target = segment_draft(d, sg)
     col, top, p0 = np.mean(rows, axis=0)
     print(f"sg {sg} {' '.join(overrides)}: Archimedes {target:.4f} m; column median {col:.4f} "
-          f"({col / target - 1:+.2%}), top layer {top:.4f} ({top / target - 1:+.2%}), p = 0 line {p0:.4f} ({p0 / target - 1:+.2%}) over "
-          f"{len(rows)} records")
+          f"({col / target - 1:+.2%}), top layer {top:.4f} ({top / target - 1:+.2%}), p = 0 line {p0:.4f} "
+          f"({p0 / target - 1:+.2%}) over {len(rows)} records")
 
 
 if __name__ == "__main__":
