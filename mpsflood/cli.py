@@ -531,7 +531,7 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
                 click.echo(f"\n{pl.members[i].name} failed{why}", err=True)
             bar.update(1)
         else:
-            click.echo(f"{pl.members[i].name} {row['status']}{why} ({done['n']} of {len(pl.members)})", err=True)
+            click.echo(f"{pl.members[i].name} {row['status']}{why} ({done['n']} of the {len(todo)} to run)", err=True)
 
     bar = None
     code = 0
@@ -545,7 +545,7 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
 
     old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        with _progress_bar(n, "members", progress) as bar:
+        with _progress_bar(len(todo), "members", progress) as bar:  # the members this call runs
             res = run_ensemble(pl, outdir, workers, threads, scheduler, dashboard, on_done=report,
                                log=lambda line: click.echo(line, err=True), rows=rows)
     except KeyboardInterrupt as e:

@@ -202,6 +202,7 @@ def test_a_rerun_skips_finished_members_and_resumes_the_rest(local_ensemble, tmp
     r = mpsflood("ensemble", str(TINY), "-o", str(out), "--workers", "2", "--no-progress")
     assert r.returncode == 0, r.stderr
     assert "3 of 4 members already finished" in r.stderr and "1 members run, 3 skipped" in r.stderr
+    assert "member_0002 completed (1 of the 1 to run)" in r.stderr  # counted against what this call runs
     after = {p.name: p.stat().st_mtime_ns for p in out.glob("member_*.nc")}
     assert all(after[n] == before[n] for n in before if n != "member_0002.nc")
     with netCDF4.Dataset(out / "member_0002.nc") as ds:
