@@ -43,6 +43,16 @@ def test_wilson_bounds_match_a_hand_computation():
     assert all(np.isnan(wilson(0, 0)))
 
 
+def test_wilson_interval_holds_its_proportion_at_every_count():
+    """low <= k/n <= high for every k of every n up to 100, exactly at the ends (0 of 6 rounded to a low of 3e-17
+    above p = 0, and `mpsflood plot` of that summary raised 'yerr must not contain negative values')."""
+    for n in range(1, 101):
+        for k in range(n + 1):
+            p, lo, hi = wilson(k, n)
+            assert lo <= p <= hi, (k, n, lo, p, hi)
+        assert wilson(0, n)[1] == 0.0 and wilson(n, n)[2] == 1.0
+
+
 def test_point_statistics_count_completed_members_only():
     rows = [{"status": "completed", "jam": 1.0, "blocked": 0.0, "overtopped": 1.0, "peak_backwater": 1.2,
              "peak_bridge_force": 100.0},
@@ -356,6 +366,21 @@ def test_info_and_plot_read_the_ensemble(local_ensemble, tmp_path):
     for name in ("fragility.png", "peaks.png"):
         with Image.open(tmp_path / name) as im:
             assert im.size[0] > 500 and im.size[1] > 300
+
+
+def test_plot_reads_a_summary_whose_interval_low_is_a_hair_above_its_proportion(local_ensemble, tmp_path):
+    """A summary written before wilson() was exact at 0 of n holds p_*_low = 3e-17 above p = 0: `mpsflood plot`
+    draws it (it raised 'yerr must not contain negative values')."""
+    import shutil
+
+    out, _ = local_ensemble
+    old = tmp_path / "old.nc"
+    shutil.copy(out / "ensemble.nc", old)
+    with netCDF4.Dataset(old, "a") as ds:
+        ds["p_jam_low"][:] = np.asarray(ds["p_jam"][:], float) + 2.8e-17
+    r = mpsflood("plot", str(old), "-o", str(tmp_path / "fig"))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "fig" / "fragility.png").is_file()
 
 
 def test_report_of_the_ensemble_is_one_page_with_its_figures(local_ensemble, tmp_path):

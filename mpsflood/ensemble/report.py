@@ -119,7 +119,9 @@ def plot_ensemble(path, outdir) -> list[str]:
                 hi = np.asarray(ds[f"p_{ev}_high"][:], float)[sel][order]
                 dx = (j - 1) * 0.01 * (np.ptp(x) or 1.0)  # side by side, so the intervals do not hide each other
                 label = f"P({ev})" + (f", {group}" if group else "")
-                ax.errorbar(x[sel][order] + dx, p, yerr=[p - lo, hi - p], fmt=styles[g % len(styles)], color=c,
+                # clipped at 0: a summary written before wilson() was exact at 0 of n has low a hair above p
+                err = [np.clip(p - lo, 0.0, None), np.clip(hi - p, 0.0, None)]
+                ax.errorbar(x[sel][order] + dx, p, yerr=err, fmt=styles[g % len(styles)], color=c,
                             capsize=3, label=label)
         ax.set_ylim(-0.03, 1.03)
         if xkey is not None:
