@@ -394,7 +394,7 @@ def test_two_piers_hold_a_log_across_the_flow_that_passes_without_them():
     assert free[-1, 1] > 7.2 + r, free[-1]
 
 
-@pytest.mark.long
+@pytest.mark.slow  # the long tier's longest (254 s of a CI worker): run by `pytest -m slow`, not by CI (issue 39)
 def test_a_round_pier_takes_less_drag_than_a_square_one():
     """A pier 0.8 m across in the middle of the approach flow (3.2 m wide, l0 = 0.2 m, the deck high above the
     water): over 1-2 s (sampled every 0.01 s) the pressure force along the stream gives a drag coefficient
