@@ -501,7 +501,7 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
     if progress is None:
         progress = sys.stderr.isatty()
     from .ensemble.report import summary_table
-    from .ensemble.run import EnsembleError, check_folder, run_ensemble
+    from .ensemble.run import FINAL, EnsembleError, check_folder, run_ensemble
 
     try:
         rows = check_folder(pl, outdir)  # before anything is announced or run
@@ -514,7 +514,7 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
     where = scheduler or f"a local cluster of {k} worker processes"
     click.echo(f"{n} members ({len(pl.points)} grid points x {pl.members_per_point}) on {where}, "
                f"{threads} thread(s) each -> {outdir}", err=True)
-    todo = [m for m, r in zip(pl.members, rows, strict=True) if r["status"] not in ("completed", "failed")]
+    todo = [m for m, r in zip(pl.members, rows, strict=True) if r["status"] not in FINAL]
     if todo and not scheduler:  # what is left to run, on this machine
         from dataclasses import replace
 

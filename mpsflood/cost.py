@@ -102,6 +102,10 @@ def ensemble_predict(pl, workers: int, threads: int) -> dict:
             "member_s": (min(vals), max(vals)), "workers": busy, "threads": threads, "share": share}
 
 
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}{'s' if n != 1 else ''}"
+
+
 def _shown(s: float) -> str:
     return f"{s:.0f} s" if s < 120 else (f"{s / 60:.1f} min" if s < 7200 else f"{s / 3600:.1f} h")
 
@@ -111,15 +115,14 @@ def ensemble_line(p: dict) -> str:
     lo, hi = p["member_s"]
     each = _shown(lo) if _shown(lo) == _shown(hi) else f"{_shown(lo)} to {_shown(hi)}"
     beside = f", each {p['share']:.2f}x slower beside the others" if p["share"] > 1 else ""
-    return (f"predicted ensemble wall time: {_shown(p['seconds'])} for {p['members']} members on {p['workers']} "
-            f"local worker{'s' if p['workers'] != 1 else ''} x {p['threads']} thread{'s' if p['threads'] != 1 else ''}"
-            f" (a member {each} on its own{beside}; mpsflood.cost)")
+    return (f"predicted ensemble wall time: {_shown(p['seconds'])} for {p['members']} members on "
+            f"{_plural(p['workers'], 'local worker')} x {_plural(p['threads'], 'thread')} (a member {each} on its "
+            f"own{beside}; mpsflood.cost)")
 
 
 def line(p: dict) -> str:
     """The ``check`` line of a prediction."""
-    plural = "s" if p["threads"] != 1 else ""
-    return (f"predicted wall time: {_shown(p['seconds'])} on {p['threads']} thread{plural} (about "
+    return (f"predicted wall time: {_shown(p['seconds'])} on {_plural(p['threads'], 'thread')} (about "
             f"{p['steps']} steps of {p['dt']:.3g} s, {p['particle_steps'] / 1e6:.3g} M particle-steps, "
             f"{p['neighbours']} neighbours a particle; kernels cached; mpsflood.cost, within a factor of 2 on the "
             "machine it was calibrated on)")

@@ -136,6 +136,27 @@ def bottom_pressure(pos, kind, p, l0, width, span=None) -> float:
     return float(p[sel].mean())
 
 
+def column_tops3d(pos, kind, l0, select=None) -> np.ndarray:
+    """The highest fluid particle's height in each (x, z) lattice column of width l0 (3-D), over the fluid particles
+    (and ``select``, a mask over all particles, where given)."""
+    f = kind == K.FLUID if select is None else (kind == K.FLUID) & select
+    x, y, z = pos[f].T
+    col = np.floor(x / l0).astype(np.int64) * 1_000_003 + np.floor(z / l0).astype(np.int64)
+    _, inv = np.unique(col, return_inverse=True)
+    top = np.full(inv.max() + 1, -np.inf)
+    np.maximum.at(top, inv, y)
+    return top
+
+
+def pressure_zero_height(pos, kind, p, l0, select, y_below) -> float:
+    """Where the water's own pressure vanishes: the height of p = 0 on the straight line fitted to the pressure of
+    the fluid particles in ``select`` (a mask over all particles) from 2 l0 above the bed (y = 0) to ``y_below``."""
+    y = pos[:, 1]
+    sel = (kind == K.FLUID) & select & (y > 2 * l0) & (y < y_below)
+    k, c = np.polyfit(y[sel], p[sel], 1)
+    return float(-c / k)
+
+
 def still_tank3d(pos, vel, p, kind, l0, width, span, n_columns):
     """The still 3-D tank's figures at one instant (tests/test_3d.py, benchmarks/tank3d_scan.py): the mean pressure
     of the bottom wall row (y = -l0/2) over the tank's middle (the quarter to three quarters of ``width`` along x
@@ -143,12 +164,8 @@ def still_tank3d(pos, vel, p, kind, l0, width, span, n_columns):
     the top layer) and the median over the l0 lattice columns of each column's highest particle, m; the RMS fluid
     speed, m/s. The column median is the 2-D measure (:func:`column_top`); in 3-D the particles drift across the
     column bins and leave some without their top particle, which lowers it."""
-    x, y, z = pos.T
     f = kind == K.FLUID
-    col = np.floor(x[f] / l0).astype(np.int64) * 1_000_003 + np.floor(z[f] / l0).astype(np.int64)
-    _, inv = np.unique(col, return_inverse=True)
-    top = np.full(inv.max() + 1, -np.inf)
-    np.maximum.at(top, inv, y[f])
-    layer = np.sort(y[f])[-n_columns:].mean()
+    top = column_tops3d(pos, kind, l0)
+    layer = np.sort(pos[f, 1])[-n_columns:].mean()
     speed = np.sqrt((vel[f] ** 2).sum(axis=1).mean())
     return bottom_pressure(pos, kind, p, l0, width, span), float(layer), float(np.median(top)), float(speed)

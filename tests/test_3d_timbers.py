@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from mpsflood import config
-from mpsflood import kinds as K
 from mpsflood.config import ConfigError
+from mpsflood.diagnostics import column_tops3d, pressure_zero_height
 from mpsflood.physics.bodies import cylinder_guard, rigid_guard, rigid_motion
 from mpsflood.scene.supply import segment_draft
 from mpsflood.scene.timbers import (
@@ -217,25 +217,15 @@ def test_3d_timber_checks():
 
 def _surface(m, x_far, half):
     """The water surface away from the log: the median over the (x, z) lattice columns with |x - x_far| >= half of
-    their highest fluid particle, plus l0 / 2 (the top layer's centre is l0 / 2 below the surface)."""
-    p = m.pos[m.kind == K.FLUID]
-    p = p[np.abs(p[:, 0] - x_far) >= half]
-    col = np.floor(p[:, 0] / m.l0).astype(np.int64) * 100000 + np.floor(p[:, 2] / m.l0).astype(np.int64)
-    order = np.lexsort((p[:, 1], col))
-    col, y = col[order], p[order, 1]
-    last = np.r_[col[1:] != col[:-1], True]
-    return float(np.median(y[last])) + 0.5 * m.l0
+    their highest fluid particle (:func:`mpsflood.diagnostics.column_tops3d`), plus l0 / 2 (the top layer's centre
+    is l0 / 2 below the surface)."""
+    return float(np.median(column_tops3d(m.pos, m.kind, m.l0, np.abs(m.pos[:, 0] - x_far) >= half))) + 0.5 * m.l0
 
 
-def _pressure_surface(m, x_far, half):
-    """Where the water's own pressure vanishes away from the log: the height of p = 0 on the straight line fitted
-    to the pressure of the fluid particles with |x - x_far| >= half, from 2 l0 above the bed to 3 l0 below the
-    surface (:func:`_surface`)."""
-    f = m.kind == K.FLUID
-    p, y = m.p[f], m.pos[f, 1]
-    sel = (np.abs(m.pos[f, 0] - x_far) >= half) & (y > 2 * m.l0) & (y < _surface(m, x_far, half) - 3 * m.l0)
-    k, c = np.polyfit(y[sel], p[sel], 1)
-    return -c / k
+def _pressure_surface(m, x_far, half, surface):
+    """Where the water's own pressure vanishes away from the log (:func:`mpsflood.diagnostics.pressure_zero_height`
+    over the fluid with |x - x_far| >= half, up to 3 l0 below ``surface``, :func:`_surface`)."""
+    return pressure_zero_height(m.pos, m.kind, m.p, m.l0, np.abs(m.pos[:, 0] - x_far) >= half, surface - 3 * m.l0)
 
 
 def float_log(sg, t_end, t_from, *overrides, measures=None):
@@ -254,10 +244,12 @@ def float_log(sg, t_end, t_from, *overrides, measures=None):
         m = s.model
         tilts.append(math.degrees(m.timbers.axis_tilt(0)))
         if m.t >= t_from - 1e-9:
-            b = m.timbers.bodies[0]
-            drafts.append(_surface(m, tb.x, 0.5 * d + 2 * m.l0) - (b.centre[1] - 0.5 * d))
+            bottom = m.timbers.bodies[0].centre[1] - 0.5 * d
+            half = 0.5 * d + 2 * m.l0
+            surface = _surface(m, tb.x, half)
+            drafts.append(surface - bottom)
             if measures is not None:
-                under_p.append(_pressure_surface(m, tb.x, 0.5 * d + 2 * m.l0) - (b.centre[1] - 0.5 * d))
+                under_p.append(_pressure_surface(m, tb.x, half, surface) - bottom)
 
     sim.run(None, on_record=rec)
     if measures is not None:

@@ -15,14 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
+from mpsflood import config
+from mpsflood import kinds as K
+from mpsflood.diagnostics import column_tops3d, pressure_zero_height
+from mpsflood.scene.supply import segment_draft
+from mpsflood.simulation import Simulation
 
-from mpsflood import config  # noqa: E402
-from mpsflood import kinds as K  # noqa: E402
-from mpsflood.scene.supply import segment_draft  # noqa: E402
-from mpsflood.simulation import Simulation  # noqa: E402
-from tests.test_3d_timbers import _pressure_surface, _surface  # noqa: E402
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def main(sg: float, end: float, overrides: list[str]) -> None:
@@ -37,14 +36,14 @@ def main(sg: float, end: float, overrides: list[str]) -> None:
         m = s.model
         if m.t < 0.5 - 1e-9:
             return
-        half = 0.5 * d + 2 * m.l0
-        f = m.kind == K.FLUID
-        far = np.abs(m.pos[f, 0] - x) >= half
-        cols = np.unique(np.floor(m.pos[f][far, 0] / m.l0).astype(np.int64) * 100000
-                         + np.floor(m.pos[f][far, 2] / m.l0).astype(np.int64)).size
-        top = np.sort(m.pos[f][far, 1])[-cols:].mean() + 0.5 * m.l0
+        far = np.abs(m.pos[:, 0] - x) >= 0.5 * d + 2 * m.l0
+        tops = column_tops3d(m.pos, m.kind, m.l0, far)  # the test's surface: their median + l0 / 2
+        surface = float(np.median(tops)) + 0.5 * m.l0
+        y = m.pos[(m.kind == K.FLUID) & far, 1]
+        top = np.sort(y)[-tops.size:].mean() + 0.5 * m.l0  # as many of the highest particles as there are columns
         bottom = m.timbers.bodies[0].centre[1] - 0.5 * d
-        rows.append((_surface(m, x, half) - bottom, top - bottom, _pressure_surface(m, x, half) - bottom))
+        p0 = pressure_zero_height(m.pos, m.kind, m.p, m.l0, far, surface - 3 * m.l0)
+        rows.append((surface - bottom, top - bottom, p0 - bottom))
 
     sim.run(None, on_record=rec)
     target = segment_draft(d, sg)
