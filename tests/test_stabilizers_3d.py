@@ -169,10 +169,14 @@ def test_surface_value_extrapolates_a_linear_pressure_in_3d():
     assert np.all(ps[~surface] == 0.0)
 
 
-@pytest.mark.long
-@pytest.mark.parametrize(("override", "tol"), [("pressure.gradient=corrected pressure.min_radius=1.2", 0.03),
-                                               ("shifting.scheme=ops", 0.01), ("stabilization.ds=true", 0.01),
-                                               ("free_surface.pressure=extrapolated", 0.01)])
+# CI's long tier runs the corrected gradient and the extrapolated surface pressure (the two that change the
+# surface's pressure); shifting and DS, each measured far inside its 1 % (-0.50 and -0.57 %), are in the slow tier
+# (`make test-all`), to keep CI under 30 minutes
+@pytest.mark.parametrize(("override", "tol"), [
+    pytest.param("pressure.gradient=corrected pressure.min_radius=1.2", 0.03, marks=pytest.mark.long),
+    pytest.param("shifting.scheme=ops", 0.01, marks=pytest.mark.slow),
+    pytest.param("stabilization.ds=true", 0.01, marks=pytest.mark.slow),
+    pytest.param("free_surface.pressure=extrapolated", 0.01, marks=pytest.mark.long)])
 def test_still_tank_3d_stays_hydrostatic_with_each_stabilizer(override, tol):
     """configs/hydrostatic_3d.toml at l0 = 0.025 m (16 x 16 x 8 particles, half the shipped 20 x 20 x 10 for CI's
     time) over 2 s with one stabilizer on: over 1-2 s the bottom wall row's mean pressure within ``tol`` of
