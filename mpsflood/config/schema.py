@@ -278,8 +278,8 @@ SCHEMA: dict[str, Any] = {
                       "arrangement) or 'surface_corrected' (the standard one, with the correction matrix on the "
                       "free-surface particles only)"),
         "correction_det": F(0.3, 0.0, 1.0, "", "gradient = 'corrected' or 'surface_corrected': a particle whose "
-                            "moment matrix has a determinant below this fraction of the lattice value (a truncated neighbourhood) "
-                            "keeps the standard operator"),
+                            "moment matrix has a determinant below this fraction of the lattice value (a "
+                            "truncated neighbourhood) keeps the standard operator"),
         "min_radius": F(0.0, 0.0, 5.0, "l0", "gradient = 'corrected' or 'surface_corrected' (its surface rows): "
                         "radius of the neighbourhood minimum p^_i "
                         "of the repulsion (p_i - p^_i) (0: the gradient radius re_grad, as Gotoh et al. (2002) "
