@@ -210,11 +210,14 @@ def check(config_path, overrides):
             click.echo("  the scene above is the base config's; the ensemble's grid points run their own:")
             for line in point_lines(ens):
                 click.echo(f"    {line}")
-    from .config.checks import stream_line
+    from .config.checks import laid_depth_line, stream_line
 
     stream = stream_line(cfg)
     if stream:
         click.echo(f"  {stream}")
+    laid = laid_depth_line(cfg)
+    if laid:
+        click.echo(f"  {laid}")
     if m.sound_speed > 0:
         depth = water_depth(scene.info)
         strain = cfg.physics.g * depth / m.sound_speed ** 2  # at the bottom, against the surface

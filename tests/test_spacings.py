@@ -47,3 +47,25 @@ def test_pier_jam_3d_runs_its_first_steps_at_a_spacing_that_did_not_divide_its_w
     with netCDF4.Dataset(tmp_path / "r.nc") as ds:
         assert float(ds["time"][-1]) == pytest.approx(0.01)
         assert np.all(np.asarray(ds["ppe_iterations"][:]) >= 0)
+
+
+def test_check_warns_where_the_spacing_does_not_divide_a_3d_channels_depth():
+    """The 3-D channel's water is laid in ceil(h / l0) whole layers (scene.common3d.lattice): at l0 = 0.133 m the
+    1.0 m stream of fragility_piers_3d is 8 layers, 1.064 m deep (the run's upstream gauge read 1.064 m at t = 0,
+    and its peak backwater 0.15 m above the 0.125 m run's). `check` says so, with the spacings that lay it exactly,
+    and says nothing at 0.125 m (8 layers, 1.000 m); the scene's water is as deep as the warning says."""
+    from click.testing import CliRunner
+
+    from mpsflood.cli import main
+
+    r = CliRunner().invoke(main, ["check", str(CONFIGS / "fragility_piers_3d.toml"), "--set", "particles.l0=0.133"])
+    assert r.exit_code == 0, r.output
+    assert "8 whole layers, 1.064 m deep (+6.4 %)" in r.output and "0.1429, 0.125 m lays it exactly" in r.output
+    cfg = config.load(CONFIGS / "fragility_piers_3d.toml", ["particles.l0=0.133"])
+    sc = build(cfg)
+    from mpsflood import kinds as K
+
+    top = sc.pos[sc.kind == K.FLUID, 1].max() + 0.5 * 0.133
+    assert top == pytest.approx(8 * 0.133, abs=1e-9)
+    r = CliRunner().invoke(main, ["check", str(CONFIGS / "fragility_piers_3d.toml")])
+    assert r.exit_code == 0 and "whole layers" not in r.output

@@ -50,6 +50,27 @@ def stream_line(c: Section) -> str | None:
     return line
 
 
+def laid_depth_line(c: Section) -> str | None:
+    """``mpsflood check``'s warning where a 3-D channel's depth is no whole number of spacings: the water is laid
+    in whole layers of l0 from the bed (:func:`mpsflood.scene.common3d.lattice`: ceil(h / l0) of them), so the
+    stream is deeper, and at the inflow's velocity carries more water, than ``scene.channel.depth`` says; None
+    when h / l0 is whole (or for a tank, or in 2-D)."""
+    import math
+
+    s = c.scene
+    if s.type != "channel" or int(getattr(s, "dimension", 2) or 2) != 3:
+        return None
+    h, l0 = s.channel.depth, c.particles.l0
+    layers = math.ceil(h / l0 - 1e-9)
+    laid = layers * l0
+    if abs(laid - h) <= 1e-6 * h:
+        return None
+    whole = ", ".join(f"{h / k:.4g}" for k in (layers - 1, layers) if k > 0)
+    return (f"warning: scene.channel.depth = {h:g} m is {h / l0:.3g} l0: the water is laid in {layers} whole "
+            f"layers, {laid:.4g} m deep ({100 * (laid / h - 1):+.1f} %), and the inflow carries as much more; "
+            f"particles.l0 = {whole} m lays it exactly")
+
+
 def solve_stream(c: Section) -> None:
     """``scene.friction.solve``: set the Manning n, or the slope, for which Manning's law holds the channel's
     velocity at its depth (:mod:`mpsflood.hydraulics`)."""
