@@ -1,17 +1,21 @@
 """How fine is fine enough for the fragility answer (issue 39, item 2): the same draws at several spacings.
 
 Reads the member files of one or more ensemble folders (configs/fragility_piers_3d.toml at l0 = 0.125 m and
-benchmarks/issue39/fragility_resolution_3d.toml at 0.133, 0.1 and 0.08 m; both draw slot j's yaw, place across and
-release point from the same seed) and pairs members by their draws (the log's length and its supply seed), so a
-spacing is compared with another on the same logs. Prints, per gap / length and spacing: the members completed,
-P(jam) with its Wilson 95 % interval, the median peak backwater and pier force; then, against the finest spacing,
-over the draws completed at both: jams that differ, the median backwater difference and the median pier force
-ratio; then the rule.
+benchmarks/issue39/fragility_resolution_3d.toml at 1/10 and 1/12 m, spacings that divide the 1 m depth; both
+draw slot j's yaw, place across and release point from the same seed) and pairs members by their draws (the
+log's length and its supply seed), so a spacing is compared with another on the same logs. Prints, per gap /
+length and spacing: the members completed, P(jam) with its Wilson 95 % interval, the median peak backwater and
+pier force; then, against the finest spacing, over the draws completed at both: jams that differ, the median
+backwater difference and the median pier force ratio; then the rule.
 
-The rule, fixed before any run at the new spacings: a spacing agrees with the finest when, at every gap / length,
-(a) its jam differs from the finest's on at most 1 member in 8 (12.5 %) of the shared draws, (b) its median peak
-backwater is within 0.02 m (2 % of the 1 m depth) of the finest's and (c) its median peak pier force within
-10 % of the finest's. The answer is the coarsest spacing that agrees, with every finer one agreeing too.
+The spacings were first 0.133, 0.1 and 0.08 m. The first two 0.133 m members read a peak backwater 0.15 m above
+the 0.125 m run's: 0.133 and 0.08 m do not divide the 1 m depth, and the water is laid in whole layers (8 of
+0.133 m: a 1.064 m stream). They were replaced by 1/10 and 1/12 m before any member at 0.1 m was read; the rule
+below is unchanged. The rule, fixed before any run at the new spacings: a spacing agrees with the finest when,
+at every gap / length, (a) its jam differs from the finest's on at most 1 member in 8 (12.5 %) of the shared
+draws, (b) its median peak backwater is within 0.02 m (2 % of the 1 m depth) of the finest's and (c) its median
+peak pier force within 10 % of the finest's. The answer is the coarsest spacing that agrees, with every finer one
+agreeing too.
 
     python benchmarks/fragility_resolution.py /work/runs/fragility_piers_3d /work/runs/fragility_resolution_3d
 """
