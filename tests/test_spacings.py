@@ -14,6 +14,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from mpsflood import config
+from mpsflood import kinds as K
 from mpsflood.scene import build
 
 from .helpers import CONFIGS
@@ -63,8 +64,6 @@ def test_check_warns_where_the_spacing_does_not_divide_a_3d_channels_depth():
     assert "8 whole layers, 1.064 m deep (+6.4 %)" in r.output and "0.1429, 0.125 m lays it exactly" in r.output
     cfg = config.load(CONFIGS / "fragility_piers_3d.toml", ["particles.l0=0.133"])
     sc = build(cfg)
-    from mpsflood import kinds as K
-
     top = sc.pos[sc.kind == K.FLUID, 1].max() + 0.5 * 0.133
     assert top == pytest.approx(8 * 0.133, abs=1e-9)
     r = CliRunner().invoke(main, ["check", str(CONFIGS / "fragility_piers_3d.toml")])

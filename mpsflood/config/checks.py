@@ -55,13 +55,13 @@ def laid_depth_line(c: Section) -> str | None:
     in whole layers of l0 from the bed (:func:`mpsflood.scene.common3d.lattice`: ceil(h / l0) of them), so the
     stream is deeper, and at the inflow's velocity carries more water, than ``scene.channel.depth`` says; None
     when h / l0 is whole (or for a tank, or in 2-D)."""
-    import math
-
     s = c.scene
-    if s.type != "channel" or int(getattr(s, "dimension", 2) or 2) != 3:
+    if s.type != "channel" or s.dimension != 3:
         return None
+    from ..scene.common3d import lattice  # the water's own layers (scene.channel3d)
+
     h, l0 = s.channel.depth, c.particles.l0
-    layers = math.ceil(h / l0 - 1e-9)
+    layers = len(lattice(0.0, h, l0))
     laid = layers * l0
     if abs(laid - h) <= 1e-6 * h:
         return None
