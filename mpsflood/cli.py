@@ -210,11 +210,11 @@ def check(config_path, overrides):
             click.echo("  the scene above is the base config's; the ensemble's grid points run their own:")
             for line in point_lines(ens):
                 click.echo(f"    {line}")
-    from .config.checks import laid_depth_line, stream_line
+    from .config.checks import contraction_line, laid_depth_line, stream_line
 
-    stream = stream_line(cfg)
-    if stream:
-        click.echo(f"  {stream}")
+    for line in (stream_line(cfg), contraction_line(cfg)):
+        if line:
+            click.echo(f"  {line}")
     laid = laid_depth_line(cfg)
     if laid:
         click.echo(f"  {laid}")

@@ -570,6 +570,50 @@ def test_set_replaces_an_array_of_tables_whole():
         config.load(path, ["scene.timbers=[]", "scene.timbers.1.x=3.0"])
 
 
+def test_piers_that_choke_the_stream_are_named_with_the_pool_and_the_jump_that_runs_up():
+    """mpsflood.hydraulics.contraction against closed forms (Henderson 1966, 2.8 and 3.3): a stream of Froude
+    number Fr chokes in a gap narrower than sqrt(27 Fr^2 / (2 + Fr^2)^3) of its width (1 at Fr = 1, 1/sqrt(2) at
+    Fr = 2, to 1e-12), where its energy h (1 + Fr^2 / 2) just equals 1.5 (q^2 / g)^(1/3) of the gap's q; a choked
+    stream's pool is the subcritical depth with the gap's critical energy at the stream's q (E(h) to 1e-9, h above
+    the critical depth); a jump with Belanger's sequent depth behind it stands (surge 0 to 1e-12), a deeper one
+    runs up. The fragility scene (1 m at 3.6 m/s, two 0.3 m piers in 3 m) needs 1.910 m against 1.661 m: it chokes,
+    to a pool of 1.674 m (hand-computed from the closed forms), and `check` says so; at 6 m/s it passes; a 2-D
+    channel has no line."""
+    from click.testing import CliRunner
+
+    from mpsflood import hydraulics as hy
+    from mpsflood.cli import main
+    from mpsflood.config.checks import contraction_line
+
+    g = 9.81
+    assert hy.limiting_contraction(1.0) == pytest.approx(1.0, abs=1e-12)
+    assert hy.limiting_contraction(2.0) == pytest.approx(1 / math.sqrt(2), abs=1e-12)
+    for fr in (0.5, 1.15, 2.0, 3.0):
+        h = 1.0
+        u = fr * math.sqrt(g * h)
+        lim = hy.limiting_contraction(fr)
+        assert hy.critical_energy(h * u / lim, g) == pytest.approx(hy.specific_energy(h, u, g), rel=1e-12)
+        assert hy.contraction(h, u, lim * 0.99, g)["chokes"] and not hy.contraction(h, u, lim * 1.01, g)["chokes"]
+    r = hy.contraction(1.0, 3.6, 2.4 / 3.0, g)
+    assert r["chokes"] and r["critical"] == pytest.approx(1.5 * (4.5 ** 2 / g) ** (1 / 3), rel=1e-12)
+    assert r["critical"] == pytest.approx(1.910, abs=5e-4) and r["energy"] == pytest.approx(1.661, abs=5e-4)
+    assert r["pool"] + 3.6 ** 2 / (2 * g * r["pool"] ** 2) == pytest.approx(r["critical"], abs=1e-9)
+    assert r["pool"] > (3.6 ** 2 / g) ** (1 / 3) and r["pool"] == pytest.approx(1.674, abs=5e-4)
+    h2 = hy.sequent_depth(1.0, 3.6, g)
+    assert hy.surge_speed(1.0, 3.6, h2, g) == pytest.approx(0.0, abs=1e-12)
+    assert r["surge"] > 0 and hy.surge_speed(1.0, 3.6, h2 * 1.2, g) > 0
+    assert not hy.contraction(1.0, 3.6, 0.99, g)["chokes"]
+    cfg = config.load(CONFIGS / "fragility_piers_3d.toml")
+    line = contraction_line(cfg)
+    assert "leave 2.4 of the 3 m width" in line and "it chokes" in line and "1.67 m" in line
+    assert "above the deck's soffit (1.4 m)" in line
+    fast = contraction_line(config.load(CONFIGS / "fragility_piers_3d.toml", ["scene.channel.velocity=6.0"]))
+    assert "passes the gap" in fast  # Fr 1.92 chokes only below 0.735 of the width
+    assert contraction_line(config.load(CONFIGS / "sg07.toml")) is None
+    out = CliRunner().invoke(main, ["check", str(CONFIGS / "pier_jam_3d.toml")])
+    assert out.exit_code == 0 and "it chokes" in out.output, out.output
+
+
 def test_the_stream_you_have_is_made_uniform_by_solving_manning_n_or_the_slope():
     """scene.friction.solve: sg07's stream (1.0 m deep at 3.6 m/s on 1/30) is uniform under Manning's law, the
     bed's shear g n^2 U^2 / h^(1/3) balancing g sin(theta) h, for n = h^(2/3) sqrt(sin theta) / U = 0.050701

@@ -71,6 +71,44 @@ def laid_depth_line(c: Section) -> str | None:
             f"particles.l0 = {whole} m lays it exactly")
 
 
+def contraction_line(c: Section) -> str | None:
+    """``mpsflood check``'s line on a 3-D channel's piers: the clear width they leave and whether it chokes the
+    approach flow (:func:`mpsflood.hydraulics.contraction`, a level, frictionless estimate). A choked stream backs
+    up to a pool and, supercritical, sends a jump up the approach, so the water behind the bridge rises for as long
+    as the jump takes to reach the inflow: a backwater read before then is the rise, not the settled pool. None
+    without piers (or a stream), in 2-D, or for a tank."""
+    from .. import hydraulics as hy
+
+    s = c.scene
+    if s.type != "channel" or s.dimension != 3 or not s.bridge.enabled or not s.bridge.piers:
+        return None
+    ch = s.channel
+    if ch.velocity <= 0:
+        return None
+    from ..scene.common3d import DEFAULT_WIDTH
+
+    width = DEFAULT_WIDTH if ch.width is None else ch.width
+    gap = width - sum(p.width for p in s.bridge.piers)
+    if gap <= 0:
+        return None
+    r = hy.contraction(ch.depth, ch.velocity, gap / width, c.physics.g)
+    line = (f"piers        leave {gap:g} of the {width:g} m width ({gap / width:.3g}; the stream at Fr = "
+            f"{r['froude']:.3g} chokes below {r['limit']:.3g}): ")
+    if not r["chokes"]:
+        return line + (f"the approach's energy {r['energy']:.3g} m passes the gap (it needs {r['critical']:.3g} m; "
+                       "level, frictionless estimate)")
+    line += (f"it chokes (the gap needs {r['critical']:.3g} m of energy, the approach has {r['energy']:.3g} m; level, "
+             f"frictionless estimate): the water backs up to about {r['pool']:.3g} m")
+    if r["pool"] > s.bridge.clearance:
+        line += f", above the deck's soffit ({s.bridge.clearance:g} m), which backs it up further"
+    if r["surge"] > 0:
+        reach = s.bridge.x  # the inflow line is x = 0
+        line += (f"; a jump runs up the approach at about {r['surge']:.2g} m/s and reaches the inflow about "
+                 f"{reach / r['surge']:.2g} s after it forms, so until then the water behind the bridge rises "
+                 f"(a backwater read before then is the rise, not the settled pool; time.end = {c.time.end:g} s)")
+    return line
+
+
 def solve_stream(c: Section) -> None:
     """``scene.friction.solve``: set the Manning n, or the slope, for which Manning's law holds the channel's
     velocity at its depth (:mod:`mpsflood.hydraulics`)."""
