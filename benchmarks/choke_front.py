@@ -1,0 +1,77 @@
+"""The piers' choke in the fragility scene's records against mpsflood.hydraulics.contraction's estimate (the pool's
+depth, the jump's speed up the approach). The measures were fixed before the records were read:
+
+- the front at time t: the upstream end of the run of stations, from the deck's upstream face back, whose
+  width-mean depth (``depth``) exceeds the midpoint of the approach's depth and the estimated pool's;
+- the pool's depth at t: the mean of those stations' depths;
+- the jump's speed: the least-squares slope of the front's x over the records in [1.5, 3.0] s (upstream positive).
+
+    python benchmarks/choke_front.py out/frag3d [CONFIG]
+
+Prints the median (min-max) over the members of the pool at the last record and of the speed, beside the
+estimate. CONFIG (default configs/fragility_piers_3d.toml) gives the stream, the piers and the deck.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import sys
+
+import netCDF4
+import numpy as np
+
+
+def front_and_pool(xs, depth, x_deck, mid):
+    """(front x, pool depth) of one record; (nan, nan) when the station before the deck is not above ``mid``."""
+    up = np.flatnonzero(xs < x_deck)[::-1]  # stations upstream of the deck, nearest first
+    run = []
+    for k in up:
+        if depth[k] > mid:
+            run.append(k)
+        else:
+            break
+    if not run:
+        return np.nan, np.nan
+    return float(xs[run[-1]]), float(np.mean(depth[run]))
+
+
+def main(argv=None) -> None:
+    from mpsflood import config
+    from mpsflood import hydraulics as hy
+    from mpsflood.scene.common3d import DEFAULT_WIDTH
+
+    argv = sys.argv[1:] if argv is None else argv
+    cfg = config.load(argv[1] if len(argv) > 1 else "configs/fragility_piers_3d.toml")
+    s = cfg.scene
+    width = DEFAULT_WIDTH if s.channel.width is None else s.channel.width
+    gap = width - sum(p.width for p in s.bridge.piers)
+    est = hy.contraction(s.channel.depth, s.channel.velocity, gap / width, cfg.physics.g)
+    mid = 0.5 * (s.channel.depth + est["pool"])
+    pools, speeds = [], []
+    for f in sorted(glob.glob(os.path.join(argv[0], "member_*.nc"))):
+        with netCDF4.Dataset(f) as ds:
+            if getattr(ds, "status", "") != "completed":
+                continue
+            t = np.asarray(ds["time"][:], float)
+            xs = np.asarray(ds["x_station"][:], float)
+            dep = np.asarray(ds["depth"][:], float)
+        fp = np.array([front_and_pool(xs, dep[k], s.bridge.x, mid) for k in range(len(t))])
+        pools.append(fp[-1, 1])
+        sel = (t >= 1.5 - 1e-9) & (t <= 3.0 + 1e-9) & np.isfinite(fp[:, 0])
+        if sel.sum() >= 3:
+            speeds.append(-np.polyfit(t[sel], fp[sel, 0], 1)[0])
+
+    def q(v, unit):
+        v = np.asarray(v, float)
+        v = v[np.isfinite(v)]
+        return f"{np.median(v):.3g} {unit} ({v.min():.3g}-{v.max():.3g}), {len(v)} members" if len(v) else "none"
+
+    print(f"estimate (level, frictionless): pool {est['pool']:.3f} m, jump {est['surge']:.3f} m/s upstream; "
+          f"front where the depth exceeds {mid:.3f} m")
+    print(f"pool at the last record: {q(pools, 'm')}")
+    print(f"jump's speed over 1.5-3.0 s: {q(speeds, 'm/s')}")
+
+
+if __name__ == "__main__":
+    main()
