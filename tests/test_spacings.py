@@ -50,11 +50,12 @@ def test_pier_jam_3d_runs_its_first_steps_at_a_spacing_that_did_not_divide_its_w
         assert np.all(np.asarray(ds["ppe_iterations"][:]) >= 0)
 
 
-def test_check_warns_where_the_spacing_does_not_divide_a_3d_channels_depth():
+def test_check_warns_where_the_spacing_does_not_divide_a_channels_depth():
     """The 3-D channel's water is laid in ceil(h / l0) whole layers (scene.common3d.lattice): at l0 = 0.133 m the
     1.0 m stream of fragility_piers_3d is 8 layers, 1.064 m deep (the run's upstream gauge read 1.064 m at t = 0,
     and its peak backwater 0.15 m above the 0.125 m run's). `check` says so, with the spacings that lay it exactly,
-    and says nothing at 0.125 m (8 layers, 1.000 m); the scene's water is as deep as the warning says."""
+    and says nothing at 0.125 m (8 layers, 1.000 m); the scene's water is as deep as the warning says. The 2-D
+    channel too (sg07 at 0.075 m: 14 layers, 1.05 m; none at its 0.1 m)."""
     from click.testing import CliRunner
 
     from mpsflood.cli import main
@@ -67,4 +68,13 @@ def test_check_warns_where_the_spacing_does_not_divide_a_3d_channels_depth():
     top = sc.pos[sc.kind == K.FLUID, 1].max() + 0.5 * 0.133
     assert top == pytest.approx(8 * 0.133, abs=1e-9)
     r = CliRunner().invoke(main, ["check", str(CONFIGS / "fragility_piers_3d.toml")])
+    assert r.exit_code == 0 and "whole layers" not in r.output
+    # the 2-D channel lays its water the same way: sg07 at l0 = 0.075 m is 14 layers, 1.05 m (+5 %)
+    r = CliRunner().invoke(main, ["check", str(CONFIGS / "sg07.toml"), "--set", "particles.l0=0.075"])
+    assert r.exit_code == 0 and "14 whole layers, 1.05 m deep (+5.0 %)" in r.output, r.output
+    sc = build(config.load(CONFIGS / "sg07.toml", ["particles.l0=0.075"]))
+    fluid = sc.pos[sc.kind == K.FLUID]
+    upstream = fluid[fluid[:, 0] < 5.0, 1]  # the approach, clear of the deck and the tank
+    assert upstream.max() + 0.5 * 0.075 == pytest.approx(14 * 0.075, abs=1e-9)
+    r = CliRunner().invoke(main, ["check", str(CONFIGS / "sg07.toml")])
     assert r.exit_code == 0 and "whole layers" not in r.output

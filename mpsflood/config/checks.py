@@ -51,17 +51,22 @@ def stream_line(c: Section) -> str | None:
 
 
 def laid_depth_line(c: Section) -> str | None:
-    """``mpsflood check``'s warning where a 3-D channel's depth is no whole number of spacings: the water is laid
-    in whole layers of l0 from the bed (:func:`mpsflood.scene.common3d.lattice`: ceil(h / l0) of them), so the
-    stream is deeper, and at the inflow's velocity carries more water, than ``scene.channel.depth`` says; None
-    when h / l0 is whole (or for a tank, or in 2-D)."""
+    """``mpsflood check``'s warning where a channel's depth is no whole number of spacings: the water is laid in
+    whole layers of l0 from the bed, ceil(h / l0) of them (2-D: :func:`mpsflood.scene.geometry.lattice`, 3-D:
+    :func:`mpsflood.scene.common3d.lattice`), so the stream is deeper, and at the inflow's velocity carries more
+    water, than ``scene.channel.depth`` says; None when h / l0 is whole (or for a tank)."""
     s = c.scene
-    if s.type != "channel" or s.dimension != 3:
+    if s.type != "channel":
         return None
-    from ..scene.common3d import lattice  # the water's own layers (scene.channel3d)
-
     h, l0 = s.channel.depth, c.particles.l0
-    layers = len(lattice(0.0, h, l0))
+    if s.dimension == 3:
+        from ..scene.common3d import lattice  # the water's own layers (scene.channel3d)
+
+        layers = len(lattice(0.0, h, l0))
+    else:
+        from ..scene.geometry import lattice  # the 2-D channel's fluid_block
+
+        layers = len(lattice(0.0, l0, 0.0, h, l0)[1])
     laid = layers * l0
     if abs(laid - h) <= 1e-6 * h:
         return None
