@@ -55,9 +55,10 @@ def froude(u: float, depth: float, g: float) -> float:
 
 
 # --- a contraction across the stream (a bridge's piers): does it choke the approach flow? -----------------------
-# Henderson (1966), Open Channel Flow, sections 2.8 and 3.3 (specific energy through a width contraction, choking;
-# the moving hydraulic jump; mps_methods.md section 5 has the uniform flow only). A frictionless, level contraction: the specific energy
-# E = h + U^2 / 2g is kept through it, the discharge per unit width grows by the ratio of the widths.
+# Henderson (1966), Open Channel Flow, sections 2.8 and 3.3 (specific energy through a width contraction,
+# choking; the moving hydraulic jump; mps_methods.md section 5 has the uniform flow only). A frictionless, level
+# contraction: the specific energy E = h + U^2 / 2g is kept through it, the discharge per unit width grows by the
+# ratio of the widths.
 
 
 def specific_energy(depth: float, u: float, g: float) -> float:
