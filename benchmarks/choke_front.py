@@ -6,10 +6,12 @@ depth, the jump's speed up the approach). The measures were fixed before the rec
 - the pool's depth at t: the mean of those stations' depths;
 - the jump's speed: the least-squares slope of the front's x over the records in [1.5, 3.0] s (upstream positive).
 
-    python benchmarks/choke_front.py out/frag3d [CONFIG]
+    python benchmarks/choke_front.py out/frag3d [CONFIG]               # an ensemble's folder of members
+    python benchmarks/choke_front.py out/choke_baseline_3d.nc [CONFIG]  # one run: also the front and pool each second
 
 Prints the median (min-max) over the members of the pool at the last record and of the speed, beside the
-estimate. CONFIG (default configs/fragility_piers_3d.toml) gives the stream, the piers and the deck.
+estimate. CONFIG (default: the run's own config for one run, configs/fragility_piers_3d.toml for a folder) gives
+the stream, the piers and the deck.
 """
 
 from __future__ import annotations
@@ -42,16 +44,24 @@ def main(argv=None) -> None:
     from mpsflood.scene.common3d import DEFAULT_WIDTH
 
     argv = sys.argv[1:] if argv is None else argv
-    cfg = config.load(argv[1] if len(argv) > 1 else "configs/fragility_piers_3d.toml")
+    single = argv[0].endswith(".nc")
+    if len(argv) > 1:
+        cfg = config.load(argv[1])
+    elif single:
+        with netCDF4.Dataset(argv[0]) as ds:
+            cfg = config.from_embedded(ds.getncattr("config_toml"))
+    else:
+        cfg = config.load("configs/fragility_piers_3d.toml")
     s = cfg.scene
     width = DEFAULT_WIDTH if s.channel.width is None else s.channel.width
     gap = width - sum(p.width for p in s.bridge.piers)
     est = hy.contraction(s.channel.depth, s.channel.velocity, gap / width, cfg.physics.g)
     mid = 0.5 * (s.channel.depth + est["pool"])
     pools, speeds = [], []
-    for f in sorted(glob.glob(os.path.join(argv[0], "member_*.nc"))):
+    files = [argv[0]] if single else sorted(glob.glob(os.path.join(argv[0], "member_*.nc")))
+    for f in files:
         with netCDF4.Dataset(f) as ds:
-            if getattr(ds, "status", "") != "completed":
+            if getattr(ds, "status", "") != "completed" and not single:
                 continue
             t = np.asarray(ds["time"][:], float)
             xs = np.asarray(ds["x_station"][:], float)
@@ -61,6 +71,12 @@ def main(argv=None) -> None:
         sel = (t >= 1.5 - 1e-9) & (t <= 3.0 + 1e-9) & np.isfinite(fp[:, 0])
         if sel.sum() >= 3:
             speeds.append(-np.polyfit(t[sel], fp[sel, 0], 1)[0])
+        if single:  # the front and the pool each second, and the jump's speed over each second
+            for k in np.flatnonzero(np.isclose(t % 1.0, 0.0, atol=1e-6) | np.isclose(t % 1.0, 1.0, atol=1e-6)):
+                w = (t > t[k] - 1.0 - 1e-9) & (t <= t[k] + 1e-9) & np.isfinite(fp[:, 0])
+                c = -np.polyfit(t[w], fp[w, 0], 1)[0] if w.sum() >= 3 else np.nan
+                print(f"t = {t[k]:4.1f} s: front x = {fp[k, 0]:6.2f} m, pool {fp[k, 1]:.3f} m, "
+                      f"jump over the second before {c:.2f} m/s")
 
     def q(v, unit):
         v = np.asarray(v, float)
