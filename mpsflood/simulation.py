@@ -153,6 +153,33 @@ class Simulation:
         st = self.scene.stations
         self.station_dx = float(st[1] - st[0]) if len(st) > 1 else cfg.output.station_dx
         self._init_probes()
+        # a 3-D channel's pressure force on each bridge part, summed over the steps since the last record (its mean
+        # is bridge_part_force_mean), and the time they span
+        parts = self.scene.info.get("force_parts") if self.model.dim == 3 else None
+        self._force_sum = np.zeros((len(parts), 3)) if parts else None
+        self._force_span = 0.0
+
+    def _add_part_forces(self, dt: float) -> None:
+        """Add the bridge parts' pressure force at the end of a step of ``dt`` to the record's sum."""
+        from .scene.common3d import part_forces
+
+        m, info = self.model, self.scene.info
+        self._force_sum += dt * part_forces(m.p, info["force_parts"], m.l0, info.get("part_offsets"), m.rho, m.g)
+        self._force_span += dt
+
+    def _part_force_mean(self, rec: dict) -> None:
+        """``bridge_part_force_mean_x/y/z``: the pressure force's mean over the steps since the last record (the
+        record's own value when none: the first record, or the first after a resume), then the sum restarts."""
+        if self._force_sum is None or "bridge_part_force_x" not in rec:
+            return
+        if self._force_span > 0.0:
+            mean = self._force_sum / self._force_span
+        else:
+            mean = np.column_stack([rec[f"bridge_part_force_{ax}"] for ax in "xyz"])
+        for i, ax in enumerate("xyz"):
+            rec[f"bridge_part_force_mean_{ax}"] = mean[:, i].copy()
+        self._force_sum[:] = 0.0
+        self._force_span = 0.0
 
     def _init_probes(self) -> None:
         """``[[output.probes]]`` (either dimension): sampled by the loop after every step (``output.probe_interval``
@@ -200,6 +227,7 @@ class Simulation:
             rec["n_removed"] = m.n_removed
         rec.update(flow_series(m, self.scene, self.station_dx))
         rec.update(force_series(m, self.scene))
+        self._part_force_mean(rec)
         if m.timbers is not None:
             rec.update(m.timbers.state())
         self._probe_record(rec)
@@ -376,6 +404,8 @@ class Simulation:
                     summ.compile_wall = time.perf_counter() - ts
                 summ.particle_steps += m.n_active if m.steps > 1 else 0
                 self.check(dt)
+                if self._force_sum is not None:
+                    self._add_part_forces(dt)
                 if self._after_step is not None:
                     self._after_step()
                 if m.t >= target - 1e-12:

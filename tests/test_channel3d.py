@@ -483,6 +483,48 @@ def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face(shape, wi
     assert abs(fx) < 0.03 * f_up, fx
 
 
+def test_the_pressure_force_written_is_also_its_mean_over_the_steps_since_the_last_record(tmp_path):
+    """bridge_part_force_mean: the pressure force on each bridge part averaged over the steps since the previous
+    record (the record's own at the first), so a spike of the MPS pressure at one step does not set it. Still
+    water around the box pier of the thrust test, to 0.6 s with a record every 0.2 s: each record's mean is the
+    dt-weighted mean of the part forces after each of its steps (computed here from a second run of the same
+    steps, to 1e-9), the first record's is the record's own, and the mean net x force on the pier is below 3 % of
+    the hydrostatic thrust on its upstream face (1962 N), as the force at the last step is."""
+    import netCDF4
+
+    from mpsflood.runner import run_to_file
+    from mpsflood.scene.common3d import part_forces
+
+    cfg = config.loads(STILL, ["particles.l0=0.2", "time.output_interval=0.2"])
+    out = tmp_path / "still.nc"
+    res = run_to_file(cfg, str(out), resume=False, log=lambda line: None)
+    assert res.status == "completed", res.failure
+    sim = Simulation(config.loads(STILL, ["particles.l0=0.2", "time.output_interval=0.2"]))
+    m, parts = sim.model, sim.scene.info["force_parts"]
+    sums, spans, t_next = [np.zeros((len(parts), 3))], [0.0], 0.2
+    while m.t < 0.6 - 1e-9:  # the same steps as the run's loop: dt from the stable step, cut to the records
+        dt = m.stable_dt()
+        n = max(int(np.ceil((t_next - m.t) / dt - 1e-9)), 1)
+        dt = (t_next - m.t) / n
+        m.step(dt)
+        sums[-1] += dt * part_forces(m.p, parts, m.l0)
+        spans[-1] += dt
+        if m.t >= t_next - 1e-12:
+            m.t = t_next
+            t_next += 0.2
+            sums.append(np.zeros((len(parts), 3)))
+            spans.append(0.0)
+    with netCDF4.Dataset(out) as ds:
+        mean = np.stack([np.asarray(ds[f"bridge_part_force_mean_{a}"][:], float) for a in "xyz"], -1)
+        inst = np.stack([np.asarray(ds[f"bridge_part_force_{a}"][:], float) for a in "xyz"], -1)
+    assert mean.shape == (4, len(parts), 3)
+    np.testing.assert_allclose(mean[0], inst[0], rtol=0, atol=1e-12)
+    for k in (1, 2, 3):
+        np.testing.assert_allclose(mean[k], sums[k - 1] / spans[k - 1], rtol=1e-9, atol=1e-6)
+    thrust = 1000.0 * 9.81 * 1.0 ** 2 / 2 * 0.4
+    assert abs(mean[-1, 1, 0]) < 0.03 * thrust, mean[:, 1, 0]
+
+
 @pytest.mark.long
 def test_a_3d_ensemble_draws_the_log_across_and_every_member_is_held(tmp_path):
     """`mpsflood ensemble` on a 3-D config, unchanged: the log of the pier test drawn across the channel (its z

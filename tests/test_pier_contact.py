@@ -246,7 +246,8 @@ def test_a_log_held_against_two_piers_gives_them_its_load():
 def test_a_run_resumed_while_the_log_presses_on_the_piers_ends_bit_for_bit_as_the_uninterrupted_one(tmp_path):
     """The held-log case with the log released 1.1 m upstream of the piers (it strikes them at about 0.3 s): a run
     stopped at 0.5 s resumes from its checkpoint at 0.4 s, in contact; the contact sums restart there, as the
-    uninterrupted run's did at that record, so the contact, the total and their peaks come out bit for bit the same
+    uninterrupted run's did at that record, so the contact, the pressure force's mean, the total and their peaks come
+    out bit for bit the same
     (measured: 7.33 kN of contact on each pier over 0.3-0.4 s, the strike). About 45 s on one core."""
     import netCDF4
 
@@ -265,6 +266,7 @@ def test_a_run_resumed_while_the_log_presses_on_the_piers_ends_bit_for_bit_as_th
     with netCDF4.Dataset(full) as a, netCDF4.Dataset(part) as b:
         c = np.asarray(a["bridge_part_contact_x"][:])
         assert c[4, 1] > 1000.0 and c[5, 1] > 0.0  # in contact on both sides of the checkpoint at record 4
-        for name in ("bridge_part_force_x", "bridge_part_contact_x", "bridge_part_contact_y",
-                     "bridge_part_total_x", "timber_x", "peak_part_force_contact", "peak_part_force_total"):
+        for name in ("bridge_part_force_x", "bridge_part_force_mean_x", "bridge_part_contact_x",
+                     "bridge_part_contact_y", "bridge_part_total_x", "timber_x", "peak_part_force_contact",
+                     "peak_part_force_total"):
             np.testing.assert_array_equal(a[name][:], b[name][:], err_msg=name)

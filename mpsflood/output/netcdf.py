@@ -80,6 +80,10 @@ BRIDGE_SERIES = ("bridge_force_x", "bridge_force_y", "discharge_under", "dischar
 PART_FORCE_VARS = {
     "bridge_part_force": "pressure force of the water on each bridge part (deck, pier_0, ...: attribute "
                          "bridge_parts), at the record",
+    "bridge_part_force_mean": "pressure force of the water on each bridge part (deck, pier_0, ...: attribute "
+                              "bridge_parts), its mean over the steps since the previous record (the record's own "
+                              "at the first record): without the step-to-step spikes of the MPS pressure that a "
+                              "value at one step can carry",
     "bridge_part_contact": "contact force of the timbers on each bridge part (deck, pier_0, ...: attribute "
                            "bridge_parts): the momentum the timbers lost to it by collisions with its wall "
                            "particles and by the rigid guard, over the time since the previous record (0 at the "
