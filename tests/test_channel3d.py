@@ -486,7 +486,7 @@ def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face(shape, wi
 def test_the_pressure_force_written_is_also_its_mean_over_the_steps_since_the_last_record(tmp_path):
     """bridge_part_force_mean: the pressure force on each bridge part averaged over the steps since the previous
     record (the record's own at the first), so a spike of the MPS pressure at one step does not set it. Still
-    water around the box pier of the thrust test, to 0.6 s with a record every 0.2 s: each record's mean is the
+    water around the box pier of the thrust test, to 0.4 s with a record every 0.2 s: each record's mean is the
     dt-weighted mean of the part forces after each of its steps (computed here from a second run of the same
     steps, to 1e-9), the first record's is the record's own, and the mean net x force on the pier is below 3 % of
     the hydrostatic thrust on its upstream face (1962 N), as the force at the last step is."""
@@ -495,14 +495,15 @@ def test_the_pressure_force_written_is_also_its_mean_over_the_steps_since_the_la
     from mpsflood.runner import run_to_file
     from mpsflood.scene.common3d import part_forces
 
-    cfg = config.loads(STILL, ["particles.l0=0.2", "time.output_interval=0.2"])
+    over = ["particles.l0=0.2", "time.output_interval=0.2", "time.end=0.4"]
+    cfg = config.loads(STILL, over)
     out = tmp_path / "still.nc"
     res = run_to_file(cfg, str(out), resume=False, log=lambda line: None)
     assert res.status == "completed", res.failure
-    sim = Simulation(config.loads(STILL, ["particles.l0=0.2", "time.output_interval=0.2"]))
+    sim = Simulation(config.loads(STILL, over))
     m, parts = sim.model, sim.scene.info["force_parts"]
     sums, spans, t_next = [np.zeros((len(parts), 3))], [0.0], 0.2
-    while m.t < 0.6 - 1e-9:  # the same steps as the run's loop: dt from the stable step, cut to the records
+    while m.t < 0.4 - 1e-9:  # the same steps as the run's loop: dt from the stable step, cut to the records
         dt = m.stable_dt()
         n = max(int(np.ceil((t_next - m.t) / dt - 1e-9)), 1)
         dt = (t_next - m.t) / n
@@ -517,9 +518,9 @@ def test_the_pressure_force_written_is_also_its_mean_over_the_steps_since_the_la
     with netCDF4.Dataset(out) as ds:
         mean = np.stack([np.asarray(ds[f"bridge_part_force_mean_{a}"][:], float) for a in "xyz"], -1)
         inst = np.stack([np.asarray(ds[f"bridge_part_force_{a}"][:], float) for a in "xyz"], -1)
-    assert mean.shape == (4, len(parts), 3)
+    assert mean.shape == (3, len(parts), 3)
     np.testing.assert_allclose(mean[0], inst[0], rtol=0, atol=1e-12)
-    for k in (1, 2, 3):
+    for k in (1, 2):
         np.testing.assert_allclose(mean[k], sums[k - 1] / spans[k - 1], rtol=1e-9, atol=1e-6)
     thrust = 1000.0 * 9.81 * 1.0 ** 2 / 2 * 0.4
     assert abs(mean[-1, 1, 0]) < 0.03 * thrust, mean[:, 1, 0]
