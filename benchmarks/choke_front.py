@@ -40,8 +40,7 @@ def front_and_pool(xs, depth, x_deck, mid):
 
 def main(argv=None) -> None:
     from mpsflood import config
-    from mpsflood import hydraulics as hy
-    from mpsflood.scene.common3d import DEFAULT_WIDTH
+    from mpsflood.config.checks import pier_contraction
 
     argv = sys.argv[1:] if argv is None else argv
     single = argv[0].endswith(".nc")
@@ -53,9 +52,7 @@ def main(argv=None) -> None:
     else:
         cfg = config.load("configs/fragility_piers_3d.toml")
     s = cfg.scene
-    width = DEFAULT_WIDTH if s.channel.width is None else s.channel.width
-    gap = width - sum(p.width for p in s.bridge.piers)
-    est = hy.contraction(s.channel.depth, s.channel.velocity, gap / width, cfg.physics.g)
+    est = pier_contraction(cfg)[2]
     mid = 0.5 * (s.channel.depth + est["pool"])
     pools, speeds = [], []
     files = [argv[0]] if single else sorted(glob.glob(os.path.join(argv[0], "member_*.nc")))

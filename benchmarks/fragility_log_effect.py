@@ -19,11 +19,10 @@ from pathlib import Path
 
 import netCDF4
 import numpy as np
+from fragility_resolution import GAP, member_values  # benchmarks/, the script's own folder
 
 from mpsflood import config
 from mpsflood.events import peak_part_forces
-
-GAP = 1.2  # m, the clear gap between the two piers' inner faces
 
 
 def series(path, t_end=None):
@@ -54,10 +53,9 @@ def main(argv=None) -> None:
             if getattr(ds, "status", "") != "completed":
                 continue
             jam = float(ds["jam"][...])
-        t, h, force, cfg = series(path)
+            length = member_values(ds.getncattr("config_toml"))[1]
+        t, h, force, _ = series(path)
         t_end = t[-1] if t_end is None else t_end
-        length = cfg.scene.timber_supply.length
-        length = float(length[0] if isinstance(length, (list, tuple)) else length)
         rows[(round(GAP / length, 3), "held" if jam > 0.5 else "passed")].append((t[-1], h[-1], force))
     tb, hb, fb, _ = series(base, t_end)
     k = int(np.argmin(np.abs(tb - t_end)))

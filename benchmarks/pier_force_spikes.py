@@ -21,28 +21,23 @@ import netCDF4
 import numpy as np
 from scipy.signal import medfilt
 
-from mpsflood.events import moving_average
+from mpsflood.events import peak_part_forces
 
 
-def peaks(path, window=0.3):
-    """(peak pier force, the same without the pressure's single-record spikes, jam) of one member (N)."""
+def peaks(path, window=0.3, t_end=None):
+    """(peak pier force, the same without the pressure's single-record spikes, jam) of one run file (N), over its
+    records up to ``t_end`` (default: all); the events' peak (:func:`mpsflood.events.peak_part_forces`) of the
+    total, and of the despiked pressure plus the contact."""
     with netCDF4.Dataset(path) as ds:
         t = np.asarray(ds["time"][:], float)
-        names = str(ds.bridge_parts).split()
-        total = np.stack([np.asarray(ds[f"bridge_part_total_{a}"][:], float) for a in "xyz"], -1)
-        press = np.stack([np.asarray(ds[f"bridge_part_force_{a}"][:], float) for a in "xyz"], -1)
+        keep = t <= (t[-1] if t_end is None else t_end) + 1e-9
+        piers = [k for k, name in enumerate(str(ds.bridge_parts).split()) if name.startswith("pier_")]
+        total = [np.asarray(ds[f"bridge_part_total_{a}"][:], float)[keep][:, piers] for a in "xyz"]
+        press = [np.asarray(ds[f"bridge_part_force_{a}"][:], float)[keep][:, piers] for a in "xyz"]
         jam = float(ds["jam"][...])
-    contact = total - press
-    raw, clean = [], []
-    for k, name in enumerate(names):
-        if not name.startswith("pier_"):
-            continue
-        m = moving_average(t, total[:, k, :], window)
-        raw.append(np.sqrt((m * m).sum(-1)).max())
-        p = np.stack([medfilt(press[:, k, a], 3) for a in range(3)], -1)
-        m = moving_average(t, p + contact[:, k, :], window)
-        clean.append(np.sqrt((m * m).sum(-1)).max())
-    return max(raw), max(clean), jam
+    clean = [np.apply_along_axis(medfilt, 0, p, 3) + (f - p) for p, f in zip(press, total, strict=True)]
+    raw = peak_part_forces(t[keep], *total, window)[0]
+    return float(raw.max()), float(peak_part_forces(t[keep], *clean, window)[0].max()), jam
 
 
 def main(argv=None) -> None:

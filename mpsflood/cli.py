@@ -212,12 +212,9 @@ def check(config_path, overrides):
                 click.echo(f"    {line}")
     from .config.checks import contraction_line, laid_depth_line, stream_line
 
-    for line in (stream_line(cfg), contraction_line(cfg)):
+    for line in (stream_line(cfg), contraction_line(cfg), laid_depth_line(cfg)):
         if line:
             click.echo(f"  {line}")
-    laid = laid_depth_line(cfg)
-    if laid:
-        click.echo(f"  {laid}")
     if m.sound_speed > 0:
         depth = water_depth(scene.info)
         strain = cfg.physics.g * depth / m.sound_speed ** 2  # at the bottom, against the surface

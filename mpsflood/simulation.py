@@ -93,6 +93,15 @@ def part_contact(m, n_parts: int) -> np.ndarray:
     return np.zeros((n_parts, 3)) if m.steps == 0 else c["parts"]
 
 
+def part_pressure_forces(m, scene) -> np.ndarray:
+    """A 3-D channel's pressure force on each bridge part now, (n_parts, 3) N
+    (:func:`mpsflood.scene.common3d.part_forces`)."""
+    from .scene.common3d import part_forces
+
+    info = scene.info
+    return part_forces(m.p, info["force_parts"], m.l0, info.get("part_offsets"), m.rho, m.g)
+
+
 def force_series(m, scene) -> dict:
     """The forces on the scene's solids: in 2-D the bridge's (its deck's and every drawn bridge part's pressure
     force per metre of width, ``bridge_force_x/y``) and each drawn solid's with ``force = true``
@@ -102,9 +111,7 @@ def force_series(m, scene) -> dict:
     if m.dim == 3:
         parts = scene.info.get("force_parts")
         if parts:
-            from .scene.common3d import part_forces
-
-            f = part_forces(m.p, parts, m.l0, scene.info.get("part_offsets"), m.rho, m.g)
+            f = part_pressure_forces(m, scene)
             c = part_contact(m, len(parts))
             for name, v in (("force", f), ("contact", c), ("total", f + c)):
                 rec[f"bridge_part_{name}_x"], rec[f"bridge_part_{name}_y"], rec[f"bridge_part_{name}_z"] = v.T
@@ -161,10 +168,7 @@ class Simulation:
 
     def _add_part_forces(self, dt: float) -> None:
         """Add the bridge parts' pressure force at the end of a step of ``dt`` to the record's sum."""
-        from .scene.common3d import part_forces
-
-        m, info = self.model, self.scene.info
-        self._force_sum += dt * part_forces(m.p, info["force_parts"], m.l0, info.get("part_offsets"), m.rho, m.g)
+        self._force_sum += dt * part_pressure_forces(self.model, self.scene)
         self._force_span += dt
 
     def _part_force_mean(self, rec: dict) -> None:

@@ -20,9 +20,9 @@ def stream_radius(c: Section) -> float:
     s = c.scene
     width = None
     if s.dimension == 3:
-        from ..scene.common3d import DEFAULT_WIDTH
+        from ..scene.common3d import width as channel_width
 
-        width = DEFAULT_WIDTH if s.channel.width is None else s.channel.width
+        width = channel_width(c)
     return hy.hydraulic_radius(s.channel.depth, width, s.friction.side_walls)
 
 
@@ -76,27 +76,36 @@ def laid_depth_line(c: Section) -> str | None:
             f"particles.l0 = {whole} m lays it exactly")
 
 
+def pier_contraction(c: Section):
+    """(clear width, channel width, :func:`mpsflood.hydraulics.contraction` of the stream through it) of a 3-D
+    channel's piers; None without piers (or a stream), in 2-D, or for a tank."""
+    from .. import hydraulics as hy
+
+    s = c.scene
+    if s.type != "channel" or s.dimension != 3 or not s.bridge.enabled or not s.bridge.piers:
+        return None
+    if s.channel.velocity <= 0:
+        return None
+    from ..scene.common3d import width as channel_width
+
+    width = channel_width(c)
+    gap = width - sum(p.width for p in s.bridge.piers)
+    if gap <= 0:
+        return None
+    return gap, width, hy.contraction(s.channel.depth, s.channel.velocity, gap / width, c.physics.g)
+
+
 def contraction_line(c: Section) -> str | None:
     """``mpsflood check``'s line on a 3-D channel's piers: the clear width they leave and whether it chokes the
     approach flow (:func:`mpsflood.hydraulics.contraction`, a level, frictionless estimate). A choked stream backs
     up to a pool and, supercritical, sends a jump up the approach, so the water behind the bridge rises for as long
     as the jump takes to reach the inflow: a backwater read before then is the rise, not the settled pool. None
     without piers (or a stream), in 2-D, or for a tank."""
-    from .. import hydraulics as hy
-
+    pc = pier_contraction(c)
+    if pc is None:
+        return None
     s = c.scene
-    if s.type != "channel" or s.dimension != 3 or not s.bridge.enabled or not s.bridge.piers:
-        return None
-    ch = s.channel
-    if ch.velocity <= 0:
-        return None
-    from ..scene.common3d import DEFAULT_WIDTH
-
-    width = DEFAULT_WIDTH if ch.width is None else ch.width
-    gap = width - sum(p.width for p in s.bridge.piers)
-    if gap <= 0:
-        return None
-    r = hy.contraction(ch.depth, ch.velocity, gap / width, c.physics.g)
+    gap, width, r = pc
     line = (f"piers        leave {gap:g} of the {width:g} m width ({gap / width:.3g}; the stream at Fr = "
             f"{r['froude']:.3g} chokes below {r['limit']:.3g}): ")
     if not r["chokes"]:
