@@ -24,7 +24,10 @@ Definitions (every threshold is an ``[events]`` key of the config, with its unit
 - **peak_part_force_pressure**, **_contact**, **_total** (a 3-D channel): per bridge part (deck, pier_0, ...), the
   largest magnitude of the water's pressure force on it, of the timbers' contact force on it and of their sum
   (the series ``bridge_part_force``, ``bridge_part_contact``, ``bridge_part_total``), each after a trailing moving
-  average of its three components over ``average_window`` (N), with its time;
+  average of its three components over ``average_window`` (N), with its time; **peak_part_force_pressure_mean**
+  and **_total_mean**: the same from the pressure force's mean over each record's interval
+  (``bridge_part_force_mean``, as the contact already is), so that a one-step pressure spike at a record's step
+  does not set the peak (a run from before that series has none of them);
 - **timber fate**, its state at the end of the record: ``over_deck`` if its centroid was ever above the deck's
   top within the deck's length; else ``held_at_bridge`` if it is held at the last record, or was held earlier and
   is still at the bridge; else ``passed_under`` if its centroid is past the deck's upstream face; else
@@ -369,6 +372,9 @@ def peak_force(t, fx, fy, window):
 
 
 PART_FORCES = {"pressure": "bridge_part_force", "contact": "bridge_part_contact", "total": "bridge_part_total"}
+# the same peaks from the pressure force's mean over each record's interval (bridge_part_force_mean, as the contact
+# already is): a one-step MPS pressure spike at a record's step does not set them; total_mean adds the contact
+PART_FORCES_MEAN = {"pressure_mean": "bridge_part_force_mean"}
 
 
 def peak_part_forces(t, fx, fy, fz, window):
@@ -440,8 +446,14 @@ def detect(rec: dict, s: Settings) -> Outcomes:
           if "depth" in rec and "x_station" in rec and n else (math.nan, math.nan))
     pf = (peak_force(t, rec["bridge_force_x"], rec["bridge_force_y"], th.average_window)
           if "bridge_force_x" in rec and n else (math.nan, math.nan))
-    parts_peak = {kind: peak_part_forces(t, *(rec[f"{name}_{ax}"] for ax in "xyz"), th.average_window)
-                  for kind, name in PART_FORCES.items() if f"{name}_x" in rec and np.ndim(rec[f"{name}_x"]) == 2
+    series = dict(rec)
+    if all(f"bridge_part_{k}_x" in rec for k in ("force_mean", "contact")):
+        for ax in "xyz":
+            series[f"bridge_part_total_mean_{ax}"] = (np.asarray(rec[f"bridge_part_force_mean_{ax}"], float)
+                                                     + np.asarray(rec[f"bridge_part_contact_{ax}"], float))
+    kinds = {**PART_FORCES, **PART_FORCES_MEAN, "total_mean": "bridge_part_total_mean"}
+    parts_peak = {kind: peak_part_forces(t, *(series[f"{name}_{ax}"] for ax in "xyz"), th.average_window)
+                  for kind, name in kinds.items() if f"{name}_x" in series and np.ndim(series[f"{name}_x"]) == 2
                   and n}
     return Outcomes(fate=fate, deck_time=deck_time, hold_time=hold_time, jam=jam, jam_time=jam_time, blocked=blk,
                     blocked_time=blk_time, overtopped=over, overtopped_time=over_time, peak_backwater=pb[0],

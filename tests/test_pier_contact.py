@@ -110,6 +110,34 @@ def test_peaks_of_each_parts_forces_after_the_moving_average():
     np.testing.assert_allclose(out.peak_part_force["contact"][0], [100.0, 100.0])
 
 
+def test_the_interval_mean_peaks_are_not_set_by_a_pressure_spike_at_one_record():
+    """detect() with bridge_part_force_mean: peak_part_force_pressure_mean and total_mean (the mean plus the
+    contact) from the interval means; a one-step spike in the record's pressure (part 1, record 5: 3 kN against
+    a steady 1 kN whose interval mean stays 1 kN) sets the record's peak (averaged over the window's 3 records:
+    5/3 kN) and not the mean's (1 kN, and 1 kN + the contact's 0.5 kN in the total)."""
+    from mpsflood import events as E
+
+    t = np.arange(0.0, 1.0001, 0.1)
+    f = np.full((len(t), 2), 1000.0)
+    mean = f.copy()
+    f[5, 1] = 3000.0
+    c = np.zeros_like(f)
+    c[:, 1] = 500.0
+    z = np.zeros_like(f)
+    rec = {"time": t, "bridge_part_force_x": f, "bridge_part_force_mean_x": mean, "bridge_part_contact_x": c}
+    for name in ("force", "force_mean", "contact"):
+        rec[f"bridge_part_{name}_y"] = rec[f"bridge_part_{name}_z"] = z
+    for k in ("x", "y", "z"):
+        rec[f"bridge_part_total_{k}"] = rec[f"bridge_part_force_{k}"] + rec[f"bridge_part_contact_{k}"]
+    s = E.Settings(deck=E.Deck(0, 1, 1, 2), timber_length=np.zeros(0), timber_thickness=np.zeros(0),
+                   approach_velocity=1.0, inflow_discharge=1.0)
+    out = E.detect(rec, s).peak_part_force
+    assert set(out) == {"pressure", "contact", "total", "pressure_mean", "total_mean"}
+    np.testing.assert_allclose(out["pressure"][0], [1000.0, 1000.0 + 2000.0 / 3.0])
+    np.testing.assert_allclose(out["pressure_mean"][0], [1000.0, 1000.0])
+    np.testing.assert_allclose(out["total_mean"][0], [1000.0, 1500.0])
+
+
 def test_a_3d_channel_file_holds_each_parts_pressure_contact_and_total_and_their_peaks(tmp_path):
     """A short 3-D channel run with a deck on one pier and a floating log: the file has bridge_part_contact_{x,y,z}
     and bridge_part_total_{x,y,z} (N, over bridge_part) beside the pressure, the total their sum, the contact 0
@@ -144,15 +172,23 @@ def test_a_3d_channel_file_holds_each_parts_pressure_contact_and_total_and_their
             assert ds[f"peak_part_force_{kind}_time"].units == "s"
         assert np.all(ds["peak_part_force_contact"][:] == 0.0) and ds["peak_part_force_total"][1] > 0.0
         pier_peak = float(ds["peak_part_force_total"][1])
+        for kind in ("pressure_mean", "total_mean"):  # from bridge_part_force_mean (the contact is 0 here)
+            assert ds[f"peak_part_force_{kind}"].units == "N"
+        np.testing.assert_allclose(ds["peak_part_force_total_mean"][:], ds["peak_part_force_pressure_mean"][:])
+        pier_mean = float(ds["peak_part_force_total_mean"][1])
+        assert pier_mean > 0.0
     with Run(out) as run:
         text = summary(run)
     assert "peak_part_force_total" in text and "pier_0" in text
     row = read_member(out)
     assert row["peak_pier_force"] == pytest.approx(pier_peak) and row["peak_part_force"] >= pier_peak
+    assert row["peak_pier_force_mean"] == pytest.approx(pier_mean)
     st = point_stats([row | {"status": "completed"}])
     assert st["peak_pier_force_q"][2] == pytest.approx(pier_peak)
+    assert st["peak_pier_force_mean_q"][2] == pytest.approx(pier_mean)
     table = summary_table(SimpleNamespace(sweeps=[], points=[{}]), [st])
     assert "pier force kN" in table and f"{pier_peak / 1e3:.2f}" in table
+    assert "interval mean" in table and f"{pier_mean / 1e3:.2f}" in table
 
 
 def held_run(log: bool = True, end: float = 2.0, every: float = 0.05) -> dict:

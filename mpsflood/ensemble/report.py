@@ -24,12 +24,17 @@ def _pct(p, lo, hi) -> str:
 def summary_table(pl, stats: list[dict]) -> str:
     """One row per grid point: swept values, members completed / failed, P(event) [95 % Wilson], peak medians (a
     3-D channel's piers: the median of the members' peak pier force, pressure plus contact, where some member has
-    one)."""
+    one, and beside it the same from the pressure's interval mean where the members have it)."""
     keys = pl.sweeps
     i50, i05, i95 = QUANTILES.index(0.5), QUANTILES.index(0.05), QUANTILES.index(0.95)
-    piers = any(np.isfinite(st.get("peak_pier_force_q", [math.nan] * len(QUANTILES))[i50]) for st in stats)
+    def has(name):
+        return any(np.isfinite(st.get(f"{name}_q", [math.nan] * len(QUANTILES))[i50]) for st in stats)
+
+    piers = [n for n in ("peak_pier_force", "peak_pier_force_mean") if has(n)]
     head = [*keys, "done/failed", *(f"P({e})" for e in EVENTS), "backwater m (median, 5-95 %)",
-            "bridge force kN/m (median)"] + (["pier force kN (median, 5-95 %)"] if piers else [])
+            "bridge force kN/m (median)"] + [{"peak_pier_force": "pier force kN (median, 5-95 %)",
+                                              "peak_pier_force_mean": "pier force kN, interval mean (median, "
+                                                                      "5-95 %)"}[n] for n in piers]
     lines = []
     for point, st in zip(pl.points, stats, strict=True):
         bw, fq = st["peak_backwater_q"], st["peak_bridge_force_q"]
@@ -38,8 +43,8 @@ def summary_table(pl, stats: list[dict]) -> str:
         row += [_pct(st[f"p_{e}"], st[f"p_{e}_low"], st[f"p_{e}_high"]) for e in EVENTS]
         row += [f"{bw[i50]:.2f} ({bw[i05]:.2f}-{bw[i95]:.2f})" if np.isfinite(bw[i50]) else "-",
                 f"{fq[i50] / 1e3:.1f}" if np.isfinite(fq[i50]) else "-"]
-        if piers:
-            pq = np.asarray(st["peak_pier_force_q"], float) / 1e3
+        for name in piers:
+            pq = np.asarray(st[f"{name}_q"], float) / 1e3
             row.append(f"{pq[i50]:.2f} ({pq[i05]:.2f}-{pq[i95]:.2f})" if np.isfinite(pq[i50]) else "-")
         lines.append(row)
     widths = [max(len(h), *(len(r[j]) for r in lines)) for j, h in enumerate(head)]

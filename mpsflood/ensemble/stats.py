@@ -17,12 +17,16 @@ import numpy as np
 
 STATUSES = ("completed", "failed", "interrupted", "not_run")
 EVENTS = ("jam", "blocked", "overtopped")
-PEAKS = (("peak_backwater", "m"), ("peak_bridge_force", "N m-1"), ("peak_pier_force", "N"))
+PEAKS = (("peak_backwater", "m"), ("peak_bridge_force", "N m-1"), ("peak_pier_force", "N"),
+         ("peak_pier_force_mean", "N"))
 # per member only (no quantiles): the largest peak total force over every bridge part of a 3-D channel
 PART_PEAKS = (("peak_part_force", "N"),)
 PEAK_NAMES = {
     "peak_pier_force": "largest over the piers of the peak total force on a pier, the water's pressure plus the "
                        "timbers' contact (peak_part_force_total of the member's run; NaN: no piers)",
+    "peak_pier_force_mean": "peak_pier_force from the water's pressure averaged over each record's interval "
+                            "(peak_part_force_total_mean of the member's run: a one-step pressure spike at a "
+                            "record does not set it; NaN: no piers, or a run without bridge_part_force_mean)",
     "peak_part_force": "largest over the bridge's parts (deck, piers) of the peak total force on a part, the "
                        "water's pressure plus the timbers' contact (peak_part_force_total of the member's run)",
 }
@@ -82,15 +86,21 @@ def _part_peaks(ds) -> dict:
     (``peak_pier_force``) and over every part (``peak_part_force``); NaN where there is none."""
     if "peak_part_force_total" not in ds.variables:
         return {}
-    v = np.asarray(np.ma.filled(ds["peak_part_force_total"][:].astype(float), np.nan), float)
     names = str(getattr(ds, "bridge_parts", "")).split()
-    piers = np.array([n.startswith("pier_") for n in names], bool) if len(names) == len(v) else np.zeros(len(v), bool)
+
+    def read(name):
+        return np.asarray(np.ma.filled(ds[name][:].astype(float), np.nan), float)
 
     def top(a):
         a = a[np.isfinite(a)]
         return float(a.max()) if len(a) else math.nan
 
-    return {"peak_pier_force": top(v[piers]), "peak_part_force": top(v)}
+    v = read("peak_part_force_total")
+    piers = np.array([n.startswith("pier_") for n in names], bool) if len(names) == len(v) else np.zeros(len(v), bool)
+    out = {"peak_pier_force": top(v[piers]), "peak_part_force": top(v), "peak_pier_force_mean": math.nan}
+    if "peak_part_force_total_mean" in ds.variables:
+        out["peak_pier_force_mean"] = top(read("peak_part_force_total_mean")[piers])
+    return out
 
 
 def point_stats(rows: list[dict]) -> dict:

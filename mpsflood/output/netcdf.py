@@ -516,7 +516,7 @@ def read_checkpoint(ds) -> dict | None:
 # --- outcomes of the run (mpsflood.events): read the records back, write the outcomes --------------------------
 EVENT_SERIES = ("timber_x", "timber_y", "timber_z", "timber_angle", "timber_q", "timber_u", "discharge_in",
                 "discharge_under", "discharge_over", "bridge_force_x", "bridge_force_y", "depth",
-                *(f"bridge_part_{kind}_{ax}" for kind in ("force", "contact", "total") for ax in "xyz"))
+                *(f"bridge_part_{kind}_{ax}" for kind in ("force", "force_mean", "contact", "total") for ax in "xyz"))
 
 
 def read_event_records(ds, n: int | None = None) -> dict:
@@ -570,7 +570,11 @@ PART_EVENT_VARS = {
                                 (("bridge_part",), "f8", "s", f"time of peak_part_force_{kind}"))
     for kind, what in (("pressure", "water's pressure force (bridge_part_force)"),
                        ("contact", "timbers' contact force (bridge_part_contact)"),
-                       ("total", "total force, pressure plus contact (bridge_part_total)"))}
+                       ("total", "total force, pressure plus contact (bridge_part_total)"),
+                       ("pressure_mean", "water's pressure force averaged over each record's interval "
+                                         "(bridge_part_force_mean)"),
+                       ("total_mean", "total force, the interval-mean pressure plus contact "
+                                      "(bridge_part_force_mean plus bridge_part_contact)"))}
 
 
 def put_event(ds, name, spec, value) -> None:
