@@ -1,12 +1,14 @@
 """How fine is fine enough for the fragility answer (issue 39, item 2): the same draws at several spacings.
 
-Reads the member files of one or more ensemble folders (configs/fragility_piers_3d.toml at l0 = 0.125 m and
+Reads the member files of one or more ensemble folders, or ensemble summaries (``ensemble.nc``, which hold each
+member's drawn values and outcomes): configs/fragility_piers_3d.toml at l0 = 0.125 m (its committed summary) and
 benchmarks/issue39/fragility_resolution_3d.toml at 1/10 and 1/12 m, spacings that divide the 1 m depth; both
-draw slot j's yaw, place across and release point from the same seed) and pairs members by their draws (the
-log's length and its supply seed), so a spacing is compared with another on the same logs. Prints, per gap /
-length and spacing: the members completed, P(jam) with its Wilson 95 % interval, the median peak backwater and
-pier force; then, against the finest spacing, over the draws completed at both: jams that differ, the median
-backwater difference and the median pier force ratio; then the rule.
+draw slot j's yaw, place across and release point from the same seed. It pairs members by their draws (the log's
+length and its supply seed), so a spacing is compared with another on the same logs. Prints, per gap / length and
+spacing: the members completed, P(jam) with its Wilson 95 % interval, the median peak backwater and pier force
+(the events' peak, and beside it the same from the pressure's interval mean, where the members have it); then,
+against the finest spacing, over the draws completed at both: jams that differ, the difference of the median
+backwaters and the ratio of the median pier forces (medians over the shared draws, both sides); then the rule.
 
 The spacings were first 0.133, 0.1 and 0.08 m. The first two 0.133 m members read a peak backwater 0.15 m above
 the 0.125 m run's: 0.133 and 0.08 m do not divide the 1 m depth, and the water is laid in whole layers (8 of
@@ -17,7 +19,12 @@ draws, (b) its median peak backwater is within 0.02 m (2 % of the 1 m depth) of 
 peak pier force within 10 % of the finest's. The answer is the coarsest spacing that agrees, with every finer one
 agreeing too.
 
-    python benchmarks/fragility_resolution.py /work/runs/fragility_piers_3d /work/runs/fragility_resolution_3d
+    python benchmarks/fragility_resolution.py benchmarks/results/fragility_piers_3d_ensemble.nc \
+        benchmarks/results/issue39/fragility_resolution_3d
+
+The members of the finer spacings are committed as they finish (benchmarks/compact_members.py: each completed
+member file without its checkpoint), so that the study outlives a session: copied into the ensemble's folder,
+they are skipped by the next `mpsflood ensemble` of the same command, which runs the rest.
 """
 
 from __future__ import annotations
@@ -46,36 +53,78 @@ def member_values(text: str) -> tuple[float, float, int]:
     return float(cfg.particles.l0), float(length[0] if isinstance(length, (list, tuple)) else length), sup.seed
 
 
-def collect(folders) -> dict:
-    """{(l0, length): {seed: member record}} over the completed members of every folder."""
-    runs: dict = defaultdict(dict)
-    for folder in folders:
-        for path in sorted(Path(folder).glob("member_*.nc")):
-            r = read_member(path)
-            if r["status"] != "completed":
+def summary_members(path) -> list[tuple[float, float, int, dict]]:
+    """(l0, log length, supply seed, record) of each completed member in an ensemble summary (``ensemble.nc``:
+    the members' drawn values and outcomes; l0 swept per point or the config's)."""
+    import netCDF4
+
+    from mpsflood.ensemble.stats import STATUSES
+
+    out = []
+    with netCDF4.Dataset(path) as ds:
+        cfg = config.from_embedded(str(ds.config_toml))
+        point = np.asarray(ds["member_point"][:], int)
+
+        def per_member(key, default):
+            if key not in ds.variables:
+                return np.full(len(point), default, float)
+            v = np.asarray(ds[key][:], float)
+            return v[point] if ds[key].dimensions == ("point",) else v
+
+        l0 = per_member("particles.l0", float(cfg.particles.l0))
+        length = per_member("scene.timber_supply.length", float(cfg.scene.timber_supply.length[0]))
+        seed = per_member("scene.timber_supply.seed", np.nan)
+        status = np.asarray(ds["status"][:], int)
+        for m in range(len(point)):
+            if STATUSES[status[m]] != "completed":
                 continue
-            l0, length, seed = member_values(r["config_toml"])
+            r = {"path": f"{path} member {m}"}
+            for name in ("jam", "peak_backwater", "peak_pier_force", "peak_pier_force_mean"):
+                r[name] = float(np.ma.filled(ds[name][m], np.nan)) if name in ds.variables else np.nan
+            out.append((float(l0[m]), float(length[m]), int(seed[m]), r))
+    return out
+
+
+def folder_members(folder) -> list[tuple[float, float, int, dict]]:
+    """The same from a folder of member files (``member_NNNN.nc``)."""
+    out = []
+    for path in sorted(Path(folder).glob("member_*.nc")):
+        r = read_member(path)
+        if r["status"] == "completed":
+            r["path"] = path
+            out.append((*member_values(r["config_toml"]), r))
+    return out
+
+
+def collect(sources) -> dict:
+    """{(l0, length): {seed: member record}} over the completed members of every source: a folder of member
+    files or an ensemble summary file."""
+    runs: dict = defaultdict(dict)
+    for src in sources:
+        members = summary_members(src) if Path(src).is_file() else folder_members(src)
+        for l0, length, seed, r in members:
             key = (round(l0, 6), round(length, 6))
             if seed in runs[key]:
-                sys.exit(f"{path}: the same draw at the same spacing as {runs[key][seed]['path']}; give folders "
-                         "that differ in particles.l0 only")
-            r["path"] = path
+                sys.exit(f"{r['path']}: the same draw at the same spacing as {runs[key][seed]['path']}; give "
+                         "sources that differ in particles.l0 only")
             runs[key][seed] = r
     return runs
 
 
 def _median(rs, name, scale=1.0):
-    return float(np.median([r[name] for r in rs])) / scale
+    v = np.array([r.get(name, np.nan) for r in rs], float)
+    return float(np.median(v)) / scale if np.isfinite(v).all() and len(v) else np.nan
 
 
-def report(folders) -> str:
-    runs = collect(folders)
+def report(sources) -> str:
+    runs = collect(sources)
     l0s = sorted({k[0] for k in runs})
     lengths = sorted({k[1] for k in runs}, reverse=True)
     finest = l0s[0]
     lines = ["| gap / length | l0 m | particles across the log | completed | P(jam) [Wilson 95 %] | peak backwater m, "
-             "median | peak pier force kN, median | jams differing from the finest | backwater - finest m | "
-             "pier force / finest |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "median | peak pier force kN, median | the same, interval mean | jams differing from the finest | "
+             "backwater - finest m | pier force / finest | interval mean / finest |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     agrees = {l0: True for l0 in l0s}
     for length in lengths:
         ref = runs.get((finest, length), {})
@@ -86,22 +135,27 @@ def report(folders) -> str:
             k = sum(bool(r["jam"]) for r in rs.values())
             p, lo, hi = wilson(k, len(rs))
             bw, pf = _median(rs.values(), "peak_backwater"), _median(rs.values(), "peak_pier_force", 1e3)
+            pm = _median(rs.values(), "peak_pier_force_mean", 1e3)
             shared = sorted(set(rs) & set(ref))
             cmp = "-"
             if l0 != finest and shared:
+                mine, theirs = [rs[s] for s in shared], [ref[s] for s in shared]
                 differ = sum(bool(rs[s]["jam"]) != bool(ref[s]["jam"]) for s in shared)
-                dbw = bw - _median([ref[s] for s in shared], "peak_backwater")
-                fr = pf / _median([ref[s] for s in shared], "peak_pier_force", 1e3)
+                dbw = _median(mine, "peak_backwater") - _median(theirs, "peak_backwater")
+                fr = _median(mine, "peak_pier_force") / _median(theirs, "peak_pier_force")
+                fm = _median(mine, "peak_pier_force_mean") / _median(theirs, "peak_pier_force_mean")
                 ok = differ <= JAM_DIFFER * len(shared) and abs(dbw) <= BACKWATER_TOL and abs(fr - 1) <= FORCE_TOL
                 agrees[l0] &= ok
-                cmp = f"{differ} of {len(shared)} | {dbw:+.3f} | {fr:.2f}"
+                cmp = f"{differ} of {len(shared)} | {dbw:+.3f} | {fr:.2f} | " + (f"{fm:.2f}" if np.isfinite(fm)
+                                                                                 else "-")
             elif l0 != finest:
                 agrees[l0] = False
-                cmp = "no shared draws | - | -"
+                cmp = "no shared draws | - | - | -"
             else:
-                cmp = "(finest) | - | -"
+                cmp = "(finest) | - | - | -"
+            mean = f"{pm:.2f}" if np.isfinite(pm) else "-"
             lines.append(f"| {GAP / length:.2f} | {l0:g} | {0.4 / l0:.1f} | {len(rs)} | {100 * p:.0f} % "
-                         f"[{100 * lo:.0f}-{100 * hi:.0f}] | {bw:.3f} | {pf:.2f} | {cmp} |")
+                         f"[{100 * lo:.0f}-{100 * hi:.0f}] | {bw:.3f} | {pf:.2f} | {mean} | {cmp} |")
     coarsest = finest
     for l0 in l0s[1:]:
         if not agrees[l0]:
@@ -110,7 +164,9 @@ def report(folders) -> str:
     lines.append(f"\nthe coarsest spacing that agrees with the finest ({finest:g} m), every finer one agreeing too: "
                  f"{coarsest:g} m, {0.4 / coarsest:.1f} particles across the 0.4 m log and {GAP / coarsest:.1f} across "
                  f"the {GAP} m gap (rule: jams differ on at most {100 * JAM_DIFFER:.1f} % of the shared draws, median "
-                 f"backwater within {BACKWATER_TOL} m, median pier force within {100 * FORCE_TOL:.0f} %)")
+                 f"backwater within {BACKWATER_TOL} m, median pier force within {100 * FORCE_TOL:.0f} %; the "
+                 "differences are over the shared draws; the interval-mean pier force is reported beside the rule, "
+                 "not in it)")
     return "\n".join(lines)
 
 
