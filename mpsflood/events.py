@@ -20,7 +20,8 @@ Definitions (every threshold is an ``[events]`` key of the config, with its unit
   ``[[scene.solids]]`` with ``bridge_part``, each as its bounding box; **the deck** in the definitions below is
   the box around them all (:func:`bridge_deck`); its force is the sum over the parts;
 - **peak_bridge_force**: the largest magnitude of the bridge force per metre of width after a trailing moving
-  average over ``average_window`` (N/m);
+  average over ``average_window`` (N/m); **peak_bridge_force_mean**: the same from the force's mean over each
+  record's interval (``bridge_force_mean``), which a one-step pressure spike at a record's step does not set;
 - **peak_part_force_pressure**, **_contact**, **_total** (a 3-D channel): per bridge part (deck, pier_0, ...), the
   largest magnitude of the water's pressure force on it, of the timbers' contact force on it and of their sum
   (the series ``bridge_part_force``, ``bridge_part_contact``, ``bridge_part_total``), each after a trailing moving
@@ -143,6 +144,9 @@ class Outcomes:
     # whose series the records have
     peak_part_force: dict = field(default_factory=dict)
     part_names: tuple = ()  # the bridge parts' names, in the order of peak_part_force's arrays
+    # a 2-D channel: peak_bridge_force from the force's mean over each record's interval (bridge_force_mean)
+    peak_bridge_force_mean: float = math.nan
+    peak_bridge_force_mean_time: float = math.nan
 
     def summary(self) -> str:
         """One line for the terminal."""
@@ -444,8 +448,8 @@ def detect(rec: dict, s: Settings) -> Outcomes:
                                                                                                        math.nan)
     pb = (peak_backwater(t, rec["x_station"], rec["depth"], s.deck, th.backwater_reach)
           if "depth" in rec and "x_station" in rec and n else (math.nan, math.nan))
-    pf = (peak_force(t, rec["bridge_force_x"], rec["bridge_force_y"], th.average_window)
-          if "bridge_force_x" in rec and n else (math.nan, math.nan))
+    pf, pfm = ((peak_force(t, rec[f"{name}_x"], rec[f"{name}_y"], th.average_window)
+                if f"{name}_x" in rec and n else (math.nan, math.nan)) for name in ("bridge_force", "bridge_force_mean"))
     series = dict(rec)
     if all(f"bridge_part_{k}_x" in rec for k in ("force_mean", "contact")):
         for ax in "xyz":
@@ -460,7 +464,8 @@ def detect(rec: dict, s: Settings) -> Outcomes:
                     peak_backwater_time=pb[1], peak_bridge_force=pf[0], peak_bridge_force_time=pf[1],
                     n_records=n, t_end=float(t[-1]) if n else math.nan, jam_parts=jam_parts, jam_cleared=cleared,
                     jam_clear_time=clear_time, width_mean=s.timber_width is not None,
-                    peak_part_force=parts_peak, part_names=tuple(p.name for p in parts))
+                    peak_part_force=parts_peak, part_names=tuple(p.name for p in parts),
+                    peak_bridge_force_mean=pfm[0], peak_bridge_force_mean_time=pfm[1])
 
 
 def _size(tb) -> tuple[float, float]:

@@ -93,6 +93,24 @@ def part_contact(m, n_parts: int) -> np.ndarray:
     return np.zeros((n_parts, 3)) if m.steps == 0 else c["parts"]
 
 
+def bridge_force_2d(m, scene) -> tuple[float, float]:
+    """A 2-D channel's pressure force on its bridge now, per metre of width (N/m): the deck's face particles' and
+    every drawn bridge part's (``bridge_part``), summed."""
+    fx, fy = dg.bridge_force(m.p, scene.bridge_index, scene.bridge_normal, m.l0)
+    for sd in scene.polygons:
+        if sd.bridge:
+            ax, ay = dg.solid_force(m.p, sd.faces, m.rho, m.g)
+            fx, fy = fx + ax, fy + ay
+    return fx, fy
+
+
+def bridge_pressure_forces(m, scene) -> np.ndarray:
+    """The bridge's pressure force now in either dimension: (n_parts, 3) N per 3-D part, (1, 2) N/m in 2-D."""
+    if m.dim == 3:
+        return part_pressure_forces(m, scene)
+    return np.array([bridge_force_2d(m, scene)], float)
+
+
 def part_pressure_forces(m, scene) -> np.ndarray:
     """A 3-D channel's pressure force on each bridge part now, (n_parts, 3) N
     (:func:`mpsflood.scene.common3d.part_forces`)."""
@@ -117,12 +135,7 @@ def force_series(m, scene) -> dict:
                 rec[f"bridge_part_{name}_x"], rec[f"bridge_part_{name}_y"], rec[f"bridge_part_{name}_z"] = v.T
         return rec
     if scene.open_domain:
-        fx, fy = dg.bridge_force(m.p, scene.bridge_index, scene.bridge_normal, m.l0)
-        for sd in scene.polygons:  # the drawn parts of the bridge (bridge_part): the force is their sum
-            if sd.bridge:
-                ax, ay = dg.solid_force(m.p, sd.faces, m.rho, m.g)
-                fx, fy = fx + ax, fy + ay
-        rec["bridge_force_x"], rec["bridge_force_y"] = fx, fy
+        rec["bridge_force_x"], rec["bridge_force_y"] = bridge_force_2d(m, scene)
     for sd in scene.polygons:
         if sd.force:
             rec[f"{sd.name}_force_x"], rec[f"{sd.name}_force_y"] = dg.solid_force(m.p, sd.faces, m.rho, m.g)
@@ -160,28 +173,36 @@ class Simulation:
         st = self.scene.stations
         self.station_dx = float(st[1] - st[0]) if len(st) > 1 else cfg.output.station_dx
         self._init_probes()
-        # a 3-D channel's pressure force on each bridge part, summed over the steps since the last record (its mean
-        # is bridge_part_force_mean), and the time they span
-        parts = self.scene.info.get("force_parts") if self.model.dim == 3 else None
-        self._force_sum = np.zeros((len(parts), 3)) if parts else None
+        # the bridge's pressure force summed over the steps since the last record (its mean is a 3-D channel's
+        # bridge_part_force_mean per part, a 2-D one's bridge_force_mean), and the time they span
+        if self.model.dim == 3:
+            parts = self.scene.info.get("force_parts")
+            self._force_sum = np.zeros((len(parts), 3)) if parts else None
+            self._force_names = "bridge_part_force_{}", "bridge_part_force_mean_{}", "xyz"
+        else:
+            self._force_sum = (np.zeros((1, 2)) if self.scene.open_domain and self.scene.info.get("bridge") is not None
+                               else None)
+            self._force_names = "bridge_force_{}", "bridge_force_mean_{}", "xy"
         self._force_span = 0.0
 
     def _add_part_forces(self, dt: float) -> None:
-        """Add the bridge parts' pressure force at the end of a step of ``dt`` to the record's sum."""
-        self._force_sum += dt * part_pressure_forces(self.model, self.scene)
+        """Add the bridge's pressure force at the end of a step of ``dt`` to the record's sum."""
+        self._force_sum += dt * bridge_pressure_forces(self.model, self.scene)
         self._force_span += dt
 
     def _part_force_mean(self, rec: dict) -> None:
-        """``bridge_part_force_mean_x/y/z``: the pressure force's mean over the steps since the last record (the
-        record's own value when none: the first record, or the first after a resume), then the sum restarts."""
-        if self._force_sum is None or "bridge_part_force_x" not in rec:
+        """``bridge_part_force_mean_x/y/z`` (3-D, per part) or ``bridge_force_mean_x/y`` (2-D): the pressure
+        force's mean over the steps since the last record (the record's own value when none: the first record, or
+        the first after a resume), then the sum restarts."""
+        now, mean_name, axes = self._force_names
+        if self._force_sum is None or now.format("x") not in rec:
             return
         if self._force_span > 0.0:
             mean = self._force_sum / self._force_span
         else:
-            mean = np.column_stack([rec[f"bridge_part_force_{ax}"] for ax in "xyz"])
-        for i, ax in enumerate("xyz"):
-            rec[f"bridge_part_force_mean_{ax}"] = mean[:, i].copy()
+            mean = np.column_stack([np.atleast_1d(rec[now.format(ax)]) for ax in axes])
+        for i, ax in enumerate(axes):
+            rec[mean_name.format(ax)] = mean[:, i].copy() if self.model.dim == 3 else float(mean[0, i])
         self._force_sum[:] = 0.0
         self._force_span = 0.0
 

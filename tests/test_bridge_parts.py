@@ -274,6 +274,49 @@ def test_the_bridge_force_sums_its_parts_and_every_series_is_written(tmp_path):
         assert not {"bridge_force_x", "discharge_under", "discharge_over"} & set(ds.variables)
 
 
+def test_the_2d_bridge_force_is_also_written_as_its_mean_over_the_steps_since_the_last_record(tmp_path):
+    """bridge_force_mean_x/_y (2-D, as a 3-D channel's bridge_part_force_mean): the bridge's pressure force (the
+    deck's and the girder's) averaged over the steps since the previous record, the record's own at the first.
+    The small channel with the girder to 0.3 s: each record's mean is the dt-weighted mean of the force after
+    each of its steps, computed here from a second run of the same steps (to 1e-9); the outcomes hold
+    peak_bridge_force_mean beside peak_bridge_force."""
+    netCDF4 = pytest.importorskip("netCDF4")
+    from mpsflood.output.netcdf import Writer
+    from mpsflood.simulation import bridge_force_2d
+
+    cfg = _small(True, 0.3, GIRDER)
+    sim = Simulation(cfg)
+    w = Writer(tmp_path / "g.nc", cfg, sim.scene, len(sim.scene.bodies))
+    sim.run(w)
+    out = w.write_events(cfg)
+    w.close()
+    sim = Simulation(_small(True, 0.3, GIRDER))
+    m = sim.model
+    sums, spans, t_next = [np.zeros(2)], [0.0], 0.1
+    while m.t < 0.3 - 1e-9:  # the run loop's steps: the stable dt, cut to the records
+        dt = m.stable_dt()
+        n = max(int(np.ceil((t_next - m.t) / dt - 1e-9)), 1)
+        dt = (t_next - m.t) / n
+        m.step(dt)
+        sums[-1] += dt * np.array(bridge_force_2d(m, sim.scene))
+        spans[-1] += dt
+        if m.t >= t_next - 1e-12:
+            m.t = t_next
+            t_next += 0.1
+            sums.append(np.zeros(2))
+            spans.append(0.0)
+    with netCDF4.Dataset(tmp_path / "g.nc") as ds:
+        mean = np.column_stack([np.asarray(ds[f"bridge_force_mean_{a}"][:], float) for a in "xy"])
+        inst = np.column_stack([np.asarray(ds[f"bridge_force_{a}"][:], float) for a in "xy"])
+        assert ds["bridge_force_mean_x"].units == "N m-1"
+        assert float(ds["peak_bridge_force_mean"][...]) == pytest.approx(out.peak_bridge_force_mean)
+    assert mean.shape == (4, 2)
+    np.testing.assert_array_equal(mean[0], inst[0])
+    for k in (1, 2, 3):
+        np.testing.assert_allclose(mean[k], sums[k - 1] / spans[k - 1], rtol=1e-9, atol=1e-6)
+    assert np.isfinite(out.peak_bridge_force_mean) and out.peak_bridge_force_mean > 0
+
+
 @pytest.mark.parametrize("sg", [0.5, 0.7])
 def test_a_placed_timber_without_y_starts_afloat(sg):
     """No y: the centroid at h - sg t + t / 2 (the Archimedes draft of a level rectangle, h = 1 m, t = 0.4 m)."""

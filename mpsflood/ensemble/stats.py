@@ -17,8 +17,8 @@ import numpy as np
 
 STATUSES = ("completed", "failed", "interrupted", "not_run")
 EVENTS = ("jam", "blocked", "overtopped")
-PEAKS = (("peak_backwater", "m"), ("peak_bridge_force", "N m-1"), ("peak_pier_force", "N"),
-         ("peak_pier_force_mean", "N"))
+PEAKS = (("peak_backwater", "m"), ("peak_bridge_force", "N m-1"), ("peak_bridge_force_mean", "N m-1"),
+         ("peak_pier_force", "N"), ("peak_pier_force_mean", "N"))
 # per member only (no quantiles): the largest peak total force over every bridge part of a 3-D channel
 PART_PEAKS = (("peak_part_force", "N"),)
 PEAK_NAMES = {

@@ -61,6 +61,11 @@ CHANNEL_SERIES = {
                        "bridge_part's, summed)"),
     "bridge_force_y": ("N m-1", "pressure force on the bridge per metre of width, y (the deck's and every "
                        "bridge_part's, summed)"),
+    "bridge_force_mean_x": ("N m-1", "bridge_force_x's mean over the steps since the previous record (the "
+                            "record's own at the first record): without the step-to-step spikes of the MPS "
+                            "pressure that a value at one step can carry"),
+    "bridge_force_mean_y": ("N m-1", "bridge_force_y's mean over the steps since the previous record (the "
+                            "record's own at the first record)"),
     "discharge_in": ("m2 s-1", "discharge per metre width measured 0.5-1.5 m below the inflow line"),
     "discharge_under": ("m2 s-1", "discharge per metre width under the bridge deck, at its middle (1 m column)"),
     "discharge_over": ("m2 s-1", "discharge per metre width over the bridge deck, at its middle (1 m column)"),
@@ -73,7 +78,8 @@ CHANNEL_SERIES_3D = {
                        "middle (1 m column)"),
 }
 
-BRIDGE_SERIES = ("bridge_force_x", "bridge_force_y", "discharge_under", "discharge_over")
+BRIDGE_SERIES = ("bridge_force_x", "bridge_force_y", "bridge_force_mean_x", "bridge_force_mean_y", "discharge_under",
+                 "discharge_over")
 
 # a 3-D channel's forces on each bridge part (dimension bridge_part: deck, pier_0, ...; attribute bridge_parts), N:
 # each name with _x, _y, _z
@@ -515,7 +521,8 @@ def read_checkpoint(ds) -> dict | None:
 
 # --- outcomes of the run (mpsflood.events): read the records back, write the outcomes --------------------------
 EVENT_SERIES = ("timber_x", "timber_y", "timber_z", "timber_angle", "timber_q", "timber_u", "discharge_in",
-                "discharge_under", "discharge_over", "bridge_force_x", "bridge_force_y", "depth",
+                "discharge_under", "discharge_over", "bridge_force_x", "bridge_force_y", "bridge_force_mean_x",
+                "bridge_force_mean_y", "depth",
                 *(f"bridge_part_{kind}_{ax}" for kind in ("force", "force_mean", "contact", "total") for ax in "xyz"))
 
 
@@ -559,6 +566,9 @@ EVENT_VARS = {  # name: (dims, dtype, units, long_name)
     "peak_bridge_force": ((), "f8", "N m-1", "largest magnitude of the pressure force on the deck per metre of "
                           "width, after a moving average over events.average_window"),
     "peak_bridge_force_time": ((), "f8", "s", "time of peak_bridge_force"),
+    "peak_bridge_force_mean": ((), "f8", "N m-1", "peak_bridge_force from the force's mean over each record's "
+                               "interval (bridge_force_mean): a one-step pressure spike at a record does not set it"),
+    "peak_bridge_force_mean_time": ((), "f8", "s", "time of peak_bridge_force_mean"),
 }
 
 
@@ -603,7 +613,8 @@ def put_event(ds, name, spec, value) -> None:
 EVENT_SOURCES = {"timber_x": ("timber_fate", "timber_deck_time", "timber_hold_time"),
                  "discharge_under": ("blocked", "blocked_time", "overtopped", "overtopped_time"),
                  "depth": ("peak_backwater", "peak_backwater_time"),
-                 "bridge_force_x": ("peak_bridge_force", "peak_bridge_force_time")}
+                 "bridge_force_x": ("peak_bridge_force", "peak_bridge_force_time"),
+                 "bridge_force_mean_x": ("peak_bridge_force_mean", "peak_bridge_force_mean_time")}
 
 
 def write_events(ds, out, thresholds, present=None) -> None:
@@ -616,7 +627,9 @@ def write_events(ds, out, thresholds, present=None) -> None:
             "blocked_time": out.blocked_time, "overtopped": int(out.overtopped),
             "overtopped_time": out.overtopped_time, "peak_backwater": out.peak_backwater,
             "peak_backwater_time": out.peak_backwater_time, "peak_bridge_force": out.peak_bridge_force,
-            "peak_bridge_force_time": out.peak_bridge_force_time}
+            "peak_bridge_force_time": out.peak_bridge_force_time,
+            "peak_bridge_force_mean": out.peak_bridge_force_mean,
+            "peak_bridge_force_mean_time": out.peak_bridge_force_mean_time}
     has_timbers = "timber" in ds.dimensions and len(out.fate) == len(ds.dimensions["timber"]) and len(out.fate)
     skip = {v for src, names in EVENT_SOURCES.items() if present is not None and src not in present
             for v in names}
