@@ -38,7 +38,7 @@ def compact(src: Path, dst: Path) -> None:
             if name.startswith("ckpt_") or CHECKPOINT_DIMS & set(v.dimensions):
                 continue
             fill = v.getncattr("_FillValue") if "_FillValue" in v.ncattrs() else None
-            w = b.createVariable(name, v.datatype, v.dimensions, zlib=v.datatype != str, fill_value=fill)
+            w = b.createVariable(name, v.datatype, v.dimensions, zlib=v.datatype is not str, fill_value=fill)
             w.setncatts({k: v.getncattr(k) for k in v.ncattrs() if k != "_FillValue"})
             w.set_auto_maskandscale(False)
             v.set_auto_maskandscale(False)

@@ -449,7 +449,8 @@ def detect(rec: dict, s: Settings) -> Outcomes:
     pb = (peak_backwater(t, rec["x_station"], rec["depth"], s.deck, th.backwater_reach)
           if "depth" in rec and "x_station" in rec and n else (math.nan, math.nan))
     pf, pfm = ((peak_force(t, rec[f"{name}_x"], rec[f"{name}_y"], th.average_window)
-                if f"{name}_x" in rec and n else (math.nan, math.nan)) for name in ("bridge_force", "bridge_force_mean"))
+                if f"{name}_x" in rec and n else (math.nan, math.nan))
+               for name in ("bridge_force", "bridge_force_mean"))
     series = dict(rec)
     if all(f"bridge_part_{k}_x" in rec for k in ("force_mean", "contact")):
         for ax in "xyz":
