@@ -75,17 +75,18 @@ def outcome_rows(ds) -> list[tuple[str, str]]:
                 if _scalar(ds, "jam_cleared"):
                     text += f"; cleared at {_scalar(ds, 'jam_clear_time'):.2f} s"
             rows.append((ev, text))
-    for name, unit, scale in (("peak_backwater", "m", 1.0), ("peak_bridge_force", "kN/m", 1e-3)):
+    for name, unit, scale in (("peak_backwater", "m", 1.0), ("peak_bridge_force", "kN/m", 1e-3),
+                              ("peak_bridge_force_mean", "kN/m", 1e-3)):
         v = _scalar(ds, name)
         if v is not None and np.isfinite(v):
             t = _scalar(ds, f"{name}_time")
             rows.append((name.replace("_", " "), f"{v * scale:.3f} {unit}" + (f" at {t:.2f} s" if t is not None
                                                                               and np.isfinite(t) else "")))
     parts = str(getattr(ds, "bridge_parts", "")).split()
-    for kind in ("pressure", "contact", "total"):
+    for kind in ("pressure", "contact", "total", "pressure_mean", "total_mean"):
         v = _scalar(ds, f"peak_part_force_{kind}")
         if v is not None and len(parts) == np.size(v):
-            rows.append((f"peak force on each part ({kind})",
+            rows.append((f"peak force on each part ({kind.replace('_mean', ', interval mean')})",
                          ", ".join(f"{p} {x / 1e3:.2f} kN" for p, x in zip(parts, np.atleast_1d(v), strict=True))))
     if "timber_fate" in ds.variables:
         fate = ds["timber_fate"]
@@ -128,12 +129,13 @@ def _forces_figure(ds):
         fig, axes = plt.subplots(n, 1, figsize=(8, 2.3 * n + 0.5), sharex=True, squeeze=False, layout="constrained")
         for k in range(n):
             ax = axes[k, 0]
-            for kind, ls in (("force", "-"), ("contact", ":"), ("total", "--")):
+            for kind, ls in (("force", "-"), ("force_mean", "-."), ("contact", ":"), ("total", "--")):
                 if f"bridge_part_{kind}_x" not in ds.variables:
                     continue
                 f = np.stack([var_values(ds[f"bridge_part_{kind}_{a}"]).astype(float)[:, k] for a in "xyz"],
                              axis=-1)
-                label = {"force": "water pressure", "contact": "timbers' contact", "total": "total"}[kind]
+                label = {"force": "water pressure (at the record's step)", "force_mean": "water pressure (its "
+                         "mean since the last record)", "contact": "timbers' contact", "total": "total"}[kind]
                 ax.plot(t, np.linalg.norm(f, axis=-1) / 1e3, ls, label=label)
             ax.set_ylabel(f"|F| {parts[k] if k < len(parts) else k} (kN)")
             ax.legend(fontsize=7)
@@ -142,8 +144,11 @@ def _forces_figure(ds):
     if "bridge_force_x" in ds.variables:
         fig, ax = plt.subplots(figsize=(8, 3.2), layout="constrained")
         for a, col in (("x", "#d62728"), ("y", "#1f77b4")):
-            ax.plot(t, var_values(ds[f"bridge_force_{a}"]).astype(float) / 1e3, color=col,
-                    label=f"F{a} on the deck")
+            ax.plot(t, var_values(ds[f"bridge_force_{a}"]).astype(float) / 1e3, color=col, lw=0.8,
+                    label=f"F{a} on the deck (at the record's step)")
+            if f"bridge_force_mean_{a}" in ds.variables:
+                ax.plot(t, var_values(ds[f"bridge_force_mean_{a}"]).astype(float) / 1e3, color=col, ls="--",
+                        label=f"F{a}, its mean since the last record")
         ax.set_xlabel("t (s)")
         ax.set_ylabel("force per metre of width (kN/m)")
         ax.legend(fontsize=8)
