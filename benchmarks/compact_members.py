@@ -5,7 +5,8 @@ series and outcomes (some hundred kB). This copies each completed ``member_NNNN.
 checkpoint's variables (``ckpt_*``) and writes its outcomes again with this mpsflood (so that outcomes added since
 the member ran, such as the interval-mean pier force, are in it). Copied back into the ensemble's folder, such a
 file is a completed member: the next ``mpsflood ensemble`` of the same command skips it and runs the rest, and
-``benchmarks/fragility_resolution.py`` reads it. Members already in DST are left as they are.
+``benchmarks/fragility_resolution.py`` reads it. Members already in DST are left as they are. (A new ensemble
+can drop its members' checkpoints as they complete: ``mpsflood ensemble ... --drop-checkpoints``.)
 
     python benchmarks/compact_members.py /work/runs/fragility_resolution_3d \\
         benchmarks/results/issue39/fragility_resolution_3d
@@ -14,6 +15,7 @@ file is a completed member: the next ``mpsflood ensemble`` of the same command s
 
 from __future__ import annotations
 
+import shutil
 import sys
 from pathlib import Path
 
@@ -21,28 +23,15 @@ import netCDF4
 
 from mpsflood import config
 from mpsflood.ensemble.stats import read_member
-from mpsflood.output.netcdf import write_run_events
-
-CHECKPOINT_DIMS = {"ckpt_slot", "ckpt_scalar", "body_state", "supply_state"}
+from mpsflood.output.netcdf import drop_checkpoint, write_run_events
 
 
 def compact(src: Path, dst: Path) -> None:
-    """Copy ``src`` to ``dst`` without the checkpoint, then detect and write its outcomes again."""
+    """Copy ``src`` to ``dst`` without the checkpoint (:func:`mpsflood.output.netcdf.drop_checkpoint`), then detect
+    and write its outcomes again."""
     tmp = dst.with_suffix(".tmp")
-    with netCDF4.Dataset(src) as a, netCDF4.Dataset(tmp, "w") as b:
-        b.setncatts({k: a.getncattr(k) for k in a.ncattrs()})
-        for name, d in a.dimensions.items():
-            if name not in CHECKPOINT_DIMS:
-                b.createDimension(name, None if d.isunlimited() else len(d))
-        for name, v in a.variables.items():
-            if name.startswith("ckpt_") or CHECKPOINT_DIMS & set(v.dimensions):
-                continue
-            fill = v.getncattr("_FillValue") if "_FillValue" in v.ncattrs() else None
-            w = b.createVariable(name, v.datatype, v.dimensions, zlib=v.datatype is not str, fill_value=fill)
-            w.setncatts({k: v.getncattr(k) for k in v.ncattrs() if k != "_FillValue"})
-            w.set_auto_maskandscale(False)
-            v.set_auto_maskandscale(False)
-            w[...] = v[...]
+    shutil.copyfile(src, tmp)
+    drop_checkpoint(tmp)
     with netCDF4.Dataset(tmp, "a") as ds:
         write_run_events(ds, config.from_embedded(str(ds.config_toml)))
     tmp.replace(dst)

@@ -474,7 +474,12 @@ def example(name, output, overwrite):
 @click.option("--dashboard", is_flag=True, help="serve the local cluster's Dask dashboard on 127.0.0.1:8787")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="override a config value (every member)")
 @click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
-def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboard, overrides, progress):
+@click.option("--drop-checkpoints", is_flag=True,
+              help="rewrite each completed member's file without its checkpoint (a 3-D member's is most of its "
+                   "file: 14-27 MB at l0 = 0.1 m against some 250 kB of series and outcomes); a failed or "
+                   "interrupted member keeps its own, to resume from")
+def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboard, overrides, progress,
+             drop_checkpoints):
     """Run the [ensemble] of CONFIG on Dask; write DIR/member_NNNN.nc and DIR/ensemble.nc (probabilities)."""
     from .config import ConfigError
     from .ensemble.spec import plan
@@ -552,7 +557,8 @@ def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboar
     try:
         with _progress_bar(len(todo), "members", progress) as bar:  # the members this call runs
             res = run_ensemble(pl, outdir, workers, threads, scheduler, dashboard, on_done=report,
-                               log=lambda line: click.echo(line, err=True), rows=rows)
+                               log=lambda line: click.echo(line, err=True), rows=rows,
+                               drop_checkpoints=drop_checkpoints)
     except KeyboardInterrupt as e:
         res = e.args[0] if e.args and isinstance(e.args[0], dict) else None
         click.echo("\ninterrupted: finished members kept; run the same command again to resume", err=True)

@@ -426,3 +426,43 @@ def test_the_3d_fragility_config_sweeps_gap_over_length_and_the_summary_stores_i
     from mpsflood.ensemble.report import ensemble_info
 
     assert "length = 1.2 (gap / log length 1)" in ensemble_info(tmp_path / "ensemble.nc")
+
+
+def test_a_completed_member_keeps_its_series_and_outcomes_without_its_checkpoint(local_ensemble, tmp_path):
+    """drop_checkpoint (mpsflood ensemble --drop-checkpoints): a completed member's file rewritten without the
+    ckpt_* variables holds every other variable with the same values, reads back as the same completed member
+    (status, outcomes) and is skipped by the folder check of the same ensemble; run_member with the flag drops
+    it itself, and its outcomes equal the member's with its checkpoint."""
+    import shutil
+
+    from mpsflood.ensemble.run import check_folder, run_member
+    from mpsflood.ensemble.stats import read_member
+    from mpsflood.output.netcdf import drop_checkpoint
+
+    out, _ = local_ensemble
+    src = out / "member_0000.nc"
+    copy = tmp_path / "e" / "member_0000.nc"
+    copy.parent.mkdir()
+    shutil.copyfile(src, copy)
+    before, after = drop_checkpoint(copy)
+    assert after < before
+    with netCDF4.Dataset(src) as a, netCDF4.Dataset(copy) as b:
+        kept = [v for v in a.variables if not v.startswith("ckpt_")]
+        assert any(v.startswith("ckpt_") for v in a.variables)
+        assert sorted(b.variables) == sorted(kept)
+        for v in kept:
+            np.testing.assert_array_equal(np.ma.filled(a[v][...], -999), np.ma.filled(b[v][...], -999))
+        assert {k: a.getncattr(k) for k in a.ncattrs()} == {k: b.getncattr(k) for k in b.ncattrs()}
+    ra, rb = read_member(src), read_member(copy)
+    assert rb["status"] == "completed"
+    for k in ("jam", "peak_backwater", "peak_bridge_force", "t"):
+        assert rb[k] == ra[k] or (np.isnan(ra[k]) and np.isnan(rb[k]))
+    rows = check_folder(_plan(), copy.parent)
+    assert rows[0]["status"] == "completed" and rows[1]["status"] == "not_run"
+    pl = _plan()
+    m = pl.members[0]
+    fresh = tmp_path / "fresh.nc"
+    row = run_member(pl.text, pl.overrides + m.overrides, pl.base.source, str(fresh), 1, drop_checkpoint=True)
+    assert row["status"] == "completed" and row["peak_backwater"] == ra["peak_backwater"]
+    with netCDF4.Dataset(fresh) as ds:
+        assert not any(v.startswith("ckpt_") for v in ds.variables)

@@ -64,8 +64,11 @@ def check_folder(pl: Plan, out, rows: list[dict] | None = None) -> list[dict]:
     return rows
 
 
-def run_member(text: str, overrides: list[str], source: str, path: str, threads: int) -> dict:
-    """One member in a worker process; returns the row of :func:`mpsflood.ensemble.stats.read_member`."""
+def run_member(text: str, overrides: list[str], source: str, path: str, threads: int,
+               drop_checkpoint: bool = False) -> dict:
+    """One member in a worker process; returns the row of :func:`mpsflood.ensemble.stats.read_member`. With
+    ``drop_checkpoint`` a completed member's file is rewritten without its checkpoint
+    (:func:`mpsflood.output.netcdf.drop_checkpoint`)."""
     os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
     import numba
 
@@ -88,6 +91,11 @@ def run_member(text: str, overrides: list[str], source: str, path: str, threads:
         row = {"status": "failed", "failure_check": "output", "failure": res.failure, "t": res.t}  # is resumed
     else:  # by the next run of the same command
         row = read_member(p)
+        if drop_checkpoint and row["status"] == "completed":
+            from ..output.netcdf import drop_checkpoint as drop
+
+            drop(p)
+            row = read_member(p)
     row["wall_s"] = time.perf_counter() - t0
     return row
 
@@ -98,7 +106,8 @@ def default_workers(threads: int) -> int:
 
 def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1, scheduler: str | None = None,
                  dashboard: bool = False, on_done: Callable[[int, dict], None] | None = None,
-                 log: Callable[[str], None] = print, rows: list[dict] | None = None) -> dict:
+                 log: Callable[[str], None] = print, rows: list[dict] | None = None,
+                 drop_checkpoints: bool = False) -> dict:
     """Run every unfinished member of ``pl`` into ``outdir`` and write ``outdir/ensemble.nc`` (``rows``: the
     members' rows from :func:`check_folder`, if the caller has read them already).
 
@@ -143,8 +152,8 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
             for i in todo:
                 m = pl.members[i]
                 fut = client.submit(run_member, pl.text, pl.overrides + m.overrides, pl.base.source,
-                                    str((out / f"{m.name}.nc").resolve()), threads, key=f"mpsflood-{m.name}-{tag}",
-                                    pure=False, retries=0)
+                                    str((out / f"{m.name}.nc").resolve()), threads, drop_checkpoints,
+                                    key=f"mpsflood-{m.name}-{tag}", pure=False, retries=0)
                 futures[fut] = i
             try:
                 for fut in as_completed(futures):

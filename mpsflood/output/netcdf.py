@@ -15,6 +15,7 @@ from __future__ import annotations
 import datetime as _dt
 import os
 import time
+from pathlib import Path
 
 # readers (a plot, xarray) can open the file while the run still writes it
 os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
@@ -493,6 +494,37 @@ def write_checkpoint(ds, model, record_index: int, extra=(), bodies=None, probe_
     ds.sync()
     ds["ckpt_time"][slot] = model.t
     ds.sync()
+
+
+CHECKPOINT_DIMS = ("ckpt_slot", "ckpt_scalar", "body_state", "supply_state")
+
+
+def drop_checkpoint(path) -> tuple[int, int]:
+    """Rewrite a finished run file without its checkpoint (the ``ckpt_*`` variables: every particle's state, twice;
+    most of a 3-D file without particle records), keeping every other variable, attribute and value. The copy
+    replaces the file only once it is whole. Such a file can no longer be resumed. Returns (bytes before,
+    after)."""
+    import netCDF4
+
+    path = Path(path)
+    before = path.stat().st_size
+    tmp = path.with_name(path.name + ".tmp")
+    with netCDF4.Dataset(path) as a, netCDF4.Dataset(tmp, "w") as b:
+        b.setncatts({k: a.getncattr(k) for k in a.ncattrs()})
+        for name, d in a.dimensions.items():
+            if name not in CHECKPOINT_DIMS:
+                b.createDimension(name, None if d.isunlimited() else len(d))
+        for name, v in a.variables.items():
+            if name.startswith("ckpt_") or set(CHECKPOINT_DIMS) & set(v.dimensions):
+                continue
+            fill = v.getncattr("_FillValue") if "_FillValue" in v.ncattrs() else None
+            w = b.createVariable(name, v.datatype, v.dimensions, zlib=v.datatype is not str, fill_value=fill)
+            w.setncatts({k: v.getncattr(k) for k in v.ncattrs() if k != "_FillValue"})
+            for x in (v, w):
+                x.set_auto_maskandscale(False)
+            w[...] = v[...]
+    tmp.replace(path)
+    return before, path.stat().st_size
 
 
 def read_checkpoint(ds) -> dict | None:
