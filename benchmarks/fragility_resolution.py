@@ -42,6 +42,7 @@ GAP = 1.2  # m, the clear gap between the two piers' inner faces
 JAM_DIFFER = 0.125  # at most this share of the shared draws may differ in jam
 BACKWATER_TOL = 0.02  # m, median peak backwater
 FORCE_TOL = 0.10  # relative, median peak pier force
+DRAWS = 8  # the rule is answered over 8 shared draws at every gap / length and spacing; before that, not at all
 
 
 def member_values(text: str) -> tuple[float, float, int]:
@@ -119,13 +120,15 @@ def _median(rs, name, scale=1.0):
 def report(sources) -> str:
     runs = collect(sources)
     l0s = sorted({k[0] for k in runs})
-    lengths = sorted({k[1] for k in runs}, reverse=True)
     finest = l0s[0]
+    # the study's logs: the lengths the finest spacing runs (the 0.125 m summary has three more)
+    lengths = sorted({k[1] for k in runs if k[0] == finest}, reverse=True)
     lines = ["| gap / length | l0 m | particles across the log | completed | P(jam) [Wilson 95 %] | peak backwater m, "
              "median | peak pier force kN, median | the same, interval mean | jams differing from the finest | "
              "backwater - finest m | pier force / finest | interval mean / finest |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     agrees = {l0: True for l0 in l0s}
+    short = []  # (l0, gap / length, shared draws) short of DRAWS
     for length in lengths:
         ref = runs.get((finest, length), {})
         for l0 in l0s:
@@ -137,6 +140,8 @@ def report(sources) -> str:
             bw, pf = _median(rs.values(), "peak_backwater"), _median(rs.values(), "peak_pier_force", 1e3)
             pm = _median(rs.values(), "peak_pier_force_mean", 1e3)
             shared = sorted(set(rs) & set(ref))
+            if l0 != finest and len(shared) < DRAWS:
+                short.append((l0, GAP / length, len(shared)))
             cmp = "-"
             if l0 != finest and shared:
                 mine, theirs = [rs[s] for s in shared], [ref[s] for s in shared]
@@ -156,6 +161,11 @@ def report(sources) -> str:
             mean = f"{pm:.2f}" if np.isfinite(pm) else "-"
             lines.append(f"| {GAP / length:.2f} | {l0:g} | {0.4 / l0:.1f} | {len(rs)} | {100 * p:.0f} % "
                          f"[{100 * lo:.0f}-{100 * hi:.0f}] | {bw:.3f} | {pf:.2f} | {mean} | {cmp} |")
+    if short or len(l0s) < 2:
+        lines.append(f"\nthe rule is not answered yet: it needs {DRAWS} draws shared with the finest spacing "
+                     f"({finest:g} m) at every gap / length; short: " + (", ".join(
+                         f"{l0:g} m at {g:.2f} ({k} of {DRAWS})" for l0, g, k in short) or "no coarser spacing"))
+        return "\n".join(lines)
     coarsest = finest
     for l0 in l0s[1:]:
         if not agrees[l0]:
