@@ -24,11 +24,15 @@ agreeing too.
 
 The members of the finer spacings are committed as they finish (benchmarks/compact_members.py: each completed
 member file without its checkpoint), so that the study outlives a session: copied into the ensemble's folder,
-they are skipped by the next `mpsflood ensemble` of the same command, which runs the rest.
+they are skipped by the next `mpsflood ensemble` of the same command, which runs the rest. With ``--baseline
+benchmarks/results/issue39/choke_baseline_resolution.txt`` it adds an exploratory table beside the rule (chosen
+after the absolute backwater was seen to carry the stream's own resolution error): the log's backwater, each
+member's less the stream's own at 3 s at that spacing.
 """
 
 from __future__ import annotations
 
+import re
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -180,7 +184,53 @@ def report(sources) -> str:
     return "\n".join(lines)
 
 
+def baselines(path) -> dict:
+    """{l0: the stream's reach-mean depth at 3 s without a log} from benchmarks/choke_resolution.py's output."""
+    out = {}
+    for line in Path(path).read_text().splitlines():
+        m = re.match(r"l0 ([0-9.]+) m at 3\.0 s: reach-mean depth ([0-9.]+) m", line)
+        if m:
+            out[round(float(m.group(1)), 4)] = float(m.group(2))
+    return out
+
+
+def log_share(sources, baseline_file) -> str:
+    """Exploratory, chosen after the absolute backwater was seen to carry the stream's own resolution error (the
+    jump forms sooner on a finer lattice, with or without a log): the log's backwater, each member's peak
+    backwater (its depth at 3 s: every member peaks at its last record) less the stream's own at 3 s at that
+    spacing, median over the draws shared with the finest spacing. Reported beside the rule, not in it."""
+    runs = collect(sources)
+    base = baselines(baseline_file)
+    l0s = sorted({k[0] for k in runs})
+    finest = l0s[0]
+    lines = ["| gap / length | l0 m | the stream's own at 3 s, m | the log's backwater, median over the shared "
+             "draws, m | the finest's, same draws, m | difference, m |", "|---|---|---|---|---|---|"]
+    for length in sorted({k[1] for k in runs if k[0] == finest}, reverse=True):
+        ref = runs.get((finest, length), {})
+        for l0 in l0s:
+            rs = runs.get((l0, length), {})
+            shared = sorted(set(rs) & set(ref))
+            b, bf = base.get(round(l0, 4)), base.get(round(finest, 4))
+            if not shared or b is None or bf is None:
+                continue
+            mine = _median([rs[s] for s in shared], "peak_backwater") - b
+            theirs = _median([ref[s] for s in shared], "peak_backwater") - bf
+            lines.append(f"| {GAP / length:.2f} | {l0:g} | {b:.3f} | {mine:+.3f} ({len(shared)} draws) | "
+                         f"{theirs:+.3f} | {mine - theirs:+.3f} |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 2:
+    args = sys.argv[1:]
+    if not args:
         sys.exit(__doc__)
-    print(report(sys.argv[1:]))
+    base = None
+    if "--baseline" in args:
+        k = args.index("--baseline")
+        base = args[k + 1]
+        del args[k:k + 2]
+    print(report(args))
+    if base:
+        print("\nexploratory (beside the rule): the log's backwater, against the stream's own at each spacing "
+              f"({base})\n")
+        print(log_share(args, base))
