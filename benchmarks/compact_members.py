@@ -48,8 +48,9 @@ def main(src: str, dst: str) -> None:
         row = read_member(target)
         if row["status"] != "completed":
             sys.exit(f"{target}: reads back as {row['status']}")
+        pf, pm = (row.get(k, float("nan")) / 1e3 for k in ("peak_pier_force", "peak_pier_force_mean"))
         print(f"{path.name}: {path.stat().st_size / 1e6:.1f} MB -> {target.stat().st_size / 1e3:.0f} kB, peak pier "
-              f"force {row['peak_pier_force'] / 1e3:.2f} kN (interval mean {row['peak_pier_force_mean'] / 1e3:.2f})")
+              f"force {pf:.2f} kN (interval mean {pm:.2f})")
 
 
 if __name__ == "__main__":

@@ -78,7 +78,7 @@ def summary_members(path) -> list[tuple[float, float, int, dict]]:
 
         l0 = per_member("particles.l0", float(cfg.particles.l0))
         length = per_member("scene.timber_supply.length", float(cfg.scene.timber_supply.length[0]))
-        seed = per_member("scene.timber_supply.seed", np.nan)
+        seed = per_member("scene.timber_supply.seed", float(cfg.scene.timber_supply.seed))
         status = np.asarray(ds["status"][:], int)
         for m in range(len(point)):
             if STATUSES[status[m]] != "completed":
@@ -138,6 +138,9 @@ def report(sources) -> str:
         for l0 in l0s:
             rs = runs.get((l0, length))
             if not rs:
+                if l0 != finest:  # a spacing with no member at this point has not agreed here
+                    short.append((l0, GAP / length, 0))
+                    agrees[l0] = False
                 continue
             k = sum(bool(r["jam"]) for r in rs.values())
             p, lo, hi = wilson(k, len(rs))

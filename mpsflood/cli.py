@@ -475,9 +475,10 @@ def example(name, output, overwrite):
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="override a config value (every member)")
 @click.option("--progress/--no-progress", default=None, help="progress bar (default: on a terminal)")
 @click.option("--drop-checkpoints", is_flag=True,
-              help="rewrite each completed member's file without its checkpoint (a 3-D member's is most of its "
-                   "file: 14-27 MB at l0 = 0.1 m against some 250 kB of series and outcomes); a failed or "
-                   "interrupted member keeps its own, to resume from")
+              help="rewrite each completed member's file without its checkpoint, as it completes and those an "
+                   "earlier call completed (a 3-D member's checkpoint is most of its file: 14-27 MB at l0 = 0.1 m "
+                   "against some 250 kB of series and outcomes); a failed or interrupted member keeps its own, to "
+                   "resume from")
 def ensemble(config_path, outdir, members, workers, threads, scheduler, dashboard, overrides, progress,
              drop_checkpoints):
     """Run the [ensemble] of CONFIG on Dask; write DIR/member_NNNN.nc and DIR/ensemble.nc (probabilities)."""

@@ -418,8 +418,9 @@ def detect(rec: dict, s: Settings) -> Outcomes:
     ``rec`` maps names of the output file to arrays over its records: ``time``; ``timber_x``, ``timber_y``,
     ``timber_u`` (n_time, n_timber) with ``timber_angle`` (2-D) or ``timber_z`` and ``timber_q`` (n_time,
     n_timber, 4) (3-D); ``discharge_in``, ``discharge_under``, ``discharge_over``, ``bridge_force_x``,
-    ``bridge_force_y`` (n_time,); ``depth`` (n_time, n_station) with ``x_station``; a 3-D channel's
-    ``bridge_part_force_x`` ... ``bridge_part_total_z`` (n_time, n_part). Missing series give no event
+    ``bridge_force_y``, ``bridge_force_mean_x``, ``bridge_force_mean_y`` (n_time,); ``depth`` (n_time, n_station)
+    with ``x_station``; a 3-D channel's ``bridge_part_force_x`` ... ``bridge_part_total_z`` and
+    ``bridge_part_force_mean_x/y/z`` (n_time, n_part). Missing series give no event
     (timbers, discharges) or NaN (peaks); a missing ``discharge_in`` is taken as the nominal
     ``Settings.inflow_discharge``."""
     th = s.thresholds

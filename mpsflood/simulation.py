@@ -192,8 +192,9 @@ class Simulation:
 
     def _part_force_mean(self, rec: dict) -> None:
         """``bridge_part_force_mean_x/y/z`` (3-D, per part) or ``bridge_force_mean_x/y`` (2-D): the pressure
-        force's mean over the steps since the last record (the record's own value when none: the first record, or
-        the first after a resume), then the sum restarts."""
+        force's mean over the steps since the last record (the record's own value at the first record, which has
+        no steps before it; a resume restarts the sum at its checkpoint's record, so the next record's mean is
+        the uninterrupted run's), then the sum restarts."""
         now, mean_name, axes = self._force_names
         if self._force_sum is None or now.format("x") not in rec:
             return

@@ -459,7 +459,16 @@ def test_a_completed_member_keeps_its_series_and_outcomes_without_its_checkpoint
         assert rb[k] == ra[k] or (np.isnan(ra[k]) and np.isnan(rb[k]))
     rows = check_folder(_plan(), copy.parent)
     assert rows[0]["status"] == "completed" and rows[1]["status"] == "not_run"
+    again = tmp_path / "again"  # a folder whose member an earlier call completed: --drop-checkpoints drops it too
+    again.mkdir()
+    shutil.copyfile(src, again / "member_0000.nc")
+    from mpsflood.ensemble.run import drop_finished_checkpoints
+
     pl = _plan()
+    assert drop_finished_checkpoints(again, pl, check_folder(pl, again)) == 1
+    assert drop_finished_checkpoints(again, pl, check_folder(pl, again)) == 0
+    with netCDF4.Dataset(again / "member_0000.nc") as ds:
+        assert not any(v.startswith("ckpt_") for v in ds.variables)
     m = pl.members[0]
     fresh = tmp_path / "fresh.nc"
     row = run_member(pl.text, pl.overrides + m.overrides, pl.base.source, str(fresh), 1, drop_checkpoint=True)

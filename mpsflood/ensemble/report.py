@@ -27,14 +27,17 @@ def summary_table(pl, stats: list[dict]) -> str:
     one, and beside it the same from the pressure's interval mean where the members have it)."""
     keys = pl.sweeps
     i50, i05, i95 = QUANTILES.index(0.5), QUANTILES.index(0.05), QUANTILES.index(0.95)
+
     def has(name):
         return any(np.isfinite(st.get(f"{name}_q", [math.nan] * len(QUANTILES))[i50]) for st in stats)
 
     piers = [n for n in ("peak_pier_force", "peak_pier_force_mean") if has(n)]
+    pier_heads = {"peak_pier_force": "pier force kN (median, 5-95 %)",
+                  "peak_pier_force_mean": "pier force kN, interval mean (median, 5-95 %)"}
+    bridge_mean = has("peak_bridge_force_mean")
     head = [*keys, "done/failed", *(f"P({e})" for e in EVENTS), "backwater m (median, 5-95 %)",
-            "bridge force kN/m (median)"] + [{"peak_pier_force": "pier force kN (median, 5-95 %)",
-                                              "peak_pier_force_mean": "pier force kN, interval mean (median, "
-                                                                      "5-95 %)"}[n] for n in piers]
+            "bridge force kN/m (median)"] + (["the same, interval mean"] if bridge_mean else [])
+    head += [pier_heads[n] for n in piers]
     lines = []
     for point, st in zip(pl.points, stats, strict=True):
         bw, fq = st["peak_backwater_q"], st["peak_bridge_force_q"]
@@ -43,6 +46,9 @@ def summary_table(pl, stats: list[dict]) -> str:
         row += [_pct(st[f"p_{e}"], st[f"p_{e}_low"], st[f"p_{e}_high"]) for e in EVENTS]
         row += [f"{bw[i50]:.2f} ({bw[i05]:.2f}-{bw[i95]:.2f})" if np.isfinite(bw[i50]) else "-",
                 f"{fq[i50] / 1e3:.1f}" if np.isfinite(fq[i50]) else "-"]
+        if bridge_mean:
+            mq = np.asarray(st["peak_bridge_force_mean_q"], float)
+            row.append(f"{mq[i50] / 1e3:.1f}" if np.isfinite(mq[i50]) else "-")
         for name in piers:
             pq = np.asarray(st[f"{name}_q"], float) / 1e3
             row.append(f"{pq[i50]:.2f} ({pq[i05]:.2f}-{pq[i95]:.2f})" if np.isfinite(pq[i50]) else "-")

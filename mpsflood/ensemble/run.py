@@ -100,6 +100,26 @@ def run_member(text: str, overrides: list[str], source: str, path: str, threads:
     return row
 
 
+def drop_finished_checkpoints(out: Path, pl: Plan, rows: list[dict]) -> int:
+    """Rewrite the completed members' files of ``out`` that still hold a checkpoint without it
+    (:func:`mpsflood.output.netcdf.drop_checkpoint`); returns how many."""
+    import netCDF4
+
+    from ..output.netcdf import drop_checkpoint
+
+    n = 0
+    for m, r in zip(pl.members, rows, strict=True):
+        path = out / f"{m.name}.nc"
+        if r["status"] != "completed":
+            continue
+        with netCDF4.Dataset(path) as ds:
+            has = "ckpt_time" in ds.variables
+        if has:
+            drop_checkpoint(path)
+            n += 1
+    return n
+
+
 def default_workers(threads: int) -> int:
     return max(1, (os.cpu_count() or 1) // max(1, threads))
 
@@ -121,6 +141,8 @@ def run_ensemble(pl: Plan, outdir, workers: int | None = None, threads: int = 1,
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     rows = check_folder(pl, out, rows)
+    if drop_checkpoints:  # the members an earlier call completed, too
+        drop_finished_checkpoints(out, pl, rows)
     todo = [i for i, r in enumerate(rows) if r["status"] not in FINAL]
     skipped = len(rows) - len(todo)
     if skipped:

@@ -2,9 +2,12 @@
 
 Per member: the drawn values, ``status`` and the outcomes of :mod:`mpsflood.events` read from its run file. Per
 grid point: ``p_jam``, ``p_blocked``, ``p_overtopped`` over the completed members with 95 % Wilson score bounds
-(``_low`` / ``_high``), and quantiles of ``peak_backwater``, ``peak_bridge_force`` and (a 3-D channel with piers)
+(``_low`` / ``_high``), and quantiles of ``peak_backwater``, ``peak_bridge_force`` (and ``peak_bridge_force_mean``,
+from the force's interval mean) and (a 3-D channel with piers)
 ``peak_pier_force``: the largest over the piers of a member's ``peak_part_force_total`` (the water's pressure plus
-the timbers' contact, N), beside it the member's ``peak_part_force`` (the largest over every part, the deck's too).
+the timbers' contact, N; ``peak_pier_force_mean`` the same from the pressure's interval mean), beside it the
+member's ``peak_part_force`` (the largest over every part, the deck's too). A member run before the interval-mean
+outcomes existed has NaN for them, and the quantiles are over the members that have them.
 """
 
 from __future__ import annotations

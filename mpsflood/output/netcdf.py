@@ -509,21 +509,30 @@ def drop_checkpoint(path) -> tuple[int, int]:
     path = Path(path)
     before = path.stat().st_size
     tmp = path.with_name(path.name + ".tmp")
-    with netCDF4.Dataset(path) as a, netCDF4.Dataset(tmp, "w") as b:
-        b.setncatts({k: a.getncattr(k) for k in a.ncattrs()})
-        for name, d in a.dimensions.items():
-            if name not in CHECKPOINT_DIMS:
-                b.createDimension(name, None if d.isunlimited() else len(d))
-        for name, v in a.variables.items():
-            if name.startswith("ckpt_") or set(CHECKPOINT_DIMS) & set(v.dimensions):
-                continue
-            fill = v.getncattr("_FillValue") if "_FillValue" in v.ncattrs() else None
-            w = b.createVariable(name, v.datatype, v.dimensions, zlib=v.datatype is not str, fill_value=fill)
-            w.setncatts({k: v.getncattr(k) for k in v.ncattrs() if k != "_FillValue"})
-            for x in (v, w):
-                x.set_auto_maskandscale(False)
-            w[...] = v[...]
-    tmp.replace(path)
+    try:
+        with netCDF4.Dataset(path) as a, netCDF4.Dataset(tmp, "w") as b:
+            b.setncatts({k: a.getncattr(k) for k in a.ncattrs()})
+            for name, d in a.dimensions.items():  # all but the checkpoint's own (readers size things by them)
+                if name not in CHECKPOINT_DIMS:
+                    b.createDimension(name, None if d.isunlimited() else len(d))
+            for name, v in a.variables.items():
+                if name.startswith("ckpt_") or set(CHECKPOINT_DIMS) & set(v.dimensions):
+                    continue
+                fill = v.getncattr("_FillValue") if "_FillValue" in v.ncattrs() else None
+                w = b.createVariable(name, v.datatype, v.dimensions, zlib=v.datatype is not str, fill_value=fill)
+                w.setncatts({k: v.getncattr(k) for k in v.ncattrs() if k != "_FillValue"})
+                for x in (v, w):
+                    x.set_auto_maskandscale(False)
+                if v.ndim and v.dimensions[0] == "time":  # record by record blocks: particle records are large
+                    for k in range(0, v.shape[0], 16):
+                        e = min(k + 16, v.shape[0])
+                        w[k:e] = v[k:e]
+                else:
+                    w[...] = v[...]
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return before, path.stat().st_size
 
 
