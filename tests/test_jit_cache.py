@@ -54,3 +54,31 @@ def test_a_dimension_kernel_compiled_by_one_process_is_loaded_from_the_cache_by_
     assert a["keys"] == b["keys"] and len(a["keys"]) > 40
     assert b["hits"] >= 1 and b["misses"] == 0, b
     assert a["n"] == b["n"] > 0
+
+
+def test_the_two_dimensions_of_a_kernel_compile_to_symbols_of_their_own():
+    """A kernel written for any dimension is one Python function for D = 2 and 3; numba names each compiled
+    variant by that function's name and a per-process counter, so two variants compiled by two processes could
+    share a symbol, and a process that loaded both from the cache ran one dimension's code for the other (or
+    failed: "'descr' is NULL"). Each variant carries its dimension in its name (kernel_2d, kernel_3d): every
+    DimKernel's two variants have different names, and the compiled symbols of one carry them."""
+    import importlib
+    import pkgutil
+
+    import mpsflood.kernels as K
+    from mpsflood.kernels import mps
+    from mpsflood.kernels.jit import DimKernel
+
+    n = 0
+    for m in pkgutil.iter_modules(K.__path__):
+        mod = importlib.import_module(f"mpsflood.kernels.{m.name}")
+        for obj in vars(mod).values():
+            if isinstance(obj, DimKernel):
+                a, b = obj[2].py_func.__qualname__, obj[3].py_func.__qualname__
+                assert a != b and a.endswith("_2d") and b.endswith("_3d"), (a, b)
+                n += 1
+    assert n > 40
+    for d in (2, 3):
+        mps._lattice_offsets[d](2)
+        ir = next(iter(mps._lattice_offsets[d].inspect_llvm().values()))
+        assert f"kernel_{d}d" in ir and f"kernel_{5 - d}d" not in ir

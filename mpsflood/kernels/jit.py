@@ -93,6 +93,22 @@ def interleave(s, nb):
     return 2 * s if s < h else 2 * (s - h) + 1
 
 
+def distinct_symbol(k, dim: int) -> None:
+    """Give a kernel made for dimension ``dim`` a name of its own (``kernel_2d``, ``kernel_3d``) before it compiles.
+
+    The factory's kernels for D = 2 and 3 are one Python function (the same qualified name); numba's symbol for
+    each compiled variant is that name plus a counter of the process that compiled it. Two variants compiled by
+    two processes (two test workers, a 2-D run and a 3-D run) and cached could get the same symbol, and a third
+    process that loaded both from the cache linked the second to the first's code: "In
+    'NRT_adapt_ndarray_to_python', 'descr' is NULL" (found on December 25, 2026 in a test run on a warm cache), or
+    the other dimension's kernel run silently. The cache's file and its keys are unchanged by the name (numba keys
+    on the code and the closure)."""
+    f = getattr(k, "py_func", None)
+    if f is not None and not f.__qualname__.endswith(f"_{dim}d"):
+        f.__qualname__ = f"{f.__qualname__}_{dim}d"
+        f.__name__ = f"{f.__name__}_{dim}d"
+
+
 class DimKernel:
     """A kernel written once for any dimension: ``factory(D)`` builds the compiled kernel for D = 2 or 3, the
     dimension a compile-time constant of it (its loops over the axes unrolled, as if written out). ``k[D]`` is
@@ -115,6 +131,7 @@ class DimKernel:
                 raise ValueError(f"{self.__name__}: dimension {dim}; allowed: 2 or 3")
             k = self._made[dim] = self.factory(dim)
             stable_uuid(k, f"{self.__module__}.{self.__qualname__}[{dim}]")
+            distinct_symbol(k, dim)
         return k
 
     def __call__(self, *args):

@@ -14,6 +14,8 @@ last; nothing is allocated in a pair loop (the per-axis sums of a row live in a 
 
 from __future__ import annotations
 
+# the @by_dim kernels here compile under a name of their own per dimension (jit.distinct_symbol, December 25,
+# 2026); the edit of this module at that change also dropped its numba cache, compiled under the old names
 import numpy as np
 
 from ..kinds import DUMMY, FLUID, INFLOW, REMOVED, TIMBER, WALL
