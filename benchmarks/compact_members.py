@@ -15,7 +15,6 @@ can drop its members' checkpoints as they complete: ``mpsflood ensemble ... --dr
 
 from __future__ import annotations
 
-import shutil
 import sys
 from pathlib import Path
 
@@ -28,10 +27,9 @@ from mpsflood.output.netcdf import drop_checkpoint, write_run_events
 
 def compact(src: Path, dst: Path) -> None:
     """Copy ``src`` to ``dst`` without the checkpoint (:func:`mpsflood.output.netcdf.drop_checkpoint`), then detect
-    and write its outcomes again."""
-    tmp = dst.with_suffix(".tmp")
-    shutil.copyfile(src, tmp)
-    drop_checkpoint(tmp)
+    and write its outcomes again (into the copy; ``dst`` appears only once whole)."""
+    tmp = dst.with_name(dst.name + ".part")
+    drop_checkpoint(src, tmp)
     with netCDF4.Dataset(tmp, "a") as ds:
         write_run_events(ds, config.from_embedded(str(ds.config_toml)))
     tmp.replace(dst)

@@ -121,12 +121,16 @@ def _median(rs, name, scale=1.0):
     return float(np.median(v)) / scale if np.isfinite(v).all() and len(v) else np.nan
 
 
+def study(runs) -> tuple[list, float, list]:
+    """(spacings, finest to coarsest; the finest; the study's log lengths, longest first: those the finest spacing
+    runs, the 0.125 m summary having three more)."""
+    l0s = sorted({k[0] for k in runs})
+    return l0s, l0s[0], sorted({k[1] for k in runs if k[0] == l0s[0]}, reverse=True)
+
+
 def report(sources) -> str:
     runs = collect(sources)
-    l0s = sorted({k[0] for k in runs})
-    finest = l0s[0]
-    # the study's logs: the lengths the finest spacing runs (the 0.125 m summary has three more)
-    lengths = sorted({k[1] for k in runs if k[0] == finest}, reverse=True)
+    l0s, finest, lengths = study(runs)
     lines = ["| gap / length | l0 m | particles across the log | completed | P(jam) [Wilson 95 %] | peak backwater m, "
              "median | peak pier force kN, median | the same, interval mean | jams differing from the finest | "
              "backwater - finest m | pier force / finest | interval mean / finest |",
@@ -204,11 +208,10 @@ def log_share(sources, baseline_file) -> str:
     spacing, median over the draws shared with the finest spacing. Reported beside the rule, not in it."""
     runs = collect(sources)
     base = baselines(baseline_file)
-    l0s = sorted({k[0] for k in runs})
-    finest = l0s[0]
+    l0s, finest, lengths = study(runs)
     lines = ["| gap / length | l0 m | the stream's own at 3 s, m | the log's backwater, median over the shared "
              "draws, m | the finest's, same draws, m | difference, m |", "|---|---|---|---|---|---|"]
-    for length in sorted({k[1] for k in runs if k[0] == finest}, reverse=True):
+    for length in lengths:
         ref = runs.get((finest, length), {})
         for l0 in l0s:
             rs = runs.get((l0, length), {})

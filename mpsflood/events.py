@@ -375,10 +375,11 @@ def peak_force(t, fx, fy, window):
     return _peak(t, np.hypot(f[:, 0], f[:, 1]))
 
 
-PART_FORCES = {"pressure": "bridge_part_force", "contact": "bridge_part_contact", "total": "bridge_part_total"}
-# the same peaks from the pressure force's mean over each record's interval (bridge_part_force_mean, as the contact
-# already is): a one-step MPS pressure spike at a record's step does not set them; total_mean adds the contact
-PART_FORCES_MEAN = {"pressure_mean": "bridge_part_force_mean"}
+# the kinds of peak per bridge part and the series each reads; the _mean kinds read the pressure force's mean over
+# each record's interval (bridge_part_force_mean, as the contact already is), which a one-step MPS pressure spike at
+# a record's step does not set; bridge_part_total_mean (that mean plus the contact) is formed by detect()
+PART_FORCES = {"pressure": "bridge_part_force", "contact": "bridge_part_contact", "total": "bridge_part_total",
+               "pressure_mean": "bridge_part_force_mean", "total_mean": "bridge_part_total_mean"}
 
 
 def peak_part_forces(t, fx, fy, fz, window):
@@ -457,9 +458,8 @@ def detect(rec: dict, s: Settings) -> Outcomes:
         for ax in "xyz":
             series[f"bridge_part_total_mean_{ax}"] = (np.asarray(rec[f"bridge_part_force_mean_{ax}"], float)
                                                      + np.asarray(rec[f"bridge_part_contact_{ax}"], float))
-    kinds = {**PART_FORCES, **PART_FORCES_MEAN, "total_mean": "bridge_part_total_mean"}
     parts_peak = {kind: peak_part_forces(t, *(series[f"{name}_{ax}"] for ax in "xyz"), th.average_window)
-                  for kind, name in kinds.items() if f"{name}_x" in series and np.ndim(series[f"{name}_x"]) == 2
+                  for kind, name in PART_FORCES.items() if f"{name}_x" in series and np.ndim(series[f"{name}_x"]) == 2
                   and n}
     return Outcomes(fate=fate, deck_time=deck_time, hold_time=hold_time, jam=jam, jam_time=jam_time, blocked=blk,
                     blocked_time=blk_time, overtopped=over, overtopped_time=over_time, peak_backwater=pb[0],

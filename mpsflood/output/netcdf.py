@@ -499,16 +499,17 @@ def write_checkpoint(ds, model, record_index: int, extra=(), bodies=None, probe_
 CHECKPOINT_DIMS = ("ckpt_slot", "ckpt_scalar", "body_state", "supply_state")
 
 
-def drop_checkpoint(path) -> tuple[int, int]:
+def drop_checkpoint(path, dst=None) -> tuple[int, int]:
     """Rewrite a finished run file without its checkpoint (the ``ckpt_*`` variables: every particle's state, twice;
-    most of a 3-D file without particle records), keeping every other variable, attribute and value. The copy
-    replaces the file only once it is whole. Such a file can no longer be resumed. Returns (bytes before,
-    after)."""
+    most of a 3-D file without particle records), keeping every other variable, attribute and value; into ``dst``
+    when given (``path`` left as it is), else in place. The copy replaces the target only once it is whole. Such a
+    file can no longer be resumed. Returns (bytes before, after)."""
     import netCDF4
 
     path = Path(path)
+    target = path if dst is None else Path(dst)
     before = path.stat().st_size
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = target.with_name(target.name + ".tmp")
     try:
         with netCDF4.Dataset(path) as a, netCDF4.Dataset(tmp, "w") as b:
             b.setncatts({k: a.getncattr(k) for k in a.ncattrs()})
@@ -529,11 +530,11 @@ def drop_checkpoint(path) -> tuple[int, int]:
                         w[k:e] = v[k:e]
                 else:
                     w[...] = v[...]
-        tmp.replace(path)
+        tmp.replace(target)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    return before, path.stat().st_size
+    return before, target.stat().st_size
 
 
 def read_checkpoint(ds) -> dict | None:
