@@ -75,8 +75,9 @@ def _embedded_config(path) -> str:
     return text
 
 
-def _rerun_notes(path) -> list[str]:
-    """What differs between the run that made ``path`` and this rerun (versions, threads, platform)."""
+def _rerun_notes(path, cfg=None) -> list[str]:
+    """What differs between the run that made ``path`` and this rerun (versions, threads, platform; the mesh
+    files a 3-D scene reads)."""
     import netCDF4
 
     from .output.netcdf import provenance
@@ -84,14 +85,20 @@ def _rerun_notes(path) -> list[str]:
     now = provenance()
     with netCDF4.Dataset(path) as ds:
         was = {k: getattr(ds, k) for k in now if k in ds.ncattrs()}
+        meshes = str(getattr(ds, "mesh_sources", ""))
+    notes = []
+    if meshes and cfg is not None:
+        from .scene.common3d import mesh_changes
+
+        notes = [f"note: this rerun reads another drawing: {line}" for line in mesh_changes(meshes, cfg)]
     diff = [f"{k} {was[k]} -> {now[k]}" for k in now if k in was and str(was[k]) != str(now[k])]
     if not was:
-        return [f"note: {path} does not record its software versions and thread count (made before they were "
-                "recorded)"]
+        return notes + [f"note: {path} does not record its software versions and thread count (made before they "
+                        "were recorded)"]
     if diff:
-        return [f"note: this rerun differs from the run of {path} in " + "; ".join(diff)
-                + " (the same records bit for bit are checked at the same versions and thread count)"]
-    return []
+        return notes + [f"note: this rerun differs from the run of {path} in " + "; ".join(diff)
+                        + " (the same records bit for bit are checked at the same versions and thread count)"]
+    return notes
 
 
 class _Group(click.Group):
@@ -133,7 +140,7 @@ def run(config_path, output, overrides, overwrite, progress, resume):
             _fail(f"-o {output}: that is the run file being rerun; choose another file (or --resume {output} to "
                   "continue it)")
     if rerun:
-        for line in _rerun_notes(config_path):
+        for line in _rerun_notes(config_path, cfg):
             click.echo(f"mpsflood: {line}", err=True)
     if resume:
         out = Path(resume)

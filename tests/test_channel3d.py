@@ -6,6 +6,7 @@ fast tier; the paper's l0 = 0.1 m is configs/pier_jam_3d.toml (docs/three_d.md).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -656,7 +657,8 @@ def test_a_bridge_from_a_drawing_builds_as_the_same_bridge_from_boxes(tmp_path):
     """configs/mesh_bridge_3d.toml: its piers from configs/meshes/two_piers.stl (mm, z up, placed by scale, up and
     offset) give the same particles bit for bit as pier_jam_3d's piers built as boxes, and the same faces for the
     force (the mesh's one part 'piers' has both box piers' face particles and normals); a mesh that is not closed
-    and a missing file are refused naming scene.solids[1].mesh."""
+    and a missing file are refused naming scene.solids[1].mesh. The run file records the drawing read (path,
+    SHA-256, size), and a rerun that reads another drawing is told so."""
     pytest.importorskip("trimesh")
     base = ["particles.l0=0.125", "scene.timbers=[]"]
     boxes = build(config.load(CONFIGS / "pier_jam_3d.toml", base + ["scene.bridge.piers.1.shape='rectangle'",
@@ -675,7 +677,33 @@ def test_a_bridge_from_a_drawing_builds_as_the_same_bridge_from_boxes(tmp_path):
     ra = np.vstack([fa[1][2], fa[2][2]])
     oa, ob = np.lexsort(boxes.pos[ia].T), np.lexsort(mesh.pos[fb[1][1]].T)
     assert np.array_equal(boxes.pos[ia][oa], mesh.pos[fb[1][1]][ob]) and np.array_equal(ra[oa], fb[1][2][ob])
+    # the run file records the drawing read: its path and the file's hash and size
+    import hashlib
+    import json
+
+    import netCDF4
+
+    from mpsflood.output.netcdf import Writer
+
+    mcfg = config.load(CONFIGS / "mesh_bridge_3d.toml", ["particles.l0=0.125"])
+    Writer(tmp_path / "m.nc", mcfg, mesh, 0, write_particles=False).close()
+    stl = CONFIGS / "meshes" / "two_piers.stl"
+    with netCDF4.Dataset(tmp_path / "m.nc") as ds:
+        (src,) = json.loads(ds.mesh_sources)
+    assert src["solid"] == "piers" and Path(src["path"]) == stl.resolve() and src["bytes"] == stl.stat().st_size
+    assert src["sha256"] == hashlib.sha256(stl.read_bytes()).hexdigest()
     import trimesh
+
+    from mpsflood.scene.common3d import mesh_changes
+
+    assert mesh_changes(json.dumps([src]), mcfg) == []  # the same drawing: nothing to say
+    moved = trimesh.load(stl, force="mesh")
+    moved.apply_translation((1.0, 0.0, 0.0))  # one millimetre downstream
+    moved.export(tmp_path / "moved.stl")
+    other = config.load(CONFIGS / "mesh_bridge_3d.toml", ["particles.l0=0.125",
+                                                           f"scene.solids.1.mesh='{tmp_path / 'moved.stl'}'"])
+    (line,) = mesh_changes(json.dumps([src]), other)
+    assert "'piers'" in line and "not the drawing the run read" in line and src["sha256"][:12] in line
 
     box = trimesh.creation.box(extents=(0.3, 0.3, 1.0))
     box.apply_translation((8.0, 1.5, 0.5))

@@ -5,9 +5,10 @@ Dimensions: ``time`` (unlimited), ``particle`` (every particle the scene ever ha
 holds the stations' x, so xarray indexes the depth series by it: ``ds.depth.sel(x_station=40.0,
 method="nearest")``). Every variable has ``units`` and ``long_name``; the full TOML text is in the global
 attribute ``config_toml``; the versions, numba thread count and platform of the run in ``<name>_version``,
-``numba_threads`` and ``platform`` (:func:`provenance`). Each record is flushed to disk as soon as it is written.
-``output.compress`` (default on, level ``output.complevel`` = 1) stores the per-particle fields with lossless zlib
-and shuffle.
+``numba_threads`` and ``platform`` (:func:`provenance`); a 3-D scene's mesh files (``scene.solids.mesh``) in
+``mesh_sources`` (JSON: per solid the path read and the file's SHA-256 and size). Each record is flushed to disk
+as soon as it is written. ``output.compress`` (default on, level ``output.complevel`` = 1) stores the per-particle
+fields with lossless zlib and shuffle.
 """
 
 from __future__ import annotations
@@ -230,6 +231,12 @@ class Writer:
         ds.history = f"{_dt.datetime.now(_dt.UTC).isoformat(timespec='seconds')} created"
         ds.config_toml = cfg.text
         ds.config_source = cfg.source
+        if three and any(sd.mesh is not None for sd in cfg.scene.solids):
+            import json
+
+            from ..scene.common3d import mesh_sources
+
+            ds.mesh_sources = json.dumps(mesh_sources(cfg))  # the drawings read: path, SHA-256, size
         ds.l0 = cfg.particles.l0
         ds.dimension = np.int32(self.dim)
         if not three:

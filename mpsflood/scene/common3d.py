@@ -168,6 +168,43 @@ def mesh_path(cfg, name: str):
     return next((t for t in tries if t.is_file()), tries[0])
 
 
+def mesh_sources(cfg) -> list:
+    """The mesh files a scene's ``[[scene.solids]]`` read, for the run file (attribute ``mesh_sources``): per mesh
+    solid its name, the path as given, the path it was read from and the file's SHA-256 and size, so that a rerun
+    from the embedded config can be told whether it reads the same drawing. Empty for a scene without meshes."""
+    import hashlib
+
+    out = []
+    for sd in cfg.scene.solids:
+        if sd.mesh is None:
+            continue
+        path = mesh_path(cfg, sd.mesh)
+        data = path.read_bytes() if path.is_file() else b""
+        out.append({"solid": sd.name, "mesh": sd.mesh, "path": str(path.resolve()),
+                    "sha256": hashlib.sha256(data).hexdigest() if data else "", "bytes": len(data)})
+    return out
+
+
+def mesh_changes(recorded: str, cfg) -> list:
+    """What differs between the drawings a run read (its file's ``mesh_sources``, JSON) and those ``cfg`` reads
+    now: one line per solid whose file is missing, moved or changed (by its SHA-256)."""
+    import json
+
+    was = {m["solid"]: m for m in json.loads(recorded or "[]")}
+    now = {m["solid"]: m for m in mesh_sources(cfg)}
+    out = []
+    for name, m in was.items():
+        n = now.get(name)
+        if n is None:
+            out.append(f"solid {name!r} read {m['path']} then, and no mesh now")
+        elif not n["sha256"]:
+            out.append(f"solid {name!r}: its drawing {n['path']} is not found (the run read {m['path']})")
+        elif n["sha256"] != m["sha256"]:
+            out.append(f"solid {name!r}: {n['path']} is not the drawing the run read ({m['path']}, SHA-256 "
+                       f"{m['sha256'][:12]}..., now {n['sha256'][:12]}...)")
+    return out
+
+
 def prisms(cfg) -> list:
     """The ``[[scene.solids]]`` of a 3-D scene as :class:`Solid3D`: an elevation polygon extruded across over z
     (default: the channel's width or the tank's span); a plan polygon extruded upwards over y (default: from the
