@@ -13,7 +13,8 @@ member (:func:`member_outcome`):
 - sg05 (Fig. 4): the section under the deck is blocked at 2.70 s (within 0.05 s, the paper's time);
 - sg07_jam (Fig. 3): timbers 3 and 4 carried onto the deck (centre over it and above its top at a 0.1 s
   record, the slow test's check), and the bridge force's noise (:func:`mpsflood.bench.noise`) over 3-4 s under
-  half its mean (issue 15's target).
+  half its mean (issue 15's target), from the record step's force and, beside it, from the interval mean
+  (``bridge_force_mean_x``: the force averaged over the steps since the last record).
 """
 
 from __future__ import annotations
@@ -56,9 +57,13 @@ def member_outcome(path) -> dict:
         t = np.ma.filled(ds["time"][:], np.nan)
         tx, ty, ang, fx = (np.ma.filled(ds[k][:], np.nan)
                            for k in ("timber_x", "timber_y", "timber_angle", "bridge_force_x"))
+        # the force averaged over the steps since the last record (a run file from before it: the record's own)
+        fm = np.ma.filled(ds["bridge_force_mean_x"][:], np.nan) if "bridge_force_mean_x" in ds.variables else fx
     on = (tx > x0) & (tx < x1) & (ty > y1)  # centre over the deck and above its top
     tenth = np.abs(t * 10 - np.round(t * 10)) < 1e-6  # the 0.1 s records (the slow tests' record times)
-    fx = fx[(t >= 3.0 - 1e-9) & (t <= 4.0 + 1e-9)]
+    window = (t >= 3.0 - 1e-9) & (t <= 4.0 + 1e-9)
+    fx, fm = fx[window], fm[window]
+    dense = fx.size > 5 and np.median(np.diff(t)) <= 0.02 + 1e-9
     out.update({
         "through": bool(((tx[-1] > x0) & (ty[-1] < y0)).all() and not on.any()),
         "onto_deck": [bool(v) for v in on[tenth].any(axis=0)],
@@ -68,7 +73,10 @@ def member_outcome(path) -> dict:
         "pitch_deg": float(np.degrees(np.median(np.nanmax(np.abs(ang), axis=0)))),
         "force_mean": float(np.mean(fx)) if fx.size else math.nan,
         # the noise needs records a few steps apart (the jam's 0.01 s); 0.1 s records would alias it
-        "force_noise": noise(fx) if fx.size > 5 and np.median(np.diff(t)) <= 0.02 + 1e-9 else math.nan,
+        "force_noise": noise(fx) if dense else math.nan,
+        # the same from the interval mean (stop 48's series): what the record step's sampling adds is left out
+        "force_mean_mean": float(np.mean(fm)) if fm.size else math.nan,
+        "force_mean_noise": noise(fm) if dense else math.nan,
     })
     return out
 
@@ -104,6 +112,8 @@ def paper_case_ensembles(cases=CASES, settings=SETTINGS, members=None, extra=(),
             done = [o for o in outs if o["status"] == "completed"]
             ratios = [o["force_noise"] / o["force_mean"] for o in done
                       if math.isfinite(o["force_noise"]) and o["force_mean"] > 0]
+            ratios_m = [o["force_mean_noise"] / o["force_mean_mean"] for o in done
+                        if math.isfinite(o["force_mean_noise"]) and o["force_mean_mean"] > 0]
             row = {"case": case, "setting": label, "overrides": list(ov), "members": len(outs),
                    "completed": len(done), "paper": sum(paper_match(case, o) for o in done),
                    "through": sum(o["through"] for o in done), "jam": sum(o["jam"] for o in done),
@@ -112,6 +122,8 @@ def paper_case_ensembles(cases=CASES, settings=SETTINGS, members=None, extra=(),
                    "onto_deck": [sum(o["onto_deck"][k] for o in done) for k in range(4)],
                    "noise_under_half": sum(r < 0.5 for r in ratios),
                    "noise_ratio_mean": float(np.mean(ratios)) if ratios else math.nan,
+                   "noise_under_half_interval_mean": sum(r < 0.5 for r in ratios_m),
+                   "noise_ratio_interval_mean": float(np.mean(ratios_m)) if ratios_m else math.nan,
                    "wall_s": time.perf_counter() - t0, "outcomes": outs}
             rows.append(row)
             if log is not None:
@@ -126,8 +138,9 @@ def _times(outs, key):
 
 
 def markdown(rows) -> str:
-    out = ["| case | setting | paper's picture | outcomes (members) | bridge force 3-4 s: noise / mean |",
-           "|---|---|---|---|---|"]
+    out = ["| case | setting | paper's picture | outcomes (members) | bridge force 3-4 s: noise / mean (record "
+           "step) | the same, interval mean |",
+           "|---|---|---|---|---|---|"]
     what = {"sg07": "through, overtopped", "sg05": "blocked at 2.70 s", "sg07_jam": "timbers 3 and 4 onto deck"}
     for r in rows:
         outs = r["outcomes"]
@@ -142,8 +155,11 @@ def markdown(rows) -> str:
                     f"4 {r['onto_deck'][3]}")
         load = (f"{r['noise_ratio_mean']:.2f} (under 0.5 in {r['noise_under_half']})"
                 if math.isfinite(r["noise_ratio_mean"]) and r["case"] == "sg07_jam" else "")
+        nm = r.get("noise_ratio_interval_mean", math.nan)
+        load_m = (f"{nm:.2f} (under 0.5 in {r['noise_under_half_interval_mean']})"
+                  if math.isfinite(nm) and r["case"] == "sg07_jam" else "")
         out.append(f"| {r['case']} | {r['setting']} | {what[r['case']]}: {r['paper']} / {r['completed']} | {desc} | "
-                   f"{load} |")
+                   f"{load} | {load_m} |")
     return "\n".join(out)
 
 
