@@ -75,3 +75,32 @@ def test_the_reference_says_in_which_dimensions_each_key_applies():
         with pytest.raises(config.ConfigError) as e:
             config.load(CONFIGS / cfg_name, overrides)
         assert e.value.key == key
+
+
+def test_every_3d_only_key_given_in_2d_is_refused_naming_it_and_3d_defaults_its_removal():
+    """A key the reference calls 3-D only, given in a 2-D config, is refused naming it (the leaf, also inside an
+    array of tables), whatever its value, so that a key that does nothing never looks as if it did; a 3-D
+    channel written without scene.outflow.removal gets 'past_weir', its only value (the default 'tank_end' is
+    2-D's), so it builds as written."""
+    import pytest
+
+    from mpsflood import config
+
+    from .helpers import CONFIGS
+
+    for over, key in ((["scene.tank3d.span=1.0"], "scene.tank3d.span"),
+                      (["scene.friction.eddy_coefficient=0.1"], "scene.friction.eddy_coefficient"),
+                      (["scene.friction.side_walls=false"], "scene.friction.side_walls")):
+        with pytest.raises(config.ConfigError) as e:
+            config.load(CONFIGS / "sg07.toml", over)
+        assert e.value.key == key and "scene.dimension = 2" in str(e.value), str(e.value)
+    text = (CONFIGS / "channel_3d.toml").read_text()
+    assert 'removal = "past_weir"' in text
+    bare = config.loads(text.replace('removal = "past_weir"', ""), source="c3.toml")
+    assert bare.scene.outflow.removal == "past_weir"
+    two = "\n".join(line for line in (CONFIGS / "sg07.toml").read_text().splitlines()
+                    if not line.startswith("removal"))
+    assert config.loads(two, source="sg07b.toml").scene.outflow.removal == "tank_end"
+    with pytest.raises(config.ConfigError) as e:
+        config.loads(text.replace('removal = "past_weir"', 'removal = "tank_end"'), source="c3.toml")
+    assert e.value.key == "scene.outflow.removal"

@@ -82,12 +82,36 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
             and sup.times is None):
         raise ConfigError("scene.timber_supply.rate", "missing; allowed: a rate in 1/s or a list of release times "
                           "(scene.timber_supply.times), one of the two")
+    out_raw = scene_raw.get("outflow") if isinstance(scene_raw, dict) else None
+    if root.scene.dimension == 3 and not (isinstance(out_raw, dict) and "removal" in out_raw):
+        root.scene.outflow.set("removal", "past_weir")  # a 3-D channel's default: it has no tank past the weir
     object.__setattr__(root, "config_file", source)  # where the config came from: a mesh's path is relative to it
-    cross_check(root)
+    cross_check(root)  # its own messages first: they say more for the keys it knows
+    if root.scene.dimension == 2:
+        _refuse_3d_keys(raw)
     full = text
     if overrides:
         full += OVERRIDES_MARK + "\n".join("# " + o.replace("\n", "\\n") for o in overrides) + "\n"
     return Config(root, full, source)
+
+
+def _refuse_3d_keys(raw: dict) -> None:
+    """A key that applies in 3-D only (:data:`mpsflood.keys.DIMENSIONS`), given in a 2-D config: refused, naming
+    it, as 3-D refuses the 2-D-only values (a key that does nothing must not look as if it did)."""
+    from ..keys import dimensions
+
+    def walk(d, path, shown):
+        for k, v in d.items():
+            dotted, here = f"{path}.{k}" if path else k, f"{shown}.{k}" if shown else k
+            if isinstance(v, dict):
+                walk(v, dotted, here)
+            elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+                for i, x in enumerate(v, 1):
+                    walk(x, dotted, f"{here}[{i}]")
+            elif dimensions(dotted).startswith("3-D"):
+                raise ConfigError(here, "given with scene.dimension = 2; allowed: only in 3-D (scene.dimension = 3)")
+
+    walk(raw, "", "")
 
 
 def from_embedded(text: str, source: str = "<embedded>", extra=()) -> Config:

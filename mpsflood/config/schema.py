@@ -478,11 +478,12 @@ SCHEMA: dict[str, Any] = {
                          "where particles leave: 'tank_end' (through the tank's far end: the full tank) or "
                          "'past_weir' (once they are scene.outflow.removal_distance past the weir's downstream "
                          "face, falling into the tank: the jet then neither sets the time step nor costs "
-                         "anything; the flow over the weir is supercritical, so nothing there reaches upstream)"),
+                         "anything; the flow over the weir is supercritical, so nothing there reaches upstream). "
+                         "A 3-D channel has no tank past the weir: 'past_weir' is its default and its only value"),
             "removal_distance": F(1.0, 0.0, 100.0, "m", "with removal = 'past_weir': distance downstream of the "
                                   "weir's downstream face at which particles are removed"),
             "tank_fill": F(0.0, 0.0, 100.0, "m", "still water in the tank at the start, above its floor (0: empty); "
-                           "must stay at least 2 l0 below the channel bed"),
+                           "must stay at least 2 l0 below the channel bed; 2-D only (a 3-D channel has no tank)"),
         },
         "friction": {
             "enabled": B(True, "Manning bed resistance as a depth-distributed body force"),
