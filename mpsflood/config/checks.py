@@ -236,8 +236,8 @@ def cross_check(c: Section):
                               f" - 2 l0 = {o.tank_depth - 2 * l0:g} m (the tank water stays below the channel bed)")
         if o.enabled and o.removal == "past_weir" and o.tank_fill > 0:
             raise ConfigError("scene.outflow.tank_fill", f"got {o.tank_fill:g}; allowed: 0 with scene.outflow.removal "
-                              "= 'past_weir' (the tank water would be removed at once; in 2-D, use removal = 'tank_end'; a 3-D "
-                              "channel has no tank)")
+                              "= 'past_weir' (the tank water would be removed at once; in 2-D, use removal = "
+                              "'tank_end'; a 3-D channel has no tank)")
         if o.enabled and o.removal == "past_weir" and o.removal_distance > o.tank_length - 1e-12:
             raise ConfigError("scene.outflow.removal_distance", f"got {o.removal_distance:g}; allowed: 0 to "
                               f"scene.outflow.tank_length = {o.tank_length:g} m")
