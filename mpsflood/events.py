@@ -22,7 +22,7 @@ Definitions (every threshold is an ``[events]`` key of the config, with its unit
 - **peak_bridge_force**: the largest magnitude of the bridge force per metre of width after a trailing moving
   average over ``average_window`` (N/m); **peak_bridge_force_mean**: the same from the force's mean over each
   record's interval (``bridge_force_mean``), which a one-step pressure spike at a record's step does not set;
-- **peak_part_force_pressure**, **_contact**, **_total** (a 3-D channel): per bridge part (deck, pier_0, ...), the
+- **peak_part_force_pressure**, **_contact**, **_total** (a 3-D channel): per bridge part (deck, pier_1, ...), the
   largest magnitude of the water's pressure force on it, of the timbers' contact force on it and of their sum
   (the series ``bridge_part_force``, ``bridge_part_contact``, ``bridge_part_total``), each after a trailing moving
   average of its three components over ``average_window`` (N), with its time; **peak_part_force_pressure_mean**
@@ -508,7 +508,7 @@ def bridge_deck(cfg) -> Deck | None:
 
 def part_boxes(cfg) -> tuple:
     """The bridge's parts as :class:`Part` boxes: in 2-D those of :func:`bridge_parts` across the whole width; in
-    3-D the deck over the channel's width, each pier (``pier_0``, ...; a round pier's square around its circle)
+    3-D the deck over the channel's width, each pier (``pier_1``, ...: ``scene.bridge.piers[1]``, ...; a round pier's square around its circle)
     from the bed to the soffit, and each drawn solid with ``bridge_part`` (its prism's bounding box)."""
     if cfg.scene.dimension != 3:
         return tuple(Part.from_bounds(name, *box) for name, box in bridge_parts(cfg))
@@ -518,7 +518,7 @@ def part_boxes(cfg) -> tuple:
     if cfg.scene.type != "channel" or not b.enabled:
         return ()
     out = [Part.from_bounds("deck", b.x, b.x + b.length, b.clearance, b.clearance + b.thickness, 0.0, width(cfg))]
-    out += [Part.from_bounds(f"pier_{i}", *px, *py, *pz) for i, (px, py, pz) in enumerate(pier_boxes(cfg))]
+    out += [Part.from_bounds(f"pier_{i}", *px, *py, *pz) for i, (px, py, pz) in enumerate(pier_boxes(cfg), 1)]
     for pr in prisms(cfg):  # a drawn part of the bridge: its bounding box
         if pr.bridge_part:
             out.append(Part.from_bounds(pr.name, *(v for ax in pr.box for v in ax)))

@@ -123,7 +123,7 @@ def part_pressure_forces(m, scene) -> np.ndarray:
 def force_series(m, scene) -> dict:
     """The forces on the scene's solids: in 2-D the bridge's (its deck's and every drawn bridge part's pressure
     force per metre of width, ``bridge_force_x/y``) and each drawn solid's with ``force = true``
-    (``<name>_force_x/y``); in 3-D each bridge part's (deck, pier_0, ...) pressure force, the timbers' contact on it
+    (``<name>_force_x/y``); in 3-D each bridge part's (deck, pier_1, ...) pressure force, the timbers' contact on it
     and their sum (``bridge_part_force/contact/total_x/y/z``, N)."""
     rec = {}
     if m.dim == 3:

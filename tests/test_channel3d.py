@@ -473,7 +473,7 @@ def test_pier_in_still_water_feels_the_hydrostatic_thrust_on_each_face(shape, wi
     sim = Simulation(cfg)
     m = sim.model
     parts = sim.scene.info["force_parts"]
-    assert [p[0] for p in parts] == ["deck", "pier_0"]
+    assert [p[0] for p in parts] == ["deck", "pier_1"]
     _, idx, nrm = parts[1]
     up = nrm[:, 0] < 0
     sim.run(None)

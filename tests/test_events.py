@@ -464,7 +464,7 @@ def test_a_3d_configs_bridge_parts_are_the_deck_and_each_pier():
     cfg = config.load(CONFIGS / "pier_jam_3d.toml")
     s = E.settings_from_config(cfg)
     names = [p.name for p in s.parts]
-    assert names == ["deck", "pier_0", "pier_1"]
+    assert names == ["deck", "pier_1", "pier_2"]  # numbered as scene.bridge.piers
     b = cfg.scene.bridge
     for p, pr in zip(s.parts[1:], b.piers, strict=True):
         assert p.centre[2] == pytest.approx(pr.z) and p.half[2] == pytest.approx(0.5 * pr.width)

@@ -159,7 +159,9 @@ def test_a_3d_channel_file_holds_each_parts_pressure_contact_and_total_and_their
     out = tmp_path / "c.nc"
     run_to_file(cfg, out)
     with netCDF4.Dataset(out) as ds:
-        assert ds.bridge_parts == "deck pier_0"
+        assert ds.bridge_parts == "deck pier_1"  # numbered as scene.bridge.piers, from 1
+        assert list(ds["bridge_part"][:]) == ["deck", "pier_1"]  # the dimension's coordinate
+        assert list(ds["quaternion"][:]) == ["w", "x", "y", "z"]
         for ax in "xyz":
             p, c, tot = (ds[f"bridge_part_{k}_{ax}"] for k in ("force", "contact", "total"))
             for v in (p, c, tot):
@@ -179,7 +181,11 @@ def test_a_3d_channel_file_holds_each_parts_pressure_contact_and_total_and_their
         assert pier_mean > 0.0
     with Run(out) as run:
         text = summary(run)
-    assert "peak_part_force_total" in text and "pier_0" in text
+    assert "peak_part_force_total" in text and "pier_1" in text
+    xr = pytest.importorskip("xarray")
+    with xr.open_dataset(out) as xds:  # a user's reading: the force on the pier by its name
+        np.testing.assert_allclose(xds.bridge_part_total_x.sel(bridge_part="pier_1").values,
+                                   xds.bridge_part_total_x.values[:, 1])
     row = read_member(out)
     assert row["peak_pier_force"] == pytest.approx(pier_peak) and row["peak_part_force"] >= pier_peak
     assert row["peak_pier_force_mean"] == pytest.approx(pier_mean)
@@ -193,7 +199,7 @@ def test_a_3d_channel_file_holds_each_parts_pressure_contact_and_total_and_their
 
 def held_run(log: bool = True, end: float = 2.0, every: float = 0.05) -> dict:
     """The coarse held-log case of tests/test_channel3d.py (with ``log``, or the piers alone), recorded every
-    ``every`` s to ``end``: arrays over the records of ``t``, the parts' (deck, pier_0, pier_1) ``pressure``,
+    ``every`` s to ``end``: arrays over the records of ``t``, the parts' (deck, pier_1, pier_2) ``pressure``,
     ``contact`` and its rigid guards' share ``guard`` (n, 3, 3; N), the other solids' ``rest`` (n, 3), the log's
     load besides contact ``other``, its ``centre`` and ``vel`` (n, 3), each record's ``span`` (s); the log's
     ``mass`` (kg) and the gravity vector ``g``. ``window(r, t0, t1)`` takes means over (t0, t1]."""

@@ -83,20 +83,20 @@ CHANNEL_SERIES_3D = {
 BRIDGE_SERIES = ("bridge_force_x", "bridge_force_y", "bridge_force_mean_x", "bridge_force_mean_y", "discharge_under",
                  "discharge_over")
 
-# a 3-D channel's forces on each bridge part (dimension bridge_part: deck, pier_0, ...; attribute bridge_parts), N:
+# a 3-D channel's forces on each bridge part (dimension bridge_part: deck, pier_1, ...; attribute bridge_parts), N:
 # each name with _x, _y, _z
 PART_FORCE_VARS = {
-    "bridge_part_force": "pressure force of the water on each bridge part (deck, pier_0, ...: attribute "
+    "bridge_part_force": "pressure force of the water on each bridge part (deck, pier_1, ...: attribute "
                          "bridge_parts), at the record",
-    "bridge_part_force_mean": "pressure force of the water on each bridge part (deck, pier_0, ...: attribute "
+    "bridge_part_force_mean": "pressure force of the water on each bridge part (deck, pier_1, ...: attribute "
                               "bridge_parts), its mean over the steps since the previous record (the record's own "
                               "at the first record): without the step-to-step spikes of the MPS pressure that a "
                               "value at one step can carry",
-    "bridge_part_contact": "contact force of the timbers on each bridge part (deck, pier_0, ...: attribute "
+    "bridge_part_contact": "contact force of the timbers on each bridge part (deck, pier_1, ...: attribute "
                            "bridge_parts): the momentum the timbers lost to it by collisions with its wall "
                            "particles and by the rigid guard, over the time since the previous record (0 at the "
                            "first record)",
-    "bridge_part_total": "total force on each bridge part (deck, pier_0, ...: attribute bridge_parts): "
+    "bridge_part_total": "total force on each bridge part (deck, pier_1, ...: attribute bridge_parts): "
                          "bridge_part_force plus bridge_part_contact",
 }
 
@@ -334,17 +334,24 @@ class Writer:
             _variable(ds, name, "i1" if name == "timber_trapped" else "f8", ("time", "timber"), units, ln)
         if self.dim == 3:
             ds.createDimension("quaternion", 4)
+            qv = ds.createVariable("quaternion", str, ("quaternion",))  # the coordinate: component names
+            qv.long_name = "quaternion component"
+            qv[:] = np.array(["w", "x", "y", "z"], dtype=object)
             _variable(ds, "timber_q", "f8", ("time", "timber", "quaternion"), "1",
                       "timber orientation, unit quaternion (w, x, y, z), body frame to world")
             ds.euler_convention = "R = R_y(yaw) R_z(pitch) R_x(roll); x along, y up, z across"
 
     def _parts(self, ds, scene) -> None:
-        """A 3-D channel's bridge parts (deck, pier_0, ...): the pressure, contact and total force on each."""
+        """A 3-D channel's bridge parts (deck, pier_1, ...): the pressure, contact and total force on each."""
         parts = scene.info.get("force_parts") or []
         if not parts:
             return
         ds.createDimension("bridge_part", len(parts))
         ds.bridge_parts = " ".join(name for name, _, _ in parts)
+        # the coordinate (xarray: .sel(bridge_part="pier_1")), the names as in the attribute
+        pv = ds.createVariable("bridge_part", str, ("bridge_part",))
+        pv.long_name = "bridge part (deck, pier_1, ... as scene.bridge.piers, then the drawn parts)"
+        pv[:] = np.array([name for name, _, _ in parts], dtype=object)
         for ax in "xyz":
             for name, ln in PART_FORCE_VARS.items():
                 _variable(ds, f"{name}_{ax}", "f8", ("time", "bridge_part"), "N", f"{ln}, {ax} component")

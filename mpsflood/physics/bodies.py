@@ -172,7 +172,7 @@ class PartContact:
     """The momentum the timbers give the solids by contact, per body and per part of the bridge, summed between two
     :meth:`drain` calls (N s), and the time they span; the force is their quotient (N), the mean over the span.
 
-    Rows: the scene's bridge parts (``info["force_parts"]``: deck, pier_0, ..., a 3-D channel's), then one for every
+    Rows: the scene's bridge parts (``info["force_parts"]``: deck, pier_1, ..., a 3-D channel's), then one for every
     other solid (the bed, the side walls, the weir; a tank's walls and boxes). Contact is (1) the collisions
     (:func:`mpsflood.kernels.mps.collision`) of a body's particles with the part's wall and dummy particles
     (``info["wall_part"]``, :func:`mpsflood.scene.channel3d.wall_parts`), -m_i dv_i summed over the pairs

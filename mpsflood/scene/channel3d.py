@@ -92,7 +92,7 @@ def layout3d(cfg) -> dict:
     if s.bridge.enabled:
         b = s.bridge
         bx["deck"] = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), zs)
-        for i, ((px, py, pz), pr) in enumerate(zip(pier_boxes(cfg), b.piers, strict=True)):
+        for i, ((px, py, pz), pr) in enumerate(zip(pier_boxes(cfg), b.piers, strict=True), 1):  # pier_1: piers[1]
             if pr.shape == "round":
                 cyl[f"pier_{i}"] = (0.5 * (px[0] + px[1]), pr.z, 0.5 * pr.width, -th, b.clearance + b.thickness)
             else:
@@ -242,7 +242,7 @@ def _part_members(cfg, cylinders, prs=()) -> list:
         W = width(cfg)
         deck = ((b.x, b.x + b.length), (b.clearance, b.clearance + b.thickness), (0.0, W))
         own.append(("deck", lambda q: in_box(q, deck)))
-        for i, pb in enumerate(pier_boxes(cfg)):
+        for i, pb in enumerate(pier_boxes(cfg), 1):
             c = cylinders.get(f"pier_{i}")
             if c is not None:
                 own.append((f"pier_{i}", lambda q, c=c, pb=pb: in_cylinder(q, c) & in_box(q, pb)))
@@ -255,7 +255,7 @@ def _part_members(cfg, cylinders, prs=()) -> list:
 
 
 def wall_parts(cfg, pos, kind, cylinders, prs=()) -> np.ndarray:
-    """(n,) int32: the part (index in :func:`_force_parts`' list: deck, pier_0, ..., the drawn solids with a force)
+    """(n,) int32: the part (index in :func:`_force_parts`' list: deck, pier_1, ..., the drawn solids with a force)
     of each wall and dummy particle, by the parts' own geometry (:func:`_part_members`); -1 for every other
     particle. The timbers' collisions with these particles are the contact force on the part."""
     out = np.full(len(pos), -1, np.int32)

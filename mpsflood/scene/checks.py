@@ -147,7 +147,7 @@ def check_solid_keys3d(c) -> None:
         _check_name_and_polygon(key, sd, names, i, c.particles.l0)
         if sd.name == "deck" or re.fullmatch(r"pier_\d+", sd.name):
             raise ConfigError(f"{key}.name", f"got {sd.name!r}; allowed: a name other than the bridge's parts' (deck, "
-                              "pier_0, pier_1, ...)")
+                              "pier_1, pier_2, ...)")
 
 
 def check_solids3d(c) -> None:
