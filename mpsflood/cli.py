@@ -239,7 +239,8 @@ def check(config_path, overrides):
 @click.argument("path", type=click.Path(exists=True, dir_okay=False))
 @click.option("-o", "--outdir", type=click.Path(file_okay=False), default="plots", help="output folder")
 @click.option("--times", default=None, help="comma-separated times (s) of the snapshots")
-@click.option("--window", default=None, help="x0,x1 of the snapshot window (m)")
+@click.option("--window", default=None, help="x0,x1 of the snapshots' window (m; the depth profiles keep the "
+              "whole channel)")
 def plot(path, outdir, times, window):
     """Plot snapshots, depth profiles and timber tracks from a run's NetCDF file; for an ensemble.nc, the
     fragility curve and the peak distributions."""
@@ -247,20 +248,26 @@ def plot(path, outdir, times, window):
         from .plotting import plot_all
     except ImportError as e:  # pragma: no cover
         _fail(f"plotting needs matplotlib ({e}); pip install matplotlib")
-    try:
-        tl = [float(t) for t in times.split(",")] if times else None
-        win = tuple(float(v) for v in window.split(",")) if window else None
-        if win is not None and (len(win) != 2 or win[0] >= win[1]):
-            raise ValueError("window must be x0,x1 with x0 < x1")
-    except ValueError as e:
-        _fail(f"--times/--window: {e}")
+    tl = _floats(times, "--times") if times else None
+    win = tuple(_floats(window, "--window")) if window else None
+    if win is not None and (len(win) != 2 or win[0] >= win[1]):
+        _fail(f"--window {window}: allowed is x0,x1 with x0 < x1 (m)")
     from .ensemble.report import is_ensemble_file, plot_ensemble
 
     if is_ensemble_file(path):
         for f in plot_ensemble(path, outdir):
             click.echo(f)
         return
-    _open_run(path).close()  # not an mpsflood run, or an empty one: exit 2 with one line
+    from .output.reader import RunFileError
+
+    run = _open_run(path)  # not an mpsflood run, or an empty one: exit 2 with one line
+    try:
+        if tl:
+            run.select(tl, option="--times")  # each time within the run, as export and animate ask
+    except RunFileError as e:
+        _fail(str(e))
+    finally:
+        run.close()
     try:
         files = plot_all(path, outdir, tl, win)
     except ValueError as e:

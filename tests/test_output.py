@@ -184,6 +184,8 @@ def _not_a_run(tmp_path):
     (["animate", "{run}", "-o", "{tmp}/a.gif", "--span", "0.2,5"], "allowed is 0 to 0.3 s"),
     (["animate", "{run}", "-o", "{tmp}/a.gif", "--view", "plan"], "allowed only for a 3-D run"),
     (["export", "{run}", "-o", "{tmp}/e", "--every", "0"], "integer >= 1"),
+    (["plot", "{run}", "-o", "{tmp}/p", "--times", "0,100"], "--times 100: outside the run; allowed is 0 to 0.3 s"),
+    (["plot", "{run}", "-o", "{tmp}/p", "--times", "abc"], "--times 'abc': allowed is comma-separated numbers"),
 ])
 def test_bad_requests_exit_2_with_one_line(sg07_nc, tmp_path, args, says):
     from .helpers import ROOT
