@@ -508,8 +508,9 @@ def bridge_deck(cfg) -> Deck | None:
 
 def part_boxes(cfg) -> tuple:
     """The bridge's parts as :class:`Part` boxes: in 2-D those of :func:`bridge_parts` across the whole width; in
-    3-D the deck over the channel's width, each pier (``pier_1``, ...: ``scene.bridge.piers[1]``, ...; a round pier's square around its circle)
-    from the bed to the soffit, and each drawn solid with ``bridge_part`` (its prism's bounding box)."""
+    3-D the deck over the channel's width, each pier (``pier_1``, ...: ``scene.bridge.piers[1]``, ...; a round
+    pier's square around its circle) from the bed to the soffit, and each drawn solid with ``bridge_part`` (its
+    prism's bounding box)."""
     if cfg.scene.dimension != 3:
         return tuple(Part.from_bounds(name, *box) for name, box in bridge_parts(cfg))
     from .scene.common3d import pier_boxes, prisms, width

@@ -35,6 +35,13 @@ class RunResult:
     messages: list[str] = field(default_factory=list)  # lines for the terminal
 
 
+def _completed_to(ds):
+    """The last record's time of a completed run file, else None."""
+    if str(getattr(ds, "status", "")) != "completed" or len(ds.dimensions["time"]) == 0:
+        return None
+    return float(ds["time"][-1])
+
+
 def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_label: str = "the config",
                 log=None) -> RunResult:
     """Run ``cfg`` into ``out`` (a new file, or with ``resume`` the same file from its last checkpoint).
@@ -54,6 +61,13 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
             writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles, mode="a")
         except (OSError, KeyError) as e:
             raise RunRequestError(f"--resume: {out} holds no checkpoint to resume from ({e})") from None
+        done_to = _completed_to(writer.ds)
+        if done_to is not None and cfg.time.end <= done_to + 1e-9 * max(1.0, cfg.time.end):
+            n = writer.n
+            writer.close()  # nothing to run: the file as it is
+            return RunResult(str(out), "completed", 0, done_to, n, messages=[
+                f"{out} is already completed to t = {done_to:g} s (time.end = {cfg.time.end:g} s): nothing to run; "
+                "its records and outcomes are unchanged (mpsflood info reads them)"])
         ck = read_checkpoint(writer.ds)
         if ck is None:
             writer.close()

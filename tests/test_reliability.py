@@ -174,6 +174,11 @@ def test_a_file_size_limit_stops_the_run_cleanly_and_resume_finishes_it(tmp_path
     with netCDF4.Dataset(part) as ds:
         assert ds.status == "completed" and len(ds["time"]) == 61
     _records_equal(full, part)
+    # resuming it again: nothing to run, said so, and the file untouched (it reran from its last checkpoint)
+    before = part.read_bytes()
+    r = mpsflood("run", *DAMBREAK, "--resume", str(part))
+    assert r.returncode == 0 and "already completed" in r.stderr and "resuming" not in r.stderr, r.stderr
+    assert part.read_bytes() == before
 
 
 def test_no_room_for_even_the_header_leaves_no_file(tmp_path):
