@@ -423,6 +423,9 @@ def test_the_3d_fragility_config_sweeps_gap_over_length_and_the_summary_stores_i
         key, x, label = fragility_axis(ds)  # the figures' x axis: the ratio, not the swept length
         assert key == "scene.timber_supply.length" and "gap" in label
         np.testing.assert_allclose(x, [0.5, 0.75, 1.0, 1.25, 1.5], rtol=1e-12)
+        # a 3-D summary holds the piers' and parts' force peaks (N), not the 2-D deck's per metre
+        assert ds["peak_pier_force"].units == "N" and "peak_pier_force_mean_q" in ds.variables
+        assert "peak_bridge_force" not in ds.variables and "peak_bridge_force_q" not in ds.variables
     from mpsflood.ensemble.report import ensemble_info
 
     assert "length = 1.2 (gap / log length 1)" in ensemble_info(tmp_path / "ensemble.nc")

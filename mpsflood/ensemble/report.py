@@ -35,17 +35,19 @@ def summary_table(pl, stats: list[dict]) -> str:
     pier_heads = {"peak_pier_force": "pier force kN (median, 5-95 %)",
                   "peak_pier_force_mean": "pier force kN, interval mean (median, 5-95 %)"}
     bridge_mean = has("peak_bridge_force_mean")
-    head = [*keys, "done/failed", *(f"P({e})" for e in EVENTS), "backwater m (median, 5-95 %)",
-            "bridge force kN/m (median)"] + (["the same, interval mean"] if bridge_mean else [])
+    bridge = has("peak_bridge_force") or not piers  # the 2-D deck's, per metre (a 3-D summary: its piers')
+    head = [*keys, "done/failed", *(f"P({e})" for e in EVENTS), "backwater m (median, 5-95 %)"]
+    head += (["bridge force kN/m (median)"] if bridge else []) + (["the same, interval mean"] if bridge_mean else [])
     head += [pier_heads[n] for n in piers]
     lines = []
     for point, st in zip(pl.points, stats, strict=True):
-        bw, fq = st["peak_backwater_q"], st["peak_bridge_force_q"]
+        bw, fq = st["peak_backwater_q"], st.get("peak_bridge_force_q", [math.nan] * len(QUANTILES))
         row = [f"{point[k]:g}" if isinstance(point[k], float) else str(point[k]) for k in keys]
         row += [f"{st['n_completed']}/{st['n_failed']}"]
         row += [_pct(st[f"p_{e}"], st[f"p_{e}_low"], st[f"p_{e}_high"]) for e in EVENTS]
-        row += [f"{bw[i50]:.2f} ({bw[i05]:.2f}-{bw[i95]:.2f})" if np.isfinite(bw[i50]) else "-",
-                f"{fq[i50] / 1e3:.1f}" if np.isfinite(fq[i50]) else "-"]
+        row += [f"{bw[i50]:.2f} ({bw[i05]:.2f}-{bw[i95]:.2f})" if np.isfinite(bw[i50]) else "-"]
+        if bridge:
+            row.append(f"{fq[i50] / 1e3:.1f}" if np.isfinite(fq[i50]) else "-")
         if bridge_mean:
             mq = np.asarray(st["peak_bridge_force_mean_q"], float)
             row.append(f"{mq[i50] / 1e3:.1f}" if np.isfinite(mq[i50]) else "-")
@@ -147,9 +149,14 @@ def plot_ensemble(path, outdir) -> list[str]:
         member_point = np.asarray(ds["member_point"][:])
         status = np.asarray(ds["status"][:])
         fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
+        def finite(name):
+            return name in ds.variables and np.isfinite(np.asarray(ds[name][:], float)).any()
+
         force = ("peak_bridge_force", 1e-3, "peak bridge force (kN/m)")
-        if "peak_pier_force" in ds.variables and np.isfinite(np.asarray(ds["peak_pier_force"][:], float)).any():
+        if finite("peak_pier_force"):
             force = ("peak_pier_force", 1e-3, "peak force on a pier (kN; pressure and contact)")  # 3-D piers
+        elif "peak_bridge_force" not in ds.variables and "peak_part_force" in ds.variables:
+            force = ("peak_part_force", 1e-3, "peak force on a bridge part (kN; pressure and contact)")  # 3-D
         for ax, (name, scale, label) in zip(axes, (("peak_backwater", 1.0, "peak backwater depth (m)"), force),
                                             strict=True):
             vals = np.asarray(ds[name][:], float) * scale

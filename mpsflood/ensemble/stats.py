@@ -7,7 +7,9 @@ from the force's interval mean) and (a 3-D channel with piers)
 ``peak_pier_force``: the largest over the piers of a member's ``peak_part_force_total`` (the water's pressure plus
 the timbers' contact, N; ``peak_pier_force_mean`` the same from the pressure's interval mean), beside it the
 member's ``peak_part_force`` (the largest over every part, the deck's too). A member run before the interval-mean
-outcomes existed has NaN for them, and the quantiles are over the members that have them.
+outcomes existed has NaN for them, and the quantiles are over the members that have them. The file holds each
+dimension's own force peaks: a 2-D ensemble's ``peak_bridge_force`` (N m-1), a 3-D one's pier and part forces (N);
+files written before December 25, 2026 hold all of them, NaN where they do not apply.
 """
 
 from __future__ import annotations
@@ -242,7 +244,10 @@ def write_summary(path, pl, rows: list[dict]) -> dict:
         for name in TIMES:
             var(name, "f8", ("member",), "s", f"{name.replace('_', ' ')} in the member's run (NaN: never)",
                 [r.get(name, math.nan) for r in rows])
-        for name, units in PEAKS + PART_PEAKS:
+        three = int(pl.base.scene.dimension) == 3
+        # each dimension's own peaks: the 2-D deck's force per metre; a 3-D channel's force on each part (N)
+        own = [(n, u) for n, u in PEAKS + PART_PEAKS if (u == "N") == three or n == "peak_backwater"]
+        for name, units in own:
             var(name, "f8", ("member",), units, PEAK_NAMES.get(name, f"{name.replace('_', ' ')} of the member's run"),
                 [r.get(name, math.nan) for r in rows])
         var("n_escaped", "f8", ("member",), "1", "fluid particles of the member's run removed after a splash out "
@@ -281,7 +286,7 @@ def write_summary(path, pl, rows: list[dict]) -> dict:
             for side in ("low", "high"):
                 var(f"p_{ev}_{side}", "f8", ("point",), "1", f"95 % Wilson score bound ({side}) of p_{ev}",
                     [s[f"p_{ev}_{side}"] for s in stats])
-        for name, units in PEAKS:
+        for name, units in [(n, u) for n, u in own if (n, u) in PEAKS]:
             var(f"{name}_q", "f8", ("point", "quantile"), units, f"quantiles of {name} over completed members",
                 np.array([s[f"{name}_q"] for s in stats]))
     os.replace(tmp, path)
