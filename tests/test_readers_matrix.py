@@ -214,3 +214,16 @@ def test_progress_after_a_resume_counts_only_this_process():
     assert "t =   0.9000 / 1 s" in line and line.count("#") == 27  # the bar shows the whole run
     fresh = ProgressBar(1.0).line(0.5, 50, 5.0)
     assert "10.0 steps/s" in fresh and "ETA      5 s" in fresh, fresh
+
+
+def test_a_report_without_particle_fields_says_why_it_has_no_views(tmp_path):
+    """A run written with output.particles = false (as ensemble members are): the report has its outcome and
+    series figures and says why it has no side view, naming the key that gives it one (it left the views out
+    without a word)."""
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "bare.nc"
+    res = run_to_file(config.loads(CHANNEL_2D, ["time.end=0.1", "time.dt_min=1e-6", "output.particles=false"]), out)
+    assert res.status == "completed", res.messages
+    _ok("report", out, "-o", tmp_path / "rep")
+    page = (tmp_path / "rep" / "index.html").read_text(encoding="utf-8")
+    assert "view_" not in page and "No side or plan view" in page and "output.particles = true" in page

@@ -228,6 +228,7 @@ def run_report(path, outdir) -> Path:
         bridge = run.bridge()
         reach = float(getattr(ds, "events_backwater_reach", 6.0))
         made = []  # (file, caption)
+        notes = []  # what the page leaves out, and why
         for name, fig, caption in (("backwater", _backwater_figure(ds, bridge, reach),
                                     "The backwater: the mean depth upstream of the deck against time"),
                                    ("forces", _forces_figure(ds), "Each solid's force against time")):
@@ -244,11 +245,16 @@ def run_report(path, outdir) -> Path:
                 made.append((Path(save_figure(_views_figure(run, k, window), out / f"{name}.png")).name,
                              f"The scene at t = {run.times[k]:.2f} s" + (" (peak backwater)" if k != ks[-1] else
                                                                          " (the last record)")))
+        elif not run.has_particles:
+            notes.append("No side or plan view of the scene: this run was written without its particle fields "
+                         "(output.particles = false, as ensemble members are). Rerun it with output.particles = "
+                         "true (mpsflood run RUN.nc -o NEW.nc --set output.particles=true) for the views.")
     for name, fig in figures(path):
         made.append((Path(save_figure(fig, out / f"plot_{name}.png")).name, name.replace("_", " ")))
     body = [f"<h1>{html.escape(title)}</h1>", f"<p class=\"meta\">{html.escape(str(path))}</p>", "<h2>Outcomes</h2>",
             _table(rows) if rows else "<p>This run has no outcomes (no bridge or timbers, or no record).</p>",
-            "<h2>Figures</h2>", *(_img(f, c) for f, c in made), "<h2>The run (mpsflood info)</h2>",
+            "<h2>Figures</h2>", *(f"<p class=\"meta\">{html.escape(n)}</p>" for n in notes),
+            *(_img(f, c) for f, c in made), "<h2>The run (mpsflood info)</h2>",
             f"<pre>{html.escape(info_text)}</pre>", "<h2>Config as run</h2>", f"<pre>{html.escape(config_text)}</pre>"]
     page = out / "index.html"
     page.write_text(_page(title, body), encoding="utf-8")
