@@ -75,6 +75,31 @@ def _embedded_config(path) -> str:
     return text
 
 
+def _records_lines(cfg, scene) -> list[str]:
+    """``check``'s line on the records: how many, the file's size at most, and warnings where the events cannot
+    see what they count (records further apart than the shortest event duration) or the file grows past 2 GiB."""
+    from .output.netcdf import record_bytes
+
+    t = cfg.time
+    n = int(t.end / t.output_interval + 1e-9) + 1
+    per, ckpt = record_bytes(len(scene.pos), len(scene.stations), len(scene.bodies), bool(cfg.output.particles),
+                             int(scene.pos.shape[1]), len(scene.info.get("force_parts") or ()))
+    size = n * per + 2 * ckpt  # the records and the checkpoint's two slots, uncompressed
+    out = [f"records: {n} (time.output_interval = {t.output_interval:g} s), file at most {size / 2**20:,.0f} MiB "
+           "uncompressed"]
+    ev = cfg.events
+    shortest = min(d for d in (ev.jam_duration, ev.blocked_duration, ev.average_window) if d > 0)
+    has_events = cfg.scene.type == "channel" and (cfg.scene.bridge.enabled or bool(scene.bodies))  # the outcomes
+    if has_events and t.output_interval > 0.5 * shortest + 1e-12:
+        out.append(f"warning: time.output_interval = {t.output_interval:g} s is more than half the shortest event "
+                   f"duration ({shortest:g} s, events.*): the outcomes are read from the records and need at least "
+                   f"two within it; allowed for outcomes: <= {0.5 * shortest:g} s")
+    if size > 2 * 2**30:
+        out.append(f"warning: the file may reach {size / 2**30:,.1f} GiB; fewer records (time.output_interval) "
+                   "or output.particles = false keep it small")
+    return out
+
+
 def _rerun_notes(path, cfg=None) -> list[str]:
     """What differs between the run that made ``path`` and this rerun (versions, threads, platform; the mesh
     files a 3-D scene reads)."""
@@ -219,6 +244,8 @@ def check(config_path, overrides):
                 click.echo(f"    {line}")
     from .config.checks import contraction_line, laid_depth_line, stream_line
 
+    for line in _records_lines(cfg, scene):
+        click.echo(f"  {line}")
     for line in (stream_line(cfg), contraction_line(cfg), laid_depth_line(cfg)):
         if line:
             click.echo(f"  {line}")

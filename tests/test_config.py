@@ -317,6 +317,21 @@ def test_cli_valid_config(tmp_path):
     assert re.search(r"fluid\s+800\b", r.stdout)  # 20 x 40 at l0 = 0.02 m
 
 
+def test_check_counts_the_records_and_warns_where_the_outcomes_cannot_see_or_the_file_grows_huge():
+    """sg07 as shipped: 63 records (6.2 s every 0.1 s), no warning; records 100 s apart cannot hold an event of
+    0.3 s (events.blocked_duration), and records 0.1 ms apart make a file of tens of GiB: both warned, the config
+    still valid (exit 0). The size is the raw bound: 62,001 records of the 2-D fields (4 x 5 + 1 bytes a particle)."""
+    r = cli("check", CONFIGS / "sg07.toml")
+    assert r.returncode == 0 and "records: 63 (time.output_interval = 0.1 s)" in r.stdout
+    assert "warning: time.output_interval" not in r.stdout and "warning: the file" not in r.stdout
+    far = cli("check", CONFIGS / "sg07.toml", "--set", "time.output_interval=100")
+    assert far.returncode == 0 and "more than half the shortest event duration (0.3 s" in far.stdout
+    dense = cli("check", CONFIGS / "sg07.toml", "--set", "time.output_interval=0.0001")
+    n = int(re.search(r"particles = (\d+)", dense.stdout).group(1))
+    gib = float(re.search(r"the file may reach ([\d.]+) GiB", dense.stdout).group(1))
+    assert dense.returncode == 0 and gib == pytest.approx(62001 * 21 * n / 2**30, rel=0.05)
+
+
 # ---------------------------------------------------------------------------------------------- fuzzing
 
 

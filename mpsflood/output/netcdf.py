@@ -153,14 +153,21 @@ def provenance() -> dict:
     return out
 
 
-def _room(npart: int, nstations: int, n_timbers: int, write_particles: bool, dim: int = 2,
-          n_parts: int = 0) -> int:
-    """Bytes one record and one checkpoint may add to the file at most: the raw (uncompressed) values, twice, and
-    256 KiB for HDF5's own structures (chunk indices, headers, attributes, the outcomes)."""
+def record_bytes(npart: int, nstations: int, n_timbers: int, write_particles: bool, dim: int = 2,
+                 n_parts: int = 0) -> tuple[int, int]:
+    """(one record's, one checkpoint's) raw (uncompressed) bytes."""
     fields = 2 * dim + 1  # positions, velocities and the pressure, float32, and the kind
     record = ((4 * fields + 1) * npart if write_particles else 0) + 24 * nstations + 8 * (8 + 5 * dim) * n_timbers \
         + 72 * n_parts + 1024
     ckpt = (16 * dim + 9) * npart + 8 * (7 if dim == 2 else 14) * n_timbers + 64
+    return record, ckpt
+
+
+def _room(npart: int, nstations: int, n_timbers: int, write_particles: bool, dim: int = 2,
+          n_parts: int = 0) -> int:
+    """Bytes one record and one checkpoint may add to the file at most: the raw (uncompressed) values, twice, and
+    256 KiB for HDF5's own structures (chunk indices, headers, attributes, the outcomes)."""
+    record, ckpt = record_bytes(npart, nstations, n_timbers, write_particles, dim, n_parts)
     return 2 * (record + ckpt) + 2 ** 18
 
 
