@@ -136,11 +136,19 @@ def select(prefix: str = "") -> list[Key]:
     keys = walk()
     if not prefix:
         return keys
-    p = prefix.replace("[i]", "")
+    import re
+
+    # the reference's table[i].key, an error message's table[2].key and --set's table.2.key all name table.key
+    p = re.sub(r"\.\d+(?=\.|$)", "", re.sub(r"\[(i|\d+)\]", "", prefix))
     hit = [k for k in keys if k.dotted == p or k.dotted.startswith(p + ".")]
     if not hit:
+        import difflib
+
+        names = sorted({k.dotted for k in keys} | {k.table for k in keys})
+        near = difflib.get_close_matches(p, names, n=3, cutoff=0.75)
         tables = sorted({k.dotted.split(".")[0] for k in keys})
-        raise ValueError(f"no config key starts with {prefix!r}; tables: {', '.join(tables)}")
+        hint = f"; did you mean {' or '.join(near)}?" if near else ""
+        raise ValueError(f"no config key starts with {prefix!r}{hint} (tables: {', '.join(tables)})")
     return hit
 
 

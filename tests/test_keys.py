@@ -49,6 +49,11 @@ def test_keys_command_selects_by_prefix_and_refuses_an_unknown_one():
     assert one.output.splitlines()[0] == "time.cfl = 0.2  (number; allowed [0.01, 0.5]; 2-D, 3-D)"
     bad = CliRunner().invoke(main, ["keys", "presure"])
     assert bad.exit_code == 2 and "no config key starts with 'presure'" in bad.output and "pressure" in bad.output
+    assert "did you mean pressure?" in bad.output
+    # the --set form (table.2.key) and an error message's (table[2].key) name the same key as table[i].key
+    for given in ("scene.bridge.piers.2.width", "scene.bridge.piers[2].width", "scene.bridge.piers[i].width"):
+        r = CliRunner().invoke(main, ["keys", given])
+        assert r.exit_code == 0 and r.output.startswith("scene.bridge.piers[i].width = 0.2"), (given, r.output)
 
 
 def test_the_reference_says_in_which_dimensions_each_key_applies():
