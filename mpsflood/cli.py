@@ -205,6 +205,11 @@ def check(config_path, overrides):
 
     scene = build(cfg)
     click.echo(f"{config_path}: valid ({cfg.title})")
+    import tomllib
+
+    if not overrides and not tomllib.loads(cfg.text):
+        click.echo("  note: the config sets no key: this is every default, a 2-D still-water tank (mpsflood example "
+                   "lists configs to start from)")
     click.echo(f"  l0 = {cfg.particles.l0:g} m, particles = {len(scene.pos)}")
     for code, name in enumerate(K.NAMES):
         c = int(np.count_nonzero(scene.kind == code))

@@ -317,6 +317,15 @@ def test_cli_valid_config(tmp_path):
     assert re.search(r"fluid\s+800\b", r.stdout)  # 20 x 40 at l0 = 0.02 m
 
 
+def test_check_of_an_empty_config_says_it_is_every_default(tmp_path):
+    """An empty file is a valid config (every default: a 2-D tank), and check says so rather than nothing."""
+    path = tmp_path / "empty.toml"
+    path.write_text("")
+    r = cli("check", path)
+    assert r.returncode == 0 and "note: the config sets no key" in r.stdout, r.stdout
+    assert "note: the config sets no key" not in cli("check", CONFIGS / "hydrostatic.toml").stdout
+
+
 def test_check_counts_the_records_and_warns_where_the_outcomes_cannot_see_or_the_file_grows_huge():
     """sg07 as shipped: 63 records (6.2 s every 0.1 s), no warning; records 100 s apart cannot hold an event of
     0.3 s (events.blocked_duration), and records 0.1 ms apart make a file of tens of GiB: both warned, the config
