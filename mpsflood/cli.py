@@ -81,16 +81,17 @@ def _records_lines(cfg, scene) -> list[str]:
     from .output.netcdf import record_bytes
 
     t = cfg.time
-    n = int(t.end / t.output_interval + 1e-9) + 1
+    k = int(t.end / t.output_interval + 1e-9)
+    n = k + 1 + (t.end - k * t.output_interval > 1e-9 * t.output_interval)  # and one at time.end off the grid
     per, ckpt = record_bytes(len(scene.pos), len(scene.stations), len(scene.bodies), bool(cfg.output.particles),
                              int(scene.pos.shape[1]), len(scene.info.get("force_parts") or ()))
     size = n * per + 2 * ckpt  # the records and the checkpoint's two slots, uncompressed
     out = [f"records: {n} (time.output_interval = {t.output_interval:g} s), file at most {size / 2**20:,.0f} MiB "
            "uncompressed"]
     ev = cfg.events
-    shortest = min(d for d in (ev.jam_duration, ev.blocked_duration, ev.average_window) if d > 0)
+    shortest = min((d for d in (ev.jam_duration, ev.blocked_duration, ev.average_window) if d > 0), default=0.0)
     has_events = cfg.scene.type == "channel" and (cfg.scene.bridge.enabled or bool(scene.bodies))  # the outcomes
-    if has_events and t.output_interval > 0.5 * shortest + 1e-12:
+    if has_events and shortest > 0 and t.output_interval > 0.5 * shortest + 1e-12:
         out.append(f"warning: time.output_interval = {t.output_interval:g} s is more than half the shortest event "
                    f"duration ({shortest:g} s, events.*): the outcomes are read from the records and need at least "
                    f"two within it; allowed for outcomes: <= {0.5 * shortest:g} s")

@@ -35,11 +35,18 @@ class RunResult:
     messages: list[str] = field(default_factory=list)  # lines for the terminal
 
 
-def _completed_to(ds):
-    """The last record's time of a completed run file, else None."""
-    if str(getattr(ds, "status", "")) != "completed" or len(ds.dimensions["time"]) == 0:
+def _completed_to(path):
+    """(the last record's time, the record count) of a completed run file, else None (not completed, no records,
+    or not a file netCDF4 reads: the resume's own checks then say what is wrong)."""
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(path) as ds:
+            if str(getattr(ds, "status", "")) != "completed" or len(ds.dimensions.get("time", ())) == 0:
+                return None
+            return float(ds["time"][-1]), len(ds.dimensions["time"])
+    except (OSError, KeyError, IndexError):
         return None
-    return float(ds["time"][-1])
 
 
 def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_label: str = "the config",
@@ -53,6 +60,12 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
     from .simulation import Simulation, SimulationError
 
     out = Path(out)
+    if resume:  # a completed run to this end: nothing to run, and nothing to build (a 3-D scene takes minutes)
+        done = _completed_to(out)
+        if done is not None and cfg.time.end <= done[0] + 1e-9 * max(1.0, cfg.time.end):
+            return RunResult(str(out), "completed", 0, done[0], done[1], messages=[
+                f"{out} is already completed to t = {done[0]:g} s (time.end = {cfg.time.end:g} s): nothing to "
+                "run; its records and outcomes are unchanged (mpsflood info reads them)"])
     sim = Simulation(cfg, progress=progress, log=log)
     m = sim.model
     messages: list[str] = []
@@ -61,13 +74,6 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
             writer = Writer(out, cfg, sim.scene, len(sim.scene.bodies), cfg.output.particles, mode="a")
         except (OSError, KeyError) as e:
             raise RunRequestError(f"--resume: {out} holds no checkpoint to resume from ({e})") from None
-        done_to = _completed_to(writer.ds)
-        if done_to is not None and cfg.time.end <= done_to + 1e-9 * max(1.0, cfg.time.end):
-            n = writer.n
-            writer.close()  # nothing to run: the file as it is
-            return RunResult(str(out), "completed", 0, done_to, n, messages=[
-                f"{out} is already completed to t = {done_to:g} s (time.end = {cfg.time.end:g} s): nothing to run; "
-                "its records and outcomes are unchanged (mpsflood info reads them)"])
         ck = read_checkpoint(writer.ds)
         if ck is None:
             writer.close()

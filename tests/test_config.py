@@ -335,6 +335,10 @@ def test_check_counts_the_records_and_warns_where_the_outcomes_cannot_see_or_the
     assert "warning: time.output_interval" not in r.stdout and "warning: the file" not in r.stdout
     far = cli("check", CONFIGS / "sg07.toml", "--set", "time.output_interval=100")
     assert far.returncode == 0 and "more than half the shortest event duration (0.3 s" in far.stdout
+    assert "records: 2 (" in far.stdout  # t = 0 and the run's end, off the records' grid
+    none = cli("check", CONFIGS / "sg07.toml", "--set", "events.jam_duration=0", "--set", "events.blocked_duration=0",
+               "--set", "events.average_window=0")
+    assert none.returncode == 0 and "Traceback" not in none.stderr, none.stderr  # no duration: nothing to warn of
     dense = cli("check", CONFIGS / "sg07.toml", "--set", "time.output_interval=0.0001")
     n = int(re.search(r"particles = (\d+)", dense.stdout).group(1))
     gib = float(re.search(r"the file may reach ([\d.]+) GiB", dense.stdout).group(1))

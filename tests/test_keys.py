@@ -83,9 +83,9 @@ def test_the_reference_says_in_which_dimensions_each_key_applies():
 
 
 def test_every_3d_only_key_given_in_2d_is_refused_naming_it_and_3d_defaults_its_removal():
-    """A key the reference calls 3-D only, given in a 2-D config, is refused naming it (the leaf, also inside an
-    array of tables), whatever its value, so that a key that does nothing never looks as if it did; a 3-D
-    channel written without scene.outflow.removal gets 'past_weir', its only value (the default 'tank_end' is
+    """A key the reference calls 3-D only, given in a 2-D config with a value other than its default, is refused
+    naming it (the leaf, also inside an array of tables), so that a key that does nothing never looks as if it
+    did; a 3-D channel written without scene.outflow.removal gets 'past_weir', its only value (the default 'tank_end' is
     2-D's), so it builds as written."""
     import pytest
 
@@ -93,12 +93,17 @@ def test_every_3d_only_key_given_in_2d_is_refused_naming_it_and_3d_defaults_its_
 
     from .helpers import CONFIGS
 
-    for over, key in ((["scene.tank3d.span=1.0"], "scene.tank3d.span"),
+    for over, key in ((["scene.tank3d.span=1.5"], "scene.tank3d.span"),
                       (["scene.friction.eddy_coefficient=0.1"], "scene.friction.eddy_coefficient"),
-                      (["scene.friction.side_walls=false"], "scene.friction.side_walls")):
+                      (["scene.solids=[{name='a', polygon=[[30, 0], [31, 0], [31, 0.5]], scale=2.0}]"],
+                       "scene.solids[1].scale")):
         with pytest.raises(config.ConfigError) as e:
             config.load(CONFIGS / "sg07.toml", over)
         assert e.value.key == key and "scene.dimension = 2" in str(e.value), str(e.value)
+    # a 3-D key at its default, or an empty list of 3-D tables, does nothing in 2-D either: accepted
+    for over in (["scene.friction.side_walls=false"], ["scene.boxes=[]"], ["scene.bridge.piers=[]"],
+                 ["scene.inflow.lateral_profile='uniform'"], ["scene.tank3d.span=1.0"]):
+        config.load(CONFIGS / "sg07.toml", over)
     text = (CONFIGS / "channel_3d.toml").read_text()
     assert 'removal = "past_weir"' in text
     bare = config.loads(text.replace('removal = "past_weir"', ""), source="c3.toml")

@@ -70,4 +70,5 @@ def test_2d_probes_read_the_still_tank_and_a_resumed_run_writes_the_same_series(
     np.testing.assert_allclose(a["volume"][later], H, rtol=0.02)
     with netCDF4.Dataset(full) as ds:
         assert ds["probe_p_mid"].units == "Pa" and list(ds["probe_p_mid"].point) == [0.2, 0.4]
+        assert list(ds["probe"][:]) == ["p_mid", "column", "fraction", "volume"]  # the probe dimension's names
         assert ds["probe_column"].units == "m" and np.atleast_1d(ds["probe_column"].line).tolist() == [0.21]

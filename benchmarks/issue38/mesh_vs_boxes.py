@@ -2,7 +2,8 @@
 configs/mesh_bridge_3d.toml (its piers read from configs/meshes/two_piers.stl) and pier_jam_3d.toml without timbers
 and with square piers (the bridge the drawing is of), each in a process of its own, then compares the water depth at
 the two gauges, the width-mean depth 1 m upstream of the deck, the deck's force and the piers' total force (the
-mesh's one part against the boxes' pier_0 + pier_1) over the records:
+mesh's one part against the boxes' two piers: pier_0 + pier_1 in files before December 25, 2026, pier_1 + pier_2
+since) over the records:
 
     NUMBA_NUM_THREADS=1 python benchmarks/issue38/mesh_vs_boxes.py [L0] [END] [OUTDIR]   (default 0.1 m, 1.0 s)
 

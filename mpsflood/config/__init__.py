@@ -96,9 +96,13 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
 
 
 def _refuse_3d_keys(raw: dict) -> None:
-    """A key that applies in 3-D only (:data:`mpsflood.keys.DIMENSIONS`), given in a 2-D config: refused, naming
-    it, as 3-D refuses the 2-D-only values (a key that does nothing must not look as if it did)."""
+    """A key that applies in 3-D only (:data:`mpsflood.keys.DIMENSIONS`), given in a 2-D config with a value other
+    than its default: refused, naming it, as 3-D refuses the 2-D-only values (a key that does nothing must not look
+    as if it did; its default, or an empty list of 3-D tables, does nothing in either dimension)."""
     from ..keys import dimensions
+    from ..keys import walk as schema_keys
+
+    defaults = {k.dotted: k.field.default for k in schema_keys()}
 
     def walk(d, path, shown):
         for k, v in d.items():
@@ -108,8 +112,10 @@ def _refuse_3d_keys(raw: dict) -> None:
             elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
                 for i, x in enumerate(v, 1):
                     walk(x, dotted, f"{here}[{i}]")
-            elif dimensions(dotted).startswith("3-D"):
-                raise ConfigError(here, "given with scene.dimension = 2; allowed: only in 3-D (scene.dimension = 3)")
+            elif (dimensions(dotted).startswith("3-D") and v != [] and dotted in defaults
+                  and v != defaults[dotted]):
+                raise ConfigError(here, f"got {v!r} with scene.dimension = 2; allowed: only in 3-D "
+                                  "(scene.dimension = 3), or its default")
 
     walk(raw, "", "")
 

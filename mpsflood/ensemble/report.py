@@ -35,7 +35,7 @@ def summary_table(pl, stats: list[dict]) -> str:
     pier_heads = {"peak_pier_force": "pier force kN (median, 5-95 %)",
                   "peak_pier_force_mean": "pier force kN, interval mean (median, 5-95 %)"}
     bridge_mean = has("peak_bridge_force_mean")
-    bridge = has("peak_bridge_force") or not piers  # the 2-D deck's, per metre (a 3-D summary: its piers')
+    bridge = has("peak_bridge_force")  # the 2-D deck's, per metre (a 3-D summary has its piers')
     head = [*keys, "done/failed", *(f"P({e})" for e in EVENTS), "backwater m (median, 5-95 %)"]
     head += (["bridge force kN/m (median)"] if bridge else []) + (["the same, interval mean"] if bridge_mean else [])
     head += [pier_heads[n] for n in piers]

@@ -541,7 +541,7 @@ def drop_checkpoint(path, dst=None) -> tuple[int, int]:
                 if name.startswith("ckpt_") or set(CHECKPOINT_DIMS) & set(v.dimensions):
                     continue
                 fill = v.getncattr("_FillValue") if "_FillValue" in v.ncattrs() else None
-                w = b.createVariable(name, v.datatype, v.dimensions, zlib=v.datatype is not str, fill_value=fill)
+                w = b.createVariable(name, v.datatype, v.dimensions, zlib=v.dtype is not str, fill_value=fill)
                 w.setncatts({k: v.getncattr(k) for k in v.ncattrs() if k != "_FillValue"})
                 for x in (v, w):
                     x.set_auto_maskandscale(False)

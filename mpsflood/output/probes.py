@@ -104,6 +104,9 @@ def create_probe_vars(ds, probes, dim: int) -> None:
     if not probes:
         return
     ds.createDimension("probe", len(probes))
+    names = ds.createVariable("probe", str, ("probe",))  # the coordinate: the probes' names, as in the config
+    names.long_name = "probe name (output.probes; each one's series is probe_<name>)"
+    names[:] = np.array([pb.name for pb in probes], dtype=object)
     ds.createDimension("probe_time", None)
     pt = ds.createVariable("probe_time", "f8", ("probe_time",))
     pt.units = "s"

@@ -187,7 +187,8 @@ def mesh_sources(cfg) -> list:
 
 def mesh_changes(recorded: str, cfg) -> list:
     """What differs between the drawings a run read (its file's ``mesh_sources``, JSON) and those ``cfg`` reads
-    now: one line per solid whose file is missing, moved or changed (by its SHA-256)."""
+    now: one line per solid whose file is missing or whose content differs (by its SHA-256), or that reads no
+    mesh now. The same content at another path is the same drawing and says nothing."""
     import json
 
     was = {m["solid"]: m for m in json.loads(recorded or "[]")}
