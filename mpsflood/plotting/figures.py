@@ -125,7 +125,13 @@ def figures(path, times=None, window=None):
             if bridge is not None:
                 ax.axvline(bridge, color="k", lw=0.8, ls="--", label="bridge edge")
             ax.set_xlabel("x along the bed (m)")
-            ax.set_ylabel("water + timber depth (m)" if var == "depth_total" else "depth normal to the bed (m)")
+            label = "water + timber depth (m)" if var == "depth_total" else "depth normal to the bed (m)"
+            if int(getattr(ds, "dimension", 2)) == 3:
+                label = label.replace(" (m)", ", width mean (m)")
+            ax.set_ylabel(label)
+            if var == "depth_total":
+                ax.set_title("depth_total: the water's and the timbers' thickness (the water alone is 'depth')",
+                             fontsize=8)
             ax.legend(fontsize=7, ncol=2)
             yield "depth_profiles", fig
         if "timber_x" in ds.variables:
