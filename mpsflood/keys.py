@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 
 from .config import SCHEMA, Field
+from .config.dims import DIMENSIONS, dimensions  # noqa: F401 (the reference's, re-exported)
 
 KINDS = {"vec2": "[x, y] or [x, y, z]", "floatlist": "list of numbers", "strlist": "list of integers",
          "valuelist": "list of values", "polygon": "list of [x, y] points", "range": "[lo, hi]",
@@ -29,46 +30,7 @@ TABLE_DOC = {  # what each table is; a key's own doc says the rest
 }
 
 
-# In which dimensions a key applies (scene.dimension): "2-D, 3-D" unless listed here, by dotted prefix (the
-# longest that matches); "(...)" says what one dimension refuses of the key's values, and why. The config's own
-# checks (mpsflood.scene.tank3d.check_3d) refuse the rest, naming the key.
-DIMENSIONS = {
-    "scene.tank3d": "3-D",
-    "scene.boxes": "3-D",
-    "scene.channel.width": "3-D",
-    "scene.bridge.piers": "3-D",
-    "scene.friction.side_walls": "3-D (a 2-D channel has no side walls)",
-    "scene.friction.eddy_coefficient": "3-D (the side walls' lateral eddy viscosity)",
-    "scene.inflow.lateral_profile": "3-D (a 2-D channel has no width)",
-    "scene.solids": "2-D, 3-D (in 3-D the polygon extruded over scene.solids.z)",
-    "scene.solids.z": "3-D",
-    "scene.solids.plan": "3-D",
-    "scene.solids.y": "3-D",
-    "scene.solids.mesh": "3-D",
-    "scene.solids.scale": "3-D",
-    "scene.solids.up": "3-D",
-    "scene.solids.rotate": "3-D",
-    "scene.solids.offset": "3-D",
-    "scene.timbers.z": "3-D",
-    "scene.timbers.width": "3-D",
-    "scene.timbers.axis": "3-D",
-    "scene.timbers.yaw": "3-D",
-    "scene.timbers.roll": "3-D",
-    "output.probes.z": "3-D",
-    "scene.timber_supply.width": "3-D",
-    "scene.timber_supply.yaw": "3-D",
-    "scene.timber_supply.z": "3-D",
-    "physics.gravity": "2-D, 3-D (two components in 2-D, three in 3-D)",
-}
-
-
-def dimensions(dotted: str) -> str:
-    """In which dimensions the key ``dotted`` (``table.key``) applies (:data:`DIMENSIONS`)."""
-    best = ""
-    for p in DIMENSIONS:
-        if (dotted == p or dotted.startswith(p + ".")) and len(p) > len(best):
-            best = p
-    return DIMENSIONS[best] if best else "2-D, 3-D"
+# In which dimensions a key applies: mpsflood.config.dims (the loader refuses 3-D keys in 2-D by it)
 
 
 @dataclass(frozen=True)

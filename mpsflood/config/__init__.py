@@ -16,6 +16,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from .checks import afloat_y, cross_check
+from .dims import refuse_3d_keys
 from .parse import Section, raw_table, validate_table
 from .schema import (
     BOX_SCHEMA,
@@ -88,36 +89,11 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
     object.__setattr__(root, "config_file", source)  # where the config came from: a mesh's path is relative to it
     cross_check(root)  # its own messages first: they say more for the keys it knows
     if root.scene.dimension == 2:
-        _refuse_3d_keys(raw)
+        refuse_3d_keys(raw)
     full = text
     if overrides:
         full += OVERRIDES_MARK + "\n".join("# " + o.replace("\n", "\\n") for o in overrides) + "\n"
     return Config(root, full, source)
-
-
-def _refuse_3d_keys(raw: dict) -> None:
-    """A key that applies in 3-D only (:data:`mpsflood.keys.DIMENSIONS`), given in a 2-D config with a value other
-    than its default: refused, naming it, as 3-D refuses the 2-D-only values (a key that does nothing must not look
-    as if it did; its default, or an empty list of 3-D tables, does nothing in either dimension)."""
-    from ..keys import dimensions
-    from ..keys import walk as schema_keys
-
-    defaults = {k.dotted: k.field.default for k in schema_keys()}
-
-    def walk(d, path, shown):
-        for k, v in d.items():
-            dotted, here = f"{path}.{k}" if path else k, f"{shown}.{k}" if shown else k
-            if isinstance(v, dict):
-                walk(v, dotted, here)
-            elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
-                for i, x in enumerate(v, 1):
-                    walk(x, dotted, f"{here}[{i}]")
-            elif (dimensions(dotted).startswith("3-D") and v != [] and dotted in defaults
-                  and v != defaults[dotted]):
-                raise ConfigError(here, f"got {v!r} with scene.dimension = 2; allowed: only in 3-D "
-                                  "(scene.dimension = 3), or its default")
-
-    walk(raw, "", "")
 
 
 def from_embedded(text: str, source: str = "<embedded>", extra=()) -> Config:
