@@ -5,7 +5,8 @@ loader turns a TOML file (plus ``--set`` overrides) into a nested, read-only :cl
 :class:`ConfigError` whose message names the TOML key path, the value given and what is allowed.
 
 The package is split by concern: :mod:`.schema` (the keys), :mod:`.parse` (values and overrides),
-:mod:`.checks` (cross-key and scene checks), :mod:`.text` (TOML out); this module loads a config through all of
+:mod:`.checks` (cross-key and scene checks), :mod:`.dims` (which keys apply in which dimension), :mod:`.text`
+(TOML out); this module loads a config through all of
 them and is what the rest of mpsflood imports.
 """
 
