@@ -27,7 +27,12 @@ member file without its checkpoint), so that the study outlives a session: copie
 they are skipped by the next `mpsflood ensemble` of the same command, which runs the rest. With ``--baseline
 benchmarks/results/issue39/choke_baseline_resolution.txt`` it adds an exploratory table beside the rule (chosen
 after the absolute backwater was seen to carry the stream's own resolution error): the log's backwater, each
-member's less the stream's own at 3 s at that spacing.
+member's less the stream's own at 3 s at that spacing. With ``--finer DIR`` (the members of
+benchmarks/issue39/fragility_resolution_3d_finer.toml: slot 0 at 1/15 m) it adds, also beside the rule, the
+rule's finest spacing against that finer one, draw by draw (:func:`finer_check`). Before all 8 draws are run it
+names the answer only where the next spacing to the finest fails whatever the remaining draws take
+(:func:`decided_fail`: the differing jams already more than 1 in 8, or every median the remaining draws could
+give outside the tolerance).
 """
 
 from __future__ import annotations
@@ -121,6 +126,45 @@ def _median(rs, name, scale=1.0):
     return float(np.median(v)) / scale if np.isfinite(v).all() and len(v) else np.nan
 
 
+def median_bounds(values, draws: int = DRAWS) -> tuple[float, float]:
+    """The least and the greatest the median over ``draws`` draws can be, given the ``values`` known and the rest
+    anything at all (the unknown draws all below the known ones, or all above)."""
+    k = np.sort(np.asarray(values, float))
+    m = draws - len(k)  # the draws not yet run
+    lo = [-np.inf] * m + list(k)
+    hi = list(k) + [np.inf] * m
+    mid = draws // 2
+    if draws % 2:
+        return lo[mid], hi[mid]
+    return 0.5 * (lo[mid - 1] + lo[mid]), 0.5 * (hi[mid - 1] + hi[mid])
+
+
+def decided_fail(mine, theirs, differ: int) -> list[str]:
+    """The parts of the rule a spacing fails at one point whatever the draws not yet run: the jams that differ
+    already exceed the rule's share of ``DRAWS``, or every median the remaining draws could give lies outside the
+    tolerance (the unknown draws taking any values at all, on either side). Empty: not decided."""
+    out = []
+    if differ > JAM_DIFFER * DRAWS:
+        out.append(f"jams differ in {differ} draws, more than the rule's {JAM_DIFFER * DRAWS:.0f} in {DRAWS}")
+    for name, test in (("peak_backwater", "backwater"), ("peak_pier_force", "force")):
+        a = [r.get(name, np.nan) for r in mine]
+        b = [r.get(name, np.nan) for r in theirs]
+        if not (np.isfinite(a).all() and np.isfinite(b).all()):
+            continue
+        (a0, a1), (b0, b1) = median_bounds(a), median_bounds(b)
+        if test == "backwater":
+            d0, d1 = a0 - b1, a1 - b0
+            if d1 < -BACKWATER_TOL or d0 > BACKWATER_TOL:
+                out.append(f"the median backwater difference can only be {d0:+.3f} to {d1:+.3f} m, outside "
+                           f"+-{BACKWATER_TOL} m")
+        elif b0 > 0 and np.isfinite(b0):
+            r0, r1 = a0 / b1 if np.isfinite(b1) else 0.0, a1 / b0
+            if r1 < 1 - FORCE_TOL or r0 > 1 + FORCE_TOL:
+                out.append(f"the median pier force ratio can only be {r0:.2f} to {r1:.2f}, outside "
+                           f"1 +- {FORCE_TOL:.2f}")
+    return out
+
+
 def study(runs) -> tuple[list, float, list]:
     """(spacings, finest to coarsest; the finest; the study's log lengths, longest first: those the finest spacing
     runs, the 0.125 m summary having three more)."""
@@ -136,6 +180,7 @@ def report(sources) -> str:
              "backwater - finest m | pier force / finest | interval mean / finest |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     agrees = {l0: True for l0 in l0s}
+    decided: dict = defaultdict(list)  # l0: the rule's parts it fails whatever the draws not yet run
     short = []  # (l0, gap / length, shared draws) short of DRAWS
     for length in lengths:
         ref = runs.get((finest, length), {})
@@ -161,6 +206,8 @@ def report(sources) -> str:
                 fr = _median(mine, "peak_pier_force") / _median(theirs, "peak_pier_force")
                 fm = _median(mine, "peak_pier_force_mean") / _median(theirs, "peak_pier_force_mean")
                 ok = differ <= JAM_DIFFER * len(shared) and abs(dbw) <= BACKWATER_TOL and abs(fr - 1) <= FORCE_TOL
+                if len(shared) < DRAWS:
+                    decided[l0] += [f"at {GAP / length:.2f}: {why}" for why in decided_fail(mine, theirs, differ)]
                 agrees[l0] &= ok
                 cmp = f"{differ} of {len(shared)} | {dbw:+.3f} | {fr:.2f} | " + (f"{fm:.2f}" if np.isfinite(fm)
                                                                                  else "-")
@@ -172,6 +219,18 @@ def report(sources) -> str:
             mean = f"{pm:.2f}" if np.isfinite(pm) else "-"
             lines.append(f"| {GAP / length:.2f} | {l0:g} | {0.4 / l0:.1f} | {len(rs)} | {100 * p:.0f} % "
                          f"[{100 * lo:.0f}-{100 * hi:.0f}] | {bw:.3f} | {pf:.2f} | {mean} | {cmp} |")
+    if short and len(l0s) > 1 and decided[l0s[1]]:
+        # the next spacing to the finest fails whatever the rest: no coarser one can be the answer either (the
+        # answer needs every finer spacing agreeing too)
+        nxt = l0s[1]
+        lines.append(f"\nthe rule is answered before all {DRAWS} draws are run: {nxt:g} m cannot agree with the finest "
+                     f"({finest:g} m), whatever the remaining draws: " + "; ".join(decided[nxt])
+                     + f". So no spacing coarser than {finest:g} m agrees: the answer is {finest:g} m, "
+                     f"{0.4 / finest:.1f} particles across the 0.4 m log and {GAP / finest:.1f} across the {GAP} m "
+                     "gap, itself not checked against a finer spacing. Beside it, the coarser spacings' own "
+                     "decided failures: " + ("; ".join(f"{l0:g} m {why}" for l0 in l0s[2:] for why in decided[l0])
+                                             or "none decided yet"))
+        return "\n".join(lines)
     if short or len(l0s) < 2:
         lines.append(f"\nthe rule is not answered yet: it needs {DRAWS} draws shared with the finest spacing "
                      f"({finest:g} m) at every gap / length; short: " + (", ".join(
@@ -226,16 +285,52 @@ def log_share(sources, baseline_file) -> str:
     return "\n".join(lines)
 
 
+def finer_check(sources, finer) -> str:
+    """Beside the rule: the rule's finest spacing against a finer one (``--finer DIR``:
+    benchmarks/issue39/fragility_resolution_3d_finer.toml, 1/15 m, slot 0 only), draw by draw. A single draw is
+    one story (a member's pier force carries about 10 % of round-off spread between machines, its backwater about
+    0.003 m), so this reads the finest spacing's backwater and fate on the draws run, not a rule."""
+    runs, fine = collect(sources), collect([finer])
+    _, finest, lengths = study(runs)
+    lines = ["| gap / length | draw (supply seed) | l0 m | jam | peak backwater m | peak pier force kN | "
+             "interval mean kN |", "|---|---|---|---|---|---|---|"]
+    diffs = []
+    for length in lengths:
+        ref = runs.get((finest, length), {})
+        for (l0, ln), rs in sorted(fine.items()):
+            if abs(ln - length) > 1e-9:
+                continue
+            for seed in sorted(set(rs) & set(ref)):
+                for sp, r in ((finest, ref[seed]), (l0, rs[seed])):
+                    pm = r.get("peak_pier_force_mean", np.nan)
+                    lines.append(f"| {GAP / length:.2f} | {seed} | {sp:.4g} | {'yes' if r['jam'] else 'no'} | "
+                                 f"{r['peak_backwater']:.3f} | {r['peak_pier_force'] / 1e3:.2f} | "
+                                 + (f"{pm / 1e3:.2f} |" if np.isfinite(pm) else "- |"))
+                a, b = ref[seed], rs[seed]
+                diffs.append(f"at {GAP / length:.2f}, draw {seed}: {l0:.4g} m less {finest:.4g} m: backwater "
+                             f"{b['peak_backwater'] - a['peak_backwater']:+.3f} m, pier force x"
+                             f"{b['peak_pier_force'] / a['peak_pier_force']:.2f}, jam "
+                             + ("the same" if bool(a['jam']) == bool(b['jam']) else "differs"))
+    return "\n".join(lines + [""] + diffs) if diffs else "no draw run at both the finest and the finer spacing"
+
+
 if __name__ == "__main__":
     args = sys.argv[1:]
     if not args:
         sys.exit(__doc__)
-    base = None
+    base = finer = None
     if "--baseline" in args:
         k = args.index("--baseline")
         base = args[k + 1]
         del args[k:k + 2]
+    if "--finer" in args:
+        k = args.index("--finer")
+        finer = args[k + 1]
+        del args[k:k + 2]
     print(report(args))
+    if finer:
+        print(f"\nbeside the rule: its finest spacing against a finer one, draw by draw ({finer})\n")
+        print(finer_check(args, finer))
     if base:
         print("\nexploratory (beside the rule): the log's backwater, against the stream's own at each spacing "
               f"({base})\n")
