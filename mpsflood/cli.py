@@ -248,11 +248,11 @@ def check(config_path, overrides):
             click.echo("  the scene above is the base config's; the ensemble's grid points run their own:")
             for line in point_lines(ens):
                 click.echo(f"    {line}")
-    from .config.checks import contraction_line, laid_depth_line, stream_line
+    from .config.checks import contraction_line, laid_depth_line, resolution_line, stream_line
 
     for line in _records_lines(cfg, scene):
         click.echo(f"  {line}")
-    for line in (stream_line(cfg), contraction_line(cfg), laid_depth_line(cfg)):
+    for line in (stream_line(cfg), contraction_line(cfg), resolution_line(cfg), laid_depth_line(cfg)):
         if line:
             click.echo(f"  {line}")
     if m.sound_speed > 0:

@@ -317,6 +317,23 @@ def test_cli_valid_config(tmp_path):
     assert re.search(r"fluid\s+800\b", r.stdout)  # 20 x 40 at l0 = 0.02 m
 
 
+def test_check_says_how_a_3d_pier_run_stands_against_the_resolution_studys_answer():
+    """The resolution study (issue 39) answers 1/12 m at two piers: 4.8 particles across the 0.4 m log, 3.6
+    across the 0.3 m pier, 12 in the 1 m depth. fragility_piers_3d at its 0.125 m is coarser (3.2, 2.4, 8), and
+    said so with what the study saw there; at 1/12 m it is at the answer; a channel without piers has no line."""
+    from mpsflood.config.checks import STUDY_ACROSS, resolution_line
+
+    path = CONFIGS / "fragility_piers_3d.toml"
+    coarse = resolution_line(config.load(path))
+    assert coarse.startswith("resolution   3.2 across the thinnest timber, 2.4 across the narrowest pier, 8 across "
+                             "the depth: coarser") and "0.7x" in coarse
+    fine = resolution_line(config.load(path, ["particles.l0=0.08333333333333333"]))
+    assert "4.8 across the thinnest timber, 3.6 across the narrowest pier, 12 across the depth: at or finer" in fine
+    assert STUDY_ACROSS == pytest.approx({"log": 0.4 * 12, "pier": 0.3 * 12, "depth": 12.0})
+    assert resolution_line(config.load(CONFIGS / "channel_3d.toml")) is None
+    assert resolution_line(config.load(CONFIGS / "sg07.toml")) is None
+
+
 def test_check_of_an_empty_config_says_it_is_every_default(tmp_path):
     """An empty file is a valid config (every default: a 2-D tank), and check says so rather than nothing."""
     path = tmp_path / "empty.toml"

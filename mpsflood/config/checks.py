@@ -123,6 +123,39 @@ def contraction_line(c: Section) -> str | None:
     return line
 
 
+# issue 39's resolution study (docs/three_d.md, "The resolution ensemble"): the coarsest spacing whose P(jam),
+# backwater and pier force agree with the finest's at two piers is its finest, 1/12 m in a 1 m stream
+STUDY_ACROSS = {"log": 4.8, "pier": 3.6, "depth": 12.0}  # particles across the 0.4 m log, the 0.3 m pier, 1 m
+
+
+def resolution_line(c: Section) -> str | None:
+    """``mpsflood check``'s line on a 3-D channel with piers and timbers: particles across the thinnest timber,
+    the narrowest pier and the depth, against the resolution study's answer (:data:`STUDY_ACROSS`). None without
+    piers or timbers, in 2-D, or for a tank."""
+    s = c.scene
+    if pier_contraction(c) is None:
+        return None
+    sizes = [t.diameter if t.shape == "round" and t.diameter else t.thickness for t in s.timbers]
+    sup = s.timber_supply
+    if sup.rate is not None or sup.times is not None:
+        sizes += [sup.diameter[0] if "round" in sup.shapes else sup.thickness[0]]
+        if "rectangle" in sup.shapes:
+            sizes.append(sup.thickness[0])
+    if not sizes:
+        return None
+    l0 = c.particles.l0
+    have = {"log": min(sizes) / l0, "pier": min(p.width for p in s.bridge.piers) / l0, "depth": s.channel.depth / l0}
+    text = ", ".join(f"{have[k]:.3g} across the {w}" for k, w in (("log", "thinnest timber"),
+                                                                    ("pier", "narrowest pier"), ("depth", "depth")))
+    study = ", ".join(f"{v:g}" for v in STUDY_ACROSS.values())
+    if all(have[k] >= v - 1e-9 for k, v in STUDY_ACROSS.items()):
+        return (f"resolution   {text}: at or finer than issue 39's answer ({study}; docs/three_d.md, the resolution "
+                "ensemble), the coarsest lattice whose jams, backwater and pier force agreed with the finest run")
+    return (f"resolution   {text}: coarser than issue 39's answer ({study}: l0 = 1/12 m in a 1 m stream; "
+            "docs/three_d.md, the resolution ensemble). There, 0.1-0.125 m let through short logs that 1/12 m held "
+            "(2 of 5 draws held against 4 of 5), read the backwater 0.02-0.08 m low and the pier force about 0.7x")
+
+
 def solve_stream(c: Section) -> None:
     """``scene.friction.solve``: set the Manning n, or the slope, for which Manning's law holds the channel's
     velocity at its depth (:mod:`mpsflood.hydraulics`)."""
