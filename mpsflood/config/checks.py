@@ -153,7 +153,7 @@ def resolution_line(c: Section) -> str | None:
                 "ensemble), the coarsest lattice whose jams, backwater and pier force agreed with the finest run")
     return (f"resolution   {text}: coarser than issue 39's answer ({study}: l0 = 1/12 m in a 1 m stream; "
             "docs/three_d.md, the resolution ensemble). There, 0.1-0.125 m let through short logs that 1/12 m held "
-            "(2 of 5 draws held against 4 of 5), read the backwater 0.02-0.08 m low and the pier force about 0.7x")
+            "(2 of 5 draws held against 4 of 5), read the backwater 0.015-0.08 m low and the pier force about 0.7x")
 
 
 def solve_stream(c: Section) -> None:
