@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from .checks import afloat_y, cross_check
-from .dims import refuse_3d_keys
+from .dims import apply_3d_defaults, refuse_3d_keys
 from .parse import Section, raw_table, validate_table
 from .schema import (
     BOX_SCHEMA,
@@ -84,9 +84,8 @@ def loads(text: str, overrides: tuple[str, ...] | list[str] = (), source: str = 
             and sup.times is None):
         raise ConfigError("scene.timber_supply.rate", "missing; allowed: a rate in 1/s or a list of release times "
                           "(scene.timber_supply.times), one of the two")
-    out_raw = scene_raw.get("outflow") if isinstance(scene_raw, dict) else None
-    if root.scene.dimension == 3 and not (isinstance(out_raw, dict) and "removal" in out_raw):
-        root.scene.outflow.set("removal", "past_weir")  # a 3-D channel's default: it has no tank past the weir
+    if root.scene.dimension == 3:
+        apply_3d_defaults(root, raw)
     object.__setattr__(root, "config_file", source)  # where the config came from: a mesh's path is relative to it
     cross_check(root)  # its own messages first: they say more for the keys it knows
     if root.scene.dimension == 2:

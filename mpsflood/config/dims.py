@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import functools
+
 from ..errors import ConfigError
 from .schema import SCHEMA, Field
 
@@ -48,6 +50,30 @@ def dimensions(dotted: str) -> str:
     return DIMENSIONS[best] if best else "2-D, 3-D"
 
 
+# A key whose default differs in 3-D: the value a 3-D config gets where it does not give the key (the schema's
+# default is the 2-D one; the key's doc says both)
+DEFAULTS_3D = {
+    "scene.outflow.removal": "past_weir",  # a 3-D channel has no tank past the weir: its only value
+}
+
+
+def apply_3d_defaults(root, raw: dict) -> None:
+    """Give a 3-D config :data:`DEFAULTS_3D` for the keys it does not set itself (``raw``: its TOML tables)."""
+    for dotted, value in DEFAULTS_3D.items():
+        *tables, key = dotted.split(".")
+        given, section = raw, root
+        for t in tables:
+            given = given.get(t) if isinstance(given, dict) else None
+            section = getattr(section, t)
+        if not (isinstance(given, dict) and key in given):
+            section.set(key, value)
+
+
+@functools.cache
+def _defaults() -> dict:
+    return defaults()
+
+
 def defaults(schema: dict = SCHEMA, prefix: str = "") -> dict:
     """Every key's default by its dotted path (``table.key``; an array of tables' keys without an index)."""
     out = {}
@@ -66,7 +92,7 @@ def refuse_3d_keys(raw: dict) -> None:
     """A key that applies in 3-D only (:data:`DIMENSIONS`), given in a 2-D config with a value other than its
     default: refused, naming it, as 3-D refuses the 2-D-only values (a key that does nothing must not look as if it
     did; its default, or an empty list of 3-D tables, does nothing in either dimension)."""
-    given_defaults = defaults()
+    given_defaults = _defaults()  # the schema's, walked once
 
     def walk(d, path, shown):
         for k, v in d.items():
