@@ -658,7 +658,7 @@ def test_a_bridge_from_a_drawing_builds_as_the_same_bridge_from_boxes(tmp_path):
     offset) give the same particles bit for bit as pier_jam_3d's piers built as boxes, and the same faces for the
     force (the mesh's one part 'piers' has both box piers' face particles and normals); a mesh that is not closed
     and a missing file are refused naming scene.solids[1].mesh. The run file records the drawing read (path,
-    SHA-256, size), and a rerun that reads another drawing is told so."""
+    SHA-256, size), a rerun that reads another drawing is told so, and a resume on another drawing is refused."""
     pytest.importorskip("trimesh")
     base = ["particles.l0=0.125", "scene.timbers=[]"]
     boxes = build(config.load(CONFIGS / "pier_jam_3d.toml", base + ["scene.bridge.piers.1.shape='rectangle'",
@@ -704,6 +704,12 @@ def test_a_bridge_from_a_drawing_builds_as_the_same_bridge_from_boxes(tmp_path):
                                                            f"scene.solids.1.mesh='{tmp_path / 'moved.stl'}'"])
     (line,) = mesh_changes(json.dumps([src]), other)
     assert "'piers'" in line and "not the drawing the run read" in line and src["sha256"][:12] in line
+    # a resume on another drawing is refused before the scene is built (it would mix two geometries in one file)
+    from mpsflood.runner import RunRequestError, run_to_file
+
+    with pytest.raises(RunRequestError) as e:
+        run_to_file(other, tmp_path / "m.nc", resume=True)
+    assert "--resume" in str(e.value) and "other drawings" in str(e.value) and "'piers'" in str(e.value)
 
     box = trimesh.creation.box(extents=(0.3, 0.3, 1.0))
     box.apply_translation((8.0, 1.5, 0.5))

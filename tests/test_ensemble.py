@@ -274,9 +274,21 @@ def test_sigint_stops_the_ensemble_and_keeps_finished_members(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "mpsflood.cli", *args], cwd=ROOT, env=ENV,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-    deadline = time.time() + 180
-    while time.time() < deadline and read_member(out / "member_0000.nc")["status"] != "completed":
+    def first_done() -> bool:  # the file may be half written while we look: unreadable counts as not yet
+        try:
+            return read_member(out / "member_0000.nc")["status"] == "completed"
+        except Exception:  # noqa: BLE001 - a file caught mid-write by another process
+            return False
+
+    # generous: on a loaded 2-core machine (CI beside other tests) the first member can take minutes; a SIGINT sent
+    # before it completed would fail the test for the machine's load, not for the code (seen once, Dec 2026)
+    deadline = time.time() + 600
+    while time.time() < deadline and p.poll() is None and not first_done():
         time.sleep(0.2)
+    if not first_done():
+        p.kill()
+        _, err = p.communicate(timeout=60)
+        pytest.fail(f"the first member did not complete in 600 s (exit {p.returncode}): {err[-2000:]}")
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
