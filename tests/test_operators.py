@@ -96,6 +96,40 @@ def test_neighbour_list_matches_brute_force(cap):
         assert len(got) == start[i + 1] - start[i]
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_pair_closing_bound_bounds_every_pair_and_keeps_a_translated_stream_listed(dim):
+    """The Verlet list's validity bound (kn.pair_closing_bound) is at least the largest |d_i - d_j| over the
+    active pairs, whatever the displacements, with still particles (walls) among them; and a stream translated as
+    one by 0.9 skin past still walls (twice the old skin / 2 rule) keeps a list that holds every pair within the
+    radius, while a displacement of the skin onto a wall is not let through."""
+    rng = np.random.default_rng(7)
+    n = 300
+    ref = rng.uniform(0, 1, size=(n, dim))
+    active = rng.uniform(size=n) > 0.1
+    still = rng.uniform(size=n) < 0.3
+    for shift, spread in ((0.0, 0.01), (0.05, 0.001), (0.02, 0.02)):
+        d = shift + spread * rng.standard_normal((n, dim))
+        d[still] = 0.0
+        pos = ref + d
+        dd = d[active]
+        true = max(np.linalg.norm(dd[:, None] - dd[None], axis=2).max(), 0.0)
+        bound = kn.pair_closing_bound(pos, ref, active)
+        assert bound >= true - 1e-15 and bound <= 2 * kn.max_displacement(pos, ref, active) + 1e-15
+    # a stream moving as one past still walls: listed at radius + skin, valid after 0.9 skin of travel
+    radius, skin = 0.1, 0.03
+    nl = kn.VerletList(radius, skin)
+    nl.build(ref, active)
+    pos = ref.copy()
+    pos[~still] += 0.9 * skin / np.sqrt(dim)
+    assert nl.valid(pos)
+    dist = np.linalg.norm(pos[:, None] - pos[None], axis=2)
+    for i in np.flatnonzero(active):
+        want = set(np.flatnonzero((dist[i] < radius) & active & (np.arange(n) != i)).tolist())
+        assert want <= set(nl.nbr[nl.start[i]:nl.start[i + 1]].tolist())
+    pos[~still] += 0.2 * skin / np.sqrt(dim)  # 1.1 skin onto the walls: rebuilt
+    assert not nl.valid(pos)
+
+
 def _two_blocks(gap, l0=0.1):
     """Two 20 x 4 timber blocks (bodies 0 and 1), the upper one ``gap`` (m) above the lower one, in a fluid
     box 6 particles deep around them (fluid only at the sides and below; the top of the upper block is dry)."""

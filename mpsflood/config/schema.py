@@ -236,7 +236,9 @@ SCHEMA: dict[str, Any] = {
         "re_n": F(3.1, 1.5, 5.0, "l0", "number density radius"),
         "re_grad": F(3.1, 1.5, 5.0, "l0", "pressure gradient radius"),
         "re_lap": F(3.1, 1.5, 5.0, "l0", "Laplacian radius (viscosity and pressure Poisson)"),
-        "skin": F(0.6, 0.05, 3.0, "l0", "neighbour-list skin: the list is rebuilt when a particle moves skin/2"),
+        "skin": F(0.6, 0.05, 3.0, "l0", "neighbour-list skin: the list is rebuilt when two particles may have closed "
+                  "on each other by the skin (a moving one on a still wall by its displacement, two moving ones by "
+                  "their displacements' spread)"),
     },
     "free_surface": {
         "beta": F(0.97, 0.5, 0.999, "", "surface when n* < beta n0 (Gotoh et al. (2002) eq. 9)"),

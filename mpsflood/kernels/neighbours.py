@@ -238,14 +238,64 @@ def max_displacement(D):
     return kernel
 
 
+@by_dim
+def pair_closing_bound(D):
+    """A bound on how much any two active particles can have closed on each other since the build (m): the
+    particles that have not moved (walls, dummies: displacement exactly 0) close on nothing among themselves and
+    on a moving one by its own displacement, at most ``max |d_i|``; two moving ones by |d_i - d_j| <= |d_i - c| +
+    |d_j - c| for any c, taken as the centre of the moving particles' displacements' box, so at most ``2 max |d_i -
+    c|``. Returns the larger of the two. A stream that moves as one (a channel, a sloshing tank) closes on itself
+    by the spread of its displacements, not by their size: against the plain bound 2 max |d_i| this one is at
+    most as large, and about half as large where the walls are the nearest thing the water closes on."""
+    @jit
+    def kernel(pos, ref, active):
+        lo = np.full(3, np.inf)
+        hi = np.full(3, -np.inf)
+        dmax = 0.0
+        for i in range(pos.shape[0]):
+            if active[i]:
+                d = 0.0
+                for a in range(D):
+                    e = pos[i, a] - ref[i, a]
+                    d += e * e
+                if d > 0.0:
+                    dmax = max(dmax, d)
+                    for a in range(D):
+                        e = pos[i, a] - ref[i, a]
+                        lo[a] = min(lo[a], e)
+                        hi[a] = max(hi[a], e)
+        if dmax == 0.0:
+            return 0.0
+        c = np.zeros(3)
+        for a in range(D):
+            c[a] = 0.5 * (lo[a] + hi[a])
+        spread = 0.0
+        for i in range(pos.shape[0]):
+            if active[i]:
+                d = 0.0
+                s2 = 0.0
+                for a in range(D):
+                    e = pos[i, a] - ref[i, a]
+                    d += e * e
+                    f = e - c[a]
+                    s2 += f * f
+                if d > 0.0:
+                    spread = max(spread, s2)
+        return max(np.sqrt(dmax), 2.0 * np.sqrt(spread))
+    return kernel
+
+
 class VerletList:
     """A neighbour list with a skin, rebuilt only when needed, in either dimension.
 
-    Built with radius ``rmax + skin``; valid while every particle stays within ``skin / 2`` of where it was at
-    the build (two particles then cannot have closed the skin between them). The caller checks ``valid``
-    before each use at new positions and calls ``build`` when it is not; the active set is the caller's and
-    may only change at a build. The strided buffer and the list's storage are kept between builds (``nbr`` is
-    overwritten by the next build).
+    Built with radius ``rmax + skin``: a pair left out was at least that far apart, so the list stays valid while
+    no two active particles can have closed on each other by the skin since the build
+    (:func:`pair_closing_bound`: a moving particle on a still wall by its own displacement, two moving ones by
+    the spread of their displacements; before December 25, 2026 the plainer bound of every particle within
+    ``skin / 2`` of where it was, which rebuilds a list about twice as often in a stream). The caller checks
+    ``valid`` before each use at new positions and calls ``build`` when it is not; the active set is the caller's
+    and may only change at a build. The strided buffer and the list's storage are kept between builds (``nbr``
+    is overwritten by the next build).
     """
 
     def __init__(self, rmax: float, skin: float, cap: int = 64):
@@ -260,8 +310,8 @@ class VerletList:
         self._work = {}
 
     def valid(self, pos) -> bool:
-        """No active particle has moved half the skin since the build."""
-        return self.start is not None and max_displacement(pos, self._ref, self._active) < 0.5 * self.skin
+        """No two active particles can have closed on each other by the skin since the build."""
+        return self.start is not None and pair_closing_bound(pos, self._ref, self._active) < self.skin
 
     def invalidate(self) -> None:
         self.start = None
