@@ -285,15 +285,18 @@ def log_share(sources, baseline_file) -> str:
     return "\n".join(lines)
 
 
-def finer_check(sources, finer) -> str:
+def finer_check(sources, finer, baseline_file=None) -> str:
     """Beside the rule: the rule's finest spacing against a finer one (``--finer DIR``:
     benchmarks/issue39/fragility_resolution_3d_finer.toml, 1/15 m, slot 0 only), draw by draw. A single draw is
     one story (a member's pier force carries about 10 % of round-off spread between machines, its backwater about
-    0.003 m), so this reads the finest spacing's backwater and fate on the draws run, not a rule."""
+    0.003 m), so this reads the finest spacing's backwater and fate on the draws run, not a rule. With the
+    stream's own depth at 3 s per spacing (``--baseline``), a column of the log's backwater (the member's less the
+    stream's at its spacing), as :func:`log_share`."""
     runs, fine = collect(sources), collect([finer])
+    base = baselines(baseline_file) if baseline_file else {}
     _, finest, lengths = study(runs)
-    lines = ["| gap / length | draw (supply seed) | l0 m | jam | peak backwater m | peak pier force kN | "
-             "interval mean kN |", "|---|---|---|---|---|---|---|"]
+    lines = ["| gap / length | draw (supply seed) | l0 m | jam | peak backwater m | the log's own m | "
+             "peak pier force kN | interval mean kN |", "|---|---|---|---|---|---|---|---|"]
     diffs = []
     for length in lengths:
         ref = runs.get((finest, length), {})
@@ -303,8 +306,10 @@ def finer_check(sources, finer) -> str:
             for seed in sorted(set(rs) & set(ref)):
                 for sp, r in ((finest, ref[seed]), (l0, rs[seed])):
                     pm = r.get("peak_pier_force_mean", np.nan)
+                    own = base.get(round(sp, 4))
+                    own = f"{r['peak_backwater'] - own:+.3f}" if own is not None else "-"
                     lines.append(f"| {GAP / length:.2f} | {seed} | {sp:.4g} | {'yes' if r['jam'] else 'no'} | "
-                                 f"{r['peak_backwater']:.3f} | {r['peak_pier_force'] / 1e3:.2f} | "
+                                 f"{r['peak_backwater']:.3f} | {own} | {r['peak_pier_force'] / 1e3:.2f} | "
                                  + (f"{pm / 1e3:.2f} |" if np.isfinite(pm) else "- |"))
                 a, b = ref[seed], rs[seed]
                 diffs.append(f"at {GAP / length:.2f}, draw {seed}: {l0:.4g} m less {finest:.4g} m: backwater "
@@ -330,7 +335,7 @@ if __name__ == "__main__":
     print(report(args))
     if finer:
         print(f"\nbeside the rule: its finest spacing against a finer one, draw by draw ({finer})\n")
-        print(finer_check(args, finer))
+        print(finer_check(args, finer, base))
     if base:
         print("\nexploratory (beside the rule): the log's backwater, against the stream's own at each spacing "
               f"({base})\n")
