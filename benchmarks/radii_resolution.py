@@ -10,7 +10,8 @@ peak backwater is within 0.02 m and (c) the median peak pier force by the interv
 
     python benchmarks/radii_resolution.py OUT_DIR benchmarks/results/issue39/fragility_resolution_3d
 
-The verdict is named only once all 5 draws are in at both lengths; before that the table says how many are.
+The verdict is named once all 5 draws are in at both lengths, or before where a jam already differs (no draw
+not yet run can undo it); otherwise the table says how many are in.
 """
 
 from __future__ import annotations
@@ -71,12 +72,18 @@ def report(new_dir, ref_dir) -> str:
         ok = differ == 0 and abs(dbw) <= BACKWATER_TOL and abs(fm - 1) <= FORCE_TOL
         verdicts.append(
             f"gap / length {GAP / length:.2f} ({len(shared)} of {DRAWS} draws): jams differing {differ}; median "
-            f"backwater 2.1 less 3.1 {dbw:+.3f} m (within {BACKWATER_TOL}); median pier force 2.1 / 3.1, interval "
-            f"mean {fm:.2f} (within {FORCE_TOL:.0%}), the events' peak {fe:.2f} (beside the rule): "
+            f"backwater 2.1 less 3.1 {dbw:+.3f} m (tolerance {BACKWATER_TOL} m); median pier force 2.1 / 3.1, interval "
+            f"mean {fm:.2f} (tolerance {FORCE_TOL:.0%}), the events' peak {fe:.2f} (beside the rule): "
             + ("agrees" if ok else "differs"))
-    verdict = ("the rule: " + ("the radii at 2.1 l0 agree with 3.1 l0 at 1/12 m" if complete and all(
-        v.endswith("agrees") for v in verdicts) else "they do not agree" if complete else
-        f"not answered until all {DRAWS} draws are in at both lengths"))
+    decided = [v.split(" (")[0] for v in verdicts if "jams differing 0;" not in v]
+    if decided and not complete:  # a differing jam cannot be undone by the draws not yet run
+        verdict = ("the rule: decided before all draws: the radii at 2.1 l0 do not agree with 3.1 l0 at 1/12 m, "
+                   "whatever the remaining draws (a jam differs at " + ", ".join(decided) + ")")
+    elif complete:
+        verdict = "the rule: " + ("the radii at 2.1 l0 agree with 3.1 l0 at 1/12 m" if all(
+            v.endswith("agrees") for v in verdicts) else "they do not agree")
+    else:
+        verdict = f"the rule: not answered until all {DRAWS} draws are in at both lengths"
     return "\n".join(lines + [""] + verdicts + ["", verdict])
 
 
