@@ -1,5 +1,5 @@
-"""Do the half-cost radii (2.1 l0) give the channel's 3.1 l0 answers at the resolution study's spacing, 1/12 m?
-(issue 39, items 1 and 2)
+"""Do the half-cost radii (2.1 l0), or a Courant number of 0.4, give the channel's shipped answers (3.1 l0, CFL 0.2)
+at the resolution study's spacing, 1/12 m? (issue 39, items 1 and 2)
 
 Pairs the members of benchmarks/issue39/radii_resolution_3d.toml (radii 2.1 l0, l0 = 1/12 m, the resolution
 ensemble's slots 0-4 at gap / length 0.5 and 1.0) with the resolution study's members at 1/12 m (radii 3.1 l0) by
@@ -9,6 +9,9 @@ member ran: the radii agree when, at each gap / length, over the shared draws, (
 peak backwater is within 0.02 m and (c) the median peak pier force by the interval mean is within 10 %.
 
     python benchmarks/radii_resolution.py OUT_DIR benchmarks/results/issue39/fragility_resolution_3d
+
+OUT_DIR holds the members of benchmarks/issue39/radii_resolution_3d.toml or cfl_resolution_3d.toml (the same draws,
+with time.cfl = 0.4: the rule is the same); the columns are labelled with the setting that differs.
 
 The verdict is named once all 5 draws are in at both lengths, or before where a jam already differs (no draw
 not yet run can undo it); otherwise the table says how many are in.
@@ -30,23 +33,43 @@ L0 = 1 / 12
 DRAWS = 5
 
 
-def by_draw(folder, radius: float | None) -> dict:
-    """{(length, seed): record} of the completed members at l0 = 1/12 m, with re_n = ``radius`` if given."""
-    out = {}
+SHIPPED = (3.1, 0.2)  # the channel's radii (l0) and Courant number
+
+
+def settings(r) -> tuple[float, float]:
+    """(re_n in l0, time.cfl) a member ran with."""
+    cfg = config.from_embedded(r["config_toml"])
+    return float(cfg.kernel.re_n), float(cfg.time.cfl)
+
+
+def by_draw(folder, shipped: bool) -> tuple[dict, tuple]:
+    """{(length, seed): record} of the completed members at l0 = 1/12 m run with the shipped settings
+    (``shipped``) or with another (the one the folder holds), and those settings."""
+    out, seen = {}, set()
     for l0, length, seed, r in folder_members(folder):
         if abs(l0 - L0) > 1e-9:
             continue
-        re_n = float(config.from_embedded(r["config_toml"]).kernel.re_n)
-        if radius is not None and abs(re_n - radius) > 1e-9:
+        st = settings(r)
+        if (st == SHIPPED) != shipped:
             continue
+        seen.add(st)
         out[(round(length, 6), seed)] = r
-    return out
+    if len(seen) > 1:
+        sys.exit(f"{folder}: members with several settings {sorted(seen)}; give one study's folder")
+    return out, (seen.pop() if seen else SHIPPED)
+
+
+def label(st) -> str:
+    """The setting that differs from the shipped one, as a column label."""
+    parts = ([f"re {st[0]:g} l0"] if st[0] != SHIPPED[0] else []) + ([f"CFL {st[1]:g}"] if st[1] != SHIPPED[1] else [])
+    return ", ".join(parts) or "shipped"
 
 
 def report(new_dir, ref_dir) -> str:
-    new, ref = by_draw(new_dir, 2.1), by_draw(ref_dir, 3.1)
-    lines = ["| gap / length | draw (supply seed) | jam 3.1 / 2.1 | peak backwater m 3.1 / 2.1 | "
-             "pier force kN, interval mean 3.1 / 2.1 | the events' peak 3.1 / 2.1 | wall s 3.1 / 2.1 |",
+    (new, st), (ref, _) = by_draw(new_dir, False), by_draw(ref_dir, True)
+    ab = f"shipped / {label(st)}"
+    lines = [f"| gap / length | draw (supply seed) | jam {ab} | peak backwater m {ab} | "
+             f"pier force kN, interval mean {ab} | the events' peak {ab} | wall s {ab} |",
              "|---|---|---|---|---|---|---|"]
     verdicts, complete = [], True
     for length in sorted({k[0] for k in ref}, reverse=True):
@@ -72,15 +95,15 @@ def report(new_dir, ref_dir) -> str:
         ok = differ == 0 and abs(dbw) <= BACKWATER_TOL and abs(fm - 1) <= FORCE_TOL
         verdicts.append(
             f"gap / length {GAP / length:.2f} ({len(shared)} of {DRAWS} draws): jams differing {differ}; median "
-            f"backwater 2.1 less 3.1 {dbw:+.3f} m (tolerance {BACKWATER_TOL} m); median pier force 2.1 / 3.1, interval "
+            f"backwater {label(st)} less shipped {dbw:+.3f} m (tolerance {BACKWATER_TOL} m); median pier force {label(st)} / shipped, interval "
             f"mean {fm:.2f} (tolerance {FORCE_TOL:.0%}), the events' peak {fe:.2f} (beside the rule): "
             + ("agrees" if ok else "differs"))
     decided = [v.split(" (")[0] for v in verdicts if "jams differing 0;" not in v]
     if decided and not complete:  # a differing jam cannot be undone by the draws not yet run
-        verdict = ("the rule: decided before all draws: the radii at 2.1 l0 do not agree with 3.1 l0 at 1/12 m, "
+        verdict = (f"the rule: decided before all draws: {label(st)} does not agree with the shipped settings at 1/12 m, "
                    "whatever the remaining draws (a jam differs at " + ", ".join(decided) + ")")
     elif complete:
-        verdict = "the rule: " + ("the radii at 2.1 l0 agree with 3.1 l0 at 1/12 m" if all(
+        verdict = "the rule: " + (f"{label(st)} agrees with the shipped settings at 1/12 m" if all(
             v.endswith("agrees") for v in verdicts) else "they do not agree")
     else:
         verdict = f"the rule: not answered until all {DRAWS} draws are in at both lengths"
