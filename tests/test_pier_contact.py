@@ -255,10 +255,15 @@ def test_a_log_held_against_two_piers_gives_them_its_load():
     stays 0. Held, over 1.0-2.0 s: the log's momentum balance closes in the bookkeeping (its load besides contact,
     less its momentum change, is the contact it gives all the solids, to 1e-9), and the piers take the streamwise
     load the log gets from the water and its weight along the slope: their contact along x is that load within
-    15 % over the second (measured 3,790 N against 3,881 N, 198 N of it the weight: 0.976) and within 25 % over
+    15 % over the second (measured 3,680 N against 3,782 N, 198 N of it the weight: 0.973; at first 3,790 against
+    3,881 N) and within 25 % over
     each half (measured 0.931 and 1.000: the log rocks on the piers, its momentum change over half a second up to
-    183 N). The two piers take equal shares (within 5 %, measured 1,903 and 1,887 N, the rigid guard's 1,765 and
-    1,750 N of them) and the deck none.
+    183 N). The two piers take equal shares while the log is pressed steadily, over 1.0-1.5 s (within 5 %; measured
+    within 0.1 % in every run below), and the deck none. Once it rocks, over 1.5-2.0 s, which pier takes more is
+    the run's own story: over the whole second the two shares were 0.83-1.12 of each other in 12 runs that differ
+    at round-off or in the list's rebuild steps (kernel.skin 0.3-1.2 l0, the soluble wall's reach, before and after
+    the rebuild fixes of December 25, 2026), so the second is held to 25 % (measured now: 1,809 and 1,871 N; at
+    first 1,903 and 1,887 N, the rigid guard's 1,765 and 1,750 N of them).
 
     The water's part of the load is the log's pressure and viscous force, which includes the pressure of the
     piers' wall particles on the log's particles next to them: what the log passes on that way is in the piers'
@@ -277,11 +282,13 @@ def test_a_log_held_against_two_piers_gives_them_its_load():
     assert load - w["dp"] == pytest.approx(c[:, 0].sum(), rel=1e-9, abs=1e-6)  # the bookkeeping
     piers = c[1:, 0].sum()
     assert piers == pytest.approx(load, rel=0.15), (piers, load, r["mass"] * r["g"][0])
-    assert c[1, 0] == pytest.approx(c[2, 0], rel=0.05) and abs(c[0]).max() == 0.0
+    assert c[1, 0] == pytest.approx(c[2, 0], rel=0.25) and abs(c[0]).max() == 0.0
     assert 0.0 < w["guard"][1, 0] <= c[1, 0] + 1e-9
     for t0, t1 in ((1.0, 1.5), (1.5, 2.0)):
         h = window(r, t0, t1)
         assert h["contact"][1:, 0].sum() == pytest.approx(h["load"], rel=0.25), (t0, h["contact"], h["load"])
+    steady = window(r, 1.0, 1.5)["contact"]  # pressed steadily, before it rocks: the symmetric split
+    assert steady[1, 0] == pytest.approx(steady[2, 0], rel=0.05), steady[1:, 0]
 
 
 @pytest.mark.long
@@ -312,3 +319,25 @@ def test_a_run_resumed_while_the_log_presses_on_the_piers_ends_bit_for_bit_as_th
                      "bridge_part_contact_y", "bridge_part_total_x", "timber_x", "peak_part_force_contact",
                      "peak_part_force_total"):
             np.testing.assert_array_equal(a[name][:], b[name][:], err_msg=name)
+
+
+def test_the_run_does_not_depend_on_the_steps_its_neighbour_lists_are_rebuilt_at():
+    """The held-log case (soluble-wall inflow, two piers, a log) with the neighbour-list skin at 0.6 and 1.2 l0:
+    the lists are rebuilt at other steps (about twice as often at 0.6 l0), and every kernel clips to its own
+    radius, so the runs agree to round-off, step by step. Measured: 1e-13 m/s over the first 20 steps (then the AMG
+    hierarchy's rebuilds fall on other steps and the solves differ within the PPE's tolerance, 1e-7 m/s). Before
+    December 25, 2026 they differed by 1e-4 m/s from the fourth step: a wall beside a soluble-wall particle that
+    turned into fluid between two rebuilds could not enter the solve until the next one, and the soluble wall's
+    particles in the kernels stopped short of the farthest unknowns' neighbourhoods."""
+    def model(skin):
+        cfg = config.loads(FLOW + PIERS + LOG, list(DECK) + ["time.end=2.0", f"kernel.skin={skin}"])
+        return Simulation(cfg).model
+
+    a, b = model(0.6), model(1.2)
+    for _ in range(20):
+        dt = a.stable_dt()  # the same step for both (b's own differs at round-off)
+        a.step(dt)
+        b.step(dt)
+        np.testing.assert_allclose(a.vel, b.vel, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(a.p, b.p, rtol=1e-12, atol=1e-6)
+    assert a.nlist.builds > b.nlist.builds + 3  # the lists were rebuilt at other steps

@@ -971,7 +971,11 @@ def mobile_health(D):
 
 @pjit
 def near_fluid(kind, start, nbr, out):
-    """out[i]: wall (or soluble-wall) particle i has a fluid or timber particle in its neighbour list."""
+    """out[i]: wall (or soluble-wall) particle i has a fluid, timber or soluble-wall particle in its neighbour
+    list. A soluble-wall particle counts as fluid: it turns into fluid at the inflow line between two builds of
+    the list, and a wall beside it must then be able to enter the solve at once (until December 25, 2026 it did
+    not count, so a wall's joining the solve there waited for the next rebuild, and a run's results depended on
+    its lists' rebuild steps, by 1-10 % of a held log's load over kernel.skin = 0.3-1.2 l0)."""
     npart = kind.shape[0]
     for s_ in prange(CHUNKS):
         i0_, i1_ = chunk_rows(npart, s_)
@@ -980,7 +984,7 @@ def near_fluid(kind, start, nbr, out):
             if kind[i] == WALL or kind[i] == INFLOW:
                 for k in range(start[i], start[i + 1]):
                     kj = kind[nbr[k]]
-                    if kj == FLUID or kj == TIMBER:
+                    if kj == FLUID or kj == TIMBER or kj == INFLOW:
                         u = True
                         break
             out[i] = u
