@@ -111,12 +111,11 @@ def _rerun_notes(path, cfg=None) -> list[str]:
     now = provenance()
     with netCDF4.Dataset(path) as ds:
         was = {k: getattr(ds, k) for k in now if k in ds.ncattrs()}
-        meshes = str(getattr(ds, "mesh_sources", ""))
     notes = []
-    if meshes and cfg is not None:
-        from .scene.common3d import mesh_changes
+    if cfg is not None:
+        from .scene.common3d import file_mesh_changes
 
-        notes = [f"note: this rerun reads another drawing: {line}" for line in mesh_changes(meshes, cfg)]
+        notes = [f"note: this rerun reads another drawing: {line}" for line in file_mesh_changes(path, cfg)]
     diff = [f"{k} {was[k]} -> {now[k]}" for k in now if k in was and str(was[k]) != str(now[k])]
     if not was:
         return notes + [f"note: {path} does not record its software versions and thread count (made before they "

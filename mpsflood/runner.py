@@ -49,24 +49,6 @@ def _completed_to(path):
         return None
 
 
-def _drawings_changed(out: Path, cfg) -> list:
-    """What differs between the drawings the run in ``out`` read (its ``mesh_sources``) and those ``cfg`` reads
-    now (:func:`mpsflood.scene.common3d.mesh_changes`); empty when the file records none or cannot be read (the
-    resume's own checks then say what is wrong)."""
-    try:
-        import netCDF4
-
-        with netCDF4.Dataset(out) as ds:
-            recorded = str(getattr(ds, "mesh_sources", ""))
-    except OSError:
-        return []
-    if not recorded:
-        return []
-    from .scene.common3d import mesh_changes
-
-    return mesh_changes(recorded, cfg)
-
-
 def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_label: str = "the config",
                 log=None) -> RunResult:
     """Run ``cfg`` into ``out`` (a new file, or with ``resume`` the same file from its last checkpoint).
@@ -84,7 +66,9 @@ def run_to_file(cfg, out, resume: bool = False, progress: bool = False, config_l
             return RunResult(str(out), "completed", 0, done[0], done[1], messages=[
                 f"{out} is already completed to t = {done[0]:g} s (time.end = {cfg.time.end:g} s): nothing to "
                 "run; its records and outcomes are unchanged (mpsflood info reads them)"])
-        changed = _drawings_changed(out, cfg)
+        from .scene.common3d import file_mesh_changes
+
+        changed = file_mesh_changes(out, cfg)  # unreadable: the resume's own checks below say what is wrong
         if changed:  # a resumed run on another drawing would mix two geometries in one file
             raise RunRequestError(f"--resume: {out} was run on other drawings than the config reads now: "
                                   + "; ".join(changed) + "; resume with the drawings the run read (its "

@@ -13,6 +13,17 @@ import sys
 import netCDF4
 
 
+def report(m, r: dict, steps: int, extra: str = "") -> str:
+    """The phases of ``timed_steps``' result ``r`` over ``steps`` steps of model ``m``, as this script prints them
+    (``extra``: more of the first line)."""
+    lines = [f"t = {m.t:.3f} s: {r['step_ms']:.1f} ms a step over {steps} steps, {extra}{m.n_active} particles "
+             f"active, {m.ppe_unknowns} PPE unknowns, {r['ppe_iterations_mean']:.1f} CG iterations a solve"]
+    tot = sum(r["phase_ms"].values())
+    for k, v in sorted(r["phase_ms"].items(), key=lambda kv: -kv[1]):
+        lines.append(f"  {k:15s} {v:7.1f} ms  {100 * v / tot:5.1f} %")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> None:
     from mpsflood import config
     from mpsflood.bench.throughput import timed_steps
@@ -30,11 +41,7 @@ def main(argv=None) -> None:
     sim.restore(ck)
     m = sim.model
     r = timed_steps(m, steps, warmup=0)
-    print(f"t = {m.t:.3f} s: {r['step_ms']:.1f} ms a step over {steps} steps, {m.n_active} particles active, "
-          f"{m.ppe_unknowns} PPE unknowns, {r['ppe_iterations_mean']:.1f} CG iterations a solve")
-    tot = sum(r["phase_ms"].values())
-    for k, v in sorted(r["phase_ms"].items(), key=lambda kv: -kv[1]):
-        print(f"  {k:15s} {v:7.1f} ms  {100 * v / tot:5.1f} %")
+    print(report(m, r, steps))
 
 
 if __name__ == "__main__":

@@ -11,6 +11,10 @@ NUMBA_CACHE_DIR=/tmp/nc_old``.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "issue29"))
+from profile_3d import report  # noqa: E402  (benchmarks/issue29: the same phase table, from a checkpoint)
 
 
 def main(argv=None) -> None:
@@ -27,12 +31,7 @@ def main(argv=None) -> None:
     timed_steps(m, 3, warmup=0)
     b0 = m.nlist.builds
     r = timed_steps(m, steps, warmup=0)
-    print(f"{argv[0]} {' '.join(argv[2:])}: t = {m.t:.3f} s: {r['step_ms']:.1f} ms a step over {steps} steps, "
-          f"{m.nlist.builds - b0} lists built, {m.n_active} particles active, {m.ppe_unknowns} PPE unknowns, "
-          f"{r['ppe_iterations_mean']:.1f} CG iterations a solve")
-    tot = sum(r["phase_ms"].values())
-    for k, v in sorted(r["phase_ms"].items(), key=lambda kv: -kv[1]):
-        print(f"  {k:15s} {v:7.1f} ms  {100 * v / tot:5.1f} %")
+    print(f"{argv[0]} {' '.join(argv[2:])}: " + report(m, r, steps, f"{m.nlist.builds - b0} lists built, "))
 
 
 if __name__ == "__main__":

@@ -221,19 +221,26 @@ def build_sized(pos, active, radius, owner=None, cap: int = 64, work=None):
     return start, nbr, most
 
 
+@jit
+def _shifted2(pos, ref, i, c, D):
+    """|pos_i - ref_i - c|^2 over the first D axes (c (3,): 0 for the displacement itself)."""
+    s = 0.0
+    for a in range(D):
+        e = pos[i, a] - ref[i, a] - c[a]
+        s += e * e
+    return s
+
+
 @by_dim
 def max_displacement(D):
     """Largest |pos_i - ref_i| over the active particles (m)."""
     @jit
     def kernel(pos, ref, active):
+        zero = np.zeros(3)
         m = 0.0
         for i in range(pos.shape[0]):
             if active[i]:
-                d = 0.0
-                for a in range(D):
-                    e = pos[i, a] - ref[i, a]
-                    d += e * e
-                m = max(m, d)
+                m = max(m, _shifted2(pos, ref, i, zero, D))
         return np.sqrt(m)
     return kernel
 
@@ -249,38 +256,27 @@ def pair_closing_bound(D):
     most as large, and about half as large where the walls are the nearest thing the water closes on."""
     @jit
     def kernel(pos, ref, active):
+        zero = np.zeros(3)
         lo = np.full(3, np.inf)
         hi = np.full(3, -np.inf)
         dmax = 0.0
-        for i in range(pos.shape[0]):
+        for i in range(pos.shape[0]):  # the largest displacement, and the box of the moving particles'
             if active[i]:
-                d = 0.0
-                for a in range(D):
-                    e = pos[i, a] - ref[i, a]
-                    d += e * e
+                d = _shifted2(pos, ref, i, zero, D)
                 if d > 0.0:
                     dmax = max(dmax, d)
                     for a in range(D):
-                        e = pos[i, a] - ref[i, a]
-                        lo[a] = min(lo[a], e)
-                        hi[a] = max(hi[a], e)
+                        lo[a] = min(lo[a], pos[i, a] - ref[i, a])
+                        hi[a] = max(hi[a], pos[i, a] - ref[i, a])
         if dmax == 0.0:
             return 0.0
-        c = np.zeros(3)
+        c = np.zeros(3)  # (axes past D stay 0: their box is empty)
         for a in range(D):
             c[a] = 0.5 * (lo[a] + hi[a])
         spread = 0.0
-        for i in range(pos.shape[0]):
-            if active[i]:
-                d = 0.0
-                s2 = 0.0
-                for a in range(D):
-                    e = pos[i, a] - ref[i, a]
-                    d += e * e
-                    f = e - c[a]
-                    s2 += f * f
-                if d > 0.0:
-                    spread = max(spread, s2)
+        for i in range(pos.shape[0]):  # their largest distance from its centre
+            if active[i] and _shifted2(pos, ref, i, zero, D) > 0.0:
+                spread = max(spread, _shifted2(pos, ref, i, c, D))
         return max(np.sqrt(dmax), 2.0 * np.sqrt(spread))
     return kernel
 

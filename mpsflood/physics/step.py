@@ -61,13 +61,6 @@ class Model(ModelBase):
         # the scene's parts, present or absent; each receives the state (and the constants) it works on
         self.channel = scene.open_domain if dim == 2 else bool(info.get("channel3d", False))
         self.inflow = Inflow(scene.inflow, st) if scene.inflow else None
-        if self.inflow is not None:
-            # the soluble wall's particles in the kernels: every one that can be an unknown of the solve (within
-            # re_lap of the water) with its whole neighbourhood (re_n), however far the block moves between two
-            # rebuilds of the list (at most the skin) and a lattice spacing over; the scene's reach (max radius +
-            # 2 l0) left the farthest unknowns' number density short by up to 1.4 l0 of the block, so that which
-            # of them were free surface (p = 0) depended on the steps the list was rebuilt at (December 25, 2026)
-            self.inflow.reach = max(self.inflow.reach, me.re_n + me.re_lap + (cfg.kernel.skin + 1.0) * me.l0)
         self._inflow_margin = 1.0  # m: soluble-wall particles numbered ahead of their activation
         self._escaped = 0  # fluid removed after a splash out of the domain (escapes.action = 'remove')
         self.removed = 0  # 3-D open tank: fluid removed after leaving over the top of its walls

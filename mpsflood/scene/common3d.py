@@ -206,6 +206,19 @@ def mesh_changes(recorded: str, cfg) -> list:
     return out
 
 
+def file_mesh_changes(path, cfg) -> list:
+    """:func:`mesh_changes` between the drawings the run in file ``path`` read (its ``mesh_sources`` attribute) and
+    those ``cfg`` reads now; empty when the file records none or cannot be read."""
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(path) as ds:
+            recorded = str(getattr(ds, "mesh_sources", ""))
+    except OSError:
+        return []
+    return mesh_changes(recorded, cfg) if recorded else []
+
+
 def prisms(cfg) -> list:
     """The ``[[scene.solids]]`` of a 3-D scene as :class:`Solid3D`: an elevation polygon extruded across over z
     (default: the channel's width or the tank's span); a plan polygon extruded upwards over y (default: from the

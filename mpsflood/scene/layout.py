@@ -24,8 +24,15 @@ def channel_layout(cfg) -> dict:
     ch = s.channel
     L = ch.length
     th = (nl + 1) * l0
-    reach = (max(cfg.kernel.re_n, cfg.kernel.re_lap, cfg.kernel.re_grad) + 2.0) * l0
-    x_up = -(reach + 2 * l0) if s.inflow.enabled else 0.0
+    k = cfg.kernel
+    # the soluble wall's particles in the kernels: every one that can be an unknown of the solve (within re_lap of
+    # the water) with its whole neighbourhood (re_n), however far the block moves between two rebuilds of the list
+    # (at most the skin), and a spacing over. Until December 25, 2026 it was the largest radius + 2 l0, short of the
+    # farthest unknowns' number density by up to 1.4 l0 of the block, so that which of them were free surface
+    # (p = 0) depended on the steps the list was rebuilt at. The bed under the block keeps its extent (the largest
+    # radius + 4 l0 upstream of the line: past every neighbourhood of an unknown)
+    reach = (k.re_n + k.re_lap + k.skin + 1.0) * l0
+    x_up = -(max(k.re_n, k.re_lap, k.re_grad) + 4.0) * l0 if s.inflow.enabled else 0.0
     rects, faces = [], []  # faces: the (x, y) each rectangle's lattice is laid from (geometry.solid_layout)
     if not s.inflow.enabled:  # a closed upstream end wall instead of the soluble wall
         rects.append((-th, 0.0, -th, ch.wall_height))
