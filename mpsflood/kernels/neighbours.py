@@ -2,7 +2,7 @@
 
 The list holds, for every active particle i, the active particles j != i with |r_j - r_i| < radius at the
 positions given. Kernels that use it clamp their weight to zero beyond their own radius, so a list built with a
-skin stays valid while particles move less than half the skin.
+skin stays valid while no two particles can have closed on each other by the skin (:func:`pair_closing_bound`).
 
 Cells are radius / SUB wide, numbered x fastest, then y, then z (in 3-D), so that a row of cells along x is one
 contiguous run of cell-sorted particles and the (2 SUB + 1)^(d - 1) runs of a particle's stencil are read in
@@ -288,7 +288,7 @@ class VerletList:
     no two active particles can have closed on each other by the skin since the build
     (:func:`pair_closing_bound`: a moving particle on a still wall by its own displacement, two moving ones by
     the spread of their displacements; before December 25, 2026 the plainer bound of every particle within
-    ``skin / 2`` of where it was, which rebuilds a list about twice as often in a stream). The caller checks
+    ``skin / 2`` of where it was, which rebuilt a list about 1.5 times as often in a stream: docs/performance.md). The caller checks
     ``valid`` before each use at new positions and calls ``build`` when it is not; the active set is the caller's
     and may only change at a build. The strided buffer and the list's storage are kept between builds (``nbr``
     is overwritten by the next build).
