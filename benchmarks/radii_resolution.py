@@ -72,6 +72,7 @@ def report(new_dir, ref_dir) -> str:
              f"pier force kN, interval mean {ab} | the events' peak {ab} | wall s {ab} |",
              "|---|---|---|---|---|---|---|"]
     verdicts, complete = [], True
+    jam_differs, agrees = [], []  # the lengths where a jam differs; each length's verdict
     for length in sorted({k[0] for k in ref}, reverse=True):
         shared = sorted(s for (ln, s) in new if ln == length and (ln, s) in ref)
         if len(shared) < DRAWS:
@@ -88,23 +89,26 @@ def report(new_dir, ref_dir) -> str:
             continue
         A = [ref[(length, s)] for s in shared]
         B = [new[(length, s)] for s in shared]
-        differ = sum(bool(x["jam"]) != bool(y["jam"]) for x, y in zip(A, B))
+        differ = sum(bool(x["jam"]) != bool(y["jam"]) for x, y in zip(A, B, strict=True))
         dbw = np.median([y["peak_backwater"] for y in B]) - np.median([x["peak_backwater"] for x in A])
         fm = np.median([y["peak_pier_force_mean"] for y in B]) / np.median([x["peak_pier_force_mean"] for x in A])
         fe = np.median([y["peak_pier_force"] for y in B]) / np.median([x["peak_pier_force"] for x in A])
         ok = differ == 0 and abs(dbw) <= BACKWATER_TOL and abs(fm - 1) <= FORCE_TOL
+        agrees.append(ok)
+        if differ:
+            jam_differs.append(f"gap / length {GAP / length:.2f}")
         verdicts.append(
             f"gap / length {GAP / length:.2f} ({len(shared)} of {DRAWS} draws): jams differing {differ}; median "
-            f"backwater {label(st)} less shipped {dbw:+.3f} m (tolerance {BACKWATER_TOL} m); median pier force {label(st)} / shipped, interval "
-            f"mean {fm:.2f} (tolerance {FORCE_TOL:.0%}), the events' peak {fe:.2f} (beside the rule): "
+            f"backwater {label(st)} less shipped {dbw:+.3f} m (tolerance {BACKWATER_TOL} m); median pier force "
+            f"{label(st)} / shipped, interval mean {fm:.2f} (tolerance {FORCE_TOL:.0%}), the events' peak {fe:.2f} "
+            "(beside the rule): "
             + ("agrees" if ok else "differs"))
-    decided = [v.split(" (")[0] for v in verdicts if "jams differing 0;" not in v]
-    if decided and not complete:  # a differing jam cannot be undone by the draws not yet run
-        verdict = (f"the rule: decided before all draws: {label(st)} does not agree with the shipped settings at 1/12 m, "
-                   "whatever the remaining draws (a jam differs at " + ", ".join(decided) + ")")
+    if jam_differs and not complete:  # a differing jam cannot be undone by the draws not yet run
+        verdict = (f"the rule: decided before all draws: {label(st)} does not agree with the shipped settings at "
+                   "1/12 m, whatever the remaining draws (a jam differs at " + ", ".join(jam_differs) + ")")
     elif complete:
-        verdict = "the rule: " + (f"{label(st)} agrees with the shipped settings at 1/12 m" if all(
-            v.endswith("agrees") for v in verdicts) else "they do not agree")
+        verdict = "the rule: " + (f"{label(st)} agrees with the shipped settings at 1/12 m" if all(agrees)
+                               else "they do not agree")
     else:
         verdict = f"the rule: not answered until all {DRAWS} draws are in at both lengths"
     return "\n".join(lines + [""] + verdicts + ["", verdict])

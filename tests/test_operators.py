@@ -114,7 +114,7 @@ def test_pair_closing_bound_bounds_every_pair_and_keeps_a_translated_stream_list
         dd = d[active]
         true = max(np.linalg.norm(dd[:, None] - dd[None], axis=2).max(), 0.0)
         bound = kn.pair_closing_bound(pos, ref, active)
-        assert bound >= true - 1e-15 and bound <= 2 * kn.max_displacement(pos, ref, active) + 1e-15
+        assert bound >= true - 1e-15 and bound <= 2 * np.linalg.norm(dd, axis=1).max() + 1e-15
     # a stream moving as one past still walls: listed at radius + skin, valid after 0.9 skin of travel
     radius, skin = 0.1, 0.03
     nl = kn.VerletList(radius, skin)

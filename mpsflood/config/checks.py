@@ -150,9 +150,9 @@ def resolution_line(c: Section) -> str | None:
     study = ", ".join(f"{v:g}" for v in STUDY_ACROSS.values())
     if all(have[k] >= v - 1e-9 for k, v in STUDY_ACROSS.items()):
         return (f"resolution   {text}: at or finer than issue 39's answer ({study}; docs/three_d.md, the resolution "
-                "ensemble), the coarsest lattice that rule did not reject, itself not converged: on two draws at 1/15 m "
-                "the backwater fell 0.04-0.07 m, the pier force moved 0.83-1.04x (interval mean), and 1 of 4 logs' "
-                "fates differed from 1/12 m's")
+                "ensemble), the coarsest lattice that rule did not reject, itself not converged: on two draws at "
+                "1/15 m the backwater fell 0.04-0.07 m, the pier force moved 0.83-1.04x (interval mean), and 1 of 4 "
+                "logs' fates differed from 1/12 m's")
     return (f"resolution   {text}: coarser than issue 39's answer ({study}: l0 = 1/12 m in a 1 m stream; "
             "docs/three_d.md, the resolution ensemble). There, 0.1-0.125 m let through short logs that 1/12 m held "
             "(2 of 5 draws held against 4 of 5), read the backwater 0.015-0.08 m low and the pier force about 0.7x")

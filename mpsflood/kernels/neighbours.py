@@ -232,20 +232,6 @@ def _shifted2(pos, ref, i, c, D):
 
 
 @by_dim
-def max_displacement(D):
-    """Largest |pos_i - ref_i| over the active particles (m)."""
-    @jit
-    def kernel(pos, ref, active):
-        zero = np.zeros(3)
-        m = 0.0
-        for i in range(pos.shape[0]):
-            if active[i]:
-                m = max(m, _shifted2(pos, ref, i, zero, D))
-        return np.sqrt(m)
-    return kernel
-
-
-@by_dim
 def pair_closing_bound(D):
     """A bound on how much any two active particles can have closed on each other since the build (m): the
     particles that have not moved (walls, dummies: displacement exactly 0) close on nothing among themselves and
@@ -288,10 +274,10 @@ class VerletList:
     no two active particles can have closed on each other by the skin since the build
     (:func:`pair_closing_bound`: a moving particle on a still wall by its own displacement, two moving ones by
     the spread of their displacements; before December 25, 2026 the plainer bound of every particle within
-    ``skin / 2`` of where it was, which rebuilt a list about 1.5 times as often in a stream: docs/performance.md). The caller checks
-    ``valid`` before each use at new positions and calls ``build`` when it is not; the active set is the caller's
-    and may only change at a build. The strided buffer and the list's storage are kept between builds (``nbr``
-    is overwritten by the next build).
+    ``skin / 2`` of where it was, which rebuilt a list about 1.5 times as often in a stream: docs/performance.md).
+    The caller checks ``valid`` before each use at new positions and calls ``build`` when it is not; the active
+    set is the caller's and may only change at a build. The strided buffer and the list's storage are kept between
+    builds (``nbr`` is overwritten by the next build).
     """
 
     def __init__(self, rmax: float, skin: float, cap: int = 64):
